@@ -1,0 +1,44 @@
+"""spheroid: chemomechanical growth of tumour spheroids.
+
+Implements the thermodynamically consistent growth-elasticity model of Olaranont, Wei,
+Lowengrub & Wu in radial symmetry (incompressible and compressible), with the paper's
+loads (free growth, gel confinement, applied pressure, load protocols), calibration
+against spheroid data, equilibrium radii and parameter sweeps.
+
+Units: length 1 µm, time 1 day, stresses in units of the tumour shear modulus μ.
+Sign convention: the load's traction F_ext is compressive, σ_rr(R) = −F_ext.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
+from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
+from .scenarios import Free, Gel, Pressure, Protocol
+from .simulate import simulate
+from .solution import Solution
+from .solvers.options import SolverOptions
+
+__all__ = [
+    "__version__",
+    # parameters and loads
+    "Parameters",
+    "ParameterSet",
+    "parameter_set",
+    "parameter_sets",
+    "Free",
+    "Gel",
+    "Pressure",
+    "Protocol",
+    # solving
+    "SolverOptions",
+    "simulate",
+    "Solution",
+    # errors
+    "SpheroidError",
+    "ParameterError",
+    "ConfigError",
+    "SolverError",
+    "DataError",
+]

@@ -1,0 +1,210 @@
+"""The result of a simulation: arrays, status, provenance, and export.
+
+A :class:`Solution` holds the saved times ``t``, the radius ``R(t)``, the fields on the
+ξ grid at the saved times, the dense radius trace of every time step, a status with a
+message, and the parameters, load and solver options that produced it. It converts to an
+:class:`xarray.Dataset` (dims ``time``, ``xi``; ``r = xi * R`` as a coordinate; units in
+attributes) that saves to netCDF, and writes R(t) as CSV.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Solution", "FIELD_INFO", "STATUSES"]
+
+#: status → meaning. ``success`` and ``vanished`` are legitimate outcomes.
+STATUSES = {
+    "success": "reached the end time",
+    "vanished": "the tumour shrank to (numerically) zero radius: a legitimate outcome",
+    "breakdown": "a field became non-finite or a stretch non-positive",
+    "cfl_violated": "the fixed time step violates the advection (CFL) bound",
+    "max_steps": "the step budget ran out before the end time",
+    "velocity_solve_failed": "the linear system for the velocity was singular or ill-posed",
+}
+
+#: field name → (long name, units)
+FIELD_INFO: dict[str, tuple[str, str]] = {
+    "fe_r": ("radial elastic stretch f_er", "1"),
+    "fe_theta": ("hoop elastic stretch f_etheta", "1"),
+    "J_e": ("elastic volume ratio J_e = f_er f_etheta^2", "1"),
+    "rho": ("density rho = 1/J_e (units of rho_0)", "1"),
+    "sigma_rr": ("radial Cauchy stress sigma_rr", "mu"),
+    "sigma_tt": ("hoop Cauchy stress sigma_thetatheta", "mu"),
+    "sigma_N": ("normal stress average sigma_N = tr(sigma)/3", "mu"),
+    "p": ("pressure p (Lagrange multiplier; incompressible) or -sigma_N + I_1/3", "mu"),
+    "gamma": ("volumetric growth rate gamma", "1/day"),
+    "v": ("radial velocity v", "um/day"),
+    "c": ("nutrient concentration c (units of c_0)", "1"),
+    "W": ("strain energy density W", "mu"),
+    "g_r": ("radial growth stretch F_g,rr", "1"),
+    "g_theta": ("hoop growth stretch F_g,thetatheta", "1"),
+    "J_g": ("growth volume ratio J_g = det F_g", "1"),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A simulation result.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_t,)
+        Saved times [day].
+    xi : ndarray, shape (N+1,)
+        Rescaled radius ξ = r/R.
+    R : ndarray, shape (n_t,)
+        Tumour radius at the saved times [µm].
+    fields : dict[str, ndarray of shape (n_t, N+1)]
+        Fields on the ξ grid (see :data:`FIELD_INFO`).
+    status : str
+        One of :data:`STATUSES`.
+    message : str
+        What happened; for a failure, when, where and what to change.
+    model : str
+        ``"incompressible"`` or ``"compressible"``.
+    parameters, load, options
+        What produced the solution.
+    R0 : float
+        Initial radius [µm].
+    trace_t, trace_R : ndarray
+        Time and radius after every time step (dense trace, includes t = 0).
+    diagnostics : dict[str, ndarray of shape (n_t,)]
+        Scalar diagnostics at the saved times (e.g. energy budget, force residual).
+    stats : dict
+        Solver statistics (steps, smallest and largest time step, wall time).
+    """
+
+    t: np.ndarray
+    xi: np.ndarray
+    R: np.ndarray
+    fields: dict[str, np.ndarray]
+    status: str
+    message: str
+    model: str
+    parameters: Any
+    load: Any
+    options: Any
+    R0: float
+    trace_t: np.ndarray
+    trace_R: np.ndarray
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True for the legitimate outcomes ``success`` and ``vanished``."""
+        return self.status in ("success", "vanished")
+
+    @property
+    def r(self) -> np.ndarray:
+        """Physical radius r = ξ R(t) [µm], shape (n_t, N+1)."""
+        return self.xi[None, :] * self.R[:, None]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A field by name, e.g. ``sol["gamma"]``; ``"R"``, ``"t"`` and ``"r"`` too."""
+        if name in ("R", "t", "r", "xi"):
+            return getattr(self, name)
+        try:
+            return self.fields[name]
+        except KeyError:
+            if name in self.diagnostics:
+                return self.diagnostics[name]
+            raise KeyError(f"no field {name!r}; available: "
+                           f"{', '.join(list(self.fields) + list(self.diagnostics))}") from None
+
+    def radius_at(self, times) -> np.ndarray:
+        """R at arbitrary times [day] by linear interpolation of the per-step trace.
+
+        Times beyond the end of the run (e.g. after the tumour vanished) give NaN.
+        """
+        times = np.asarray(times, dtype=float)
+        out = np.interp(times, self.trace_t, self.trace_R)
+        out = np.where(times > self.trace_t[-1] + 1e-12, np.nan, out)
+        return out
+
+    def profile(self, name: str, time: float) -> np.ndarray:
+        """The field ``name`` at the saved time nearest to ``time``."""
+        i = int(np.argmin(np.abs(self.t - time)))
+        return self[name][i]
+
+    # ---------------------------------------------------------------- export
+    def to_xarray(self):
+        """Convert to an :class:`xarray.Dataset` (dims ``time``, ``xi``)."""
+        import xarray as xr
+
+        from . import __version__
+
+        data_vars = {
+            "R": (("time",), self.R, {"long_name": "tumour radius", "units": "um"}),
+        }
+        for name, arr in self.fields.items():
+            long, units = FIELD_INFO.get(name, (name, ""))
+            data_vars[name] = (("time", "xi"), arr, {"long_name": long, "units": units})
+        for name, arr in self.diagnostics.items():
+            data_vars[name] = (("time",), np.asarray(arr), _DIAG_ATTRS.get(name, {}))
+        data_vars["trace_R"] = (("step",), self.trace_R,
+                                {"long_name": "radius after every time step", "units": "um"})
+        coords = {
+            "time": ("time", self.t, {"long_name": "time", "units": "day"}),
+            "xi": ("xi", self.xi, {"long_name": "rescaled radius xi = r/R", "units": "1"}),
+            "r": (("time", "xi"), self.r, {"long_name": "radius r = xi R", "units": "um"}),
+            "trace_t": ("step", self.trace_t, {"long_name": "time of every step",
+                                               "units": "day"}),
+        }
+        attrs = {
+            "title": "spheroid simulation",
+            "spheroid_version": __version__,
+            "model": self.model,
+            "status": self.status,
+            "message": self.message,
+            "R0_um": float(self.R0),
+            "parameters": json.dumps(_jsonable(self.parameters)),
+            "load": json.dumps(_jsonable(self.load)),
+            "options": json.dumps(_jsonable(self.options)),
+            "stats": json.dumps(_jsonable(self.stats)),
+            "units": "length um, time day, stress in units of the tumour shear modulus mu",
+            "sign_convention": "F_ext is compressive: sigma_rr(R) = -F_ext",
+        }
+        return xr.Dataset(data_vars, coords=coords, attrs=attrs)
+
+    def to_netcdf(self, path: str | Path) -> Path:
+        """Write the Dataset of :meth:`to_xarray` to a netCDF file; returns the path."""
+        path = Path(path)
+        self.to_xarray().to_netcdf(path)
+        return path
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write R(t) at the saved times as CSV with header ``t,R`` (day, µm)."""
+        path = Path(path)
+        with path.open("w") as fh:
+            fh.write("t,R\n")
+            for ti, Ri in zip(self.t, self.R, strict=True):
+                fh.write(f"{ti:.10g},{Ri:.10g}\n")
+        return path
+
+
+_DIAG_ATTRS: dict[str, dict[str, str]] = {}
+
+
+def _jsonable(obj: Any) -> Any:
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if hasattr(obj, "to_dict"):
+        return _jsonable(obj.to_dict())
+    if hasattr(obj, "__dataclass_fields__"):
+        return _jsonable(asdict(obj))
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    return repr(obj)

@@ -1,0 +1,154 @@
+r"""Discretisation on the rescaled radius :math:`\xi = r/R(t) \in [0, 1]`.
+
+Uniform grid :math:`\xi_i = i/N`, :math:`i = 0, \dots, N`. All fields are even functions
+of ξ about the centre, which the operators use for ghost values at ξ = 0.
+
+The operators are second-order accurate and work on flat NumPy arrays:
+
+* :func:`upwind2` — second-order upwind derivative for the advection terms
+  :math:`\tilde v\,\partial_\xi f` (paper Sec. 4.2, Step 2);
+* :class:`SphereIntegrals` — the velocity of a volume source,
+  :math:`v(\xi) = R\,\xi^{-2}\int_0^\xi \gamma s^2\,ds`, integrating the piecewise-linear
+  interpolant of γ exactly, and the outward integral
+  :math:`\int_\xi^1 g(s)\,ds` (trapezoidal rule);
+* :func:`nutrient_matrix` — the implicit diffusion–uptake operator of Step 4 with the
+  density weighting :math:`\rho`, in banded form for :func:`scipy.linalg.solve_banded`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["make_grid", "upwind2", "SphereIntegrals", "nutrient_matrix", "nutrient_operator_apply"]
+
+
+def make_grid(N: int) -> np.ndarray:
+    """The grid ξ_i = i/N, i = 0..N."""
+    return np.linspace(0.0, 1.0, N + 1)
+
+
+def upwind2(f: np.ndarray, vel: np.ndarray, h: float) -> np.ndarray:
+    r"""Second-order upwind approximation of :math:`\partial_\xi f` for advection by ``vel``.
+
+    For ``vel > 0``: :math:`(3f_i - 4f_{i-1} + f_{i-2})/(2h)`, with the even ghost value
+    :math:`f_{-1} = f_1` at the centre; for ``vel < 0``:
+    :math:`-(3f_i - 4f_{i+1} + f_{i+2})/(2h)`, first order at :math:`i = N-1` where no
+    second neighbour exists. The end points get 0: the rescaled velocity
+    :math:`\tilde v` vanishes at ξ = 0 and ξ = 1, so no inflow boundary value is needed.
+    """
+    n = f.size
+    d = np.zeros(n)
+    # backward (vel > 0) differences for i = 1..n-2
+    fm2 = np.empty(n - 2)
+    fm2[0] = f[1]  # ghost f_{-1} = f_1 (even symmetry)
+    fm2[1:] = f[0 : n - 3]
+    back = (3.0 * f[1 : n - 1] - 4.0 * f[0 : n - 2] + fm2) / (2.0 * h)
+    # forward (vel < 0) differences for i = 1..n-2; first order at i = n-2
+    fwd = np.empty(n - 2)
+    fwd[:-1] = -(3.0 * f[1 : n - 2] - 4.0 * f[2 : n - 1] + f[3:n]) / (2.0 * h)
+    fwd[-1] = (f[n - 1] - f[n - 2]) / h
+    v = vel[1 : n - 1]
+    d[1 : n - 1] = np.where(v > 0.0, back, fwd)
+    return d
+
+
+class SphereIntegrals:
+    r"""Precomputed quadrature weights on the ξ grid.
+
+    ``velocity_factor(gamma)`` returns :math:`q_i = \xi_i^{-3}\int_0^{\xi_i}\gamma s^2 ds`
+    (so that :math:`v = R\,\xi q` and :math:`v/(\xi R) = q`), with :math:`q_0 = \gamma_0/3`;
+    γ is interpolated linearly between nodes and the cell integrals are exact for it.
+    """
+
+    def __init__(self, xi: np.ndarray):
+        self.xi = xi
+        a, b = xi[:-1], xi[1:]
+        h = b - a
+        # exact integral of the linear interpolant times s^2 over [a, b]:
+        #   w_left * gamma_a + w_right * gamma_b
+        m3 = (b**3 - a**3) / 3.0
+        w_right = ((b**4 - a**4) / 4.0 - a * m3) / h
+        self.w_left = m3 - w_right
+        self.w_right = w_right
+        self.inv_xi3 = np.zeros_like(xi)
+        self.inv_xi3[1:] = 1.0 / xi[1:] ** 3
+        self.h = xi[1] - xi[0]
+
+    def moment(self, gamma: np.ndarray) -> np.ndarray:
+        r""":math:`M_i = \int_0^{\xi_i} \gamma s^2\,ds` (with :math:`M_0 = 0`)."""
+        M = np.zeros_like(gamma)
+        np.cumsum(self.w_left * gamma[:-1] + self.w_right * gamma[1:], out=M[1:])
+        return M
+
+    def velocity_factor(self, gamma: np.ndarray) -> np.ndarray:
+        r""":math:`q = \xi^{-3}\int_0^\xi \gamma s^2 ds`; :math:`q_0 = \gamma_0/3`."""
+        q = self.moment(gamma) * self.inv_xi3
+        q[0] = gamma[0] / 3.0
+        return q
+
+    def outward(self, g: np.ndarray) -> np.ndarray:
+        r""":math:`\int_{\xi_i}^1 g(s)\,ds` by the trapezoidal rule (0 at i = N)."""
+        cell = 0.5 * self.h * (g[:-1] + g[1:])
+        out = np.zeros_like(g)
+        out[:-1] = np.cumsum(cell[::-1])[::-1]
+        return out
+
+
+def nutrient_matrix(xi: np.ndarray, rho: np.ndarray, D_over_R2: float, uptake: float,
+                    dt_theta: float) -> np.ndarray:
+    r"""Banded matrix of :math:`I - \theta\Delta t\,A` with the nutrient operator
+
+    .. math:: A c = \frac{D}{R^2}\,\frac{1}{\rho\,\xi^2}\,\partial_\xi(\xi^2\rho\,\partial_\xi c)
+              - \gamma_c c
+
+    discretised conservatively as in the paper's Step 4,
+    :math:`(\xi^2\rho c_\xi)_{i+1/2} = \tfrac12(\xi_i^2\rho_i + \xi_{i+1}^2\rho_{i+1})
+    (c_{i+1}-c_i)/\Delta\xi`, with a finite volume :math:`[0, \Delta\xi/2]` at the centre
+    (:math:`\partial_\xi c = 0`) and the Dirichlet row :math:`c_N = 1`.
+
+    Returns the ``(3, N+1)`` array ``ab`` for ``solve_banded((1, 1), ab, rhs)``; the right
+    hand side must hold 1 in its last entry.
+    """
+    n = xi.size
+    h = xi[1] - xi[0]
+    lower, diag, upper = _nutrient_stencil(xi, rho, h)
+    ab = np.zeros((3, n))
+    s = dt_theta * D_over_R2
+    ab[0, 1:] = -s * upper[:-1]
+    ab[1, :] = 1.0 - s * diag + dt_theta * uptake
+    ab[2, :-1] = -s * lower[1:]
+    # Dirichlet c_N = 1
+    ab[1, -1] = 1.0
+    ab[2, -2] = 0.0
+    return ab
+
+
+def _nutrient_stencil(xi: np.ndarray, rho: np.ndarray, h: float):
+    """Coefficients (lower, diag, upper) of (1/(rho xi^2)) d/dxi (xi^2 rho dc/dxi)."""
+    n = xi.size
+    a = xi**2 * rho
+    flux = 0.5 * (a[:-1] + a[1:]) / h  # coefficient of (c_{i+1} - c_i) at i+1/2
+    lower = np.zeros(n)
+    diag = np.zeros(n)
+    upper = np.zeros(n)
+    denom = h * a[1:-1]
+    lower[1:-1] = flux[:-1] / denom
+    upper[1:-1] = flux[1:] / denom
+    diag[1:-1] = -(lower[1:-1] + upper[1:-1])
+    # centre: volume int_0^{h/2} s^2 ds = h^3/24, face (h/2)^2 rho_{1/2} (c1 - c0)/h
+    rho_half = 0.5 * (rho[0] + rho[1])
+    upper[0] = 6.0 * rho_half / (rho[0] * h * h)
+    diag[0] = -upper[0]
+    return lower, diag, upper
+
+
+def nutrient_operator_apply(xi: np.ndarray, rho: np.ndarray, D_over_R2: float, uptake: float,
+                            c: np.ndarray) -> np.ndarray:
+    """Apply the nutrient operator A (see :func:`nutrient_matrix`) to c; 0 in the last row."""
+    h = xi[1] - xi[0]
+    lower, diag, upper = _nutrient_stencil(xi, rho, h)
+    out = D_over_R2 * diag * c - uptake * c
+    out[1:] += D_over_R2 * lower[1:] * c[:-1]
+    out[:-1] += D_over_R2 * upper[:-1] * c[1:]
+    out[-1] = 0.0
+    return out

@@ -1,0 +1,111 @@
+"""Solver options: an immutable, validated record shared by both models."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from ..errors import ParameterError
+
+__all__ = ["SolverOptions", "SCHEMES"]
+
+#: time-stepping schemes
+SCHEMES = {
+    "imex2": "second-order IMEX Runge-Kutta ARS(2,2,2): explicit for the elastic stretches, "
+    "R and nutrient advection/dilution, L-stable implicit for nutrient diffusion and uptake",
+    "euler": "the paper's first-order scheme: forward Euler for the stretches and R, backward "
+    "Euler for nutrient diffusion and uptake",
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverOptions:
+    """Discretisation and time-stepping options.
+
+    Parameters
+    ----------
+    N : int
+        Number of grid intervals on ξ ∈ [0, 1] (the grid has N + 1 points); ≥ 8.
+    dt : float or None
+        Fixed time step [day]. ``None`` (default) chooses the step automatically as
+        ``min(dt_max, cfl * Δξ / max|ṽ|)`` at every step. A fixed step that violates the
+        CFL bound ``cfl_max`` stops the run with status ``cfl_violated``.
+    dt_max : float
+        Largest automatic time step [day].
+    cfl : float
+        Target advection Courant number of the automatic step, in (0, 1].
+    cfl_max : float
+        Courant number above which a fixed step is refused, in (0, 2].
+    scheme : str
+        Time integrator, one of :data:`SCHEMES`.
+    vanish_fraction : float
+        The run ends with status ``vanished`` when R < vanish_fraction · R0.
+    max_steps : int
+        Step budget; the run ends with status ``max_steps`` when it runs out.
+    beta_tilde : float or None
+        Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
+        time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks the default
+        ``1/dt``-scaled value of the solver.
+    centre : str
+        Compressible model: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
+        evolution equations, default) or ``"paper"`` (f_er = f_eθ = 1 at ξ = 0).
+    backend : str
+        ``"numpy"`` (readable reference path) or ``"numba"`` (compiled fast path, when
+        available for the model).
+    """
+
+    N: int = 100
+    dt: float | None = None
+    dt_max: float = 0.02
+    cfl: float = 0.5
+    cfl_max: float = 1.0
+    scheme: str = "imex2"
+    vanish_fraction: float = 1e-3
+    max_steps: int = 10_000_000
+    beta_tilde: float | None = None
+    centre: str = "symmetry"
+    backend: str = "numpy"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.N, bool) or not isinstance(self.N, int) or self.N < 8:
+            raise ParameterError(f"option 'N' (grid intervals) must be an integer >= 8, "
+                                 f"got {self.N!r}")
+        _positive("dt", self.dt, allow_none=True)
+        _positive("dt_max", self.dt_max)
+        _positive("cfl", self.cfl, high=1.0)
+        _positive("cfl_max", self.cfl_max, high=2.0)
+        _positive("vanish_fraction", self.vanish_fraction, high=1.0)
+        _positive("beta_tilde", self.beta_tilde, allow_none=True)
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
+                or self.max_steps < 1:
+            raise ParameterError(f"option 'max_steps' must be a positive integer, "
+                                 f"got {self.max_steps!r}")
+        if self.scheme not in SCHEMES:
+            raise ParameterError(f"option 'scheme' = {self.scheme!r} is unknown; allowed: "
+                                 f"{', '.join(SCHEMES)}")
+        if self.centre not in ("symmetry", "paper"):
+            raise ParameterError(f"option 'centre' = {self.centre!r} is unknown; allowed: "
+                                 "'symmetry', 'paper'")
+        if self.backend not in ("numpy", "numba"):
+            raise ParameterError(f"option 'backend' = {self.backend!r} is unknown; allowed: "
+                                 "'numpy', 'numba'")
+
+    def replace(self, **changes: Any) -> SolverOptions:
+        """A copy with some options changed (validated again)."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ParameterError(f"unknown solver option {sorted(unknown)[0]!r}; allowed: "
+                                 f"{', '.join(f.name for f in fields(self))}")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _positive(name: str, value: Any, *, high: float = math.inf, allow_none: bool = False):
+    if value is None and allow_none:
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or not 0 < value <= high:
+        raise ParameterError(f"option {name!r} must be a number in (0, {high}], got {value!r}")
