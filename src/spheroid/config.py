@@ -1,0 +1,392 @@
+"""Run configurations: the TOML file of ``spheroid run``, validated before any computation.
+
+A configuration names the model, the parameters (a bundled set and/or explicit values),
+the initial radius, the load or load protocol, the time span and the solver options::
+
+    model = "incompressible"            # or "compressible"
+    parameter_set = "table1-incompressible"   # optional: supplies missing parameters
+    [parameters]                        # any subset; the named set supplies the rest
+    eta = 0.8
+    k = 2.5
+    gamma_c = 0.8
+    D = 4225.0                          # um^2/day (= L^2); or L = 65.0
+    beta = 0.0
+    [initial]
+    R0 = 50.0                           # um
+    [load]
+    kind = "gel"                        # "free" | "pressure" | "gel"
+    c_H = 0.32                          # gel only; R_ref defaults to R0
+    # P_ext = 0.65                      # pressure only
+    # release_time = 26.0               # the load is removed at this time [day]
+    # start_time = 5.0                  # the load is applied at this time [day]
+    # condition = "gel-0.7%"            # or: take the load from the parameter set
+    [time]
+    t_end = 25.0                        # days
+    output_interval = 1.0               # days
+    [solver]                            # optional: SolverOptions fields
+    N = 100
+
+Instead of ``[load]`` a multi-step protocol may be given as an array of tables::
+
+    [[protocol]]
+    t = 0.0
+    kind = "gel"
+    c_H = 0.32
+    [[protocol]]
+    t = 26.0
+    kind = "free"
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError, ParameterError
+from .parameters import Parameters, _unknown_message, parameter_set
+from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
+from .solvers.options import SolverOptions
+
+__all__ = ["RunConfig", "load_config", "load_from_table", "default_config_path",
+           "example_config_paths", "to_toml"]
+
+_TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
+             "solver")
+_LOAD_KEYS = {
+    "free": ("kind", "release_time", "start_time"),
+    "pressure": ("kind", "P_ext", "release_time", "start_time"),
+    "gel": ("kind", "c_H", "R_ref", "release_time", "start_time"),
+}
+_PARAM_KEYS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated run configuration (see the module docstring for the TOML form)."""
+
+    model: str
+    parameters: Parameters
+    R0: float
+    load: LoadLike
+    t_end: float
+    output_interval: float
+    options: SolverOptions
+    parameter_set: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict in the TOML layout (fully resolved: no set lookup needed)."""
+        params = {k: v for k, v in self.parameters.to_dict().items() if v is not None}
+        d: dict[str, Any] = {"model": self.model}
+        if self.parameter_set:
+            d["parameter_set"] = self.parameter_set
+        d["parameters"] = params
+        d["initial"] = {"R0": self.R0}
+        if isinstance(self.load, Protocol):
+            d["protocol"] = [dict(t=t, **ld.to_dict()) for t, ld in self.load.steps]
+        else:
+            d["load"] = self.load.to_dict()
+        d["time"] = {"t_end": self.t_end, "output_interval": self.output_interval}
+        d["solver"] = {k: v for k, v in self.options.to_dict().items() if v is not None}
+        d.update(self.extra)
+        return d
+
+    def to_toml(self) -> str:
+        """The resolved configuration as TOML (loadable by :func:`load_config`)."""
+        return to_toml(self.to_dict())
+
+
+def default_config_path() -> Path:
+    """The bundled default: Table 1 incompressible free growth, R0 = 75 µm, 30 days."""
+    return Path(__file__).parent / "configs" / "default.toml"
+
+
+def example_config_paths() -> dict[str, Path]:
+    """Bundled example configurations by name."""
+    folder = Path(__file__).parent / "configs"
+    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+
+
+def load_config(source: str | Path | dict[str, Any], *,
+                extra_sections: tuple[str, ...] = ()) -> RunConfig:
+    """Read and validate a run configuration.
+
+    Parameters
+    ----------
+    source : path or dict
+        A TOML file, or the already-parsed dict.
+    extra_sections : tuple of str
+        Further top-level tables a command accepts (e.g. ``("sweep",)``); they are kept,
+        unvalidated, in :attr:`RunConfig.extra`.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and what is allowed, for missing, unknown or invalid entries.
+    """
+    if isinstance(source, dict):
+        raw = source
+        where = "configuration"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ConfigError(f"configuration file {str(path)!r} does not exist")
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        where = str(path)
+    try:
+        return _parse(raw, extra_sections)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
+    allowed = _TOP_KEYS + tuple(extra_sections)
+    for key in raw:
+        if key not in allowed:
+            raise ConfigError(_unknown_message("top-level key", key, list(allowed)))
+    set_name = raw.get("parameter_set")
+    pset = None
+    if set_name is not None:
+        if not isinstance(set_name, str):
+            raise ConfigError(f"'parameter_set' must be a string, got {set_name!r}")
+        try:
+            pset = parameter_set(set_name)
+        except ParameterError as exc:
+            raise ConfigError(str(exc)) from None
+    model = raw.get("model", pset.model if pset else "incompressible")
+    if model not in ("incompressible", "compressible"):
+        raise ConfigError(f"'model' = {model!r} is unknown; allowed: 'incompressible', "
+                          "'compressible'")
+
+    # parameters
+    ptable = _table(raw, "parameters", required=pset is None)
+    for key in ptable:
+        if key not in _PARAM_KEYS:
+            raise ConfigError(_unknown_message("key in [parameters]", key, list(_PARAM_KEYS)))
+    values: dict[str, Any] = {}
+    if pset is not None:
+        values.update({k: v for k, v in pset.parameters.to_dict().items() if v is not None})
+        if "L" in ptable:
+            values.pop("D", None)
+    values.update(ptable)
+    if model == "incompressible":
+        if "K" in ptable:
+            raise ConfigError("[parameters] 'K' (bulk modulus) is only used by the "
+                              "compressible model; remove it or set model = \"compressible\"")
+        values.pop("K", None)
+    elif "K" not in values:
+        raise ConfigError("the compressible model needs [parameters] 'K' (bulk modulus, "
+                          "units of mu, > 0)")
+    try:
+        parameters = Parameters.from_dict(values)
+    except ParameterError as exc:
+        raise ConfigError(f"[parameters] {exc}") from None
+
+    # initial radius
+    itable = _table(raw, "initial", required=True)
+    _only(itable, ("R0",), "[initial]")
+    if "R0" not in itable:
+        raise ConfigError("[initial] 'R0' (initial radius, um, > 0) is required")
+    R0 = _number(itable["R0"], "[initial] R0", positive=True)
+
+    # load
+    if "load" in raw and "protocol" in raw:
+        raise ConfigError("give either [load] or [[protocol]], not both")
+    if "protocol" in raw:
+        load = _protocol(raw["protocol"], pset)
+    elif "load" in raw:
+        load = load_from_table(_table(raw, "load", required=True), pset, "[load]")
+    else:
+        raise ConfigError("a [load] table (kind = \"free\" | \"pressure\" | \"gel\") or "
+                          "[[protocol]] steps are required")
+
+    # time
+    ttable = _table(raw, "time", required=True)
+    _only(ttable, ("t_end", "output_interval"), "[time]")
+    if "t_end" not in ttable:
+        raise ConfigError("[time] 't_end' (end time, days, > 0) is required")
+    t_end = _number(ttable["t_end"], "[time] t_end", positive=True)
+    output_interval = _number(ttable.get("output_interval", 1.0), "[time] output_interval",
+                              positive=True)
+
+    # solver
+    stable = _table(raw, "solver", required=False)
+    names = [f.name for f in fields(SolverOptions)]
+    for key in stable:
+        if key not in names:
+            raise ConfigError(_unknown_message("key in [solver]", key, names))
+    try:
+        options = SolverOptions(**stable)
+    except ParameterError as exc:
+        raise ConfigError(f"[solver] {exc}") from None
+    except TypeError as exc:
+        raise ConfigError(f"[solver] {exc}") from None
+    extra = {k: raw[k] for k in extra_sections if k in raw}
+    return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
+                     output_interval=output_interval, options=options,
+                     parameter_set=set_name, extra=extra)
+
+
+def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:
+    """Build a load (or a release/apply protocol) from a ``[load]``-style table."""
+    if "condition" in table:
+        if pset is None:
+            raise ConfigError(f"{where} 'condition' needs a top-level 'parameter_set'")
+        _only(table, ("condition", "release_time", "start_time"), where)
+        try:
+            base = pset.load(table["condition"])
+        except ParameterError as exc:
+            raise ConfigError(f"{where} {exc}") from None
+    else:
+        kind = table.get("kind")
+        if kind is None:
+            raise ConfigError(f"{where} 'kind' is required: one of 'free', 'pressure', 'gel'")
+        if kind not in _LOAD_KEYS:
+            raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
+                              f"{', '.join(repr(k) for k in _LOAD_KEYS)}")
+        _only(table, _LOAD_KEYS[kind], f"{where} (kind = {kind!r})")
+        base = _single_load(kind, table, where)
+    release = table.get("release_time")
+    start = table.get("start_time")
+    if release is None and start is None:
+        return base
+    t_start = 0.0 if start is None else _number(start, f"{where} start_time", positive=True)
+    steps: list[tuple[float, Any]] = []
+    if t_start > 0:
+        steps.append((0.0, Free()))
+    steps.append((t_start, base))
+    if release is not None:
+        t_rel = _number(release, f"{where} release_time", positive=True)
+        if t_rel <= t_start:
+            raise ConfigError(f"{where} release_time = {t_rel} must be after start_time = "
+                              f"{t_start}")
+        steps.append((t_rel, Free()))
+    return Protocol(tuple(steps))
+
+
+def _single_load(kind: str, table: dict[str, Any], where: str):
+    try:
+        if kind == "free":
+            return Free()
+        if kind == "pressure":
+            if "P_ext" not in table:
+                raise ConfigError(f"{where} kind = 'pressure' needs 'P_ext' (units of mu, >= 0)")
+            return Pressure(_number(table["P_ext"], f"{where} P_ext"))
+        if "c_H" not in table:
+            raise ConfigError(f"{where} kind = 'gel' needs 'c_H' (gel stiffness / mu, >= 0)")
+        R_ref = table.get("R_ref")
+        return Gel(_number(table["c_H"], f"{where} c_H"),
+                   None if R_ref is None else _number(R_ref, f"{where} R_ref", positive=True))
+    except ParameterError as exc:
+        raise ConfigError(f"{where} {exc}") from None
+
+
+def _protocol(steps_raw: Any, pset) -> Protocol:
+    if not isinstance(steps_raw, list) or not steps_raw:
+        raise ConfigError("[[protocol]] must be a non-empty array of tables with 't' and 'kind'")
+    steps = []
+    for i, st in enumerate(steps_raw):
+        where = f"[[protocol]] step {i + 1}"
+        if not isinstance(st, dict):
+            raise ConfigError(f"{where} must be a table")
+        if "t" not in st:
+            raise ConfigError(f"{where} needs 't' (start time, days)")
+        t = _number(st["t"], f"{where} t")
+        rest = {k: v for k, v in st.items() if k != "t"}
+        if "release_time" in rest or "start_time" in rest:
+            raise ConfigError(f"{where}: use further [[protocol]] steps instead of "
+                              "release_time/start_time")
+        steps.append((t, load_from_table(rest, pset, where)))
+    try:
+        return Protocol(tuple(steps))
+    except ParameterError as exc:
+        raise ConfigError(f"[[protocol]] {exc}") from None
+
+
+def _table(raw: dict[str, Any], name: str, *, required: bool) -> dict[str, Any]:
+    if name not in raw:
+        if required:
+            raise ConfigError(f"the [{name}] table is required")
+        return {}
+    value = raw[name]
+    if not isinstance(value, dict):
+        raise ConfigError(f"[{name}] must be a table, got {value!r}")
+    return value
+
+
+def _only(table: dict[str, Any], allowed: tuple[str, ...], where: str) -> None:
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(_unknown_message(f"key in {where}", key, list(allowed)))
+
+
+def _number(value: Any, where: str, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{where} must be a finite number, got {value!r}")
+    if positive and value <= 0:
+        raise ConfigError(f"{where} must be > 0, got {value!r}")
+    if not positive and value < 0:
+        raise ConfigError(f"{where} must be >= 0, got {value!r}")
+    return float(value)
+
+
+# ------------------------------------------------------------------------- TOML writer
+def to_toml(d: dict[str, Any]) -> str:
+    """Serialise a configuration dict (scalars, lists, tables, arrays of tables) to TOML."""
+    lines: list[str] = []
+    scalars = {k: v for k, v in d.items() if not isinstance(v, (dict, list)) or
+               (isinstance(v, list) and not (v and isinstance(v[0], dict)))}
+    for k, v in scalars.items():
+        lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in d.items():
+        if isinstance(v, dict):
+            lines.append("")
+            lines.extend(_toml_table(k, v))
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for item in v:
+                lines.append("")
+                lines.append(f"[[{k}]]")
+                for kk, vv in item.items():
+                    lines.append(f"{kk} = {_toml_value(vv)}")
+    return "\n".join(lines) + "\n"
+
+
+def _toml_table(name: str, d: dict[str, Any]) -> list[str]:
+    lines = [f"[{name}]"]
+    sub = []
+    for k, v in d.items():
+        if isinstance(v, dict):
+            sub.append((k, v))
+        else:
+            lines.append(f"{_toml_key(k)} = {_toml_value(v)}")
+    for k, v in sub:
+        lines.append("")
+        lines.extend(_toml_table(f"{name}.{_toml_key(k)}", v))
+    return lines
+
+
+def _toml_key(k: str) -> str:
+    return k if k.replace("_", "").replace("-", "").isalnum() else f'"{k}"'
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf") if not \
+            math.isnan(v) else "nan"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise ConfigError(f"cannot write {v!r} to TOML")

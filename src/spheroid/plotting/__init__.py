@@ -1,0 +1,8 @@
+"""Figures. Every function returns a :class:`matplotlib.figure.Figure`; nothing here
+computes physics."""
+
+from __future__ import annotations
+
+from .solution import plot_profiles, plot_radius, plot_solution
+
+__all__ = ["plot_radius", "plot_profiles", "plot_solution"]

@@ -1,0 +1,84 @@
+"""Figures of a single :class:`~spheroid.Solution`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..solution import FIELD_INFO, Solution
+
+__all__ = ["plot_radius", "plot_profiles", "plot_solution"]
+
+_LABELS = {
+    "gamma": r"growth rate $\gamma$ [1/day]",
+    "sigma_N": r"normal stress average $\sigma_N$ [$\mu$]",
+    "c": r"nutrient $c$ [$c_0$]",
+    "fe_theta": r"hoop stretch $f_{e\theta}$ [-]",
+    "fe_r": r"radial stretch $f_{er}$ [-]",
+    "J_e": r"elastic volume ratio $J_e$ [-]",
+    "v": r"velocity $v$ [µm/day]",
+    "p": r"pressure $p$ [$\mu$]",
+    "sigma_rr": r"$\sigma_{rr}$ [$\mu$]",
+    "sigma_tt": r"$\sigma_{\theta\theta}$ [$\mu$]",
+    "W": r"strain energy $W$ [$\mu$]",
+    "J_g": r"growth volume ratio $J_g$ [-]",
+}
+
+
+def plot_radius(solutions: Solution | Sequence[Solution], labels: Sequence[str] | None = None,
+                ax=None, **line_kw):
+    """R(t) of one or several solutions (dense per-step trace)."""
+    from matplotlib.figure import Figure
+
+    sols = [solutions] if isinstance(solutions, Solution) else list(solutions)
+    fig = None
+    if ax is None:
+        fig = Figure(figsize=(5.0, 3.6), layout="constrained")
+        ax = fig.add_subplot()
+    for i, s in enumerate(sols):
+        label = labels[i] if labels else None
+        ls = line_kw.pop("linestyle", "-" if s.model == "incompressible" else "--")
+        ax.plot(s.trace_t, s.trace_R, linestyle=ls, label=label, **line_kw)
+    ax.set_xlabel("time [day]")
+    ax.set_ylabel("radius R [µm]")
+    if labels:
+        ax.legend(fontsize="small")
+    return fig if fig is not None else ax.figure
+
+
+def plot_profiles(solution: Solution, name: str, times: Sequence[float] | None = None,
+                  ax=None):
+    """Profiles of field ``name`` against ξ = r/R at several saved times."""
+    from matplotlib.figure import Figure
+
+    fig = None
+    if ax is None:
+        fig = Figure(figsize=(5.0, 3.6), layout="constrained")
+        ax = fig.add_subplot()
+    if times is None:
+        idx = np.unique(np.linspace(0, len(solution.t) - 1, 5).round().astype(int))
+    else:
+        idx = [int(np.argmin(np.abs(solution.t - t))) for t in times]
+    ls = "-" if solution.model == "incompressible" else "--"
+    for i in idx:
+        ax.plot(solution.xi, solution[name][i], ls, label=f"t = {solution.t[i]:g} d")
+    ax.set_xlabel(r"normalised radius $\xi = r/R$")
+    ax.set_ylabel(_LABELS.get(name, f"{name} [{FIELD_INFO.get(name, ('', ''))[1]}]"))
+    ax.legend(fontsize="x-small")
+    return fig if fig is not None else ax.figure
+
+
+def plot_solution(solution: Solution):
+    """Overview: R(t) and the profiles of γ, σ_N, c and f_eθ (J_e if compressible)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11.0, 6.5), layout="constrained")
+    axes = fig.subplots(2, 3)
+    plot_radius(solution, ax=axes[0, 0])
+    axes[0, 0].set_title(f"{solution.model}: {solution.status}", fontsize="medium")
+    names = ["gamma", "sigma_N", "c", "fe_theta",
+             "J_e" if solution.model == "compressible" else "v"]
+    for ax, name in zip(axes.flat[1:], names, strict=True):
+        plot_profiles(solution, name, ax=ax)
+    return fig
