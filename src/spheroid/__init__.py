@@ -14,7 +14,9 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
+from .config import RunConfig, load_config
 from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
+from .plotting import plot_profiles, plot_radius, plot_solution
 from .scenarios import Free, Gel, Pressure, Protocol
 from .simulate import simulate
 from .solution import Solution
@@ -35,6 +37,13 @@ __all__ = [
     "SolverOptions",
     "simulate",
     "Solution",
+    # configuration
+    "RunConfig",
+    "load_config",
+    # plots
+    "plot_radius",
+    "plot_profiles",
+    "plot_solution",
     # errors
     "SpheroidError",
     "ParameterError",

@@ -47,7 +47,8 @@ class Parameters:
     Parameters
     ----------
     eta : float
-        η, scaling of the volumetric growth rate γ [1/day per unit μ]; > 0.
+        η, scaling of the volumetric growth rate γ [1/day per unit μ]; ≥ 0 (0 switches
+        growth off, e.g. to verify the nutrient solver).
     k : float
         k, chemical energy coefficient, :math:`\mathcal{E}_c = k c^2/2` [μ]; > 0.
     gamma_c : float
@@ -61,8 +62,8 @@ class Parameters:
         for the incompressible one.
     """
 
-    eta: float = _field("scaling factor of the volumetric growth rate", "1/(day*mu)", 0.0,
-                        low_inclusive=False)
+    eta: float = _field("scaling factor of the volumetric growth rate (0: no growth)",
+                        "1/(day*mu)", 0.0)
     k: float = _field("chemical energy coefficient (E_c = k c^2/2)", "mu", 0.0,
                       low_inclusive=False)
     gamma_c: float = _field("nutrient uptake rate", "1/day", 0.0, low_inclusive=False)
@@ -163,7 +164,8 @@ def _check_number(name: str, value: Any, meta: dict[str, Any]) -> None:
 
 
 def _unknown_message(kind: str, name: str, valid: list[str]) -> str:
-    close = difflib.get_close_matches(name, valid, n=3)
+    close = [v for v in valid if v.lower() == name.lower()]
+    close += [c for c in difflib.get_close_matches(name, valid, n=3) if c not in close]
     hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
     return f"unknown {kind} {name!r}{hint} Valid: {', '.join(valid)}"
 

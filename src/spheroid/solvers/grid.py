@@ -101,10 +101,9 @@ def nutrient_matrix(xi: np.ndarray, rho: np.ndarray, D_over_R2: float, uptake: f
     .. math:: A c = \frac{D}{R^2}\,\frac{1}{\rho\,\xi^2}\,\partial_\xi(\xi^2\rho\,\partial_\xi c)
               - \gamma_c c
 
-    discretised conservatively as in the paper's Step 4,
-    :math:`(\xi^2\rho c_\xi)_{i+1/2} = \tfrac12(\xi_i^2\rho_i + \xi_{i+1}^2\rho_{i+1})
-    (c_{i+1}-c_i)/\Delta\xi`, with a finite volume :math:`[0, \Delta\xi/2]` at the centre
-    (:math:`\partial_\xi c = 0`) and the Dirichlet row :math:`c_N = 1`.
+    discretised conservatively as in the paper's Step 4 (finite volumes around each node,
+    the centre cell :math:`[0, \Delta\xi/2]` carrying :math:`\partial_\xi c = 0`; see
+    :func:`_nutrient_stencil`) with the Dirichlet row :math:`c_N = 1`.
 
     Returns the ``(3, N+1)`` array ``ab`` for ``solve_banded((1, 1), ab, rhs)``; the right
     hand side must hold 1 in its last entry.
@@ -124,21 +123,27 @@ def nutrient_matrix(xi: np.ndarray, rho: np.ndarray, D_over_R2: float, uptake: f
 
 
 def _nutrient_stencil(xi: np.ndarray, rho: np.ndarray, h: float):
-    """Coefficients (lower, diag, upper) of (1/(rho xi^2)) d/dxi (xi^2 rho dc/dxi)."""
+    """Coefficients (lower, diag, upper) of (1/(rho xi^2)) d/dxi (xi^2 rho dc/dxi).
+
+    Finite volumes [xi_{i-1/2}, xi_{i+1/2}] (the centre cell is [0, h/2]):
+    face areas xi_{i+1/2}^2, face densities (rho_i + rho_{i+1})/2, cell volumes
+    (xi_{i+1/2}^3 - xi_{i-1/2}^3)/3. This is exact for quadratic c; the paper's face
+    average (xi_i^2 rho_i + xi_{i+1}^2 rho_{i+1})/2 differs by O(h^2) but has an O(1)
+    truncation error next to the centre, which lowers the observed order.
+    """
     n = xi.size
-    a = xi**2 * rho
-    flux = 0.5 * (a[:-1] + a[1:]) / h  # coefficient of (c_{i+1} - c_i) at i+1/2
+    face = xi[:-1] + 0.5 * h  # xi_{i+1/2}
+    flux = face**2 * 0.5 * (rho[:-1] + rho[1:]) / h  # coefficient of (c_{i+1} - c_i)
+    lo_face = np.concatenate([[0.0], face])  # xi_{i-1/2}, 0 for the centre cell
+    hi_face = np.concatenate([face, [1.0]])
+    volume = (hi_face**3 - lo_face**3) / 3.0
     lower = np.zeros(n)
     diag = np.zeros(n)
     upper = np.zeros(n)
-    denom = h * a[1:-1]
-    lower[1:-1] = flux[:-1] / denom
-    upper[1:-1] = flux[1:] / denom
-    diag[1:-1] = -(lower[1:-1] + upper[1:-1])
-    # centre: volume int_0^{h/2} s^2 ds = h^3/24, face (h/2)^2 rho_{1/2} (c1 - c0)/h
-    rho_half = 0.5 * (rho[0] + rho[1])
-    upper[0] = 6.0 * rho_half / (rho[0] * h * h)
-    diag[0] = -upper[0]
+    denom = rho[:-1] * volume[:-1]
+    upper[:-1] = flux / denom
+    lower[1:-1] = flux[:-1] / denom[1:]
+    diag[:-1] = -(lower[:-1] + upper[:-1])
     return lower, diag, upper
 
 

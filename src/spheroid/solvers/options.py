@@ -57,7 +57,7 @@ class SolverOptions:
 
     N: int = 100
     dt: float | None = None
-    dt_max: float = 0.02
+    dt_max: float = 0.05
     cfl: float = 0.5
     cfl_max: float = 1.0
     scheme: str = "imex2"
