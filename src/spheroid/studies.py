@@ -1,0 +1,373 @@
+r"""Parameter studies: one parameter swept, everything else fixed (paper Sec. 5.2).
+
+:func:`parameter_study` runs :func:`~spheroid.simulate.simulate` once per value of one
+parameter — a tumour parameter (``eta``, ``k``, ``gamma_c``, ``D``, ``L``, ``beta``, ``K``)
+or a load parameter (``c_H`` of a :class:`~spheroid.scenarios.Gel`, ``P_ext`` of a
+:class:`~spheroid.scenarios.Pressure`) — and collects R(t) and the profiles of chosen
+fields at chosen times into one :class:`xarray.Dataset`.
+
+:func:`paper_study` sets up the paper's base cases (free growth and the 0.7 % gel with the
+Table 1 parameters, 5000 Pa with the Table 2 parameters, T = 100 days) and its sweep
+values (:data:`PAPER_SWEEPS`). :func:`case_study` runs a list of named single cases
+(used by Figures 3-5).
+
+The points are independent; they are mapped by :func:`_map_points` (a process pool over
+all cores by default), the one place to swap in another executor.
+
+Units: µm, day, stresses in units of μ.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .errors import ParameterError
+from .parameters import Parameters, parameter_set
+from .scenarios import Free, Gel, LoadLike, Pressure
+from .solution import FIELD_INFO
+from .solvers.options import SolverOptions
+
+__all__ = ["parameter_study", "paper_study", "case_study", "CaseSpec", "PAPER_CASES",
+           "PAPER_SWEEPS", "STUDY_PARAMETERS", "LOAD_PARAMETERS", "paper_base",
+           "compressible_available", "DEFAULT_FIELDS", "quick_options", "full_options"]
+
+#: Parameters fields that can be swept
+STUDY_PARAMETERS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+#: load parameters that can be swept (and the load they belong to)
+LOAD_PARAMETERS = {"c_H": Gel, "P_ext": Pressure}
+#: profiles saved by default
+DEFAULT_FIELDS = ("sigma_N", "gamma", "J_e", "v", "c")
+
+#: the paper's base cases: case -> (parameter table, condition, R0 [µm], long name).
+#: R0 is the first Helmlinger et al. (1997) data point (free: 75 µm at day 4;
+#: 0.7 %/1 % gel: 50 µm at day 9) and the Montel et al. (2011) initial radius (100 µm).
+PAPER_CASES: dict[str, tuple[str, str, float, str]] = {
+    "free": ("table1", "free", 75.0, "free growth (Table 1)"),
+    "gel-0.7%": ("table1", "gel-0.7%", 50.0, "0.7 % agarose gel (Table 1)"),
+    "gel-1%": ("table1", "gel-1%", 50.0, "1 % agarose gel (Table 1)"),
+    "free-table2": ("table2", "free", 100.0, "free growth (Table 2)"),
+    "5000Pa": ("table2", "5000Pa", 100.0, "5000 Pa external pressure (Table 2)"),
+}
+
+#: the sweep values of the paper's studies (full run, quick run). The paper's figures are
+#: not in its source, so the values are chosen to bracket the best-fit values of
+#: Tables 1/2 and to include k = 1 (tumour shrinkage under 5000 Pa, Sec. 5.2.1) and
+#: β = 0 (Sec. 5.2.2).
+PAPER_SWEEPS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    "k": ((1.0, 1.5, 2.5, 3.5, 5.0), (1.0, 2.5, 5.0)),
+    "beta": ((0.0, 0.02, 0.06, 0.1, 0.2), (0.0, 0.06, 0.2)),
+    "K": ((2.0, 5.0, 10.0, 30.0, 100.0), (3.0, 30.0)),
+    "gamma_c": ((0.4, 0.8, 1.2, 1.6), (0.4, 1.6)),
+    "L": ((40.0, 65.0, 90.0, 120.0), (40.0, 120.0)),
+}
+
+PAPER_T_END = 100.0  # days, as in the paper's parameter studies
+
+
+def full_options() -> SolverOptions:
+    """Solver options of the reference (full) run: N = 100, the default time step."""
+    return _fast(SolverOptions(N=100))
+
+
+def quick_options() -> SolverOptions:
+    """Solver options of ``--quick``: N = 24 and a time-step cap of 0.1 day."""
+    return _fast(SolverOptions(N=24, dt_max=0.1))
+
+
+def _fast(options: SolverOptions) -> SolverOptions:
+    """The numba backend when it is installed (incompressible model only)."""
+    try:
+        import spheroid.solvers.fast  # noqa: F401
+    except ImportError:
+        return options
+    return options.replace(backend="numba")
+
+
+def compressible_available() -> bool:
+    """True once the compressible solver (``spheroid.solvers.compressible``) exists."""
+    try:
+        import spheroid.solvers.compressible  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def paper_base(case: str, model: str) -> tuple[Parameters, LoadLike, float]:
+    """(parameters, load, R0) of the paper's base ``case`` (see :data:`PAPER_CASES`)."""
+    if case not in PAPER_CASES:
+        raise ParameterError(f"unknown paper case {case!r}; allowed: {', '.join(PAPER_CASES)}")
+    if model not in ("incompressible", "compressible"):
+        raise ParameterError(f"'model' must be 'incompressible' or 'compressible', got "
+                             f"{model!r}")
+    table, condition, R0, _ = PAPER_CASES[case]
+    ps = parameter_set(f"{table}-{model}")
+    return ps.parameters, ps.load(condition), R0
+
+
+# ----------------------------------------------------------------------------------------
+# points
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """One simulation of a study: what to run and what to keep."""
+
+    parameters: Parameters
+    load: LoadLike
+    R0: float
+    t_end: float
+    model: str
+    options: SolverOptions
+    t_eval: tuple[float, ...]
+    profile_times: tuple[float, ...]
+    fields: tuple[str, ...]
+
+
+def _run_point(spec: CaseSpec) -> dict[str, Any]:
+    """Simulate one point; return R on ``spec.t_eval`` (NaN after vanishing or failure) and
+    the profiles at ``spec.profile_times``. Never raises: a failure becomes its status."""
+    from .simulate import simulate
+
+    t = np.asarray(spec.t_eval)
+    n_xi = spec.options.N + 1
+    R = np.full(t.size, np.nan)
+    prof = {f: np.full((len(spec.profile_times), n_xi), np.nan) for f in spec.fields}
+    options = spec.options
+    if spec.model != "incompressible" and options.backend != "numpy":
+        options = options.replace(backend="numpy")  # the compiled path is incompressible
+    try:
+        sol = simulate(spec.parameters, spec.load, spec.R0, spec.t_end, model=spec.model,
+                       options=options, t_eval=spec.t_eval)
+    except Exception as exc:  # noqa: BLE001 - one point must not stop a study
+        return {"R": R, "profiles": prof, "status": "error",
+                "message": f"{type(exc).__name__}: {exc}", "wall_s": 0.0}
+    idx = np.searchsorted(t, sol.t - 1e-9)
+    ok = (idx < t.size) & (np.abs(t[np.minimum(idx, t.size - 1)] - sol.t) < 1e-6)
+    R[idx[ok]] = sol.R[ok]
+    if sol.status == "vanished":
+        R[t > sol.t[-1] + 1e-9] = 0.0
+    for j, tp in enumerate(spec.profile_times):
+        i = np.flatnonzero(np.abs(sol.t - tp) < 1e-6)
+        if i.size == 0:
+            continue
+        for f in spec.fields:
+            if f in sol.fields:
+                prof[f][j] = sol.fields[f][i[0]]
+    return {"R": R, "profiles": prof, "status": sol.status, "message": sol.message,
+            "wall_s": float(sol.stats.get("wall_s", 0.0))}
+
+
+def default_workers() -> int:
+    """All cores (``os.cpu_count()``)."""
+    return max(1, os.cpu_count() or 1)
+
+
+def _map_points(specs: Sequence[CaseSpec], workers: int | None = None,
+                progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+    """Run every point, in parallel over ``workers`` processes (default: all cores).
+
+    This is the one place where the executor is chosen (a process pool now; the sweep
+    engine :mod:`spheroid.sweeps` later). Results come back in the order of ``specs``.
+    """
+    workers = default_workers() if workers is None else int(workers)
+    n = len(specs)
+    results: list[dict[str, Any] | None] = [None] * n
+    if workers <= 1 or n <= 1:
+        for i, s in enumerate(specs):
+            results[i] = _run_point(s)
+            if progress:
+                progress(i + 1, n)
+        return results  # type: ignore[return-value]
+    with ProcessPoolExecutor(max_workers=min(workers, n)) as pool:
+        futures = {pool.submit(_run_point, s): i for i, s in enumerate(specs)}
+        from concurrent.futures import as_completed
+        for done, fut in enumerate(as_completed(futures), 1):
+            results[futures[fut]] = fut.result()
+            if progress:
+                progress(done, n)
+    return results  # type: ignore[return-value]
+
+
+def _times(t_end: float, output_interval: float, profile_times) -> tuple[np.ndarray, tuple]:
+    n = int(math.floor(t_end / output_interval + 1e-9))
+    grid = output_interval * np.arange(n + 1)
+    pts = tuple(float(p) for p in (profile_times if profile_times is not None else (t_end,)))
+    for p in pts:
+        if not 0.0 <= p <= t_end:
+            raise ParameterError(f"profile time {p!r} is outside [0, t_end={t_end}]")
+    t = np.unique(np.round(np.concatenate([grid, pts, [t_end]]), 9))
+    return t, pts
+
+
+def _assemble(dim: str, coord, specs: Sequence[CaseSpec], results, attrs: dict,
+              coord_attrs: dict | None = None) -> xr.Dataset:
+    s0 = specs[0]
+    t = np.asarray(s0.t_eval)
+    xi = np.linspace(0.0, 1.0, s0.options.N + 1)
+    data = {
+        "R": ((dim, "time"), np.stack([r["R"] for r in results]),
+              {"long_name": "tumour radius R", "units": "um"}),
+        "status": ((dim,), np.array([r["status"] for r in results], dtype=object)),
+        "message": ((dim,), np.array([r["message"] for r in results], dtype=object)),
+        "wall_s": ((dim,), np.array([r["wall_s"] for r in results]),
+                   {"units": "s"}),
+    }
+    for f in s0.fields:
+        long, units = FIELD_INFO.get(f, (f, ""))
+        data[f] = ((dim, "profile_time", "xi"),
+                   np.stack([r["profiles"][f] for r in results]),
+                   {"long_name": long, "units": units})
+    ds = xr.Dataset(
+        {k: xr.Variable(v[0], v[1], v[2] if len(v) > 2 else {}) for k, v in data.items()},
+        coords={dim: (dim, np.asarray(coord), coord_attrs or {}),
+                "time": ("time", t, {"units": "day"}),
+                "profile_time": ("profile_time", np.asarray(s0.profile_times),
+                                 {"units": "day"}),
+                "xi": ("xi", xi, {"long_name": "rescaled radius xi = r/R", "units": "1"})})
+    ds.attrs.update({k: v for k, v in attrs.items() if v is not None})
+    return ds
+
+
+def _with_value(parameters: Parameters, load: LoadLike, name: str, value: float):
+    if name in STUDY_PARAMETERS:
+        return parameters.replace(**{name: float(value)}), load
+    if name in LOAD_PARAMETERS:
+        cls = LOAD_PARAMETERS[name]
+        if not isinstance(load, cls):
+            raise ParameterError(f"sweeping {name!r} needs a {cls.__name__} load, got "
+                                 f"{load!r}")
+        kw = load.to_dict()
+        kw.pop("kind", None)
+        kw[name] = float(value)
+        return parameters, cls(**kw)
+    raise ParameterError(f"cannot sweep {name!r}; allowed: "
+                         f"{', '.join(STUDY_PARAMETERS + tuple(LOAD_PARAMETERS))}")
+
+
+def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
+                    load: LoadLike, R0: float, t_end: float, *, model: str | None = None,
+                    options: SolverOptions | None = None,
+                    profile_times: Sequence[float] | None = None,
+                    fields: Sequence[str] = DEFAULT_FIELDS, output_interval: float = 1.0,
+                    workers: int | None = None,
+                    progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+    """Sweep one parameter and collect R(t) and profiles.
+
+    Parameters
+    ----------
+    parameters : Parameters
+        Base parameters; ``K`` set for the compressible model.
+    name : str
+        Parameter to sweep: a :class:`Parameters` field (``eta, k, gamma_c, D, L, beta, K``)
+        or a load parameter (``c_H`` for a gel, ``P_ext`` for a pressure load).
+    values : sequence of float
+        The swept values.
+    load : Free, Gel, Pressure or Protocol
+        Base load.
+    R0 : float
+        Initial radius [µm].
+    t_end : float
+        End time [day].
+    model : {"incompressible", "compressible"}, optional
+        Defaults to ``parameters.model``.
+    options : SolverOptions, optional
+        Solver options of every point.
+    profile_times : sequence of float, optional
+        Times [day] at which profiles are saved (default: ``t_end``).
+    fields : sequence of str
+        Profiles to save (names of :data:`spheroid.solution.FIELD_INFO`).
+    output_interval : float
+        Spacing [day] of the saved radius.
+    workers : int, optional
+        Processes (default: all cores; 1 runs serially).
+    progress : callable(done, total), optional
+        Called after each point.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``value`` (the swept values, coordinate named ``value`` with attribute
+        ``parameter``), ``time``, ``profile_time``, ``xi``. Variables ``R(value, time)``
+        [µm] (NaN where not computed, 0 after the tumour vanished), one
+        ``field(value, profile_time, xi)`` per saved field, ``status(value)``,
+        ``message(value)``, ``wall_s(value)``; attributes: the base configuration.
+    """
+    values = [float(v) for v in values]
+    if not values:
+        raise ParameterError("'values' must hold at least one value to sweep")
+    model = model or parameters.model
+    options = options or SolverOptions()
+    t, pts = _times(float(t_end), float(output_interval), profile_times)
+    specs = []
+    for v in values:
+        par, ld = _with_value(parameters, load, name, v)
+        if model == "compressible" and par.K is None:
+            raise ParameterError("the compressible model needs 'K' in the parameters")
+        specs.append(CaseSpec(par, ld, float(R0), float(t_end), model, options,
+                              tuple(t.tolist()), pts, tuple(fields)))
+    results = _map_points(specs, workers, progress)
+    attrs = {"parameter": name, "model": model, "R0_um": float(R0),
+             "t_end_day": float(t_end), "load": repr(load),
+             "base_parameters": repr(parameters.to_dict()), "options": repr(options)}
+    ds = _assemble("value", values, specs, results, attrs, {"parameter": name})
+    return ds
+
+
+def case_study(cases: dict[str, tuple[Parameters, LoadLike, float, str]], t_end: float, *,
+               options: SolverOptions | None = None,
+               profile_times: Sequence[float] | None = None,
+               fields: Sequence[str] = DEFAULT_FIELDS, output_interval: float = 0.5,
+               workers: int | None = None,
+               progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+    """Run named single cases ``{label: (parameters, load, R0, model)}``.
+
+    Returns a Dataset like :func:`parameter_study` with the dim ``case`` (labels) instead
+    of ``value``, and a ``model(case)`` variable.
+    """
+    options = options or SolverOptions()
+    t, pts = _times(float(t_end), float(output_interval), profile_times)
+    specs = [CaseSpec(p, ld, float(R0), float(t_end), m, options, tuple(t.tolist()), pts,
+                      tuple(fields)) for p, ld, R0, m in cases.values()]
+    results = _map_points(specs, workers, progress)
+    ds = _assemble("case", list(cases), specs, results,
+                   {"t_end_day": float(t_end), "options": repr(options)})
+    ds["model"] = ("case", np.array([c[3] for c in cases.values()], dtype=object))
+    ds["R0"] = ("case", np.array([c[2] for c in cases.values()]), {"units": "um"})
+    ds["config"] = ("case", np.array([f"{c[0].to_dict()} {c[1]!r}" for c in cases.values()],
+                                     dtype=object))
+    return ds
+
+
+def paper_study(name: str, model: str, case: str, quick: bool = False, *,
+                values: Sequence[float] | None = None, options: SolverOptions | None = None,
+                t_end: float = PAPER_T_END, workers: int | None = None,
+                progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+    """The paper's study of parameter ``name`` for base ``case`` and ``model``.
+
+    ``case`` is ``"free"``, ``"gel-0.7%"`` (Table 1) or ``"5000Pa"`` (Table 2); see
+    :data:`PAPER_CASES` for R0. Values default to :data:`PAPER_SWEEPS` (``quick`` picks the
+    short list) and the solver options to :func:`full_options` / :func:`quick_options`.
+    Profiles are saved at T = ``t_end`` (100 days). ``K`` is only swept for the
+    compressible model.
+    """
+    if values is None:
+        if name not in PAPER_SWEEPS:
+            raise ParameterError(f"no paper sweep for {name!r}; allowed: "
+                                 f"{', '.join(PAPER_SWEEPS)} (or give 'values')")
+        values = PAPER_SWEEPS[name][1 if quick else 0]
+    if name == "K" and model != "compressible":
+        raise ParameterError("'K' is swept only for model='compressible'")
+    parameters, load, R0 = paper_base(case, model)
+    options = options or (quick_options() if quick else full_options())
+    ds = parameter_study(parameters, name, values, load, R0, t_end, model=model,
+                         options=options, profile_times=(t_end,), workers=workers,
+                         progress=progress, output_interval=1.0)
+    ds.attrs.update({"case": case, "quick": int(bool(quick))})
+    return ds
