@@ -13,8 +13,8 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
 from .config import RunConfig, load_config
+from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
 from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
 from .plotting import plot_profiles, plot_radius, plot_solution
 from .scenarios import Free, Gel, Pressure, Protocol

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Union
 
 from .constitutive import gel_traction, gel_traction_derivative
 from .errors import ParameterError
@@ -126,7 +125,7 @@ class Gel:
         return d
 
 
-Load = Union[Free, Pressure, Gel]
+Load = Free | Pressure | Gel
 
 
 @dataclass(frozen=True)
@@ -197,7 +196,7 @@ class Protocol:
                 "steps": [dict(t=t, **load.to_dict()) for t, load in self.steps]}
 
 
-LoadLike = Union[Free, Pressure, Gel, Protocol]
+LoadLike = Free | Pressure | Gel | Protocol
 
 
 def as_protocol(load: LoadLike) -> Protocol:
