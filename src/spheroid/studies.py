@@ -37,7 +37,7 @@ from .solvers.options import SolverOptions
 
 __all__ = ["parameter_study", "paper_study", "case_study", "CaseSpec", "PAPER_CASES",
            "PAPER_SWEEPS", "STUDY_PARAMETERS", "LOAD_PARAMETERS", "paper_base",
-           "compressible_available", "DEFAULT_FIELDS", "quick_options", "full_options"]
+           "compressible_available", "Plan", "DEFAULT_FIELDS", "quick_options", "full_options"]
 
 #: Parameters fields that can be swept
 STUDY_PARAMETERS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
@@ -195,6 +195,25 @@ def _map_points(specs: Sequence[CaseSpec], workers: int | None = None,
     return results  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class Plan:
+    """The points of a study and how to assemble their results into a Dataset. Plans of
+    several studies can be mapped together (one pool for all points) and assembled after."""
+
+    specs: list
+    assemble: Callable[[list], xr.Dataset]
+
+    def key(self) -> str:
+        """A hash of everything that determines the result (for caching)."""
+        import hashlib
+
+        return hashlib.sha256(repr(self.specs).encode()).hexdigest()[:16]
+
+    def run(self, workers: int | None = None,
+            progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+        return self.assemble(_map_points(self.specs, workers, progress))
+
+
 def _times(t_end: float, output_interval: float, profile_times) -> tuple[np.ndarray, tuple]:
     n = int(math.floor(t_end / output_interval + 1e-9))
     grid = output_interval * np.arange(n + 1)
@@ -257,7 +276,8 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
                     profile_times: Sequence[float] | None = None,
                     fields: Sequence[str] = DEFAULT_FIELDS, output_interval: float = 1.0,
                     workers: int | None = None,
-                    progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+                    progress: Callable[[int, int], None] | None = None,
+                    _plan_only: bool = False) -> xr.Dataset:
     """Sweep one parameter and collect R(t) and profiles.
 
     Parameters
@@ -312,12 +332,12 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
             raise ParameterError("the compressible model needs 'K' in the parameters")
         specs.append(CaseSpec(par, ld, float(R0), float(t_end), model, options,
                               tuple(t.tolist()), pts, tuple(fields)))
-    results = _map_points(specs, workers, progress)
     attrs = {"parameter": name, "model": model, "R0_um": float(R0),
              "t_end_day": float(t_end), "load": repr(load),
              "base_parameters": repr(parameters.to_dict()), "options": repr(options)}
-    ds = _assemble("value", values, specs, results, attrs, {"parameter": name})
-    return ds
+    plan = Plan(specs, lambda res: _assemble("value", values, specs, res, attrs,
+                                             {"parameter": name}))
+    return plan if _plan_only else plan.run(workers, progress)
 
 
 def case_study(cases: dict[str, tuple[Parameters, LoadLike, float, str]], t_end: float, *,
@@ -325,7 +345,8 @@ def case_study(cases: dict[str, tuple[Parameters, LoadLike, float, str]], t_end:
                profile_times: Sequence[float] | None = None,
                fields: Sequence[str] = DEFAULT_FIELDS, output_interval: float = 0.5,
                workers: int | None = None,
-               progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+               progress: Callable[[int, int], None] | None = None,
+               _plan_only: bool = False) -> xr.Dataset:
     """Run named single cases ``{label: (parameters, load, R0, model)}``.
 
     Returns a Dataset like :func:`parameter_study` with the dim ``case`` (labels) instead
@@ -335,20 +356,25 @@ def case_study(cases: dict[str, tuple[Parameters, LoadLike, float, str]], t_end:
     t, pts = _times(float(t_end), float(output_interval), profile_times)
     specs = [CaseSpec(p, ld, float(R0), float(t_end), m, options, tuple(t.tolist()), pts,
                       tuple(fields)) for p, ld, R0, m in cases.values()]
-    results = _map_points(specs, workers, progress)
-    ds = _assemble("case", list(cases), specs, results,
-                   {"t_end_day": float(t_end), "options": repr(options)})
-    ds["model"] = ("case", np.array([c[3] for c in cases.values()], dtype=object))
-    ds["R0"] = ("case", np.array([c[2] for c in cases.values()]), {"units": "um"})
-    ds["config"] = ("case", np.array([f"{c[0].to_dict()} {c[1]!r}" for c in cases.values()],
-                                     dtype=object))
-    return ds
+
+    def assemble(results):
+        ds = _assemble("case", list(cases), specs, results,
+                       {"t_end_day": float(t_end), "options": repr(options)})
+        ds["model"] = ("case", np.array([c[3] for c in cases.values()], dtype=object))
+        ds["R0"] = ("case", np.array([c[2] for c in cases.values()]), {"units": "um"})
+        ds["config"] = ("case", np.array([f"{c[0].to_dict()} {c[1]!r}"
+                                          for c in cases.values()], dtype=object))
+        return ds
+
+    plan = Plan(specs, assemble)
+    return plan if _plan_only else plan.run(workers, progress)
 
 
 def paper_study(name: str, model: str, case: str, quick: bool = False, *,
                 values: Sequence[float] | None = None, options: SolverOptions | None = None,
                 t_end: float = PAPER_T_END, workers: int | None = None,
-                progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
+                progress: Callable[[int, int], None] | None = None,
+                _plan_only: bool = False) -> xr.Dataset:
     """The paper's study of parameter ``name`` for base ``case`` and ``model``.
 
     ``case`` is ``"free"``, ``"gel-0.7%"`` (Table 1) or ``"5000Pa"`` (Table 2); see
@@ -366,8 +392,15 @@ def paper_study(name: str, model: str, case: str, quick: bool = False, *,
         raise ParameterError("'K' is swept only for model='compressible'")
     parameters, load, R0 = paper_base(case, model)
     options = options or (quick_options() if quick else full_options())
-    ds = parameter_study(parameters, name, values, load, R0, t_end, model=model,
-                         options=options, profile_times=(t_end,), workers=workers,
-                         progress=progress, output_interval=1.0)
-    ds.attrs.update({"case": case, "quick": int(bool(quick))})
-    return ds
+    plan = parameter_study(parameters, name, values, load, R0, t_end, model=model,
+                           options=options, profile_times=(t_end,), output_interval=1.0,
+                           _plan_only=True)
+    inner = plan.assemble
+
+    def assemble(results):
+        ds = inner(results)
+        ds.attrs.update({"case": case, "quick": int(bool(quick))})
+        return ds
+
+    plan = Plan(plan.specs, assemble)
+    return plan if _plan_only else plan.run(workers, progress)
