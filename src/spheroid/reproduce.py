@@ -1,0 +1,516 @@
+r"""Regenerate the paper's result figures and tables (``spheroid reproduce``).
+
+:func:`reproduce` computes the datasets behind each figure (parameter studies and named
+cases from :mod:`spheroid.studies`), caches each one as netCDF in ``OUT/data/`` under a
+hash of its full configuration (so a re-run reuses it), draws each figure with
+:mod:`spheroid.plotting.paper`, and writes ``OUT/<fig>.png``, ``OUT/<fig>.pdf``,
+``OUT/<fig>.nc`` (the data behind it) and ``OUT/index.json`` (every file written, with
+notes on what is missing).
+
+All simulation points of all figures requested are mapped together over ``workers``
+processes (default: all cores). ``quick=True`` uses N = 24, a 0.1-day time-step cap and
+fewer sweep values (:data:`spheroid.studies.PAPER_SWEEPS`); the full run (N = 100) is the
+reference.
+
+Parts that depend on modules not (yet) present are skipped with a note in the index:
+compressible curves need :mod:`spheroid.solvers.compressible`, Figure 8 needs
+:mod:`spheroid.phase`, data points need :mod:`spheroid.data`, Table 3 needs
+:mod:`spheroid.fitting`, Figures S1/S2 (violin plots of fit ensembles) need the fitting
+module's ensembles.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from . import __version__
+from .errors import ParameterError
+from .parameters import parameter_set
+from .scenarios import Protocol
+from .studies import (Plan, case_study, compressible_available, full_options, paper_base,
+                      paper_study, quick_options)
+
+__all__ = ["reproduce", "FIGURES", "figure_names", "CAPTIONS"]
+
+MODELS = ("incompressible", "compressible")
+STUDY_CASES = ("free", "gel-0.7%", "5000Pa")
+
+#: the paper's captions (abridged only where they refer to other figures)
+CAPTIONS: dict[str, str] = {
+    "fig2": "A) Model fits (curves) to the data (symbols) of the tumor size evolution in free "
+            "suspension, and in 0.3%, 0.5%, 0.7%, 0.8%, 0.9% and 1.0% agarose gels from Fig. "
+            "1A in Helmlinger et al. B) Model fits (curves) to the data (symbols with error "
+            "bars) when stresses are released by removing the gels [...] Fig. 1B in "
+            "Helmlinger et al. C) Model fits (curves) of the data (symbols with errorbars) of "
+            "the tumor size evolution in free static suspension, 500 Pa, 2000 Pa and 5000 Pa "
+            "from Fig 1 in Montel et al. Bands indicate results that are within 10% of the "
+            "best fitting set of parameters. Solid curves: Incompressible model, dashed "
+            "curves: Compressible model.",
+    "fig3": "The normal stress average sigma_N distributions at different times for A) free "
+            "case (F_ext=0), B) 0.7% gel concentration, and C) 1% gel concentration. The "
+            "solid and dashed lines show the results of the incompressible and compressible "
+            "models, respectively.",
+    "fig4": "The volumetric growth rate gamma distributions at different times for A) free "
+            "case (F_ext=0), B) 0.7% gel concentration, and C) free case in Parameter Table 2, "
+            "and D) 5000 Pa. The solid and dashed lines correspond to results using the "
+            "incompressible and compressible models, respectively.",
+    "fig5": "The radii (A,B), the growth rates (C,D), the velocities (E,F) and elastic volume "
+            "variation (G,H) for the models (solid-incompressible, dashed-compressible) using "
+            "the best fit parameters. A) and B) show the radius evolution from T = 0 to T = 20 "
+            "for free growth and 0.7% gel confinement, respectively, with error bars from the "
+            "experimental data. C) and D) depict the growth rates gamma in the tumor spheroid "
+            "at different times for free growth (C) and 0.7% gel confinement (D). E) and F) "
+            "show the cell velocities v [...]; G) and H) present the corresponding elastic "
+            "volumetric variations J_e.",
+    "fig6": "Study of the parameter k, which represents the chemical energy coefficient that "
+            "influences the proliferation rate. Figures A), B), and C) show the evolution of "
+            "tumor along the time (days) for the free case, with gel confinement (0.7% gel), "
+            "and with an applied static external pressure (5000 Pa). The solid and dashed "
+            "lines indicate results using the incompressible and compressible models, "
+            "respectively. Figures D), E), and F) show the elastic volumetric variations at "
+            "time T = 100 for the compressible model.",
+    "fig7": "Study of the relaxation parameter beta for the free case, gel confinement (0.7% "
+            "gel), and an applied external pressure (5000 Pa). A),B), and C) show tumor "
+            "evolution over time (days) for each case. D), E), and F) depict the volumetric "
+            "growth rate distributions in the normalized radial direction at T = 100. The "
+            "solid and dashed lines correspond to the incompressible and compressible model "
+            "results, respectively. G), H), and I) display elastic volumetric variation at "
+            "T = 100 for the compressible model.",
+    "fig8": "Numerically predicted equilibrium radii (log scale) for the incompressible model "
+            "without elastic relaxation beta=0 under A) gel confinement (c_H) and B) external "
+            "pressure (P_ext) with L=65, gamma_c=0.7 as functions of chemical energy "
+            "coefficient k/2. C) and D) show numerical results of fe_theta (0 to 1) under "
+            "varying k, c_H, P_ext.",
+    "fig9": "Study of the parameter K, which represents the bulk modulus and influences tissue "
+            "compressibility. Figures A) & B) and C) show the evolution of tumor along time "
+            "(days) for the free case, with gel confinement (0.7% gel), and with an applied "
+            "static external pressure (5000 Pa). [...] The solid lines indicate "
+            "incompressible results and dashed lines indicate compressible results. E) and F) "
+            "show the elastic volumetric variations at time T = 100 for the compressible "
+            "model.",
+    "figS1": "Violin plots displaying the distribution of data sets that are within 10% of "
+             "the best fitting relative error from Figure 2A [...] blue is for the "
+             "incompressible model and red is for the compressible model.",
+    "figS2": "Violin plots showing the distribution of data sets that are within 10% of the "
+             "best fitting relative error from Figure 2C [...]",
+    "figS3": "Study of the parameter beta where A), B), and C) display the normal stress "
+             "average sigma_N distribution at T=100 for free case, with gel confinement (0.7% "
+             "gel), and with an applied static external pressure (5000 Pa), respectively.",
+    "figS4": "Study of the parameter k where A), B), and C) display the normal stress average "
+             "sigma_N distribution at T=100 [...] D), E), and F) display the growth rate gamma "
+             "distribution at T=100 for free case, with gel confinement (0.7% gel), and with "
+             "an applied static external pressure (5000 Pa), respectively.",
+    "figS5": "Study of the parameter K where A), B), and C) display the normal stress average "
+             "sigma_N distribution at T=100 [...] D), E), and F) display the growth rate gamma "
+             "distribution at T=100 [...]",
+    "figS6": "Study of the parameter gamma_c, which characterizes the uptake rate in our "
+             "nutrient transportation equation [...] A) & B) and C) show the evolution of "
+             "tumor [...] D) & E) and F) show the normal stress average sigma_N [...] at "
+             "T = 100. G) & H) and I) the volumetric growth rate [...] J) & K) and L) the "
+             "elastic volumetric variation at time T = 100 for compressible model.",
+    "figS7": "Study of the parameter L=sqrt(D), which characterizes the diffusion length "
+             "(D = L^2) [...] same panels as Figure S6.",
+    "table3": "AICc scores comparing between incompressible and compressible models.",
+}
+
+
+# ----------------------------------------------------------------------------------------
+# jobs: named datasets
+
+
+@dataclass
+class Context:
+    quick: bool
+    compressible: bool
+    notes: list[str] = field(default_factory=list)
+    _curves: dict | None = None
+
+    @property
+    def options(self):
+        return quick_options() if self.quick else full_options()
+
+    @property
+    def models(self) -> tuple[str, ...]:
+        return MODELS if self.compressible else ("incompressible",)
+
+    def curves(self) -> dict[str, Any]:
+        """Measured curves keyed ``"A:free"`` etc. (empty without :mod:`spheroid.data`)."""
+        if self._curves is None:
+            self._curves = {}
+            try:
+                from .data import load_dataset
+            except ImportError:
+                self.notes.append("spheroid.data is not available: no measured data points "
+                                  "in Figures 2 and 5")
+                return self._curves
+            for panel, name in (("A", "helmlinger1997-fig1a"), ("B", "helmlinger1997-fig1b"),
+                                ("C", "montel2011-fig1b")):
+                for curve in load_dataset(name):
+                    self._curves[f"{panel}:{curve.condition}"] = curve
+        return self._curves
+
+
+def _profile_cases(ctx: Context) -> Plan:
+    cases = {}
+    for case in ("free", "gel-0.7%", "gel-1%", "free-table2", "5000Pa"):
+        for model in ctx.models:
+            p, ld, R0 = paper_base(case, model)
+            cases[f"{case}/{model}"] = (p, ld, R0, model)
+    return case_study(cases, 40.0, options=ctx.options, profile_times=(1, 5, 10, 20, 40),
+                      output_interval=1.0, _plan_only=True)
+
+
+def _fig5_cases(ctx: Context) -> Plan:
+    cases = {}
+    for case in ("free", "gel-0.7%"):
+        for model in ctx.models:
+            p, ld, R0 = paper_base(case, model)
+            cases[f"{case}/{model}"] = (p, ld, R0, model)
+    return case_study(cases, 20.0, options=ctx.options, profile_times=(1, 5, 10, 20),
+                      output_interval=0.5, _plan_only=True)
+
+
+def _base100_cases(ctx: Context) -> Plan:
+    cases = {}
+    for case in STUDY_CASES:
+        for model in ctx.models:
+            p, ld, R0 = paper_base(case, model)
+            cases[f"{case}/{model}"] = (p, ld, R0, model)
+    return case_study(cases, 100.0, options=ctx.options, profile_times=(100.0,),
+                      output_interval=1.0, _plan_only=True)
+
+
+#: Fig 2: (panel, condition, parameter table, gel release time [day of the experiment])
+FIG2_CASES = (("A", "free", "table1", None), ("A", "gel-0.7%", "table1", None),
+              ("A", "gel-1%", "table1", None),
+              ("B", "free", "table1", None), ("B", "gel-0.7%", "table1", 32.0),
+              ("B", "gel-1%", "table1", 26.0),
+              ("C", "free", "table2", None), ("C", "500Pa", "table2", None),
+              ("C", "2000Pa", "table2", None), ("C", "5000Pa", "table2", None))
+
+
+def _fig2_cases(ctx: Context) -> tuple[Plan, dict[str, float]]:
+    curves = ctx.curves()
+    cases, t0s = {}, {}
+    t_end = 40.0
+    for panel, cond, table, release in FIG2_CASES:
+        curve = curves.get(f"{panel}:{cond}")
+        if curve is not None:
+            t0, R0 = curve.t0, curve.R0
+        else:
+            t0 = 0.0
+            R0 = 100.0 if table == "table2" else (75.0 if cond == "free" else 50.0)
+        for model in ctx.models:
+            ps = parameter_set(f"{table}-{model}")
+            load = ps.load(cond)
+            if release is not None:
+                load = Protocol.release(load, float(release) - t0)
+            label = f"{panel}:{cond}/{model}"
+            cases[label] = (ps.parameters, load, R0, model)
+            t0s[label] = t0
+    return case_study(cases, t_end, options=ctx.options, profile_times=(t_end,),
+                      output_interval=0.5, fields=("gamma",), _plan_only=True), t0s
+
+
+def _study_plans(param: str, ctx: Context) -> dict[tuple[str, str], Plan]:
+    plans = {}
+    for case in STUDY_CASES:
+        for model in ctx.models:
+            if param == "K" and model != "compressible":
+                continue
+            plans[(case, model)] = paper_study(param, model, case, quick=ctx.quick,
+                                               _plan_only=True)
+    return plans
+
+
+def _combine_study(parts: dict[tuple[str, str], xr.Dataset], param: str) -> xr.Dataset:
+    dss = []
+    for (case, model), ds in parts.items():
+        ds = ds.copy()
+        ds["base_parameters"] = ((), ds.attrs.get("base_parameters", ""))
+        ds["load"] = ((), ds.attrs.get("load", ""))
+        dss.append(ds.expand_dims("run").assign_coords(case=("run", [case]),
+                                                       model=("run", [model])))
+    if not dss:
+        return xr.Dataset(coords={"run": [], "value": []})
+    out = xr.concat(dss, dim="run", combine_attrs="drop_conflicts")
+    out["value"].attrs["parameter"] = param
+    out.attrs["parameter"] = param
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# figures
+
+#: figure -> (datasets it needs, description)
+FIGURES: dict[str, str] = {
+    "fig2": "R(t) with the paper's best-fit parameters vs the data (Tables 1, 2)",
+    "fig3": "sigma_N profiles at times (free, 0.7 % and 1 % gel)",
+    "fig4": "gamma profiles at times (free, 0.7 % gel, free Table 2, 5000 Pa)",
+    "fig5": "R, gamma, v, J_e for free and 0.7 % gel, T = 0..20",
+    "fig6": "study of k",
+    "fig7": "study of beta",
+    "fig8": "equilibrium radius phase diagrams (equilibrium module)",
+    "fig9": "study of K (compressible)",
+    "figS1": "violins of the Helmlinger fits (fitting module)",
+    "figS2": "violins of the Montel fits (fitting module)",
+    "figS3": "beta study: sigma_N at T = 100",
+    "figS4": "k study: sigma_N, gamma at T = 100",
+    "figS5": "K study: sigma_N, gamma at T = 100",
+    "figS6": "study of gamma_c",
+    "figS7": "study of L",
+    "table3": "ERR and AICc of both models (fitting module)",
+}
+
+_STUDY_OF = {"fig6": "k", "figS4": "k", "fig7": "beta", "figS3": "beta", "fig9": "K",
+             "figS5": "K", "figS6": "gamma_c", "figS7": "L"}
+
+
+def figure_names() -> list[str]:
+    """All figure (and table) names ``spheroid reproduce`` knows."""
+    return list(FIGURES)
+
+
+class _Log:
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.t0 = time.perf_counter()
+
+    def __call__(self, msg: str) -> None:
+        if self.enabled:
+            print(f"[reproduce {time.perf_counter() - self.t0:7.1f} s] {msg}", file=sys.stderr,
+                  flush=True)
+
+
+def _points_progress(log: _Log, n_total: int) -> Callable[[int, int], None]:
+    state = {"last": -1}
+
+    def cb(done: int, total: int) -> None:
+        step = max(1, total // 20)
+        if done == total or done // step != state["last"]:
+            state["last"] = done // step
+            log(f"simulated {done}/{total} points")
+    return cb
+
+
+def _load_nc(path: Path) -> xr.Dataset:
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
+def _save_nc(ds: xr.Dataset, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    ds.to_netcdf(tmp)
+    os.replace(tmp, path)
+
+
+def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool = False,
+              workers: int | None = None, progress: bool = True, dpi: int = 130,
+              formats: Sequence[str] = ("png", "pdf")) -> dict[str, Any]:
+    """Regenerate the paper's figures and tables into ``out``.
+
+    Parameters
+    ----------
+    out : path
+        Output folder; ``out/data/`` holds the cached datasets.
+    only : sequence of str, optional
+        Figure names (:func:`figure_names`), default all.
+    quick : bool
+        Reduced run (coarse grid, fewer sweep values, small Figure 8 grid).
+    workers : int, optional
+        Processes for the simulations (default: all cores).
+    progress : bool
+        Progress lines on stderr.
+    dpi : int
+        Resolution of the PNG files.
+
+    Returns
+    -------
+    dict
+        The index written to ``out/index.json``.
+    """
+    import matplotlib.pyplot as plt
+
+    from .plotting import paper as pp
+
+    names = figure_names() if not only else list(only)
+    bad = [n for n in names if n not in FIGURES]
+    if bad:
+        raise ParameterError(f"unknown figure(s) {', '.join(map(repr, bad))} in 'only'; "
+                             f"allowed: {', '.join(FIGURES)}")
+    out = Path(out)
+    datadir = out / "data"
+    datadir.mkdir(parents=True, exist_ok=True)
+    log = _Log(progress)
+    t_start = time.perf_counter()
+    ctx = Context(quick=quick, compressible=compressible_available())
+    if not ctx.compressible:
+        ctx.notes.append("spheroid.solvers.compressible is not available: compressible "
+                         "(dashed) curves are skipped")
+        log("note: the compressible model is not available; dashed curves are skipped")
+
+    # 1. the datasets every requested figure needs
+    plans: dict[str, Plan] = {}
+    extra: dict[str, Any] = {}
+    need = set(names)
+    if need & {"fig3", "fig4"}:
+        plans["profiles"] = _profile_cases(ctx)
+    if "fig5" in need:
+        plans["fig5"] = _fig5_cases(ctx)
+    if need & {"fig9", "figS5"}:
+        plans["base100"] = _base100_cases(ctx)
+    if "fig2" in need:
+        plans["fig2"], extra["fig2_t0"] = _fig2_cases(ctx)
+    study_keys: dict[str, list[tuple[str, str, str]]] = {}
+    for fig in names:
+        param = _STUDY_OF.get(fig)
+        if param is None or param in study_keys:
+            continue
+        study_keys[param] = []
+        for (case, model), plan in _study_plans(param, ctx).items():
+            key = f"study-{param}-{case}-{model}"
+            plans[key] = plan
+            study_keys[param].append((key, case, model))
+
+    # 2. load cached datasets, compute the rest with one pool for all points
+    datasets: dict[str, xr.Dataset] = {}
+    todo: list[tuple[str, Plan, Path]] = []
+    for key, plan in plans.items():
+        path = datadir / f"{key.replace('%', 'pc')}-{plan.key()}.nc"
+        if path.is_file():
+            datasets[key] = _load_nc(path)
+        else:
+            todo.append((key, plan, path))
+    log(f"{len(plans)} datasets: {len(datasets)} cached, {len(todo)} to compute "
+        f"({sum(len(p.specs) for _, p, _ in todo)} simulation points, "
+        f"{workers or os.cpu_count()} workers)")
+    if todo:
+        from .studies import _map_points
+
+        specs = [s for _, p, _ in todo for s in p.specs]
+        results = _map_points(specs, workers, _points_progress(log, len(specs)))
+        i = 0
+        for key, plan, path in todo:
+            ds = plan.assemble(results[i:i + len(plan.specs)])
+            i += len(plan.specs)
+            ds.attrs.update({"spheroid_version": __version__, "config_hash": plan.key(),
+                             "quick": int(quick)})
+            _save_nc(ds, path)
+            datasets[key] = ds
+    if "fig2" in datasets:
+        t0 = extra["fig2_t0"]
+        datasets["fig2"]["t0"] = ("case", [t0[str(c)] for c in datasets["fig2"]["case"].values],
+                                  {"units": "day", "long_name": "day of the first data point"})
+    studies = {param: _combine_study({(c, m): datasets[k] for k, c, m in keys}, param)
+               for param, keys in study_keys.items()}
+
+    # 3. figures
+    index: dict[str, Any] = {"spheroid_version": __version__, "quick": bool(quick),
+                             "command": _command(out, only, quick), "figures": {},
+                             "notes": ctx.notes}
+    curves = ctx.curves() if need & {"fig2", "fig5"} else {}
+    for fig in names:
+        entry: dict[str, Any] = {"description": FIGURES[fig], "caption": CAPTIONS[fig],
+                                 "files": [], "notes": []}
+        index["figures"][fig] = entry
+        if not ctx.compressible and fig not in ("fig8", "figS1", "figS2", "table3"):
+            entry["notes"].append("incompressible only (compressible model not available)")
+        try:
+            figure, data = _make_figure(fig, pp, datasets, studies, curves, ctx, out, entry,
+                                        quick, workers)
+        except _Missing as exc:
+            entry["missing"] = str(exc)
+            log(f"{fig}: skipped ({exc})")
+            continue
+        if data is not None:
+            path = out / f"{fig}.nc"
+            _save_nc(data, path)
+            entry["files"].append(path.name)
+        if figure is not None:
+            for fmt in formats:
+                path = out / f"{fig}.{fmt}"
+                figure.savefig(path, dpi=dpi)
+                entry["files"].append(path.name)
+            plt.close(figure)
+        log(f"{fig}: wrote {', '.join(entry['files'])}")
+    index["wall_s"] = round(time.perf_counter() - t_start, 1)
+    index["files"] = sorted({f for e in index["figures"].values() for f in e["files"]})
+    (out / "index.json").write_text(json.dumps(index, indent=2) + "\n")
+    log(f"done in {index['wall_s']} s; index: {out / 'index.json'}")
+    return index
+
+
+class _Missing(Exception):
+    """A figure cannot be made because a module it needs is not available."""
+
+
+def _command(out, only, quick) -> str:
+    cmd = f"spheroid reproduce --out {out}"
+    if only:
+        cmd += f" --only {','.join(only)}"
+    if quick:
+        cmd += " --quick"
+    return cmd
+
+
+def _make_figure(fig, pp, datasets, studies, curves, ctx: Context, out: Path, entry,
+                 quick: bool, workers):
+    if fig == "fig2":
+        return pp.fig2(datasets["fig2"], curves), datasets["fig2"]
+    if fig == "fig3":
+        return pp.fig3(datasets["profiles"]), datasets["profiles"]
+    if fig == "fig4":
+        return pp.fig4(datasets["profiles"]), datasets["profiles"]
+    if fig == "fig5":
+        data = {c: curves.get(f"A:{c}") for c in ("free", "gel-0.7%")}
+        return pp.fig5(datasets["fig5"], data), datasets["fig5"]
+    if fig in _STUDY_OF:
+        ds = studies[_STUDY_OF[fig]]
+        if ds.sizes.get("run", 0) == 0:
+            raise _Missing("the compressible model is not available (K is swept only in the "
+                           "compressible model)")
+        if fig in ("fig9", "figS5"):
+            return getattr(pp, fig)(ds, reference=datasets["base100"]), ds
+        return getattr(pp, fig)(ds), ds
+    if fig == "fig8":
+        return _fig8(out, entry, quick)
+    if fig in ("figS1", "figS2", "table3"):
+        return _fitting_figure(fig, out, entry, quick, workers)
+    raise _Missing(f"no recipe for {fig}")  # pragma: no cover
+
+
+def _fig8(out: Path, entry, quick: bool):
+    try:
+        from .phase import FIGURE8_C_H, FIGURE8_K_HALF, FIGURE8_P_EXT, figure8
+    except ImportError:
+        raise _Missing("spheroid.phase (equilibrium branch) is not available") from None
+    kw = {}
+    if quick:
+        kw = dict(k_half=FIGURE8_K_HALF[::4], c_H=FIGURE8_C_H[::4], P_ext=FIGURE8_P_EXT[::4])
+    files = figure8(out / "fig8", **kw)
+    entry["files"].extend(str(Path(f).relative_to(out)) for f in files)
+    return None, None
+
+
+def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers):
+    try:
+        from . import fitting
+    except ImportError:
+        raise _Missing("spheroid.fitting (fitting branch) is not available") from None
+    hook = getattr(fitting, "reproduce_figure", None)
+    if hook is None:
+        raise _Missing("spheroid.fitting provides no paper figures/tables yet "
+                       "(expected spheroid.fitting.reproduce_figure)")
+    files = hook(fig, out, quick=quick, workers=workers)
+    entry["files"].extend(str(Path(f).relative_to(out)) for f in files)
+    return None, None
+
