@@ -24,8 +24,14 @@ import pytest
 
 from spheroid.cli import main
 from spheroid.errors import ParameterError
-from spheroid.studies import (case_study, compressible_available, paper_base, paper_study,
-                              parameter_study, quick_options)
+from spheroid.studies import (
+    case_study,
+    compressible_available,
+    paper_base,
+    paper_study,
+    parameter_study,
+    quick_options,
+)
 
 OPT = quick_options().replace(backend="numpy")
 needs_compressible = pytest.mark.skipif(not compressible_available(),

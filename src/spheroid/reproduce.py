@@ -36,8 +36,15 @@ from . import __version__
 from .errors import ParameterError
 from .parameters import parameter_set
 from .scenarios import Protocol
-from .studies import (Plan, case_study, compressible_available, full_options, paper_base,
-                      paper_study, quick_options)
+from .studies import (
+    Plan,
+    case_study,
+    compressible_available,
+    full_options,
+    paper_base,
+    paper_study,
+    quick_options,
+)
 
 __all__ = ["reproduce", "FIGURES", "figure_names", "CAPTIONS"]
 

@@ -31,7 +31,7 @@ import xarray as xr
 
 from .errors import ParameterError
 from .parameters import Parameters, parameter_set
-from .scenarios import Free, Gel, LoadLike, Pressure
+from .scenarios import Gel, LoadLike, Pressure
 from .solution import FIELD_INFO
 from .solvers.options import SolverOptions
 

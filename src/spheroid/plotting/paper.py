@@ -116,7 +116,7 @@ def _profiles_panel(ax, ds: xr.Dataset, case: str, field: str, times=None) -> bo
         sub = _case(ds, case, model)
         if sub is None:
             continue
-        for tp, col in zip(pt, cols):
+        for tp, col in zip(pt, cols, strict=False):
             y = sub[field].sel(profile_time=tp, method="nearest").values
             if not np.all(np.isnan(y)):
                 ax.plot(ds["xi"], y, STYLE[model], color=col,
@@ -219,7 +219,8 @@ def fig2(ds: xr.Dataset, data: dict | None = None) -> Figure:
             cond = rest.rsplit("/", 1)[0]
             if p == panel and cond not in conds:
                 conds.append(cond)
-        cols = dict(zip(conds, _colors(len(conds), "tab10" if len(conds) > 1 else "viridis")))
+        palette = _colors(len(conds), "tab10" if len(conds) > 1 else "viridis")
+        cols = dict(zip(conds, palette, strict=True))
         for lab in ds["case"].values:
             p, rest = str(lab).split(":", 1)
             if p != panel:
@@ -269,7 +270,7 @@ def _radius_panel(ax, ds: xr.Dataset, case: str, reference: xr.Dataset | None = 
         sub = _run(ds, case, model)
         if sub is None:
             continue
-        for v, col in zip(vals, cols):
+        for v, col in zip(vals, cols, strict=False):
             R = sub["R"].sel(value=v).values
             ax.plot(ds["time"], R, STYLE[model], color=col,
                     label=_sweep_label(ds, v) if model == models[-1] or
@@ -294,7 +295,7 @@ def _study_profile_panel(ax, ds: xr.Dataset, case: str, field: str,
         sub = _run(ds, case, model)
         if sub is None:
             continue
-        for v, col in zip(vals, cols):
+        for v, col in zip(vals, cols, strict=False):
             y = sub[field].sel(value=v).isel(profile_time=-1).values
             if not np.all(np.isnan(y)):
                 ax.plot(ds["xi"], y, STYLE[model], color=col, label=_sweep_label(ds, v))
@@ -304,9 +305,8 @@ def _study_profile_panel(ax, ds: xr.Dataset, case: str, field: str,
         if ref is not None:
             ax.plot(reference["xi"], ref[field].isel(profile_time=-1), "-", color="k",
                     lw=1.2, label="incompressible")
-    t = float(ds["profile_time"].values[-1])
     ax.set_xlabel(LABELS["xi"])
-    ax.set_ylabel(LABELS[field].replace(" [", f" at T = {t:g} d ["))
+    ax.set_ylabel(LABELS[field])
     ax.set_xlim(0, 1)
     if not drawn:
         _missing(ax, f"no {'/'.join(models)} result")
@@ -316,7 +316,7 @@ def _study_profile_panel(ax, ds: xr.Dataset, case: str, field: str,
 def _dedupe_legend(ax, **kw) -> None:
     h, labels = ax.get_legend_handles_labels()
     seen = {}
-    for hh, ll in zip(h, labels):
+    for hh, ll in zip(h, labels, strict=False):
         seen.setdefault(ll, hh)
     if seen:
         ax.legend(list(seen.values()), list(seen), frameon=False, **kw)
@@ -338,7 +338,9 @@ def _study_figure(ds: xr.Dataset, title: str, rows: Sequence[str],
                 _study_profile_panel(ax, ds, case, row, reference=reference)
                 if row in ("gamma", "sigma_N"):
                     ax.axhline(0, color="0.6", lw=0.6)
-            _letter(ax, i, CASE_TITLES[case])
+            when = "" if row == "R" else \
+                f", T = {float(ds['profile_time'].values[-1]):g} d"
+            _letter(ax, i, CASE_TITLES[case] + when)
             i += 1
         _dedupe_legend(axes[r, 0], loc="best")
     _model_legend(axes[0, 2], _models(ds))
