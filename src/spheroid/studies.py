@@ -60,11 +60,12 @@ PAPER_CASES: dict[str, tuple[str, str, float, str]] = {
 #: the sweep values of the paper's studies (full run, quick run). The paper's figures are
 #: not in its source, so the values are chosen to bracket the best-fit values of
 #: Tables 1/2 and to include k = 1 (tumour shrinkage under 5000 Pa, Sec. 5.2.1) and
-#: β = 0 (Sec. 5.2.2).
+#: β = 0 (Sec. 5.2.2). K starts at 5: with K = 3 the compressible model breaks down
+#: (J_e -> 0 at the rim, t ~ 3 day) under 5000 Pa at every resolution tried (N = 24, 100).
 PAPER_SWEEPS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
     "k": ((1.0, 1.5, 2.5, 3.5, 5.0), (1.0, 2.5, 5.0)),
     "beta": ((0.0, 0.02, 0.06, 0.1, 0.2), (0.0, 0.06, 0.2)),
-    "K": ((2.0, 5.0, 10.0, 30.0, 100.0), (3.0, 30.0)),
+    "K": ((5.0, 10.0, 30.0, 100.0), (5.0, 30.0)),
     "gamma_c": ((0.4, 0.8, 1.2, 1.6), (0.4, 1.6)),
     "L": ((40.0, 65.0, 90.0, 120.0), (40.0, 120.0)),
 }
@@ -78,8 +79,8 @@ def full_options() -> SolverOptions:
 
 
 def quick_options() -> SolverOptions:
-    """Solver options of ``--quick``: N = 24 and a time-step cap of 0.1 day."""
-    return _fast(SolverOptions(N=24, dt_max=0.1))
+    """Solver options of ``--quick``: N = 24 (time step as in the full run)."""
+    return _fast(SolverOptions(N=24))
 
 
 def _fast(options: SolverOptions) -> SolverOptions:
