@@ -82,9 +82,11 @@ def _colors(n: int, cmap: str = "viridis"):
 def _model_legend(ax, models: Sequence[str]) -> None:
     from matplotlib.lines import Line2D
 
+    old = ax.get_legend()
+    if old is not None:
+        ax.add_artist(old)  # keep the panel's own legend
     handles = [Line2D([], [], color="k", ls=STYLE[m], label=m) for m in models]
-    leg = ax.legend(handles=handles, loc="lower right", fontsize=7, frameon=False)
-    ax.add_artist(leg)
+    ax.legend(handles=handles, loc="best", fontsize=7, frameon=True, framealpha=0.8)
 
 
 def _missing(ax, what: str) -> None:
