@@ -209,8 +209,8 @@ def _march(r, half_kc2, F_ext, mode, quad, x, J):
     J[N] = 0.0
     xN, held, two = _choose(half_kc2[N] + 1.5 - F_ext, 1.0, mode)
     x[N] = xN
-    if held:
-        return math.nan, N, 1, 0, 0
+    if held:  # A(R) < (7/8)^(1/3): F_ext > k/2 + 0.54, the tissue cannot balance the load
+        return -math.inf, N, 1, 0, 0
     n_two += 1 if two else 0
     for j in range(N - 1, 0, -1):
         dr = r[j + 1] - r[j]
@@ -282,8 +282,10 @@ def shoot(parameters: Parameters, F_ext: float, R: float, N: int = 2000, *,
     Returns
     -------
     Shot
-        ``residual`` = :math:`\mathcal H(R) = H(1, 0; R)` (> 0: R below equilibrium), NaN if
-        the march broke down (then ``broke_at`` is the node index).
+        ``residual`` = :math:`\mathcal H(R) = H(1, 0; R)` (> 0: R below equilibrium);
+        −inf when the cubic has no positive root at r = R (the load exceeds what the
+        tissue can balance, the tumour shrinks), NaN if the march broke down at the
+        centre (x_1 ≤ 0); ``broke_at`` is then the node index, else −1.
     """
     r = np.linspace(0.0, R, N + 1)
     c = cm.steady_nutrient(r, R, parameters.gamma_c, parameters.D)
@@ -323,7 +325,7 @@ class EquilibriumResult:
     root_choices : dict
         At the final shot: ``held`` (nodes with no admissible root, previous value kept),
         ``two_roots`` (nodes with two positive roots, the choice made by ``root``),
-        ``above_one`` (nodes with :math:`f_{e\theta} > 1`), ``equilibria_found`` (sign
+        ``above_one`` (nodes with :math:`f_{e\theta}^2 > 1 + 10^{-6}`), ``equilibria_found`` (sign
         changes of the residual in the scan; the smallest stable one is returned).
     N : int
         Shooting intervals.
@@ -459,6 +461,10 @@ def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,
         return _empty(why.split(":")[0], why, **common)
     if R_min is None:
         R_min = load.R_ref * (1.0 + 1e-9) if isinstance(load, Gel) else 1e-3
+    if isinstance(load, Gel) and 2.5 * load.c_H > 0.5 * parameters.k:
+        # x(R) <= 1 needs F_ext(R) <= k/2; F_ext increases with R: R_eq < R_F
+        R_F = _gel_radius_at_traction(load, 0.5 * parameters.k)
+        R_max = min(R_max, R_F)
     if not (0 < R_min < R_max):
         raise ParameterError(f"need 0 < R_min < R_max, got R_min = {R_min}, R_max = {R_max}")
 
@@ -501,14 +507,45 @@ def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,
             b = m
         if b - a <= rtol * b:
             break
+    return _result(parameters, load, a, b, N, root, quadrature, len(idx), common)
+
+
+def _gel_radius_at_traction(load: Gel, F: float) -> float:
+    """Radius [µm] where the gel traction equals F (0 <= F < 5 c_H/2), by bisection."""
+    a, b = load.R_ref, 2.0 * load.R_ref
+    while load.traction(b) < F:
+        b *= 2.0
+    for _ in range(200):
+        m = 0.5 * (a + b)
+        if load.traction(m) < F:
+            a = m
+        else:
+            b = m
+        if b - a <= 1e-15 * b:
+            break
+    return b
+
+
+def _result(parameters, load, a, b, N, root, quadrature, n_eq, common):
     R_eq = 0.5 * (a + b)
-    return _result(parameters, load, R_eq, N, root, quadrature, len(idx), (a, b), common)
-
-
-def _result(parameters, load, R_eq, N, root, quadrature, n_eq, bracket, common):
     F = load.traction(R_eq)
     s = shoot(parameters, F, R_eq, N, root=root, quadrature=quadrature)
-    x = s.x
+    # The inward march amplifies a mismatch in R like (R/r)^3 near the centre (the
+    # singular mode G ~ r^-3 of dG/dr = -3G/r); remove it to first order by blending the
+    # profiles of the two bracketing shots with weights that cancel their residuals.
+    sa = shoot(parameters, load.traction(a), a, N, root=root, quadrature=quadrature)
+    sb = shoot(parameters, load.traction(b), b, N, root=root, quadrature=quadrature)
+    if np.isfinite(sa.residual) and np.isfinite(sb.residual) \
+            and sa.residual != sb.residual:
+        w = sa.residual / (sa.residual - sb.residual)
+        x = (1.0 - w) * sa.x + w * sb.x
+        J = (1.0 - w) * sa.J + w * sb.J
+    else:
+        x, J = s.x, s.J
+    s = Shot(R=R_eq, residual=s.residual, r=s.r, x=x, J=J, c=s.c, F_ext=F, n_held=s.n_held,
+             n_two_roots=s.n_two_roots, n_above_one=int((x > 1.0 + 1e-6).sum()),
+             broke_at=s.broke_at)
+    bracket = (a, b)
     fe_theta = np.sqrt(x)
     fe_r = cm.fe_r_incompressible(fe_theta)
     # sigma_rr(r) = -F_ext + int_r^R (2/s)(fe_r^2 - fe_theta^2) ds = -F_ext - J(r)
