@@ -1,0 +1,300 @@
+"""``spheroid equilibrium CONFIG --out DIR``: equilibrium radius for one case or a grid.
+
+CONFIG is the TOML of ``spheroid run`` (``model``, optional ``parameter_set``,
+``[parameters]``, ``[initial]`` R0 — the gel's stress-free radius — and ``[load]``), plus
+two optional tables read only here::
+
+    [equilibrium]        # shooting options (see spheroid.equilibrium.equilibrium_radius)
+    N = 2000
+    root = "smallest"    # or "continuous"
+    quadrature = "trapezoid"  # or "right" (the paper's rule)
+    R_max = 20000.0
+
+    [grid]               # a phase diagram instead of one case
+    k_half = [0.5, 1.0, 1.5]   # or k = [...]
+    c_H = [0.1, 0.3, 1.0]      # gel; or P_ext = [...] for a pressure
+
+One case writes ``DIR/equilibrium.json`` (``R_eq`` in µm or null, ``status``,
+``message``, ...) and ``DIR/profile.csv``; a grid writes ``DIR/phase.nc``,
+``DIR/phase.png`` and ``DIR/phase.json`` (counts and the failed points).
+``spheroid equilibrium --figure8 --out DIR`` regenerates the paper's Figure 8 A–D.
+
+The module is registered by :mod:`spheroid.cli` through :func:`add_parser`; it also runs
+alone as ``python -m spheroid.cli_equilibrium``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError, SpheroidError
+from .parameters import Parameters, parameter_set
+from .scenarios import Free, Gel, Pressure, Protocol
+
+__all__ = ["add_parser", "main", "read_config", "run"]
+
+_EQ_KEYS = {"N": int, "root": str, "quadrature": str, "R_max": float, "R_min": float,
+            "n_scan": int, "rtol": float}
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``equilibrium`` subcommand on an argparse ``subparsers`` object."""
+    p = subparsers.add_parser(
+        "equilibrium", help="equilibrium radius (incompressible, beta = 0) for one case or "
+        "a phase-diagram grid",
+        description=__doc__.split("\n\n")[0] + " Method: shooting and bisection on the "
+        "cubic of Supplement E; assumes the incompressible model with beta = 0 and a "
+        "gel or constant-pressure load.")
+    p.add_argument("config", nargs="?", help="TOML file (same as `spheroid run`)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--N", type=int, default=None, help="shooting intervals (default 2000)")
+    p.add_argument("--root", choices=("smallest", "continuous"), default=None,
+                   help="root of the cubic at each node (default: smallest, the paper's)")
+    p.add_argument("--quadrature", choices=("trapezoid", "right"), default=None)
+    p.add_argument("--figure8", action="store_true",
+                   help="regenerate the paper's Figure 8 (A-D) into --out; no CONFIG needed")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=run)
+    return p
+
+
+# --------------------------------------------------------------------------- config
+def _minimal_run_config(raw: dict[str, Any]):
+    """(model, parameters, R0, load) from the run TOML, used until spheroid.config lands."""
+    known = {"model", "parameter_set", "parameters", "initial", "load", "time", "solver",
+             "output", "name", "description"}
+    for key in raw:
+        if key not in known:
+            raise ConfigError(f"unknown top-level key {key!r} in the config; allowed: "
+                              f"{', '.join(sorted(known | {'grid', 'equilibrium'}))}")
+    model = raw.get("model", "incompressible")
+    values = dict(raw.get("parameters", {}))
+    if "parameter_set" in raw:
+        try:
+            base = parameter_set(raw["parameter_set"]).parameters
+            parameters = base.replace(**values) if values else base
+        except SpheroidError as exc:
+            raise ConfigError(f"[parameters] / parameter_set: {exc}") from None
+    else:
+        try:
+            parameters = Parameters.from_dict(values)
+        except SpheroidError as exc:
+            raise ConfigError(f"[parameters]: {exc}") from None
+    R0 = raw.get("initial", {}).get("R0")
+    load_t = dict(raw.get("load", {"kind": "free"}))
+    kind = load_t.pop("kind", None)
+    try:
+        if kind == "free":
+            load = Free()
+        elif kind == "gel":
+            load = Gel(load_t.pop("c_H"), load_t.pop("R_ref", None))
+        elif kind == "pressure":
+            load = Pressure(load_t.pop("P_ext"))
+        else:
+            raise ConfigError(f"[load] kind = {kind!r}; the equilibrium solver needs a "
+                              "constant load: 'gel' (c_H) or 'pressure' (P_ext)")
+    except KeyError as exc:
+        raise ConfigError(f"[load] kind = {kind!r} needs key {exc}") from None
+    except SpheroidError as exc:
+        raise ConfigError(f"[load]: {exc}") from None
+    extra = set(load_t) - {"T", "release_at", "apply_at", "steps"}
+    if extra:
+        raise ConfigError(f"[load] has unknown keys {sorted(extra)} for kind {kind!r}")
+    if load_t.keys() & {"T", "release_at", "apply_at", "steps"}:
+        raise ConfigError("[load] describes a protocol that changes in time; the "
+                          "equilibrium solver needs one constant gel or pressure load")
+    return model, parameters, R0, load
+
+
+def read_config(path_or_dict) -> dict[str, Any]:
+    """Read an equilibrium config: returns a dict with model, parameters, R0, load,
+    options (``[equilibrium]``) and grid (``[grid]`` or None).
+
+    Uses :func:`spheroid.config.load_config` when it exists for the run part.
+    """
+    if isinstance(path_or_dict, dict):
+        raw = dict(path_or_dict)
+    else:
+        path = Path(path_or_dict)
+        if not path.is_file():
+            raise ConfigError(f"config file {str(path)!r} does not exist")
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    options = dict(raw.pop("equilibrium", {}))
+    grid = raw.pop("grid", None)
+    for key, val in options.items():
+        if key not in _EQ_KEYS:
+            raise ConfigError(f"[equilibrium] unknown key {key!r}; allowed: "
+                              f"{', '.join(_EQ_KEYS)}")
+        try:
+            options[key] = _EQ_KEYS[key](val)
+        except (TypeError, ValueError):
+            raise ConfigError(f"[equilibrium] {key} = {val!r} is not a "
+                              f"{_EQ_KEYS[key].__name__}") from None
+    try:
+        from .config import load_config  # the lead's run config, when it exists
+    except ImportError:
+        load_config = None
+    if load_config is not None:
+        rc = load_config(raw)
+        model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
+    else:
+        model, parameters, R0, load = _minimal_run_config(raw)
+    if model != "incompressible" or parameters.K is not None:
+        raise ConfigError(
+            f"model = {model!r}: the equilibrium solver assumes the incompressible model "
+            "(J_e = 1) with beta = 0, where gamma = 0 everywhere at equilibrium; use "
+            "model = 'incompressible' without K, or `spheroid run` for the compressible model")
+    if parameters.beta != 0.0:
+        raise ConfigError(
+            f"[parameters] beta = {parameters.beta}: the equilibrium solver assumes beta = 0 "
+            "(no rearrangement; then gamma = 0 everywhere at equilibrium). Set beta = 0, "
+            "or use `spheroid run` to a long time for beta > 0")
+    if isinstance(load, Protocol):
+        raise ConfigError("[load] is a protocol that changes in time; the equilibrium "
+                          "solver needs one constant gel or pressure load")
+    if grid is not None:
+        grid = _check_grid(grid, parameters)
+    elif isinstance(load, Free):
+        raise ConfigError(
+            "[load] kind = 'free': free growth has no finite equilibrium (F_ext = 0 cannot "
+            "balance the centre condition, the tumour grows without bound). The method "
+            "assumes a gel (kind = 'gel', c_H > 0) or a constant pressure "
+            "(kind = 'pressure', 0 < P_ext < k/2)")
+    if isinstance(load, Gel) and load.R_ref is None and R0 is None:
+        raise ConfigError("[initial] R0 is required for a gel: it is the gel's stress-free "
+                          "radius (µm)")
+    return {"model": model, "parameters": parameters, "R0": R0, "load": load,
+            "options": options, "grid": grid}
+
+
+def _check_grid(grid: dict[str, Any], parameters: Parameters) -> dict[str, Any]:
+    allowed = {"k", "k_half", "c_H", "P_ext"}
+    for key in grid:
+        if key not in allowed:
+            raise ConfigError(f"[grid] unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
+    if "k" in grid and "k_half" in grid:
+        raise ConfigError("[grid] give either k or k_half (= k/2), not both")
+    if ("c_H" in grid) == ("P_ext" in grid):
+        raise ConfigError("[grid] needs exactly one load axis: c_H (gel) or P_ext (pressure)")
+    out = {}
+    for key, val in grid.items():
+        if not isinstance(val, list) or not val or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                for v in val):
+            raise ConfigError(f"[grid] {key} must be a non-empty list of numbers, got {val!r}")
+        out[key] = [float(v) for v in val]
+    if "k_half" in out:
+        out["k"] = [2.0 * v for v in out.pop("k_half")]
+    out.setdefault("k", [parameters.k])
+    return out
+
+
+# --------------------------------------------------------------------------- commands
+def _write_profile_csv(path: Path, result) -> None:
+    cols = result.profile_table()
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["r_um", "fe_theta", "fe_r", "c", "p", "sigma_rr", "sigma_tt"])
+        for row in zip(*cols.values(), strict=True):
+            w.writerow([f"{v:.12g}" for v in row])
+
+
+def _one_case(cfg, out: Path, quiet: bool) -> int:
+    from .equilibrium import equilibrium_radius
+
+    t0 = time.perf_counter()
+    res = equilibrium_radius(cfg["parameters"], cfg["load"], cfg["R0"], **cfg["options"])
+    summary = res.to_dict()
+    summary.update(parameters=cfg["parameters"].to_dict(), load=cfg["load"].to_dict(),
+                   R0=cfg["R0"], wall_time_s=round(time.perf_counter() - t0, 3))
+    (out / "equilibrium.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if res.ok:
+        _write_profile_csv(out / "profile.csv", res)
+    if not quiet:
+        R = "none" if res.R_eq is None else f"{res.R_eq:.6g} um"
+        print(f"status: {res.status}; R_eq = {R}\n{res.message}\nwrote {out}")
+    return 0
+
+
+def _grid(cfg, out: Path, quiet: bool) -> int:
+    from .phase import phase_diagram
+    from .plotting.equilibrium import plot_phase_diagram
+
+    g = cfg["grid"]
+    t0 = time.perf_counter()
+    axis = {"c_H": g["c_H"]} if "c_H" in g else {"P_ext": g["P_ext"]}
+    R0 = cfg["R0"] if cfg["R0"] is not None else 50.0
+    ds = phase_diagram(cfg["parameters"], g["k"], R0=R0, **axis, **cfg["options"])
+    ds.to_netcdf(out / "phase.nc")
+    plot_phase_diagram(ds).savefig(out / "phase.png", dpi=120)
+    _write_phase_summary(ds, out / "phase.json", time.perf_counter() - t0)
+    if not quiet:
+        print(f"{ds.R_eq.size} grid points, {int((ds.status == 0).sum())} equilibria; "
+              f"wrote {out / 'phase.nc'}, phase.png, phase.json")
+    return 0
+
+
+def _write_phase_summary(ds, path: Path, wall: float) -> None:
+    from .equilibrium import STATUSES
+
+    axis = "c_H" if "c_H" in ds.dims else "P_ext"
+    counts = {s: int((ds.status == i).sum()) for i, s in enumerate(STATUSES)}
+    failed = []
+    for i, k in enumerate(ds.k.values):
+        for j, v in enumerate(ds[axis].values):
+            if STATUSES[int(ds.status[i, j])] == "failed":
+                failed.append({"k": float(k), axis: float(v),
+                               "message": str(ds.message.values[i, j])})
+    path.write_text(json.dumps({"counts": counts, "failed": failed,
+                                "wall_time_s": round(wall, 2)}, indent=2) + "\n")
+
+
+def run(args) -> int:
+    """Entry of the subcommand; returns the exit code (0 ok, 2 bad input)."""
+    out = Path(args.out)
+    try:
+        if args.figure8:
+            from .phase import figure8
+            out.mkdir(parents=True, exist_ok=True)
+            t0 = time.perf_counter()
+            files = figure8(out)
+            if not args.quiet:
+                print(f"Figure 8 in {time.perf_counter() - t0:.1f} s: "
+                      + ", ".join(str(f.name) for f in files))
+            return 0
+        if args.config is None:
+            raise ConfigError("give a CONFIG file (or --figure8)")
+        cfg = read_config(args.config)
+        for key in ("N", "root", "quadrature"):
+            if getattr(args, key) is not None:
+                cfg["options"][key] = getattr(args, key)
+        out.mkdir(parents=True, exist_ok=True)
+        if cfg["grid"] is not None:
+            return _grid(cfg, out, args.quiet)
+        return _one_case(cfg, out, args.quiet)
+    except SpheroidError as exc:
+        print(f"spheroid equilibrium: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="spheroid")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,184 @@
+r"""Phase diagrams of the equilibrium radius (paper Fig. 8A, B; Sec. 5.2.3).
+
+:func:`phase_diagram` maps :func:`~spheroid.equilibrium.equilibrium_radius` over a grid of
+the chemical-energy coefficient k (the paper's axis is k/2) and the load strength — the gel
+stiffness :math:`c_H` or the constant pressure :math:`P_{ext}` — and returns an
+:class:`xarray.Dataset`. Each grid point is independent (:func:`phase_point`), so a sweep
+engine can map it; here it is a plain loop. A point that fails is recorded with status
+``failed`` and its message, never raised.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import xarray as xr
+
+from .equilibrium import STATUSES, equilibrium_radius, pressure_threshold
+from .errors import ParameterError, SpheroidError
+from .parameters import Parameters
+from .scenarios import Gel, Pressure
+
+__all__ = ["LOAD_AXES", "phase_point", "phase_diagram", "status_names", "figure8",
+           "FIGURE8_PARAMETERS"]
+
+#: load axis name -> (load factory, units, long name)
+LOAD_AXES = {
+    "c_H": (lambda v: Gel(float(v)), "mu", "gel stiffness relative to the tumour, c_H"),
+    "P_ext": (lambda v: Pressure(float(v)), "mu", "constant external pressure P_ext"),
+}
+
+
+def phase_point(parameters: Parameters, k: float, load_axis: str, value: float,
+                R0: float, **options) -> tuple[float, str, str, float]:
+    """One grid point: ``(R_eq or NaN, status, message, min f_etheta)``; never raises."""
+    try:
+        par = parameters.replace(k=float(k))
+        load = LOAD_AXES[load_axis][0](value)
+        res = equilibrium_radius(par, load, R0, **options)
+    except SpheroidError as exc:
+        return float("nan"), "failed", f"{type(exc).__name__}: {exc}", float("nan")
+    except Exception as exc:  # a grid point that fails is recorded, not fatal
+        return float("nan"), "failed", f"unexpected {type(exc).__name__}: {exc}", float("nan")
+    R = float("nan") if res.R_eq is None else res.R_eq
+    fe_min = float(res.fe_theta.min()) if res.fe_theta.size else float("nan")
+    return R, res.status, res.message, fe_min
+
+
+def status_names() -> list[str]:
+    """Status names in the order of their integer codes in a phase Dataset."""
+    return list(STATUSES)
+
+
+def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[float] | None
+                  = None, P_ext: Sequence[float] | None = None, R0: float = 50.0,
+                  progress: Callable[[int, int], None] | None = None,
+                  **options) -> xr.Dataset:
+    r"""R_eq over a grid of k and c_H (gel) or k and P_ext (pressure).
+
+    Parameters
+    ----------
+    parameters : Parameters
+        Incompressible, β = 0; k is replaced by the grid values, the rest (γ_c, L) kept.
+    k : sequence of float
+        Chemical-energy coefficients (> 0); the paper plots k/2.
+    c_H, P_ext : sequence of float
+        Exactly one: gel stiffnesses or constant pressures [μ].
+    R0 : float
+        Gel stress-free radius [µm] (unused for a pressure).
+    **options
+        Passed to :func:`~spheroid.equilibrium.equilibrium_radius` (``N``, ``root``, ...).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``(k, c_H)`` or ``(k, P_ext)``, coordinate ``k_half`` = k/2; variables
+        ``R_eq`` [µm] (NaN where none), ``status`` (int code, names in attribute
+        ``flag_meanings``), ``message`` (str), ``fe_theta_min``; for a pressure also
+        ``P_threshold`` = k/2 along k.
+    """
+    if (c_H is None) == (P_ext is None):
+        raise ParameterError("give exactly one load axis: 'c_H' (gel) or 'P_ext' (pressure)")
+    axis = "c_H" if c_H is not None else "P_ext"
+    values = np.asarray(c_H if c_H is not None else P_ext, dtype=float)
+    ks = np.asarray(k, dtype=float)
+    if ks.ndim != 1 or values.ndim != 1 or ks.size == 0 or values.size == 0:
+        raise ParameterError(f"'k' and '{axis}' must be non-empty 1-d lists")
+    shape = (ks.size, values.size)
+    R = np.full(shape, np.nan)
+    code = np.zeros(shape, dtype=np.int8)
+    msg = np.empty(shape, dtype=object)
+    fe_min = np.full(shape, np.nan)
+    n = ks.size * values.size
+    for i, kk in enumerate(ks):
+        for j, v in enumerate(values):
+            R[i, j], st, msg[i, j], fe_min[i, j] = phase_point(parameters, kk, axis, v, R0,
+                                                               **options)
+            code[i, j] = STATUSES.index(st)
+            if progress is not None:
+                progress(i * values.size + j + 1, n)
+    units, long = LOAD_AXES[axis][1], LOAD_AXES[axis][2]
+    ds = xr.Dataset(
+        {"R_eq": (("k", axis), R, {"units": "um", "long_name": "equilibrium radius"}),
+         "status": (("k", axis), code, {
+             "flag_values": np.arange(len(STATUSES), dtype=np.int8),
+             "flag_meanings": " ".join(STATUSES),
+             "long_name": "outcome of the shooting at each grid point"}),
+         "message": (("k", axis), msg.astype(str), {"long_name": "what the solver found"}),
+         "fe_theta_min": (("k", axis), fe_min, {"units": "1",
+                                                "long_name": "min of f_etheta over r"})},
+        coords={"k": ("k", ks, {"units": "mu", "long_name": "chemical energy coefficient k"}),
+                "k_half": ("k", ks / 2, {"units": "mu", "long_name": "k/2"}),
+                axis: (axis, values, {"units": units, "long_name": long})},
+        attrs={"title": f"equilibrium radius over k and {axis} (incompressible, beta = 0)",
+               "load": "gel" if axis == "c_H" else "pressure",
+               "gamma_c": parameters.gamma_c, "L_um": parameters.L, "eta": parameters.eta,
+               "R0_um": float(R0), "method": "shooting + bisection, Supplement E",
+               **{f"option_{key}": str(val) for key, val in options.items()}})
+    if axis == "P_ext":
+        ds["P_threshold"] = ("k", np.array([pressure_threshold(kk) for kk in ks]),
+                             {"units": "mu", "long_name": "P_ext = k/2 threshold"})
+    return ds
+
+
+#: Figure 8 setup: L = 65 µm, γ_c = 0.7 (paper Sec. 5.2.3); η does not enter (γ = 0).
+FIGURE8_PARAMETERS = Parameters(eta=0.8, k=2.5, gamma_c=0.7, D=65.0**2, beta=0.0)
+FIGURE8_K_HALF = tuple(float(v) for v in np.round(np.linspace(0.25, 4.0, 16), 4))
+FIGURE8_C_H = tuple(float(v) for v in np.round(np.geomspace(0.02, 2.0, 16), 5))
+FIGURE8_P_EXT = tuple(float(v) for v in np.round(np.linspace(0.1, 3.0, 16), 4))
+
+
+def figure8(out, *, parameters: Parameters = FIGURE8_PARAMETERS,
+            k_half: Sequence[float] = FIGURE8_K_HALF, c_H: Sequence[float] = FIGURE8_C_H,
+            P_ext: Sequence[float] = FIGURE8_P_EXT, R0: float = 50.0, **options):
+    """Regenerate Figure 8 A–D into directory ``out``; returns the written paths.
+
+    A: R_eq over (k/2, c_H) for a gel stress-free at R0 = 50 µm; B: over (k/2, P_ext) with
+    the line P_ext = k/2; C, D: f_eθ(r) profiles at a few (k, c_H) and (k, P_ext).
+    Data: ``figure8_gel.nc``, ``figure8_pressure.nc``, ``figure8_profiles.nc``.
+    """
+    from pathlib import Path
+
+    from .equilibrium import equilibrium_radius
+    from .plotting.equilibrium import plot_fe_theta_profiles, plot_phase_diagram
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ks = [2.0 * v for v in k_half]
+    gel = phase_diagram(parameters, ks, c_H=c_H, R0=R0, **options)
+    prs = phase_diagram(parameters, ks, P_ext=P_ext, R0=R0, **options)
+    files = [out / "figure8_gel.nc", out / "figure8_pressure.nc"]
+    gel.to_netcdf(files[0])
+    prs.to_netcdf(files[1])
+    for ds, name in ((gel, "figure8A_gel.png"), (prs, "figure8B_pressure.png")):
+        plot_phase_diagram(ds).savefig(out / name, dpi=130)
+        files.append(out / name)
+    # C, D: profiles
+    cases_C = [(k, 0.32) for k in (1.0, 2.5, 5.0)] + [(2.5, 1.0)]
+    cases_D = [(k, 0.45) for k in (1.5, 2.5, 5.0)] + [(2.5, 1.0)]
+    profiles = {}
+    for tag, cases, make in (("C", cases_C, lambda v: Gel(v)),
+                             ("D", cases_D, lambda v: Pressure(v))):
+        res, labels = [], []
+        axis = "c_H" if tag == "C" else "P_ext"
+        for k, v in cases:
+            r = equilibrium_radius(parameters.replace(k=k), make(v), R0, **options)
+            res.append(r)
+            labels.append(f"k/2 = {k / 2:g}, {axis} = {v:g}")
+            if r.ok:
+                profiles[f"{tag}_k{k:g}_{axis}{v:g}"] = r
+        fig = plot_fe_theta_profiles(res, labels, scaled=True,
+                                     title=f"Fig. 8{tag}: f_eθ at equilibrium "
+                                     f"({'gel' if tag == 'C' else 'pressure'})")
+        name = out / f"figure8{tag}_profiles.png"
+        fig.savefig(name, dpi=130)
+        files.append(name)
+    n = max(len(r.r) for r in profiles.values())
+    dsP = xr.Dataset(coords={"node": np.arange(n)})
+    for key, r in profiles.items():
+        dsP[f"r_{key}"] = ("node", r.r, {"units": "um"})
+        dsP[f"fe_theta_{key}"] = ("node", r.fe_theta, {"units": "1", "R_eq_um": r.R_eq})
+    files.append(out / "figure8_profiles.nc")
+    dsP.to_netcdf(files[-1])
+    return files
