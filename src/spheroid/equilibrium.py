@@ -540,6 +540,12 @@ def _result(parameters, load, a, b, N, root, quadrature, n_eq, common):
         w = sa.residual / (sa.residual - sb.residual)
         x = (1.0 - w) * sa.x + w * sb.x
         J = (1.0 - w) * sa.J + w * sb.J
+        # put x back on the cubic (gamma = 0 exactly) for the blended J
+        A = 0.5 * parameters.k * s.c**2 + 1.5 - F - J
+        for j in range(1, N + 1):
+            n, xs, xl = _roots(float(A[j]))
+            if n:
+                x[j] = xl if (n == 2 and abs(xl - x[j]) < abs(xs - x[j])) else xs
     else:
         x, J = s.x, s.J
     s = Shot(R=R_eq, residual=s.residual, r=s.r, x=x, J=J, c=s.c, F_ext=F, n_held=s.n_held,

@@ -117,7 +117,8 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
                "R0_um": float(R0), "method": "shooting + bisection, Supplement E",
                **{f"option_{key}": str(val) for key, val in options.items()}})
     if axis == "P_ext":
-        ds["P_threshold"] = ("k", np.array([pressure_threshold(kk) for kk in ks]),
+        ds["P_threshold"] = ("k", np.array([pressure_threshold(kk) if kk > 0 else np.nan
+                                            for kk in ks]),
                              {"units": "mu", "long_name": "P_ext = k/2 threshold"})
     return ds
 
