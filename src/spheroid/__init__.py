@@ -13,6 +13,12 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .equilibrium import (
+    EquilibriumResult,
+    admits_equilibrium,
+    equilibrium_radius,
+    pressure_threshold,
+)
 from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
 from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
 from .scenarios import Free, Gel, Pressure, Protocol
@@ -35,6 +41,11 @@ __all__ = [
     "SolverOptions",
     "simulate",
     "Solution",
+    # equilibrium (incompressible, beta = 0)
+    "equilibrium_radius",
+    "EquilibriumResult",
+    "pressure_threshold",
+    "admits_equilibrium",
     # errors
     "SpheroidError",
     "ParameterError",

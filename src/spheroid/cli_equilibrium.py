@@ -218,7 +218,7 @@ def _one_case(cfg, out: Path, quiet: bool) -> int:
     summary = res.to_dict()
     summary.update(parameters=cfg["parameters"].to_dict(), load=cfg["load"].to_dict(),
                    R0=cfg["R0"], wall_time_s=round(time.perf_counter() - t0, 3))
-    (out / "equilibrium.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "equilibrium.json").write_text(json.dumps(summary, indent=2, ensure_ascii=False) + "\n")
     if res.ok:
         _write_profile_csv(out / "profile.csv", res)
     if not quiet:

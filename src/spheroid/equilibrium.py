@@ -319,7 +319,9 @@ class EquilibriumResult:
     F_ext : float or None
         Traction at R_eq [μ].
     residual : float or None
-        Centre residual :math:`\mathcal H(R_{eq})`.
+        Centre residual :math:`\mathcal H` of the shot at R_eq. The inward march amplifies
+        a mismatch in R by ~N³ at the centre, so this is not small in absolute terms;
+        ``bracket`` (the final bisection interval, µm) is the accuracy of R_eq.
     root, quadrature : str
         The root choice and quadrature used.
     root_choices : dict
