@@ -360,9 +360,9 @@ class EquilibriumResult:
     def gamma(self) -> np.ndarray:
         """Growth rate at the nodes divided by η (should vanish) [1/day per η]."""
         return cm.growth_rate_incompressible(self.c, self.p, self.fe_r, self.fe_theta, 1.0,
-                                             self._k)
+                                             self.k)
 
-    _k: float = 0.0
+    k: float = 0.0  #: chemical energy coefficient used [μ]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no profiles)."""
@@ -450,7 +450,7 @@ def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,
     EquilibriumResult
     """
     _check_inputs(parameters, load, N, root, quadrature)
-    common = dict(root=root, quadrature=quadrature, N=N, _k=parameters.k)
+    common = dict(root=root, quadrature=quadrature, N=N, k=parameters.k)
     if isinstance(load, Gel):
         if load.R_ref is None:
             if R0 is None:
