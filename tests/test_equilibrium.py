@@ -291,3 +291,19 @@ def test_cli_bad_input_says_what_the_method_assumes(tmp_path, capsys, beta, load
         text = text.replace("beta = 0.0", "beta = 0.0\nK = 10.0")
     assert main(["equilibrium", str(_write(tmp_path, text)), "--out", str(tmp_path)]) == 2
     assert match in capsys.readouterr().err
+
+
+def test_figure8_command_writes_data_and_figures(tmp_path):
+    from spheroid.phase import figure8
+
+    files = figure8(tmp_path, k_half=(0.5, 2.0), c_H=(0.1, 1.0), P_ext=(0.5, 3.0), N=200)
+    names = {f.name for f in files}
+    assert {"figure8_gel.nc", "figure8_pressure.nc", "figure8A_gel.png",
+            "figure8B_pressure.png", "figure8C_profiles.png", "figure8D_profiles.png",
+            "figure8_profiles.nc"} <= names
+    import xarray as xr
+    ds = xr.open_dataset(tmp_path / "figure8_pressure.nc")
+    st = ds.status.attrs["flag_meanings"].split()
+    # P_ext = 3 is above k/2 for both k/2 = 0.5 and 2: no equilibrium there
+    assert all(st[int(v)] == "shrinks" for v in ds.status.sel(P_ext=3.0).values)
+    assert ds.attrs["gamma_c"] == 0.7 and ds.attrs["L_um"] == 65.0
