@@ -14,6 +14,12 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .config import RunConfig, load_config
+from .equilibrium import (
+    EquilibriumResult,
+    admits_equilibrium,
+    equilibrium_radius,
+    pressure_threshold,
+)
 from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
 from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
 from .plotting import plot_profiles, plot_radius, plot_solution
@@ -44,6 +50,11 @@ __all__ = [
     "plot_radius",
     "plot_profiles",
     "plot_solution",
+    # equilibrium (incompressible, beta = 0)
+    "equilibrium_radius",
+    "EquilibriumResult",
+    "pressure_threshold",
+    "admits_equilibrium",
     # errors
     "SpheroidError",
     "ParameterError",
