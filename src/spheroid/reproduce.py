@@ -503,8 +503,21 @@ def _fig8(out: Path, entry, quick: bool):
     kw = {}
     if quick:
         kw = dict(k_half=FIGURE8_K_HALF[::4], c_H=FIGURE8_C_H[::4], P_ext=FIGURE8_P_EXT[::4])
-    files = figure8(out / "fig8", **kw)
-    entry["files"].extend(str(Path(f).relative_to(out)) for f in files)
+    folder = out / "fig8"
+    stamp = folder / "config.json"
+    config = json.dumps({"spheroid_version": __version__,
+                         **{k: list(v) for k, v in kw.items()}}, sort_keys=True)
+    cached = stamp.is_file() and stamp.read_text() == config
+    if cached:
+        files = json.loads((folder / "files.json").read_text())
+        cached = all((out / f).is_file() for f in files)
+    if not cached:
+        files = [str(Path(f).relative_to(out)) for f in figure8(folder, **kw)]
+        (folder / "files.json").write_text(json.dumps(files))
+        stamp.write_text(config)
+    else:
+        entry["notes"].append("reused the cached Figure 8 files")
+    entry["files"].extend(files)
     return None, None
 
 
