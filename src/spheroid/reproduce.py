@@ -375,7 +375,7 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
         plans["fig5"] = _fig5_cases(ctx)
     if need & {"fig9", "figS5"}:
         plans["base100"] = _base100_cases(ctx)
-    if "fig2" in need:
+    if need & {"fig2", "table3"}:
         plans["fig2"], extra["fig2_t0"] = _fig2_cases(ctx)
     study_keys: dict[str, list[tuple[str, str, str]]] = {}
     for fig in names:
@@ -424,7 +424,7 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
     index: dict[str, Any] = {"spheroid_version": __version__, "quick": bool(quick),
                              "command": _command(out, only, quick), "figures": {},
                              "notes": ctx.notes}
-    curves = ctx.curves() if need & {"fig2", "fig5"} else {}
+    curves = ctx.curves() if need & {"fig2", "fig5", "table3"} else {}
     for fig in names:
         entry: dict[str, Any] = {"description": FIGURES[fig], "caption": CAPTIONS[fig],
                                  "files": [], "notes": []}
@@ -490,7 +490,9 @@ def _make_figure(fig, pp, datasets, studies, curves, ctx: Context, out: Path, en
         return getattr(pp, fig)(ds), ds
     if fig == "fig8":
         return _fig8(out, entry, quick)
-    if fig in ("figS1", "figS2", "table3"):
+    if fig == "table3":
+        return None, _table3(datasets["fig2"], curves, out, entry)
+    if fig in ("figS1", "figS2"):
         return _fitting_figure(fig, out, entry, quick, workers)
     raise _Missing(f"no recipe for {fig}")  # pragma: no cover
 
@@ -519,6 +521,63 @@ def _fig8(out: Path, entry, quick: bool):
         entry["notes"].append("reused the cached Figure 8 files")
     entry["files"].extend(files)
     return None, None
+
+
+#: the paper's Table 3: experiment -> model -> (AICc, ERR)
+PAPER_TABLE3 = {"gel": {"incompressible": (8.9098, 0.8318), "compressible": (11.1107, 0.7738)},
+                "pressure": {"incompressible": (4.1657, 0.4977),
+                             "compressible": (5.1822, 0.4276)}}
+#: fitted parameters m per experiment and model (Table 1: eta, k, gamma_c, D, beta,
+#: c_H(0.7 %), c_H(1 %); Table 2: eta, k, gamma_c, D, beta, three P_ext; + K if compressible)
+TABLE3_M = {"gel": 7, "pressure": 8}
+TABLE3_GROUPS = {"gel": ("A", ("free", "gel-0.7%", "gel-1%")),
+                 "pressure": ("C", ("free", "500Pa", "2000Pa", "5000Pa"))}
+
+
+def _table3(fig2: xr.Dataset, curves: dict, out: Path, entry) -> xr.Dataset:
+    """Table 3 at the paper's parameters: ERR = Σ|R(t_i) − R_i|/R_i over the fitting
+    group, and AICc (Burnham & Anderson, from the absolute residuals) — not a refit."""
+    import numpy as np
+
+    try:
+        from .fitting import aicc, relative_error, sum_of_squares
+    except ImportError:
+        raise _Missing("spheroid.fitting (fitting branch) is not available") from None
+    if not curves:
+        raise _Missing("spheroid.data is not available (no data to score against)")
+    rows = []
+    for exp, (panel, conds) in TABLE3_GROUPS.items():
+        for model in sorted({str(c).rsplit("/", 1)[1] for c in fig2["case"].values}):
+            Rm, Rd = [], []
+            for cond in conds:
+                curve = curves[f"{panel}:{cond}"]
+                sub = fig2.sel(case=f"{panel}:{cond}/{model}")
+                t_sim = np.asarray(curve.t) - float(sub["t0"])
+                Rm.append(np.interp(t_sim, fig2["time"].values, sub["R"].values,
+                                    right=np.nan))
+                Rd.append(np.asarray(curve.R))
+            Rm, Rd = np.concatenate(Rm), np.concatenate(Rd)
+            n, m = Rd.size, TABLE3_M[exp] + (model == "compressible")
+            err = relative_error(Rm, Rd)
+            rows.append({"experiment": exp, "model": model, "n": n, "m": m, "ERR": err,
+                         "AICc": aicc(sum_of_squares(Rm, Rd), n, m),
+                         "paper_ERR": PAPER_TABLE3[exp][model][1],
+                         "paper_AICc": PAPER_TABLE3[exp][model][0]})
+    keys = list(rows[0])
+    csv = ",".join(keys) + "\n" + "\n".join(
+        ",".join(f"{r[k]:.4f}" if isinstance(r[k], float) else str(r[k]) for k in keys)
+        for r in rows) + "\n"
+    (out / "table3.csv").write_text(csv)
+    md = ["| experiment | model | n | m | ERR (ours) | ERR (paper) | AICc (ours) | "
+          "AICc (paper) |", "|---|---|---|---|---|---|---|---|"]
+    md += [f"| {r['experiment']} | {r['model']} | {r['n']} | {r['m']} | {r['ERR']:.4f} | "
+           f"{r['paper_ERR']:.4f} | {r['AICc']:.2f} | {r['paper_AICc']:.4f} |" for r in rows]
+    (out / "table3.md").write_text(
+        "Table 3 at the paper's parameters (Tables 1, 2; not refitted). ERR = sum |R(t_i) - "
+        "R_i| / R_i over the fitting group; AICc = n ln(RSS/n) + 2m + 2m(m+1)/(n-m-1) from "
+        "the absolute residuals.\n\n" + "\n".join(md) + "\n")
+    entry["files"].extend(["table3.csv", "table3.md"])
+    return xr.Dataset({k: ("row", [r[k] for r in rows]) for k in keys})
 
 
 def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers):
