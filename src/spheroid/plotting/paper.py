@@ -79,14 +79,14 @@ def _colors(n: int, cmap: str = "viridis"):
     return [cm(x) for x in (np.linspace(0.0, 0.9, n) if n > 1 else [0.2])]
 
 
-def _model_legend(ax, models: Sequence[str]) -> None:
+def _model_legend(ax, models: Sequence[str], loc: str = "best") -> None:
     from matplotlib.lines import Line2D
 
     old = ax.get_legend()
     if old is not None:
         ax.add_artist(old)  # keep the panel's own legend
     handles = [Line2D([], [], color="k", ls=STYLE[m], label=m) for m in models]
-    ax.legend(handles=handles, loc="best", fontsize=7, frameon=True, framealpha=0.8)
+    ax.legend(handles=handles, loc=loc, fontsize=7, frameon=True, framealpha=0.8)
 
 
 def _missing(ax, what: str) -> None:
@@ -232,15 +232,20 @@ def fig2(ds: xr.Dataset, data: dict | None = None) -> Figure:
             t = ds["time"].values + float(sub["t0"])
             ax.plot(t, sub["R"], STYLE[model], color=cols[cond],
                     label=cond if model == "incompressible" else None)
+        others = False
         for key, curve in (data or {}).items():
             p, cond = key.split(":", 1)
             if p == panel:
-                _data_errorbar(ax, curve, color=cols.get(cond, "k"))
+                # conditions without a Table 1/2 parameter (c_H of 0.3-0.9 % gels: fitted)
+                _data_errorbar(ax, curve, color=cols.get(cond, "0.55"),
+                               label=None if cond in cols or others else
+                               "other gels (no c_H in Table 1)")
+                others = others or cond not in cols
         ax.set_xlabel("time [day of the experiment]")
         ax.set_ylabel(LABELS["R"])
         ax.legend(frameon=False, loc="upper left")
         _letter(ax, i, titles[panel])
-    _model_legend(axes[0, 2], _models(ds))
+    _model_legend(axes[0, 2], _models(ds), loc="lower right")
     if not data:
         axes[0, 0].text(0.98, 0.02, "data module not available", transform=axes[0, 0].transAxes,
                         ha="right", va="bottom", fontsize=7, color="0.4")
