@@ -433,7 +433,7 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
             entry["notes"].append("incompressible only (compressible model not available)")
         try:
             figure, data = _make_figure(fig, pp, datasets, studies, curves, ctx, out, entry,
-                                        quick, workers)
+                                        quick, workers, log)
         except _Missing as exc:
             entry["missing"] = str(exc)
             log(f"{fig}: skipped ({exc})")
@@ -470,7 +470,7 @@ def _command(out, only, quick) -> str:
 
 
 def _make_figure(fig, pp, datasets, studies, curves, ctx: Context, out: Path, entry,
-                 quick: bool, workers):
+                 quick: bool, workers, log):
     if fig == "fig2":
         return pp.fig2(datasets["fig2"], curves), datasets["fig2"]
     if fig == "fig3":
@@ -493,7 +493,7 @@ def _make_figure(fig, pp, datasets, studies, curves, ctx: Context, out: Path, en
     if fig == "table3":
         return None, _table3(datasets["fig2"], curves, out, entry)
     if fig in ("figS1", "figS2"):
-        return _fitting_figure(fig, out, entry, quick, workers)
+        return _fitting_figure(fig, out, entry, quick, workers, ctx, log)
     raise _Missing(f"no recipe for {fig}")  # pragma: no cover
 
 
@@ -580,16 +580,71 @@ def _table3(fig2: xr.Dataset, curves: dict, out: Path, entry) -> xr.Dataset:
     return xr.Dataset({k: ("row", [r[k] for r in rows]) for k in keys})
 
 
-def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers):
+#: S1/S2: figure -> paper fit configurations (spheroid.fitting) per model
+FIT_CONFIGS = {"figS1": "gel", "figS2": "pressure"}
+#: search budget of the fits behind S1/S2 (stage "fit" only; multistart from the paper's
+#: values): full run and quick run
+FIT_BUDGET = {False: {"starts": 1, "max_nfev": 20, "polish": True, "polish_maxfev": 40},
+              True: {"starts": 1, "max_nfev": 3, "polish": False, "polish_maxfev": 0}}
+
+
+def _fit_ensemble(name: str, out: Path, quick: bool, workers, log) -> dict[str, Any]:
+    """Run the bundled paper fit ``name`` (first stage, :data:`FIT_BUDGET`) into
+    ``out/fits/name`` (re-runs reuse its evaluations) and return the sets within 10 % of the
+    best ERR."""
+    import csv
+    import tomllib
+
+    from .fitting.config import load_fit_config, paper_fit_path
+    from .fitting.run import run_fit
+
+    raw = tomllib.loads(paper_fit_path(name).read_text())
+    raw["stage"] = raw["stage"][:1]
+    search = raw["stage"][0]["search"]
+    search["method"] = "multistart"
+    ms = dict(search.get("multistart", {}))
+    ms.update(FIT_BUDGET[bool(quick)])
+    search["multistart"] = ms
+    folder = out / "fits" / name
+    log(f"fit {name}: multistart {FIT_BUDGET[bool(quick)]} into {folder}")
+    summary = run_fit(load_fit_config(raw), folder, workers=workers, progress=False,
+                      figures=False, check_default_solver=False)
+    with (folder / f"evaluations_{raw['stage'][0]['name']}.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    names = [k for k in rows[0] if k not in ("ERR", "RSS_um2", "objective", "status",
+                                             "wall_s", "message")]
+    ok = [r for r in rows if r["status"] == "success" and float(r["ERR"]) < float("inf")]
+    best = min(float(r["ERR"]) for r in ok)
+    near = [r for r in ok if float(r["ERR"]) <= 1.1 * best]
+    return {"names": names, "X": [[float(r[n]) for n in names] for r in near],
+            "best_ERR": best, "n_evaluations": len(rows), "summary": summary}
+
+
+def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers, ctx, log):
     try:
-        from . import fitting
+        from .fitting.config import paper_fit_names
     except ImportError:
         raise _Missing("spheroid.fitting (fitting branch) is not available") from None
-    hook = getattr(fitting, "reproduce_figure", None)
-    if hook is None:
-        raise _Missing("spheroid.fitting provides no paper figures/tables yet "
-                       "(expected spheroid.fitting.reproduce_figure)")
-    files = hook(fig, out, quick=quick, workers=workers)
-    entry["files"].extend(str(Path(f).relative_to(out)) for f in files)
-    return None, None
+    from .plotting import paper as pp
 
+    exp = FIT_CONFIGS[fig]
+    ens = {}
+    for model in ctx.models:
+        name = f"{exp}-{model}"
+        if name not in paper_fit_names():
+            raise _Missing(f"no bundled paper fit {name!r}")
+        ens[model] = _fit_ensemble(name, out, quick, workers, log)
+        entry["notes"].append(f"{name}: {ens[model]['n_evaluations']} evaluations, best ERR "
+                              f"{ens[model]['best_ERR']:.4f}, {len(ens[model]['X'])} sets "
+                              "within 10 %")
+    what = "Helmlinger gels" if exp == "gel" else "Montel pressure"
+    figure = pp.fig_violins(ens, title=f"Fig. {fig[3:]}: parameter sets within 10 % of the "
+                            f"best ERR ({what})")
+    data = xr.Dataset()
+    for model, e in ens.items():
+        data[f"sets_{model}"] = ((f"set_{model}", f"parameter_{model}"),
+                                 xr.DataArray(e["X"]).values if e["X"] else
+                                 [[float("nan")] * len(e["names"])])
+        data = data.assign_coords({f"parameter_{model}": e["names"]})
+        data.attrs[f"best_ERR_{model}"] = e["best_ERR"]
+    return figure, data

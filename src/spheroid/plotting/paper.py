@@ -27,7 +27,7 @@ import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 __all__ = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig9", "figS3", "figS4",
-           "figS5", "figS6", "figS7", "STYLE", "LABELS", "CASE_TITLES"]
+           "figS5", "figS6", "figS7", "fig_violins", "STYLE", "LABELS", "CASE_TITLES"]
 
 #: model -> line style (the paper's convention)
 STYLE = {"incompressible": "-", "compressible": "--"}
@@ -400,3 +400,36 @@ def figS7(ds: xr.Dataset) -> Figure:
     """Figure S7 (study of L = √D): R(t), σ_N, γ and J_e at T = 100."""
     return _study_figure(ds, r"Fig. S7: nutrient diffusion length $L = \sqrt{D}$",
                          ("R", "sigma_N", "gamma", "J_e"))
+
+
+def fig_violins(ensembles: dict, title: str) -> Figure:
+    """Figures S1/S2: violins of the parameter sets within 10 % of the best ERR, blue =
+    incompressible, red = compressible (one panel per parameter).
+
+    ``ensembles`` maps model -> ``{"names": [...], "X": [[...], ...]}``."""
+    names: list[str] = []
+    for e in ensembles.values():
+        names += [n for n in e["names"] if n not in names]
+    fig, axes = plt.subplots(1, len(names), figsize=(min(13.0, 1.5 * len(names) + 1), 3.0),
+                             squeeze=False, layout="constrained")
+    fig.suptitle(title, fontsize=10)
+    colours = {"incompressible": "tab:blue", "compressible": "tab:red"}
+    for ax, name in zip(axes[0], names, strict=True):
+        for pos, (model, e) in enumerate(ensembles.items(), start=1):
+            if name not in e["names"] or not e["X"]:
+                continue
+            v = np.asarray(e["X"], float)[:, e["names"].index(name)]
+            if np.ptp(v) > 0:
+                parts = ax.violinplot(v, positions=[pos], showmedians=True)
+                for b in parts["bodies"]:
+                    b.set_facecolor(colours[model])
+                    b.set_alpha(0.5)
+            q1, med, q3 = np.percentile(v, [25, 50, 75])
+            ax.plot([pos, pos], [q1, q3], color="k", lw=3, alpha=0.6)
+            ax.plot([pos], [med], "o", color="w", mec=colours[model], ms=4)
+        ax.set_xticks(range(1, len(ensembles) + 1),
+                      [m[:6] + "." for m in ensembles], fontsize=7)
+        ax.set_title(name, fontsize=9)
+    n = ", ".join(f"{m}: {len(e['X'])} sets" for m, e in ensembles.items())
+    axes[0, 0].set_ylabel(f"value ({n})", fontsize=7)
+    return fig
