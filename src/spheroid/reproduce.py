@@ -584,8 +584,10 @@ def _table3(fig2: xr.Dataset, curves: dict, out: Path, entry) -> xr.Dataset:
 FIT_CONFIGS = {"figS1": "gel", "figS2": "pressure"}
 #: search budget of the fits behind S1/S2 (stage "fit" only; multistart from the paper's
 #: values): full run and quick run
-FIT_BUDGET = {False: {"starts": 1, "max_nfev": 20, "polish": True, "polish_maxfev": 40},
-              True: {"starts": 1, "max_nfev": 3, "polish": False, "polish_maxfev": 0}}
+#: (a short local search around the paper's values that fits a 2-core machine; not the
+#: paper's grid search, so the ensembles are narrower than the paper's)
+FIT_BUDGET = {False: {"starts": 1, "max_nfev": 6, "polish": False, "polish_maxfev": 0},
+              True: {"starts": 1, "max_nfev": 1, "polish": False, "polish_maxfev": 0}}
 
 
 def _fit_ensemble(name: str, out: Path, quick: bool, workers, log) -> dict[str, Any]:
