@@ -116,7 +116,10 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     protocol = as_protocol(load).resolve(float(R0))
     disc = make_model(model, parameters, options)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
-    res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+    if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
+        res = disc.integrate(y0, protocol, t_out, options, float(R0), progress)
+    else:
+        res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
     sol = _build_solution(disc, res, model, parameters, load, options, float(R0))
     if raise_on_failure and not sol.ok:
         raise SolverError(f"{sol.status}: {sol.message}")

@@ -1,0 +1,475 @@
+r"""Compiled fast path of the incompressible model (``SolverOptions(backend="numba")``).
+
+The same semi-discretisation as :class:`~spheroid.solvers.incompressible.IncompressibleModel`
+and the same time stepping as :mod:`spheroid.solvers.stepping` (IMEX ARS(2,2,2) or the
+paper's Euler scheme; steps landing on output and load-switch times; CFL-based automatic
+step; statuses vanished / breakdown / cfl_violated / max_steps), but with the **whole time
+loop** compiled by Numba over flat arrays, so that Python is entered once per simulation
+instead of a few dozen times per step. The reference NumPy path stays the readable one;
+``tests/test_fast.py`` checks that both agree to round-off.
+
+What is compiled, per step of size Δt (ARS(2,2,2), γ = 1 − 1/√2, δ = 1 − 1/(2γ)):
+
+.. math::
+
+   K_1 &= F(y^n), \quad y^{(2)} = (I - \gamma\Delta t A)^{-1}\bigl(y^n + \gamma\Delta t K_1\bigr), \\
+   K_2 &= F(y^{(2)}), \quad
+   y^{n+1} = (I - \gamma\Delta t A)^{-1}\bigl(y^n + \Delta t(\delta K_1 + (1-\delta) K_2)
+             + (1-\gamma)\Delta t\,A y^{(2)}\bigr),
+
+with F the explicit right-hand side (stretches, growth stretches, R, nutrient advection and
+dilution) and A the nutrient diffusion–uptake operator (a tridiagonal matrix, solved by the
+Thomas algorithm; with ρ = 1 its stencil is constant and is assembled once).
+
+The physics formulas are **not** re-written here: the kernels call the functions of
+:mod:`spheroid.constitutive` (growth rate, rearrangement rates, gel traction, f_er),
+compiled by :func:`_jit_formula`. Compilation is cached on disk (``cache=True``), so it is
+paid once per installation, not once per process.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+import types
+
+import numba
+import numpy as np
+
+from .. import constitutive as cm
+from .grid import _nutrient_stencil
+from .incompressible import IncompressibleModel
+from .stepping import _DELTA, _G, IntegrationResult, _finish
+
+__all__ = ["FastIncompressibleModel", "LOAD_FREE", "LOAD_PRESSURE", "LOAD_GEL"]
+
+#: load kind codes of the kernel
+LOAD_FREE, LOAD_PRESSURE, LOAD_GEL = 0, 1, 2
+_LOAD_CODES = {"free": LOAD_FREE, "pressure": LOAD_PRESSURE, "gel": LOAD_GEL}
+
+# kernel status codes
+_RUNNING, _SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL = range(7)
+_BREAKDOWN_WHAT = ("fe_theta is not finite", "c is not finite", "g_r is not finite",
+                   "g_theta is not finite", "fe_theta <= 0", "R is not finite")
+
+
+def _jit_formula(func):
+    """Compile a plain-arithmetic formula of :mod:`spheroid.constitutive` with Numba.
+
+    Formulas that call other formulas of the module (e.g. the growth rate calls
+    ``first_invariant``) see compiled versions of those, so every formula stays written
+    once, in :mod:`spheroid.constitutive`.
+    """
+    glb = dict(func.__globals__)
+    for name in func.__code__.co_names:
+        dep = glb.get(name)
+        if isinstance(dep, types.FunctionType) and dep.__module__ == func.__module__:
+            glb[name] = _jit_formula(dep)
+    clone = types.FunctionType(func.__code__, glb, func.__name__, func.__defaults__)
+    clone.__module__ = func.__module__
+    clone.__qualname__ = func.__qualname__
+    return numba.njit(cache=True, inline="always")(clone)
+
+
+_fe_r = _jit_formula(cm.fe_r_incompressible)
+_growth_rate = _jit_formula(cm.growth_rate_incompressible)
+_rearrangement = _jit_formula(cm.rearrangement_rates)
+_gel_traction = _jit_formula(cm.gel_traction)
+
+_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+
+
+@_jit
+def _traction(kind, a, b, R):
+    """F_ext(R) of load ``kind`` (free / pressure P_ext = a / gel c_H = a, R_ref = b)."""
+    if kind == LOAD_PRESSURE:
+        return a
+    if kind == LOAD_GEL:
+        return _gel_traction(R, a, b)
+    return 0.0
+
+
+@_jit
+def _upwind2(f, vel, h, i):
+    """Second-order upwind ∂_ξ f at interior node i (see :func:`grid.upwind2`)."""
+    n = f.size
+    if vel > 0.0:
+        fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
+        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) / (2.0 * h)
+    if i == n - 2:
+        return (f[n - 1] - f[n - 2]) / h
+    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) / (2.0 * h)
+
+
+@_jit
+def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
+         dy, fe_r, g, gamma, vt):
+    """Explicit right-hand side dy of state y (as ``IncompressibleModel.rhs``).
+
+    Fills the work arrays fe_r, g (scratch), gamma and vt (ṽ); returns max|ṽ|.
+    """
+    fe = y[0:n]
+    c = y[n:2 * n]
+    g_r = y[2 * n:3 * n]
+    g_t = y[3 * n:4 * n]
+    R = y[4 * n]
+    for i in range(n):
+        fe_r[i] = _fe_r(fe[i])
+        g[i] = 2.0 * (fe_r[i] * fe_r[i] - fe[i] * fe[i]) * inv_xi[i]
+    # force balance, outward trapezoidal integral: sigma_rr = -F_ext + int_xi^1 g ds
+    acc = 0.0
+    sigma = -F_ext
+    p_i = fe_r[n - 1] * fe_r[n - 1] - sigma
+    gamma[n - 1] = _growth_rate(c[n - 1], p_i, fe_r[n - 1], fe[n - 1], eta, k)
+    for i in range(n - 2, -1, -1):
+        acc += 0.5 * h * (g[i] + g[i + 1])
+        sigma = -F_ext + acc
+        p_i = fe_r[i] * fe_r[i] - sigma
+        gamma[i] = _growth_rate(c[i], p_i, fe_r[i], fe[i], eta, k)
+    # velocity of the volume source: q = xi^-3 int_0^xi gamma s^2 ds, v = R xi q
+    M = 0.0
+    g[0] = gamma[0] / 3.0  # g now holds q
+    for i in range(1, n):
+        M += w_left[i - 1] * gamma[i - 1] + w_right[i - 1] * gamma[i]
+        g[i] = M * inv_xi3[i]
+    R_dot = R * xi[n - 1] * g[n - 1]
+    vmax = 0.0
+    for i in range(n):
+        v = R * xi[i] * g[i]
+        vt[i] = (v - xi[i] * R_dot) / R
+        a = abs(vt[i])
+        if a > vmax:
+            vmax = a
+    # transport of the stretches and the nutrient
+    for i in range(n):
+        G_rr, G_tt = _rearrangement(fe_r[i], fe[i], beta)
+        s = gamma[i] / 3.0
+        if 0 < i < n - 1:
+            vi = vt[i]
+            a_fe = vi * _upwind2(fe, vi, h, i)
+            a_c = vi * _upwind2(c, vi, h, i)
+            a_gr = vi * _upwind2(g_r, vi, h, i)
+            a_gt = vi * _upwind2(g_t, vi, h, i)
+        else:
+            a_fe = a_c = a_gr = a_gt = 0.0
+        dy[i] = (g[i] - s - G_tt) * fe[i] - a_fe
+        dy[n + i] = -a_c - gamma[i] * c[i]
+        dy[2 * n + i] = (s + G_rr) * g_r[i] - a_gr
+        dy[3 * n + i] = (s + G_tt) * g_t[i] - a_gt
+    dy[0] = 0.0  # centre: f_etheta = 1
+    dy[2 * n - 1] = 0.0  # Dirichlet c = 1
+    dy[4 * n] = R_dot
+    return vmax
+
+
+@_jit
+def _nutrient_solve(y, n, lower, diag, upper, D, uptake, theta_dt, cp, dp):
+    """Solve (I − θΔt A) c = y[c] in place (Thomas algorithm), A with y's R."""
+    R = y[4 * n]
+    s = theta_dt * (D / (R * R))
+    dd = theta_dt * uptake
+    # row 0 (no sub-diagonal)
+    b0 = 1.0 - s * diag[0] + dd
+    cp[0] = (-s * upper[0]) / b0
+    dp[0] = y[n] / b0
+    for i in range(1, n - 1):
+        a = -s * lower[i]
+        b = 1.0 - s * diag[i] + dd
+        m = b - a * cp[i - 1]
+        cp[i] = (-s * upper[i]) / m
+        dp[i] = (y[n + i] - a * dp[i - 1]) / m
+    # Dirichlet row c_N = 1
+    y[2 * n - 1] = 1.0
+    for i in range(n - 2, -1, -1):
+        y[n + i] = dp[i] - cp[i] * y[n + i + 1]
+
+
+@_jit
+def _nutrient_apply(y, n, lower, diag, upper, D, uptake, out):
+    """out = A c with A of y's R (0 in the Dirichlet row)."""
+    R = y[4 * n]
+    D_R2 = D / (R * R)
+    for i in range(n - 1):
+        v = D_R2 * diag[i] * y[n + i] - uptake * y[n + i] + D_R2 * upper[i] * y[n + i + 1]
+        if i > 0:
+            v += D_R2 * lower[i] * y[n + i - 1]
+        out[i] = v
+    out[n - 1] = 0.0
+
+
+@_jit
+def _check(y, n):
+    """(code, index) of the first bad quantity as ``IncompressibleModel.check``; code −1 if fine."""
+    for blk in range(4):
+        for i in range(n):
+            if not math.isfinite(y[blk * n + i]):
+                return blk, i
+    for i in range(n):
+        if y[i] <= 0.0:
+            return 4, i
+    if not math.isfinite(y[4 * n]):
+        return 5, n - 1
+    return -1, 0
+
+
+@_jit
+def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, upper,
+         eta, k, beta, D, uptake, checkpoints, is_out, seg_load, out_load,
+         load_kind, load_a, load_b, euler, fixed_dt, dt_max, cfl, cfl_max, R_vanish,
+         max_steps, trace_t, trace_R, y_out, out_load_idx):
+    """The time loop of :func:`stepping.integrate`, compiled.
+
+    ``state`` = [t, checkpoint index, n_steps, n_trace, n_out, dt_min, dt_max] is read on
+    entry and written on exit, so that a run can resume after the trace buffer filled
+    (status ``_TRACE_FULL``). ``y`` is advanced in place. On failure ``info`` holds
+    [t, dt, R, courant, vmax, grid index, what].
+    """
+    n = xi.size
+    h = 1.0 / (n - 1)
+    size = y.size
+    t = state[0]
+    kc = int(state[1])
+    n_steps = int(state[2])
+    n_trace = int(state[3])
+    n_out = int(state[4])
+    dt_lo = state[5]
+    dt_hi = state[6]
+    K1 = np.empty(size)
+    K2 = np.empty(size)
+    y2 = np.empty(size)
+    y3 = np.empty(size)
+    G2 = np.empty(n)
+    fe_r = np.empty(n)
+    g = np.empty(n)
+    gamma = np.empty(n)
+    vt = np.empty(n)
+    cp = np.empty(n)
+    dp = np.empty(n)
+    status = _SUCCESS
+    while kc < checkpoints.size:
+        t_next = checkpoints[kc]
+        li = seg_load[kc]
+        kind = load_kind[li]
+        la = load_a[li]
+        lb = load_b[li]
+        tol_t = 1e-12 * max(1.0, t_next)
+        while t < t_next - tol_t:
+            if n_steps >= max_steps:
+                status = _MAX_STEPS
+                break
+            if n_trace >= trace_t.size:
+                status = _TRACE_FULL
+                break
+            F1 = _traction(kind, la, lb, y[size - 1])
+            vmax = _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F1,
+                        K1, fe_r, g, gamma, vt)
+            dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
+            remaining = t_next - t
+            if fixed_dt > 0.0:
+                dt = min(fixed_dt, remaining)
+                courant = vmax * dt / h
+                if courant > cfl_max:
+                    imax = 0
+                    for i in range(n):
+                        if abs(vt[i]) == vmax:
+                            imax = i
+                            break
+                    info[0] = t
+                    info[1] = fixed_dt
+                    info[3] = courant
+                    info[4] = vmax
+                    info[5] = imax
+                    status = _CFL
+                    break
+                if remaining - dt < 1e-9 * fixed_dt:
+                    dt = remaining
+            else:
+                dt_allowed = min(dt_max, dt_cfl)
+                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
+                dt = remaining / n_sub
+            # --- one step (stepping.step)
+            if euler:
+                for j in range(size):
+                    y3[j] = y[j] + dt * K1[j]
+                y3[0] = 1.0
+                y3[2 * n - 1] = 1.0
+                _nutrient_solve(y3, n, lower, diag, upper, D, uptake, dt, cp, dp)
+            else:
+                gdt = _G * dt
+                for j in range(size):
+                    y2[j] = y[j] + gdt * K1[j]
+                y2[0] = 1.0
+                y2[2 * n - 1] = 1.0
+                _nutrient_solve(y2, n, lower, diag, upper, D, uptake, gdt, cp, dp)
+                F2 = _traction(kind, la, lb, y2[size - 1])
+                _rhs(y2, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F2,
+                     K2, fe_r, g, gamma, vt)
+                _nutrient_apply(y2, n, lower, diag, upper, D, uptake, G2)
+                for j in range(size):
+                    y3[j] = y[j] + dt * (_DELTA * K1[j] + (1.0 - _DELTA) * K2[j])
+                w = (1.0 - _G) * dt
+                for i in range(n):
+                    y3[n + i] += w * G2[i]
+                y3[0] = 1.0
+                y3[2 * n - 1] = 1.0
+                _nutrient_solve(y3, n, lower, diag, upper, D, uptake, gdt, cp, dp)
+            what, ibad = _check(y3, n)
+            if what >= 0:
+                info[0] = t + dt
+                info[1] = dt
+                info[2] = y[size - 1]
+                info[5] = ibad
+                info[6] = what
+                status = _BREAKDOWN
+                break
+            for j in range(size):
+                y[j] = y3[j]
+            if abs(t_next - (t + dt)) > tol_t:
+                t = t + dt
+            else:
+                t = t_next
+            n_steps += 1
+            dt_lo = min(dt_lo, dt)
+            dt_hi = max(dt_hi, dt)
+            trace_t[n_trace] = t
+            trace_R[n_trace] = y[size - 1]
+            n_trace += 1
+            if y[size - 1] < R_vanish:
+                for j in range(size):
+                    y_out[n_out, j] = y[j]
+                out_load_idx[n_out] = li
+                n_out += 1
+                info[0] = t
+                info[2] = y[size - 1]
+                status = _VANISHED
+                break
+        if status != _SUCCESS:
+            break
+        if is_out[kc]:
+            for j in range(size):
+                y_out[n_out, j] = y[j]
+            out_load_idx[n_out] = out_load[kc]
+            n_out += 1
+        kc += 1
+    state[0] = t
+    state[1] = kc
+    state[2] = n_steps
+    state[3] = n_trace
+    state[4] = n_out
+    state[5] = dt_lo
+    state[6] = dt_hi
+    return status
+
+
+class FastIncompressibleModel(IncompressibleModel):
+    """The incompressible model with a compiled time loop (``backend="numba"``).
+
+    Same state vector, initial state, output fields and checks as
+    :class:`~spheroid.solvers.incompressible.IncompressibleModel` (which it extends); only
+    :meth:`integrate` differs: it runs :func:`stepping.integrate`'s algorithm in one
+    compiled call.
+    """
+
+    def __init__(self, parameters, N: int):
+        super().__init__(parameters, N)
+        self._lower, self._diag, self._upper = _nutrient_stencil(self.xi, self.ones, self.h)
+
+    def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
+        """Advance ``y0`` through the output times ``t_out``; see :func:`stepping.integrate`.
+
+        ``progress`` (if given) is called once, at the end: the loop runs compiled.
+        """
+        res = IntegrationResult()
+        wall0 = _time.perf_counter()
+        t_out = np.asarray(t_out, dtype=float)
+        t_end = float(t_out[-1])
+        switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
+        checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
+        out_set = set(t_out.tolist())
+        # loads as arrays: one entry per protocol step
+        loads = [ld for _, ld in protocol.steps]
+        index = {id(ld): j for j, ld in enumerate(loads)}
+        kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
+        la = np.array([getattr(ld, "P_ext", getattr(ld, "c_H", 0.0)) for ld in loads])
+        lb = np.array([ld.R_ref if ld.kind == "gel" else 0.0 for ld in loads])
+        seg_load = np.zeros(checkpoints.size, dtype=np.int64)  # load on [t_{k-1}, t_k)
+        out_load = np.zeros(checkpoints.size, dtype=np.int64)
+        is_out = np.zeros(checkpoints.size, dtype=np.bool_)
+        for kc, tk in enumerate(checkpoints):
+            if kc > 0:
+                seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
+            out_load[kc] = index[id(protocol.load_at(float(tk)))]
+            is_out[kc] = float(tk) in out_set
+        y = np.array(y0, dtype=float)
+        self.constrain(y)
+        # buffers: output states and the per-step trace (grown on demand)
+        n_out_max = int(is_out[1:].sum()) + 2
+        y_out = np.empty((n_out_max, y.size))
+        y_out[0] = y
+        out_load_idx = np.zeros(n_out_max, dtype=np.int64)
+        out_load_idx[0] = out_load[0]
+        dt_guess = options.dt if options.dt is not None else options.dt_max
+        cap = min(int(1.2 * t_end / dt_guess) + checkpoints.size + 16, options.max_steps + 1)
+        trace_t = np.empty(cap + 1)
+        trace_R = np.empty(cap + 1)
+        trace_t[0] = 0.0
+        trace_R[0] = y[-1]
+        state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0])
+        info = np.zeros(7)
+        q = self.quad
+        par = self.p
+        while True:
+            status = _run(
+                y, state, info, self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right,
+                self._lower, self._diag, self._upper, par.eta, par.k, par.beta, par.D,
+                par.gamma_c, checkpoints, is_out, seg_load, out_load, kinds, la, lb,
+                options.scheme == "euler", options.dt if options.dt is not None else -1.0,
+                options.dt_max, options.cfl, options.cfl_max,
+                options.vanish_fraction * R0, options.max_steps, trace_t, trace_R, y_out,
+                out_load_idx)
+            if status != _TRACE_FULL:
+                break
+            trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
+            trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+        t = state[0]
+        n_trace, n_out = int(state[3]), int(state[4])
+        res.n_steps = int(state[2])
+        res.dt_min, res.dt_max = float(state[5]), float(state[6])
+        res.trace_t = trace_t[:n_trace].tolist()
+        res.trace_R = trace_R[:n_trace].tolist()
+        res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
+        res.t_out = res.t_out[:n_out]
+        if status == _VANISHED:
+            res.t_out.append(float(t))
+        res.y_out = [y_out[j].copy() for j in range(n_out)]
+        res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+        res.status, res.message = self._message(status, info, options, R0, t, res.n_steps)
+        if progress is not None:
+            progress(t if status != _SUCCESS else t_end, t_end)
+        return _finish(res, wall0)
+
+    def _message(self, status, info, options, R0, t, n_steps):
+        """Status and message exactly as :func:`stepping.integrate` words them."""
+        if status == _SUCCESS:
+            return "success", f"reached t_end = {float(t):g} day in {n_steps} steps"
+        if status == _VANISHED:
+            R_vanish = options.vanish_fraction * R0
+            return "vanished", (f"the tumour vanished: R = {info[2]:.4g} um fell below "
+                                f"vanish_fraction * R0 = {R_vanish:.4g} um at t = "
+                                f"{info[0]:.6g} day")
+        if status == _MAX_STEPS:
+            return "max_steps", (f"the step budget max_steps={options.max_steps} ran out at "
+                                 f"t = {t:.6g} day; raise max_steps or dt_max")
+        if status == _CFL:
+            vmax, courant = info[4], info[3]
+            return "cfl_violated", (
+                f"at t = {info[0]:.6g} day the fixed time step dt = {options.dt:g} gives "
+                f"Courant number {courant:.3g} > cfl_max = {options.cfl_max:g} "
+                f"(max |v_tilde| = {vmax:.3g} /day at xi = {self.xi[int(info[5])]:.3g}); use "
+                f"dt <= {options.cfl * self.h / vmax:.3g} or leave dt unset for the "
+                "automatic step")
+        what = _BREAKDOWN_WHAT[int(info[6])]
+        return "breakdown", (
+            f"breakdown at t = {info[0]:.6g} day: {what} at xi = {self.xi[int(info[5])]:.3g} "
+            f"(R = {info[2]:.4g} um, dt = {info[1]:.3g} day, N = {self.N}); "
+            "reduce dt (or dt_max / cfl) or refine N")
