@@ -68,7 +68,7 @@ def _jit_formula(func):
     clone = types.FunctionType(func.__code__, glb, func.__name__, func.__defaults__)
     clone.__module__ = func.__module__
     clone.__qualname__ = func.__qualname__
-    return numba.njit(cache=True, inline="always")(clone)
+    return numba.njit(cache=True, inline="always", error_model="numpy")(clone)
 
 
 _fe_r = _jit_formula(cm.fe_r_incompressible)
@@ -76,7 +76,10 @@ _growth_rate = _jit_formula(cm.growth_rate_incompressible)
 _rearrangement = _jit_formula(cm.rearrangement_rates)
 _gel_traction = _jit_formula(cm.gel_traction)
 
-_jit = numba.njit(cache=True, fastmath=False, nogil=True)
+# IEEE arithmetic (no fastmath: results agree with the NumPy path to round-off);
+# error_model="numpy": a division by zero gives inf/nan (caught by the breakdown check)
+# instead of a Python exception, which spares a branch per division.
+_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
 
 
 @_jit
@@ -90,15 +93,15 @@ def _traction(kind, a, b, R):
 
 
 @_jit
-def _upwind2(f, vel, h, i):
+def _upwind2(f, vel, inv_h, i):
     """Second-order upwind ∂_ξ f at interior node i (see :func:`grid.upwind2`)."""
     n = f.size
     if vel > 0.0:
         fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
-        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) / (2.0 * h)
+        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) * (0.5 * inv_h)
     if i == n - 2:
-        return (f[n - 1] - f[n - 2]) / h
-    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) / (2.0 * h)
+        return (f[n - 1] - f[n - 2]) * inv_h
+    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) * (0.5 * inv_h)
 
 
 @_jit
@@ -133,23 +136,25 @@ def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
         M += w_left[i - 1] * gamma[i - 1] + w_right[i - 1] * gamma[i]
         g[i] = M * inv_xi3[i]
     R_dot = R * xi[n - 1] * g[n - 1]
+    inv_R = 1.0 / R
     vmax = 0.0
     for i in range(n):
         v = R * xi[i] * g[i]
-        vt[i] = (v - xi[i] * R_dot) / R
+        vt[i] = (v - xi[i] * R_dot) * inv_R
         a = abs(vt[i])
         if a > vmax:
             vmax = a
     # transport of the stretches and the nutrient
+    inv_h = 1.0 / h
     for i in range(n):
         G_rr, G_tt = _rearrangement(fe_r[i], fe[i], beta)
-        s = gamma[i] / 3.0
+        s = gamma[i] * (1.0 / 3.0)
         if 0 < i < n - 1:
             vi = vt[i]
-            a_fe = vi * _upwind2(fe, vi, h, i)
-            a_c = vi * _upwind2(c, vi, h, i)
-            a_gr = vi * _upwind2(g_r, vi, h, i)
-            a_gt = vi * _upwind2(g_t, vi, h, i)
+            a_fe = vi * _upwind2(fe, vi, inv_h, i)
+            a_c = vi * _upwind2(c, vi, inv_h, i)
+            a_gr = vi * _upwind2(g_r, vi, inv_h, i)
+            a_gt = vi * _upwind2(g_t, vi, inv_h, i)
         else:
             a_fe = a_c = a_gr = a_gt = 0.0
         dy[i] = (g[i] - s - G_tt) * fe[i] - a_fe
@@ -169,15 +174,14 @@ def _nutrient_solve(y, n, lower, diag, upper, D, uptake, theta_dt, cp, dp):
     s = theta_dt * (D / (R * R))
     dd = theta_dt * uptake
     # row 0 (no sub-diagonal)
-    b0 = 1.0 - s * diag[0] + dd
-    cp[0] = (-s * upper[0]) / b0
-    dp[0] = y[n] / b0
+    inv_m = 1.0 / (1.0 - s * diag[0] + dd)
+    cp[0] = (-s * upper[0]) * inv_m
+    dp[0] = y[n] * inv_m
     for i in range(1, n - 1):
         a = -s * lower[i]
-        b = 1.0 - s * diag[i] + dd
-        m = b - a * cp[i - 1]
-        cp[i] = (-s * upper[i]) / m
-        dp[i] = (y[n + i] - a * dp[i - 1]) / m
+        inv_m = 1.0 / (1.0 - s * diag[i] + dd - a * cp[i - 1])
+        cp[i] = (-s * upper[i]) * inv_m
+        dp[i] = (y[n + i] - a * dp[i - 1]) * inv_m
     # Dirichlet row c_N = 1
     y[2 * n - 1] = 1.0
     for i in range(n - 2, -1, -1):
@@ -438,9 +442,10 @@ class FastIncompressibleModel(IncompressibleModel):
         res.trace_t = trace_t[:n_trace].tolist()
         res.trace_R = trace_R[:n_trace].tolist()
         res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
-        res.t_out = res.t_out[:n_out]
-        if status == _VANISHED:
-            res.t_out.append(float(t))
+        if status == _VANISHED:  # the last saved state is the one at the vanishing time
+            res.t_out = res.t_out[:n_out - 1] + [float(t)]
+        else:
+            res.t_out = res.t_out[:n_out]
         res.y_out = [y_out[j].copy() for j in range(n_out)]
         res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
         res.status, res.message = self._message(status, info, options, R0, t, res.n_steps)

@@ -1,0 +1,101 @@
+"""The compiled fast path (backend="numba") agrees with the NumPy reference path.
+
+Both discretise the same equations with the same schemes; they differ only in the order
+of floating-point operations (reciprocals instead of divisions, the Thomas algorithm
+instead of LAPACK's pivoted banded solve). So R(t), every saved field, the step count and
+the status must agree to round-off: relative 1e-10 is some 10^5 ulp of slack over a few
+thousand steps, far below any discretisation error (>= 1e-6 on these grids).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import spheroid as sp
+from spheroid.solvers.options import SolverOptions
+
+T1 = sp.parameter_set("table1-incompressible")
+T2 = sp.parameter_set("table2-incompressible")
+RTOL = 1e-10
+
+CASES = {
+    "free": (T1.parameters, sp.Free(), 75.0, 6.0),
+    "gel": (T1.parameters, T1.load("gel-0.7%"), 50.0, 6.0),
+    "pressure": (T2.parameters, T2.load("5000Pa"), 100.0, 4.0),
+    "gel-release": (T1.parameters, sp.Protocol.release(sp.Gel(0.82), 2.5), 50.0, 5.0),
+    "beta": (T1.parameters.replace(beta=0.1), sp.Free(), 75.0, 5.0),
+    # P_ext > k/2: the compressive pressure beats the chemical drive and the tumour vanishes
+    "vanishing": (T1.parameters, sp.Pressure(2.5), 60.0, 40.0),
+}
+
+
+def _pair(case, **opts):
+    par, load, R0, t_end = CASES[case]
+    kw = dict(output_interval=0.5)
+    ref = sp.simulate(par, load, R0, t_end, options=SolverOptions(**opts), **kw)
+    fast = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numba", **opts),
+                       **kw)
+    return ref, fast
+
+
+def _assert_agree(ref, fast):
+    assert fast.status == ref.status
+    assert fast.message == ref.message
+    assert fast.stats["n_steps"] == ref.stats["n_steps"]
+    np.testing.assert_array_equal(fast.t, ref.t)
+    np.testing.assert_allclose(fast.R, ref.R, rtol=RTOL, atol=0)
+    np.testing.assert_allclose(fast.trace_t, ref.trace_t, rtol=RTOL, atol=1e-14)
+    np.testing.assert_allclose(fast.trace_R, ref.trace_R, rtol=RTOL, atol=0)
+    assert set(fast.fields) == set(ref.fields)
+    for name, arr in ref.fields.items():
+        scale = max(1.0, float(np.max(np.abs(arr))))
+        np.testing.assert_allclose(fast.fields[name], arr, rtol=0, atol=RTOL * scale,
+                                   err_msg=name)
+
+
+@pytest.mark.parametrize("scheme", ["imex2", "euler"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fast_matches_reference(case, scheme):
+    ref, fast = _pair(case, N=40, dt_max=0.02, scheme=scheme)
+    if case == "vanishing":
+        assert ref.status == "vanished", ref.message
+    else:
+        assert ref.status == "success", ref.message
+    _assert_agree(ref, fast)
+
+
+def test_fast_matches_reference_fixed_step():
+    ref, fast = _pair("gel-release", N=40, dt=0.013)
+    assert ref.status == "success"
+    _assert_agree(ref, fast)
+
+
+def test_fast_reports_cfl_violation_like_reference():
+    ref, fast = _pair("free", N=200, dt=0.2)
+    assert ref.status == "cfl_violated"
+    _assert_agree(ref, fast)
+
+
+def test_fast_reports_max_steps_like_reference():
+    ref, fast = _pair("free", N=40, max_steps=37)
+    assert ref.status == "max_steps"
+    _assert_agree(ref, fast)
+
+
+def test_fast_reports_breakdown_like_reference():
+    # far too large a fixed step with the CFL guard switched off: the stretches blow up
+    ref, fast = _pair("pressure", N=20, dt=1.9, cfl_max=2.0)
+    assert ref.status == "breakdown", ref.message
+    _assert_agree(ref, fast)
+
+
+def test_fast_trace_buffer_grows():
+    """Steps beyond the first trace-buffer estimate (CFL-limited steps) are all kept."""
+    par, load, R0, _ = CASES["free"]
+    opts = SolverOptions(N=400, dt_max=0.32, cfl=0.05, backend="numba")
+    fast = sp.simulate(par, load, R0, 3.0, options=opts, output_interval=3.0)
+    ref = sp.simulate(par, load, R0, 3.0, options=opts.replace(backend="numpy"),
+                      output_interval=3.0)
+    assert fast.stats["n_steps"] > 1.2 * 3.0 / 0.32 + 16
+    _assert_agree(ref, fast)
