@@ -30,9 +30,9 @@ CASES = {
 }
 
 
-def _pair(case, **opts):
+def _pair(case, output_interval=0.5, **opts):
     par, load, R0, t_end = CASES[case]
-    kw = dict(output_interval=0.5)
+    kw = dict(output_interval=output_interval)
     ref = sp.simulate(par, load, R0, t_end, options=SolverOptions(**opts), **kw)
     fast = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numba", **opts),
                        **kw)
@@ -85,7 +85,7 @@ def test_fast_reports_max_steps_like_reference():
 
 def test_fast_reports_breakdown_like_reference():
     # far too large a fixed step with the CFL guard switched off: the stretches blow up
-    ref, fast = _pair("pressure", N=20, dt=1.9, cfl_max=2.0)
+    ref, fast = _pair("pressure", output_interval=2.0, N=20, dt=1.9, cfl_max=2.0)
     assert ref.status == "breakdown", ref.message
     _assert_agree(ref, fast)
 
