@@ -127,9 +127,13 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
 
 
 def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution:
-    outs = [disc.output_fields(y, ld) for y, ld in zip(res.y_out, res.load_out, strict=True)]
-    names = list(outs[0]) if outs else []
-    fields = {n: np.array([o[n] for o in outs]) for n in names}
+    if hasattr(disc, "output_fields_batch") and res.y_out:  # all saved times at once
+        fields = disc.output_fields_batch(res.y_out, res.load_out)
+    else:
+        outs = [disc.output_fields(y, ld) for y, ld in zip(res.y_out, res.load_out,
+                                                            strict=True)]
+        names = list(outs[0]) if outs else []
+        fields = {n: np.array([o[n] for o in outs]) for n in names}
     diagnostics = {}
     if hasattr(disc, "output_diagnostics"):
         diags = [disc.output_diagnostics(y, ld) for y, ld in

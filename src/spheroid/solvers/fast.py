@@ -38,7 +38,7 @@ import numpy as np
 
 from .. import constitutive as cm
 from .grid import _nutrient_stencil
-from .incompressible import IncompressibleModel
+from .incompressible import IncompressibleModel, saved_fields
 from .stepping import _DELTA, _G, IntegrationResult, _finish
 
 __all__ = ["FastIncompressibleModel", "LOAD_FREE", "LOAD_PRESSURE", "LOAD_GEL"]
@@ -105,45 +105,58 @@ def _upwind2(f, vel, inv_h, i):
 
 
 @_jit
-def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
-         dy, fe_r, g, gamma, vt):
-    """Explicit right-hand side dy of state y (as ``IncompressibleModel.rhs``).
+def _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext,
+                fe_r, q, gamma, p, v, vt):
+    """Pressure, growth rate and velocities of state y (as ``IncompressibleModel.evaluate``).
 
-    Fills the work arrays fe_r, g (scratch), gamma and vt (ṽ); returns max|ṽ|.
+    Fills fe_r, q = v/(ξR), γ, p, v and ṽ; returns (Ṙ, max|ṽ|).
     """
     fe = y[0:n]
     c = y[n:2 * n]
-    g_r = y[2 * n:3 * n]
-    g_t = y[3 * n:4 * n]
     R = y[4 * n]
+    g = q  # q holds the force-balance integrand first
     for i in range(n):
         fe_r[i] = _fe_r(fe[i])
         g[i] = 2.0 * (fe_r[i] * fe_r[i] - fe[i] * fe[i]) * inv_xi[i]
     # force balance, outward trapezoidal integral: sigma_rr = -F_ext + int_xi^1 g ds
     acc = 0.0
-    sigma = -F_ext
-    p_i = fe_r[n - 1] * fe_r[n - 1] - sigma
-    gamma[n - 1] = _growth_rate(c[n - 1], p_i, fe_r[n - 1], fe[n - 1], eta, k)
+    p[n - 1] = fe_r[n - 1] * fe_r[n - 1] + F_ext
     for i in range(n - 2, -1, -1):
         acc += 0.5 * h * (g[i] + g[i + 1])
-        sigma = -F_ext + acc
-        p_i = fe_r[i] * fe_r[i] - sigma
-        gamma[i] = _growth_rate(c[i], p_i, fe_r[i], fe[i], eta, k)
+        p[i] = fe_r[i] * fe_r[i] - (-F_ext + acc)
+    for i in range(n):
+        gamma[i] = _growth_rate(c[i], p[i], fe_r[i], fe[i], eta, k)
     # velocity of the volume source: q = xi^-3 int_0^xi gamma s^2 ds, v = R xi q
     M = 0.0
-    g[0] = gamma[0] / 3.0  # g now holds q
+    q[0] = gamma[0] / 3.0
     for i in range(1, n):
         M += w_left[i - 1] * gamma[i - 1] + w_right[i - 1] * gamma[i]
-        g[i] = M * inv_xi3[i]
-    R_dot = R * xi[n - 1] * g[n - 1]
+        q[i] = M * inv_xi3[i]
+    R_dot = R * xi[n - 1] * q[n - 1]
     inv_R = 1.0 / R
     vmax = 0.0
     for i in range(n):
-        v = R * xi[i] * g[i]
-        vt[i] = (v - xi[i] * R_dot) * inv_R
+        v[i] = R * xi[i] * q[i]
+        vt[i] = (v[i] - xi[i] * R_dot) * inv_R
         a = abs(vt[i])
         if a > vmax:
             vmax = a
+    return R_dot, vmax
+
+
+@_jit
+def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
+         dy, fe_r, g, gamma, vt, p, v):
+    """Explicit right-hand side dy of state y (as ``IncompressibleModel.rhs``).
+
+    Fills the work arrays fe_r, g (= q), gamma, vt (ṽ), p and v; returns max|ṽ|.
+    """
+    R_dot, vmax = _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k,
+                              F_ext, fe_r, g, gamma, p, v, vt)
+    fe = y[0:n]
+    c = y[n:2 * n]
+    g_r = y[2 * n:3 * n]
+    g_t = y[3 * n:4 * n]
     # transport of the stretches and the nutrient
     inv_h = 1.0 / h
     for i in range(n):
@@ -169,23 +182,58 @@ def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
 
 @_jit
 def _nutrient_solve(y, n, lower, diag, upper, D, uptake, theta_dt, cp, dp):
-    """Solve (I − θΔt A) c = y[c] in place (Thomas algorithm), A with y's R."""
+    r"""Solve (I − θΔt A) c = y[c] in place, A with y's R.
+
+    Rows :math:`a_i c_{i-1} + b_i c_i + e_i c_{i+1} = d_i` (i < N) and the Dirichlet row
+    :math:`c_N = 1`. The matrix is strictly diagonally dominant, so elimination without
+    pivoting is stable in either direction; it runs from **both ends at once** (a
+    "twisted" Thomas algorithm): the two halves are independent chains of dependent
+    divisions, which the processor overlaps, halving the latency of the solve.
+    Forward rows i < k: :math:`c_i = \hat d_i - \hat e_i c_{i+1}`; backward rows i ≥ k:
+    :math:`c_i = \check d_i - \check a_i c_{i-1}` (stored in the same ``cp``/``dp``).
+    """
     R = y[4 * n]
     s = theta_dt * (D / (R * R))
-    dd = theta_dt * uptake
-    # row 0 (no sub-diagonal)
-    inv_m = 1.0 / (1.0 - s * diag[0] + dd)
-    cp[0] = (-s * upper[0]) * inv_m
-    dp[0] = y[n] * inv_m
-    for i in range(1, n - 1):
+    dd = 1.0 + theta_dt * uptake
+    m = n - 1  # unknowns c_0 .. c_{N-1}
+    kf = m // 2  # forward rows 0..kf-1, backward rows m-1..kf
+    # first rows of both sweeps
+    inv = 1.0 / (dd - s * diag[0])
+    cp[0] = (-s * upper[0]) * inv
+    dp[0] = y[n] * inv
+    a = -s * lower[m - 1]
+    inv = 1.0 / (dd - s * diag[m - 1])
+    dp[m - 1] = (y[n + m - 1] + s * upper[m - 1] * 1.0) * inv  # c_N = 1 moved to the rhs
+    cp[m - 1] = a * inv
+    for j in range(1, kf):
+        i = j  # forward row
         a = -s * lower[i]
-        inv_m = 1.0 / (1.0 - s * diag[i] + dd - a * cp[i - 1])
-        cp[i] = (-s * upper[i]) * inv_m
-        dp[i] = (y[n + i] - a * dp[i - 1]) * inv_m
-    # Dirichlet row c_N = 1
-    y[2 * n - 1] = 1.0
-    for i in range(n - 2, -1, -1):
-        y[n + i] = dp[i] - cp[i] * y[n + i + 1]
+        inv = 1.0 / (dd - s * diag[i] - a * cp[i - 1])
+        cp[i] = (-s * upper[i]) * inv
+        dp[i] = (y[n + i] - a * dp[i - 1]) * inv
+        i = m - 1 - j  # backward row
+        e = -s * upper[i]
+        inv = 1.0 / (dd - s * diag[i] - e * cp[i + 1])
+        cp[i] = (-s * lower[i]) * inv
+        dp[i] = (y[n + i] - e * dp[i + 1]) * inv
+    if m - kf > kf:  # odd count: one more backward row
+        i = kf
+        e = -s * upper[i]
+        inv = 1.0 / (dd - s * diag[i] - e * cp[i + 1])
+        cp[i] = (-s * lower[i]) * inv
+        dp[i] = (y[n + i] - e * dp[i + 1]) * inv
+    # meet: c_{k-1} = dp - cp c_k (forward), c_k = dp - cp c_{k-1} (backward)
+    k = kf
+    x_lo = (dp[k - 1] - cp[k - 1] * dp[k]) / (1.0 - cp[k - 1] * cp[k])
+    y[n + k - 1] = x_lo
+    y[n + k] = dp[k] - cp[k] * x_lo
+    for j in range(1, m - k):  # back substitution, both halves interleaved
+        i = k + j
+        y[n + i] = dp[i] - cp[i] * y[n + i - 1]
+        i = k - 1 - j
+        if i >= 0:
+            y[n + i] = dp[i] - cp[i] * y[n + i + 1]
+    y[n + m] = 1.0
 
 
 @_jit
@@ -199,6 +247,19 @@ def _nutrient_apply(y, n, lower, diag, upper, D, uptake, out):
             v += D_R2 * lower[i] * y[n + i - 1]
         out[i] = v
     out[n - 1] = 0.0
+
+
+@_jit
+def _any_bad(y, n):
+    """Quick screen for :func:`_check`: any non-finite value or f_eθ <= 0 (integer
+    counts, so the loops vectorise)."""
+    bad = 0
+    for j in range(y.size):
+        v = y[j]
+        bad += (v - v) != 0.0  # inf - inf and nan - nan are nan
+    for i in range(n):
+        bad += y[i] <= 0.0
+    return bad > 0
 
 
 @_jit
@@ -247,6 +308,8 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
     g = np.empty(n)
     gamma = np.empty(n)
     vt = np.empty(n)
+    p = np.empty(n)
+    v = np.empty(n)
     cp = np.empty(n)
     dp = np.empty(n)
     status = _SUCCESS
@@ -266,7 +329,7 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
                 break
             F1 = _traction(kind, la, lb, y[size - 1])
             vmax = _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F1,
-                        K1, fe_r, g, gamma, vt)
+                        K1, fe_r, g, gamma, vt, p, v)
             dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
             remaining = t_next - t
             if fixed_dt > 0.0:
@@ -307,7 +370,7 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
                 _nutrient_solve(y2, n, lower, diag, upper, D, uptake, gdt, cp, dp)
                 F2 = _traction(kind, la, lb, y2[size - 1])
                 _rhs(y2, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F2,
-                     K2, fe_r, g, gamma, vt)
+                     K2, fe_r, g, gamma, vt, p, v)
                 _nutrient_apply(y2, n, lower, diag, upper, D, uptake, G2)
                 for j in range(size):
                     y3[j] = y[j] + dt * (_DELTA * K1[j] + (1.0 - _DELTA) * K2[j])
@@ -317,7 +380,7 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
                 y3[0] = 1.0
                 y3[2 * n - 1] = 1.0
                 _nutrient_solve(y3, n, lower, diag, upper, D, uptake, gdt, cp, dp)
-            what, ibad = _check(y3, n)
+            what, ibad = _check(y3, n) if _any_bad(y3, n) else (-1, 0)
             if what >= 0:
                 info[0] = t + dt
                 info[1] = dt
@@ -363,6 +426,18 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
     state[5] = dt_lo
     state[6] = dt_hi
     return status
+
+
+@_jit
+def _saved_kinematics(Y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext,
+                      P, GAMMA, V):
+    """p, γ and v of every saved state Y[j] under traction F_ext[j] (rows of P, GAMMA, V)."""
+    fe_r = np.empty(n)
+    q = np.empty(n)
+    vt = np.empty(n)
+    for j in range(Y.shape[0]):
+        _kinematics(Y[j], n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext[j],
+                    fe_r, q, GAMMA[j], P[j], V[j], vt)
 
 
 class FastIncompressibleModel(IncompressibleModel):
@@ -452,6 +527,24 @@ class FastIncompressibleModel(IncompressibleModel):
         if progress is not None:
             progress(t if status != _SUCCESS else t_end, t_end)
         return _finish(res, wall0)
+
+    def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
+        """The saved fields of all saved states at once, shape (n_t, N+1) each.
+
+        Same values as :meth:`output_fields` per state (p, γ, v from the compiled
+        kinematics, the rest from :func:`incompressible.saved_fields`), without a Python
+        round trip per saved time.
+        """
+        n = self.N + 1
+        Y = np.array(y_out, dtype=float).reshape(len(y_out), 4 * n + 1)
+        F_ext = np.array([ld.traction(float(y[-1])) for y, ld in zip(Y, load_out,
+                                                                      strict=True)])
+        P, GAMMA, V = (np.empty((Y.shape[0], n)) for _ in range(3))
+        q, par = self.quad, self.p
+        _saved_kinematics(Y, n, self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right,
+                          self.h, par.eta, par.k, F_ext, P, GAMMA, V)
+        return saved_fields(Y[:, :n].copy(), Y[:, n:2 * n].copy(), Y[:, 2 * n:3 * n].copy(),
+                            Y[:, 3 * n:4 * n].copy(), P, GAMMA, V)
 
     def _message(self, status, info, options, R0, t, n_steps):
         """Status and message exactly as :func:`stepping.integrate` words them."""

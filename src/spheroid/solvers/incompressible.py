@@ -147,25 +147,29 @@ class IncompressibleModel:
         """All saved fields of state ``y``."""
         e = self.evaluate(y, load)
         s = self.slices
-        fe_r, fe_theta, p = e["fe_r"], e["fe_theta"], e["p"]
-        sigma_rr = cm.sigma_rr_incompressible(fe_r, p)
-        sigma_tt = cm.sigma_tt_incompressible(fe_theta, p)
-        g_r = y[s["g_r"]].copy()
-        g_t = y[s["g_theta"]].copy()
-        return {
-            "fe_r": fe_r,
-            "fe_theta": fe_theta.copy(),
-            "J_e": cm.elastic_jacobian(fe_r, fe_theta),
-            "rho": 1.0 / cm.elastic_jacobian(fe_r, fe_theta),
-            "sigma_rr": sigma_rr,
-            "sigma_tt": sigma_tt,
-            "sigma_N": cm.normal_stress_average(sigma_rr, sigma_tt),
-            "p": p,
-            "gamma": e["gamma"],
-            "v": e["v"],
-            "c": e["c"].copy(),
-            "W": cm.strain_energy_incompressible(fe_r, fe_theta),
-            "g_r": g_r,
-            "g_theta": g_t,
-            "J_g": g_r * g_t * g_t,
-        }
+        return saved_fields(e["fe_theta"].copy(), e["c"].copy(), y[s["g_r"]].copy(),
+                            y[s["g_theta"]].copy(), e["p"], e["gamma"], e["v"])
+
+
+def saved_fields(fe_theta, c, g_r, g_theta, p, gamma, v) -> dict[str, np.ndarray]:
+    """The saved fields from the primary ones (arrays of any shape, e.g. (n_t, N+1))."""
+    fe_r = cm.fe_r_incompressible(fe_theta)
+    sigma_rr = cm.sigma_rr_incompressible(fe_r, p)
+    sigma_tt = cm.sigma_tt_incompressible(fe_theta, p)
+    return {
+        "fe_r": fe_r,
+        "fe_theta": fe_theta,
+        "J_e": cm.elastic_jacobian(fe_r, fe_theta),
+        "rho": 1.0 / cm.elastic_jacobian(fe_r, fe_theta),
+        "sigma_rr": sigma_rr,
+        "sigma_tt": sigma_tt,
+        "sigma_N": cm.normal_stress_average(sigma_rr, sigma_tt),
+        "p": p,
+        "gamma": gamma,
+        "v": v,
+        "c": c,
+        "W": cm.strain_energy_incompressible(fe_r, fe_theta),
+        "g_r": g_r,
+        "g_theta": g_theta,
+        "J_g": g_r * g_theta * g_theta,
+    }
