@@ -44,7 +44,9 @@ TOLERANCES = (1e-3, 1e-4)
 N_LADDER = [25, 35, 50, 71, 100, 141, 200, 283, 400, 566, 800, 1131]
 DT_LADDER = [0.32 * 2.0 ** (-j / 2) for j in range(15)]  # 0.32 ... 0.0025 day
 #: (N0, dt0) of the refinement series, per model
-SERIES = {"incompressible": (200, 0.01), "compressible": (100, 0.01)}
+SERIES = {"incompressible": (200, 0.01), "compressible": (100, 0.01),
+          # 100 days: the nutrient boundary layer L/R ~ 0.06 at the end needs finer grids
+          "t1-inc-free-beta0.1-100d": (400, 0.01)}
 
 
 def _radius(case, N, dt_max, backend):
@@ -57,7 +59,7 @@ def _radius(case, N, dt_max, backend):
 
 def converged(case, backend="numba", levels=3):
     """Richardson-extrapolated R(t) at the daily outputs, with the series' diagnostics."""
-    N0, dt0 = SERIES[case.model]
+    N0, dt0 = SERIES.get(case.name, SERIES[case.model])
     Rs, series = [], []
     for j in range(levels):
         N, dt = N0 * 2**j, dt0 / 2**j

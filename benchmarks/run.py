@@ -262,7 +262,7 @@ def bench_profile(N):
                        + [sol.R[-1:]])
     n = N + 1
     K = np.empty_like(y)
-    w = [np.empty(n) for _ in range(7)]
+    w = [np.empty(n) for _ in range(9)]
     q = m.quad
 
     xi, inv_xi, q3, wl, wr = m.xi, m.inv_xi, q.inv_xi3, q.w_left, q.w_right
@@ -270,11 +270,11 @@ def bench_profile(N):
     h, eta, k, beta, D, uptake = 1.0 / N, par.eta, par.k, par.beta, par.D, par.gamma_c
 
     @numba.njit
-    def loop_rhs(reps, y, xi, inv_xi, q3, wl, wr, h, eta, k, beta, K, a, b, c, d):
+    def loop_rhs(reps, y, xi, inv_xi, q3, wl, wr, h, eta, k, beta, K, a, b, c, d, e, f):
         s = 0.0
         for _ in range(reps):
             s += F._rhs(y, y.size // 4, xi, inv_xi, q3, wl, wr, h, eta, k, beta, 0.0, K,
-                        a, b, c, d)
+                        a, b, c, d, e, f)
         return s
 
     @numba.njit
@@ -300,10 +300,10 @@ def bench_profile(N):
 
     pieces = {
         "rhs (explicit F: stresses, growth, velocity, transport)":
-            (loop_rhs, (y, xi, inv_xi, q3, wl, wr, h, eta, k, beta, K, *w[:4]), 2),
+            (loop_rhs, (y, xi, inv_xi, q3, wl, wr, h, eta, k, beta, K, *w[:6]), 2),
         "nutrient tridiagonal solve":
-            (loop_solve, (y.copy(), lo, di, up, D, uptake, w[4], w[5]), 2),
-        "nutrient operator apply": (loop_apply, (y, lo, di, up, D, uptake, w[6]), 1),
+            (loop_solve, (y.copy(), lo, di, up, D, uptake, w[6], w[7]), 2),
+        "nutrient operator apply": (loop_apply, (y, lo, di, up, D, uptake, w[8]), 1),
         "stage updates + breakdown screen": (loop_update, (y, K, K.copy(), y.copy()), 1),
     }
     reps = max(200, 200_000 // n)
