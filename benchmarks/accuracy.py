@@ -77,9 +77,14 @@ def converged(case, backend="numba", levels=3):
                    "R_end_converged_um": float(R_inf[-1])}
 
 
-def cheapest(case, R_inf, tol, backend="numba", cache=None):
-    """Cheapest (N, dt_max) on the ladders with max relative error of R(t) <= tol."""
+def cheapest(case, R_inf, tol, backend="numba", cache=None, budget_s=300.0):
+    """Cheapest (N, dt_max) on the ladders with max relative error of R(t) <= tol.
+
+    Stops after ``budget_s`` seconds with the best setting found so far (a guard for a
+    slow model; the incompressible cases take seconds).
+    """
     cache = {} if cache is None else cache
+    deadline = time.perf_counter() + budget_s
     best = None
     tried = []
 
@@ -95,6 +100,8 @@ def cheapest(case, R_inf, tol, backend="numba", cache=None):
         return cache[key]
 
     for N in N_LADDER:
+        if time.perf_counter() > deadline:
+            break
         prev = math.inf
         for j, dt in enumerate(DT_LADDER):
             err, n_steps = err_of(N, dt)

@@ -88,12 +88,14 @@ def bench_case(case, settings, R_inf, repeats, quick):
             continue
         N, dt_max = s["N"], s["dt_max"]
         run_case(case, N, dt_max, "numba")  # warm-up (compilation / cache load)
-        fast_s, n_rep, sol = _median_wall(lambda: run_case(case, N, dt_max, "numba"),
-                                          repeats, budget_s=5.0)
+        def fast(N=N, dt_max=dt_max):
+            return run_case(case, N, dt_max, "numba")
+
+        fast_s, n_rep, sol = _median_wall(fast, repeats, budget_s=5.0)
         kernel_s = sol.stats["wall_s"]
         rel = _rel_err(sol.R, R_inf)
         # the NumPy reference path at the same settings (same accuracy, up to round-off)
-        ref_s, _, ref = _median_wall(lambda: run_case(case, N, dt_max, "numpy"),
+        ref_s, _, ref = _median_wall(lambda N=N, dt_max=dt_max: run_case(case, N, dt_max, "numpy"),
                                      1 if quick else 3, budget_s=10.0)
         agree = _rel_err(sol.R, ref.R)
         # scipy BDF method of lines at matched accuracy
@@ -175,6 +177,26 @@ def bench_compile():
             "cached_first_call_s": warm["first_call_s"],
             "cache_load_s": warm["first_call_s"] - warm["second_call_s"],
             "import_s": warm["import_s"]}
+
+
+# ------------------------------------------------------------------ authors' settings
+def bench_authors_settings(settings):
+    """The authors' MATLAB settings (1001 points, Euler, dt = 1e-3 day) on the fast path."""
+    case = CASE_BY_NAME["t1-inc-free"]
+    import spheroid as sp
+    from spheroid.solvers.options import SolverOptions
+
+    opts = SolverOptions(N=1000, dt=1e-3, scheme="euler", backend="numba")
+
+    def once():
+        return sp.simulate(case.parameters(), case.load(), case.R0, case.t_end, options=opts)
+
+    once()
+    wall, n, sol = _median_wall(once, 3, budget_s=10.0)
+    R_inf = np.array(settings[case.name]["R_inf"])
+    return {"case": case.name, "N": 1000, "dt": 1e-3, "scheme": "euler",
+            "n_steps": int(sol.stats["n_steps"]), "wall_s": wall,
+            "rel_accuracy": _rel_err(sol.R, R_inf)}
 
 
 # --------------------------------------------------------------------------- scaling
@@ -436,6 +458,13 @@ def main(argv=None) -> int:
         rec["compile_s"] = comp["compile_s"]
         rec["cache_load_s"] = comp["cache_load_s"]
 
+    print("\n== the authors' settings (N = 1000, Euler, dt = 1e-3 day) on the fast path ==",
+          flush=True)
+    auth = bench_authors_settings(settings)
+    print(f"   {auth['case']}: {auth['n_steps']} steps in {_fmt_s(auth['wall_s'])} "
+          f"(about 1 h in the authors' MATLAB code under Octave); accuracy "
+          f"{auth['rel_accuracy']:.1e}")
+
     print("\n== scaling ==", flush=True)
     scal = bench_scaling(args.quick)
     vn = scal["vs_N"]
@@ -481,6 +510,7 @@ def main(argv=None) -> int:
     print(f"\nbenchmark finished in {time.perf_counter() - t_all:.0f} s")
     if args.json:
         doc = {"cases": records, "compile": comp, "scaling": scal, "sweep": sweeps,
+               "authors_settings": auth,
                "profile": prof, "machine": {"cpus": os.cpu_count(),
                                             "processor": platform.processor()},
                "quick": args.quick}

@@ -97,5 +97,6 @@ def test_fast_trace_buffer_grows():
     fast = sp.simulate(par, load, R0, 3.0, options=opts, output_interval=3.0)
     ref = sp.simulate(par, load, R0, 3.0, options=opts.replace(backend="numpy"),
                       output_interval=3.0)
-    assert fast.stats["n_steps"] > 1.2 * 3.0 / 0.32 + 16
+    first_capacity = int(1.2 * 3.0 / 0.32) + 2 + 16  # FastIncompressibleModel.integrate
+    assert fast.stats["n_steps"] > 4 * first_capacity
     _assert_agree(ref, fast)

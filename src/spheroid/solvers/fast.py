@@ -12,7 +12,8 @@ What is compiled, per step of size Δt (ARS(2,2,2), γ = 1 − 1/√2, δ = 1 �
 
 .. math::
 
-   K_1 &= F(y^n), \quad y^{(2)} = (I - \gamma\Delta t A)^{-1}\bigl(y^n + \gamma\Delta t K_1\bigr), \\
+   K_1 &= F(y^n), \quad
+   y^{(2)} = (I - \gamma\Delta t A)^{-1}\bigl(y^n + \gamma\Delta t K_1\bigr), \\
    K_2 &= F(y^{(2)}), \quad
    y^{n+1} = (I - \gamma\Delta t A)^{-1}\bigl(y^n + \Delta t(\delta K_1 + (1-\delta) K_2)
              + (1-\gamma)\Delta t\,A y^{(2)}\bigr),
