@@ -332,7 +332,7 @@ def bench_profile(N):
     out = {}
     for name, (fn, args, per_step) in pieces.items():
         fn(1, *args)
-        best = min(_timed(fn, reps, args) for _ in range(5))
+        best = min(_timed(fn, reps, args) for _ in range(9))
         out[name] = {"us_per_call": best * 1e6, "calls_per_step": per_step,
                      "us_per_step": best * 1e6 * per_step}
     step_sum = sum(v["us_per_step"] for v in out.values())
@@ -359,9 +359,10 @@ def bench_profile(N):
 
 
 def _timed(fn, reps, args):
-    t0 = time.perf_counter()
+    """CPU time per call of a compiled loop (process time: robust to other processes)."""
+    t0 = time.process_time()
     fn(reps, *args)
-    return (time.perf_counter() - t0) / reps
+    return (time.process_time() - t0) / reps
 
 
 # ------------------------------------------------------------------------------ main
@@ -489,7 +490,7 @@ def main(argv=None) -> int:
                   f"{sw['points']} simulations in {sw['wall_s']:.2f} s = "
                   f"{sw['sims_per_s']:.0f} simulations/s ({sw['succeeded']} succeeded)")
 
-    print("\n== profile of one ARS(2,2,2) step (compiled pieces timed in loops) ==",
+    print("\n== profile of one ARS(2,2,2) step (compiled pieces timed in loops, CPU time) ==",
           flush=True)
     N_prof = _settings()["t1-inc-free"]["settings"]["1e-04"]["N"]
     prof = bench_profile(N_prof)
