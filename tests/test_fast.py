@@ -100,3 +100,20 @@ def test_fast_trace_buffer_grows():
     first_capacity = int(1.2 * 3.0 / 0.32) + 2 + 16  # FastIncompressibleModel.integrate
     assert fast.stats["n_steps"] > 4 * first_capacity
     _assert_agree(ref, fast)
+
+
+def test_compiled_formulas_are_the_constitutive_ones():
+    """The kernel's formulas are constitutive.py's, compiled (not re-written copies)."""
+    from spheroid import constitutive as cm
+    from spheroid.solvers import fast
+
+    rng = np.random.default_rng(7)
+    c, p, fe_r, fe, R = rng.uniform(0.5, 1.5, size=(5, 20))
+    for i in range(20):
+        assert fast._growth_rate(c[i], p[i], fe_r[i], fe[i], 0.8, 2.5) == pytest.approx(
+            cm.growth_rate_incompressible(c[i], p[i], fe_r[i], fe[i], 0.8, 2.5), rel=1e-15)
+        assert fast._rearrangement(fe_r[i], fe[i], 0.1) == pytest.approx(
+            cm.rearrangement_rates(fe_r[i], fe[i], 0.1), rel=1e-15)
+        assert fast._gel_traction(100 * R[i], 0.32, 80.0) == pytest.approx(
+            cm.gel_traction(100 * R[i], 0.32, 80.0), rel=1e-15)
+    assert fast._growth_rate.py_func.__code__ is cm.growth_rate_incompressible.__code__
