@@ -30,9 +30,11 @@ paid once per installation, not once per process.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time as _time
 import types
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -441,6 +443,30 @@ def _saved_kinematics(Y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_e
                     fe_r, q, GAMMA[j], P[j], V[j], vt)
 
 
+def _drop_stale_cache() -> None:
+    """Flush this module's Numba cache when :mod:`spheroid.constitutive` has changed.
+
+    Numba keys the on-disk cache of a function on its own source file only, but these
+    kernels inline the formulas of ``constitutive.py``: after an edit there, the cached
+    machine code would still hold the old formulas. A digest of ``constitutive.py`` kept
+    next to the cache detects that, and the kernels are recompiled.
+    """
+    try:
+        digest = hashlib.sha256(Path(cm.__file__).read_bytes()).hexdigest()
+        cache_dir = Path(_run._cache.cache_path)
+        stamp = cache_dir / "spheroid-fast-constitutive.sha256"
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for obj in list(globals().values()):
+            if isinstance(obj, numba.core.registry.CPUDispatcher) \
+                    and obj.py_func.__module__ == __name__:
+                obj._cache.flush()
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest)
+    except (OSError, AttributeError):  # the cache is an optimisation only
+        pass
+
+
 class FastIncompressibleModel(IncompressibleModel):
     """The incompressible model with a compiled time loop (``backend="numba"``).
 
@@ -572,3 +598,6 @@ class FastIncompressibleModel(IncompressibleModel):
             f"breakdown at t = {info[0]:.6g} day: {what} at xi = {self.xi[int(info[5])]:.3g} "
             f"(R = {info[2]:.4g} um, dt = {info[1]:.3g} day, N = {self.N}); "
             "reduce dt (or dt_max / cfl) or refine N")
+
+
+_drop_stale_cache()
