@@ -8,10 +8,17 @@ backend, so the benchmark times exactly what a user calls.
 from __future__ import annotations
 
 import importlib.util
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
-import spheroid as sp
-from spheroid.solvers.options import SolverOptions
+# benchmark the checkout this file belongs to, not whatever spheroid is installed
+_SRC = Path(__file__).resolve().parent.parent / "src"
+if (_SRC / "spheroid").is_dir() and str(_SRC) not in sys.path:
+    sys.path.insert(0, str(_SRC))
+
+import spheroid as sp  # noqa: E402
+from spheroid.solvers.options import SolverOptions  # noqa: E402
 
 
 @dataclass(frozen=True)
