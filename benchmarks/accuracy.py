@@ -128,8 +128,9 @@ def study(case, backend="numba"):
     cache = {}
     out = {"case": case.name, "model": case.model, "source": case.source,
            "converged": conv, "settings": {}}
+    budget = 300.0 if case.model == "incompressible" else 120.0
     for tol in TOLERANCES:
-        best, _ = cheapest(case, R_inf, tol, backend, cache)
+        best, _ = cheapest(case, R_inf, tol, backend, cache, budget_s=budget)
         out["settings"][f"{tol:.0e}"] = best
     out["R_inf"] = R_inf.tolist()
     return out

@@ -87,6 +87,11 @@ def bench_case(case, settings, R_inf, repeats, quick):
             out[tol] = {"error": "tolerance not reached on the ladders of accuracy.py"}
             continue
         N, dt_max = s["N"], s["dt_max"]
+        from cases import options_for
+
+        from spheroid.simulate import make_model
+        compiled = hasattr(make_model(case.model, case.parameters(),
+                                      options_for(case, N, dt_max)), "integrate")
         run_case(case, N, dt_max, "numba")  # warm-up (compilation / cache load)
         def fast(N=N, dt_max=dt_max):
             return run_case(case, N, dt_max, "numba")
@@ -118,6 +123,8 @@ def bench_case(case, settings, R_inf, repeats, quick):
             "ratio_scipy": (scipy["wall_s"] / fast_s) if scipy.get("wall_s") else None,
             "peak_mem_mb": (peak + workspace) / 1e6,
             "status": sol.status,
+            "fast_path": "compiled" if compiled else
+            "reference (no compiled kernel for this model yet)",
         }
     return out
 
@@ -435,6 +442,8 @@ def main(argv=None) -> int:
                   f"({se['n_steps']} steps)  acc {r['rel_accuracy']:.2e}  fast "
                   f"{_fmt_s(r['wall_s_median'])} (median of {r['repeats']}, kernel "
                   f"{_fmt_s(r['kernel_s'])})")
+            if r["fast_path"] != "compiled":
+                print(f"                  NOTE: fast path = {r['fast_path']}")
             print(f"                  numpy ref {_fmt_s(r['baseline_numpy_s'])} = "
                   f"{r['ratio_numpy']:6.1f}x (agrees to {r['numpy_agreement_rel']:.0e})  "
                   f"{sc_txt}  peak mem {r['peak_mem_mb']:.2f} MB")
