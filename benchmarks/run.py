@@ -46,7 +46,9 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import accuracy  # noqa: E402
-from cases import CASE_BY_NAME, CASES, run_case  # noqa: E402
+from cases import CASE_BY_NAME, CASES, options_for, run_case  # noqa: E402
+
+from spheroid.simulate import make_model  # noqa: E402  (the checkout's, via cases)
 
 TOLS = ("1e-03", "1e-04")
 
@@ -87,12 +89,10 @@ def bench_case(case, settings, R_inf, repeats, quick):
             out[tol] = {"error": "tolerance not reached on the ladders of accuracy.py"}
             continue
         N, dt_max = s["N"], s["dt_max"]
-        from cases import options_for
-
-        from spheroid.simulate import make_model
         compiled = hasattr(make_model(case.model, case.parameters(),
                                       options_for(case, N, dt_max)), "integrate")
         run_case(case, N, dt_max, "numba")  # warm-up (compilation / cache load)
+
         def fast(N=N, dt_max=dt_max):
             return run_case(case, N, dt_max, "numba")
 
