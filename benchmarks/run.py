@@ -358,11 +358,59 @@ def bench_profile(N):
     flops_point = {"rhs": 83, "solve": 13, "apply": 8, "updates": 30}
     flops_step = (2 * flops_point["rhs"] + 2 * flops_point["solve"] + flops_point["apply"]
                   + flops_point["updates"]) * n
+    python_driven = bench_python_driven(N)
     return {"N": N, "pieces": out, "sum_us_per_step": step_sum,
+            "python_driven_us_per_step": 1e6 * python_driven,
             "simulation": {"case": case.name, "N": s["N"], "total_s": total,
                            "kernel_s": kern, "python_overhead_s": total - kern,
                            "kernel_us_per_step": 1e6 * kern / nst},
             "flops_per_point_per_step": flops_step / n, "flops_per_step": flops_step}
+
+
+def bench_python_driven(N, n_steps=400):
+    """Design alternative: the same compiled pieces, but the step loop in Python.
+
+    Measures what compiling the whole loop saves: per ARS(2,2,2) step, two calls of the
+    compiled right-hand side, two compiled nutrient solves, one operator apply, and the
+    stage updates as NumPy expressions (no output, no step-size logic: a lower bound).
+    """
+    import spheroid as sp
+    from spheroid.solvers import fast as F
+    from spheroid.solvers.stepping import _DELTA, _G
+
+    par = sp.parameter_set("table1-incompressible").parameters
+    m = F.FastIncompressibleModel(par, N)
+    n = N + 1
+    y = m.initial_state(75.0, sp.Free())
+    q = m.quad
+    w = [np.empty(n) for _ in range(8)]
+    K1, K2 = np.empty_like(y), np.empty_like(y)
+    G2 = np.empty(n)
+    args = (m.xi, m.inv_xi, q.inv_xi3, q.w_left, q.w_right, m.h, par.eta, par.k, par.beta)
+    sol_args = (m._lower, m._diag, m._upper, par.D, par.gamma_c)
+    dt = 0.02
+
+    def steps(k):
+        nonlocal y
+        for _ in range(k):
+            F._rhs(y, n, *args, 0.0, K1, *w[:6])
+            y2 = y + (_G * dt) * K1
+            y2[0] = 1.0
+            y2[2 * n - 1] = 1.0
+            F._nutrient_solve(y2, n, *sol_args, _G * dt, w[6], w[7])
+            F._rhs(y2, n, *args, 0.0, K2, *w[:6])
+            F._nutrient_apply(y2, n, *sol_args, G2)
+            y3 = y + dt * (_DELTA * K1 + (1.0 - _DELTA) * K2)
+            y3[n:2 * n] += ((1.0 - _G) * dt) * G2
+            y3[0] = 1.0
+            y3[2 * n - 1] = 1.0
+            F._nutrient_solve(y3, n, *sol_args, _G * dt, w[6], w[7])
+            y = y3
+
+    steps(2)
+    t0 = time.process_time()
+    steps(n_steps)
+    return (time.process_time() - t0) / n_steps
 
 
 def _timed(fn, reps, args):
@@ -512,6 +560,10 @@ def main(argv=None) -> int:
           f"{sim['kernel_us_per_step']:.2f} us/step; Python overhead per simulation "
           f"(set-up + saving 31 outputs) {1e3 * sim['python_overhead_s']:.2f} ms of "
           f"{1e3 * sim['total_s']:.2f} ms")
+    print(f"   design alternative, the same compiled pieces driven by a Python step loop: "
+          f"{prof['python_driven_us_per_step']:.2f} us/step "
+          f"({prof['python_driven_us_per_step'] / sim['kernel_us_per_step']:.1f}x the "
+          "whole-loop kernel)")
     print(f"   arithmetic: ~{prof['flops_per_point_per_step']:.0f} flops per grid point per "
           f"step (6 divisions), {prof['flops_per_step'] / 1e3:.0f} kflop per step at N="
           f"{N_prof}: {prof['flops_per_step'] / (sim['kernel_us_per_step'] * 1e3):.2f} "
