@@ -116,7 +116,10 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     protocol = as_protocol(load).resolve(float(R0))
     disc = make_model(model, parameters, options)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
-    res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+    if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
+        res = disc.integrate(y0, protocol, t_out, options, float(R0), progress)
+    else:
+        res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
     sol = _build_solution(disc, res, model, parameters, load, options, float(R0))
     if raise_on_failure and not sol.ok:
         raise SolverError(f"{sol.status}: {sol.message}")
@@ -124,9 +127,13 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
 
 
 def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution:
-    outs = [disc.output_fields(y, ld) for y, ld in zip(res.y_out, res.load_out, strict=True)]
-    names = list(outs[0]) if outs else []
-    fields = {n: np.array([o[n] for o in outs]) for n in names}
+    if hasattr(disc, "output_fields_batch") and res.y_out:  # all saved times at once
+        fields = disc.output_fields_batch(res.y_out, res.load_out)
+    else:
+        outs = [disc.output_fields(y, ld) for y, ld in zip(res.y_out, res.load_out,
+                                                            strict=True)]
+        names = list(outs[0]) if outs else []
+        fields = {n: np.array([o[n] for o in outs]) for n in names}
     diagnostics = {}
     if hasattr(disc, "output_diagnostics"):
         diags = [disc.output_diagnostics(y, ld) for y, ld in
