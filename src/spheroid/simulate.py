@@ -19,6 +19,14 @@ __all__ = ["simulate", "MODELS", "make_model"]
 MODELS = ("incompressible", "compressible")
 
 
+def _have_numba() -> bool:
+    try:
+        import numba  # noqa: F401
+    except ImportError:  # pragma: no cover - numba is a dependency; be lenient anyway
+        return False
+    return True
+
+
 def make_model(model: str, parameters: Parameters, options: SolverOptions):
     """The semi-discretisation object of ``model`` (``"incompressible"``/``"compressible"``)."""
     if model == "incompressible":
@@ -26,7 +34,7 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions):
             raise ParameterError(
                 f"parameter 'K' (bulk modulus) = {parameters.K} is only used by the "
                 "compressible model; remove it or choose model='compressible'")
-        if options.backend == "numba":
+        if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
             from .solvers.fast import FastIncompressibleModel
             return FastIncompressibleModel(parameters, options.N)
         from .solvers.incompressible import IncompressibleModel

@@ -51,8 +51,9 @@ class SolverOptions:
         Compressible model: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
         evolution equations, default) or ``"paper"`` (f_er = f_eθ = 1 at ξ = 0).
     backend : str
-        ``"numpy"`` (readable reference path) or ``"numba"`` (compiled fast path, when
-        available for the model).
+        ``"auto"`` (default: the compiled Numba path where the model has one — the
+        incompressible model — else NumPy), ``"numpy"`` (the readable reference path) or
+        ``"numba"`` (compiled; incompressible model only). Both paths agree to round-off.
     """
 
     N: int = 100
@@ -65,7 +66,7 @@ class SolverOptions:
     max_steps: int = 10_000_000
     beta_tilde: float | None = None
     centre: str = "symmetry"
-    backend: str = "numpy"
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
         if isinstance(self.N, bool) or not isinstance(self.N, int) or self.N < 8:
@@ -87,9 +88,9 @@ class SolverOptions:
         if self.centre not in ("symmetry", "paper"):
             raise ParameterError(f"option 'centre' = {self.centre!r} is unknown; allowed: "
                                  "'symmetry', 'paper'")
-        if self.backend not in ("numpy", "numba"):
+        if self.backend not in ("auto", "numpy", "numba"):
             raise ParameterError(f"option 'backend' = {self.backend!r} is unknown; allowed: "
-                                 "'numpy', 'numba'")
+                                 "'auto', 'numpy', 'numba'")
 
     def replace(self, **changes: Any) -> SolverOptions:
         """A copy with some options changed (validated again)."""
