@@ -74,22 +74,14 @@ PAPER_T_END = 100.0  # days, as in the paper's parameter studies
 
 
 def full_options() -> SolverOptions:
-    """Solver options of the reference (full) run: N = 100, the default time step."""
-    return _fast(SolverOptions(N=100))
+    """Solver options of the reference (full) run: N = 100, the default time step and
+    backend (``"auto"``: the compiled path for the incompressible model)."""
+    return SolverOptions(N=100)
 
 
 def quick_options() -> SolverOptions:
     """Solver options of ``--quick``: N = 24 (time step as in the full run)."""
-    return _fast(SolverOptions(N=24))
-
-
-def _fast(options: SolverOptions) -> SolverOptions:
-    """The numba backend when it is installed (incompressible model only)."""
-    try:
-        import spheroid.solvers.fast  # noqa: F401
-    except ImportError:
-        return options
-    return options.replace(backend="numba")
+    return SolverOptions(N=24)
 
 
 def compressible_available() -> bool:
@@ -141,8 +133,8 @@ def _run_point(spec: CaseSpec) -> dict[str, Any]:
     R = np.full(t.size, np.nan)
     prof = {f: np.full((len(spec.profile_times), n_xi), np.nan) for f in spec.fields}
     options = spec.options
-    if spec.model != "incompressible" and options.backend != "numpy":
-        options = options.replace(backend="numpy")  # the compiled path is incompressible
+    if spec.model != "incompressible" and options.backend == "numba":
+        options = options.replace(backend="auto")  # the compiled path is incompressible
     try:
         sol = simulate(spec.parameters, spec.load, spec.R0, spec.t_end, model=spec.model,
                        options=options, t_eval=spec.t_eval)
