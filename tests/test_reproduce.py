@@ -201,7 +201,7 @@ def test_uptake_inhibits_and_diffusion_promotes_growth():
 
 @needs_compressible
 def test_compressible_J_e_stretched_core_compressed_rim_in_free_growth():
-    ds = _study("beta", "free", (0.0,), model="compressible")
+    ds = _study("beta", "free", (0.0,), model="compressible", t_end=30.0)
     J = ds["J_e"].isel(value=0, profile_time=-1).values
     assert J[0] > 1 > J[-1]
 
@@ -209,6 +209,6 @@ def test_compressible_J_e_stretched_core_compressed_rim_in_free_growth():
 @needs_compressible
 def test_compressible_smaller_K_gives_larger_tumours():
     for case in ("gel-0.7%", "5000Pa"):
-        ds = _study("K", case, (5.0, 30.0), model="compressible")
+        ds = _study("K", case, (5.0, 30.0), model="compressible", t_end=60.0)
         R_end = ds["R"].isel(time=-1).values
         assert R_end[0] > R_end[1], (case, R_end)
