@@ -450,10 +450,31 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
             plt.close(figure)
         log(f"{fig}: wrote {', '.join(entry['files'])}")
     index["wall_s"] = round(time.perf_counter() - t_start, 1)
+    _merge_previous_index(out, index)
     index["files"] = sorted({f for e in index["figures"].values() for f in e["files"]})
     (out / "index.json").write_text(json.dumps(index, indent=2) + "\n")
     log(f"done in {index['wall_s']} s; index: {out / 'index.json'}")
     return index
+
+
+def _merge_previous_index(out: Path, index: dict) -> None:
+    """Keep the entries of figures made by an earlier run into ``out`` (e.g. before an
+    ``--only`` re-run) whose files are all still there; this run's entries win."""
+    path = out / "index.json"
+    if not path.is_file():
+        return
+    try:
+        old = json.loads(path.read_text()).get("figures", {})
+    except (json.JSONDecodeError, AttributeError):
+        return
+    merged = {}
+    for name in FIGURES:
+        if name in index["figures"]:
+            merged[name] = index["figures"][name]
+        elif name in old and old[name].get("files") and \
+                all((out / f).is_file() for f in old[name]["files"]):
+            merged[name] = {**old[name], "from_earlier_run": True}
+    index["figures"] = merged
 
 
 class _Missing(Exception):
