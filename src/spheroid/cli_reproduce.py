@@ -24,14 +24,17 @@ def _cmd(args: argparse.Namespace) -> int:
     index = reproduce(args.out, only=only, quick=args.quick, workers=args.workers,
                       progress=not args.quiet, dpi=args.dpi)
     missing = {k: v["missing"] for k, v in index["figures"].items() if "missing" in v}
-    made = [k for k, v in index["figures"].items() if "missing" not in v]
+    made = [k for k, v in index["figures"].items() if "missing" not in v and "error" not in v]
     print(f"wrote {len(index['files'])} files for {', '.join(made) or 'nothing'} to "
           f"{args.out} in {index['wall_s']} s (index.json lists them)")
     for k, why in missing.items():
         print(f"  not produced: {k}: {why}")
     for note in index["notes"]:
         print(f"  note: {note}")
-    return 0
+    failed = {k: v["error"] for k, v in index["figures"].items() if "error" in v}
+    for k, why in failed.items():
+        print(f"  FAILED: {k}: {why}")
+    return 1 if failed else 0
 
 
 def add_parser(subparsers) -> None:

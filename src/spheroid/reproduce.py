@@ -438,6 +438,10 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
             entry["missing"] = str(exc)
             log(f"{fig}: skipped ({exc})")
             continue
+        except Exception as exc:  # noqa: BLE001 - one broken figure must not stop the rest
+            entry["error"] = f"{type(exc).__name__}: {exc}"
+            log(f"{fig}: FAILED ({entry['error']})")
+            continue
         if data is not None:
             path = out / f"{fig}.nc"
             _save_nc(data, path)
