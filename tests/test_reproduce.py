@@ -100,6 +100,7 @@ def test_reproduce_quick_everything(tmp_path):
     index = json.loads((out / "index.json").read_text())
     assert set(index["figures"]) == set(figure_names())
     for name, entry in index["figures"].items():
+        assert "error" not in entry, (name, entry.get("error"))
         if "missing" in entry:
             assert entry["missing"], name
             continue
