@@ -25,6 +25,8 @@ __all__ = [
     "sigma_tt_compressible",
     "normal_stress_average",
     "chemical_energy",
+    "chemical_energy_derivative",
+    "chemical_energy_second_derivative",
     "growth_rate_incompressible",
     "growth_rate_compressible",
     "rearrangement_rates",
@@ -101,6 +103,16 @@ def normal_stress_average(sigma_rr, sigma_tt):
 def chemical_energy(c, k):
     r"""Chemical energy density per unit mass, :math:`\mathcal E_c = k c^2 / 2`."""
     return 0.5 * k * c * c
+
+
+def chemical_energy_derivative(c, k):
+    r""":math:`\mathcal E_c'(c) = k c` (derivative of :func:`chemical_energy` in c)."""
+    return k * c
+
+
+def chemical_energy_second_derivative(c, k):
+    r""":math:`\mathcal E_c''(c) = k` (returned with the shape of ``c``)."""
+    return k + 0.0 * c
 
 
 def growth_rate_incompressible(c, p, fe_r, fe_theta, eta, k):

@@ -169,3 +169,9 @@ class IncompressibleModel:
             "g_theta": g_t,
             "J_g": g_r * g_t * g_t,
         }
+
+    def output_diagnostics(self, y: np.ndarray, load) -> dict[str, float]:
+        """Energy budget of state ``y`` (:func:`spheroid.energy.energy_budget`)."""
+        from ..energy import energy_budget
+
+        return energy_budget(self, y, load)
