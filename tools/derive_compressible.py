@@ -118,6 +118,9 @@ a5 = sp.diff(Eb, dv)
 a6 = sp.diff(Eb, v)  # coefficient of v / xi at xi = 1
 a7 = -Eb.subs({v: 0, dv: 0})
 
+# partial derivatives of the stresses, for the discrete (method-of-lines) velocity solve
+grads = [sp.diff(s_rr, fr), sp.diff(s_rr, ft), sp.diff(s_tt, fr), sp.diff(s_tt, ft)]
+
 bulk_args = (xi, R, fr, ft, dfr, dft, g, dg, beta, K, bt)
 bnd_args = (R, fr, ft, g, beta, K, bt, Fext, dFext)
 
@@ -143,12 +146,13 @@ Coefficients of the velocity boundary-value problem of the compressible model on
 ξ = r/R (derivatives with respect to ξ):
 
 * bulk (paper Eq. ``eq:solve_v_bulk``): ``a1 v + a2 v' + a3 v'' + a4 = 0``;
-* boundary ξ = 1 (paper Eq. ``eq:solve_v_boundary``): ``a5 v' + a6 v = a7``.
+* boundary ξ = 1 (paper Eq. ``eq:solve_v_boundary``): ``a5 v' + a6 v = a7``;
+* ``stress_gradients``: ∂(σ_rr, σ_θθ)/∂(f_er, f_eθ) for the discrete velocity solve.
 """
 
 import numpy as np  # noqa: F401
 
-__all__ = ["bulk_coefficients", "boundary_coefficients"]
+__all__ = ["bulk_coefficients", "boundary_coefficients", "stress_gradients"]
 
 '''
 
@@ -158,6 +162,10 @@ src += emit("bulk_coefficients", bulk_args, [a1, a2, a3, a4], ["a1", "a2", "a3",
 src += "\n\n\n"
 src += emit("boundary_coefficients", bnd_args, [a5, a6, a7], ["a5", "a6", "a7"],
             "a5..a7 of d/dt(sigma_rr + F_ext) + beta_tilde (sigma_rr + F_ext) = 0 at xi = 1.")
+src += "\n\n\n"
+src += emit("stress_gradients", (fr, ft, K), grads,
+            ["dsrr_dfr", "dsrr_dft", "dstt_dfr", "dstt_dft"],
+            "Partial derivatives of (sigma_rr, sigma_tt) with respect to (fe_r, fe_theta).")
 src += "\n"
 
 out = pathlib.Path(__file__).resolve().parents[1] / "src/spheroid/solvers/_compressible_coefficients.py"

@@ -8,12 +8,13 @@ Coefficients of the velocity boundary-value problem of the compressible model on
 ξ = r/R (derivatives with respect to ξ):
 
 * bulk (paper Eq. ``eq:solve_v_bulk``): ``a1 v + a2 v' + a3 v'' + a4 = 0``;
-* boundary ξ = 1 (paper Eq. ``eq:solve_v_boundary``): ``a5 v' + a6 v = a7``.
+* boundary ξ = 1 (paper Eq. ``eq:solve_v_boundary``): ``a5 v' + a6 v = a7``;
+* ``stress_gradients``: ∂(σ_rr, σ_θθ)/∂(f_er, f_eθ) for the discrete velocity solve.
 """
 
 import numpy as np  # noqa: F401
 
-__all__ = ["bulk_coefficients", "boundary_coefficients"]
+__all__ = ["bulk_coefficients", "boundary_coefficients", "stress_gradients"]
 
 def bulk_coefficients(xi, R, fe_r, fe_theta, dfe_r, dfe_theta, gamma, dgamma, beta, K, beta_tilde):
     """a1..a4 of d/dt(div sigma) + beta_tilde div sigma = 0 (times 1/R units)."""
@@ -79,3 +80,23 @@ def boundary_coefficients(R, fe_r, fe_theta, gamma, beta, K, beta_tilde, F_ext, 
     a6 = dF_ext + 2*x0*x3 + (8/9)*x0*x6 - 20/9*x0*x9
     a7 = -F_ext*beta_tilde - K*beta_tilde*x2 + K*beta_tilde + K*fe_r*gamma*x1 + (8/9)*beta*fe_r**(7/3)*x8 - beta_tilde*x11 + (2/3)*beta_tilde*x4*x5 - fe_theta**(2/3)*x10*x4 - gamma*x11 + (2/3)*gamma*x4*x5 - x10*x5*x7
     return a5, a6, a7
+
+
+def stress_gradients(fe_r, fe_theta, K):
+    """Partial derivatives of (sigma_rr, sigma_tt) with respect to (fe_r, fe_theta)."""
+    x0 = fe_theta**2
+    x1 = K*x0
+    x2 = fe_theta**(-10/3)
+    x3 = x2/fe_r**(2/3)
+    x4 = fe_r**2 - x0
+    x5 = (10/9)*x4
+    x6 = x2/fe_r**(8/3)
+    x7 = fe_r**(-5/3)
+    x8 = x7/fe_theta**(7/3)
+    x9 = x7/fe_theta**(13/3)
+    x10 = (5/9)*x4
+    dsrr_dfr = x1 + (4/3)*x3 - x5*x6
+    dsrr_dft = 2*K*fe_r*fe_theta - 2*x5*x9 - 4/3*x8
+    dstt_dfr = x1 + x10*x6 - 2/3*x3
+    dstt_dft = 2*K*fe_r*fe_theta + 2*x10*x9 + (2/3)*x8
+    return dsrr_dfr, dsrr_dft, dstt_dfr, dstt_dft

@@ -146,6 +146,9 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
                     return _finish(res, wall0)
             else:
                 dt_allowed = min(options.dt_max, dt_cfl)
+                # optional stability bound of the model's stiff explicit terms
+                if hasattr(model, "max_time_step"):
+                    dt_allowed = min(dt_allowed, model.max_time_step(y, e1))
                 n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
                 dt = remaining / n_sub
             # fixed steps: avoid a sliver at the end of an interval
