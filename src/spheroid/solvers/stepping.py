@@ -134,6 +134,17 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
             if fixed_dt is not None:
                 dt = min(fixed_dt, remaining)
                 courant = vmax * dt / h
+                if hasattr(model, "max_time_step"):
+                    dt_stiff = model.max_time_step(y, e1)
+                    if dt > 2.0 * dt_stiff:
+                        res.status = "cfl_violated"
+                        res.message = (
+                            f"at t = {t:.6g} day the fixed time step dt = {fixed_dt:g} exceeds "
+                            f"the stability bound 2/lambda = {2.0 * dt_stiff:.3g} day of the "
+                            f"stiff explicit terms of the {model.name} model (lambda = "
+                            f"{1.0 / dt_stiff:.3g} /day); use dt <= {dt_stiff:.3g} or leave "
+                            "dt unset for the automatic step")
+                        return _finish(res, wall0)
                 if courant > options.cfl_max:
                     i = int(np.argmax(np.abs(vt)))
                     res.status = "cfl_violated"
