@@ -273,8 +273,7 @@ def test_breakdown_status_when_Je_nonpositive():
     y[model.slices["fe_r"]][5] = -0.1
     what, i = model.check(y)
     assert "J_e <= 0" in what and i == 5 and "dt" in what
-    # the same through the integrator: an absurd beta_tilde*dt makes the damping unstable
-    s = sp.simulate(T1.parameters, Pressure(0.65), 75.0, 2.0,
+    # an unstable damping (beta_tilde*dt > 2) is refused up front
+    with pytest.raises(ParameterError, match="beta_tilde"):
+        sp.simulate(T1.parameters, Pressure(0.65), 75.0, 2.0,
                     options=SolverOptions(N=30, dt=0.02, beta_tilde=2000.0))
-    assert s.status in ("breakdown", "cfl_violated")
-    assert "t = " in s.message and "dt" in s.message

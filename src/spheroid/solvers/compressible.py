@@ -117,6 +117,12 @@ class CompressibleModel:
         self.h = 1.0 / N
         self.centre = options.centre
         self.beta_tilde = default_beta_tilde(options, parameters)
+        if options.dt is not None and self.beta_tilde * options.dt > 2.0:
+            raise ParameterError(
+                f"option 'beta_tilde' = {self.beta_tilde:g} /day with the fixed step dt = "
+                f"{options.dt:g} day gives beta_tilde*dt = {self.beta_tilde * options.dt:.3g} "
+                "> 2: the damping of the force residual is unstable; use beta_tilde <= "
+                f"{2.0 / options.dt:.3g} (or leave it unset)")
         n = N + 1
         names = ("fe_r", "fe_theta", "c", "g_r", "g_theta")
         self.slices = {nm: slice(i * n, (i + 1) * n) for i, nm in enumerate(names)}
@@ -180,13 +186,13 @@ class CompressibleModel:
         return float(J)
 
     def max_time_step(self, y: np.ndarray, e: dict | None = None) -> float:
-        r"""Stability bound 1/λ of the explicit step, :math:`\lambda = \eta K\max c\,\max J_e`
-        [day] (see the module docstring)."""
+        r"""Stability bound of the explicit step [day]: 1/max(λ, β̃) with
+        :math:`\lambda = \eta K\max c\,\max J_e` (see the module docstring)."""
         s = self.slices
         J = cm.elastic_jacobian(y[s["fe_r"]], y[s["fe_theta"]])
         lam = self.p.eta * self.p.K * max(float(np.max(y[self.c_slice])), 1e-12) \
             * float(np.max(J))
-        return 1.0 / lam if lam > 0 else np.inf
+        return 1.0 / max(lam, self.beta_tilde)
 
     def radius(self, y: np.ndarray) -> float:
         return float(y[-1])
