@@ -132,7 +132,7 @@ class CompressibleModel:
         self.inv_xi = np.zeros(n)
         self.inv_xi[1:] = 1.0 / self.xi[1:]
         self._failure: tuple[str, int] | None = None
-        self.velocity = getattr(options, "velocity", "discrete")
+        self.velocity = options.velocity
         # difference operators on the unknowns v_1..v_N (v_0 = 0)
         D = np.zeros((n, N))
         for i in range(1, N):

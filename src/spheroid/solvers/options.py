@@ -50,6 +50,12 @@ class SolverOptions:
     centre : str
         Compressible model: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
         evolution equations, default) or ``"paper"`` (f_er = f_eθ = 1 at ξ = 0).
+    velocity : str
+        Compressible model, velocity solve: ``"discrete"`` (default; v makes the
+        discrete force balance and traction obey d/dt + β̃ = 0 exactly along the
+        semi-discrete right-hand side) or ``"paper"`` (the continuum boundary-value
+        problem a₁…a₇ of paper Eqs. ``eq:solve_v_bulk``/``eq:solve_v_boundary``,
+        discretised by central differences).
     backend : str
         ``"numpy"`` (readable reference path) or ``"numba"`` (compiled fast path, when
         available for the model).
@@ -65,6 +71,7 @@ class SolverOptions:
     max_steps: int = 10_000_000
     beta_tilde: float | None = None
     centre: str = "symmetry"
+    velocity: str = "discrete"
     backend: str = "numpy"
 
     def __post_init__(self) -> None:
@@ -87,6 +94,9 @@ class SolverOptions:
         if self.centre not in ("symmetry", "paper"):
             raise ParameterError(f"option 'centre' = {self.centre!r} is unknown; allowed: "
                                  "'symmetry', 'paper'")
+        if self.velocity not in ("discrete", "paper"):
+            raise ParameterError(f"option 'velocity' = {self.velocity!r} is unknown; allowed: "
+                                 "'discrete', 'paper'")
         if self.backend not in ("numpy", "numba"):
             raise ParameterError(f"option 'backend' = {self.backend!r} is unknown; allowed: "
                                  "'numpy', 'numba'")
