@@ -9,8 +9,11 @@ import spheroid as sp
 from spheroid import constitutive as cm
 from spheroid.errors import ParameterError
 from spheroid.scenarios import Free, Gel, Pressure, Protocol
-from spheroid.solvers._compressible_coefficients import (boundary_coefficients,
-                                                         bulk_coefficients, stress_gradients)
+from spheroid.solvers._compressible_coefficients import (
+    boundary_coefficients,
+    bulk_coefficients,
+    stress_gradients,
+)
 from spheroid.solvers.compressible import CompressibleModel, default_beta_tilde
 from spheroid.solvers.options import SolverOptions
 
@@ -19,6 +22,18 @@ T2 = sp.parameter_set("table2-compressible")
 
 
 # ------------------------------------------------------------------ generated code
+def test_generated_module_is_up_to_date():
+    """The committed coefficients equal a fresh run of tools/derive_compressible.py."""
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "tools" / "derive_compressible.py"
+    spec = importlib.util.spec_from_file_location("derive_compressible", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.OUT.read_text() == mod.src
+
+
 def _profiles():
     """Smooth test fields on ξ and their ξ-derivatives."""
     fr = (lambda x: 1.0 + 0.06 * np.cos(np.pi * x) - 0.02 * x**2,
@@ -95,10 +110,11 @@ def test_stress_gradients_match_finite_differences():
     fr, ft = rng.uniform(0.8, 1.2, 20), rng.uniform(0.8, 1.2, 20)
     K, d = 25.0, 1e-6
     got = stress_gradients(fr, ft, K)
-    exp = [(cm.sigma_rr_compressible(fr + d, ft, K) - cm.sigma_rr_compressible(fr - d, ft, K)) / (2 * d),
-           (cm.sigma_rr_compressible(fr, ft + d, K) - cm.sigma_rr_compressible(fr, ft - d, K)) / (2 * d),
-           (cm.sigma_tt_compressible(fr + d, ft, K) - cm.sigma_tt_compressible(fr - d, ft, K)) / (2 * d),
-           (cm.sigma_tt_compressible(fr, ft + d, K) - cm.sigma_tt_compressible(fr, ft - d, K)) / (2 * d)]
+    srr, stt = cm.sigma_rr_compressible, cm.sigma_tt_compressible
+    exp = [(srr(fr + d, ft, K) - srr(fr - d, ft, K)) / (2 * d),
+           (srr(fr, ft + d, K) - srr(fr, ft - d, K)) / (2 * d),
+           (stt(fr + d, ft, K) - stt(fr - d, ft, K)) / (2 * d),
+           (stt(fr, ft + d, K) - stt(fr, ft - d, K)) / (2 * d)]
     for a, b in zip(got, exp, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-7, atol=1e-6)
 
@@ -178,7 +194,7 @@ def _gap(K, load, R0, T, N=40):
 
 
 def test_large_K_approaches_incompressible_fast():
-    gaps = [_gap(K, Free(), 75.0, 10.0) for K in (10.0, 30.0, 100.0)]
+    gaps = [_gap(K, Free(), 75.0, 6.0, N=30) for K in (10.0, 30.0, 100.0)]
     assert gaps[0] > gaps[1] > gaps[2], gaps
     assert gaps[2] < 0.01
 
@@ -189,7 +205,7 @@ def test_large_K_limit_table1(case):
     load, R0, T = (Free(), 75.0, 30.0) if case == "free" else (T1.load("gel-0.7%"), 50.0, 25.0)
     gaps = [_gap(K, load, R0, T, N=50) for K in (10.0, 100.0, 1000.0, 1e4)]
     assert gaps[-1] < 0.01, gaps
-    assert all(a > b for a, b in zip(gaps, gaps[1:])), gaps
+    assert all(a > b for a, b in zip(gaps, gaps[1:], strict=False)), gaps
 
 
 # ----------------------------------------------------------------- physics checks

@@ -50,7 +50,8 @@ def test_rearrangement_dissipation_nonnegative_pointwise():
     for beta in (0.0, 0.08, 1.0):
         for srr, stt in ((cm.sigma_rr_compressible(fr, ft, 30.0),
                           cm.sigma_tt_compressible(fr, ft, 30.0)),
-                         (cm.sigma_rr_incompressible(fr, 0.3), cm.sigma_tt_incompressible(ft, 0.3))):
+                         (cm.sigma_rr_incompressible(fr, 0.3),
+                          cm.sigma_tt_incompressible(ft, 0.3))):
             d = cm.rearrangement_dissipation(srr, stt, fr, ft, beta)
             assert np.all(d >= 0.0)
             if beta == 0.0:

@@ -46,9 +46,10 @@ discretisations of it (option ``velocity``):
 
 **Stiffness.** The growth law couples γ to the volumetric stress, ∂γ/∂J_e ≈ ηcK, so
 volumetric perturbations that the central-difference force balance does not see
-(grid-scale, odd–even) relax at the rate :math:`\lambda = \eta K \max c\,\max J_e`. The explicit part
-is stable only for λΔt ≲ 2; :meth:`CompressibleModel.max_time_step` returns
-1/max(λ, β̃), the automatic step honours it and a fixed step above twice that is refused (K = 10 needs Δt ≤ 0.14 day, K = 10⁴ needs Δt ≤ 1.4·10⁻⁴ day).
+(grid-scale, odd–even) relax at the rate :math:`\lambda = \eta K \max c\,\max J_e`.
+The explicit part is stable only for λΔt ≲ 2; :meth:`CompressibleModel.max_time_step`
+returns 1/max(λ, β̃), the automatic step honours it and a fixed step above twice that
+is refused (K = 10 needs Δt ≤ 0.14 day, K = 10⁴ needs Δt ≤ 1.4·10⁻⁴ day).
 
 **β̃ default.** ``beta_tilde = 0.5 / min(dt_ref, 1/(ηK))`` with ``dt_ref`` the fixed
 step ``dt`` or ``dt_max``: the damping acts on the time scale of a couple of steps
@@ -223,7 +224,8 @@ class CompressibleModel:
     def stresses(self, fe_r, fe_theta):
         """(σ_rr, σ_θθ) [μ] from :mod:`spheroid.constitutive`."""
         K = self.p.K
-        return cm.sigma_rr_compressible(fe_r, fe_theta, K), cm.sigma_tt_compressible(fe_r, fe_theta, K)
+        return (cm.sigma_rr_compressible(fe_r, fe_theta, K),
+                cm.sigma_tt_compressible(fe_r, fe_theta, K))
 
     def force_residual(self, fe_r, fe_theta):
         r"""Discrete :math:`R\,\nabla\cdot\sigma = \partial_\xi\sigma_{rr}
