@@ -183,18 +183,29 @@ def test_time_step_convergence_order():
 
 
 # -------------------------------------------------------------------- K -> inf
-def _gap(K, load, R0, T, N=40):
-    opts = SolverOptions(N=N)
-    inc = sp.simulate(T1.parameters.replace(K=None), load, R0, T, model="incompressible",
-                      options=opts, output_interval=T / 4)
-    com = sp.simulate(T1.parameters.replace(K=K), load, R0, T, options=opts,
-                      output_interval=T / 4)
-    assert com.ok and inc.ok
-    return float(np.max(np.abs(com.R / inc.R - 1.0)))
+def _incompressible_reference(load, R0, T, t_eval):
+    """Converged incompressible R(t): Richardson extrapolation of N = 200 and 400 (the
+    incompressible discretisation is second order; at N = 50 its own error is ~8e-4 on
+    the Table 1 free case, larger than the K = 1e4 gap)."""
+    R = [sp.simulate(T1.parameters.replace(K=None), load, R0, T, model="incompressible",
+                     options=SolverOptions(N=N), t_eval=t_eval).R for N in (200, 400)]
+    return R[1] + (R[1] - R[0]) / 3.0
+
+
+def _gaps(Ks, load, R0, T, N):
+    t_eval = np.linspace(0.0, T, 5)
+    ref = _incompressible_reference(load, R0, T, t_eval)
+    gaps = []
+    for K in Ks:
+        com = sp.simulate(T1.parameters.replace(K=K), load, R0, T, options=SolverOptions(N=N),
+                          t_eval=t_eval)
+        assert com.ok
+        gaps.append(float(np.max(np.abs(com.R / ref - 1.0))))
+    return gaps
 
 
 def test_large_K_approaches_incompressible_fast():
-    gaps = [_gap(K, Free(), 75.0, 6.0, N=30) for K in (10.0, 30.0, 100.0)]
+    gaps = _gaps((10.0, 30.0, 100.0), Free(), 75.0, 6.0, N=40)
     assert gaps[0] > gaps[1] > gaps[2], gaps
     assert gaps[2] < 0.01
 
@@ -203,7 +214,7 @@ def test_large_K_approaches_incompressible_fast():
 @pytest.mark.parametrize("case", ["free", "gel"])
 def test_large_K_limit_table1(case):
     load, R0, T = (Free(), 75.0, 30.0) if case == "free" else (T1.load("gel-0.7%"), 50.0, 25.0)
-    gaps = [_gap(K, load, R0, T, N=50) for K in (10.0, 100.0, 1000.0, 1e4)]
+    gaps = _gaps((10.0, 100.0, 1000.0, 1e4), load, R0, T, N=50)
     assert gaps[-1] < 0.01, gaps
     assert all(a > b for a, b in zip(gaps, gaps[1:], strict=False)), gaps
 

@@ -145,21 +145,6 @@ class CompressibleModel:
         self.inv_xi[1:] = 1.0 / self.xi[1:]
         self._failure: tuple[str, int] | None = None
         self.velocity = options.velocity
-        # difference operators on the unknowns v_1..v_N (v_0 = 0)
-        D = np.zeros((n, N))
-        for i in range(1, N):
-            D[i, i] = 1.0 / (2.0 * self.h)
-            if i >= 2:
-                D[i, i - 2] = -1.0 / (2.0 * self.h)
-        D[N, N - 1] = 1.5 / self.h
-        D[N, N - 2] = -2.0 / self.h
-        D[N, N - 3] = 0.5 / self.h
-        D[0, 0] = 8.0 / (6.0 * self.h)
-        D[0, 1] = -1.0 / (6.0 * self.h)
-        self._D = D
-        V = np.zeros((n, N))
-        V[np.arange(1, n), np.arange(N)] = 1.0
-        self._V = V
         self._vt_positive = np.zeros(n, dtype=bool)
 
     # ------------------------------------------------------------------ state
@@ -326,41 +311,87 @@ class CompressibleModel:
         s_rr, s_tt = self.stresses(fe_r, fe_t)
         f_res = self.force_residual(fe_r, fe_t)[1:N]
         g_res = s_rr[-1] + F_ext
-        D, V = self._D, self._V
         sr = (-gamma / 3.0 - G_rr) * fe_r
         st = (-gamma / 3.0 - G_tt) * fe_t
+        f0 = 0.5 * (fe_r[0] + fe_t[0])
         if self.centre == "paper":
             sr[0] = st[0] = 0.0
         else:
-            f0 = 0.5 * (fe_r[0] + fe_t[0])
             sr[0] = st[0] = -gamma[0] / 3.0 * f0
-        Vt = V / R
-        Vt[:, -1] -= xi / R
+        gs = Pr * sr + Pt * st                    # sigma_rr rate without v
+        hs = (Pr - Qr) * sr + (Pt - Qt) * st      # sigma_s rate without v
         pos = self._vt_positive
+        m_in = np.arange(1, N)           # interior nodes
+        m_all = np.arange(1, N + 1)      # nodes carrying unknowns
+        c2 = 1.0 / (2.0 * h * R)
+        # d fe_r/dt from v' = D v (COO: node m, node n, value), v_0 = 0 dropped
+        r_m = [m_in[1:], m_in, np.array([N, N, N])]
+        r_n = [m_in[1:] - 1, m_in + 1, np.array([N, N - 1, N - 2])]
+        r_v = [-fe_r[2:N] * c2, fe_r[1:N] * c2, fe_r[N] * c2 * np.array([3.0, -4.0, 1.0])]
+        # d fe_theta/dt from v/(xi R)
+        t_m = [m_all]
+        t_n = [m_all]
+        t_v = [fe_t[1:] * self.inv_xi[1:] / R]
+        if self.centre != "paper":  # centre: d f/dt = (v'(0)/R) f + ..., v'(0) = (8v1 - v2)/6h
+            cen = f0 / (6.0 * h * R) * np.array([8.0, -1.0])
+            for lst_m, lst_n, lst_v in ((r_m, r_n, r_v), (t_m, t_n, t_v)):
+                lst_m.append(np.array([0, 0]))
+                lst_n.append(np.array([1, 2]))
+                lst_v.append(cen)
         v = None
         for _ in range(3):
             sign = np.where(pos, 1.0, -1.0)
             Ur = upwind2(fe_r, sign, h)
             Ut = upwind2(fe_t, sign, h)
-            Ar = (fe_r / R)[:, None] * D - Ur[:, None] * Vt
-            At = (fe_t * self.inv_xi / R)[:, None] * V - Ut[:, None] * Vt
-            if self.centre == "paper":
-                Ar[0] = At[0] = 0.0
-            else:
-                Ar[0] = At[0] = (f0 / R) * D[0]
-            G = Pr[:, None] * Ar + Pt[:, None] * At           # d sigma_rr / dt = G v + gs
-            gs = Pr * sr + Pt * st
-            Hm = (Pr - Qr)[:, None] * Ar + (Pt - Qt)[:, None] * At  # d sigma_s / dt
-            hs = (Pr - Qr) * sr + (Pt - Qt) * st
-            w = 2.0 * self.inv_xi[1:N]
-            M = np.empty((N, N))
+            # advection -U * v_tilde, v_tilde_m = (v_m - xi_m v_N)/R: diagonal + column v_N
+            mm = np.concatenate(r_m + t_m + [m_in, m_in])
+            nn = np.concatenate(r_n + t_n + [m_in, m_in])
+            n_r = sum(a.size for a in r_m)
+            n_t = sum(a.size for a in t_m)
+            which = np.concatenate([np.zeros(n_r, bool), np.ones(n_t, bool),
+                                    np.zeros(m_in.size, bool), np.ones(m_in.size, bool)])
+            vals = np.concatenate(r_v + t_v + [-Ur[1:N] / R, -Ut[1:N] / R])
+            # rate of sigma_rr and of sigma_s = sigma_rr - sigma_tt at node mm
+            g_val = np.where(which, Pt[mm], Pr[mm]) * vals
+            h_val = np.where(which, (Pt - Qt)[mm], (Pr - Qr)[mm]) * vals
+            colr = Ur * xi / R   # coefficient of v_N in d fe_r/dt (0 at the ends)
+            colt = Ut * xi / R
+            gcol = Pr * colr + Pt * colt
+            hcol = (Pr - Qr) * colr + (Pt - Qt) * colt
+            # equations i = 1..N-1: (G_{i+1} - G_{i-1})/(2h) + (2/xi_i) H_i; equation N: G_N
+            w = 2.0 * self.inv_xi
+            eq, col, val = [], [], []
+            up_ = (mm >= 2) & (mm <= N)
+            eq.append(mm[up_] - 1)
+            col.append(nn[up_])
+            val.append(g_val[up_] / (2.0 * h))
+            dn_ = mm <= N - 2
+            eq.append(mm[dn_] + 1)
+            col.append(nn[dn_])
+            val.append(-g_val[dn_] / (2.0 * h))
+            md_ = (mm >= 1) & (mm <= N - 1)
+            eq.append(mm[md_])
+            col.append(nn[md_])
+            val.append(w[mm[md_]] * h_val[md_])
+            bd_ = mm == N
+            eq.append(mm[bd_])
+            col.append(nn[bd_])
+            val.append(g_val[bd_])
+            eq.append(np.array([N]))
+            col.append(np.array([N]))
+            val.append(np.array([dF_ext]))
+            eq = np.concatenate(eq) - 1   # equation row index 0..N-1
+            col = np.concatenate(col) - 1  # unknown index 0..N-1 (node n -> n - 1)
+            val = np.concatenate(val)
+            ab = np.zeros((5, N))
+            np.add.at(ab, (2 + eq - col, col), val)
+            ucol = np.zeros(N)
+            i = np.arange(1, N)
+            ucol[:N - 1] = (gcol[i + 1] - gcol[i - 1]) / (2.0 * h) + w[i] * hcol[i]
             rhs = np.empty(N)
-            M[:N - 1] = (G[2:] - G[:-2]) / (2.0 * h) + w[:, None] * Hm[1:N]
-            rhs[:N - 1] = -((gs[2:] - gs[:-2]) / (2.0 * h) + w * hs[1:N]) - bt * f_res
-            M[N - 1] = G[N]
-            M[N - 1, N - 1] += dF_ext
+            rhs[:N - 1] = -((gs[2:] - gs[:-2]) / (2.0 * h) + w[1:N] * hs[1:N]) - bt * f_res
             rhs[N - 1] = -gs[N] - bt * g_res
-            v_in = _solve_band_plus_last_column(M, rhs, 2, 2)
+            v_in = _solve_band_plus_column(ab, ucol, rhs)
             if v_in is None:
                 return np.full(n1, np.nan)
             v = np.concatenate([[0.0], v_in])
@@ -474,20 +505,11 @@ class CompressibleModel:
         return out
 
 
-def _solve_band_plus_last_column(M: np.ndarray, rhs: np.ndarray, l: int, u: int):
-    """Solve M x = rhs for M = (band of widths l, u) + (entries of its last column outside
-    the band), by :func:`scipy.linalg.solve_banded` and Sherman–Morrison. None if singular."""
-    n = M.shape[0]
-    ab = np.zeros((l + u + 1, n))
-    for d in range(-l, u + 1):
-        if d >= 0:
-            ab[u - d, d:] = np.diagonal(M, d)
-        else:
-            ab[u - d, :n + d] = np.diagonal(M, d)
-    col = M[:, -1].copy()
-    col[n - 1 - u:] = 0.0
+def _solve_band_plus_column(ab: np.ndarray, col: np.ndarray, rhs: np.ndarray):
+    """Solve (B + col e_last^T) x = rhs, B pentadiagonal in ``solve_banded((2, 2))``
+    storage, by two banded solves and Sherman–Morrison. None if singular."""
     try:
-        xz = solve_banded((l, u), ab, np.column_stack([rhs, col]), check_finite=False)
+        xz = solve_banded((2, 2), ab, np.column_stack([rhs, col]), check_finite=False)
     except (np.linalg.LinAlgError, ValueError):
         return None
     x, z = xz[:, 0], xz[:, 1]
