@@ -304,3 +304,24 @@ def test_breakdown_status_when_Je_nonpositive():
     with pytest.raises(ParameterError, match="beta_tilde"):
         sp.simulate(T1.parameters, Pressure(0.65), 75.0, 2.0,
                     options=SolverOptions(N=30, dt=0.02, beta_tilde=2000.0))
+
+
+def test_preload_gel_with_offset_reference_radius():
+    """A gel whose stress-free radius differs from R0 pre-stresses the tissue at t = 0:
+    the uniform equilibrium K(J − 1) = −F_ext(J^{1/3} R0) is solved for J."""
+    gel = Gel(0.34, R_ref=60.0)
+    model = CompressibleModel(T1.parameters, 30, SolverOptions(N=30))
+    y = model.initial_state(50.0, gel)
+    R = model.radius(y)
+    s_rr, _ = model.stresses(y[model.slices["fe_r"]], y[model.slices["fe_theta"]])
+    np.testing.assert_allclose(s_rr, -gel.traction(R), atol=1e-12)
+    assert R > 50.0  # the gel pulls (F_ext < 0) and the tissue expands
+
+
+def test_singular_velocity_solve_reported():
+    model = CompressibleModel(T1.parameters, 30, SolverOptions(N=30))
+    y = model.initial_state(75.0, Free())
+    y[model.slices["fe_r"]][3] = np.nan
+    model.rhs(y, Free())
+    what, _ = model.check(y)
+    assert "velocity system" in what and "beta_tilde" in what
