@@ -150,6 +150,12 @@ class IncompressibleModel:
         return saved_fields(e["fe_theta"].copy(), e["c"].copy(), y[s["g_r"]].copy(),
                             y[s["g_theta"]].copy(), e["p"], e["gamma"], e["v"])
 
+    def output_diagnostics(self, y: np.ndarray, load) -> dict[str, float]:
+        """Energy budget of state ``y`` (:func:`spheroid.energy.energy_budget`)."""
+        from ..energy import energy_budget
+
+        return energy_budget(self, y, load)
+
 
 def saved_fields(fe_theta, c, g_r, g_theta, p, gamma, v) -> dict[str, np.ndarray]:
     """The saved fields from the primary ones (arrays of any shape, e.g. (n_t, N+1))."""
