@@ -143,7 +143,7 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         names = list(outs[0]) if outs else []
         fields = {n: np.array([o[n] for o in outs]) for n in names}
     diagnostics = {}
-    if hasattr(disc, "output_diagnostics"):
+    if options.diagnostics and hasattr(disc, "output_diagnostics"):
         diags = [disc.output_diagnostics(y, ld) for y, ld in
                  zip(res.y_out, res.load_out, strict=True)]
         if diags:
