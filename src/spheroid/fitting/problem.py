@@ -1,0 +1,344 @@
+r"""A calibration problem: curves, their loads, free and fixed parameters, the objective.
+
+One *point* is a vector of the free parameters. :func:`evaluate_point` simulates every
+curve of the group at that point and returns the objective, the status and the simulated
+radii — the unit of work an executor maps over points.
+
+Each curve is simulated from its first data point: t_sim = t − t₀ (t₀ = day of the first
+point), R(0) = R₀ = the first measured radius (or a stated initial radius), and a gel is
+stress-free at R₀ (``Gel(c_H)`` with R_ref = R₀). A release time T is given on the day
+axis of the experiment (``release_origin="experiment"``, the gel is removed at
+t_sim = T − t₀) or since the first point (``release_origin="first_point"``, t_sim = T).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..data.curves import Curve
+from ..errors import ConfigError, ParameterError
+from ..parameters import Parameters
+from ..scenarios import Free, Gel, Pressure, Protocol
+from ..solvers.options import SolverOptions
+from .objective import (OBJECTIVES, objective_value, relative_error,
+                        relative_sum_of_squares, sum_of_squares)
+
+__all__ = ["FreeParameter", "LoadSpec", "Target", "FitProblem", "evaluate_point",
+           "TUMOUR_PARAMETERS", "LOAD_KINDS", "RELEASE_ORIGINS"]
+
+#: tumour parameters a fit may set (``L`` = √D may replace ``D``)
+TUMOUR_PARAMETERS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+LOAD_KINDS = ("free", "gel", "pressure", "release")
+RELEASE_ORIGINS = ("experiment", "first_point")
+SCALES = ("log", "linear")
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """A fitted parameter with its search range.
+
+    Parameters
+    ----------
+    name : str
+        Tumour parameter (``eta``, ``k``, ``gamma_c``, ``L``/``D``, ``beta``, ``K``) or
+        a load parameter referred to by the curves' loads (e.g. ``c_H_07``).
+    low, high : float
+        Bounds of the search.
+    scale : {"log", "linear"}
+        Spacing of grids and coordinates of the optimiser (log needs low > 0).
+    grid : tuple of float or None
+        Explicit coarse-grid values (default: ``points`` values spaced by ``scale``).
+    """
+
+    name: str
+    low: float
+    high: float
+    scale: str = "log"
+    grid: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.scale not in SCALES:
+            raise ConfigError(f"parameter {self.name!r}: scale must be one of "
+                              f"{', '.join(SCALES)}, got {self.scale!r}")
+        if not (math.isfinite(self.low) and math.isfinite(self.high)
+                and self.low < self.high):
+            raise ConfigError(f"parameter {self.name!r}: bounds must be finite with low < "
+                              f"high, got [{self.low}, {self.high}]")
+        if self.scale == "log" and self.low <= 0:
+            raise ConfigError(f"parameter {self.name!r}: log scale needs low > 0, got "
+                              f"{self.low}; use scale = \"linear\"")
+        if self.grid is not None:
+            g = tuple(float(v) for v in self.grid)
+            if not g or any(not self.low <= v <= self.high for v in g):
+                raise ConfigError(f"parameter {self.name!r}: grid values {g} must lie in "
+                                  f"[{self.low}, {self.high}]")
+            object.__setattr__(self, "grid", g)
+
+    def to_unit(self, value: float) -> float:
+        """Optimiser coordinate: log10(value) or value."""
+        return math.log10(value) if self.scale == "log" else float(value)
+
+    def from_unit(self, u: float) -> float:
+        return 10.0 ** u if self.scale == "log" else float(u)
+
+    @property
+    def unit_bounds(self) -> tuple[float, float]:
+        return self.to_unit(self.low), self.to_unit(self.high)
+
+    def coarse_grid(self, points: int) -> np.ndarray:
+        """The coarse grid: explicit ``grid`` or ``points`` values spaced by ``scale``."""
+        if self.grid is not None:
+            return np.array(self.grid)
+        lo, hi = self.unit_bounds
+        return np.array([self.from_unit(u) for u in np.linspace(lo, hi, points)])
+
+
+@dataclass(frozen=True)
+class LoadSpec:
+    """The load of a curve, with numbers or names of fitted/fixed parameters.
+
+    ``kind`` "free"; "gel" with ``c_H``; "pressure" with ``P_ext``; "release" with
+    ``c_H`` and ``T`` (gel until T, then free). Values are floats or parameter names.
+    """
+
+    kind: str
+    values: dict[str, float | str] = field(default_factory=dict)
+
+    _KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",), "release": ("c_H", "T")}
+
+    def __post_init__(self) -> None:
+        if self.kind not in LOAD_KINDS:
+            raise ConfigError(f"load kind must be one of {', '.join(LOAD_KINDS)}, got "
+                              f"{self.kind!r}")
+        need = set(self._KEYS[self.kind])
+        got = set(self.values)
+        if got != need:
+            raise ConfigError(f"load kind {self.kind!r} needs exactly the keys "
+                              f"{sorted(need) or 'none'}, got {sorted(got)}")
+
+    @property
+    def parameter_names(self) -> list[str]:
+        return [v for v in self.values.values() if isinstance(v, str)]
+
+    def value(self, key: str, values: dict[str, float]) -> float:
+        v = self.values[key]
+        return float(values[v]) if isinstance(v, str) else float(v)
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """One curve to fit: data, load, initial radius.
+
+    ``R0`` defaults to the first measured radius; ``release_origin`` sets the time axis
+    of a release time (see module docstring).
+    """
+
+    curve: Curve
+    load: LoadSpec
+    R0: float | None = None
+    release_origin: str = "experiment"
+
+    def __post_init__(self) -> None:
+        if self.release_origin not in RELEASE_ORIGINS:
+            raise ConfigError(f"release_origin must be one of {', '.join(RELEASE_ORIGINS)},"
+                              f" got {self.release_origin!r}")
+
+    @property
+    def initial_radius(self) -> float:
+        return float(self.R0) if self.R0 is not None else self.curve.R0
+
+    @property
+    def t_sim(self) -> np.ndarray:
+        """Data times on the simulation axis, t − t₀ [day]."""
+        return self.curve.t - self.curve.t0
+
+    def dense_times(self, n: int = 81) -> np.ndarray:
+        """Times [day, simulation axis] of the smooth curves used for bands and plots."""
+        return np.linspace(0.0, float(self.t_sim[-1]), n)
+
+    def make_load(self, values: dict[str, float]):
+        k = self.load.kind
+        if k == "free":
+            return Free()
+        if k == "pressure":
+            return Pressure(P_ext=self.load.value("P_ext", values))
+        c_H = self.load.value("c_H", values)
+        if k == "gel":
+            return Gel(c_H=c_H)
+        T = self.load.value("T", values)
+        T_sim = T - self.curve.t0 if self.release_origin == "experiment" else T
+        if T_sim <= 0:
+            return Free()
+        if T_sim >= self.t_sim[-1]:
+            return Gel(c_H=c_H)
+        return Protocol.release(Gel(c_H=c_H), T_sim)
+
+
+@dataclass(frozen=True, eq=False)
+class FitProblem:
+    """Curves sharing tumour parameters, the free parameters and the fixed ones.
+
+    Parameters
+    ----------
+    model : {"incompressible", "compressible"}
+    targets : tuple of Target
+    free : tuple of FreeParameter
+    fixed : dict
+        Values of the parameters that are not fitted.
+    objective : {"relative", "least_squares"}
+    options : SolverOptions
+        Solver settings of every simulation of the search.
+    name : str
+        Label (e.g. the stage name).
+    """
+
+    model: str
+    targets: tuple[Target, ...]
+    free: tuple[FreeParameter, ...]
+    fixed: dict[str, float]
+    objective: str = "relative"
+    options: SolverOptions = field(default_factory=lambda: SolverOptions(N=40, dt_max=0.05))
+    name: str = "fit"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "targets", tuple(self.targets))
+        object.__setattr__(self, "free", tuple(self.free))
+        object.__setattr__(self, "fixed", {k: float(v) for k, v in self.fixed.items()})
+        if self.objective not in OBJECTIVES:
+            raise ConfigError(f"objective must be one of {', '.join(OBJECTIVES)}, got "
+                              f"{self.objective!r}")
+        if self.model not in ("incompressible", "compressible"):
+            raise ConfigError(f"model must be 'incompressible' or 'compressible', got "
+                              f"{self.model!r}")
+        if not self.targets:
+            raise ConfigError("a fit needs at least one curve")
+        names = [p.name for p in self.free]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"free parameters listed twice: {names}")
+        both = set(names) & set(self.fixed)
+        if both:
+            raise ConfigError(f"parameters both free and fixed: {sorted(both)}")
+        known = set(names) | set(self.fixed)
+        for t in self.targets:
+            for pname in t.load.parameter_names:
+                if pname not in known:
+                    raise ConfigError(f"curve {t.curve.name!r}: load parameter {pname!r} is "
+                                      f"neither free nor fixed; known: {sorted(known)}")
+        tum = known & set(TUMOUR_PARAMETERS)
+        if "D" in tum and "L" in tum:
+            raise ConfigError("give either 'D' or 'L' (D = L^2), not both")
+        for need in ("eta", "k", "gamma_c"):
+            if need not in tum:
+                raise ConfigError(f"tumour parameter {need!r} must be free or fixed")
+        if "D" not in tum and "L" not in tum:
+            raise ConfigError("tumour parameter 'L' (or 'D') must be free or fixed")
+        if (self.model == "compressible") != ("K" in tum):
+            raise ConfigError("the compressible model needs 'K' (free or fixed) and the "
+                              "incompressible model must not have it")
+
+    @property
+    def names(self) -> list[str]:
+        """Names of the free parameters (order of a point)."""
+        return [p.name for p in self.free]
+
+    @property
+    def m(self) -> int:
+        """Number of fitted parameters."""
+        return len(self.free)
+
+    @property
+    def n(self) -> int:
+        """Number of data points of the group."""
+        return sum(t.curve.n for t in self.targets)
+
+    def values(self, x) -> dict[str, float]:
+        """All parameter values (fixed and free) at point ``x``."""
+        d = dict(self.fixed)
+        d.update({p.name: float(v) for p, v in zip(self.free, x, strict=True)})
+        return d
+
+    def tumour_parameters(self, values: dict[str, float]) -> Parameters:
+        kw = {k: values[k] for k in TUMOUR_PARAMETERS if k in values and k != "L"}
+        if "L" in values:
+            kw["D"] = values["L"] ** 2
+        return Parameters(**kw)
+
+    def fingerprint(self) -> str:
+        """Hash of everything that determines the result of a point (for the cache)."""
+        desc = {
+            "model": self.model, "objective": self.objective, "fixed": self.fixed,
+            "free": [p.name for p in self.free], "options": self.options.to_dict(),
+            "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
+                         "R0": t.initial_radius, "origin": t.release_origin}
+                        for t in self.targets],
+        }
+        blob = json.dumps(desc, sort_keys=True, default=str).encode()
+        return hashlib.sha1(blob).hexdigest()[:16]
+
+
+def point_key(x) -> str:
+    """Cache key of a point: its values to 12 significant digits."""
+    return ",".join(f"{float(v):.12g}" for v in x)
+
+
+def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
+    """Simulate all curves of ``problem`` at point ``x``.
+
+    Returns
+    -------
+    dict
+        ``x`` (list), ``key``, ``objective`` (the problem's objective), ``ERR``, ``RSS``
+        [µm²], ``RSS_rel``, ``status`` (``"success"`` or the first failure: a solver
+        status, ``"vanished"``, ``"invalid"`` for parameters out of range, ``"error"``),
+        ``message``, ``R`` (per curve, radii at the data times) and ``R_dense`` (per curve,
+        at :meth:`Target.dense_times`), ``wall_s``. A failure has ERR = RSS = inf: it is
+        infinitely bad and never raises.
+    """
+    from ..simulate import simulate
+
+    t_start = time.perf_counter()
+    x = [float(v) for v in x]
+    out: dict[str, Any] = {"x": x, "key": point_key(x), "status": "success", "message": ""}
+    R_all: list[list[float]] = []
+    R_dense: list[list[float]] = []
+    try:
+        values = problem.values(x)
+        params = problem.tumour_parameters(values)
+        for t in problem.targets:
+            load = t.make_load(values)
+            sol = simulate(params, load, t.initial_radius, float(t.t_sim[-1]),
+                           model=problem.model, options=problem.options,
+                           t_eval=t.t_sim, output_interval=None)
+            if sol.status != "success":
+                out["status"] = sol.status
+                out["message"] = f"{t.curve.name}: {sol.message}"
+                break
+            R_all.append(sol.radius_at(t.t_sim).tolist())
+            R_dense.append(np.round(sol.radius_at(t.dense_times()), 4).tolist())
+    except ParameterError as exc:
+        out["status"], out["message"] = "invalid", str(exc)
+    except Exception as exc:  # noqa: BLE001 -- a failed point is an outcome, not a crash
+        out["status"], out["message"] = "error", f"{type(exc).__name__}: {exc}"
+    if out["status"] == "success":
+        Rm = np.concatenate([np.asarray(r) for r in R_all])
+        Rd = np.concatenate([t.curve.R for t in problem.targets])
+        out["ERR"] = relative_error(Rm, Rd)
+        out["RSS"] = sum_of_squares(Rm, Rd)
+        out["RSS_rel"] = relative_sum_of_squares(Rm, Rd)
+        out["objective"] = objective_value(problem.objective, Rm, Rd)
+        out["R"] = R_all
+        out["R_dense"] = R_dense
+        if not math.isfinite(out["objective"]):
+            out["status"], out["message"] = "nonfinite", "non-finite radius at a data time"
+    if out["status"] != "success":
+        out.update(ERR=math.inf, RSS=math.inf, RSS_rel=math.inf, objective=math.inf,
+                   R=None, R_dense=None)
+    out["wall_s"] = time.perf_counter() - t_start
+    return out

@@ -1,0 +1,372 @@
+"""Searches over parameter points: the paper's grids and a modern optimiser.
+
+Every search goes through an :class:`Evaluator`, which
+
+* serves points already in the on-disk cache (an append-only JSON-lines file keyed by the
+  problem's fingerprint and the point), so an interrupted fit resumes without redoing
+  finished simulations;
+* maps the remaining points over an executor — :func:`map_points`, the one place to swap
+  in another engine (e.g. the sweep engine) — using all CPU cores by default;
+* keeps every evaluated point (including failures, with their status) for the
+  near-optimal sets, bands and the evaluations table.
+
+Searches:
+
+* :func:`grid_search` — the paper's protocol: a coarse tensor grid (logarithmic for
+  log-scale parameters), then finer grids centred at the best point, each level halving
+  the spacing;
+* :func:`de_search` — :func:`scipy.optimize.differential_evolution` in log/linear
+  coordinates, the population evaluated in parallel, optionally followed by a bounded
+  Nelder–Mead polish.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .problem import FitProblem, evaluate_point, point_key
+
+__all__ = ["Evaluator", "EvaluationCache", "map_points", "grid_search", "de_search",
+           "SearchResult", "default_workers"]
+
+_PENALTY = 1e12  # finite stand-in for an infinitely bad point inside scipy's optimisers
+
+
+def default_workers() -> int:
+    """All CPU cores available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class _Pool:
+    """A lazily started process pool reused across the batches of one fit."""
+
+    def __init__(self, workers: int):
+        self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+
+    def map(self, fn: Callable, items: Sequence) -> list:
+        if self.workers <= 1 or len(items) <= 1:
+            return [fn(it) for it in items]
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers)
+        chunk = max(1, len(items) // (4 * self.workers))
+        return list(self._pool.map(fn, items, chunksize=chunk))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            self._pool = None
+
+
+def map_points(fn: Callable, items: Sequence, executor=None) -> list:
+    """Apply ``fn`` to every item with ``executor.map`` (serially when ``None``).
+
+    This is the only place the fitting engine touches an executor: any object with a
+    ``map(fn, items) -> iterable`` method in input order (a process pool, a Dask client
+    wrapper, the sweep engine) can be passed.
+    """
+    if executor is None:
+        return [fn(it) for it in items]
+    return list(executor.map(fn, items))
+
+
+class EvaluationCache:
+    """Append-only JSON-lines store of evaluated points, keyed by fingerprint and point.
+
+    Lines of other problems (other fingerprints) in the same file are ignored.
+    """
+
+    def __init__(self, path: str | Path | None, fingerprint: str):
+        self.path = Path(path) if path is not None else None
+        self.fingerprint = fingerprint
+        self.records: dict[str, dict[str, Any]] = {}
+        if self.path is not None and self.path.exists():
+            with self.path.open(encoding="utf-8") as fh:
+                for line in fh:
+                    line = line.strip()
+                    if not line:
+                        continue
+                    try:
+                        rec = json.loads(line)
+                    except json.JSONDecodeError:
+                        continue  # a line cut by an interruption
+                    if rec.get("fingerprint") == fingerprint:
+                        self.records[rec["key"]] = _decode(rec)
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        return self.records.get(key)
+
+    def add(self, records: Iterable[dict[str, Any]]) -> None:
+        records = list(records)
+        for rec in records:
+            self.records[rec["key"]] = rec
+        if self.path is None or not records:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a", encoding="utf-8") as fh:
+            for rec in records:
+                fh.write(json.dumps(_encode(dict(rec, fingerprint=self.fingerprint))) + "\n")
+            fh.flush()
+
+
+def _encode(rec: dict) -> dict:
+    return {k: (str(v) if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in rec.items()}
+
+
+def _decode(rec: dict) -> dict:
+    out = dict(rec)
+    for k in ("ERR", "RSS", "RSS_rel", "objective"):
+        if isinstance(out.get(k), str):
+            out[k] = float(out[k])
+    out.pop("fingerprint", None)
+    return out
+
+
+class Evaluator:
+    """Evaluate batches of points of one problem, with cache, executor and progress.
+
+    Parameters
+    ----------
+    problem : FitProblem
+    cache_path : path or None
+        JSON-lines cache (resume); ``None`` keeps results in memory only.
+    workers : int or None
+        Processes (default: all cores); 1 runs serially in this process.
+    executor : object with ``map`` or None
+        Use this instead of a private process pool.
+    progress : bool
+        Print progress lines to stderr.
+    """
+
+    def __init__(self, problem: FitProblem, cache_path=None, *, workers: int | None = None,
+                 executor=None, progress: bool = False, label: str | None = None):
+        self.problem = problem
+        self.cache = EvaluationCache(cache_path, problem.fingerprint())
+        self.workers = default_workers() if workers is None else max(1, int(workers))
+        self._own_pool = executor is None
+        self.executor = _Pool(self.workers) if executor is None else executor
+        self.progress = progress
+        self.label = label or problem.name
+        self.order: list[str] = []          # keys in order of first request
+        self.n_new = 0                       # simulations run by this evaluator
+        self.n_cached = 0                    # points served from the cache
+        self.sim_wall_s = 0.0
+        self.t_start = time.perf_counter()
+        self.best: dict[str, Any] | None = None
+        self._last_print = 0.0
+
+    def close(self) -> None:
+        if self._own_pool:
+            self.executor.close()
+
+    def __enter__(self) -> Evaluator:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def n_evaluations(self) -> int:
+        """Distinct points evaluated (new + from the cache)."""
+        return len(self.order)
+
+    def records(self) -> list[dict[str, Any]]:
+        """Every evaluated point of this run, in order of first request."""
+        return [self.cache.records[k] for k in self.order]
+
+    def evaluate(self, points: Sequence[Sequence[float]]) -> list[dict[str, Any]]:
+        """Records of ``points`` (cached ones reused; new ones run on the executor)."""
+        keys = [point_key(p) for p in points]
+        todo: dict[str, list[float]] = {}
+        for k, p in zip(keys, points, strict=True):
+            if self.cache.get(k) is None and k not in todo:
+                todo[k] = [float(v) for v in p]
+        seen = set(self.order)
+        for k in keys:
+            if k not in seen:
+                seen.add(k)
+                self.order.append(k)
+                if k not in todo:
+                    self.n_cached += 1
+        if todo:
+            fn = functools.partial(evaluate_point, self.problem)
+            items = list(todo.values())
+            # batches keep the cache file current, so an interruption loses little
+            step = max(1, 4 * self.workers)
+            for i in range(0, len(items), step):
+                recs = map_points(fn, items[i:i + step], self.executor)
+                self.cache.add(recs)
+                self.n_new += len(recs)
+                self.sim_wall_s += sum(r["wall_s"] for r in recs)
+                self._update_best(recs)
+                self._report()
+        out = [self.cache.records[k] for k in keys]
+        self._update_best(out)
+        return out
+
+    def _update_best(self, recs) -> None:
+        for r in recs:
+            if self.best is None or r["objective"] < self.best["objective"]:
+                self.best = r
+
+    def _report(self, force: bool = False) -> None:
+        if not self.progress:
+            return
+        now = time.perf_counter()
+        if not force and now - self._last_print < 2.0:
+            return
+        self._last_print = now
+        best = self.best["objective"] if self.best else math.inf
+        print(f"[{self.label}] {self.n_new} simulated, {self.n_cached} cached, best "
+              f"{self.problem.objective} {best:.5g}, {now - self.t_start:.0f} s",
+              file=sys.stderr, flush=True)
+
+    def objective(self, points) -> list[float]:
+        """Objective values with failures replaced by a large finite penalty."""
+        return [r["objective"] if math.isfinite(r["objective"]) else _PENALTY
+                for r in self.evaluate(points)]
+
+
+class SearchResult(dict):
+    """Summary of one search: ``best`` record, ``x``, ``evaluations``, ``wall_s``, ...."""
+
+
+def _finish(ev: Evaluator, method: str, t0: float, **extra) -> SearchResult:
+    ok = [r for r in ev.records() if math.isfinite(r["objective"])]
+    if not ok:
+        raise RuntimeError(f"[{ev.label}] every one of {ev.n_evaluations} evaluated points "
+                           "failed; widen or move the bounds, or refine the solver settings")
+    best = min(ok, key=lambda r: r["objective"])
+    ev._report(force=True)
+    return SearchResult(method=method, best=best, x=best["x"],
+                        values=ev.problem.values(best["x"]), evaluations=ev.n_evaluations,
+                        simulated=ev.n_new, cached=ev.n_cached,
+                        failed=sum(1 for r in ev.records() if r["status"] != "success"),
+                        wall_s=time.perf_counter() - t0, **extra)
+
+
+def _refined_axis(p, centre: float, half_width: float, points: int) -> np.ndarray:
+    lo, hi = p.unit_bounds
+    u = p.to_unit(centre) if (p.scale == "linear" or centre > 0) else lo
+    axis = np.linspace(u - half_width, u + half_width, points)
+    axis = np.unique(np.clip(axis, lo, hi))
+    return np.array([p.from_unit(v) for v in axis])
+
+
+def grid_search(ev: Evaluator, *, points: int = 3, levels: int = 1,
+                refine_points: int = 3) -> SearchResult:
+    """The paper's search: a coarse grid, then ``levels`` finer grids around the best.
+
+    Parameters
+    ----------
+    points : int
+        Values per parameter of the coarse grid (when a parameter has no explicit grid),
+        spaced logarithmically (``scale="log"``) or linearly between its bounds.
+    levels : int
+        Refinement levels; level j has half the spacing of level j−1 and spans ± one
+        previous spacing around the best point so far.
+    refine_points : int
+        Values per parameter of each finer grid (odd keeps the best point on the grid).
+    """
+    t0 = time.perf_counter()
+    problem = ev.problem
+    axes = [p.coarse_grid(points) for p in problem.free]
+    ev.evaluate([list(c) for c in itertools.product(*axes)])
+    # spacing in optimiser coordinates of each axis
+    spacing = []
+    for p, ax in zip(problem.free, axes, strict=True):
+        u = np.array([p.to_unit(v) if (p.scale == "linear" or v > 0) else np.nan
+                      for v in ax])
+        u = u[np.isfinite(u)]
+        lo, hi = p.unit_bounds
+        spacing.append(float(np.max(np.diff(u))) if u.size > 1 else (hi - lo) / 2)
+    sizes = [len(a) for a in axes]
+    for _level in range(levels):
+        best = min(ev.records(), key=lambda r: r["objective"])
+        if not math.isfinite(best["objective"]):
+            break
+        axes = [_refined_axis(p, c, h, refine_points)
+                for p, c, h in zip(problem.free, best["x"], spacing, strict=True)]
+        ev.evaluate([list(c) for c in itertools.product(*axes)])
+        sizes.append(int(np.prod([len(a) for a in axes])))
+        spacing = [h * 2 / max(refine_points - 1, 1) for h in spacing]
+    return _finish(ev, "grid", t0, grid_sizes=sizes)
+
+
+def de_search(ev: Evaluator, *, maxiter: int = 30, popsize: int = 8, seed: int = 0,
+              tol: float = 1e-3, polish: bool = True, polish_maxfev: int = 200,
+              init: Sequence[Sequence[float]] | None = None) -> SearchResult:
+    """Differential evolution (scipy) in log/linear coordinates, then Nelder–Mead.
+
+    The population of each generation is evaluated as one parallel batch
+    (``updating="deferred"``). With a fixed ``seed`` a rerun asks for the same points,
+    which the cache serves, so an interrupted search resumes where it stopped.
+
+    Parameters
+    ----------
+    maxiter, popsize, tol, seed : see :func:`scipy.optimize.differential_evolution`
+        (population = popsize × number of free parameters).
+    polish : bool
+        Bounded Nelder–Mead from the best point (serial evaluations, cached).
+    polish_maxfev : int
+        Evaluation budget of the polish.
+    init : points, optional
+        Extra physical points seeded into the initial population (e.g. a published set).
+    """
+    from scipy.optimize import differential_evolution, minimize
+
+    t0 = time.perf_counter()
+    problem = ev.problem
+    free = problem.free
+    bounds = [p.unit_bounds for p in free]
+
+    def to_x(u) -> list[float]:
+        return [p.from_unit(float(v)) for p, v in zip(free, u, strict=True)]
+
+    def batch(fn, us) -> list[float]:  # scipy's `workers` map: all members at once
+        return ev.objective([to_x(u) for u in us])
+
+    def single(u) -> float:
+        return ev.objective([to_x(u)])[0]
+
+    rng = np.random.default_rng(seed)
+    npop = max(5, popsize * len(free))
+    # Latin hypercube start, as scipy does, with optional seeded points
+    cut = (np.arange(npop)[:, None] + rng.random((npop, len(free)))) / npop
+    pop = np.empty_like(cut)
+    for j in range(len(free)):
+        pop[:, j] = cut[rng.permutation(npop), j]
+    lo = np.array([b[0] for b in bounds])
+    hi = np.array([b[1] for b in bounds])
+    pop = lo + pop * (hi - lo)
+    if init is not None:
+        for i, x in enumerate(list(init)[:npop]):
+            pop[i] = np.clip([p.to_unit(v) if (p.scale == "linear" or v > 0) else b[0]
+                              for p, v, b in zip(free, x, bounds, strict=True)], lo, hi)
+    res = differential_evolution(single, bounds, maxiter=maxiter, init=pop, tol=tol,
+                                 seed=seed, polish=False, updating="deferred",
+                                 workers=batch)
+    nfev_de = ev.n_evaluations
+    if polish:
+        best = min(ev.records(), key=lambda r: r["objective"])
+        u0 = [p.to_unit(v) if (p.scale == "linear" or v > 0) else b[0]
+              for p, v, b in zip(free, best["x"], bounds, strict=True)]
+        minimize(single, u0, method="Nelder-Mead", bounds=bounds,
+                 options={"maxfev": polish_maxfev, "xatol": 1e-4, "fatol": 1e-5})
+    return _finish(ev, "de", t0, de_message=str(res.message), de_evaluations=nfev_de)
