@@ -1,0 +1,88 @@
+"""``spheroid fit``: calibrate the model against spheroid-radius data (thin CLI layer)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tomllib
+from pathlib import Path
+
+from .errors import ConfigError
+
+__all__ = ["add_parser"]
+
+
+def add_parser(subparsers) -> None:
+    """Register the ``fit`` subcommand."""
+    from .fitting.config import paper_fit_names
+
+    p = subparsers.add_parser(
+        "fit", help="fit parameters to spheroid-radius data (a fit TOML or a bundled paper "
+        "fit)", description="Fit model parameters to growth curves. Re-running with the "
+        "same --out resumes: finished simulations are read from DIR/evaluations.jsonl.")
+    p.add_argument("config", nargs="?", default=None, help="fit configuration (TOML)")
+    p.add_argument("--paper", choices=paper_fit_names(), default=None,
+                   help="run a bundled configuration reproducing the paper's fits")
+    p.add_argument("--out", required=False, default=None,
+                   help="output folder (default: ./fit-out)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes (default: all CPU cores)")
+    p.add_argument("--params", default=None,
+                   help="summary.json or best_parameters.toml of an earlier fit: its "
+                   "parameters replace the fixed values (e.g. gel fit -> release fit)")
+    p.add_argument("--search", choices=("grid", "de"), default=None,
+                   help="search method of every stage: the paper's coarse-then-fine grid "
+                   "or differential evolution (default: as configured)")
+    p.add_argument("--maxiter", type=int, default=None,
+                   help="override the generations of every differential-evolution stage")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_fit)
+
+
+def _read_params(path: str) -> dict[str, float]:
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"--params file {path!r} does not exist")
+    if p.suffix == ".json":
+        d = json.loads(p.read_text()).get("parameters")
+    else:
+        d = tomllib.loads(p.read_text()).get("parameters")
+    if not isinstance(d, dict):
+        raise ConfigError(f"--params file {path!r} has no 'parameters' table")
+    return {k: float(v) for k, v in d.items() if v is not None}
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    from .fitting.config import load_fit_config, paper_fit_path
+    from .fitting.run import run_fit
+
+    if (args.config is None) == (args.paper is None):
+        raise ConfigError("give either a fit configuration CONFIG or --paper NAME")
+    source = paper_fit_path(args.paper) if args.paper else Path(args.config)
+    override = _read_params(args.params) if args.params else None
+    config = load_fit_config(source, override_fixed=override, method=args.search)
+    if args.maxiter is not None:
+        for st in config.stages:
+            if st.search.get("method") == "de":
+                st.search["maxiter"] = int(args.maxiter)
+    out = args.out or "fit-out"
+    summary = run_fit(config, out, workers=args.workers, progress=not args.quiet,
+                      figures=not args.no_figures)
+    aic = summary["AICc"]
+    print(f"{summary['name']}: ERR = {summary['ERR']:.4f} (n = {summary['n']}, m = "
+          f"{summary['m']}), AICc = {aic if aic is None else round(aic, 4)}, "
+          f"{summary['evaluations']} evaluations ({summary['simulated']} simulated), "
+          f"{summary['wall_s']:.0f} s")
+    ref = summary.get("paper") or {}
+    if "ERR" in ref and math.isfinite(summary["ERR"]):
+        print(f"paper: ERR = {ref['ERR']}; ratio = {summary['ERR'] / ref['ERR']:.3f}")
+    for st in summary["stages"][1:]:
+        print(f"  stage {st['stage']}: ERR = {st['ERR']:.4f}, " + ", ".join(
+            f"{k} = {st['parameters'][k]:.4g}" for k in st["free"]))
+    print("parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in
+                                     sorted(summary["parameters"].items())))
+    print(f"wrote summary.json, best_parameters.toml, results.csv, evaluations_*.csv, "
+          f"figures to {out}")
+    return 0

@@ -1,0 +1,297 @@
+"""Fit configurations: the TOML file of ``spheroid fit``.
+
+A fit has one or more *stages*. Each stage fits its free parameters to its curves; every
+parameter a stage does not define is fixed at the best value of the earlier stages (or at
+a top-level fixed value). The first stage is the *main* fit whose ERR, AICc, n and m are
+reported; later stages are e.g. the paper's test group (only c_H refitted per gel)::
+
+    model = "incompressible"            # or "compressible"
+    objective = "relative"              # ERR = sum |R(t_i) - R_i| / R_i; or "least_squares"
+    parameter_set = "table1-incompressible"   # optional: fixed tumour values
+    release_origin = "experiment"       # release time T on the day axis of the data
+                                        # ("first_point": T counted from the first point)
+    [solver]                            # SolverOptions of the search (coarse by default)
+    N = 40
+    dt_max = 0.05
+    [fixed]                             # optional fixed values (any parameter)
+    beta = 0.0
+
+    [[stage]]
+    name = "fit"
+    [stage.parameters]                  # number = fixed; table = free
+    eta = { low = 0.1, high = 10.0 }                        # log scale by default
+    beta = { low = 0.0, high = 0.5, scale = "linear", grid = [0.0, 0.1, 0.3] }
+    c_H_07 = { low = 0.01, high = 5.0 }
+    [stage.search]
+    method = "de"                       # "grid" (paper) | "de" (differential evolution)
+    maxiter = 30                        # de: generations; popsize, seed, tol, polish
+    # points = 3, levels = 2, refine_points = 3     # grid
+    [[stage.curves]]
+    dataset = "helmlinger1997-fig1a"    # bundled (spheroid.data.list_datasets())
+    condition = "gel-0.7%"
+    load = { kind = "gel", c_H = "c_H_07" }   # numbers or parameter names
+    [[stage.curves]]
+    file = "my_spheroid.csv"            # a user's CSV (relative to the config file)
+    kind = "diameter"                   # "radius" (default) | "diameter"
+    error_order = "lower-upper"         # order of two error-bar columns
+    condition = "mine"
+    R0 = 100.0                          # optional stated initial radius [um]
+    start_index = 0                     # optional: drop the first points
+    load = { kind = "release", c_H = 0.5, T = "T_mine" }
+
+Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel until T).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from ..data import load_csv, load_dataset
+from ..errors import ConfigError, DataError, ParameterError
+from ..parameters import _unknown_message, parameter_set
+from ..solvers.options import SolverOptions
+from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
+
+__all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
+           "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
+
+_TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
+        "solver", "fixed", "stage", "near_optimal", "paper")
+_STAGE = ("name", "parameters", "search", "curves", "description")
+_CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
+          "name")
+_SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
+           "de": ("method", "maxiter", "popsize", "seed", "tol", "polish", "polish_maxfev",
+                  "init")}
+_FREE = ("low", "high", "scale", "grid")
+DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
+DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
+
+
+@dataclass(frozen=True, eq=False)
+class StageConfig:
+    """One stage: its targets, free parameters, stage-level fixed values and search."""
+
+    name: str
+    targets: tuple[Target, ...]
+    free: tuple[FreeParameter, ...]
+    fixed: dict[str, float]
+    search: dict[str, Any]
+
+
+@dataclass(frozen=True, eq=False)
+class FitConfig:
+    """A validated fit configuration (see the module docstring)."""
+
+    name: str
+    model: str
+    objective: str
+    options: SolverOptions
+    fixed: dict[str, float]
+    stages: tuple[StageConfig, ...]
+    near_optimal: float = 0.10
+    description: str = ""
+    paper: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+
+def paper_fit_names() -> list[str]:
+    """Names of the bundled paper fits (``spheroid fit --paper NAME``)."""
+    folder = resources.files("spheroid") / "configs" / "fit"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def paper_fit_path(name: str) -> Path:
+    names = paper_fit_names()
+    if name not in names:
+        raise ConfigError(_unknown_message("paper fit", name, names))
+    return Path(str(resources.files("spheroid") / "configs" / "fit" / f"{name}.toml"))
+
+
+def _only(table: dict, allowed, where: str) -> None:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table, got {table!r}")
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(_unknown_message(f"key in {where}", key, list(allowed)))
+
+
+def _num(v, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"{where} must be a number, got {v!r}")
+    return float(v)
+
+
+def _free(name: str, table: dict, where: str) -> FreeParameter:
+    _only(table, _FREE, where)
+    if "low" not in table or "high" not in table:
+        raise ConfigError(f"{where} needs 'low' and 'high' bounds")
+    grid = table.get("grid")
+    if grid is not None and not isinstance(grid, list):
+        raise ConfigError(f"{where} 'grid' must be a list of numbers")
+    return FreeParameter(name, _num(table["low"], f"{where} low"),
+                         _num(table["high"], f"{where} high"),
+                         scale=table.get("scale", "log"),
+                         grid=None if grid is None else tuple(_num(g, f"{where} grid")
+                                                              for g in grid))
+
+
+def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
+    _only(table, _CURVE, where)
+    if ("dataset" in table) == ("file" in table):
+        raise ConfigError(f"{where} needs exactly one of 'dataset' (bundled) or 'file' (CSV)")
+    try:
+        if "dataset" in table:
+            for key in ("kind", "error_order"):
+                if key in table:
+                    raise ConfigError(f"{where} '{key}' applies to 'file' curves only")
+            if "condition" not in table:
+                raise ConfigError(f"{where} needs 'condition' (a condition of the dataset)")
+            curve = load_dataset(table["dataset"])[table["condition"]]
+        else:
+            path = Path(table["file"])
+            if not path.is_absolute() and base is not None:
+                path = base / path
+            curve = load_csv(path, kind=table.get("kind", "radius"),
+                             error_order=table.get("error_order", "lower-upper"),
+                             condition=table.get("condition"), name=table.get("name"))
+        if "start_index" in table:
+            curve = curve.from_index(table["start_index"])
+    except DataError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    load = table.get("load", {"kind": "free"})
+    if isinstance(load, str):
+        load = {"kind": load}
+    if not isinstance(load, dict) or load.get("kind") not in LOAD_KINDS:
+        raise ConfigError(f"{where} 'load' must be a table with kind one of "
+                          f"{', '.join(LOAD_KINDS)}, got {load!r}")
+    values = {k: v for k, v in load.items() if k != "kind"}
+    for k, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+            raise ConfigError(f"{where} load '{k}' must be a number or a parameter name")
+    spec = LoadSpec(load["kind"], values)
+    R0 = table.get("R0")
+    return Target(curve, spec, None if R0 is None else _num(R0, f"{where} R0"),
+                  release_origin=origin)
+
+
+def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any]:
+    """Search options; ``grid``/``de`` sub-tables hold per-method options and
+    ``method`` (or the ``method`` argument, e.g. from ``--search``) picks one."""
+    _only(table, set(_SEARCH["grid"]) | set(_SEARCH["de"]) | {"grid", "de"}, where)
+    method = method or table.get("method", "de")
+    if method not in _SEARCH:
+        raise ConfigError(f"{where} method must be one of {', '.join(_SEARCH)}, got "
+                          f"{method!r}")
+    flat = {k: v for k, v in table.items() if k not in ("grid", "de", "method")}
+    sub = table.get(method, {})
+    _only(sub, _SEARCH[method], f"{where}.{method}")
+    opts = dict(DEFAULT_SEARCH_OPTIONS) if method == "de" else {"method": "grid"}
+    if table.get("method", method) == method:
+        opts.update(flat)
+    opts.update(sub)
+    opts["method"] = method
+    _only(opts, _SEARCH[method], f"{where} (method = {method!r})")
+    return opts
+
+
+def load_fit_config(source: str | Path | dict, *,
+                    override_fixed: dict[str, float] | None = None,
+                    method: str | None = None) -> FitConfig:
+    """Read and validate a fit configuration (TOML path or parsed dict).
+
+    ``override_fixed`` replaces fixed values (e.g. parameters of a previous fit);
+    ``method`` ("grid" or "de") overrides the search method of every stage.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key and what is allowed.
+    """
+    base = None
+    where = "fit configuration"
+    if isinstance(source, dict):
+        raw = source
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ConfigError(f"fit configuration {str(path)!r} does not exist")
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        base, where = path.parent, str(path)
+    try:
+        return _parse(raw, base, override_fixed or {}, where, method)
+    except (ConfigError, ParameterError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _parse(raw: dict, base: Path | None, override: dict, where: str,
+           method: str | None) -> FitConfig:
+    _only(raw, _TOP, "the top level")
+    model = raw.get("model", "incompressible")
+    objective = raw.get("objective", "relative")
+    origin = raw.get("release_origin", "experiment")
+    fixed: dict[str, float] = {}
+
+    def put(k: str, v: float) -> None:  # keep diffusion as L = sqrt(D) only
+        if k == "D":
+            k, v = "L", float(v) ** 0.5
+        fixed[k] = float(v)
+
+    if "parameter_set" in raw:
+        ps = parameter_set(raw["parameter_set"])
+        for k, v in ps.parameters.to_dict().items():
+            if v is not None:
+                put(k, v)
+    ftab = raw.get("fixed", {})
+    if not isinstance(ftab, dict):
+        raise ConfigError("[fixed] must be a table of parameter = number")
+    for k, v in ftab.items():
+        put(k, _num(v, f"[fixed] {k}"))
+    for k, v in override.items():
+        put(k, v)
+    solver = dict(DEFAULT_SOLVER, **raw.get("solver", {}))
+    names = [f.name for f in fields(SolverOptions)]
+    _only(solver, names, "[solver]")
+    try:
+        options = SolverOptions(**solver)
+    except (ParameterError, TypeError) as exc:
+        raise ConfigError(f"[solver] {exc}") from None
+    stages_raw = raw.get("stage")
+    if not isinstance(stages_raw, list) or not stages_raw:
+        raise ConfigError("at least one [[stage]] with [[stage.curves]] is required")
+    stages = []
+    for i, st in enumerate(stages_raw):
+        sw = f"[[stage]] {i + 1}"
+        _only(st, _STAGE, sw)
+        name = st.get("name", f"stage{i + 1}")
+        sw = f"[[stage]] {name!r}"
+        free, sfixed = [], {}
+        for pname, v in st.get("parameters", {}).items():
+            if isinstance(v, dict):
+                free.append(_free(pname, v, f"{sw} parameters.{pname}"))
+            else:
+                sfixed[pname] = _num(v, f"{sw} parameters.{pname}")
+        if not free:
+            raise ConfigError(f"{sw} has no free parameter (give a table with low/high)")
+        curves = st.get("curves")
+        if not isinstance(curves, list) or not curves:
+            raise ConfigError(f"{sw} needs at least one [[stage.curves]]")
+        targets = tuple(_curve(c, f"{sw} curve {j + 1}", base, origin)
+                        for j, c in enumerate(curves))
+        stages.append(StageConfig(name, targets, tuple(free), sfixed,
+                                  _search(st.get("search", {}), f"{sw} [stage.search]",
+                                          method)))
+    if len({s.name for s in stages}) != len(stages):
+        raise ConfigError("stage names must be unique")
+    near = _num(raw.get("near_optimal", 0.10), "near_optimal")
+    return FitConfig(name=raw.get("name", "fit"), model=model, objective=objective,
+                     options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
+                     description=raw.get("description", ""), paper=raw.get("paper", {}),
+                     source=where)

@@ -1,0 +1,289 @@
+"""Run a fit configuration end to end and write its results (``spheroid fit``).
+
+Output folder:
+
+* ``summary.json`` — main stage ``ERR``, ``AICc``, ``n``, ``m``, ``parameters``,
+  ``evaluations``, ``wall_s``, and per stage the same plus per-curve errors, the AICc
+  variants, the near-optimal count, ERR at the best point with default solver settings,
+  and the paper's reference values when the configuration gives them;
+* ``best_parameters.toml`` — a ``spheroid run`` configuration of the first curve with the
+  fitted parameters; ``runs/<stage>__<condition>.toml`` one per curve;
+* ``results.csv`` — ERR and AICc per stage;
+* ``evaluations_<stage>.csv`` — every evaluated parameter set with objective and status;
+* ``evaluations.jsonl`` — the cache that lets an interrupted fit resume;
+* ``fit_<stage>.png`` (data with error bars, best fits, bands within the near-optimal
+  margin) and ``violins_<stage>.png`` (distribution of near-optimal parameter sets).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..errors import ConfigError
+from ..solvers.options import SolverOptions
+from .config import FitConfig, StageConfig
+from .objective import aicc, aicc_paper_printed
+from .problem import TUMOUR_PARAMETERS, FitProblem, Target, evaluate_point
+from .search import Evaluator, de_search, grid_search
+
+__all__ = ["run_fit", "stage_problem", "near_optimal", "bands"]
+
+
+def stage_problem(config: FitConfig, stage: StageConfig,
+                  carried: dict[str, float]) -> FitProblem:
+    """The :class:`FitProblem` of ``stage``: config-fixed < earlier stages < stage-fixed."""
+    fixed = dict(config.fixed)
+    fixed.update(carried)
+    for k, v in stage.fixed.items():
+        if k == "D":
+            k, v = "L", v ** 0.5
+        fixed[k] = v
+    free_names = {p.name for p in stage.free}
+    for name in free_names:
+        fixed.pop(name, None)
+        if name in ("D", "L"):
+            fixed.pop("L" if name == "D" else "D", None)
+    if config.model == "incompressible":
+        fixed.pop("K", None)
+    needed = {n for t in stage.targets for n in t.load.parameter_names}
+    keep = set(TUMOUR_PARAMETERS) | needed
+    fixed = {k: v for k, v in fixed.items() if k in keep}
+    return FitProblem(config.model, stage.targets, stage.free, fixed,
+                      objective=config.objective, options=config.options, name=stage.name)
+
+
+def near_optimal(records: list[dict], best: float, margin: float) -> list[dict]:
+    """Evaluated sets with objective ≤ (1 + margin) · best (the paper's "within 10 %")."""
+    lim = best * (1.0 + margin)
+    return [r for r in records if math.isfinite(r["objective"]) and r["objective"] <= lim]
+
+
+def bands(records: list[dict], n_curves: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per curve, the (lower, upper) envelope of R(t) on the dense times over ``records``."""
+    out = []
+    for i in range(n_curves):
+        arr = np.array([r["R_dense"][i] for r in records if r.get("R_dense")])
+        out.append((arr.min(axis=0), arr.max(axis=0)))
+    return out
+
+
+def _check_model(model: str) -> None:
+    if model == "compressible":
+        try:
+            from ..solvers import compressible  # noqa: F401
+        except ImportError:
+            raise ConfigError("model = 'compressible' is not available in this "
+                              "installation (spheroid.solvers.compressible is missing)") \
+                from None
+
+
+def _init_points(problem: FitProblem, init) -> list[list[float]]:
+    """Seed points given as tables {name: value}; missing names take the middle of the
+    bounds (in the search coordinate)."""
+    pts = []
+    for row in init:
+        if not isinstance(row, dict):
+            raise ConfigError("search 'init' must be a list of tables {parameter = value}")
+        x = []
+        for p in problem.free:
+            if p.name in row:
+                x.append(min(max(float(row[p.name]), p.low), p.high))
+            else:
+                lo, hi = p.unit_bounds
+                x.append(p.from_unit(0.5 * (lo + hi)))
+        pts.append(x)
+    return pts
+
+
+def _run_search(ev: Evaluator, search: dict[str, Any]):
+    opts = {k: v for k, v in search.items() if k != "method"}
+    if opts.get("init") is not None:
+        opts["init"] = _init_points(ev.problem, opts["init"])
+    if search["method"] == "grid":
+        return grid_search(ev, **opts)
+    return de_search(ev, **opts)
+
+
+def _curve_errors(problem: FitProblem, rec: dict) -> list[dict[str, Any]]:
+    out = []
+    for t, R in zip(problem.targets, rec["R"], strict=True):
+        R = np.asarray(R)
+        out.append({"curve": t.curve.name, "condition": t.curve.condition, "n": t.curve.n,
+                    "ERR": float(np.sum(np.abs(R - t.curve.R) / t.curve.R)),
+                    "R_fit": [round(float(v), 4) for v in R]})
+    return out
+
+
+def _write_evaluations(path: Path, problem: FitProblem, records: list[dict]) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(problem.names + ["ERR", "RSS_um2", "objective", "status", "wall_s",
+                                    "message"])
+        for r in records:
+            w.writerow([f"{v:.10g}" for v in r["x"]] +
+                       [f"{r['ERR']:.10g}", f"{r['RSS']:.10g}", f"{r['objective']:.10g}",
+                        r["status"], f"{r['wall_s']:.4f}", r.get("message", "")])
+
+
+def _run_toml(config: FitConfig, values: dict[str, float], target: Target) -> str:
+    from ..config import to_toml
+
+    params = {k: values[k] for k in ("eta", "k", "gamma_c", "beta", "K") if k in values}
+    params["D"] = values["L"] ** 2 if "L" in values else values["D"]
+    load = target.make_load(values)
+    d: dict[str, Any] = {"model": config.model, "parameters": params,
+                         "initial": {"R0": target.initial_radius}}
+    ld = load.to_dict()
+    if ld.get("kind") == "protocol":
+        d["protocol"] = [{k: v for k, v in st.items() if k != "R_ref"} for st in ld["steps"]]
+    else:
+        d["load"] = {k: v for k, v in ld.items() if k != "R_ref"}
+    d["time"] = {"t_end": float(target.t_sim[-1]), "output_interval": 1.0}
+    header = (f"# Best fit of '{config.name}' ({config.model}) for {target.curve.name}.\n"
+              f"# Simulation time 0 = day {target.curve.t0:g} of the experiment (first data "
+              "point).\n# Fitted values: " +
+              ", ".join(f"{k} = {v:.6g}" for k, v in sorted(values.items())) + "\n")
+    return header + to_toml(d)
+
+
+def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
+            executor=None, progress: bool = True, figures: bool = True,
+            check_default_solver: bool = True) -> dict[str, Any]:
+    """Run all stages of ``config``; write the results into ``out``; return the summary.
+
+    Re-running into the same ``out`` reuses every simulation already in
+    ``out/evaluations.jsonl`` (resume after an interruption).
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "runs").mkdir(exist_ok=True)
+    _check_model(config.model)
+    cache = out / "evaluations.jsonl"
+    t0 = time.perf_counter()
+    carried: dict[str, float] = {}
+    stages_out = []
+    for stage in config.stages:
+        problem = stage_problem(config, stage, carried)
+        with Evaluator(problem, cache, workers=workers, executor=executor,
+                       progress=progress, label=f"{config.name}:{stage.name}") as ev:
+            res = _run_search(ev, stage.search)
+            records = ev.records()
+        best = res["best"]
+        values = problem.values(best["x"])
+        carried.update({p.name: values[p.name] for p in problem.free})
+        near = near_optimal(records, best["objective"], config.near_optimal)
+        n, m = problem.n, problem.m
+        st: dict[str, Any] = {
+            "stage": stage.name, "model": config.model, "objective": config.objective,
+            "ERR": best["ERR"], "RSS_um2": best["RSS"], "RSS_rel": best["RSS_rel"],
+            "n": n, "m": m, "free": problem.names,
+            "AICc": aicc(best["RSS"], n, m) if n > m + 1 else None,
+            "AICc_relative_residuals": aicc(best["RSS_rel"], n, m) if n > m + 1 else None,
+            "AICc_paper_printed_formula": aicc_paper_printed(best["ERR"], n, m)
+            if n > m + 1 else None,
+            "parameters": values, "evaluations": res["evaluations"],
+            "simulated": res["simulated"], "cached": res["cached"], "failed": res["failed"],
+            "wall_s": res["wall_s"], "search": stage.search,
+            "near_optimal_margin": config.near_optimal, "near_optimal_count": len(near),
+            "curves": _curve_errors(problem, best),
+            "solver": {k: v for k, v in config.options.to_dict().items() if v is not None},
+        }
+        if check_default_solver:
+            fine = FitProblem(problem.model, problem.targets, problem.free, problem.fixed,
+                              objective=problem.objective, options=SolverOptions(),
+                              name=problem.name)
+            chk = evaluate_point(fine, best["x"])
+            st["ERR_default_solver"] = chk["ERR"]
+            st["default_solver"] = "SolverOptions() (N = 100, dt_max = 0.02)"
+        ref = (config.paper or {}).get("parameters") or {}
+        if stage is config.stages[0] and ref and all(nm in ref for nm in problem.names):
+            at_paper = evaluate_point(problem, [float(ref[nm]) for nm in problem.names])
+            st["ERR_at_paper_parameters"] = at_paper["ERR"]
+            st["status_at_paper_parameters"] = at_paper["status"]
+            st["curves_at_paper_parameters"] = (_curve_errors(problem, at_paper)
+                                                if at_paper["R"] else None)
+        if near and len(problem.names):
+            st["near_optimal_ranges"] = {
+                nm: [float(min(r["x"][j] for r in near)), float(max(r["x"][j] for r in near))]
+                for j, nm in enumerate(problem.names)}
+        _write_evaluations(out / f"evaluations_{stage.name}.csv", problem, records)
+        for t in problem.targets:
+            fname = f"{stage.name}__{t.curve.condition}".replace("%", "pc")
+            (out / "runs" / f"{fname}.toml").write_text(_run_toml(config, values, t))
+        if figures:
+            _figures(out, problem, best, near, stage.name)
+        stages_out.append(st)
+    main = stages_out[0]
+    summary = {
+        "name": config.name, "model": config.model, "objective": config.objective,
+        "ERR": main["ERR"], "AICc": main["AICc"], "n": main["n"], "m": main["m"],
+        "parameters": dict(main["parameters"], **carried),
+        "evaluations": sum(s["evaluations"] for s in stages_out),
+        "simulated": sum(s["simulated"] for s in stages_out),
+        "wall_s": time.perf_counter() - t0,
+        "error_measure": ("ERR = sum_i |R(t_i) - R_i| / R_i over all curves of the main "
+                          "stage; AICc = n ln(RSS/n) + 2m + 2m(m+1)/(n-m-1) with RSS = "
+                          "sum_i (R(t_i) - R_i)^2 in um^2 (absolute residuals), m = number "
+                          "of fitted parameters of the main stage"),
+        "time_origin": ("each curve is simulated from its first data point (t_sim = t - "
+                        "t_0, R(0) = first radius or stated R0); release times are on the "
+                        f"{'day-of-experiment' if _origin(config) == 'experiment' else 'time-since-first-point'} "
+                        "axis"),
+        "paper": config.paper, "stages": stages_out, "source": config.source,
+        "spheroid_version": __version__,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json) + "\n")
+    first = config.stages[0].targets[0]
+    (out / "best_parameters.toml").write_text(
+        _run_toml(config, summary["parameters"], first))
+    with (out / "results.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["stage", "model", "n", "m", "ERR", "RSS_um2", "AICc",
+                    "AICc_paper_printed_formula", "evaluations", "wall_s"])
+        for s in stages_out:
+            w.writerow([s["stage"], s["model"], s["n"], s["m"], f"{s['ERR']:.6g}",
+                        f"{s['RSS_um2']:.6g}", s["AICc"] and f"{s['AICc']:.6g}",
+                        s["AICc_paper_printed_formula"] and
+                        f"{s['AICc_paper_printed_formula']:.6g}",
+                        s["evaluations"], f"{s['wall_s']:.1f}"])
+    return summary
+
+
+def _origin(config: FitConfig) -> str:
+    for s in config.stages:
+        for t in s.targets:
+            return t.release_origin
+    return "experiment"
+
+
+def _json(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def _figures(out: Path, problem: FitProblem, best: dict, near: list[dict],
+             stage: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from ..plotting.fit import plot_fit, plot_violins
+
+    fig = plot_fit(problem, best, near)
+    fig.savefig(out / f"fit_{stage}.png", dpi=110)
+    plt.close(fig)
+    if len(near) >= 2:
+        fig = plot_violins(problem.names, near)
+        fig.savefig(out / f"violins_{stage}.png", dpi=110)
+        plt.close(fig)

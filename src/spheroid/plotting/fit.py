@@ -1,0 +1,73 @@
+"""Figures of a calibration: data against best fits with near-optimal bands (paper
+Fig 2A/B/C style) and violin plots of the near-optimal parameter sets (Supplement
+Figs S1, S2). Every function returns a :class:`matplotlib.figure.Figure`."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+__all__ = ["plot_fit", "plot_violins"]
+
+
+def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
+             title: str | None = None) -> Figure:
+    """Data (symbols with error bars) against the best fit (curves) of each target.
+
+    Parameters
+    ----------
+    problem : spheroid.fitting.FitProblem
+        The fitted problem (its targets give the data and the dense times).
+    best : dict
+        Record of the best point (from :func:`spheroid.fitting.evaluate_point`).
+    near : list of dict, optional
+        Near-optimal records; their envelope of R(t) is drawn as a band.
+    """
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = fig.add_subplot()
+    colors = [f"C{i}" for i in range(10)]
+    for i, t in enumerate(problem.targets):
+        c = colors[i % 10]
+        cu = t.curve
+        if cu.has_error_bars:
+            yerr = np.vstack([cu.R - cu.R_lower, cu.R_upper - cu.R])
+            ax.errorbar(cu.t, cu.R, yerr=yerr, fmt="o", ms=4, color=c, capsize=2,
+                        label=f"{cu.condition} (data)")
+        else:
+            ax.plot(cu.t, cu.R, "o", ms=4, color=c, label=f"{cu.condition} (data)")
+        td = t.dense_times() + cu.t0
+        if best.get("R_dense"):
+            ax.plot(td, best["R_dense"][i], "-", color=c, lw=1.6)
+        dense = [r["R_dense"][i] for r in (near or []) if r.get("R_dense")]
+        if len(dense) >= 2:
+            arr = np.array(dense)
+            ax.fill_between(td, arr.min(axis=0), arr.max(axis=0), color=c, alpha=0.2,
+                            lw=0)
+    ax.set_xlabel("time [day]")
+    ax.set_ylabel("radius R [µm]")
+    ax.set_title(title or f"{problem.name}: {problem.model}, ERR = {best['ERR']:.4g}"
+                 + (f", band: {len(near)} sets" if near else ""), fontsize=10)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def plot_violins(names: list[str], records: list[dict], *,
+                 title: str = "near-optimal parameter sets") -> Figure:
+    """One violin (with median and quartiles) per free parameter over ``records``."""
+    k = len(names)
+    fig = Figure(figsize=(max(3.0, 1.6 * k), 3.4))
+    axes = fig.subplots(1, k, squeeze=False)[0]
+    X = np.array([r["x"] for r in records], dtype=float)
+    for j, (ax, nm) in enumerate(zip(axes, names, strict=True)):
+        v = X[:, j]
+        if np.ptp(v) > 0:
+            ax.violinplot(v, showextrema=True, showmedians=True)
+        q1, med, q3 = np.percentile(v, [25, 50, 75])
+        ax.plot([1, 1], [q1, q3], color="k", lw=4, alpha=0.5)
+        ax.plot([1], [med], "wo", ms=4, mec="k")
+        ax.set_xticks([1], [nm])
+        ax.tick_params(labelsize=7)
+    fig.suptitle(f"{title} (n = {len(records)})", fontsize=10)
+    fig.tight_layout()
+    return fig
