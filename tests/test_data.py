@@ -1,0 +1,115 @@
+"""Bundled datasets and the user CSV reader (spheroid.data)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spheroid import DataError
+from spheroid.data import list_datasets, load_csv, load_dataset
+
+SHARED = Path(__file__).resolve().parents[1] / ".." / ".." / "shared" / "data" / "raw" / "csv"
+SHARED = SHARED.resolve()
+
+
+def test_list_and_unknown_name():
+    names = list_datasets()
+    for n in ("helmlinger1997-fig1a", "helmlinger1997-fig1b", "montel2011-fig1b"):
+        assert n in names
+    with pytest.raises(DataError, match="did you mean .*'helmlinger1997-fig1a'"):
+        load_dataset("helmlinger1997-fig1")
+
+
+def test_helmlinger_fig1a_values_are_radii_with_lower_upper_bars():
+    ds = load_dataset("helmlinger1997-fig1a")
+    assert ds.conditions == ["free", "gel-0.3%", "gel-0.5%", "gel-0.7%", "gel-0.8%",
+                             "gel-0.9%", "gel-1%"]
+    free = ds["free"]
+    # first and last rows of helminger_fig1a.mat f0 (radius, um): 4,75,65,85 / 34,450,431,468.5
+    assert free.t[0] == 4 and free.R[0] == 75 and free.R_lower[0] == 65 \
+        and free.R_upper[0] == 85
+    assert free.t[-1] == 34 and free.R[-1] == 450 and free.R_upper[-1] == 468.5
+    # paper's fitting group has n = 28 points (free 12, 0.7 % 8, 1 % 8)
+    assert free.n + ds["gel-0.7%"].n + ds["gel-1%"].n == 28
+    assert (ds["gel-0.7%"].t0, ds["gel-0.7%"].R0) == (9.0, 50.0)
+    assert (ds["gel-1%"].t0, ds["gel-1%"].R0) == (5.0, 17.5)
+    assert not ds["gel-0.8%"].has_error_bars
+    for c in ds:
+        if c.has_error_bars:
+            assert np.all(c.R_lower <= c.R) and np.all(c.R <= c.R_upper)
+        assert "Helmlinger" in c.provenance and "FE-Incompressible-Radial" in c.provenance
+
+
+def test_montel_fig1b_diameters_are_halved():
+    ds = load_dataset("montel2011-fig1b")
+    assert ds.n == 44
+    # prl_fig1b.mat f0 last row: 12, 767.4430278809981 (diameter)
+    assert ds["free"].R[-1] == pytest.approx(767.4430278809981 / 2, rel=1e-15)
+    for c in ds:
+        assert c.R0 == pytest.approx(100.0, rel=1e-12)
+        assert "halved" in c.provenance
+
+
+def test_montel_fig1a_upper_lower_order_is_swapped():
+    c = load_dataset("montel2011-fig1a")["free"]
+    # prl_fig1as row 2: 3, 224.10, errbar_a 229.31 (upper), errbar_b 218.63 (lower)
+    assert c.R_upper[1] == pytest.approx(229.31487199327844)
+    assert c.R_lower[1] == pytest.approx(218.6332710557434)
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared data not present")
+def test_bundled_copies_match_shared_raw_files():
+    folder = Path(__file__).resolve().parents[1] / "src" / "spheroid" / "data" / "datasets"
+    for f in folder.glob("olaranont__*.csv"):
+        assert f.read_bytes() == (SHARED / f.name).read_bytes(), f.name
+
+
+def _write(tmp_path, text, name="c.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_load_csv_diameter_header_comments_and_symmetric_error(tmp_path):
+    p = _write(tmp_path, "# my spheroid\ntime,diameter,err\n0,200,10\n2,300,20\n\n5,410,0\n")
+    c = load_csv(p, kind="diameter")
+    assert c.t.tolist() == [0, 2, 5]
+    assert c.R.tolist() == [100, 150, 205]
+    assert c.R_lower.tolist() == [95, 140, 205] and c.R_upper.tolist() == [105, 160, 205]
+    assert c.condition == "c"
+
+
+def test_load_csv_two_columns_no_bars(tmp_path):
+    c = load_csv(_write(tmp_path, "1,10\n2,11\n"))
+    assert not c.has_error_bars and c.n == 2
+
+
+@pytest.mark.parametrize("text, line, what", [
+    ("t,R\n0,10\n1\n", 3, "expected 2 columns"),
+    ("t,R\n0,10\n1,abc\n", 3, "not a number"),
+    ("t,R\n0,10\n1,-5\n", 3, ">= 0"),
+    ("t,R\n0,10\n-1,5\n", 3, ">= 0"),
+    ("t,R\n0,10\n2,12\n1,13\n", 4, "unsorted"),
+    ("t,R\n0,10\n2,12\n2,13\n", 4, "duplicate"),
+    ("0,10,9,11\n1,12\n", 2, "started with 4"),
+    ("0,10,9,11\n1,12,13,14\n", 2, "does not enclose"),
+    ("0,10\n1,nan\n", 2, "finite"),
+    ("0,10\n1,0\n", 2, "> 0"),
+])
+def test_load_csv_errors_name_the_line(tmp_path, text, line, what):
+    p = _write(tmp_path, text)
+    with pytest.raises(DataError) as exc:
+        load_csv(p)
+    msg = str(exc.value)
+    assert f"line {line}" in msg and what in msg and str(p) in msg
+
+
+def test_load_csv_missing_file_and_bad_kind(tmp_path):
+    with pytest.raises(DataError, match="does not exist"):
+        load_csv(tmp_path / "nope.csv")
+    with pytest.raises(DataError, match="'kind'"):
+        load_csv(_write(tmp_path, "0,1\n"), kind="volume")
+    with pytest.raises(DataError, match="no data lines"):
+        load_csv(_write(tmp_path, "# only a comment\nt,R\n"))
