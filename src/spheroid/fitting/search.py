@@ -279,8 +279,8 @@ def grid_search(ev: Evaluator, *, points: int = 3, levels: int = 1,
         Values per parameter of the coarse grid (when a parameter has no explicit grid),
         spaced logarithmically (``scale="log"``) or linearly between its bounds.
     levels : int
-        Refinement levels; level j has half the spacing of level j−1 and spans ± one
-        previous spacing around the best point so far.
+        Refinement levels; each spans ± half the previous spacing around the best
+        point so far (so with 3 points per axis it halves the spacing).
     refine_points : int
         Values per parameter of each finer grid (odd keeps the best point on the grid).
     """
@@ -301,11 +301,12 @@ def grid_search(ev: Evaluator, *, points: int = 3, levels: int = 1,
         best = min(ev.records(), key=lambda r: r["objective"])
         if not math.isfinite(best["objective"]):
             break
+        half = [h / 2 for h in spacing]
         axes = [_refined_axis(p, c, h, refine_points)
-                for p, c, h in zip(problem.free, best["x"], spacing, strict=True)]
+                for p, c, h in zip(problem.free, best["x"], half, strict=True)]
         ev.evaluate([list(c) for c in itertools.product(*axes)])
         sizes.append(int(np.prod([len(a) for a in axes])))
-        spacing = [h * 2 / max(refine_points - 1, 1) for h in spacing]
+        spacing = [2 * h / max(refine_points - 1, 1) for h in half]
     return _finish(ev, "grid", t0, grid_sizes=sizes)
 
 
