@@ -12,9 +12,20 @@ import pytest
 import spheroid as sp
 from spheroid import ConfigError
 from spheroid.data import Curve
-from spheroid.fitting import (Evaluator, FitProblem, FreeParameter, LoadSpec, Target, aicc,
-                              aicc_paper_printed, de_search, evaluate_point, grid_search,
-                              relative_error, sum_of_squares)
+from spheroid.fitting import (
+    Evaluator,
+    FitProblem,
+    FreeParameter,
+    LoadSpec,
+    Target,
+    aicc,
+    aicc_paper_printed,
+    de_search,
+    evaluate_point,
+    grid_search,
+    relative_error,
+    sum_of_squares,
+)
 from spheroid.fitting.config import load_fit_config, paper_fit_names
 from spheroid.fitting.run import run_fit
 from spheroid.scenarios import Free, Gel, Protocol

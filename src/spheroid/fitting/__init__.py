@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
-from .objective import (aicc, aicc_paper_printed, relative_error, relative_sum_of_squares,
-                        sum_of_squares)
+from .objective import (
+                        aicc,
+                        aicc_paper_printed,
+                        relative_error,
+                        relative_sum_of_squares,
+                        sum_of_squares,
+)
 from .problem import FitProblem, FreeParameter, LoadSpec, Target, evaluate_point
 from .search import EvaluationCache, Evaluator, de_search, grid_search, map_points
 

@@ -27,8 +27,13 @@ from ..errors import ConfigError, ParameterError
 from ..parameters import Parameters
 from ..scenarios import Free, Gel, Pressure, Protocol
 from ..solvers.options import SolverOptions
-from .objective import (OBJECTIVES, objective_value, relative_error,
-                        relative_sum_of_squares, sum_of_squares)
+from .objective import (
+    OBJECTIVES,
+    objective_value,
+    relative_error,
+    relative_sum_of_squares,
+    sum_of_squares,
+)
 
 __all__ = ["FreeParameter", "LoadSpec", "Target", "FitProblem", "evaluate_point",
            "TUMOUR_PARAMETERS", "LOAD_KINDS", "RELEASE_ORIGINS"]

@@ -235,8 +235,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
                           "of fitted parameters of the main stage"),
         "time_origin": ("each curve is simulated from its first data point (t_sim = t - "
                         "t_0, R(0) = first radius or stated R0); release times are on the "
-                        f"{'day-of-experiment' if _origin(config) == 'experiment' else 'time-since-first-point'} "
-                        "axis"),
+                        f"{_ORIGIN_TEXT[_origin(config)]} axis"),
         "paper": config.paper, "stages": stages_out, "source": config.source,
         "spheroid_version": __version__,
     }
@@ -255,6 +254,9 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
                         f"{s['AICc_paper_printed_formula']:.6g}",
                         s["evaluations"], f"{s['wall_s']:.1f}"])
     return summary
+
+
+_ORIGIN_TEXT = {"experiment": "day-of-experiment", "first_point": "time-since-first-point"}
 
 
 def _origin(config: FitConfig) -> str:
