@@ -31,9 +31,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--params", default=None,
                    help="summary.json or best_parameters.toml of an earlier fit: its "
                    "parameters replace the fixed values (e.g. gel fit -> release fit)")
-    p.add_argument("--search", choices=("grid", "de"), default=None,
-                   help="search method of every stage: the paper's coarse-then-fine grid "
-                   "or differential evolution (default: as configured)")
+    p.add_argument("--search", choices=("grid", "de", "multistart"), default=None,
+                   help="search method of every stage: the paper's coarse-then-fine grid, "
+                   "differential evolution, or multistart least squares (default: as "
+                   "configured)")
     p.add_argument("--maxiter", type=int, default=None,
                    help="override the generations of every differential-evolution stage")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")

@@ -66,7 +66,9 @@ _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_in
           "name")
 _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
            "de": ("method", "maxiter", "popsize", "seed", "tol", "polish", "polish_maxfev",
-                  "init")}
+                  "init"),
+           "multistart": ("method", "starts", "seed", "max_nfev", "fd_step", "polish",
+                          "polish_maxfev", "init")}
 _FREE = ("low", "high", "scale", "grid")
 DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
 DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
@@ -180,17 +182,20 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
 
 
 def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any]:
-    """Search options; ``grid``/``de`` sub-tables hold per-method options and
+    """Search options; ``grid``/``de``/``multistart`` sub-tables hold per-method options;
     ``method`` (or the ``method`` argument, e.g. from ``--search``) picks one."""
-    _only(table, set(_SEARCH["grid"]) | set(_SEARCH["de"]) | {"grid", "de"}, where)
+    _only(table, set().union(*_SEARCH.values(), _SEARCH), where)
+    has_sub = any(k in table for k in _SEARCH)
+    if method is not None and has_sub and method not in table:
+        method = None  # an override applies only where the stage configures that method
     method = method or table.get("method", "de")
     if method not in _SEARCH:
         raise ConfigError(f"{where} method must be one of {', '.join(_SEARCH)}, got "
                           f"{method!r}")
-    flat = {k: v for k, v in table.items() if k not in ("grid", "de", "method")}
+    flat = {k: v for k, v in table.items() if k not in _SEARCH and k != "method"}
     sub = table.get(method, {})
     _only(sub, _SEARCH[method], f"{where}.{method}")
-    opts = dict(DEFAULT_SEARCH_OPTIONS) if method == "de" else {"method": "grid"}
+    opts = dict(DEFAULT_SEARCH_OPTIONS) if method == "de" else {"method": method}
     if table.get("method", method) == method:
         opts.update(flat)
     opts.update(sub)

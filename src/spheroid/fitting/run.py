@@ -32,7 +32,7 @@ from ..solvers.options import SolverOptions
 from .config import FitConfig, StageConfig
 from .objective import aicc, aicc_paper_printed
 from .problem import TUMOUR_PARAMETERS, FitProblem, Target, evaluate_point
-from .search import Evaluator, de_search, grid_search
+from .search import Evaluator, de_search, grid_search, multistart_search
 
 __all__ = ["run_fit", "stage_problem", "near_optimal", "bands"]
 
@@ -109,6 +109,8 @@ def _run_search(ev: Evaluator, search: dict[str, Any]):
         opts["init"] = _init_points(ev.problem, opts["init"])
     if search["method"] == "grid":
         return grid_search(ev, **opts)
+    if search["method"] == "multistart":
+        return multistart_search(ev, **opts)
     return de_search(ev, **opts)
 
 

@@ -17,7 +17,10 @@ Searches:
   the spacing;
 * :func:`de_search` — :func:`scipy.optimize.differential_evolution` in log/linear
   coordinates, the population evaluated in parallel, optionally followed by a bounded
-  Nelder–Mead polish.
+  Nelder–Mead polish;
+* :func:`multistart_search` — trust-region least squares on the relative residuals from
+  several starts (finite-difference Jacobians evaluated in parallel), then Nelder–Mead
+  on ERR.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ import numpy as np
 from .problem import FitProblem, evaluate_point, point_key
 
 __all__ = ["Evaluator", "EvaluationCache", "map_points", "grid_search", "de_search",
-           "SearchResult", "default_workers"]
+           "multistart_search", "SearchResult", "default_workers"]
 
 _PENALTY = 1e12  # finite stand-in for an infinitely bad point inside scipy's optimisers
 
@@ -371,3 +374,92 @@ def de_search(ev: Evaluator, *, maxiter: int = 30, popsize: int = 8, seed: int =
         minimize(single, u0, method="Nelder-Mead", bounds=bounds,
                  options={"maxfev": polish_maxfev, "xatol": 1e-4, "fatol": 1e-5})
     return _finish(ev, "de", t0, de_message=str(res.message), de_evaluations=nfev_de)
+
+
+def _residuals(problem: FitProblem, rec: dict[str, Any]) -> np.ndarray:
+    """Residual vector of a record: (R − Rᵢ)/Rᵢ (relative) or R − Rᵢ [µm]; failures large."""
+    Rd = np.concatenate([t.curve.R for t in problem.targets])
+    if rec.get("R") is None:
+        return np.full(Rd.size, 1e3 if problem.objective == "relative" else 1e6)
+    Rm = np.concatenate([np.asarray(r, dtype=float) for r in rec["R"]])
+    return (Rm - Rd) / Rd if problem.objective == "relative" else Rm - Rd
+
+
+def multistart_search(ev: Evaluator, *, starts: int = 4, seed: int = 0, max_nfev: int = 30,
+                      fd_step: float = 1e-3, polish: bool = True, polish_maxfev: int = 200,
+                      init: Sequence[Sequence[float]] | None = None) -> SearchResult:
+    """Multistart trust-region least squares, then Nelder–Mead on the objective itself.
+
+    From each start (the ``init`` points, then ``starts`` Latin-hypercube points) run
+    :func:`scipy.optimize.least_squares` (``trf``, bounded, in log/linear coordinates) on
+    the residuals (R(tᵢ) − Rᵢ)/Rᵢ — a smooth surrogate of ERR = Σ|·| — with a forward
+    finite-difference Jacobian whose m + 1 points are evaluated as one parallel batch.
+    The best point over all starts is then polished by bounded Nelder–Mead on ERR
+    (which is not smooth where a residual changes sign).
+
+    Parameters
+    ----------
+    starts : int
+        Random starts in addition to ``init``.
+    max_nfev : int
+        Iteration budget (residual evaluations, each with a Jacobian) per start.
+    fd_step : float
+        Finite-difference step in the search coordinate (log10 units for log scale).
+    polish, polish_maxfev : bool, int
+        Nelder–Mead polish and its budget.
+    init : points, optional
+        Physical starting points (e.g. a published parameter set).
+    """
+    from scipy.optimize import least_squares, minimize
+
+    t0 = time.perf_counter()
+    problem = ev.problem
+    free = problem.free
+    lo = np.array([p.unit_bounds[0] for p in free])
+    hi = np.array([p.unit_bounds[1] for p in free])
+
+    def to_x(u) -> list[float]:
+        return [p.from_unit(float(v)) for p, v in zip(free, u, strict=True)]
+
+    def to_u(x) -> np.ndarray:
+        return np.clip([p.to_unit(v) if (p.scale == "linear" or v > 0) else b
+                        for p, v, b in zip(free, x, lo, strict=True)], lo, hi)
+
+    def steps(u) -> np.ndarray:
+        h = np.full(len(free), fd_step)
+        return np.where(u + h > hi, -h, h)  # step inwards at an upper bound
+
+    def fun(u) -> np.ndarray:
+        return _residuals(problem, ev.evaluate([to_x(u)])[0])
+
+    def jac(u) -> np.ndarray:
+        h = steps(u)
+        pts = [to_x(u)] + [to_x(u + h[j] * np.eye(len(free))[j]) for j in range(len(free))]
+        recs = ev.evaluate(pts)
+        r0 = _residuals(problem, recs[0])
+        return np.column_stack([(_residuals(problem, recs[j + 1]) - r0) / h[j]
+                                for j in range(len(free))])
+
+    rng = np.random.default_rng(seed)
+    u_starts = [to_u(x) for x in (init or [])]
+    if starts > 0:
+        cut = (np.arange(starts)[:, None] + rng.random((starts, len(free)))) / starts
+        for j in range(len(free)):
+            cut[:, j] = cut[rng.permutation(starts), j]
+        u_starts += list(lo + cut * (hi - lo))
+    # evaluate all starts at once, then descend from each (best first)
+    recs = ev.evaluate([to_x(u) for u in u_starts])
+    order = np.argsort([r["objective"] for r in recs])
+    for i in order:
+        u0 = np.clip(u_starts[i], lo + 1e-12, hi - 1e-12)
+        try:
+            least_squares(fun, u0, jac=jac, bounds=(lo, hi), method="trf",
+                          max_nfev=max_nfev, x_scale="jac")
+        except (ValueError, np.linalg.LinAlgError):
+            continue  # a degenerate start: keep what it evaluated and go on
+    if polish:
+        best = min(ev.records(), key=lambda r: r["objective"])
+        minimize(lambda u: ev.objective([to_x(u)])[0], to_u(best["x"]),
+                 method="Nelder-Mead", bounds=list(zip(lo, hi, strict=True)),
+                 options={"maxfev": polish_maxfev, "xatol": 1e-4, "fatol": 1e-5})
+    return _finish(ev, "multistart", t0, starts=len(u_starts))
