@@ -295,3 +295,22 @@ def test_bundled_paper_configs_parse(name):
     assert ("K" in {p.name for s in cfg.stages for p in s.free} or "K" in cfg.fixed) == \
         name.endswith("-compressible")
     assert "parameters" in raw["paper"]
+
+
+def test_multistart_least_squares_recovers_exact_parameters():
+    """Noise-free synthetic data: the trust-region search from a distant start lands on
+    the true (eta, gamma_c) to 1e-4 relative."""
+    from spheroid.fitting.search import multistart_search
+
+    p = sp.Parameters(eta=0.9, k=2.5, gamma_c=0.6, D=65.0**2)
+    times = np.array([0.0, 2.0, 4.0, 7.0, 10.0])
+    c = _synthetic(p, Free(), 40.0, times, name="free")
+    prob = _problem([(c, LoadSpec("free"))],
+                    [FreeParameter("eta", 0.1, 5.0), FreeParameter("gamma_c", 0.1, 5.0)],
+                    {k: v for k, v in TRUE.items() if k not in ("eta", "gamma_c")})
+    with Evaluator(prob, None, workers=1) as ev:
+        res = multistart_search(ev, starts=0, init=[[0.5, 1.5]], max_nfev=15,
+                                polish=False)
+    assert res["x"][0] == pytest.approx(0.9, rel=1e-4)
+    assert res["x"][1] == pytest.approx(0.6, rel=1e-4)
+    assert res["evaluations"] < 15 * 3 + 2
