@@ -276,9 +276,12 @@ class FitProblem:
         return Parameters(**kw)
 
     def fingerprint(self) -> str:
-        """Hash of everything that determines the result of a point (for the cache)."""
+        """Hash of everything that determines the result of a point (for the cache):
+        package version, model, objective, parameters, solver options and data."""
+        from .. import __version__
+
         desc = {
-            "model": self.model, "objective": self.objective, "fixed": self.fixed,
+            "version": __version__, "model": self.model, "objective": self.objective, "fixed": self.fixed,
             "free": [p.name for p in self.free], "options": self.options.to_dict(),
             "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
                          "R0": t.initial_radius, "origin": t.release_origin}
