@@ -13,6 +13,7 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     [solver]                            # SolverOptions of the search (coarse by default)
     N = 40
     dt_max = 0.05
+    # backend = "numba"                 # default: numba when spheroid.solvers.fast exists
     [fixed]                             # optional fixed values (any parameter)
     beta = 0.0
 
@@ -126,6 +127,17 @@ def _num(v, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ConfigError(f"{where} must be a number, got {v!r}")
     return float(v)
+
+
+def _default_backend(model: str) -> str:
+    """The compiled fast path when it is installed for ``model``, else numpy."""
+    if model != "incompressible":
+        return "numpy"
+    try:
+        from ..solvers import fast  # noqa: F401
+    except ImportError:
+        return "numpy"
+    return "numba"
 
 
 def _free(name: str, table: dict, where: str) -> FreeParameter:
@@ -262,6 +274,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     for k, v in override.items():
         put(k, v)
     solver = dict(DEFAULT_SOLVER, **raw.get("solver", {}))
+    if "backend" not in solver:
+        solver["backend"] = _default_backend(model)
     names = [f.name for f in fields(SolverOptions)]
     _only(solver, names, "[solver]")
     try:
