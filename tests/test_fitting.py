@@ -314,3 +314,21 @@ def test_multistart_least_squares_recovers_exact_parameters():
     assert res["x"][0] == pytest.approx(0.9, rel=1e-4)
     assert res["x"][1] == pytest.approx(0.6, rel=1e-4)
     assert res["evaluations"] < 15 * 3 + 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, paper_err", [("gel-incompressible", 0.8318),
+                                             ("pressure-incompressible", 0.4977)])
+def test_paper_fit_reaches_table3(tmp_path, name, paper_err):
+    """The bundled paper fits, run as a user would, are no worse than Table 3 by > 5 %.
+
+    ~1 min each with the numba backend, much longer with numpy only."""
+    from spheroid.cli import main
+
+    out = tmp_path / name
+    assert main(["fit", "--paper", name, "--out", str(out), "--quiet", "--no-figures"]) == 0
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["ERR"] <= 1.05 * paper_err
+    assert summ["n"] == (28 if name.startswith("gel") else 44)
+    if name.startswith("gel"):
+        assert summ["parameters"]["beta"] < 0.05  # the paper's beta = 0

@@ -281,7 +281,8 @@ class FitProblem:
         from .. import __version__
 
         desc = {
-            "version": __version__, "model": self.model, "objective": self.objective, "fixed": self.fixed,
+            "version": __version__, "model": self.model, "objective": self.objective,
+            "fixed": self.fixed,
             "free": [p.name for p in self.free], "options": self.options.to_dict(),
             "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
                          "R0": t.initial_radius, "origin": t.release_origin}
