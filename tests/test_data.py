@@ -64,6 +64,15 @@ def test_bundled_copies_match_shared_raw_files():
     folder = Path(__file__).resolve().parents[1] / "src" / "spheroid" / "data" / "datasets"
     for f in folder.glob("olaranont__*.csv"):
         assert f.read_bytes() == (SHARED / f.name).read_bytes(), f.name
+    raw = np.loadtxt(SHARED / "olaranont__prl_fig1b_5000pa__f0.csv", delimiter=",",
+                     skiprows=1)
+    c = load_dataset("montel2011-fig1b")["5000Pa"]
+    assert np.array_equal(c.t, raw[:, 0]) and np.array_equal(c.R, raw[:, 1] / 2)
+    raw = np.loadtxt(SHARED / "olaranont__helminger_fig1a__f07.csv", delimiter=",",
+                     skiprows=1)
+    c = load_dataset("helmlinger1997-fig1a")["gel-0.7%"]
+    assert np.array_equal(c.R, raw[:, 1]) and np.array_equal(c.R_lower, raw[:, 2]) \
+        and np.array_equal(c.R_upper, raw[:, 3])
 
 
 def _write(tmp_path, text, name="c.csv"):
