@@ -9,10 +9,12 @@ Output folder:
 * ``best_parameters.toml`` — a ``spheroid run`` configuration of the first curve with the
   fitted parameters; ``runs/<stage>__<condition>.toml`` one per curve;
 * ``results.csv`` — ERR and AICc per stage;
-* ``evaluations_<stage>.csv`` — every evaluated parameter set with objective and status;
+* ``evaluations_<stage>.csv`` — every evaluated parameter set with objective and status
+  (``%`` in names written as ``pc``);
 * ``evaluations.jsonl`` — the cache that lets an interrupted fit resume;
 * ``fit_<stage>.png`` (data with error bars, best fits, bands within the near-optimal
-  margin) and ``violins_<stage>.png`` (distribution of near-optimal parameter sets).
+  margin), ``violins_<stage>.png`` (distribution of near-optimal parameter sets) and,
+  with several stages, ``fit_all.png`` (all curves, paper Fig 2A style).
 """
 
 from __future__ import annotations
@@ -172,6 +174,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     t0 = time.perf_counter()
     carried: dict[str, float] = {}
     stages_out = []
+    plotted = []
     for stage in config.stages:
         problem = stage_problem(config, stage, carried)
         with Evaluator(problem, cache, workers=workers, executor=executor,
@@ -216,13 +219,16 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
             st["near_optimal_ranges"] = {
                 nm: [float(min(r["x"][j] for r in near)), float(max(r["x"][j] for r in near))]
                 for j, nm in enumerate(problem.names)}
-        _write_evaluations(out / f"evaluations_{stage.name}.csv", problem, records)
+        _write_evaluations(out / f"evaluations_{_safe(stage.name)}.csv", problem, records)
         for t in problem.targets:
-            fname = f"{stage.name}__{t.curve.condition}".replace("%", "pc")
+            fname = _safe(f"{stage.name}__{t.curve.condition}")
             (out / "runs" / f"{fname}.toml").write_text(_run_toml(config, values, t))
         if figures:
-            _figures(out, problem, best, near, stage.name)
+            _figures(out, problem, best, near, _safe(stage.name))
+        plotted.append((problem, best, near))
         stages_out.append(st)
+    if figures and len(plotted) > 1:
+        _figure_all(out, plotted, config)
     main = stages_out[0]
     summary = {
         "name": config.name, "model": config.model, "objective": config.objective,
@@ -274,6 +280,22 @@ def _json(o):
     if isinstance(o, np.ndarray):
         return o.tolist()
     return str(o)
+
+
+def _safe(name: str) -> str:
+    """A file-name-safe form of a stage/condition name ('gel-0.7%' -> 'gel-0.7pc')."""
+    return name.replace("%", "pc").replace("/", "_").replace(" ", "_")
+
+
+def _figure_all(out: Path, plotted, config: FitConfig) -> None:
+    import matplotlib.pyplot as plt
+
+    from ..plotting.fit import plot_fit_stages
+
+    fig = plot_fit_stages(plotted, title=f"{config.name}: all stages (bands: sets within "
+                          f"{100 * config.near_optimal:g} % of each stage's best)")
+    fig.savefig(out / "fit_all.png", dpi=110)
+    plt.close(fig)
 
 
 def _figures(out: Path, problem: FitProblem, best: dict, near: list[dict],

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["plot_fit", "plot_violins"]
+__all__ = ["plot_fit", "plot_fit_stages", "plot_violins"]
 
 
 def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
@@ -23,30 +23,39 @@ def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
     near : list of dict, optional
         Near-optimal records; their envelope of R(t) is drawn as a band.
     """
+    title = title or (f"{problem.name}: {problem.model}, ERR = {best['ERR']:.4g}"
+                      + (f", band: {len(near)} sets" if near else ""))
+    return plot_fit_stages([(problem, best, near)], title=title)
+
+
+def plot_fit_stages(stages, *, title: str = "") -> Figure:
+    """Like :func:`plot_fit` for several (problem, best, near) triples in one axes, e.g.
+    the fitting group and the test gels of paper Fig 2A."""
     fig = Figure(figsize=(6.4, 4.4))
     ax = fig.add_subplot()
-    colors = [f"C{i}" for i in range(10)]
-    for i, t in enumerate(problem.targets):
-        c = colors[i % 10]
-        cu = t.curve
-        if cu.has_error_bars:
-            yerr = np.vstack([cu.R - cu.R_lower, cu.R_upper - cu.R])
-            ax.errorbar(cu.t, cu.R, yerr=yerr, fmt="o", ms=4, color=c, capsize=2,
-                        label=f"{cu.condition} (data)")
-        else:
-            ax.plot(cu.t, cu.R, "o", ms=4, color=c, label=f"{cu.condition} (data)")
-        td = t.dense_times() + cu.t0
-        if best.get("R_dense"):
-            ax.plot(td, best["R_dense"][i], "-", color=c, lw=1.6)
-        dense = [r["R_dense"][i] for r in (near or []) if r.get("R_dense")]
-        if len(dense) >= 2:
-            arr = np.array(dense)
-            ax.fill_between(td, arr.min(axis=0), arr.max(axis=0), color=c, alpha=0.2,
-                            lw=0)
+    i = 0
+    for problem, best, near in stages:
+        for j, t in enumerate(problem.targets):
+            c = f"C{i % 10}"
+            i += 1
+            cu = t.curve
+            if cu.has_error_bars:
+                yerr = np.vstack([cu.R - cu.R_lower, cu.R_upper - cu.R])
+                ax.errorbar(cu.t, cu.R, yerr=yerr, fmt="o", ms=4, color=c, capsize=2,
+                            label=f"{cu.condition} (data)")
+            else:
+                ax.plot(cu.t, cu.R, "o", ms=4, color=c, label=f"{cu.condition} (data)")
+            td = t.dense_times() + cu.t0
+            if best.get("R_dense"):
+                ax.plot(td, best["R_dense"][j], "-", color=c, lw=1.6)
+            dense = [r["R_dense"][j] for r in (near or []) if r.get("R_dense")]
+            if len(dense) >= 2:
+                arr = np.array(dense)
+                ax.fill_between(td, arr.min(axis=0), arr.max(axis=0), color=c,
+                                alpha=0.2, lw=0)
     ax.set_xlabel("time [day]")
     ax.set_ylabel("radius R [µm]")
-    ax.set_title(title or f"{problem.name}: {problem.model}, ERR = {best['ERR']:.4g}"
-                 + (f", band: {len(near)} sets" if near else ""), fontsize=10)
+    ax.set_title(title, fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     return fig
