@@ -10,8 +10,8 @@ import pytest
 from spheroid import DataError
 from spheroid.data import list_datasets, load_csv, load_dataset
 
-SHARED = Path(__file__).resolve().parents[1] / ".." / ".." / "shared" / "data" / "raw" / "csv"
-SHARED = SHARED.resolve()
+# the optional read-only source beside the repository (../shared), present in CI
+SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "raw" / "csv"
 
 
 def test_list_and_unknown_name():
