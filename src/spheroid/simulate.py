@@ -43,6 +43,9 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions):
         if parameters.K is None:
             raise ParameterError("the compressible model needs the bulk modulus 'K' (> 0, "
                                  "in units of mu); give K or choose model='incompressible'")
+        if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
+            from .solvers.fast_compressible import FastCompressibleModel
+            return FastCompressibleModel(parameters, options.N, options)
         from .solvers.compressible import CompressibleModel
         return CompressibleModel(parameters, options.N, options)
     raise ParameterError(f"unknown model {model!r}; allowed: {', '.join(MODELS)}")

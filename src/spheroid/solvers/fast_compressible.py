@@ -1,0 +1,726 @@
+r"""Compiled fast path of the compressible model (``SolverOptions(backend="numba")``).
+
+The same semi-discretisation as :class:`~spheroid.solvers.compressible.CompressibleModel`
+(velocity option ``"discrete"``: v makes the discrete force residual and the traction
+error decay as :math:`\dot f = -\tilde\beta f`) and the same time stepping as
+:mod:`spheroid.solvers.stepping` (IMEX ARS(2,2,2) or Euler, steps landing on output and
+load-switch times, automatic step :math:`\min(\Delta t_{max}, \mathrm{CFL}, 1/\max(\lambda,
+\tilde\beta))`), with the **whole time loop** compiled by Numba, as in
+:mod:`spheroid.solvers.fast` (whose load encoding, statuses and trace buffers it reuses).
+
+What is compiled per right-hand side evaluation:
+
+* the stresses, their gradients :math:`\partial(\sigma_{rr},\sigma_{\theta\theta})/
+  \partial(f_{er},f_{e\theta})` (the generated :func:`._compressible_coefficients.
+  stress_gradients`), the growth and rearrangement rates — all called from
+  :mod:`spheroid.constitutive` / the generated module through
+  :func:`spheroid.solvers.fast._jit_formula`, never re-typed;
+* the pentadiagonal-plus-one-column velocity matrix, assembled entry by entry exactly as
+  :meth:`CompressibleModel._velocity_discrete` assembles its COO lists, and solved by a
+  banded LU with partial pivoting (as LAPACK's ``gbsv``) for the matrix and the v_N
+  column at once, then Sherman–Morrison; the upwind direction is iterated to consistency
+  (at most 3 passes) with the direction carried over from the previous evaluation;
+* the density-weighted nutrient operator (stencil of :func:`grid._nutrient_stencil`
+  rebuilt from ρ = 1/J_e per solve) and its tridiagonal solve (Thomas algorithm; the
+  matrix is strictly diagonally dominant).
+
+``velocity="paper"`` falls back to the NumPy reference loop. ``tests/test_fast_compressible.py``
+checks that both paths agree to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from .. import constitutive as cm
+from . import _compressible_coefficients as cc
+from .compressible import CompressibleModel
+from .fast import _LOAD_CODES, LOAD_GEL, LOAD_PRESSURE, _jit, _jit_formula
+from .stepping import _DELTA, _G, IntegrationResult, _finish
+from .stepping import integrate as _reference_integrate
+
+__all__ = ["FastCompressibleModel"]
+
+# kernel status codes (as in fast.py, plus the stiffness bound of a fixed step)
+_RUNNING, _SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF = range(8)
+_FIELDS = ("fe_r", "fe_theta", "c", "g_r", "g_theta")
+
+_sigma_rr = _jit_formula(cm.sigma_rr_compressible)
+_sigma_tt = _jit_formula(cm.sigma_tt_compressible)
+_growth_rate = _jit_formula(cm.growth_rate_compressible)
+_rearrangement = _jit_formula(cm.rearrangement_rates)
+_jacobian = _jit_formula(cm.elastic_jacobian)
+_gel_traction = _jit_formula(cm.gel_traction)
+_gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
+_stress_gradients = _jit_formula(cc.stress_gradients)
+
+
+@_jit
+def _traction2(kind, a, b, R):
+    """(F_ext(R), F_ext'(R)) of load ``kind`` (free / pressure a / gel c_H = a, R_ref = b)."""
+    if kind == LOAD_PRESSURE:
+        return a, 0.0
+    if kind == LOAD_GEL:
+        return _gel_traction(R, a, b), _gel_traction_derivative(R, a, b)
+    return 0.0, 0.0
+
+
+@_jit
+def _upwind(f, vel, inv_h, i):
+    """Second-order upwind ∂_ξ f at node i (0 at the ends), as :func:`grid.upwind2`."""
+    n = f.size
+    if i == 0 or i == n - 1:
+        return 0.0
+    if vel > 0.0:
+        fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
+        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) * (0.5 * inv_h)
+    if i == n - 2:
+        return (f[n - 1] - f[n - 2]) * inv_h
+    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) * (0.5 * inv_h)
+
+
+@_jit
+def _band_solve2(ab, b, N):
+    """Solve A X = b (two right-hand sides, ``b`` of shape (N, 2)) in place.
+
+    A is pentadiagonal (kl = ku = 2) in LAPACK ``gbsv`` storage
+    ``ab[4 + i - j, j] = A[i, j]`` with two extra rows for the fill-in of partial
+    pivoting. Returns False for an exactly singular pivot (like ``solve_banded``)."""
+    kl = 2
+    KU = 4
+    for k in range(N):
+        # pivot: largest |A[r, k]|, r = k..k+kl
+        p = k
+        amax = abs(ab[KU, k])
+        for r in range(k + 1, min(k + kl, N - 1) + 1):
+            a = abs(ab[KU + r - k, k])
+            if a > amax:
+                amax = a
+                p = r
+        if ab[KU + p - k, k] == 0.0:
+            return False
+        jmax = min(k + KU, N - 1)
+        if p != k:
+            for j in range(k, jmax + 1):
+                t = ab[KU + k - j, j]
+                ab[KU + k - j, j] = ab[KU + p - j, j]
+                ab[KU + p - j, j] = t
+            for m in range(2):
+                t = b[k, m]
+                b[k, m] = b[p, m]
+                b[p, m] = t
+        inv = 1.0 / ab[KU, k]
+        for r in range(k + 1, min(k + kl, N - 1) + 1):
+            lr = ab[KU + r - k, k] * inv
+            if lr != 0.0:
+                for j in range(k + 1, jmax + 1):
+                    ab[KU + r - j, j] -= lr * ab[KU + k - j, j]
+                b[r, 0] -= lr * b[k, 0]
+                b[r, 1] -= lr * b[k, 1]
+    for i in range(N - 1, -1, -1):
+        s0 = b[i, 0]
+        s1 = b[i, 1]
+        for j in range(i + 1, min(i + KU, N - 1) + 1):
+            s0 -= ab[KU + i - j, j] * b[j, 0]
+            s1 -= ab[KU + i - j, j] * b[j, 1]
+        b[i, 0] = s0 / ab[KU, i]
+        b[i, 1] = s1 / ab[KU, i]
+    return True
+
+
+@_jit
+def _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, paper_centre,
+              pos, v, Pr, Pt, Qr, Qt, gs, hs, Ur, Ut, ab, bb):
+    """Velocity of the discrete damped force balance (``_velocity_discrete``) into ``v``.
+
+    ``pos`` (upwind directions, ṽ > 0) is read and updated. Returns False if the
+    system is singular (v is then NaN and ``pos`` is left alone)."""
+    n = xi.size
+    N = n - 1
+    inv_2h = 0.5 / h
+    for i in range(n):
+        a_rr, a_rt, a_tr, a_tt = _stress_gradients(fe_r[i], fe_t[i], K)
+        Pr[i] = a_rr
+        Pt[i] = a_rt
+        Qr[i] = a_tr
+        Qt[i] = a_tt
+        G_rr, G_tt = _rearrangement(fe_r[i], fe_t[i], beta)
+        sr = (-gamma[i] / 3.0 - G_rr) * fe_r[i]
+        st = (-gamma[i] / 3.0 - G_tt) * fe_t[i]
+        if i == 0:
+            if paper_centre:
+                sr = st = 0.0
+            else:
+                sr = st = -gamma[0] / 3.0 * (0.5 * (fe_r[0] + fe_t[0]))
+        gs[i] = Pr[i] * sr + Pt[i] * st
+        hs[i] = (Pr[i] - Qr[i]) * sr + (Pt[i] - Qt[i]) * st
+    c2 = 1.0 / (2.0 * h * R)
+    f0 = 0.5 * (fe_r[0] + fe_t[0])
+    cen = f0 / (6.0 * h * R)
+    w = inv_xi  # times 2 below
+    ok = True
+    for _ in range(3):
+        for i in range(n):
+            sgn = 1.0 if pos[i] else -1.0
+            Ur[i] = _upwind(fe_r, sgn, 1.0 / h, i)
+            Ut[i] = _upwind(fe_t, sgn, 1.0 / h, i)
+        ab[:, :] = 0.0
+        for m in range(1, N):
+            w2 = 2.0 * w[m]
+            # d fe_r/dt from v' = D v
+            if m >= 2:
+                _add_w(ab, N, inv_2h, w2, Pr, Pt, Qr, Qt, m, m - 1, -fe_r[m] * c2, False)
+            _add_w(ab, N, inv_2h, w2, Pr, Pt, Qr, Qt, m, m + 1, fe_r[m] * c2, False)
+        for k, cf in ((N, 3.0), (N - 1, -4.0), (N - 2, 1.0)):
+            _add_w(ab, N, inv_2h, 0.0, Pr, Pt, Qr, Qt, N, k, fe_r[N] * c2 * cf, False)
+        for m in range(1, n):  # d fe_theta/dt from v/(xi R)
+            _add_w(ab, N, inv_2h, 2.0 * w[m], Pr, Pt, Qr, Qt, m, m, fe_t[m] * inv_xi[m] / R,
+                   True)
+        if not paper_centre:
+            for is_t in (False, True):
+                _add_w(ab, N, inv_2h, 0.0, Pr, Pt, Qr, Qt, 0, 1, cen * 8.0, is_t)
+                _add_w(ab, N, inv_2h, 0.0, Pr, Pt, Qr, Qt, 0, 2, cen * -1.0, is_t)
+        for m in range(1, N):  # advection -U v_tilde: diagonal part
+            _add_w(ab, N, inv_2h, 2.0 * w[m], Pr, Pt, Qr, Qt, m, m, -Ur[m] / R, False)
+            _add_w(ab, N, inv_2h, 2.0 * w[m], Pr, Pt, Qr, Qt, m, m, -Ut[m] / R, True)
+        ab[4, N - 1] += dF_ext
+        # right-hand sides: column 0 the residual terms, column 1 the v_N column
+        for i in range(1, N):
+            gm = Pr[i - 1] * Ur[i - 1] * xi[i - 1] / R + Pt[i - 1] * Ut[i - 1] * xi[i - 1] / R
+            gp = Pr[i + 1] * Ur[i + 1] * xi[i + 1] / R + Pt[i + 1] * Ut[i + 1] * xi[i + 1] / R
+            hc = ((Pr[i] - Qr[i]) * (Ur[i] * xi[i] / R)
+                  + (Pt[i] - Qt[i]) * (Ut[i] * xi[i] / R))
+            bb[i - 1, 1] = (gp - gm) * inv_2h + 2.0 * w[i] * hc
+            srr_m = _sigma_rr(fe_r[i - 1], fe_t[i - 1], K)
+            srr_p = _sigma_rr(fe_r[i + 1], fe_t[i + 1], K)
+            f_res = (srr_p - srr_m) * inv_2h + 2.0 * (
+                _sigma_rr(fe_r[i], fe_t[i], K) - _sigma_tt(fe_r[i], fe_t[i], K)) * inv_xi[i]
+            bb[i - 1, 0] = -((gs[i + 1] - gs[i - 1]) * inv_2h + 2.0 * w[i] * hs[i]) - bt * f_res
+        bb[N - 1, 1] = 0.0
+        bb[N - 1, 0] = -gs[N] - bt * (_sigma_rr(fe_r[N], fe_t[N], K) + F_ext)
+        if not _band_solve2(ab, bb, N):
+            ok = False
+            break
+        denom = 1.0 + bb[N - 1, 1]
+        if not math.isfinite(denom) or abs(denom) < 1e-14:
+            ok = False
+            break
+        a = bb[N - 1, 0] / denom
+        v[0] = 0.0
+        for i in range(N):
+            v[i + 1] = bb[i, 0] - bb[i, 1] * a
+        same = True
+        vN = v[N]
+        for i in range(n):
+            p = (v[i] - xi[i] * vN) / R > 0.0
+            if p != pos[i]:
+                same = False
+            pos[i] = p  # the reference keeps the last pass's directions
+        if same:
+            break
+    if not ok:
+        for i in range(n):
+            v[i] = math.nan
+    return ok
+
+
+@_jit
+def _add_w(ab, N, inv_2h, w2, Pr, Pt, Qr, Qt, m, nn, val, is_t):
+    """:func:`_add` with the weight 2/ξ_m of the equation-m term given as ``w2``."""
+    if is_t:
+        g_val = Pt[m] * val
+        h_val = (Pt[m] - Qt[m]) * val
+    else:
+        g_val = Pr[m] * val
+        h_val = (Pr[m] - Qr[m]) * val
+    col = nn - 1
+    if 2 <= m <= N:  # equation m-1 (row m-2): +(G_m)/(2h)
+        ab[4 + (m - 2) - col, col] += g_val * inv_2h
+    if m <= N - 2:  # equation m+1 (row m): -(G_m)/(2h)
+        ab[4 + m - col, col] += -g_val * inv_2h
+    if 1 <= m <= N - 1:  # equation m (row m-1): (2/xi_m) H_m
+        ab[4 + (m - 1) - col, col] += w2 * h_val
+    if m == N:  # traction row
+        ab[4 + (N - 1) - col, col] += g_val
+
+
+# rows of the work array ``wk`` (shape (_NW, n)) of the kernels
+(_GAMMA, _V, _VT, _PR, _PT, _QR, _QT, _GS, _HS, _UR, _UT, _DV, _RHO, _LO, _DI, _UP,
+ _CP, _DP, _POS) = range(19)
+_NW = 19
+
+
+@_jit
+def _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind, la, lb,
+         dy, wk, pos, ab, bb):
+    """Explicit right-hand side dy of state y (as ``CompressibleModel.rhs``).
+
+    Returns (max|ṽ|, ok); ok is False when the velocity system was singular or its
+    solution not finite (then dy is NaN, as in the reference)."""
+    N = n - 1
+    fe_r = y[0:n]
+    fe_t = y[n:2 * n]
+    c = y[2 * n:3 * n]
+    g_r = y[3 * n:4 * n]
+    g_t = y[4 * n:5 * n]
+    R = y[5 * n]
+    gamma = wk[_GAMMA]
+    v = wk[_V]
+    vt = wk[_VT]
+    dv = wk[_DV]
+    F_ext, dF_ext = _traction2(kind, la, lb, R)
+    for i in range(n):
+        gamma[i] = _growth_rate(c[i], fe_r[i], fe_t[i], eta, k, K)
+    _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, paper_centre,
+              pos, v, wk[_PR], wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR],
+              wk[_UT], ab, bb)
+    ok = True
+    for i in range(n):
+        if not math.isfinite(v[i]):
+            ok = False
+    if not ok:
+        for i in range(n):
+            v[i] = math.nan
+    for i in range(1, N):
+        dv[i] = (v[i + 1] - v[i - 1]) / (2.0 * h)
+    dv[0] = (8.0 * v[1] - v[2]) / (6.0 * h)
+    dv[N] = (3.0 * v[N] - 4.0 * v[N - 1] + v[N - 2]) / (2.0 * h)
+    R_dot = v[N]
+    inv_h = 1.0 / h
+    vmax = 0.0
+    for i in range(n):
+        vt[i] = (v[i] - xi[i] * R_dot) / R
+        a = abs(vt[i])
+        if a > vmax or a != a:
+            vmax = a if a == a else math.nan
+    for i in range(n):
+        vi = vt[i]
+        G_rr, G_tt = _rearrangement(fe_r[i], fe_t[i], beta)
+        s = gamma[i] / 3.0
+        q = v[i] * inv_xi[i] / R if i > 0 else dv[0] / R
+        dy[i] = (dv[i] / R - s - G_rr) * fe_r[i] - vi * _upwind(fe_r, vi, inv_h, i)
+        dy[n + i] = (q - s - G_tt) * fe_t[i] - vi * _upwind(fe_t, vi, inv_h, i)
+        dy[2 * n + i] = -vi * _upwind(c, vi, inv_h, i) - gamma[i] * c[i]
+        dy[3 * n + i] = (s + G_rr) * g_r[i] - vi * _upwind(g_r, vi, inv_h, i)
+        dy[4 * n + i] = (s + G_tt) * g_t[i] - vi * _upwind(g_t, vi, inv_h, i)
+    if paper_centre:
+        dy[0] = dy[n] = 0.0
+    else:  # isotropic centre: v/(xi R) = v'/R and Gamma_D = 0 there
+        dy[0] = dy[n] = (dv[0] / R - gamma[0] / 3.0) * 0.5 * (fe_r[0] + fe_t[0])
+    dy[3 * n - 1] = 0.0
+    dy[5 * n] = R_dot
+    return vmax, ok
+
+
+@_jit
+def _constrain(y, n, paper_centre):
+    """Centre condition and c(1) = 1 (``CompressibleModel.constrain``)."""
+    if paper_centre:
+        y[0] = y[n] = 1.0
+    else:
+        m = 0.5 * (y[0] + y[n])
+        y[0] = y[n] = m
+    y[3 * n - 1] = 1.0
+
+
+@_jit
+def _stencil(y, n, face2, volume, h, wk):
+    """Density-weighted nutrient stencil (``grid._nutrient_stencil``) of ρ = 1/J_e(y)."""
+    rho = wk[_RHO]
+    lo = wk[_LO]
+    di = wk[_DI]
+    up = wk[_UP]
+    for i in range(n):
+        rho[i] = 1.0 / _jacobian(y[i], y[n + i])
+    lo[0] = 0.0
+    lo[n - 1] = 0.0
+    di[n - 1] = 0.0
+    up[n - 1] = 0.0
+    for i in range(n - 1):
+        denom = rho[i] * volume[i]
+        up[i] = face2[i] * 0.5 * (rho[i] + rho[i + 1]) / h / denom
+        if i > 0:
+            lo[i] = face2[i - 1] * 0.5 * (rho[i - 1] + rho[i]) / h / denom
+    for i in range(n - 1):
+        di[i] = -(lo[i] + up[i])
+
+
+@_jit
+def _nutrient_solve(y, n, face2, volume, h, D, uptake, theta_dt, wk):
+    """Solve (I − θΔt A) c = y[c] in place (A from y's R and ρ); Dirichlet c_N = 1."""
+    _stencil(y, n, face2, volume, h, wk)
+    lo = wk[_LO]
+    di = wk[_DI]
+    up = wk[_UP]
+    cp = wk[_CP]
+    dp = wk[_DP]
+    R = y[5 * n]
+    s = theta_dt * (D / (R * R))
+    c0 = 2 * n
+    m = n - 1  # unknowns c_0..c_{N-1}; c_N = 1
+    for i in range(m):
+        a = -s * lo[i] if i > 0 else 0.0
+        b = 1.0 - s * di[i] + theta_dt * uptake
+        e = -s * up[i]
+        rhs = y[c0 + i]
+        if i == m - 1:
+            rhs -= e * 1.0
+            e = 0.0
+        if i == 0:
+            inv = 1.0 / b
+            dp[0] = rhs * inv
+        else:
+            inv = 1.0 / (b - a * cp[i - 1])
+            dp[i] = (rhs - a * dp[i - 1]) * inv
+        cp[i] = e * inv
+    y[c0 + m] = 1.0
+    y[c0 + m - 1] = dp[m - 1]
+    for i in range(m - 2, -1, -1):
+        y[c0 + i] = dp[i] - cp[i] * y[c0 + i + 1]
+
+
+@_jit
+def _nutrient_apply(y, n, face2, volume, h, D, uptake, out, wk):
+    """out = A c with A of y's R and ρ (0 in the Dirichlet row)."""
+    _stencil(y, n, face2, volume, h, wk)
+    lo = wk[_LO]
+    di = wk[_DI]
+    up = wk[_UP]
+    R = y[5 * n]
+    D_R2 = D / (R * R)
+    c0 = 2 * n
+    for i in range(n - 1):
+        val = D_R2 * di[i] * y[c0 + i] - uptake * y[c0 + i] + D_R2 * up[i] * y[c0 + i + 1]
+        if i > 0:
+            val += D_R2 * lo[i] * y[c0 + i - 1]
+        out[i] = val
+    out[n - 1] = 0.0
+
+
+@_jit
+def _stiff_step(y, n, eta, K, bt):
+    """1/max(λ, β̃), λ = ηK max c max J_e (``CompressibleModel.max_time_step``)."""
+    cmax = -math.inf
+    Jmax = -math.inf
+    for i in range(n):
+        cmax = max(cmax, y[2 * n + i])
+        Jmax = max(Jmax, _jacobian(y[i], y[n + i]))
+    lam = eta * K * max(cmax, 1e-12) * Jmax
+    return 1.0 / max(lam, bt)
+
+
+@_jit
+def _check(y, n, failed):
+    """(code, index) of the first bad quantity as ``CompressibleModel.check``; −1 if fine.
+
+    Codes: 0 the velocity system failed, 1..5 field 0..4 not finite, 6/7 f_er/f_eθ <= 0,
+    8 R not finite or <= 0."""
+    if failed:
+        return 0, n - 1
+    for blk in range(5):
+        for i in range(n):
+            if not math.isfinite(y[blk * n + i]):
+                return 1 + blk, i
+    for blk in range(2):
+        for i in range(n):
+            if y[blk * n + i] <= 0.0:
+                return 6 + blk, i
+    R = y[5 * n]
+    if not math.isfinite(R) or R <= 0.0:
+        return 8, n - 1
+    return -1, 0
+
+
+@_jit
+def _run(y, state, info, xi, inv_xi, face2, volume, eta, k, beta, K, D, uptake, bt,
+         paper_centre, pos, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
+         load_b, euler, fixed_dt, dt_max, cfl, cfl_max, R_vanish, max_steps, trace_t,
+         trace_R, y_out, out_load_idx, y_bad):
+    """The time loop of :func:`stepping.integrate` for the compressible model, compiled.
+
+    ``state`` = [t, checkpoint index, n_steps, n_trace, n_out, dt_min, dt_max] is read on
+    entry and written on exit (resume after ``_TRACE_FULL``). On failure ``info`` holds
+    [t, dt, R, courant, vmax, grid index, what, dt_stiff]; ``y_bad`` the failed state.
+    """
+    n = xi.size
+    h = 1.0 / (n - 1)
+    size = y.size
+    t = state[0]
+    kc = int(state[1])
+    n_steps = int(state[2])
+    n_trace = int(state[3])
+    n_out = int(state[4])
+    dt_lo = state[5]
+    dt_hi = state[6]
+    K1 = np.empty(size)
+    K2 = np.empty(size)
+    y2 = np.empty(size)
+    y3 = np.empty(size)
+    G2 = np.empty(n)
+    wk = np.empty((_NW, n))
+    ab = np.empty((7, n - 1))
+    bb = np.empty((n - 1, 2))
+    status = _SUCCESS
+    while kc < checkpoints.size:
+        t_next = checkpoints[kc]
+        li = seg_load[kc]
+        kind = load_kind[li]
+        la = load_a[li]
+        lb = load_b[li]
+        tol_t = 1e-12 * max(1.0, t_next)
+        while t < t_next - tol_t:
+            if n_steps >= max_steps:
+                status = _MAX_STEPS
+                break
+            if n_trace >= trace_t.size:
+                status = _TRACE_FULL
+                break
+            vmax, ok = _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind,
+                            la, lb, K1, wk, pos, ab, bb)
+            failed = not ok
+            dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
+            remaining = t_next - t
+            dt_stiff = _stiff_step(y, n, eta, K, bt)
+            if fixed_dt > 0.0:
+                dt = min(fixed_dt, remaining)
+                courant = vmax * dt / h
+                if dt > 2.0 * dt_stiff:
+                    info[0] = t
+                    info[7] = dt_stiff
+                    status = _STIFF
+                    break
+                if courant > cfl_max:
+                    imax = 0
+                    vt = wk[_VT]
+                    for i in range(n):
+                        if abs(vt[i]) == vmax:
+                            imax = i
+                            break
+                    info[0] = t
+                    info[1] = fixed_dt
+                    info[3] = courant
+                    info[4] = vmax
+                    info[5] = imax
+                    status = _CFL
+                    break
+                if remaining - dt < 1e-9 * fixed_dt:
+                    dt = remaining
+            else:
+                dt_allowed = min(min(dt_max, dt_cfl), dt_stiff)
+                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
+                dt = remaining / n_sub
+            # --- one step (stepping.step)
+            if euler:
+                for j in range(size):
+                    y3[j] = y[j] + dt * K1[j]
+                _constrain(y3, n, paper_centre)
+                _nutrient_solve(y3, n, face2, volume, h, D, uptake, dt, wk)
+            else:
+                gdt = _G * dt
+                for j in range(size):
+                    y2[j] = y[j] + gdt * K1[j]
+                _constrain(y2, n, paper_centre)
+                _nutrient_solve(y2, n, face2, volume, h, D, uptake, gdt, wk)
+                _, ok2 = _rhs(y2, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind,
+                              la, lb, K2, wk, pos, ab, bb)
+                failed = not ok2
+                _nutrient_apply(y2, n, face2, volume, h, D, uptake, G2, wk)
+                for j in range(size):
+                    y3[j] = y[j] + dt * (_DELTA * K1[j] + (1.0 - _DELTA) * K2[j])
+                w = (1.0 - _G) * dt
+                for i in range(n):
+                    y3[2 * n + i] += w * G2[i]
+                _constrain(y3, n, paper_centre)
+                _nutrient_solve(y3, n, face2, volume, h, D, uptake, gdt, wk)
+            what, ibad = _check(y3, n, failed)
+            if what >= 0:
+                info[0] = t + dt
+                info[1] = dt
+                info[2] = y[size - 1]
+                info[5] = ibad
+                info[6] = what
+                for j in range(size):
+                    y_bad[j] = y3[j]
+                status = _BREAKDOWN
+                break
+            for j in range(size):
+                y[j] = y3[j]
+            if abs(t_next - (t + dt)) > tol_t:
+                t = t + dt
+            else:
+                t = t_next
+            n_steps += 1
+            dt_lo = min(dt_lo, dt)
+            dt_hi = max(dt_hi, dt)
+            trace_t[n_trace] = t
+            trace_R[n_trace] = y[size - 1]
+            n_trace += 1
+            if y[size - 1] < R_vanish:
+                for j in range(size):
+                    y_out[n_out, j] = y[j]
+                out_load_idx[n_out] = li
+                n_out += 1
+                info[0] = t
+                info[2] = y[size - 1]
+                status = _VANISHED
+                break
+        if status != _SUCCESS:
+            break
+        if is_out[kc]:
+            for j in range(size):
+                y_out[n_out, j] = y[j]
+            out_load_idx[n_out] = out_load[kc]
+            n_out += 1
+        kc += 1
+    state[0] = t
+    state[1] = kc
+    state[2] = n_steps
+    state[3] = n_trace
+    state[4] = n_out
+    state[5] = dt_lo
+    state[6] = dt_hi
+    return status
+
+
+_VELOCITY_FAILURE = ("the velocity system (damped force balance) is singular or not "
+                     "finite; J_e may be near 0, or reduce beta_tilde / dt")
+
+
+class FastCompressibleModel(CompressibleModel):
+    """The compressible model with a compiled time loop (``backend="numba"``).
+
+    Same state vector, initial state (including the elastic pre-load), output fields,
+    diagnostics and checks as :class:`~spheroid.solvers.compressible.CompressibleModel`
+    (which it extends); only :meth:`integrate` differs: for ``velocity="discrete"`` it
+    runs :func:`stepping.integrate`'s algorithm in one compiled call (``"paper"`` runs
+    the reference loop).
+    """
+
+    def __init__(self, parameters, N: int, options):
+        super().__init__(parameters, N, options)
+        xi, h = self.xi, self.h
+        face = xi[:-1] + 0.5 * h
+        lo_face = np.concatenate([[0.0], face])
+        hi_face = np.concatenate([face, [1.0]])
+        self._face2 = face**2
+        self._volume = (hi_face**3 - lo_face**3) / 3.0
+
+    def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
+        """Advance ``y0`` through the output times ``t_out``; see :func:`stepping.integrate`.
+
+        ``progress`` (if given) is called once, at the end: the loop runs compiled.
+        """
+        if self.velocity != "discrete":
+            return _reference_integrate(self, y0, protocol, t_out, options, R0, progress)
+        res = IntegrationResult()
+        wall0 = _time.perf_counter()
+        t_out = np.asarray(t_out, dtype=float)
+        t_end = float(t_out[-1])
+        switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
+        checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
+        out_set = set(t_out.tolist())
+        loads = [ld for _, ld in protocol.steps]
+        index = {id(ld): j for j, ld in enumerate(loads)}
+        kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
+        la = np.array([getattr(ld, "P_ext", getattr(ld, "c_H", 0.0)) for ld in loads])
+        lb = np.array([ld.R_ref if ld.kind == "gel" else 0.0 for ld in loads])
+        seg_load = np.zeros(checkpoints.size, dtype=np.int64)
+        out_load = np.zeros(checkpoints.size, dtype=np.int64)
+        is_out = np.zeros(checkpoints.size, dtype=np.bool_)
+        for kc, tk in enumerate(checkpoints):
+            if kc > 0:
+                seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
+            out_load[kc] = index[id(protocol.load_at(float(tk)))]
+            is_out[kc] = float(tk) in out_set
+        y = np.array(y0, dtype=float)
+        self.constrain(y)
+        n_out_max = int(is_out[1:].sum()) + 2
+        y_out = np.empty((n_out_max, y.size))
+        y_out[0] = y
+        out_load_idx = np.zeros(n_out_max, dtype=np.int64)
+        out_load_idx[0] = out_load[0]
+        dt_guess = options.dt if options.dt is not None else min(
+            options.dt_max, self.max_time_step(y))
+        cap = min(int(1.2 * t_end / dt_guess) + checkpoints.size + 16, options.max_steps + 1)
+        trace_t = np.empty(cap + 1)
+        trace_R = np.empty(cap + 1)
+        trace_t[0] = 0.0
+        trace_R[0] = y[-1]
+        state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0])
+        info = np.zeros(8)
+        y_bad = np.zeros(y.size)
+        pos = self._vt_positive.copy()
+        par = self.p
+        while True:
+            status = _run(
+                y, state, info, self.xi, self.inv_xi, self._face2, self._volume,
+                par.eta, par.k, par.beta, par.K, par.D, par.gamma_c, self.beta_tilde,
+                self.centre == "paper", pos, checkpoints, is_out, seg_load, out_load,
+                kinds, la, lb, options.scheme == "euler",
+                options.dt if options.dt is not None else -1.0, options.dt_max,
+                options.cfl, options.cfl_max, options.vanish_fraction * R0,
+                options.max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad)
+            if status != _TRACE_FULL:
+                break
+            trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
+            trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+        self._vt_positive = pos
+        t = state[0]
+        n_trace, n_out = int(state[3]), int(state[4])
+        res.n_steps = int(state[2])
+        res.dt_min, res.dt_max = float(state[5]), float(state[6])
+        res.trace_t = trace_t[:n_trace].tolist()
+        res.trace_R = trace_R[:n_trace].tolist()
+        res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
+        if status == _VANISHED:
+            res.t_out = res.t_out[:n_out - 1] + [float(t)]
+        else:
+            res.t_out = res.t_out[:n_out]
+        res.y_out = [y_out[j].copy() for j in range(n_out)]
+        res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+        res.status, res.message = self._message(status, info, options, R0, t, res.n_steps,
+                                                y_bad)
+        if progress is not None:
+            progress(t if status != _SUCCESS else t_end, t_end)
+        return _finish(res, wall0)
+
+    def _message(self, status, info, options, R0, t, n_steps, y_bad):
+        """Status and message exactly as :func:`stepping.integrate` words them."""
+        if status == _SUCCESS:
+            return "success", f"reached t_end = {float(t):g} day in {n_steps} steps"
+        if status == _VANISHED:
+            R_vanish = options.vanish_fraction * R0
+            return "vanished", (f"the tumour vanished: R = {info[2]:.4g} um fell below "
+                                f"vanish_fraction * R0 = {R_vanish:.4g} um at t = "
+                                f"{info[0]:.6g} day")
+        if status == _MAX_STEPS:
+            return "max_steps", (f"the step budget max_steps={options.max_steps} ran out at "
+                                 f"t = {t:.6g} day; raise max_steps or dt_max")
+        if status == _STIFF:
+            dt_stiff = info[7]
+            return "cfl_violated", (
+                f"at t = {info[0]:.6g} day the fixed time step dt = {options.dt:g} exceeds "
+                f"the stability bound 2/lambda = {2.0 * dt_stiff:.3g} day of the "
+                f"stiff explicit terms of the {self.name} model (lambda = "
+                f"{1.0 / dt_stiff:.3g} /day); use dt <= {dt_stiff:.3g} or leave "
+                "dt unset for the automatic step")
+        if status == _CFL:
+            vmax, courant = info[4], info[3]
+            return "cfl_violated", (
+                f"at t = {info[0]:.6g} day the fixed time step dt = {options.dt:g} gives "
+                f"Courant number {courant:.3g} > cfl_max = {options.cfl_max:g} "
+                f"(max |v_tilde| = {vmax:.3g} /day at xi = {self.xi[int(info[5])]:.3g}); use "
+                f"dt <= {options.cfl * self.h / vmax:.3g} or leave dt unset for the "
+                "automatic step")
+        # breakdown: word it with the reference check on the failed state
+        self._failure = (_VELOCITY_FAILURE, self.N) if int(info[6]) == 0 else None
+        bad = self.check(y_bad)
+        self._failure = None
+        what, i = bad if bad is not None else ("unknown failure", int(info[5]))
+        return "breakdown", (
+            f"breakdown at t = {info[0]:.6g} day: {what} at xi = {self.xi[i]:.3g} "
+            f"(R = {info[2]:.4g} um, dt = {info[1]:.3g} day, N = {self.N}); "
+            "reduce dt (or dt_max / cfl) or refine N")
