@@ -63,9 +63,11 @@ class SolverOptions:
         compressible model) into ``Solution.diagnostics``. Costs a few ms per run; fits
         and sweeps that only need R(t) may switch it off.
     backend : str
-        ``"auto"`` (default: the compiled Numba path where the model has one — the
-        incompressible model — else NumPy), ``"numpy"`` (the readable reference path) or
-        ``"numba"`` (compiled; incompressible model only). Both paths agree to round-off.
+        ``"auto"`` (default: the compiled Numba path when Numba is installed, else
+        NumPy), ``"numpy"`` (the readable reference path) or ``"numba"`` (the whole time
+        loop compiled: :mod:`.fast` for the incompressible model, :mod:`.fast_compressible`
+        for the compressible model with ``velocity="discrete"``; the compressible
+        ``velocity="paper"`` solve runs the reference loop). Both paths agree to round-off.
     """
 
     N: int = 100

@@ -1,0 +1,151 @@
+"""The compiled compressible fast path (backend="numba") agrees with the NumPy reference.
+
+Both discretise the same equations with the same schemes (discrete velocity solve,
+ARS(2,2,2) or Euler); they differ only in the order of floating-point operations (the
+compiled banded LU and Thomas solves instead of LAPACK's). So R(t), every saved field,
+the step count, the status and its message must agree to round-off: relative 1e-9 is far
+below any discretisation error (>= 1e-6 on these grids) and far above round-off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import spheroid as sp
+from spheroid.simulate import make_model
+from spheroid.solvers.compressible import CompressibleModel
+from spheroid.solvers.fast_compressible import FastCompressibleModel
+from spheroid.solvers.options import SolverOptions
+
+T1 = sp.parameter_set("table1-compressible")
+T2 = sp.parameter_set("table2-compressible")
+RTOL = 1e-9
+
+CASES = {
+    "t1-free": (T1.parameters, sp.Free(), 75.0, 3.0),
+    "t1-gel0.7": (T1.parameters, T1.load("gel-0.7%"), 50.0, 3.0),
+    # P_ext = 0.65 at t = 0: the elastic pre-load of the initial state
+    "t2-5000Pa": (T2.parameters, T2.load("5000Pa"), 100.0, 2.0),
+    "gel-release": (T1.parameters, sp.Protocol.release(sp.Gel(0.34), 1.5), 50.0, 3.0),
+}
+
+
+def _pair(par, load, R0, t_end, output_interval=0.5, **opts):
+    kw = dict(output_interval=output_interval)
+    ref = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numpy", **opts),
+                      **kw)
+    fast = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numba", **opts),
+                       **kw)
+    return ref, fast
+
+
+def _assert_agree(ref, fast):
+    assert fast.status == ref.status
+    assert fast.message == ref.message
+    assert fast.stats["n_steps"] == ref.stats["n_steps"]
+    np.testing.assert_array_equal(fast.t, ref.t)
+    np.testing.assert_allclose(fast.R, ref.R, rtol=RTOL, atol=0)
+    np.testing.assert_allclose(fast.trace_t, ref.trace_t, rtol=RTOL, atol=1e-14)
+    np.testing.assert_allclose(fast.trace_R, ref.trace_R, rtol=RTOL, atol=0)
+    assert set(fast.fields) == set(ref.fields)
+    for name, arr in ref.fields.items():
+        scale = max(1.0, float(np.nanmax(np.abs(arr)))) if arr.size else 1.0
+        np.testing.assert_allclose(fast.fields[name], arr, rtol=0, atol=RTOL * scale,
+                                   err_msg=name)
+
+
+@pytest.mark.parametrize("centre", ["symmetry", "paper"])
+@pytest.mark.parametrize("scheme", ["imex2", "euler"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fast_compressible_matches_reference(case, scheme, centre):
+    ref, fast = _pair(*CASES[case], N=30, scheme=scheme, centre=centre)
+    assert ref.status == "success", ref.message
+    _assert_agree(ref, fast)
+    # the run really moved: the comparison is not of two initial states
+    assert abs(ref.R[-1] - ref.R[0]) > 1.0
+
+
+def test_fast_compressible_fixed_step_matches_reference():
+    ref, fast = _pair(*CASES["gel-release"], N=30, dt=0.013)
+    assert ref.status == "success", ref.message
+    _assert_agree(ref, fast)
+
+
+def test_fast_compressible_stiff_fixed_step_refused_like_reference():
+    ref, fast = _pair(T2.parameters, T2.load("5000Pa"), 100.0, 2.0, N=20, dt=0.06)
+    assert ref.status == "cfl_violated" and "stiff explicit terms" in ref.message
+    _assert_agree(ref, fast)
+
+
+@pytest.mark.parametrize("P, scheme", [(15.0, "imex2"), (15.0, "euler"), (30.0, "imex2")])
+def test_fast_compressible_breakdown_like_reference(P, scheme):
+    """A pressure above K switched on at t = 1 crushes the tissue: J_e -> 0, breakdown
+    (velocity system, R or f_er <= 0 depending on the case) at the same step, same words."""
+    load = sp.Protocol(((0.0, sp.Free()), (1.0, sp.Pressure(P))))
+    with np.errstate(all="ignore"):
+        ref, fast = _pair(T1.parameters, load, 75.0, 4.0, output_interval=1.0, N=20,
+                          scheme=scheme)
+    assert ref.status == "breakdown", ref.message
+    _assert_agree(ref, fast)
+
+
+def test_fast_compressible_max_steps_like_reference():
+    ref, fast = _pair(*CASES["t1-free"], N=30, max_steps=23)
+    assert ref.status == "max_steps"
+    _assert_agree(ref, fast)
+
+
+def test_paper_velocity_falls_back_to_reference():
+    ref, fast = _pair(*CASES["t1-gel0.7"], N=30, velocity="paper")
+    assert ref.status == "success"
+    _assert_agree(ref, fast)
+
+
+def test_backend_routing():
+    par = T1.parameters
+    assert type(make_model("compressible", par, SolverOptions(backend="numba"))) \
+        is FastCompressibleModel
+    assert type(make_model("compressible", par, SolverOptions())) is FastCompressibleModel
+    assert type(make_model("compressible", par, SolverOptions(backend="numpy"))) \
+        is CompressibleModel
+
+
+def test_compiled_formulas_are_the_constitutive_ones():
+    """The kernel's formulas are constitutive.py's and the generated module's, compiled."""
+    from spheroid import constitutive as cm
+    from spheroid.solvers import _compressible_coefficients as cc
+    from spheroid.solvers import fast_compressible as fc
+
+    rng = np.random.default_rng(3)
+    fr, ft, c = rng.uniform(0.7, 1.3, size=(3, 10))
+    for i in range(10):
+        assert fc._sigma_rr(fr[i], ft[i], 10.0) == pytest.approx(
+            cm.sigma_rr_compressible(fr[i], ft[i], 10.0), rel=1e-14)
+        assert fc._growth_rate(c[i], fr[i], ft[i], 0.7, 2.5, 10.0) == pytest.approx(
+            cm.growth_rate_compressible(c[i], fr[i], ft[i], 0.7, 2.5, 10.0), rel=1e-13)
+        np.testing.assert_allclose(fc._stress_gradients(fr[i], ft[i], 10.0),
+                                   cc.stress_gradients(fr[i], ft[i], 10.0), rtol=1e-13)
+    assert fc._stress_gradients.py_func.__code__ is cc.stress_gradients.__code__
+    assert fc._growth_rate.py_func.__code__ is cm.growth_rate_compressible.__code__
+
+
+def test_band_solver_pivots():
+    """The compiled pentadiagonal LU with partial pivoting solves a system whose leading
+    pivot is zero (no pivoting would divide by 0) to round-off."""
+    from spheroid.solvers.fast_compressible import _band_solve2
+
+    rng = np.random.default_rng(11)
+    N = 12
+    A = np.zeros((N, N))
+    for d in range(-2, 3):
+        A += np.diag(rng.uniform(-1.0, 1.0, N - abs(d)), d)
+    A[0, 0] = 0.0
+    X = rng.normal(size=(N, 2))
+    b = A @ X
+    ab = np.zeros((7, N))
+    for i in range(N):
+        for j in range(max(0, i - 2), min(N, i + 3)):
+            ab[4 + i - j, j] = A[i, j]
+    assert _band_solve2(ab, b, N)
+    np.testing.assert_allclose(b, X, rtol=1e-9, atol=1e-9)
