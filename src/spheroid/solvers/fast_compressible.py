@@ -607,6 +607,24 @@ class FastCompressibleModel(CompressibleModel):
         hi_face = np.concatenate([face, [1.0]])
         self._face2 = face**2
         self._volume = (hi_face**3 - lo_face**3) / 3.0
+        self._work = None
+
+    def _velocity_discrete(self, fe_r, fe_t, gamma, R, F_ext, dF_ext) -> np.ndarray:
+        """The discrete velocity solve of the reference, compiled (same algorithm and
+        upwind-direction state). Used by :meth:`evaluate`, hence by the saved fields and
+        the diagnostics; the time loop calls the kernel directly."""
+        n = self.N + 1
+        if self._work is None:
+            self._work = (np.empty((_NW, n)), np.empty((7, n - 1)), np.empty((n - 1, 2)))
+        wk, ab, bb = self._work
+        v = np.empty(n)
+        _velocity(np.ascontiguousarray(fe_r, dtype=float),
+                  np.ascontiguousarray(fe_t, dtype=float),
+                  np.ascontiguousarray(gamma, dtype=float), float(R), float(F_ext),
+                  float(dF_ext), self.xi, self.inv_xi, self.h, self.p.beta, self.p.K,
+                  self.beta_tilde, self.centre == "paper", self._vt_positive, v, wk[_PR],
+                  wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR], wk[_UT], ab, bb)
+        return v
 
     def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
         """Advance ``y0`` through the output times ``t_out``; see :func:`stepping.integrate`.
