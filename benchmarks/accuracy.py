@@ -102,7 +102,7 @@ def cheapest(case, R_inf, tol, backend="numba", cache=None, budget_s=300.0):
     for N in N_LADDER:
         if time.perf_counter() > deadline:
             break
-        prev = math.inf
+        prev, prev_steps = math.inf, 0
         for j, dt in enumerate(DT_LADDER):
             err, n_steps = err_of(N, dt)
             work = n_steps * (N + 1)
@@ -115,9 +115,11 @@ def cheapest(case, R_inf, tol, backend="numba", cache=None, budget_s=300.0):
                 best = {"N": N, "dt_max": dt, "rel_error": err, "n_steps": n_steps,
                         "work": work}
                 break
-            if err > 0.9 * prev:
+            if err > 0.9 * prev and n_steps > prev_steps:
                 break  # the spatial error of this N dominates: refine N instead
-            prev = err
+            # (a dt_max above a model's own step bound - the stiffness bound of the
+            # compressible model - changes no step: go on down the ladder)
+            prev, prev_steps = err, n_steps
         if best is not None and j == 0 and N > best["N"]:
             break  # even the largest step at this N costs more; finer N costs more still
     return best, tried

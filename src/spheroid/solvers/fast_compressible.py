@@ -133,7 +133,7 @@ def _band_solve2(ab, b, N):
 
 @_jit
 def _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, paper_centre,
-              pos, v, Pr, Pt, Qr, Qt, gs, hs, Ur, Ut, ab, bb):
+              pos, v, Pr, Pt, Qr, Qt, gs, hs, Ur, Ut, r0, ab, bb):
     """Velocity of the discrete damped force balance (``_velocity_discrete``) into ``v``.
 
     ``pos`` (upwind directions, ṽ > 0) is read and updated. Returns False if the
@@ -161,6 +161,14 @@ def _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, p
     f0 = 0.5 * (fe_r[0] + fe_t[0])
     cen = f0 / (6.0 * h * R)
     w = inv_xi  # times 2 below
+    # the v-independent right-hand side (force and traction residuals): r0 (pass-independent)
+    for i in range(1, N):
+        srr_m = _sigma_rr(fe_r[i - 1], fe_t[i - 1], K)
+        srr_p = _sigma_rr(fe_r[i + 1], fe_t[i + 1], K)
+        f_res = (srr_p - srr_m) * inv_2h + 2.0 * (
+            _sigma_rr(fe_r[i], fe_t[i], K) - _sigma_tt(fe_r[i], fe_t[i], K)) * inv_xi[i]
+        r0[i - 1] = -((gs[i + 1] - gs[i - 1]) * inv_2h + 2.0 * w[i] * hs[i]) - bt * f_res
+    r0[N - 1] = -gs[N] - bt * (_sigma_rr(fe_r[N], fe_t[N], K) + F_ext)
     ok = True
     for _ in range(3):
         for i in range(n):
@@ -194,13 +202,9 @@ def _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, p
             hc = ((Pr[i] - Qr[i]) * (Ur[i] * xi[i] / R)
                   + (Pt[i] - Qt[i]) * (Ut[i] * xi[i] / R))
             bb[i - 1, 1] = (gp - gm) * inv_2h + 2.0 * w[i] * hc
-            srr_m = _sigma_rr(fe_r[i - 1], fe_t[i - 1], K)
-            srr_p = _sigma_rr(fe_r[i + 1], fe_t[i + 1], K)
-            f_res = (srr_p - srr_m) * inv_2h + 2.0 * (
-                _sigma_rr(fe_r[i], fe_t[i], K) - _sigma_tt(fe_r[i], fe_t[i], K)) * inv_xi[i]
-            bb[i - 1, 0] = -((gs[i + 1] - gs[i - 1]) * inv_2h + 2.0 * w[i] * hs[i]) - bt * f_res
         bb[N - 1, 1] = 0.0
-        bb[N - 1, 0] = -gs[N] - bt * (_sigma_rr(fe_r[N], fe_t[N], K) + F_ext)
+        for i in range(N):
+            bb[i, 0] = r0[i]
         if not _band_solve2(ab, bb, N):
             ok = False
             break
@@ -249,7 +253,7 @@ def _add_w(ab, N, inv_2h, w2, Pr, Pt, Qr, Qt, m, nn, val, is_t):
 
 # rows of the work array ``wk`` (shape (_NW, n)) of the kernels
 (_GAMMA, _V, _VT, _PR, _PT, _QR, _QT, _GS, _HS, _UR, _UT, _DV, _RHO, _LO, _DI, _UP,
- _CP, _DP, _POS) = range(19)
+ _CP, _DP, _R0) = range(19)
 _NW = 19
 
 
@@ -276,7 +280,7 @@ def _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind, la, lb,
         gamma[i] = _growth_rate(c[i], fe_r[i], fe_t[i], eta, k, K)
     _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, paper_centre,
               pos, v, wk[_PR], wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR],
-              wk[_UT], ab, bb)
+              wk[_UT], wk[_R0], ab, bb)
     ok = True
     for i in range(n):
         if not math.isfinite(v[i]):
@@ -623,7 +627,8 @@ class FastCompressibleModel(CompressibleModel):
                   np.ascontiguousarray(gamma, dtype=float), float(R), float(F_ext),
                   float(dF_ext), self.xi, self.inv_xi, self.h, self.p.beta, self.p.K,
                   self.beta_tilde, self.centre == "paper", self._vt_positive, v, wk[_PR],
-                  wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR], wk[_UT], ab, bb)
+                  wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR], wk[_UT], wk[_R0],
+                  ab, bb)
         return v
 
     def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
