@@ -30,9 +30,12 @@ checks that both paths agree to round-off.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time as _time
+from pathlib import Path
 
+import numba
 import numpy as np
 
 from .. import constitutive as cm
@@ -747,3 +750,27 @@ class FastCompressibleModel(CompressibleModel):
             f"breakdown at t = {info[0]:.6g} day: {what} at xi = {self.xi[i]:.3g} "
             f"(R = {info[2]:.4g} um, dt = {info[1]:.3g} day, N = {self.N}); "
             "reduce dt (or dt_max / cfl) or refine N")
+
+
+def _drop_stale_cache() -> None:
+    """Flush this module's Numba cache when ``constitutive.py`` or the generated
+    ``_compressible_coefficients.py`` changed (the kernels inline their formulas, but
+    Numba keys its cache on this file only; see ``fast._drop_stale_cache``)."""
+    try:
+        digest = hashlib.sha256(Path(cm.__file__).read_bytes()
+                                + Path(cc.__file__).read_bytes()).hexdigest()
+        cache_dir = Path(_run._cache.cache_path)
+        stamp = cache_dir / "spheroid-fast-compressible-formulas.sha256"
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for obj in list(globals().values()):
+            if isinstance(obj, numba.core.registry.CPUDispatcher) \
+                    and obj.py_func.__module__ == __name__:
+                obj._cache.flush()
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest)
+    except (OSError, AttributeError):  # the cache is an optimisation only
+        pass
+
+
+_drop_stale_cache()
