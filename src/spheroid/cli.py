@@ -21,6 +21,7 @@ __all__ = ["main", "run_config", "SUBCOMMAND_MODULES"]
 #: modules that add a subcommand through ``add_parser(subparsers)``
 SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli_equilibrium",
+    "spheroid.cli_fit",
     "spheroid.cli_reproduce",
 ]
 
