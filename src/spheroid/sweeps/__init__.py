@@ -1,0 +1,49 @@
+"""Sweeps: one engine for every many-simulation job.
+
+Parameter studies, phase diagrams, uncertainty bands and fits all run many independent
+simulations. They share this engine:
+
+- :mod:`.design` — the points: full grids (linear or log axes), lists, Latin hypercube
+  and Sobol samples (:func:`grid`, :func:`from_list`, :func:`latin_hypercube`,
+  :func:`sobol`, :func:`design_from_config`);
+- :mod:`.executors` — where points run: :class:`SerialExecutor`, local processes
+  (:class:`ProcessExecutor`, default) or a Dask cluster (:class:`DaskExecutor`);
+- :mod:`.store` — the Zarr results store that xarray opens as one Dataset indexed by
+  ``point`` (:class:`ResultsStore`, :func:`open_results`);
+- :mod:`.engine` — :func:`run_sweep` (resumable, fault-tolerant) and :func:`evaluate`
+  (in memory);
+- :mod:`.tasks` — :class:`SimulationTask` (a base run configuration + point overrides
+  -> :func:`spheroid.simulate`).
+
+Examples
+--------
+>>> from spheroid.sweeps import grid, run_sweep, SimulationTask   # doctest: +SKIP
+>>> task = SimulationTask.from_config("gel-0.7.toml", names=("k", "c_H"))
+>>> summary = run_sweep(task, grid({"k": [1.5, 2.5], "c_H": [0.1, 0.32]}), "out.zarr")
+"""
+
+from __future__ import annotations
+
+from .design import DESIGNS, Design, design_from_config, from_list, grid, latin_hypercube, sobol
+from .engine import SweepSummary, evaluate, run_sweep, sweep_status
+from .executors import (
+    DASK_INSTALL_HINT,
+    EXECUTORS,
+    DaskExecutor,
+    Executor,
+    ProcessExecutor,
+    SerialExecutor,
+    make_executor,
+)
+from .store import OK_STATUSES, PENDING, ResultsStore, open_results
+from .tasks import SWEEPABLE, SimulationTask, SyntheticTask, null_task
+
+__all__ = [
+    "DESIGNS", "Design", "grid", "from_list", "latin_hypercube", "sobol",
+    "design_from_config",
+    "run_sweep", "evaluate", "SweepSummary", "sweep_status",
+    "EXECUTORS", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
+    "make_executor", "DASK_INSTALL_HINT",
+    "ResultsStore", "open_results", "PENDING", "OK_STATUSES",
+    "SimulationTask", "SyntheticTask", "null_task", "SWEEPABLE",
+]

@@ -1,0 +1,395 @@
+"""Executors: where the simulations of a sweep run.
+
+An executor runs a *task* — a picklable callable ``point dict -> result dict`` — on many
+points and yields each outcome as it finishes, in completion order. It knows nothing about
+the physics, the design or the results store; the engine (:mod:`.engine`) does not know
+where the task runs. Three executors:
+
+:class:`SerialExecutor`
+    In the calling process, one point after another (debugging, reference results).
+:class:`ProcessExecutor`
+    A pool of local worker processes (default: one per core). Each worker runs one point
+    at a time, so the parent knows exactly which point a worker holds; a worker that dies
+    (killed, out of memory, segfault) costs only that point, which is retried on a fresh
+    worker up to ``retries`` times and then reported as ``crashed``.
+:class:`DaskExecutor`
+    A Dask distributed cluster given by its scheduler address, or a
+    :class:`~distributed.LocalCluster` started on demand. The Dask scheduler reschedules
+    the tasks of a lost worker itself; a point whose workers died more than
+    ``distributed.scheduler.allowed-failures`` times is reported as ``crashed`` (the
+    on-demand cluster sets that limit to ``retries``). Dask is an optional extra.
+
+Every outcome is a dict with at least ``status`` and ``message``; an exception raised by
+the task is caught in the worker and returned as status ``error`` with the exception's
+type and text, so a bad point never stops a sweep.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from multiprocessing.connection import wait
+from typing import Any
+
+from ..errors import ConfigError
+
+__all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
+           "call_task", "EXECUTORS", "DASK_INSTALL_HINT"]
+
+EXECUTORS = ("serial", "process", "dask")
+DASK_INSTALL_HINT = ("the Dask executor needs the optional dependency dask[distributed]; "
+                     "install it with  pip install 'spheroid[dask]'  (or "
+                     "pip install 'dask[distributed]'), or use the serial or process executor")
+
+Task = Callable[[dict[str, float]], Mapping[str, Any]]
+Outcome = dict[str, Any]
+
+
+def call_task(task: Task, point: dict[str, float]) -> Outcome:
+    """Run ``task(point)`` and return its result dict; never raises.
+
+    An exception becomes ``{"status": "error", "message": "<Type>: <text>"}``. The wall
+    time of the call is added as ``wall_s``.
+    """
+    t0 = time.perf_counter()
+    try:
+        result = task(point)
+        if not isinstance(result, Mapping):
+            out = {"status": "error",
+                   "message": f"task returned {type(result).__name__}, expected a dict"}
+        else:
+            out = dict(result)
+    except Exception as exc:  # a failed point is a recorded outcome, not a crash
+        out = {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
+    out.setdefault("status", "success")
+    out.setdefault("message", "")
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def _crashed(attempts: int, why: str) -> Outcome:
+    return {"status": "crashed",
+            "message": f"{why}; gave up after {attempts} attempt(s). The point may need more "
+                       "memory or time than a worker has; rerun with --retry-failed to try "
+                       "it again"}
+
+
+class Executor:
+    """Interface: :meth:`map` yields ``(index, outcome, attempts)`` as points finish."""
+
+    name = "executor"
+
+    def map(self, task: Task, items: Iterable[tuple[int, dict[str, float]]],
+            retries: int = 2) -> Iterator[tuple[int, Outcome, int]]:
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        return self.name
+
+
+class SerialExecutor(Executor):
+    """Run every point in the calling process, in order."""
+
+    name = "serial"
+
+    def map(self, task, items, retries=2):
+        for index, point in items:
+            yield index, call_task(task, point), 1
+
+
+# --------------------------------------------------------------------------- processes
+
+def _worker_main(conn, task: Task) -> None:
+    """Body of a worker process: receive ``(index, point)``, send ``(index, outcome)``."""
+    # Ctrl-C goes to the whole process group; the parent decides what to do.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        index, point = msg
+        conn.send((index, call_task(task, point)))
+
+
+class _Worker:
+    __slots__ = ("process", "conn", "item")
+
+    def __init__(self, process, conn):
+        self.process = process
+        self.conn = conn
+        self.item: tuple[int, dict] | None = None
+
+
+def _default_start_method() -> str:
+    return "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+
+
+def _exit_reason(exitcode: int | None) -> str:
+    if exitcode is None:
+        return "the worker process stopped responding"
+    if exitcode < 0:
+        try:
+            name = signal.Signals(-exitcode).name
+        except ValueError:
+            name = f"signal {-exitcode}"
+        return f"the worker process was killed by {name}"
+    return f"the worker process exited with code {exitcode}"
+
+
+class ProcessExecutor(Executor):
+    """A pool of local worker processes, one point per worker at a time.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of worker processes (default: ``os.cpu_count()``).
+    start_method : str, optional
+        :mod:`multiprocessing` start method; default ``"forkserver"`` where available
+        (workers fork from a server that has already imported spheroid, so replacing a
+        dead worker is cheap), else ``"spawn"``. ``"fork"`` is avoided because the parent
+        may hold threads (progress bar, Dask client).
+    """
+
+    name = "process"
+
+    def __init__(self, workers: int | None = None, start_method: str | None = None):
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                    or workers < 1):
+            raise ConfigError(f"'workers' must be a positive integer, got {workers!r}")
+        self.workers = workers or os.cpu_count() or 1
+        self.start_method = start_method or _default_start_method()
+        if self.start_method not in mp.get_all_start_methods():
+            raise ConfigError(f"start_method {self.start_method!r} is not available here; "
+                              f"allowed: {', '.join(mp.get_all_start_methods())}")
+
+    def describe(self) -> str:
+        return f"process ({self.workers} workers)"
+
+    def _start(self, ctx, task) -> _Worker:
+        parent_conn, child_conn = ctx.Pipe(duplex=True)
+        proc = ctx.Process(target=_worker_main, args=(child_conn, task), daemon=True,
+                           name="spheroid-sweep-worker")
+        proc.start()
+        child_conn.close()
+        return _Worker(proc, parent_conn)
+
+    def map(self, task, items, retries=2):
+        ctx = mp.get_context(self.start_method)
+        if self.start_method == "forkserver":
+            ctx.set_forkserver_preload(["spheroid", "spheroid.sweeps"])
+        queue: deque[tuple[int, dict]] = deque(items)
+        attempts: dict[int, int] = {}
+        workers: list[_Worker] = []
+
+        def assign(w: _Worker) -> None:
+            if queue:
+                index, point = queue.popleft()
+                attempts[index] = attempts.get(index, 0) + 1
+                w.item = (index, point)
+                try:
+                    w.conn.send((index, point))
+                except OSError:
+                    pass  # the worker is dead; its sentinel reports it in the next wait
+
+        try:
+            workers = [self._start(ctx, task) for _ in range(min(self.workers, len(queue)))]
+            for w in workers:
+                assign(w)
+            while True:
+                busy = [w for w in workers if w.item is not None]
+                if not busy:
+                    break
+                ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
+                for w in busy:
+                    if w.conn not in ready and w.process.sentinel not in ready:
+                        continue
+                    got = None
+                    try:
+                        if w.conn.poll():
+                            got = w.conn.recv()
+                    except (EOFError, OSError):
+                        got = None
+                    if got is not None:
+                        index, out = got
+                        w.item = None
+                        assign(w)
+                        yield index, out, attempts[index]
+                        continue
+                    # The worker died while holding its point: only that point is lost.
+                    index, point = w.item
+                    w.process.join(timeout=5.0)
+                    reason = _exit_reason(w.process.exitcode)
+                    w.conn.close()
+                    workers.remove(w)
+                    if attempts[index] <= retries:
+                        queue.appendleft((index, point))
+                    if queue:
+                        nw = self._start(ctx, task)
+                        workers.append(nw)
+                        assign(nw)
+                    if attempts[index] > retries:
+                        yield index, _crashed(attempts[index], reason +
+                                              " while running this point"), attempts[index]
+        finally:
+            for w in workers:
+                try:
+                    w.conn.send(None)
+                except (OSError, BrokenPipeError):
+                    pass
+            deadline = time.monotonic() + 2.0
+            for w in workers:
+                w.process.join(timeout=max(0.0, deadline - time.monotonic()))
+                if w.process.is_alive():
+                    w.process.terminate()
+                    w.process.join(timeout=1.0)
+                w.conn.close()
+
+
+# --------------------------------------------------------------------------- Dask
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError as exc:
+        raise ConfigError(DASK_INSTALL_HINT) from exc
+    return distributed
+
+
+class DaskExecutor(Executor):
+    """Run points on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    address : str, optional
+        Scheduler address, e.g. ``"tcp://10.0.0.5:8786"``. Without it a
+        :class:`~distributed.LocalCluster` of worker processes is started on loopback for
+        the duration of :meth:`map` and stopped afterwards.
+    workers : int, optional
+        Workers of the on-demand local cluster (default: ``os.cpu_count()``); ignored with
+        ``address``.
+    client : distributed.Client, optional
+        An existing client to use (then neither ``address`` nor ``workers`` apply and the
+        client is left open).
+    window : int, optional
+        Points in flight at a time (default: 4 per worker thread, at least 16); bounds the
+        scheduler's memory for very large sweeps.
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, workers: int | None = None, *,
+                 client: Any = None, window: int | None = None):
+        _import_distributed()
+        if address is not None and (not isinstance(address, str) or "://" not in address):
+            raise ConfigError(f"Dask scheduler address {address!r} must look like "
+                              "'tcp://host:port'")
+        if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                    or workers < 1):
+            raise ConfigError(f"'workers' must be a positive integer, got {workers!r}")
+        self.address = address
+        self.workers = workers
+        self.client = client
+        self.window = window
+
+    def describe(self) -> str:
+        if self.client is not None:
+            return f"dask (client {self.client.scheduler.address})"
+        if self.address:
+            return f"dask (scheduler {self.address})"
+        return f"dask (local cluster, {self.workers or os.cpu_count()} workers)"
+
+    def _connect(self, retries: int):
+        distributed = _import_distributed()
+        import dask
+
+        if self.client is not None:
+            return self.client, []
+        if self.address is not None:
+            client = distributed.Client(self.address, timeout="30s")
+            return client, [client]
+        with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+            cluster = distributed.LocalCluster(
+                n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
+                processes=True, host="127.0.0.1", dashboard_address=None)
+            client = distributed.Client(cluster)
+        return client, [client, cluster]
+
+    def map(self, task, items, retries=2):
+        distributed = _import_distributed()
+        KilledWorker = distributed.KilledWorker
+        client, to_close = self._connect(retries)
+        pending: deque[tuple[int, dict]] = deque(items)
+        attempts: dict[int, int] = {}
+        running: dict[Any, tuple[int, dict]] = {}
+        try:
+            n_threads = sum(client.nthreads().values()) or 1
+            window = self.window or max(16, 4 * n_threads)
+
+            def submit(index, point):
+                attempts[index] = attempts.get(index, 0) + 1
+                fut = client.submit(call_task, task, point, pure=False)
+                running[fut] = (index, point)
+                return fut
+
+            first = [submit(*pending.popleft()) for _ in range(min(window, len(pending)))]
+            done_iter = distributed.as_completed(first)
+            for fut in done_iter:
+                index, point = running.pop(fut)
+                if fut.status == "finished":
+                    out = fut.result()
+                    fut.release()
+                    if pending:
+                        done_iter.add(submit(*pending.popleft()))
+                    yield index, out, attempts[index]
+                    continue
+                exc = fut.exception() if fut.status == "error" else None
+                fut.release()
+                if isinstance(exc, KilledWorker) or attempts[index] > retries:
+                    why = ("Dask workers died while running this point (KilledWorker)"
+                           if isinstance(exc, KilledWorker) else
+                           f"Dask task {fut.status}: {type(exc).__name__}: {exc}")
+                    if pending:
+                        done_iter.add(submit(*pending.popleft()))
+                    yield index, _crashed(attempts[index], why), attempts[index]
+                else:
+                    done_iter.add(submit(index, point))
+        finally:
+            if running:
+                client.cancel(list(running))
+            for obj in to_close:
+                try:
+                    obj.close()
+                except Exception:  # closing a broken cluster must not hide the real error
+                    pass
+
+
+def make_executor(executor: str | Executor | None = None, *, workers: int | None = None,
+                  scheduler: str | None = None) -> Executor:
+    """An executor from a name (``"serial"``, ``"process"``, ``"dask"``) or instance.
+
+    ``scheduler`` (a Dask scheduler address) implies ``"dask"``. The default is
+    ``"process"`` with all cores.
+    """
+    if isinstance(executor, Executor):
+        return executor
+    if executor is None:
+        executor = "dask" if scheduler else "process"
+    if executor not in EXECUTORS:
+        raise ConfigError(f"executor {executor!r} is unknown; allowed: {', '.join(EXECUTORS)}")
+    if scheduler is not None and executor != "dask":
+        raise ConfigError(f"a Dask scheduler address was given but executor = {executor!r}; "
+                          "drop --scheduler or use the dask executor")
+    if executor == "serial":
+        return SerialExecutor()
+    if executor == "process":
+        return ProcessExecutor(workers)
+    return DaskExecutor(scheduler, workers)
+
+

@@ -1,0 +1,321 @@
+"""Tasks for the sweep engine: a simulation per point, and synthetic tasks.
+
+A task is a picklable callable ``point -> result dict`` (see :mod:`.engine`).
+:class:`SimulationTask` maps a point — overrides of a base run configuration — to one
+:func:`spheroid.simulate` call and returns R(t) on a common time grid, the status and
+message, summary quantities and optionally profiles. The synthetic tasks are cheap
+stand-ins used by the tests and the benchmark to exercise the engine without physics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..parameters import Parameters
+from ..scenarios import Free, Gel, LoadLike, Pressure, Protocol
+from ..simulate import _output_times, simulate
+from ..solution import FIELD_INFO
+from ..solvers.grid import make_grid
+from ..solvers.options import SolverOptions
+
+__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
+           "SyntheticTask"]
+
+PARAMETER_NAMES = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+LOAD_NAMES = ("c_H", "P_ext", "R_ref", "release_time")
+RUN_NAMES = ("R0", "t_end")
+#: every name a simulation sweep can vary
+SWEEPABLE = PARAMETER_NAMES + LOAD_NAMES + RUN_NAMES
+SUMMARIES = ("R_final", "R_max", "R_min", "t_final", "n_steps")
+
+
+def _override_single(load, ov: dict[str, float]):
+    gel = {k: ov[k] for k in ("c_H", "R_ref") if k in ov}
+    if "P_ext" in ov and gel:
+        raise ConfigError("a sweep point cannot set both the pressure 'P_ext' and the gel "
+                          f"keys {sorted(gel)}; sweep one kind of load")
+    if gel:
+        if isinstance(load, Gel):
+            return dataclasses.replace(load, **gel)
+        if isinstance(load, Free):
+            return Gel(gel.get("c_H", 0.0), gel.get("R_ref"))
+        raise ConfigError(f"sweep keys {sorted(gel)} need a gel (or free) base load, but "
+                          f"the configuration's load is {load!r}")
+    if "P_ext" in ov:
+        if isinstance(load, Pressure):
+            return Pressure(ov["P_ext"])
+        if isinstance(load, Free):
+            return Pressure(ov["P_ext"])
+        raise ConfigError(f"sweep key 'P_ext' needs a pressure (or free) base load, but the "
+                          f"configuration's load is {load!r}")
+    return load
+
+
+def apply_load_overrides(load: LoadLike, ov: dict[str, float]) -> LoadLike:
+    """``load`` with the swept load keys of ``ov`` (c_H, R_ref, P_ext, release_time) set.
+
+    For a protocol the gel keys change its gel steps and ``P_ext`` its pressure steps;
+    ``release_time`` moves the second step's start (a single load becomes
+    ``Protocol.release(load, release_time)``).
+    """
+    keys = {k: float(v) for k, v in ov.items() if k in LOAD_NAMES}
+    if not keys:
+        return load
+    T = keys.pop("release_time", None)
+    if isinstance(load, Protocol):
+        kinds = {"c_H": Gel, "R_ref": Gel, "P_ext": Pressure}
+        steps = []
+        hit = set()
+        for t, ld in load.steps:
+            mine = {k: v for k, v in keys.items() if isinstance(ld, kinds[k])}
+            hit |= set(mine)
+            steps.append((t, _override_single(ld, mine)))
+        missed = set(keys) - hit
+        if missed:
+            raise ConfigError(f"sweep key(s) {sorted(missed)} match no step of the "
+                              f"configuration's protocol {load!r}")
+        if T is not None:
+            if len(steps) != 2:
+                raise ConfigError("sweep key 'release_time' needs a two-step protocol (load, "
+                                  f"then release); the configuration has {len(steps)} steps")
+            steps[1] = (T, steps[1][1])
+        return Protocol(tuple(steps))
+    single = _override_single(load, keys)
+    return Protocol.release(single, T) if T is not None else single
+
+
+@dataclass(frozen=True)
+class SimulationTask:
+    """One :func:`spheroid.simulate` run per sweep point.
+
+    A point overrides any of :data:`SWEEPABLE`: model parameters (eta, k, gamma_c, D or
+    L, beta, K), load keys (c_H, P_ext, R_ref, release_time) and R0, t_end. Everything
+    else is the shared base configuration.
+
+    Parameters
+    ----------
+    model, parameters, R0, load, t_end, output_interval, options
+        The base run (as in :class:`spheroid.config.RunConfig`).
+    t_grid_end : float, optional
+        End [day] of the common time grid when ``t_end`` is swept (the largest swept
+        value); R is NaN after a point's own end time.
+    profiles : tuple of str
+        Fields (e.g. ``"sigma_rr"``, ``"c"``) to store on (time, ξ) for every point.
+
+    Returns (per call)
+    ------------------
+    dict with ``status``, ``message``, ``R`` (on :attr:`time`), ``R_final``, ``R_max``,
+    ``R_min`` [µm], ``t_final`` [day] (time reached), ``n_steps``, and the profiles.
+    """
+
+    model: str
+    parameters: Parameters
+    R0: float
+    load: LoadLike
+    t_end: float
+    output_interval: float
+    options: SolverOptions
+    t_grid_end: float | None = None
+    profiles: tuple[str, ...] = ()
+
+    sweep_name = "spheroid.simulate"
+
+    def __post_init__(self) -> None:
+        unknown = [p for p in self.profiles if p not in FIELD_INFO]
+        if unknown:
+            raise ConfigError(f"profile field(s) {unknown} unknown; allowed: "
+                              f"{', '.join(FIELD_INFO)}")
+
+    @classmethod
+    def from_config(cls, config: Any, *, names: tuple[str, ...] = (),
+                    t_grid_end: float | None = None,
+                    profiles: tuple[str, ...] = ()) -> SimulationTask:
+        """From a :class:`~spheroid.config.RunConfig`, a TOML path or a parsed dict.
+
+        ``names`` (the swept names) are checked against :data:`SWEEPABLE`.
+        """
+        from ..config import RunConfig, load_config
+
+        if not isinstance(config, RunConfig):
+            config = load_config(config if isinstance(config, dict) else Path(config),
+                                 extra_sections=("sweep",))
+        check_names(names)
+        return cls(model=config.model, parameters=config.parameters, R0=float(config.R0),
+                   load=config.load, t_end=float(config.t_end),
+                   output_interval=float(config.output_interval), options=config.options,
+                   t_grid_end=t_grid_end, profiles=tuple(profiles))
+
+    # ------------------------------------------------------------------ store schema
+    @property
+    def time(self) -> np.ndarray:
+        """The common time grid [day] of R."""
+        end = max(self.t_end, self.t_grid_end or 0.0)
+        return _output_times(end, self.output_interval, None)
+
+    @property
+    def output_coords(self) -> dict[str, np.ndarray]:
+        c = {"time": self.time}
+        if self.profiles:
+            c["xi"] = make_grid(self.options.N)
+        return c
+
+    @property
+    def output_dims(self) -> dict[str, tuple[tuple[str, ...], Any]]:
+        d: dict[str, tuple[tuple[str, ...], Any]] = {"R": (("time",), np.float64)}
+        for s in SUMMARIES:
+            d[s] = ((), np.float64)
+        for p in self.profiles:
+            d[p] = (("time", "xi"), np.float64)
+        return d
+
+    def config_dict(self) -> dict[str, Any]:
+        """The base configuration as plain data (recorded in the store)."""
+        return {"model": self.model, "parameters": self.parameters.to_dict(),
+                "R0": self.R0, "load": self.load.to_dict(), "t_end": self.t_end,
+                "output_interval": self.output_interval, "options": self.options.to_dict(),
+                "t_grid_end": self.t_grid_end, "profiles": list(self.profiles)}
+
+    # ------------------------------------------------------------------ one point
+    def inputs(self, point: dict[str, float]) -> dict[str, Any]:
+        """The simulate() arguments of ``point`` (validated; raises on bad values)."""
+        check_names(tuple(point))
+        pars = {k: float(v) for k, v in point.items() if k in PARAMETER_NAMES}
+        parameters = self.parameters.replace(**pars) if pars else self.parameters
+        model = self.model
+        if "K" in pars:
+            model = "compressible"
+        return {"parameters": parameters, "model": model,
+                "load": apply_load_overrides(self.load, point),
+                "R0": float(point.get("R0", self.R0)),
+                "t_end": float(point.get("t_end", self.t_end))}
+
+    def __call__(self, point: dict[str, float]) -> dict[str, Any]:
+        args = self.inputs(point)
+        grid = self.time
+        t_end = args.pop("t_end")
+        t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
+        sol = simulate(args["parameters"], args["load"], args["R0"], t_end,
+                       model=args["model"], options=self.options, t_eval=t_eval)
+        R = np.full(grid.size, np.nan)
+        idx = np.searchsorted(grid, sol.t)
+        on_grid = (idx < grid.size) & np.isclose(grid[np.minimum(idx, grid.size - 1)], sol.t,
+                                                 rtol=0, atol=1e-9 * max(1.0, t_end))
+        R[idx[on_grid]] = sol.R[on_grid]
+        out: dict[str, Any] = {
+            "status": sol.status, "message": sol.message, "R": R,
+            "R_final": float(sol.R[-1]) if sol.R.size else math.nan,
+            "R_max": float(np.nanmax(sol.R)) if sol.R.size else math.nan,
+            "R_min": float(np.nanmin(sol.R)) if sol.R.size else math.nan,
+            "t_final": float(sol.t[-1]) if sol.t.size else math.nan,
+            "n_steps": float(sol.stats.get("n_steps", math.nan)),
+        }
+        for p in self.profiles:
+            prof = np.full((grid.size, self.options.N + 1), np.nan)
+            if p in sol.fields:
+                prof[idx[on_grid]] = sol.fields[p][on_grid]
+            out[p] = prof
+        return out
+
+
+def check_names(names: tuple[str, ...]) -> None:
+    """Raise :class:`ConfigError` for a swept name a simulation cannot vary."""
+    bad = [n for n in names if n not in SWEEPABLE]
+    if bad:
+        raise ConfigError(f"cannot sweep {bad[0]!r}; a simulation sweep varies parameters "
+                          f"({', '.join(PARAMETER_NAMES)}), load keys "
+                          f"({', '.join(LOAD_NAMES)}) or {', '.join(RUN_NAMES)}")
+    if "D" in names and "L" in names:
+        raise ConfigError("sweep either 'D' or 'L' (D = L^2), not both")
+
+
+# --------------------------------------------------------------------------- synthetic
+
+def null_task(point: dict[str, float]) -> dict[str, Any]:
+    """Near-zero-cost task (measures the engine's scheduling overhead per point)."""
+    return {"value": 0.0}
+
+
+@dataclass(frozen=True)
+class SyntheticTask:
+    """A cheap deterministic task for tests and benchmarks.
+
+    Returns ``y = sum of point values squared`` and ``curve = y * (1 + time)`` on a time
+    grid of ``n_time`` values, after sleeping ``sleep`` seconds.
+
+    Parameters
+    ----------
+    sleep : float
+        Seconds to sleep per point (so that a kill lands mid-sweep).
+    fail_where : tuple of (name, value)
+        Points with ``point[name] == value`` return status ``breakdown``.
+    raise_where : tuple of (name, value)
+        Points with ``point[name] == value`` raise ``ValueError`` (recorded as ``error``).
+    interrupt_after_file : str, optional
+        Raise ``KeyboardInterrupt`` once the file holds this many lines (each call appends
+        one): simulates Ctrl-C in the middle of a serial sweep.
+    interrupt_after : int
+    kill_where : tuple of (name, value)
+        Points with ``point[name] == value`` kill their own process with SIGKILL (the
+        worker dies). With ``kill_once_file`` only the first such call dies.
+    kill_once_file : str, optional
+    """
+
+    sleep: float = 0.0
+    n_time: int = 5
+    fail_where: tuple[tuple[str, float], ...] = ()
+    raise_where: tuple[tuple[str, float], ...] = ()
+    interrupt_after_file: str | None = None
+    interrupt_after: int = 0
+    kill_where: tuple[tuple[str, float], ...] = ()
+    kill_once_file: str | None = None
+    log_file: str | None = None
+
+    @property
+    def output_coords(self) -> dict[str, np.ndarray]:
+        return {"time": np.arange(self.n_time, dtype=float)}
+
+    @property
+    def output_dims(self) -> dict[str, tuple[tuple[str, ...], Any]]:
+        return {"curve": (("time",), np.float64), "y": ((), np.float64)}
+
+    @staticmethod
+    def _match(point, where) -> bool:
+        return any(point.get(n) == v for n, v in where)
+
+    def __call__(self, point: dict[str, float]) -> dict[str, Any]:
+        if self.log_file:
+            with open(self.log_file, "a") as fh:
+                fh.write(f"{os.getpid()} {sorted(point.items())}\n")
+        if self.interrupt_after_file:
+            with open(self.interrupt_after_file, "a+") as fh:
+                fh.seek(0)
+                n = len(fh.readlines())
+                fh.write("x\n")
+            if n >= self.interrupt_after:
+                raise KeyboardInterrupt
+        if self._match(point, self.kill_where):
+            first = True
+            if self.kill_once_file:
+                first = not os.path.exists(self.kill_once_file)
+                Path(self.kill_once_file).touch()
+            if first:
+                os.kill(os.getpid(), signal.SIGKILL)
+        if self.sleep:
+            time.sleep(self.sleep)
+        if self._match(point, self.raise_where):
+            raise ValueError(f"synthetic failure at {point}")
+        y = float(sum(v * v for v in point.values()))
+        out = {"y": y, "curve": y * (1.0 + np.arange(self.n_time, dtype=float))}
+        if self._match(point, self.fail_where):
+            out.update(status="breakdown", message=f"synthetic breakdown at {point}")
+        return out
