@@ -19,7 +19,7 @@ from .errors import SpheroidError
 __all__ = ["main", "run_config", "SUBCOMMAND_MODULES"]
 
 #: modules that add a subcommand through ``add_parser(subparsers)``
-SUBCOMMAND_MODULES: list[str] = []
+SUBCOMMAND_MODULES: list[str] = ["spheroid.cli_sweep"]
 
 
 class _Progress:

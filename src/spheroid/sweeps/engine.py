@@ -137,7 +137,7 @@ class _Progress:
         self.bar = None
         self.t0 = time.perf_counter()
         self._last = 0.0
-        self.enabled = bool(enabled) and not callable(enabled)
+        self.enabled = bool(enabled) and not callable(enabled) and total > 0
         if self.enabled:
             try:
                 from tqdm import tqdm
@@ -177,7 +177,8 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
               scheduler: str | None = None, retries: int = 2,
               progress: bool | Callable[[int, int, int], None] = True,
               config: Any = None, retry_failed: bool = False,
-              stop_after: int | None = None) -> SweepSummary:
+              stop_after: int | None = None,
+              attrs: Mapping[str, str] | None = None) -> SweepSummary:
     """Run ``task`` on every pending point of ``design``, recording results in ``store``.
 
     Parameters
@@ -208,6 +209,9 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     stop_after : int, optional
         Stop after this many points of this run (the rest stay pending; used to test
         resuming, and to run a sweep in slices).
+    attrs : mapping, optional
+        Further attributes recorded in a new store (e.g. the TOML text); not compared
+        on resume.
 
     Returns
     -------
@@ -225,7 +229,7 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     rs = ResultsStore.create_or_resume(
         store, design, config=config, task_name=_task_name(task),
         coords=getattr(task, "output_coords", None), outputs=getattr(task, "output_dims", None),
-        version=__version__)
+        version=__version__, attrs=attrs)
     todo = rs.pending(retry_failed=retry_failed)
     n_skipped = len(design) - len(todo)
     if stop_after is not None:

@@ -121,7 +121,8 @@ class ResultsStore:
     def create_or_resume(cls, path: str | Path, design: Design, *, config: Any = None,
                          task_name: str = "", coords: Mapping[str, np.ndarray] | None = None,
                          outputs: Mapping[str, tuple[tuple[str, ...], Any]] | None = None,
-                         version: str = "") -> ResultsStore:
+                         version: str = "",
+                         attrs: Mapping[str, str] | None = None) -> ResultsStore:
         """Open the store at ``path`` for ``design``, creating it if absent.
 
         An existing store must have been made by the same design, configuration and
@@ -148,11 +149,11 @@ class ResultsStore:
                     f"{path} to start over")
             return store
         cls._create(path, design, config, task_name, dict(coords or {}), dict(outputs or {}),
-                    version, fp)
+                    version, fp, dict(attrs or {}))
         return cls(path)
 
     @staticmethod
-    def _create(path, design, config, task_name, coords, outputs, version, fp):
+    def _create(path, design, config, task_name, coords, outputs, version, fp, attrs):
         _require_zarr()
         import xarray as xr
 
@@ -194,6 +195,7 @@ class ResultsStore:
             "fingerprint": json.dumps(fp, sort_keys=True),
             "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         })
+        ds.attrs.update({str(k): str(v) for k, v in attrs.items()})
         path.parent.mkdir(parents=True, exist_ok=True)
         _to_zarr(ds, path, mode="w", encoding=enc)
 

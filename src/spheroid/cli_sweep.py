@@ -1,0 +1,122 @@
+"""``spheroid sweep``: run a sweep of simulations from a TOML configuration.
+
+``spheroid sweep CONFIG --out STORE [--scheduler ADDR] [--workers N]`` where CONFIG is a
+``spheroid run`` configuration plus a ``[sweep]`` table::
+
+    [sweep]
+    design = "grid"                     # "grid" | "list" | "lhs" | "sobol"
+    samples = 256                       # lhs / sobol only
+    seed = 0                            # lhs / sobol only (default 0)
+    retries = 2                         # restarts of a point whose worker died
+    [sweep.parameters]
+    k = [1.5, 2.5, 3.5]                 # grid / list: values; grid also {min, max, num, scale}
+    c_H = [0.1, 0.32, 0.82]             # lhs / sobol: {min = 0.1, max = 1.0, scale = "log"}
+
+Running the same command again resumes into the same store. ``spheroid sweep --status
+STORE`` reports a store's progress and failures. No physics here: the command builds a
+:class:`~spheroid.sweeps.SimulationTask` and a design and calls
+:func:`~spheroid.sweeps.run_sweep`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import ConfigError
+
+__all__ = ["add_parser", "cmd_sweep"]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``sweep`` subcommand."""
+    p = subparsers.add_parser(
+        "sweep", help="run many simulations (grid, list, Latin hypercube or Sobol design) "
+        "into a resumable Zarr store, locally or on a Dask cluster",
+        description="Run a sweep: CONFIG is a 'spheroid run' TOML plus a [sweep] table. "
+        "Re-running the same command resumes: finished points are not recomputed.")
+    p.add_argument("config", nargs="?", default=None, help="run configuration + [sweep] "
+                   "table (TOML)")
+    p.add_argument("--out", default=None, help="results store (a Zarr directory), e.g. "
+                   "sweep.zarr; open it with xarray.open_zarr")
+    p.add_argument("--status", metavar="STORE", default=None,
+                   help="report the progress and failures of a store and exit")
+    p.add_argument("--executor", choices=("serial", "process", "dask"), default=None,
+                   help="where simulations run (default: process, or dask with "
+                   "--scheduler)")
+    p.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (implies "
+                   "--executor dask; needs pip install 'spheroid[dask]')")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default: all cores); for dask without "
+                   "--scheduler, the size of the local cluster")
+    p.add_argument("--retries", type=int, default=None,
+                   help="restarts of a point whose worker died (default: [sweep] retries "
+                   "or 2)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="also rerun points recorded as failed")
+    p.add_argument("--profiles", default="",
+                   help="comma-separated fields stored on (time, xi) per point, e.g. "
+                   "sigma_rr,c")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+    return p
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Entry point of ``spheroid sweep``; returns the exit code."""
+    from . import sweeps
+    from .config import load_config
+
+    if args.status is not None:
+        if args.config is not None:
+            raise ConfigError("give either CONFIG (to run) or --status STORE (to report), "
+                              "not both")
+        print(sweeps.sweep_status(args.status))
+        return 0
+    if args.config is None or args.out is None:
+        raise ConfigError("usage: spheroid sweep CONFIG --out STORE (or spheroid sweep "
+                          "--status STORE)")
+    path = Path(args.config)
+    cfg = load_config(path, extra_sections=("sweep",))
+    table = cfg.extra.get("sweep")
+    if table is None:
+        raise ConfigError(f"{path}: no [sweep] table; add e.g.\n[sweep]\ndesign = \"grid\"\n"
+                          "[sweep.parameters]\nk = [1.5, 2.5, 3.5]")
+    try:
+        design = sweeps.design_from_config(table)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    retries = args.retries if args.retries is not None else table.get("retries", 2)
+    t_grid_end = None
+    if "t_end" in design.names:
+        t_grid_end = float(design.values[:, design.names.index("t_end")].max())
+    profiles = tuple(p.strip() for p in args.profiles.split(",") if p.strip())
+    task = sweeps.SimulationTask.from_config(cfg, names=design.names, t_grid_end=t_grid_end,
+                                             profiles=profiles)
+    summary = sweeps.run_sweep(
+        task, design, args.out, executor=args.executor, workers=args.workers,
+        scheduler=args.scheduler, retries=retries, progress=not args.quiet,
+        retry_failed=args.retry_failed,
+        attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
+    print(summary.report())
+    return 0 if summary.complete else 1
+
+
+def main(argv: list[str] | None = None) -> int:  # pragma: no cover - thin wrapper
+    from .errors import SpheroidError
+
+    parser = argparse.ArgumentParser(prog="spheroid")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_parser(sub)
+    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.func(args)
+    except SpheroidError as exc:
+        print(f"spheroid sweep: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
