@@ -1,0 +1,372 @@
+"""Tests of the sweep engine: designs, store and resume, executors, faults, CLI.
+
+The synthetic task (``SyntheticTask``) returns y = sum of squared point values, so every
+stored value can be checked against its point; simulations are short (N = 16, 3 days).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from spheroid import ConfigError, Free, Gel, Pressure, Protocol, simulate
+from spheroid.sweeps import (
+    DaskExecutor,
+    ProcessExecutor,
+    SimulationTask,
+    SyntheticTask,
+    design_from_config,
+    evaluate,
+    from_list,
+    grid,
+    latin_hypercube,
+    open_results,
+    run_sweep,
+    sobol,
+    sweep_status,
+)
+from spheroid.sweeps.tasks import apply_load_overrides
+
+
+def expected_y(ds):
+    names = [n for n in ds.coords if n not in ("point", "time")]
+    return sum(ds[n].values ** 2 for n in names)
+
+
+# ----------------------------------------------------------------------------- designs
+
+def test_grid_is_full_factorial_with_last_name_fastest():
+    d = grid({"k": [1.5, 2.5, 3.5], "c_H": [0.1, 0.32]})
+    assert d.names == ("k", "c_H") and len(d) == 6
+    assert d.values[:, 0].tolist() == [1.5, 1.5, 2.5, 2.5, 3.5, 3.5]
+    assert d.values[:, 1].tolist() == [0.1, 0.32] * 3
+    assert len({tuple(r) for r in d.values}) == 6
+
+
+def test_grid_log_axis_is_geometric():
+    d = grid({"D": {"min": 1e2, "max": 1e4, "num": 5, "scale": "log"}})
+    v = d.values[:, 0]
+    assert v[0] == pytest.approx(1e2) and v[-1] == pytest.approx(1e4)
+    np.testing.assert_allclose(v[1:] / v[:-1], 10 ** 0.5, rtol=1e-12)
+    lin = grid({"k": {"min": 1.0, "max": 2.0, "num": 3}}).values[:, 0]
+    np.testing.assert_allclose(lin, [1.0, 1.5, 2.0])
+
+
+def test_list_design_zips_and_checks_lengths():
+    d = from_list({"k": [1.0, 2.0], "eta": [0.5, 0.6]})
+    assert d.points() == [{"k": 1.0, "eta": 0.5}, {"k": 2.0, "eta": 0.6}]
+    with pytest.raises(ConfigError, match="equal length"):
+        from_list({"k": [1.0, 2.0], "eta": [0.5]})
+
+
+@pytest.mark.parametrize("sampler", [latin_hypercube, sobol])
+def test_random_designs_respect_bounds_and_log_scale(sampler):
+    bounds = {"k": {"min": 1.0, "max": 5.0}, "D": {"min": 1e2, "max": 1e4, "scale": "log"}}
+    d = sampler(bounds, 64, seed=3)
+    assert d.values.shape == (64, 2)
+    k, D = d.values.T
+    assert (k >= 1.0).all() and (k <= 5.0).all() and (D >= 1e2).all() and (D <= 1e4).all()
+    # log scale: log10 D is spread over [2, 4], half the points below the geometric middle
+    assert 24 <= (D < 1e3).sum() <= 40
+    again = sampler(bounds, 64, seed=3)
+    np.testing.assert_array_equal(d.values, again.values)
+
+
+def test_latin_hypercube_is_stratified():
+    n = 20
+    d = latin_hypercube({"a": {"min": 0.0, "max": 1.0}, "b": {"min": -1.0, "max": 1.0}}, n)
+    for j, (lo, hi) in enumerate([(0.0, 1.0), (-1.0, 1.0)]):
+        bins = np.floor((d.values[:, j] - lo) / (hi - lo) * n).astype(int)
+        assert sorted(bins.tolist()) == list(range(n))  # one sample per stratum
+
+
+def test_design_from_config_and_errors():
+    d = design_from_config({"design": "sobol", "samples": 8,
+                            "parameters": {"k": {"min": 1.0, "max": 5.0}}})
+    assert d.kind == "sobol" and len(d) == 8
+    with pytest.raises(ConfigError, match="design = 'cube' is unknown"):
+        design_from_config({"design": "cube", "parameters": {"k": [1.0]}})
+    with pytest.raises(ConfigError, match="needs 'samples'"):
+        design_from_config({"design": "lhs", "parameters": {"k": {"min": 1, "max": 2}}})
+    with pytest.raises(ConfigError, match="max > min"):
+        design_from_config({"design": "lhs", "samples": 4,
+                            "parameters": {"k": {"min": 2, "max": 1}}})
+    with pytest.raises(ConfigError, match="unknown key"):
+        design_from_config({"design": "grid", "points": 3, "parameters": {"k": [1.0]}})
+
+
+# ----------------------------------------------------------------------------- store
+
+def test_store_layout_opens_in_xarray(tmp_path):
+    store = tmp_path / "s.zarr"
+    d = grid({"x": [1.0, 2.0, 3.0], "z": [0.5, 1.5]})
+    s = run_sweep(SyntheticTask(), d, store, executor="serial", progress=False,
+                  config={"base": 1})
+    assert s.complete and s.counts == {"success": 6}
+    ds = xr.open_zarr(store)
+    assert ds.sizes["point"] == 6 and "x" in ds.coords and "z" in ds.coords
+    assert ds.curve.dims == ("point", "time") and ds.status.dims == ("point",)
+    np.testing.assert_allclose(ds.y.values, expected_y(ds))
+    np.testing.assert_allclose(ds.curve.values, ds.y.values[:, None] * (1 + ds.time.values))
+    assert (ds.status.values == "success").all()
+    assert ds.attrs["spheroid_version"] and '"base": 1' in ds.attrs["config"]
+    assert open_results(store).sizes["point"] == 6
+
+
+def test_interrupted_sweep_resumes_and_computes_only_missing_points(tmp_path):
+    store, log = tmp_path / "s.zarr", tmp_path / "calls.log"
+    d = grid({"x": np.arange(10.0)})
+    interrupting = SyntheticTask(interrupt_after_file=str(tmp_path / "n"), interrupt_after=4,
+                                 log_file=str(log))
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(interrupting, d, store, executor="serial", progress=False)
+    ds = xr.open_zarr(store)
+    assert (ds.status.values == "success").sum() == 4
+    assert (ds.status.values == "pending").sum() == 6
+    first = log.read_text().splitlines()
+    resumed = SyntheticTask(log_file=str(log))  # same task, no more Ctrl-C
+    s = run_sweep(resumed, d, store, executor="serial", progress=False, stop_after=3)
+    assert s.n_skipped == 4 and s.n_run == 3 and s.n_pending == 3
+    s = run_sweep(resumed, d, store, executor="serial", progress=False)
+    assert s.n_skipped == 7 and s.n_run == 3 and s.complete
+    calls = log.read_text().splitlines()
+    # 5 calls in the first run (the 5th was interrupted), then exactly the 6 missing points
+    assert len(first) == 5 and len(calls) == 5 + 6
+    ds = xr.open_zarr(store)
+    np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
+    s = run_sweep(resumed, d, store, executor="serial", progress=False)
+    assert s.n_run == 0 and len(log.read_text().splitlines()) == 11
+
+
+def test_resume_refuses_a_different_sweep(tmp_path):
+    store = tmp_path / "s.zarr"
+    run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
+              progress=False, config={"a": 1})
+    with pytest.raises(ConfigError, match="design differ"):
+        run_sweep(SyntheticTask(), grid({"x": [1.0, 3.0]}), store, executor="serial",
+                  progress=False, config={"a": 1})
+    with pytest.raises(ConfigError, match="config differ"):
+        run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
+                  progress=False, config={"a": 2})
+
+
+def test_failing_points_are_recorded_not_fatal(tmp_path):
+    store = tmp_path / "s.zarr"
+    d = grid({"x": [1.0, 2.0, 3.0, 4.0]})
+    task = SyntheticTask(fail_where=(("x", 2.0),), raise_where=(("x", 4.0),))
+    s = run_sweep(task, d, store, executor="serial", progress=False)
+    assert s.complete and s.counts == {"success": 2, "breakdown": 1, "error": 1}
+    assert s.n_failed == 2 and "ValueError: synthetic failure" in s.report()
+    ds = xr.open_zarr(store)
+    assert ds.status.values.tolist() == ["success", "breakdown", "success", "error"]
+    assert "synthetic breakdown" in str(ds.message.values[1])
+    assert np.isnan(ds.y.values[3]) and ds.y.values[2] == 9.0
+    assert "2 failed" in sweep_status(store)
+
+
+# ----------------------------------------------------------------------------- processes
+
+def test_process_executor_matches_serial(tmp_path):
+    d = grid({"x": np.linspace(0.0, 1.0, 7), "z": [2.0, 3.0]})
+    run_sweep(SyntheticTask(), d, tmp_path / "a.zarr", executor="serial", progress=False)
+    run_sweep(SyntheticTask(), d, tmp_path / "b.zarr", executor=ProcessExecutor(2),
+              progress=False)
+    a, b = xr.open_zarr(tmp_path / "a.zarr"), xr.open_zarr(tmp_path / "b.zarr")
+    xr.testing.assert_equal(a[["curve", "y", "status"]], b[["curve", "y", "status"]])
+
+
+def test_worker_that_dies_costs_only_its_point(tmp_path):
+    store = tmp_path / "s.zarr"
+    d = grid({"x": np.arange(8.0)})
+    # x == 3 kills its worker once (then succeeds); x == 5 kills its worker every time
+    task = SyntheticTask(kill_where=(("x", 3.0),), kill_once_file=str(tmp_path / "once"))
+    always = SyntheticTask(kill_where=(("x", 5.0),))
+    s = run_sweep(task, d, store, executor=ProcessExecutor(2), retries=2, progress=False)
+    ds = xr.open_zarr(store)
+    assert s.counts == {"success": 8}
+    assert ds.attempts.values.tolist() == [1, 1, 1, 2, 1, 1, 1, 1]
+    np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
+    s = run_sweep(always, d, tmp_path / "t.zarr", executor=ProcessExecutor(2), retries=1,
+                  progress=False)
+    ds = xr.open_zarr(tmp_path / "t.zarr")
+    assert s.counts == {"success": 7, "crashed": 1} and ds.status.values[5] == "crashed"
+    assert ds.attempts.values[5] == 2 and "SIGKILL" in str(ds.message.values[5])
+
+
+def test_worker_killed_by_pid_mid_sweep_process(tmp_path):
+    import multiprocessing as mp
+
+    store = tmp_path / "s.zarr"
+    d = grid({"x": np.arange(24.0)})
+    killed = []
+
+    def kill_one(done, failed, total):
+        if done == 4 and not killed:
+            victim = mp.active_children()[0]
+            killed.append(victim.pid)
+            os.kill(victim.pid, signal.SIGKILL)
+
+    s = run_sweep(SyntheticTask(sleep=0.05, log_file=str(tmp_path / "log")), d, store,
+                  executor=ProcessExecutor(2), progress=kill_one)
+    assert killed and s.counts == {"success": 24}
+    ds = xr.open_zarr(store)
+    np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
+    assert ds.attempts.values.sum() in (24, 25)  # the killed worker's point ran twice
+
+
+# ----------------------------------------------------------------------------- Dask
+
+
+
+def _dask_or_skip():
+    return pytest.importorskip("distributed")
+
+
+@pytest.fixture
+def dask_cluster():
+    dd = _dask_or_skip()
+    cluster = dd.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                              host="127.0.0.1", dashboard_address=None)
+    try:
+        yield cluster
+    finally:
+        cluster.close()
+
+
+def test_dask_matches_serial_and_survives_a_killed_worker(tmp_path, dask_cluster):
+    dd = _dask_or_skip()
+    d = grid({"x": np.arange(30.0)})
+    run_sweep(SyntheticTask(), d, tmp_path / "serial.zarr", executor="serial",
+              progress=False)
+    # the --scheduler path: the executor connects to the cluster by address
+    ex = DaskExecutor(dask_cluster.scheduler_address)
+    run_sweep(SyntheticTask(), d, tmp_path / "dask.zarr", executor=ex, progress=False)
+    a, b = xr.open_zarr(tmp_path / "serial.zarr"), xr.open_zarr(tmp_path / "dask.zarr")
+    xr.testing.assert_equal(a[["curve", "y", "status"]], b[["curve", "y", "status"]])
+    # and real simulations: bitwise the same R(t) wherever they run
+    sims = grid({"k": [1.5, 3.5], "c_H": [0.1, 0.82]})
+    task = SimulationTask.from_config(BASE, names=sims.names)
+    run_sweep(task, sims, tmp_path / "sim-serial.zarr", executor="serial", progress=False)
+    run_sweep(task, sims, tmp_path / "sim-dask.zarr", executor=ex, progress=False)
+    a, b = xr.open_zarr(tmp_path / "sim-serial.zarr"), xr.open_zarr(tmp_path / "sim-dask.zarr")
+    assert (a.status.values == "success").all()
+    xr.testing.assert_equal(a[["R", "R_max", "status"]], b[["R", "R_max", "status"]])
+
+    with dd.Client(dask_cluster) as client:
+        pids = list(client.run(os.getpid).values())
+    killed = []
+
+    def kill_one(done, failed, total):
+        if done == 5 and not killed:
+            killed.append(pids[0])
+            os.kill(pids[0], signal.SIGKILL)
+
+    store = tmp_path / "killed.zarr"
+    s = run_sweep(SyntheticTask(sleep=0.1, log_file=str(tmp_path / "log")), d, store,
+                  executor=ex, progress=kill_one)
+    assert killed and s.complete and s.counts == {"success": 30}
+    ds = xr.open_zarr(store)
+    assert ds.sizes["point"] == 30
+    np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
+    calls = (tmp_path / "log").read_text().splitlines()
+    # the point(s) the killed worker was running were started again elsewhere
+    assert len(calls) > 30, len(calls)
+
+
+def test_dask_missing_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(ConfigError, match=r"pip install 'spheroid\[dask\]'"):
+        DaskExecutor()
+
+
+# ----------------------------------------------------------------------------- simulations
+
+BASE = {"model": "incompressible", "parameter_set": "table1-incompressible",
+        "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
+        "time": {"t_end": 3.0, "output_interval": 1.0}, "solver": {"N": 16}}
+
+
+def test_load_overrides():
+    assert apply_load_overrides(Free(), {"c_H": 0.5}) == Gel(0.5)
+    assert apply_load_overrides(Free(), {"P_ext": 0.2}) == Pressure(0.2)
+    assert apply_load_overrides(Gel(0.3), {"release_time": 2.0}) == \
+        Protocol.release(Gel(0.3), 2.0)
+    p = Protocol(((0.0, Gel(0.82)), (26.0, Free())))
+    assert apply_load_overrides(p, {"c_H": 0.1, "release_time": 5.0}) == \
+        Protocol(((0.0, Gel(0.1)), (5.0, Free())))
+    with pytest.raises(ConfigError, match="gel"):
+        apply_load_overrides(Pressure(0.1), {"c_H": 0.5})
+
+
+def test_simulation_task_matches_direct_simulation(tmp_path):
+    d = grid({"k": [1.5, 3.5], "c_H": [0.1, 0.82]})
+    task = SimulationTask.from_config(BASE, names=d.names, profiles=("sigma_rr",))
+    s = run_sweep(task, d, tmp_path / "s.zarr", executor="serial", progress=False)
+    assert s.counts == {"success": 4}
+    ds = xr.open_zarr(tmp_path / "s.zarr")
+    assert ds.R.dims == ("point", "time") and ds.sigma_rr.dims == ("point", "time", "xi")
+    i = 2  # k = 3.5, c_H = 0.1
+    assert (float(ds.k[i]), float(ds.c_H[i])) == (3.5, 0.1)
+    sol = simulate(task.parameters.replace(k=3.5), Gel(0.1), 50.0, 3.0,
+                   options=task.options, t_eval=ds.time.values)
+    np.testing.assert_allclose(ds.R.values[i], sol.R, rtol=1e-12)
+    np.testing.assert_allclose(ds.sigma_rr.values[i], sol["sigma_rr"], rtol=1e-12)
+    assert float(ds.R_final[i]) == pytest.approx(sol.R[-1], rel=1e-12)
+    with pytest.raises(ConfigError, match="cannot sweep 'mu'"):
+        SimulationTask.from_config(BASE, names=("mu",))
+
+
+def test_invalid_simulation_point_is_recorded(tmp_path):
+    task = SimulationTask.from_config(BASE, names=("k",))
+    out = evaluate(task, [{"k": -1.0}, {"k": 2.5}])
+    assert out[0]["status"] == "error" and "'k'" in out[0]["message"]
+    assert out[1]["status"] == "success"
+
+
+def test_cli_sweep_end_to_end(tmp_path, capsys):
+    from spheroid.cli import main
+
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(textwrap.dedent("""
+        model = "incompressible"
+        parameter_set = "table1-incompressible"
+        [initial]
+        R0 = 50.0
+        [load]
+        kind = "gel"
+        c_H = 0.32
+        [time]
+        t_end = 2.0
+        output_interval = 1.0
+        [solver]
+        N = 16
+        [sweep]
+        design = "grid"
+        [sweep.parameters]
+        k = [1.5, 2.5, 3.5]
+        c_H = [0.1, 0.32, 0.82]
+        """))
+    store = tmp_path / "out.zarr"
+    assert main(["sweep", str(cfg), "--out", str(store), "--executor", "serial",
+                 "--quiet"]) == 0
+    ds = xr.open_zarr(store)
+    assert ds.sizes["point"] == 9 and ds.R.dims == ("point", "time")
+    assert set(ds.coords) >= {"k", "c_H", "time"} and (ds.status.values == "success").all()
+    assert "[sweep.parameters]" in ds.attrs["config_toml"]
+    # larger k grows faster under the same gel (the growth law's k sign)
+    R = ds.R.isel(time=-1).values.reshape(3, 3)
+    assert (np.diff(R, axis=0) > 0).all() and (np.diff(R, axis=1) < 0).all()
+    capsys.readouterr()
+    assert main(["sweep", "--status", str(store)]) == 0
+    assert "9 finished, 0 pending, 0 failed" in capsys.readouterr().out
+    assert main(["sweep", str(cfg), "--out", str(store), "--executor", "serial",
+                 "--quiet"]) == 0
+    assert "this run finished 0" in capsys.readouterr().out
+
+
