@@ -125,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{1e3 * overhead:6.2f} ms/point", flush=True)
     base = results["executors"].get("serial")
     if base:
-        for name, r in results["executors"].items():
+        for r in results["executors"].values():
             r["speedup_vs_serial"] = r["simulations"]["per_s"] / base["simulations"]["per_s"]
         print("speed-up vs serial: " + ", ".join(
             f"{n} {r['speedup_vs_serial']:.2f}x" for n, r in results["executors"].items()))

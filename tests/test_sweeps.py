@@ -370,3 +370,25 @@ def test_cli_sweep_end_to_end(tmp_path, capsys):
     assert "this run finished 0" in capsys.readouterr().out
 
 
+
+
+# ----------------------------------------------------------------------------- map layer
+
+def _square(x):
+    if x == 3:
+        raise ValueError("three")
+    return x * x
+
+
+@pytest.mark.parametrize("executor", ["serial", "process"])
+def test_map_ordered_keeps_order_and_reports_errors(executor):
+    from spheroid.sweeps import Mapper, PointError, map_ordered
+
+    items = [5, 1, 4, 2, 0]
+    assert map_ordered(_square, items, executor=executor, workers=2) == [25, 1, 16, 4, 0]
+    out = map_ordered(_square, [2, 3], executor=executor, workers=2, on_error="return")
+    assert out[0] == 4 and out[1]["status"] == "error" and "three" in out[1]["message"]
+    with pytest.raises(PointError, match=r"item 1 \(3\).*ValueError: three"):
+        map_ordered(_square, [2, 3], executor=executor, workers=2)
+    with Mapper(executor, workers=2) as m:
+        assert m.map(_square, [5, 4, 0]) == [25, 16, 0]

@@ -10,8 +10,9 @@ simulations. They share this engine:
   (:class:`ProcessExecutor`, default) or a Dask cluster (:class:`DaskExecutor`);
 - :mod:`.store` — the Zarr results store that xarray opens as one Dataset indexed by
   ``point`` (:class:`ResultsStore`, :func:`open_results`);
-- :mod:`.engine` — :func:`run_sweep` (resumable, fault-tolerant) and :func:`evaluate`
-  (in memory);
+- :mod:`.engine` — :func:`run_sweep` (resumable, fault-tolerant, into a store),
+  :func:`evaluate` (point dicts, in memory), :func:`map_ordered` and :class:`Mapper`
+  (``pool.map`` drop-ins for features that keep their own bookkeeping, e.g. fits);
 - :mod:`.tasks` — :class:`SimulationTask` (a base run configuration + point overrides
   -> :func:`spheroid.simulate`).
 
@@ -25,7 +26,7 @@ Examples
 from __future__ import annotations
 
 from .design import DESIGNS, Design, design_from_config, from_list, grid, latin_hypercube, sobol
-from .engine import SweepSummary, evaluate, run_sweep, sweep_status
+from .engine import Mapper, PointError, SweepSummary, evaluate, map_ordered, run_sweep, sweep_status
 from .executors import (
     DASK_INSTALL_HINT,
     EXECUTORS,
@@ -41,7 +42,8 @@ from .tasks import SWEEPABLE, SimulationTask, SyntheticTask, null_task
 __all__ = [
     "DESIGNS", "Design", "grid", "from_list", "latin_hypercube", "sobol",
     "design_from_config",
-    "run_sweep", "evaluate", "SweepSummary", "sweep_status",
+    "run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
+    "sweep_status",
     "EXECUTORS", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
     "make_executor", "DASK_INSTALL_HINT",
     "ResultsStore", "open_results", "PENDING", "OK_STATUSES",

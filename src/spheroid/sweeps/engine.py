@@ -21,12 +21,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, SpheroidError
 from .design import Design, from_list
 from .executors import Executor, make_executor
 from .store import OK_STATUSES, PENDING, ResultsStore
 
-__all__ = ["run_sweep", "evaluate", "SweepSummary", "sweep_status"]
+__all__ = ["run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
+           "sweep_status"]
+
+
+class PointError(SpheroidError, RuntimeError):
+    """A point of :func:`map_ordered` raised or lost its worker (``on_error="raise"``)."""
 
 
 @dataclass
@@ -270,6 +275,95 @@ def evaluate(task: Callable[[dict[str, float]], Mapping[str, Any]],
         outcome["attempts"] = attempts
         out[index] = outcome
     return [o for o in out if o is not None]
+
+
+class _ValueTask:
+    """Wrap ``fn(item) -> anything`` as a task ``item -> {"value": fn(item)}``."""
+
+    def __init__(self, fn: Callable[[Any], Any]):
+        self.fn = fn
+
+    def __call__(self, item: Any) -> dict[str, Any]:
+        return {"value": self.fn(item)}
+
+
+def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
+                executor: str | Executor | None = "process", workers: int | None = None,
+                scheduler: str | None = None, retries: int = 2,
+                progress: Callable[[int, int], None] | None = None,
+                on_error: str = "raise") -> list[Any]:
+    """``[fn(item) for item in items]`` on any executor, in input order.
+
+    The drop-in for a ``pool.map`` in features that keep their own bookkeeping (a fit's
+    evaluation cache, a study's assembly into a Dataset): same executors, and a worker
+    that dies costs only its item, which is retried ``retries`` times.
+
+    Parameters
+    ----------
+    fn : callable
+        Picklable (top-level) unless the executor is serial; items must be picklable.
+    progress : callable(done, total), optional
+    on_error : {"raise", "return"}
+        When ``fn`` raises or its worker keeps dying: raise :class:`PointError` naming the
+        item (after the other items finished), or put ``{"status": "error" | "crashed",
+        "message": ...}`` in its place.
+    """
+    if on_error not in ("raise", "return"):
+        raise ConfigError(f"on_error = {on_error!r} is unknown; allowed: 'raise', 'return'")
+    items = list(items)
+    ex = make_executor(executor, workers=workers, scheduler=scheduler)
+    out: list[Any] = [None] * len(items)
+    bad: list[tuple[int, str, str]] = []
+    done = 0
+    for index, outcome, _ in ex.map(_ValueTask(fn), list(enumerate(items)), retries):
+        if "value" in outcome and outcome.get("status") == "success":
+            out[index] = outcome["value"]
+        else:
+            out[index] = {"status": outcome.get("status"), "message": outcome.get("message")}
+            bad.append((index, str(outcome.get("status")), str(outcome.get("message"))))
+        done += 1
+        if progress is not None:
+            progress(done, len(items))
+    if bad and on_error == "raise":
+        i, st, msg = min(bad)
+        raise PointError(f"{len(bad)} of {len(items)} item(s) failed; first: item {i} "
+                         f"({items[i]!r}): {st}: {msg}")
+    return out
+
+
+class Mapper:
+    """An object with ``map(fn, items) -> list`` (input order) over a sweep executor.
+
+    For code written against the ``executor.map`` protocol (e.g. the fitting engine's
+    ``executor=`` argument). A Dask executor keeps its cluster connection between calls
+    until :meth:`close`.
+
+    Examples
+    --------
+    >>> with Mapper("process", workers=2) as m:      # doctest: +SKIP
+    ...     values = m.map(objective, population)
+    """
+
+    def __init__(self, executor: str | Executor | None = "process", *,
+                 workers: int | None = None, scheduler: str | None = None,
+                 retries: int = 2):
+        self.executor = make_executor(executor, workers=workers, scheduler=scheduler)
+        self.retries = retries
+        if hasattr(self.executor, "open"):
+            self.executor.open(retries)
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+        return map_ordered(fn, items, executor=self.executor, retries=self.retries)
+
+    def close(self) -> None:
+        if hasattr(self.executor, "close"):
+            self.executor.close()
+
+    def __enter__(self) -> Mapper:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def sweep_status(store: str | Path) -> str:

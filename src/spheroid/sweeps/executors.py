@@ -297,6 +297,30 @@ class DaskExecutor(Executor):
         self.workers = workers
         self.client = client
         self.window = window
+        self._session: tuple[Any, list] | None = None
+
+    def open(self, retries: int = 2) -> DaskExecutor:
+        """Connect (or start the local cluster) now and keep it until :meth:`close`."""
+        if self._session is None:
+            self._session = self._connect(retries)
+        return self
+
+    def close(self) -> None:
+        """Close the client and local cluster opened by :meth:`open`."""
+        if self._session is not None:
+            _, to_close = self._session
+            self._session = None
+            for obj in to_close:
+                try:
+                    obj.close()
+                except Exception:  # closing a broken cluster must not hide the real error
+                    pass
+
+    def __enter__(self) -> DaskExecutor:
+        return self.open()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def describe(self) -> str:
         if self.client is not None:
@@ -324,7 +348,10 @@ class DaskExecutor(Executor):
     def map(self, task, items, retries=2):
         distributed = _import_distributed()
         KilledWorker = distributed.KilledWorker
-        client, to_close = self._connect(retries)
+        if self._session is not None:
+            client, to_close = self._session[0], []
+        else:
+            client, to_close = self._connect(retries)
         pending: deque[tuple[int, dict]] = deque(items)
         attempts: dict[int, int] = {}
         running: dict[Any, tuple[int, dict]] = {}
