@@ -144,6 +144,45 @@ def test_interrupted_sweep_resumes_and_computes_only_missing_points(tmp_path):
     assert s.n_run == 0 and len(log.read_text().splitlines()) == 11
 
 
+_HARD_KILL_SCRIPT = """
+import sys
+import numpy as np
+from spheroid.sweeps import SyntheticTask, grid, run_sweep
+run_sweep(SyntheticTask(sleep=0.05, log_file=sys.argv[2]), grid({"x": np.arange(40.0)}),
+          sys.argv[1], executor="serial", progress=False)
+"""
+
+
+def test_sweep_killed_hard_resumes_computing_exactly_the_missing_points(tmp_path):
+    import subprocess
+    import time
+
+    store, log1, log2 = tmp_path / "s.zarr", tmp_path / "run1.log", tmp_path / "run2.log"
+    proc = subprocess.Popen([sys.executable, "-c", _HARD_KILL_SCRIPT, str(store), str(log1)],
+                            env=os.environ.copy())
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            time.sleep(0.2)
+            if (store / "zarr.json").exists():
+                done = (xr.open_zarr(store).status.values != "pending").sum()
+                if done >= 5:
+                    break
+        os.kill(proc.pid, signal.SIGKILL)  # no clean-up, no flush
+    finally:
+        proc.wait(timeout=30)
+    before = xr.open_zarr(store).status.values
+    missing = {float(i) for i in np.flatnonzero(before == "pending")}
+    assert 0 < len(missing) < 40
+    s = run_sweep(SyntheticTask(log_file=str(log2)), grid({"x": np.arange(40.0)}), store,
+                  executor="serial", progress=False)
+    assert s.complete and s.n_run == len(missing) and s.counts == {"success": 40}
+    recomputed = [ln.split(" ", 1)[1] for ln in log2.read_text().splitlines()]
+    assert sorted(recomputed) == sorted(str([("x", x)]) for x in missing)
+    ds = xr.open_zarr(store)
+    np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
+
+
 def test_resume_refuses_a_different_sweep(tmp_path):
     store = tmp_path / "s.zarr"
     run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
@@ -392,3 +431,28 @@ def test_map_ordered_keeps_order_and_reports_errors(executor):
         map_ordered(_square, [2, 3], executor=executor, workers=2)
     with Mapper(executor, workers=2) as m:
         assert m.map(_square, [5, 4, 0]) == [25, 16, 0]
+
+
+@pytest.mark.parametrize("name", ["sweep_k_cH.toml", "sweep_lhs.toml"])
+def test_example_sweep_configs_parse(name):
+    from pathlib import Path
+
+    from spheroid.config import load_config
+
+    path = Path(__file__).parent.parent / "examples" / name
+    cfg = load_config(path, extra_sections=("sweep",))
+    design = design_from_config(cfg.extra["sweep"])
+    task = SimulationTask.from_config(cfg, names=design.names)
+    assert len(design) in (9, 64)
+    assert task.inputs(design.point(0))["load"].c_H == design.point(0)["c_H"]
+
+
+@pytest.mark.slow
+def test_example_sweep_runs(tmp_path):
+    from pathlib import Path
+
+    from spheroid.cli import main
+
+    path = Path(__file__).parent.parent / "examples" / "sweep_k_cH.toml"
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o.zarr"), "--quiet"]) == 0
+    assert (xr.open_zarr(tmp_path / "o.zarr").status.values == "success").all()
