@@ -419,18 +419,27 @@ def _square(x):
     return x * x
 
 
-@pytest.mark.parametrize("executor", ["serial", "process"])
-def test_map_ordered_keeps_order_and_reports_errors(executor):
-    from spheroid.sweeps import Mapper, PointError, map_ordered
+@pytest.mark.parametrize("kind", ["serial", "process"])
+def test_map_ordered_keeps_order_and_reports_errors(kind):
+    from spheroid.sweeps import Mapper, PointError, make_executor, map_ordered
 
     items = [5, 1, 4, 2, 0]
-    assert map_ordered(_square, items, executor=executor, workers=2) == [25, 1, 16, 4, 0]
-    out = map_ordered(_square, [2, 3], executor=executor, workers=2, on_error="return")
-    assert out[0] == 4 and out[1]["status"] == "error" and "three" in out[1]["message"]
-    with pytest.raises(PointError, match=r"item 1 \(3\).*ValueError: three"):
-        map_ordered(_square, [2, 3], executor=executor, workers=2)
-    with Mapper(executor, workers=2) as m:
+    assert map_ordered(_square, items, executor=kind, workers=2) == [25, 1, 16, 4, 0]
+    # an opened executor keeps its workers between calls (no start-up per batch)
+    ex = make_executor(kind, workers=2)
+    with Mapper(ex) as m:
+        out = map_ordered(_square, [2, 3], executor=ex, on_error="return")
+        assert out[0] == 4 and out[1]["status"] == "error" and "three" in out[1]["message"]
+        with pytest.raises(PointError, match=r"item 1 \(3\).*ValueError: three"):
+            map_ordered(_square, [2, 3], executor=ex)
         assert m.map(_square, [5, 4, 0]) == [25, 16, 0]
+        pids = set(m.map(_pid, range(6)))
+        assert set(m.map(_pid, range(6))) == pids
+        assert (os.getpid() in pids) == (kind == "serial")
+
+
+def _pid(_):
+    return os.getpid()
 
 
 @pytest.mark.parametrize("name", ["sweep_k_cH.toml", "sweep_lhs.toml"])

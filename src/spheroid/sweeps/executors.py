@@ -103,10 +103,15 @@ class SerialExecutor(Executor):
 
 # --------------------------------------------------------------------------- processes
 
-def _worker_main(conn, task: Task) -> None:
-    """Body of a worker process: receive ``(index, point)``, send ``(index, outcome)``."""
+def _worker_main(conn) -> None:
+    """Body of a worker process.
+
+    Messages: ``("task", task)`` sets the task of the current map; ``("run", index,
+    point)`` runs it and answers ``(index, outcome)``; ``None`` ends the worker.
+    """
     # Ctrl-C goes to the whole process group; the parent decides what to do.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    task = None
     while True:
         try:
             msg = conn.recv()
@@ -114,7 +119,10 @@ def _worker_main(conn, task: Task) -> None:
             return
         if msg is None:
             return
-        index, point = msg
+        if msg[0] == "task":
+            task = msg[1]
+            continue
+        _, index, point = msg
         conn.send((index, call_task(task, point)))
 
 
@@ -125,6 +133,20 @@ class _Worker:
         self.process = process
         self.conn = conn
         self.item: tuple[int, dict] | None = None
+
+    def send(self, msg) -> None:
+        try:
+            self.conn.send(msg)
+        except OSError:
+            pass  # the worker is dead; its sentinel reports it in the next wait
+
+    def stop(self, timeout: float) -> None:
+        self.send(None)
+        self.process.join(timeout=timeout)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join(timeout=1.0)
+        self.conn.close()
 
 
 def _default_start_method() -> str:
@@ -155,6 +177,13 @@ class ProcessExecutor(Executor):
         (workers fork from a server that has already imported spheroid, so replacing a
         dead worker is cheap), else ``"spawn"``. ``"fork"`` is avoided because the parent
         may hold threads (progress bar, Dask client).
+
+    Notes
+    -----
+    Workers are started for each :meth:`map` and stopped after it, unless the executor
+    is opened (:meth:`open`, or ``with ProcessExecutor(...) as ex:``): then they live
+    until :meth:`close`, which saves the start-up for callers that map many small batches
+    (an optimiser's generations).
     """
 
     name = "process"
@@ -168,13 +197,32 @@ class ProcessExecutor(Executor):
         if self.start_method not in mp.get_all_start_methods():
             raise ConfigError(f"start_method {self.start_method!r} is not available here; "
                               f"allowed: {', '.join(mp.get_all_start_methods())}")
+        self._pool: list[_Worker] | None = None
 
     def describe(self) -> str:
         return f"process ({self.workers} workers)"
 
-    def _start(self, ctx, task) -> _Worker:
+    def open(self, retries: int = 2) -> ProcessExecutor:
+        """Keep the worker processes alive between :meth:`map` calls."""
+        if self._pool is None:
+            self._pool = []
+        return self
+
+    def close(self) -> None:
+        """Stop the workers kept by :meth:`open`."""
+        pool, self._pool = self._pool, None
+        for w in pool or []:
+            w.stop(timeout=2.0)
+
+    def __enter__(self) -> ProcessExecutor:
+        return self.open()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _start(self, ctx) -> _Worker:
         parent_conn, child_conn = ctx.Pipe(duplex=True)
-        proc = ctx.Process(target=_worker_main, args=(child_conn, task), daemon=True,
+        proc = ctx.Process(target=_worker_main, args=(child_conn,), daemon=True,
                            name="spheroid-sweep-worker")
         proc.start()
         child_conn.close()
@@ -183,23 +231,38 @@ class ProcessExecutor(Executor):
     def map(self, task, items, retries=2):
         ctx = mp.get_context(self.start_method)
         if self.start_method == "forkserver":
-            ctx.set_forkserver_preload(["spheroid", "spheroid.sweeps"])
+            ctx.set_forkserver_preload(["__main__", "spheroid", "spheroid.sweeps"])
         queue: deque[tuple[int, dict]] = deque(items)
         attempts: dict[int, int] = {}
+        persistent = self._pool is not None
         workers: list[_Worker] = []
+        if persistent:
+            for w in self._pool:
+                if w.process.is_alive():
+                    workers.append(w)
+                else:
+                    w.conn.close()
+            self._pool[:] = workers
 
         def assign(w: _Worker) -> None:
             if queue:
                 index, point = queue.popleft()
                 attempts[index] = attempts.get(index, 0) + 1
                 w.item = (index, point)
-                try:
-                    w.conn.send((index, point))
-                except OSError:
-                    pass  # the worker is dead; its sentinel reports it in the next wait
+                w.send(("run", index, point))
 
+        def new_worker() -> _Worker:
+            w = self._start(ctx)
+            w.send(("task", task))
+            workers.append(w)
+            return w
+
+        clean = False
         try:
-            workers = [self._start(ctx, task) for _ in range(min(self.workers, len(queue)))]
+            for w in workers:
+                w.send(("task", task))
+            while len(workers) < min(self.workers, len(queue)):
+                new_worker()
             for w in workers:
                 assign(w)
             while True:
@@ -231,25 +294,21 @@ class ProcessExecutor(Executor):
                     if attempts[index] <= retries:
                         queue.appendleft((index, point))
                     if queue:
-                        nw = self._start(ctx, task)
-                        workers.append(nw)
-                        assign(nw)
+                        assign(new_worker())
                     if attempts[index] > retries:
                         yield index, _crashed(attempts[index], reason +
                                               " while running this point"), attempts[index]
+            clean = True
         finally:
+            keep = []
             for w in workers:
-                try:
-                    w.conn.send(None)
-                except (OSError, BrokenPipeError):
-                    pass
-            deadline = time.monotonic() + 2.0
-            for w in workers:
-                w.process.join(timeout=max(0.0, deadline - time.monotonic()))
-                if w.process.is_alive():
-                    w.process.terminate()
-                    w.process.join(timeout=1.0)
-                w.conn.close()
+                # a worker still busy (the caller stopped early) would answer the next map
+                if persistent and clean and w.item is None and w.process.is_alive():
+                    keep.append(w)
+                else:
+                    w.stop(timeout=2.0)
+            if persistent and self._pool is not None:
+                self._pool[:] = keep
 
 
 # --------------------------------------------------------------------------- Dask
