@@ -183,7 +183,7 @@ def test_sweep_killed_hard_resumes_computing_exactly_the_missing_points(tmp_path
     np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
 
 
-def test_resume_refuses_a_different_sweep(tmp_path):
+def test_resume_refuses_a_different_sweep(tmp_path, monkeypatch):
     store = tmp_path / "s.zarr"
     run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
               progress=False, config={"a": 1})
@@ -193,6 +193,13 @@ def test_resume_refuses_a_different_sweep(tmp_path):
     with pytest.raises(ConfigError, match="config differ"):
         run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
                   progress=False, config={"a": 2})
+    import spheroid
+
+    monkeypatch.setattr(spheroid, "__version__", "99.0")
+    with pytest.raises(ConfigError, match="made by spheroid [0-9.]+, this is 99.0"):
+        run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
+                  progress=False, config={"a": 1})
+    assert not [p for p in tmp_path.iterdir() if ".creating-" in p.name]
 
 
 def test_failing_points_are_recorded_not_fatal(tmp_path):

@@ -32,7 +32,10 @@ import datetime as _dt
 import hashlib
 import json
 import math
+import os
+import shutil
 import time
+import uuid
 import warnings
 from collections import Counter
 from collections.abc import Mapping
@@ -138,6 +141,9 @@ class ResultsStore:
         """
         path = Path(path)
         fp = fingerprint(design, config, task_name)
+        if path.exists() and not path.is_dir():
+            raise ConfigError(f"results store {path} is a file; give a directory path "
+                              "(e.g. sweep.zarr)")
         if path.exists() and any(path.iterdir()):
             store = cls(path)
             old = json.loads(store.group.attrs.get("fingerprint", "{}"))
@@ -147,6 +153,11 @@ class ResultsStore:
                     f"{path} holds a different sweep (its {' and '.join(differ)} differ from "
                     "this one), so it cannot be resumed; give a new --out store, or delete "
                     f"{path} to start over")
+            old_version = store.group.attrs.get("spheroid_version")
+            if version and old_version != version:
+                raise ConfigError(
+                    f"{path} was made by spheroid {old_version}, this is {version}; a store "
+                    "holds results of one version only: give a new --out store")
             return store
         cls._create(path, design, config, task_name, dict(coords or {}), dict(outputs or {}),
                     version, fp, dict(attrs or {}))
@@ -186,7 +197,7 @@ class ResultsStore:
         ds.attrs.update({
             "format": STORE_FORMAT,
             "title": "spheroid sweep results",
-            "design": design.to_json(),
+            "design": _design_json(design),
             "design_kind": design.kind,
             "swept": json.dumps(list(design.names)),
             "config": json.dumps(_jsonable(config), sort_keys=True),
@@ -197,7 +208,17 @@ class ResultsStore:
         })
         ds.attrs.update({str(k): str(v) for k, v in attrs.items()})
         path.parent.mkdir(parents=True, exist_ok=True)
-        _to_zarr(ds, path, mode="w", encoding=enc)
+        # build the store beside its final place and rename it: a crash while creating
+        # never leaves a half-made store that a rerun would take for a sweep to resume
+        tmp = path.with_name(f".{path.name}.creating-{uuid.uuid4().hex[:8]}")
+        try:
+            _to_zarr(ds, tmp, mode="w", encoding=enc)
+            if path.exists():
+                path.rmdir()  # an empty directory (checked by the caller)
+            os.rename(tmp, path)
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp, ignore_errors=True)
 
     # ------------------------------------------------------------------ reading
     def _array(self, name: str):
@@ -234,9 +255,11 @@ class ResultsStore:
         return dict(self.group.attrs)
 
     def design(self) -> Design:
+        """The design, with its point values read from the coordinates."""
         d = json.loads(self.group.attrs["design"])
-        return Design(d["kind"], tuple(d["names"]), np.asarray(d["values"], dtype=float)
-                      .reshape(len(d["values"]), len(d["names"])), d["spec"])
+        names = tuple(d["names"])
+        values = np.column_stack([np.asarray(self.group[n][:], dtype=float) for n in names])
+        return Design(d["kind"], names, values.reshape(self.n_points, len(names)), d["spec"])
 
     # ------------------------------------------------------------------ writing
     def write(self, index: int, outcome: Mapping[str, Any], attempts: int) -> None:
@@ -330,6 +353,15 @@ class ResultsStore:
         zarr = _require_zarr()
         self.group = zarr.open_group(str(self.path), mode="r+")
         self._arrays.clear()
+
+
+def _design_json(design: Design) -> str:
+    """The design as JSON; the point values only for small designs (they are also the
+    coordinates of the store, so a large design is not written twice)."""
+    d = design.to_dict()
+    if design.values.size > 10_000:
+        d.pop("values")
+    return json.dumps(d, sort_keys=True)
 
 
 def _to_zarr(ds, path, **kw) -> None:
