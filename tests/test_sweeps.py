@@ -472,3 +472,36 @@ def test_example_sweep_runs(tmp_path):
     path = Path(__file__).parent.parent / "examples" / "sweep_k_cH.toml"
     assert main(["sweep", str(path), "--out", str(tmp_path / "o.zarr"), "--quiet"]) == 0
     assert (xr.open_zarr(tmp_path / "o.zarr").status.values == "success").all()
+
+
+def test_phase_diagram_pressure_against_mechanical_feedback(tmp_path):
+    """Paper Sec. 5 (Fig. Resultsk C): under 5000 Pa pressure a tumour with strong
+    mechanical feedback (small k) shrinks, while free growth with weak feedback grows."""
+    from spheroid.sweeps import phase_diagram
+
+    base = {"model": "incompressible", "parameter_set": "table2-incompressible",
+            "initial": {"R0": 100.0}, "load": {"kind": "free"},
+            "time": {"t_end": 3.0, "output_interval": 1.0}, "solver": {"N": 16}}
+    task = SimulationTask.from_config(base, names=("k", "P_ext"))
+    pd = phase_diagram(task, {"k": [0.5, 3.5], "P_ext": [0.0, 0.65]}, tmp_path / "p.zarr",
+                       executor="serial", progress=False)
+    assert pd.outcome.dims == ("k", "P_ext")
+    assert pd.outcome.sel(k=3.5, P_ext=0.0) == "growing"
+    assert pd.outcome.sel(k=0.5, P_ext=0.65) == "shrinking"
+    # more pressure never speeds growth
+    assert (pd.end_rate.sel(P_ext=0.65) < pd.end_rate.sel(P_ext=0.0)).all()
+
+
+def test_classify_end_behaviour():
+    from spheroid.sweeps import classify
+
+    t = np.arange(4.0)
+    R = np.array([[50, 60, 70, 80], [50, 60, 70, 70.001], [50, 40, 30, 20],
+                  [50, 10, 1, np.nan], [50, np.nan, np.nan, np.nan]], dtype=float)
+    ds = xr.Dataset({"R": (("point", "time"), R),
+                     "status": ("point", ["success", "success", "success", "vanished",
+                                          "breakdown"])}, coords={"time": t})
+    out = classify(ds, rate_tol=1e-3)
+    assert out.outcome.values.tolist() == ["growing", "steady", "shrinking", "vanished",
+                                           "failed"]
+    assert out.end_rate.values[0] == pytest.approx(10 / 80)
