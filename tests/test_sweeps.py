@@ -303,6 +303,15 @@ def test_dask_matches_serial_and_survives_a_killed_worker(tmp_path, dask_cluster
     a, b = xr.open_zarr(tmp_path / "sim-serial.zarr"), xr.open_zarr(tmp_path / "sim-dask.zarr")
     assert (a.status.values == "success").all()
     xr.testing.assert_equal(a[["R", "R_max", "status"]], b[["R", "R_max", "status"]])
+    # and the command line: spheroid sweep CONFIG --out STORE --scheduler ADDR
+    from spheroid.cli import main
+
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(SWEEP_TOML)
+    assert main(["sweep", str(cfg), "--out", str(tmp_path / "cli.zarr"), "--scheduler",
+                 dask_cluster.scheduler_address, "--quiet"]) == 0
+    c = xr.open_zarr(tmp_path / "cli.zarr")
+    assert c.sizes["point"] == 9 and (c.status.values == "success").all()
 
     with dd.Client(dask_cluster) as client:
         pids = list(client.run(os.getpid).values())
@@ -336,6 +345,27 @@ def test_dask_missing_says_how_to_install(monkeypatch):
 BASE = {"model": "incompressible", "parameter_set": "table1-incompressible",
         "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
         "time": {"t_end": 3.0, "output_interval": 1.0}, "solver": {"N": 16}}
+
+
+SWEEP_TOML = textwrap.dedent("""
+    model = "incompressible"
+    parameter_set = "table1-incompressible"
+    [initial]
+    R0 = 50.0
+    [load]
+    kind = "gel"
+    c_H = 0.32
+    [time]
+    t_end = 2.0
+    output_interval = 1.0
+    [solver]
+    N = 16
+    [sweep]
+    design = "grid"
+    [sweep.parameters]
+    k = [1.5, 2.5, 3.5]
+    c_H = [0.1, 0.32, 0.82]
+    """)
 
 
 def test_load_overrides():
@@ -379,25 +409,7 @@ def test_cli_sweep_end_to_end(tmp_path, capsys):
     from spheroid.cli import main
 
     cfg = tmp_path / "sweep.toml"
-    cfg.write_text(textwrap.dedent("""
-        model = "incompressible"
-        parameter_set = "table1-incompressible"
-        [initial]
-        R0 = 50.0
-        [load]
-        kind = "gel"
-        c_H = 0.32
-        [time]
-        t_end = 2.0
-        output_interval = 1.0
-        [solver]
-        N = 16
-        [sweep]
-        design = "grid"
-        [sweep.parameters]
-        k = [1.5, 2.5, 3.5]
-        c_H = [0.1, 0.32, 0.82]
-        """))
+    cfg.write_text(SWEEP_TOML)
     store = tmp_path / "out.zarr"
     assert main(["sweep", str(cfg), "--out", str(store), "--executor", "serial",
                  "--quiet"]) == 0
