@@ -4,7 +4,9 @@ Runs the same sweep of short simulations (a grid over k and c_H, Table 1 incompr
 gel-confined growth from R0 = 50 µm) with the serial, process and Dask (local cluster)
 executors into fresh Zarr stores, and a sweep of a near-zero-cost task (``null_task``)
 to measure the engine's scheduling overhead per point (executor round trip + store write).
-The serial executor is the baseline measured in the same run.
+The serial executor is the baseline measured in the same run. The mean time of one
+simulation *inside* its worker is printed too: when it exceeds the serial figure, the
+workers were competing for cores (other load on the machine), not waiting on the engine.
 
 Usage::
 
@@ -67,14 +69,24 @@ def _executor(name: str, workers: int):
 
 
 def _run(task, design, executor, folder: Path, label: str) -> dict:
-    from spheroid.sweeps import run_sweep
+    from spheroid.sweeps import open_results, run_sweep
 
     store = folder / f"{label}.zarr"
     t0 = time.perf_counter()
     s = run_sweep(task, design, store, executor=executor, progress=False)
     wall = time.perf_counter() - t0
+    in_worker = float(np.nanmean(open_results(store).wall_s.values))
     return {"points": s.n_run, "wall_s": wall, "per_s": s.n_run / wall,
-            "failed": s.n_failed, "store": str(store)}
+            "failed": s.n_failed, "in_worker_s": in_worker}
+
+
+def _null_runs(executor_name, workers, design, folder, label, repeat):
+    """Fastest of ``repeat`` null sweeps (the least disturbed by other load)."""
+    from spheroid.sweeps import null_task
+
+    runs = [_run(null_task, design, _executor(executor_name, workers), folder,
+                 f"{label}-{r}") for r in range(repeat)]
+    return min(runs, key=lambda r: r["wall_s"])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,6 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--N", type=int, default=16, help="grid intervals of each simulation")
     ap.add_argument("--t-end", type=float, default=2.0, help="days per simulation")
     ap.add_argument("--executors", default="serial,process,dask")
+    ap.add_argument("--repeat", type=int, default=2, help="null sweeps per size (fastest "
+                    "kept)")
     ap.add_argument("--json", default=None, help="also write the figures to this file")
     args = ap.parse_args(argv)
     n_points = args.points or (100 if args.quick else 1000)
@@ -92,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     backend = _backend()
     task = _task(args.N, args.t_end, backend)
     design = _design(n_points)
-    from spheroid.sweeps import grid, null_task
+    from spheroid.sweeps import grid
 
     null_design = grid({"x": np.arange(float(len(design)))})
     n_small = max(2, len(design) // 20)
@@ -107,10 +121,10 @@ def main(argv: list[str] | None = None) -> int:
         folder = Path(tmp)
         for name in executors:
             sim = _run(task, design, _executor(name, args.workers), folder, f"sim-{name}")
-            null = _run(null_task, null_design, _executor(name, args.workers), folder,
-                        f"null-{name}")
-            small = _run(null_task, small_design, _executor(name, args.workers), folder,
-                         f"small-{name}")
+            null = _null_runs(name, args.workers, null_design, folder, f"null-{name}",
+                              args.repeat)
+            small = _null_runs(name, args.workers, small_design, folder, f"small-{name}",
+                               args.repeat)
             # wall(n) = start-up + n * overhead: two null sweeps give both
             overhead = (null["wall_s"] - small["wall_s"]) / (null["points"] - small["points"])
             startup = max(0.0, small["wall_s"] - small["points"] * overhead)
@@ -121,8 +135,9 @@ def main(argv: list[str] | None = None) -> int:
                 "sims_per_s_excluding_startup": steady}
             print(f"{name:8s} {sim['points']} sims in {sim['wall_s']:7.2f} s = "
                   f"{sim['per_s']:7.1f} sims/s end to end ({steady:7.1f} without the "
-                  f"{startup:.2f} s start-up; {sim['failed']} failed); scheduling overhead "
-                  f"{1e3 * overhead:6.2f} ms/point", flush=True)
+                  f"{startup:.2f} s start-up; {sim['failed']} failed; "
+                  f"{1e3 * sim['in_worker_s']:.1f} ms per sim inside the worker); "
+                  f"scheduling overhead {1e3 * overhead:6.2f} ms/point", flush=True)
     base = results["executors"].get("serial")
     if base:
         for r in results["executors"].values():
