@@ -13,8 +13,16 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .config import RunConfig, load_config
+from .equilibrium import (
+    EquilibriumResult,
+    admits_equilibrium,
+    equilibrium_radius,
+    pressure_threshold,
+)
 from .errors import ConfigError, DataError, ParameterError, SolverError, SpheroidError
 from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
+from .plotting import plot_profiles, plot_radius, plot_solution
 from .scenarios import Free, Gel, Pressure, Protocol
 from .simulate import simulate
 from .solution import Solution
@@ -35,6 +43,18 @@ __all__ = [
     "SolverOptions",
     "simulate",
     "Solution",
+    # configuration
+    "RunConfig",
+    "load_config",
+    # plots
+    "plot_radius",
+    "plot_profiles",
+    "plot_solution",
+    # equilibrium (incompressible, beta = 0)
+    "equilibrium_radius",
+    "EquilibriumResult",
+    "pressure_threshold",
+    "admits_equilibrium",
     # errors
     "SpheroidError",
     "ParameterError",
