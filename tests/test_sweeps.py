@@ -486,16 +486,16 @@ def test_example_sweep_runs(tmp_path):
     assert (xr.open_zarr(tmp_path / "o.zarr").status.values == "success").all()
 
 
-def test_phase_diagram_pressure_against_mechanical_feedback(tmp_path):
+def test_growth_diagram_pressure_against_mechanical_feedback(tmp_path):
     """Paper Sec. 5 (Fig. Resultsk C): under 5000 Pa pressure a tumour with strong
     mechanical feedback (small k) shrinks, while free growth with weak feedback grows."""
-    from spheroid.sweeps import phase_diagram
+    from spheroid.sweeps import growth_diagram
 
     base = {"model": "incompressible", "parameter_set": "table2-incompressible",
             "initial": {"R0": 100.0}, "load": {"kind": "free"},
             "time": {"t_end": 3.0, "output_interval": 1.0}, "solver": {"N": 16}}
     task = SimulationTask.from_config(base, names=("k", "P_ext"))
-    pd = phase_diagram(task, {"k": [0.5, 3.5], "P_ext": [0.0, 0.65]}, tmp_path / "p.zarr",
+    pd = growth_diagram(task, {"k": [0.5, 3.5], "P_ext": [0.0, 0.65]}, tmp_path / "p.zarr",
                        executor="serial", progress=False)
     assert pd.outcome.dims == ("k", "P_ext")
     assert pd.outcome.sel(k=3.5, P_ext=0.0) == "growing"
@@ -517,3 +517,15 @@ def test_classify_end_behaviour():
     assert out.outcome.values.tolist() == ["growing", "steady", "shrinking", "vanished",
                                            "failed"]
     assert out.end_rate.values[0] == pytest.approx(10 / 80)
+
+
+def test_equilibrium_phase_diagram_runs_through_the_engine():
+    """spheroid.phase.phase_diagram maps its grid with the sweep engine: local processes
+    give exactly the serial Dataset."""
+    from spheroid.phase import FIGURE8_PARAMETERS, phase_diagram
+
+    kw = dict(c_H=[0.1, 1.0], N=200)
+    a = phase_diagram(FIGURE8_PARAMETERS, [1.0, 3.0], **kw)
+    b = phase_diagram(FIGURE8_PARAMETERS, [1.0, 3.0], executor="process", workers=2, **kw)
+    xr.testing.assert_identical(a, b)
+    assert np.isfinite(a.R_eq.values).all()

@@ -3,9 +3,10 @@ r"""Phase diagrams of the equilibrium radius (paper Fig. 8A, B; Sec. 5.2.3).
 :func:`phase_diagram` maps :func:`~spheroid.equilibrium.equilibrium_radius` over a grid of
 the chemical-energy coefficient k (the paper's axis is k/2) and the load strength — the gel
 stiffness :math:`c_H` or the constant pressure :math:`P_{ext}` — and returns an
-:class:`xarray.Dataset`. Each grid point is independent (:func:`phase_point`), so a sweep
-engine can map it; here it is a plain loop. A point that fails is recorded with status
-``failed`` and its message, never raised.
+:class:`xarray.Dataset`. Each grid point is independent (:func:`phase_point`); the points
+run through the sweep engine (:func:`spheroid.sweeps.map_ordered`), serially by default or
+on local processes / a Dask cluster with ``executor=``. A point that fails is recorded with
+status ``failed`` and its message, never raised.
 """
 
 from __future__ import annotations
@@ -46,6 +47,12 @@ def phase_point(parameters: Parameters, k: float, load_axis: str, value: float,
     return R, res.status, res.message, fe_min
 
 
+def _phase_item(item) -> tuple[float, str, str, float]:
+    """:func:`phase_point` on one packed grid point (picklable, for the sweep engine)."""
+    parameters, k, axis, value, R0, options = item
+    return phase_point(parameters, k, axis, value, R0, **options)
+
+
 def status_names() -> list[str]:
     """Status names in the order of their integer codes in a phase Dataset."""
     return list(STATUSES)
@@ -54,7 +61,8 @@ def status_names() -> list[str]:
 def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[float] | None
                   = None, P_ext: Sequence[float] | None = None, R0: float = 50.0,
                   progress: Callable[[int, int], None] | None = None,
-                  **options) -> xr.Dataset:
+                  executor="serial", workers: int | None = None,
+                  scheduler: str | None = None, **options) -> xr.Dataset:
     r"""R_eq over a grid of k and c_H (gel) or k and P_ext (pressure).
 
     Parameters
@@ -67,6 +75,9 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
         Exactly one: gel stiffnesses or constant pressures [μ].
     R0 : float
         Gel stress-free radius [µm] (unused for a pressure).
+    executor, workers, scheduler
+        Where the grid points run (:func:`spheroid.sweeps.make_executor`): ``"serial"``
+        (default), ``"process"`` (local cores) or ``"dask"`` (a scheduler address).
     **options
         Passed to :func:`~spheroid.equilibrium.equilibrium_radius` (``N``, ``root``, ...).
 
@@ -90,14 +101,18 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
     code = np.zeros(shape, dtype=np.int8)
     msg = np.empty(shape, dtype=object)
     fe_min = np.full(shape, np.nan)
-    n = ks.size * values.size
-    for i, kk in enumerate(ks):
-        for j, v in enumerate(values):
-            R[i, j], st, msg[i, j], fe_min[i, j] = phase_point(parameters, kk, axis, v, R0,
-                                                               **options)
-            code[i, j] = STATUSES.index(st)
-            if progress is not None:
-                progress(i * values.size + j + 1, n)
+    from .sweeps import map_ordered
+
+    items = [(parameters, float(kk), axis, float(v), R0, options) for kk in ks
+             for v in values]
+    results = map_ordered(_phase_item, items, executor=executor, workers=workers,
+                          scheduler=scheduler, progress=progress, on_error="return")
+    for n_ij, res in enumerate(results):
+        i, j = divmod(n_ij, values.size)
+        if isinstance(res, dict):  # the engine lost the point (its worker died)
+            res = (float("nan"), "failed", f"{res['status']}: {res['message']}", float("nan"))
+        R[i, j], st, msg[i, j], fe_min[i, j] = res
+        code[i, j] = STATUSES.index(st)
     units, long = LOAD_AXES[axis][1], LOAD_AXES[axis][2]
     ds = xr.Dataset(
         {"R_eq": (("k", axis), R, {"units": "um", "long_name": "equilibrium radius"}),

@@ -13,8 +13,8 @@ simulations. They share this engine:
 - :mod:`.engine` — :func:`run_sweep` (resumable, fault-tolerant, into a store),
   :func:`evaluate` (point dicts, in memory), :func:`map_ordered` and :class:`Mapper`
   (``pool.map`` drop-ins for features that keep their own bookkeeping, e.g. fits);
-- :mod:`.phase` — :func:`unstack` (a grid store on its axes), :func:`classify` and
-  :func:`phase_diagram` (growing / steady / shrinking / vanished per point);
+- :mod:`.layers` — :func:`unstack` (a grid store on its axes), :func:`classify` and
+  :func:`growth_diagram` (growing / steady / shrinking / vanished per point);
 - :mod:`.tasks` — :class:`SimulationTask` (a base run configuration + point overrides
   -> :func:`spheroid.simulate`).
 
@@ -38,7 +38,7 @@ from .executors import (
     SerialExecutor,
     make_executor,
 )
-from .phase import OUTCOMES, classify, phase_diagram, unstack
+from .layers import OUTCOMES, classify, growth_diagram, unstack
 from .store import OK_STATUSES, PENDING, ResultsStore, open_results
 from .tasks import SWEEPABLE, SimulationTask, SyntheticTask, null_task
 
@@ -51,5 +51,5 @@ __all__ = [
     "make_executor", "DASK_INSTALL_HINT",
     "ResultsStore", "open_results", "PENDING", "OK_STATUSES",
     "SimulationTask", "SyntheticTask", "null_task", "SWEEPABLE",
-    "unstack", "classify", "phase_diagram", "OUTCOMES",
+    "unstack", "classify", "growth_diagram", "OUTCOMES",
 ]

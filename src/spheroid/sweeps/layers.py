@@ -1,7 +1,9 @@
-"""Thin layers over the engine: results on the design grid, and phase diagrams.
+"""Thin layers over the engine: results on the design grid, and growth diagrams.
 
 :func:`unstack` turns a grid sweep's ``point`` dimension back into one dimension per swept
-name. :func:`phase_diagram` runs a two-name grid sweep and classifies every point's
+name. :func:`growth_diagram` runs a two-name grid sweep of *simulations* (the
+time-dependent counterpart of the equilibrium phase diagram
+:func:`spheroid.phase.phase_diagram`) and classifies every point's
 long-time behaviour from the end of its R(t):
 
 ``growing``    :math:`\\dot R / R > \\epsilon` at the end time,
@@ -27,7 +29,7 @@ from .design import grid
 from .engine import run_sweep
 from .store import OK_STATUSES, open_results
 
-__all__ = ["unstack", "classify", "phase_diagram", "OUTCOMES"]
+__all__ = ["unstack", "classify", "growth_diagram", "OUTCOMES"]
 
 OUTCOMES = ("growing", "steady", "shrinking", "vanished", "failed", "pending")
 
@@ -71,7 +73,7 @@ def classify(ds, rate_tol: float = 1e-3):
     return out
 
 
-def phase_diagram(task: Any, axes: Mapping[str, Sequence[float] | Mapping[str, Any]],
+def growth_diagram(task: Any, axes: Mapping[str, Sequence[float] | Mapping[str, Any]],
                   store: str | Path, *, rate_tol: float = 1e-3, **run_kwargs: Any):
     """Run a grid sweep over two names and classify the outcome of every point.
 
@@ -95,6 +97,6 @@ def phase_diagram(task: Any, axes: Mapping[str, Sequence[float] | Mapping[str, A
         ``status`` and the task's summaries.
     """
     if len(axes) != 2:
-        raise ConfigError(f"a phase diagram needs exactly two swept names, got {list(axes)}")
+        raise ConfigError(f"a growth diagram needs exactly two swept names, got {list(axes)}")
     run_sweep(task, grid(axes), store, **run_kwargs)
     return unstack(classify(open_results(store).load(), rate_tol))
