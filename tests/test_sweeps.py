@@ -529,3 +529,9 @@ def test_equilibrium_phase_diagram_runs_through_the_engine():
     b = phase_diagram(FIGURE8_PARAMETERS, [1.0, 3.0], executor="process", workers=2, **kw)
     xr.testing.assert_identical(a, b)
     assert np.isfinite(a.R_eq.values).all()
+
+
+def test_unpicklable_task_is_refused_with_advice(tmp_path):
+    with pytest.raises(ConfigError, match="top-level function"):
+        run_sweep(lambda p: {"y": 1.0}, grid({"x": [1.0]}), tmp_path / "s.zarr",
+                  executor=ProcessExecutor(1), progress=False)

@@ -95,11 +95,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     profiles = tuple(p.strip() for p in args.profiles.split(",") if p.strip())
     task = sweeps.SimulationTask.from_config(cfg, names=design.names, t_grid_end=t_grid_end,
                                              profiles=profiles)
-    summary = sweeps.run_sweep(
-        task, design, args.out, executor=args.executor, workers=args.workers,
-        scheduler=args.scheduler, retries=retries, progress=not args.quiet,
-        retry_failed=args.retry_failed,
-        attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
+    try:
+        summary = sweeps.run_sweep(
+            task, design, args.out, executor=args.executor, workers=args.workers,
+            scheduler=args.scheduler, retries=retries, progress=not args.quiet,
+            retry_failed=args.retry_failed,
+            attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
+    except KeyboardInterrupt:
+        print(f"spheroid sweep: interrupted; finished points are saved in {args.out}. Run "
+              "the same command again to resume.", file=sys.stderr)
+        print(sweeps.sweep_status(args.out), file=sys.stderr)
+        return 130
     print(summary.report())
     return 0 if summary.complete else 1
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import pickle
 import signal
 import time
 from collections import deque
@@ -149,6 +150,16 @@ class _Worker:
         self.conn.close()
 
 
+def _check_picklable(task) -> None:
+    try:
+        pickle.dumps(task)
+    except Exception as exc:
+        raise ConfigError(
+            f"the sweep task {task!r} cannot be sent to worker processes ({type(exc).__name__}: "
+            f"{exc}); use a top-level function or an instance of a top-level class (not a "
+            "lambda or a nested function), or executor='serial'") from exc
+
+
 def _default_start_method() -> str:
     return "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
 
@@ -229,6 +240,7 @@ class ProcessExecutor(Executor):
         return _Worker(proc, parent_conn)
 
     def map(self, task, items, retries=2):
+        _check_picklable(task)
         ctx = mp.get_context(self.start_method)
         if self.start_method == "forkserver":
             ctx.set_forkserver_preload(["__main__", "spheroid", "spheroid.sweeps"])
