@@ -171,6 +171,10 @@ class ResultsStore:
         n = len(design)
         if n == 0:
             raise ConfigError("the sweep design has no points")
+        clash = sorted(set(design.names) & (set(outputs) | set(coords) | set(_RESERVED)))
+        if clash:
+            raise ConfigError(f"swept name(s) {clash} clash with outputs of the task; "
+                              "rename the swept parameter")
         data_vars: dict[str, Any] = {
             "status": ("point", np.full(n, PENDING, dtype=object)),
             "message": ("point", np.full(n, "", dtype=object)),
