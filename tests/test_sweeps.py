@@ -535,3 +535,17 @@ def test_unpicklable_task_is_refused_with_advice(tmp_path):
     with pytest.raises(ConfigError, match="top-level function"):
         run_sweep(lambda p: {"y": 1.0}, grid({"x": [1.0]}), tmp_path / "s.zarr",
                   executor=ProcessExecutor(1), progress=False)
+
+
+def test_dask_on_demand_cluster_marks_a_point_that_keeps_killing_workers(tmp_path):
+    _dask_or_skip()
+    d = grid({"x": np.arange(6.0)})
+    task = SyntheticTask(kill_where=(("x", 2.0),), sleep=0.2)
+    s = run_sweep(task, d, tmp_path / "s.zarr", executor=DaskExecutor(workers=2),
+                  retries=2, progress=False)
+    ds = xr.open_zarr(tmp_path / "s.zarr")
+    assert s.complete and s.counts == {"success": 5, "crashed": 1}
+    assert ds.status.values[2] == "crashed" and "KilledWorker" in str(ds.message.values[2])
+    # each death is charged to the running point only (one task per worker at a time)
+    assert ds.attempts.values.tolist() == [1, 1, 3, 1, 1, 1]
+    np.testing.assert_allclose(np.delete(ds.y.values, 2), np.delete(ds.x.values, 2) ** 2)

@@ -14,10 +14,15 @@ where the task runs. Three executors:
     worker up to ``retries`` times and then reported as ``crashed``.
 :class:`DaskExecutor`
     A Dask distributed cluster given by its scheduler address, or a
-    :class:`~distributed.LocalCluster` started on demand. The Dask scheduler reschedules
-    the tasks of a lost worker itself; a point whose workers died more than
-    ``distributed.scheduler.allowed-failures`` times is reported as ``crashed`` (the
-    on-demand cluster sets that limit to ``retries``). Dask is an optional extra.
+    :class:`~distributed.LocalCluster` started on demand. When a worker dies the
+    scheduler reschedules its tasks until ``distributed.scheduler.allowed-failures``
+    deaths (0 on the on-demand cluster, the scheduler's setting — default 3 — on an
+    external one) and then reports ``KilledWorker``; the point is then submitted again up
+    to ``retries`` times before it is reported as ``crashed``. The scheduler charges a
+    death to every task it had sent to the dead worker; the on-demand cluster sends one
+    task per worker thread at a time (``worker-saturation`` 1.0) so that only the running
+    point is charged — set the same on an external scheduler for the same guarantee.
+    Dask is an optional extra.
 
 Every outcome is a dict with at least ``status`` and ``message``; an exception raised by
 the task is caught in the worker and returned as status ``error`` with the exception's
@@ -409,7 +414,12 @@ class DaskExecutor(Executor):
         if self.address is not None:
             client = distributed.Client(self.address, timeout="30s")
             return client, [client]
-        with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+        # The scheduler counts a worker's death against every task it had sent to that
+        # worker. worker-saturation 1.0 sends a single-threaded worker one task at a time,
+        # so a death is charged to the point that was running only; allowed-failures 0
+        # surfaces the first death (KilledWorker) and the retries are counted here.
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                              "distributed.scheduler.worker-saturation": 1.0}):
             cluster = distributed.LocalCluster(
                 n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
                 processes=True, host="127.0.0.1", dashboard_address=None)
@@ -437,22 +447,29 @@ class DaskExecutor(Executor):
                 return fut
 
             first = [submit(*pending.popleft()) for _ in range(min(window, len(pending)))]
-            done_iter = distributed.as_completed(first)
-            for fut in done_iter:
+            # with_results: results are gathered in batches in the background instead of
+            # one blocking round trip per future
+            done_iter = distributed.as_completed(first, with_results=True, raise_errors=False)
+            for fut, res in done_iter:
                 index, point = running.pop(fut)
-                if fut.status == "finished":
-                    out = fut.result()
+                status = fut.status
+                if status == "finished" and isinstance(res, Mapping):
                     fut.release()
                     if pending:
                         done_iter.add(submit(*pending.popleft()))
-                    yield index, out, attempts[index]
+                    yield index, res, attempts[index]
                     continue
-                exc = fut.exception() if fut.status == "error" else None
+                exc = res if isinstance(res, BaseException) else None
+                if exc is None and status == "error":
+                    try:
+                        exc = fut.exception(timeout=10)
+                    except Exception as err:  # the exception itself could not be fetched
+                        exc = err
                 fut.release()
-                if isinstance(exc, KilledWorker) or attempts[index] > retries:
+                if attempts[index] > retries:
                     why = ("Dask workers died while running this point (KilledWorker)"
                            if isinstance(exc, KilledWorker) else
-                           f"Dask task {fut.status}: {type(exc).__name__}: {exc}")
+                           f"Dask task {status}: {type(exc).__name__}: {exc}")
                     if pending:
                         done_iter.add(submit(*pending.popleft()))
                     yield index, _crashed(attempts[index], why), attempts[index]

@@ -303,6 +303,8 @@ class SyntheticTask:
                 fh.write("x\n")
             if n >= self.interrupt_after:
                 raise KeyboardInterrupt
+        if self.sleep:
+            time.sleep(self.sleep)
         if self._match(point, self.kill_where):
             first = True
             if self.kill_once_file:
@@ -310,8 +312,6 @@ class SyntheticTask:
                 Path(self.kill_once_file).touch()
             if first:
                 os.kill(os.getpid(), signal.SIGKILL)
-        if self.sleep:
-            time.sleep(self.sleep)
         if self._match(point, self.raise_where):
             raise ValueError(f"synthetic failure at {point}")
         y = float(sum(v * v for v in point.values()))
