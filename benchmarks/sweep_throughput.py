@@ -115,10 +115,12 @@ def main(argv: list[str] | None = None) -> int:
                      "N": args.N, "t_end": args.t_end, "cpu_count": os.cpu_count(),
                      "python": platform.python_version(),
                      "loadavg_start": os.getloadavg(), "executors": {}}
-    # warm up this process (imports, any JIT) so the serial baseline is fair
-    task(design.point(0))
     with tempfile.TemporaryDirectory(prefix="sweep-bench-") as tmp:
         folder = Path(tmp)
+        # warm up this process (imports of xarray/zarr, the solver's JIT) so that the
+        # serial baseline is not charged for them
+        task(design.point(0))
+        _run(task, grid({"k": [2.5], "c_H": [0.3]}), _executor("serial", 1), folder, "warm")
         for name in executors:
             sim = _run(task, design, _executor(name, args.workers), folder, f"sim-{name}")
             null = _null_runs(name, args.workers, null_design, folder, f"null-{name}",

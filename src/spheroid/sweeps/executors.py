@@ -248,7 +248,8 @@ class ProcessExecutor(Executor):
         _check_picklable(task)
         ctx = mp.get_context(self.start_method)
         if self.start_method == "forkserver":
-            ctx.set_forkserver_preload(["__main__", "spheroid", "spheroid.sweeps"])
+            ctx.set_forkserver_preload(["__main__", "spheroid", "spheroid.sweeps",
+                                        "spheroid.sweeps._warm"])
         queue: deque[tuple[int, dict]] = deque(items)
         attempts: dict[int, int] = {}
         persistent = self._pool is not None

@@ -1,0 +1,25 @@
+"""Load the compiled (numba) solver once, in the process executor's fork server.
+
+The fork server imports this module (``set_forkserver_preload``); every worker forked
+from it then starts with the solver's machine code already loaded from numba's on-disk
+cache, instead of each worker (and each replacement of a dead worker) loading it on its
+first point. Any failure here is ignored: the workers would just load it themselves.
+"""
+
+from __future__ import annotations
+
+
+def _warm() -> None:
+    try:
+        from ..parameters import Parameters
+        from ..scenarios import Gel
+        from ..simulate import simulate
+        from ..solvers.options import SolverOptions
+
+        simulate(Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=4225.0), Gel(0.3), 50.0, 0.02,
+                 options=SolverOptions(N=8), output_interval=None)
+    except Exception:  # warming is an optimisation only
+        pass
+
+
+_warm()
