@@ -1,12 +1,18 @@
 """Throughput of the sweep engine: simulations per second with each executor.
 
-Runs the same sweep of short simulations (a grid over k and c_H, Table 1 incompressible,
-gel-confined growth from R0 = 50 µm) with the serial, process and Dask (local cluster)
-executors into fresh Zarr stores, and a sweep of a near-zero-cost task (``null_task``)
-to measure the engine's scheduling overhead per point (executor round trip + store write).
-The serial executor is the baseline measured in the same run. The mean time of one
-simulation *inside* its worker is printed too: when it exceeds the serial figure, the
-workers were competing for cores (other load on the machine), not waiting on the engine.
+Runs the same sweep of simulations (a grid over k and c_H, Table 1 incompressible,
+gel-confined growth from R0 = 50 µm: with the compiled backend the paper's 25-day gel
+experiment at the default N = 100, with the numpy fallback a short N = 16, 2-day run)
+with the serial, process and Dask (local cluster) executors into fresh Zarr stores, and a
+sweep of a near-zero-cost task (``null_task``) to measure the engine's scheduling overhead
+per point (executor round trip + store write).
+
+The serial executor is the baseline measured in the same run. The first use of the process
+executor in a Python process starts its fork server (~1 s: it imports spheroid and loads
+the compiled solver once for all workers); that one-off is printed on its own line.
+The mean time of one simulation *inside* its worker is printed too: when it exceeds the
+serial figure, the workers were competing for cores (other load on the machine), not
+waiting on the engine.
 
 Usage::
 
@@ -94,8 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="100 points instead of 1,000")
     ap.add_argument("--points", type=int, default=None)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--N", type=int, default=16, help="grid intervals of each simulation")
-    ap.add_argument("--t-end", type=float, default=2.0, help="days per simulation")
+    ap.add_argument("--N", type=int, default=None, help="grid intervals of each simulation "
+                    "(default 100 with the compiled backend, 16 with numpy)")
+    ap.add_argument("--t-end", type=float, default=None, help="days per simulation "
+                    "(default 25 with the compiled backend, 2 with numpy)")
     ap.add_argument("--executors", default="serial,process,dask")
     ap.add_argument("--repeat", type=int, default=2, help="null sweeps per size (fastest "
                     "kept)")
@@ -104,6 +112,10 @@ def main(argv: list[str] | None = None) -> int:
     n_points = args.points or (100 if args.quick else 1000)
     executors = [e.strip() for e in args.executors.split(",") if e.strip()]
     backend = _backend()
+    if args.N is None:
+        args.N = 100 if backend == "numba" else 16
+    if args.t_end is None:
+        args.t_end = 25.0 if backend == "numba" else 2.0
     task = _task(args.N, args.t_end, backend)
     design = _design(n_points)
     from spheroid.sweeps import grid
@@ -121,6 +133,14 @@ def main(argv: list[str] | None = None) -> int:
         # serial baseline is not charged for them
         task(design.point(0))
         _run(task, grid({"k": [2.5], "c_H": [0.3]}), _executor("serial", 1), folder, "warm")
+        if "process" in executors:
+            from spheroid.sweeps import ProcessExecutor, null_task
+
+            t0 = time.perf_counter()
+            list(ProcessExecutor(1).map(null_task, [(0, {})]))
+            results["fork_server_start_s"] = time.perf_counter() - t0
+            print(f"process executor fork server start (once per Python process, not in "
+                  f"the figures below): {results['fork_server_start_s']:.2f} s", flush=True)
         for name in executors:
             sim = _run(task, design, _executor(name, args.workers), folder, f"sim-{name}")
             null = _null_runs(name, args.workers, null_design, folder, f"null-{name}",
