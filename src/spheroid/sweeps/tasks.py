@@ -108,7 +108,8 @@ class SimulationTask:
         The base run (as in :class:`spheroid.config.RunConfig`).
     t_grid_end : float, optional
         End [day] of the common time grid when ``t_end`` is swept (the largest swept
-        value); R is NaN after a point's own end time.
+        value). R is NaN after the time a point reached (its own end time, or where it
+        vanished or broke down; ``t_final`` says which time that was).
     profiles : tuple of str
         Fields (e.g. ``"sigma_rr"``, ``"c"``) to store on (time, ξ) for every point.
 
