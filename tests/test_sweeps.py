@@ -549,3 +549,18 @@ def test_dask_on_demand_cluster_marks_a_point_that_keeps_killing_workers(tmp_pat
     # each death is charged to the running point only (one task per worker at a time)
     assert ds.attempts.values.tolist() == [1, 1, 3, 1, 1, 1]
     np.testing.assert_allclose(np.delete(ds.y.values, 2), np.delete(ds.x.values, 2) ** 2)
+
+
+def test_retry_failed_reruns_only_failed_points(tmp_path):
+    store, log = tmp_path / "s.zarr", tmp_path / "log"
+    d = grid({"x": [1.0, 2.0, 3.0]})
+    run_sweep(SyntheticTask(raise_where=(("x", 2.0),)), d, store, executor="serial",
+              progress=False)
+    s = run_sweep(SyntheticTask(log_file=str(log)), d, store, executor="serial",
+                  progress=False)
+    assert s.n_run == 0 and s.counts == {"success": 2, "error": 1}
+    s = run_sweep(SyntheticTask(log_file=str(log)), d, store, executor="serial",
+                  progress=False, retry_failed=True)
+    assert s.n_run == 1 and s.counts == {"success": 3}
+    assert len(log.read_text().splitlines()) == 1
+    assert xr.open_zarr(store).y.values.tolist() == [1.0, 4.0, 9.0]
