@@ -564,3 +564,14 @@ def test_retry_failed_reruns_only_failed_points(tmp_path):
     assert s.n_run == 1 and s.counts == {"success": 3}
     assert len(log.read_text().splitlines()) == 1
     assert xr.open_zarr(store).y.values.tolist() == [1.0, 4.0, 9.0]
+
+
+def test_task_workers_cannot_import_is_recorded_as_error(tmp_path, monkeypatch):
+    import types
+
+    mod = types.ModuleType("sweep_test_not_importable")
+    exec("def f(point):\n    return {'y': 1.0}", mod.__dict__)
+    monkeypatch.setitem(sys.modules, mod.__name__, mod)
+    s = run_sweep(mod.f, grid({"x": [1.0, 2.0]}), tmp_path / "s.zarr",
+                  executor=ProcessExecutor(1), progress=False)
+    assert s.counts == {"error": 2} and "could not be loaded in the worker" in s.report()

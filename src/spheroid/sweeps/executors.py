@@ -113,23 +113,38 @@ def _worker_main(conn) -> None:
     """Body of a worker process.
 
     Messages: ``("task", task)`` sets the task of the current map; ``("run", index,
-    point)`` runs it and answers ``(index, outcome)``; ``None`` ends the worker.
+    point)`` runs it and answers ``(index, outcome)``; ``None`` ends the worker. A task
+    that cannot be loaded here (e.g. a function defined in a notebook, which workers cannot
+    import) makes every point answer status ``error`` with the reason, instead of the
+    worker dying over and over.
     """
     # Ctrl-C goes to the whole process group; the parent decides what to do.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     task = None
+    task_error = ""
     while True:
         try:
-            msg = conn.recv()
+            raw = conn.recv_bytes()
         except (EOFError, OSError):
             return
+        try:
+            msg = pickle.loads(raw)
+        except Exception as exc:  # only the task can fail to load; points are plain data
+            task, task_error = None, (
+                f"the task could not be loaded in the worker process ({type(exc).__name__}: "
+                f"{exc}); define it in an importable module (not in __main__ of a notebook "
+                "or an interactive session) or use executor='serial'")
+            continue
         if msg is None:
             return
         if msg[0] == "task":
-            task = msg[1]
+            task, task_error = msg[1], ""
             continue
         _, index, point = msg
-        conn.send((index, call_task(task, point)))
+        if task is None:
+            conn.send((index, {"status": "error", "message": task_error or "no task"}))
+        else:
+            conn.send((index, call_task(task, point)))
 
 
 class _Worker:
