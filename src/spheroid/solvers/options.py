@@ -45,11 +45,23 @@ class SolverOptions:
         Step budget; the run ends with status ``max_steps`` when it runs out.
     beta_tilde : float or None
         Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
-        time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks the default
-        ``1/dt``-scaled value of the solver.
+        time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
+        ``0.5 * max(1/dt_ref, eta*K)`` with dt_ref = dt or dt_max (β̃·Δt ≤ 0.5).
+        With a fixed dt, β̃·dt > 2 is refused.
     centre : str
         Compressible model: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
         evolution equations, default) or ``"paper"`` (f_er = f_eθ = 1 at ξ = 0).
+    velocity : str
+        Compressible model, velocity solve: ``"discrete"`` (default; v makes the
+        discrete force balance and traction obey d/dt + β̃ = 0 exactly along the
+        semi-discrete right-hand side) or ``"paper"`` (the continuum boundary-value
+        problem a₁…a₇ of paper Eqs. ``eq:solve_v_bulk``/``eq:solve_v_boundary``,
+        discretised by central differences).
+    diagnostics : bool
+        Compute the scalar diagnostics at the saved times (energy budget of
+        :mod:`spheroid.energy`; force-balance residual and traction error of the
+        compressible model) into ``Solution.diagnostics``. Costs a few ms per run; fits
+        and sweeps that only need R(t) may switch it off.
     backend : str
         ``"auto"`` (default: the compiled Numba path where the model has one — the
         incompressible model — else NumPy), ``"numpy"`` (the readable reference path) or
@@ -66,6 +78,8 @@ class SolverOptions:
     max_steps: int = 10_000_000
     beta_tilde: float | None = None
     centre: str = "symmetry"
+    velocity: str = "discrete"
+    diagnostics: bool = True
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -88,6 +102,12 @@ class SolverOptions:
         if self.centre not in ("symmetry", "paper"):
             raise ParameterError(f"option 'centre' = {self.centre!r} is unknown; allowed: "
                                  "'symmetry', 'paper'")
+        if not isinstance(self.diagnostics, bool):
+            raise ParameterError(f"option 'diagnostics' must be true or false, got "
+                                 f"{self.diagnostics!r}")
+        if self.velocity not in ("discrete", "paper"):
+            raise ParameterError(f"option 'velocity' = {self.velocity!r} is unknown; allowed: "
+                                 "'discrete', 'paper'")
         if self.backend not in ("auto", "numpy", "numba"):
             raise ParameterError(f"option 'backend' = {self.backend!r} is unknown; allowed: "
                                  "'auto', 'numpy', 'numba'")
