@@ -5,8 +5,10 @@ Every search goes through an :class:`Evaluator`, which
 * serves points already in the on-disk cache (an append-only JSON-lines file keyed by the
   problem's fingerprint and the point), so an interrupted fit resumes without redoing
   finished simulations;
-* maps the remaining points over an executor — :func:`map_points`, the one place to swap
-  in another engine (e.g. the sweep engine) — using all CPU cores by default;
+* maps the remaining points over an executor — :func:`map_points`, the one place an
+  executor is touched — by default the sweep engine's local processes on all CPU cores
+  (:class:`spheroid.sweeps.Mapper`; pass ``executor=Mapper("dask", scheduler=...)`` for
+  a cluster);
 * keeps every evaluated point (including failures, with their status) for the
   near-optimal sets, bands and the evaluations table.
 
@@ -33,7 +35,6 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -56,23 +57,25 @@ def default_workers() -> int:
 
 
 class _Pool:
-    """A lazily started process pool reused across the batches of one fit."""
+    """Local worker processes of the sweep engine, started lazily and reused across the
+    batches of one fit (a worker that dies costs only its point, which is retried)."""
 
     def __init__(self, workers: int):
         self.workers = workers
-        self._pool: ProcessPoolExecutor | None = None
+        self._pool = None
 
     def map(self, fn: Callable, items: Sequence) -> list:
         if self.workers <= 1 or len(items) <= 1:
             return [fn(it) for it in items]
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(max_workers=self.workers)
-        chunk = max(1, len(items) // (4 * self.workers))
-        return list(self._pool.map(fn, items, chunksize=chunk))
+            from ..sweeps import Mapper
+
+            self._pool = Mapper("process", workers=self.workers)
+        return self._pool.map(fn, items)
 
     def close(self) -> None:
         if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
+            self._pool.close()
             self._pool = None
 
 
