@@ -22,6 +22,7 @@ __all__ = ["main", "run_config", "SUBCOMMAND_MODULES"]
 SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli_equilibrium",
     "spheroid.cli_fit",
+    "spheroid.cli_sweep",
 ]
 
 
