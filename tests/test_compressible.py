@@ -227,7 +227,7 @@ def test_large_K_limit_table1(case):
 def test_Je_core_above_one_rim_below_one_table1_free():
     """Paper Sec. 5.2.2: J_e is larger in the core than at the rim (here > 1 / < 1)."""
     s = sp.simulate(T1.parameters, T1.load("free"), 75.0, 30.0, output_interval=30.0,
-                    options=SolverOptions(N=40))
+                    options=SolverOptions(N=40, diagnostics=True))
     J = s["J_e"][-1]
     assert s.ok
     assert J[0] > 1.0 and J[-1] < 1.0
@@ -256,7 +256,7 @@ def test_pressure_preload_at_t0():
     # dt_max = 0.02: the residual of the start-up transient scales with the step (1.6e-3 mu
     # at dt_max = 0.05, 3e-4 at 0.0125); the stated tolerance 1e-3 mu holds for dt <= 0.02
     s = sp.simulate(par, Pressure(P), 100.0, 1.0, output_interval=0.5,
-                    options=SolverOptions(N=40, dt_max=0.02))
+                    options=SolverOptions(N=40, dt_max=0.02, diagnostics=True))
     J0 = 1.0 - P / par.K
     np.testing.assert_allclose(s["J_e"][0], J0, rtol=1e-13)
     assert s.R[0] == pytest.approx(100.0 * J0 ** (1 / 3), rel=1e-13)
@@ -278,7 +278,7 @@ def test_release_protocol_relaxes_traction():
     """Gel then free at day 3: the traction jump is relaxed at rate β̃."""
     prot = Protocol(((0.0, Gel(0.34)), (3.0, Free())))
     s = sp.simulate(T1.parameters, prot, 50.0, 5.0, t_eval=[3.5, 4.0],
-                    options=SolverOptions(N=30))
+                    options=SolverOptions(N=30, diagnostics=True))
     assert s.ok
     assert s.diagnostics["traction_error"][-1] < 1e-3
 

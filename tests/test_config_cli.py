@@ -106,7 +106,8 @@ def test_cli_run_writes_outputs(tmp_path, capsys):
     assert lines[0] == "t,R" and len(lines) == 7
     ds = xr.open_dataset(out / "solution.nc")
     for name in ("R", "fe_r", "fe_theta", "J_e", "rho", "sigma_rr", "sigma_tt", "sigma_N",
-                 "p", "gamma", "v", "c", "W", "g_r", "g_theta", "J_g", "r"):
+                 "p", "gamma", "v", "c", "W", "g_r", "g_theta", "J_g", "r",
+                 "E_w", "E_c", "Q", "D_rearrangement", "influx", "energy_residual"):
         assert name in ds.variables, name
     assert ds.attrs["status"] == "success" and ds["R"].attrs["units"] == "um"
     np.testing.assert_allclose(ds["R"].values[0], 50.0)

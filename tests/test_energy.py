@@ -22,7 +22,8 @@ CASES = [
 
 def _run(name, load, R0, T, N, **kw):
     ps = sp.parameter_set(name)
-    return sp.simulate(ps.parameters, ps.load(load), R0, T, options=SolverOptions(N=N), **kw)
+    return sp.simulate(ps.parameters, ps.load(load), R0, T,
+                       options=SolverOptions(N=N, diagnostics=True), **kw)
 
 
 @pytest.mark.parametrize("name, load, R0", CASES)
@@ -78,7 +79,7 @@ def test_energy_rate_matches_time_derivative_of_trace(name, load, R0):
     for dt_max in (0.02, 0.01, 0.005):
         ps = sp.parameter_set(name)
         s = sp.simulate(ps.parameters, ps.load(load), R0, 3.0, output_interval=0.125,
-                        options=SolverOptions(N=40, dt_max=dt_max))
+                        options=SolverOptions(N=40, dt_max=dt_max, diagnostics=True))
         t, E, dE = s.t, s.diagnostics["E"], s.diagnostics["dE_dt"]
         m = t >= 1.0 - 1e-12
         t, E, dE = t[m], E[m], dE[m]

@@ -221,6 +221,8 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     for key in stable:
         if key not in names:
             raise ConfigError(_unknown_message("key in [solver]", key, names))
+    # `spheroid run` saves the energy budget and force-balance diagnostics by default
+    stable = {"diagnostics": True, **stable}
     try:
         options = SolverOptions(**stable)
     except ParameterError as exc:

@@ -60,8 +60,9 @@ class SolverOptions:
     diagnostics : bool
         Compute the scalar diagnostics at the saved times (energy budget of
         :mod:`spheroid.energy`; force-balance residual and traction error of the
-        compressible model) into ``Solution.diagnostics``. Costs a few ms per run; fits
-        and sweeps that only need R(t) may switch it off.
+        compressible model) into ``Solution.diagnostics``. Off by default in the API
+        because it costs ~0.3 ms per saved time (more than the compiled simulation
+        itself); ``spheroid run`` switches it on, so its ``solution.nc`` carries them.
     backend : str
         ``"auto"`` (default: the compiled Numba path when Numba is installed, else
         NumPy), ``"numpy"`` (the readable reference path) or ``"numba"`` (the whole time
@@ -81,7 +82,7 @@ class SolverOptions:
     beta_tilde: float | None = None
     centre: str = "symmetry"
     velocity: str = "discrete"
-    diagnostics: bool = True
+    diagnostics: bool = False
     backend: str = "auto"
 
     def __post_init__(self) -> None:
