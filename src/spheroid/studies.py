@@ -11,8 +11,8 @@ Table 1 parameters, 5000 Pa with the Table 2 parameters, T = 100 days) and its s
 values (:data:`PAPER_SWEEPS`). :func:`case_study` runs a list of named single cases
 (used by Figures 3-5).
 
-The points are independent; they are mapped by :func:`_map_points` (a process pool over
-all cores by default), the one place to swap in another executor.
+The points are independent; they are mapped by :func:`_map_points` on the sweep engine's
+executors (:mod:`spheroid.sweeps`; process pool over all cores by default).
 
 Units: µm, day, stresses in units of μ.
 """
@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -162,30 +161,32 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _map_points(specs: Sequence[CaseSpec], workers: int | None = None,
-                progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """Run every point, in parallel over ``workers`` processes (default: all cores).
+def _failed_point(spec: CaseSpec, status: str, message: str) -> dict[str, Any]:
+    n_t, n_xi = len(spec.t_eval), spec.options.N + 1
+    return {"R": np.full(n_t, np.nan),
+            "profiles": {f: np.full((len(spec.profile_times), n_xi), np.nan)
+                         for f in spec.fields},
+            "status": status, "message": message, "wall_s": 0.0}
 
-    This is the one place where the executor is chosen (a process pool now; the sweep
-    engine :mod:`spheroid.sweeps` later). Results come back in the order of ``specs``.
-    """
+
+def _map_points(specs: Sequence[CaseSpec], workers: int | None = None,
+                progress: Callable[[int, int], None] | None = None,
+                executor: str | None = None) -> list[dict[str, Any]]:
+    """Run every point on the sweep engine's executors (:func:`spheroid.sweeps.map_ordered`):
+    ``"process"`` over ``workers`` processes (default: all cores), ``"serial"`` for one
+    worker, or ``"dask"``. Results come back in the order of ``specs``; a point whose worker
+    died becomes a result with that status (NaN radius), never an exception."""
+    from .sweeps.engine import map_ordered
+
     workers = default_workers() if workers is None else int(workers)
-    n = len(specs)
-    results: list[dict[str, Any] | None] = [None] * n
-    if workers <= 1 or n <= 1:
-        for i, s in enumerate(specs):
-            results[i] = _run_point(s)
-            if progress:
-                progress(i + 1, n)
-        return results  # type: ignore[return-value]
-    with ProcessPoolExecutor(max_workers=min(workers, n)) as pool:
-        futures = {pool.submit(_run_point, s): i for i, s in enumerate(specs)}
-        from concurrent.futures import as_completed
-        for done, fut in enumerate(as_completed(futures), 1):
-            results[futures[fut]] = fut.result()
-            if progress:
-                progress(done, n)
-    return results  # type: ignore[return-value]
+    if executor is None:
+        executor = "serial" if workers <= 1 or len(specs) <= 1 else "process"
+    out = map_ordered(_run_point, list(specs), executor=executor,
+                      workers=min(workers, max(1, len(specs))), progress=progress,
+                      on_error="return")
+    return [r if isinstance(r, dict) and "R" in r else
+            _failed_point(s, str(r.get("status")), str(r.get("message")))
+            for s, r in zip(specs, out, strict=True)]
 
 
 @dataclass(frozen=True)
