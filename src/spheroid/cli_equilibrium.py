@@ -31,7 +31,6 @@ import json
 import math
 import sys
 import time
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -123,13 +122,9 @@ def read_config(path_or_dict) -> dict[str, Any]:
     if isinstance(path_or_dict, dict):
         raw = dict(path_or_dict)
     else:
-        path = Path(path_or_dict)
-        if not path.is_file():
-            raise ConfigError(f"config file {str(path)!r} does not exist")
-        try:
-            raw = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        from .config import read_toml
+
+        raw = read_toml(path_or_dict, "config file")
     options = dict(raw.pop("equilibrium", {}))
     grid = raw.pop("grid", None)
     for key, val in options.items():

@@ -50,7 +50,7 @@ from .parameters import Parameters, _unknown_message, parameter_set
 from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from .solvers.options import SolverOptions
 
-__all__ = ["RunConfig", "load_config", "load_from_table", "default_config_path",
+__all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
            "example_config_paths", "to_toml"]
 
 _TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
@@ -131,18 +131,23 @@ def load_config(source: str | Path | dict[str, Any], *,
         raw = source
         where = "configuration"
     else:
-        path = Path(source)
-        if not path.is_file():
-            raise ConfigError(f"configuration file {str(path)!r} does not exist")
-        try:
-            raw = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-        where = str(path)
+        raw = read_toml(source)
+        where = str(source)
     try:
         return _parse(raw, extra_sections)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+
+
+def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, Any]:
+    """Parse a TOML file; a missing file or bad TOML is a :class:`ConfigError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{what} {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
 
 
 def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:

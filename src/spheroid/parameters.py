@@ -102,13 +102,7 @@ class Parameters:
 
         ``L`` may be given instead of ``D`` (D = L²).
         """
-        if "L" in changes:
-            if "D" in changes:
-                raise ParameterError("give either 'D' or 'L' (D = L^2), not both")
-            L = changes.pop("L")
-            _check_number("L", L, {"low": 0.0, "high": math.inf, "low_inclusive": False,
-                                   "units": "um"})
-            changes["D"] = float(L) ** 2
+        changes = _L_to_D(changes)
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ParameterError(_unknown_message("parameter", sorted(unknown)[0],
@@ -127,13 +121,7 @@ class Parameters:
         for key in values:
             if key not in names and key != "L":
                 raise ParameterError(_unknown_message("parameter", key, names + ["L"]))
-        if "L" in values:
-            if "D" in values:
-                raise ParameterError("give either 'D' or 'L' (D = L^2), not both")
-            L = values.pop("L")
-            _check_number("L", L, {"low": 0.0, "high": math.inf, "low_inclusive": False,
-                                   "units": "um"})
-            values["D"] = float(L) ** 2
+        values = _L_to_D(values)
         missing = [n for n in ("eta", "k", "gamma_c", "D") if n not in values]
         if missing:
             raise ParameterError(
@@ -146,6 +134,19 @@ class Parameters:
 PARAMETER_FIELDS: dict[str, dict[str, Any]] = {
     f.name: dict(f.metadata) for f in fields(Parameters)
 }
+
+
+def _L_to_D(values: dict[str, Any]) -> dict[str, Any]:
+    """Replace a diffusion length ``L`` [µm] by ``D = L²`` (refusing both at once)."""
+    if "L" not in values:
+        return dict(values)
+    if "D" in values:
+        raise ParameterError("give either 'D' or 'L' (D = L^2), not both")
+    values = dict(values)
+    L = values.pop("L")
+    _check_number("L", L, {"low": 0.0, "high": math.inf, "low_inclusive": False, "units": "um"})
+    values["D"] = float(L) ** 2
+    return values
 
 
 def _check_number(name: str, value: Any, meta: dict[str, Any]) -> None:

@@ -45,12 +45,12 @@ Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel u
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..config import read_toml
 from ..data import load_csv, load_dataset
 from ..errors import ConfigError, DataError, ParameterError
 from ..parameters import _unknown_message, parameter_set
@@ -235,12 +235,7 @@ def load_fit_config(source: str | Path | dict, *,
         raw = source
     else:
         path = Path(source)
-        if not path.is_file():
-            raise ConfigError(f"fit configuration {str(path)!r} does not exist")
-        try:
-            raw = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        raw = read_toml(path, "fit configuration")
         base, where = path.parent, str(path)
     try:
         return _parse(raw, base, override_fixed or {}, where, method)
