@@ -14,6 +14,7 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .config import RunConfig, load_config
+from .data import list_datasets, load_csv, load_dataset
 from .equilibrium import (
     EquilibriumResult,
     admits_equilibrium,
@@ -27,6 +28,8 @@ from .scenarios import Free, Gel, Pressure, Protocol
 from .simulate import simulate
 from .solution import Solution
 from .solvers.options import SolverOptions
+from .studies import parameter_study
+from .sweeps import run_sweep
 
 __all__ = [
     "__version__",
@@ -50,6 +53,12 @@ __all__ = [
     "plot_radius",
     "plot_profiles",
     "plot_solution",
+    # data, studies, sweeps
+    "load_dataset",
+    "list_datasets",
+    "load_csv",
+    "parameter_study",
+    "run_sweep",
     # equilibrium (incompressible, beta = 0)
     "equilibrium_radius",
     "EquilibriumResult",
