@@ -151,9 +151,12 @@ class SimulationTask:
             config = load_config(config if isinstance(config, dict) else Path(config),
                                  extra_sections=("sweep",))
         check_names(names)
+        # the store keeps R, summaries and profiles, not the per-output energy budget that
+        # `spheroid run` configs switch on (it would cost more than the simulation)
+        options = config.options.replace(diagnostics=False)
         return cls(model=config.model, parameters=config.parameters, R0=float(config.R0),
                    load=config.load, t_end=float(config.t_end),
-                   output_interval=float(config.output_interval), options=config.options,
+                   output_interval=float(config.output_interval), options=options,
                    t_grid_end=t_grid_end, profiles=tuple(profiles))
 
     # ------------------------------------------------------------------ store schema
