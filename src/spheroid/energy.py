@@ -48,7 +48,7 @@ import math
 import numpy as np
 
 from . import constitutive as cm
-from .solvers.grid import nutrient_operator_apply
+from .solvers.grid import d_xi, nutrient_operator_apply
 
 __all__ = [
     "sphere_integral",
@@ -78,14 +78,6 @@ def sphere_integral(xi: np.ndarray, R: float, f: np.ndarray) -> float:
     return float(4.0 * math.pi * R**3 * h * (np.sum(g) - 0.5 * (g[0] + g[-1])))
 
 
-def _d_xi(f: np.ndarray, h: float) -> np.ndarray:
-    d = np.empty_like(f)
-    d[1:-1] = (f[2:] - f[:-2]) / (2.0 * h)
-    d[0] = 0.0
-    d[-1] = (3.0 * f[-1] - 4.0 * f[-2] + f[-3]) / (2.0 * h)
-    return d
-
-
 def elastic_energy(xi, R, W, J_e) -> float:
     r""":math:`E_w = \int J_e^{-1}W\,dV` [μ µm³]; W per reference volume."""
     return sphere_integral(xi, R, W / J_e)
@@ -110,7 +102,7 @@ def uptake_dissipation(xi, R, c, rho, k, gamma_c) -> float:
 def diffusion_dissipation(xi, R, c, rho, k, D) -> float:
     r""":math:`\mathcal D_{diff} = \int D\rho\,\mathcal E_c''|\nabla c|^2 dV`,
     :math:`\nabla c = R^{-1}\partial_\xi c` [μ µm³/day]."""
-    dc = _d_xi(c, xi[1] - xi[0]) / R
+    dc = d_xi(c, xi[1] - xi[0]) / R
     return sphere_integral(xi, R, D * rho * cm.chemical_energy_second_derivative(c, k) * dc * dc)
 
 
@@ -124,7 +116,7 @@ def growth_coupling(xi, R, gamma, c, rho, sigma_N, W, J_e, k) -> float:
 def boundary_influx(xi, R, c, rho, k, D) -> float:
     r""":math:`\Phi_{in} = 4\pi R^2 D\rho\,\mathcal E_c'(c)\,\partial_r c` at r = R
     (one-sided second-order ∂ξc) [μ µm³/day]."""
-    dc = _d_xi(c, xi[1] - xi[0])[-1] / R
+    dc = d_xi(c, xi[1] - xi[0])[-1] / R
     return float(4.0 * math.pi * R * R * D * rho[-1] * cm.chemical_energy_derivative(c[-1], k) * dc)
 
 

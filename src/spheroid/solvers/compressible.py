@@ -81,7 +81,7 @@ from scipy.optimize import brentq
 from .. import constitutive as cm
 from ..errors import ParameterError
 from ._compressible_coefficients import boundary_coefficients, bulk_coefficients, stress_gradients
-from .grid import make_grid, upwind2
+from .grid import d_xi, make_grid, upwind2
 
 __all__ = ["CompressibleModel", "default_beta_tilde"]
 
@@ -92,15 +92,6 @@ def default_beta_tilde(options, parameters) -> float:
         return float(options.beta_tilde)
     dt_ref = options.dt if options.dt is not None else options.dt_max
     return max(1.0 / dt_ref, 0.5 * parameters.eta * parameters.K)
-
-
-def d_xi(f: np.ndarray, h: float) -> np.ndarray:
-    """Second-order ∂ξ of an even field: central inside, 0 at ξ = 0, one-sided at ξ = 1."""
-    d = np.empty_like(f)
-    d[1:-1] = (f[2:] - f[:-2]) / (2.0 * h)
-    d[0] = 0.0
-    d[-1] = (3.0 * f[-1] - 4.0 * f[-2] + f[-3]) / (2.0 * h)
-    return d
 
 
 class CompressibleModel:

@@ -19,12 +19,22 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["make_grid", "upwind2", "SphereIntegrals", "nutrient_matrix", "nutrient_operator_apply"]
+__all__ = ["make_grid", "d_xi", "upwind2", "SphereIntegrals", "nutrient_matrix",
+           "nutrient_operator_apply"]
 
 
 def make_grid(N: int) -> np.ndarray:
     """The grid ξ_i = i/N, i = 0..N."""
     return np.linspace(0.0, 1.0, N + 1)
+
+
+def d_xi(f: np.ndarray, h: float) -> np.ndarray:
+    """Second-order ∂ξ of an even field: central inside, 0 at ξ = 0, one-sided at ξ = 1."""
+    d = np.empty_like(f)
+    d[1:-1] = (f[2:] - f[:-2]) / (2.0 * h)
+    d[0] = 0.0
+    d[-1] = (3.0 * f[-1] - 4.0 * f[-2] + f[-3]) / (2.0 * h)
+    return d
 
 
 def upwind2(f: np.ndarray, vel: np.ndarray, h: float) -> np.ndarray:
