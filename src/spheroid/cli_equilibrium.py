@@ -35,8 +35,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError, SpheroidError
-from .parameters import Parameters, parameter_set
-from .scenarios import Free, Gel, Pressure, Protocol
+from .parameters import Parameters
+from .scenarios import Free, Gel, Protocol
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
@@ -66,58 +66,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 # --------------------------------------------------------------------------- config
-def _minimal_run_config(raw: dict[str, Any]):
-    """(model, parameters, R0, load) from the run TOML, used until spheroid.config lands."""
-    known = {"model", "parameter_set", "parameters", "initial", "load", "time", "solver",
-             "output", "name", "description"}
-    for key in raw:
-        if key not in known:
-            raise ConfigError(f"unknown top-level key {key!r} in the config; allowed: "
-                              f"{', '.join(sorted(known | {'grid', 'equilibrium'}))}")
-    model = raw.get("model", "incompressible")
-    values = dict(raw.get("parameters", {}))
-    if "parameter_set" in raw:
-        try:
-            base = parameter_set(raw["parameter_set"]).parameters
-            parameters = base.replace(**values) if values else base
-        except SpheroidError as exc:
-            raise ConfigError(f"[parameters] / parameter_set: {exc}") from None
-    else:
-        try:
-            parameters = Parameters.from_dict(values)
-        except SpheroidError as exc:
-            raise ConfigError(f"[parameters]: {exc}") from None
-    R0 = raw.get("initial", {}).get("R0")
-    load_t = dict(raw.get("load", {"kind": "free"}))
-    kind = load_t.pop("kind", None)
-    try:
-        if kind == "free":
-            load = Free()
-        elif kind == "gel":
-            load = Gel(load_t.pop("c_H"), load_t.pop("R_ref", None))
-        elif kind == "pressure":
-            load = Pressure(load_t.pop("P_ext"))
-        else:
-            raise ConfigError(f"[load] kind = {kind!r}; the equilibrium solver needs a "
-                              "constant load: 'gel' (c_H) or 'pressure' (P_ext)")
-    except KeyError as exc:
-        raise ConfigError(f"[load] kind = {kind!r} needs key {exc}") from None
-    except SpheroidError as exc:
-        raise ConfigError(f"[load]: {exc}") from None
-    extra = set(load_t) - {"T", "release_at", "apply_at", "steps"}
-    if extra:
-        raise ConfigError(f"[load] has unknown keys {sorted(extra)} for kind {kind!r}")
-    if load_t.keys() & {"T", "release_at", "apply_at", "steps"}:
-        raise ConfigError("[load] describes a protocol that changes in time; the "
-                          "equilibrium solver needs one constant gel or pressure load")
-    return model, parameters, R0, load
-
-
 def read_config(path_or_dict) -> dict[str, Any]:
     """Read an equilibrium config: returns a dict with model, parameters, R0, load,
     options (``[equilibrium]``) and grid (``[grid]`` or None).
 
-    Uses :func:`spheroid.config.load_config` when it exists for the run part.
+    The run part is read by :func:`spheroid.config.load_config`.
     """
     if isinstance(path_or_dict, dict):
         raw = dict(path_or_dict)
@@ -136,17 +89,12 @@ def read_config(path_or_dict) -> dict[str, Any]:
         except (TypeError, ValueError):
             raise ConfigError(f"[equilibrium] {key} = {val!r} is not a "
                               f"{_EQ_KEYS[key].__name__}") from None
-    try:
-        from .config import load_config  # the lead's run config, when it exists
-    except ImportError:
-        load_config = None
-    if load_config is not None:
-        # [time] does not enter an equilibrium; a `spheroid run` config may carry it
-        raw.setdefault("time", {"t_end": 1.0})
-        rc = load_config(raw)
-        model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
-    else:
-        model, parameters, R0, load = _minimal_run_config(raw)
+    from .config import load_config
+
+    # [time] does not enter an equilibrium; a `spheroid run` config may carry it
+    raw.setdefault("time", {"t_end": 1.0})
+    rc = load_config(raw)
+    model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
     if model != "incompressible" or parameters.K is not None:
         raise ConfigError(
             f"model = {model!r}: the equilibrium solver assumes the incompressible model "
