@@ -523,10 +523,8 @@ def _make_figure(fig, pp, datasets, studies, curves, ctx: Context, out: Path, en
 
 
 def _fig8(out: Path, entry, quick: bool):
-    try:
-        from .phase import FIGURE8_C_H, FIGURE8_K_HALF, FIGURE8_P_EXT, figure8
-    except ImportError:
-        raise _Missing("spheroid.phase (equilibrium branch) is not available") from None
+    from .phase import FIGURE8_C_H, FIGURE8_K_HALF, FIGURE8_P_EXT, figure8
+
     kw = {}
     if quick:
         kw = dict(k_half=FIGURE8_K_HALF[::4], c_H=FIGURE8_C_H[::4], P_ext=FIGURE8_P_EXT[::4])
@@ -564,10 +562,8 @@ def _table3(fig2: xr.Dataset, curves: dict, out: Path, entry) -> xr.Dataset:
     group, and AICc (Burnham & Anderson, from the absolute residuals) — not a refit."""
     import numpy as np
 
-    try:
-        from .fitting import aicc, relative_error, sum_of_squares
-    except ImportError:
-        raise _Missing("spheroid.fitting (fitting branch) is not available") from None
+    from .fitting import aicc, relative_error, sum_of_squares
+
     if not curves:
         raise _Missing("spheroid.data is not available (no data to score against)")
     rows = []
@@ -648,10 +644,7 @@ def _fit_ensemble(name: str, out: Path, quick: bool, workers, log) -> dict[str, 
 
 
 def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers, ctx, log):
-    try:
-        from .fitting.config import paper_fit_names
-    except ImportError:
-        raise _Missing("spheroid.fitting (fitting branch) is not available") from None
+    from .fitting.config import paper_fit_names
     from .plotting import paper as pp
 
     exp = FIT_CONFIGS[fig]
