@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from agreement import assert_agree, simulate_pair
 
 import spheroid as sp
 from spheroid.solvers.options import SolverOptions
@@ -31,27 +32,11 @@ CASES = {
 
 
 def _pair(case, output_interval=0.5, **opts):
-    par, load, R0, t_end = CASES[case]
-    kw = dict(output_interval=output_interval)
-    ref = sp.simulate(par, load, R0, t_end, options=SolverOptions(**opts), **kw)
-    fast = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numba", **opts),
-                       **kw)
-    return ref, fast
+    return simulate_pair(*CASES[case], output_interval=output_interval, **opts)
 
 
 def _assert_agree(ref, fast):
-    assert fast.status == ref.status
-    assert fast.message == ref.message
-    assert fast.stats["n_steps"] == ref.stats["n_steps"]
-    np.testing.assert_array_equal(fast.t, ref.t)
-    np.testing.assert_allclose(fast.R, ref.R, rtol=RTOL, atol=0)
-    np.testing.assert_allclose(fast.trace_t, ref.trace_t, rtol=RTOL, atol=1e-14)
-    np.testing.assert_allclose(fast.trace_R, ref.trace_R, rtol=RTOL, atol=0)
-    assert set(fast.fields) == set(ref.fields)
-    for name, arr in ref.fields.items():
-        scale = max(1.0, float(np.max(np.abs(arr))))
-        np.testing.assert_allclose(fast.fields[name], arr, rtol=0, atol=RTOL * scale,
-                                   err_msg=name)
+    assert_agree(ref, fast, RTOL)
 
 
 @pytest.mark.parametrize("scheme", ["imex2", "euler"])

@@ -159,5 +159,5 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         trace_t=np.array(res.trace_t), trace_R=np.array(res.trace_R),
         diagnostics=diagnostics,
         stats={"n_steps": res.n_steps, "dt_min": res.dt_min, "dt_max": res.dt_max,
-               "wall_s": res.wall_s},
+               "wall_s": res.wall_s, "backend": res.backend},
     )

@@ -486,6 +486,7 @@ class FastIncompressibleModel(IncompressibleModel):
         ``progress`` (if given) is called once, at the end: the loop runs compiled.
         """
         res = IntegrationResult()
+        res.backend = "numba"
         wall0 = _time.perf_counter()
         t_out = np.asarray(t_out, dtype=float)
         t_end = float(t_out[-1])

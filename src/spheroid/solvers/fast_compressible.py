@@ -642,6 +642,7 @@ class FastCompressibleModel(CompressibleModel):
         if self.velocity != "discrete":
             return _reference_integrate(self, y0, protocol, t_out, options, R0, progress)
         res = IntegrationResult()
+        res.backend = "numba"
         wall0 = _time.perf_counter()
         t_out = np.asarray(t_out, dtype=float)
         t_end = float(t_out[-1])

@@ -48,6 +48,7 @@ class IntegrationResult:
         self.dt_min = math.inf
         self.dt_max = 0.0
         self.wall_s = 0.0
+        self.backend = "numpy"  # which time loop ran: "numpy" (this one) or "numba"
 
 
 def _implicit_solve(model, y_stage: np.ndarray, theta_dt: float) -> None:
