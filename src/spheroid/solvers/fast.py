@@ -42,7 +42,17 @@ import numpy as np
 from .. import constitutive as cm
 from .grid import _nutrient_stencil
 from .incompressible import IncompressibleModel, saved_fields
-from .stepping import _DELTA, _G, IntegrationResult, _finish
+from .stepping import (
+    _DELTA,
+    _G,
+    IntegrationResult,
+    _finish,
+    message_breakdown,
+    message_cfl,
+    message_max_steps,
+    message_success,
+    message_vanished,
+)
 
 __all__ = ["FastIncompressibleModel", "LOAD_FREE", "LOAD_PRESSURE", "LOAD_GEL"]
 
@@ -467,6 +477,97 @@ def _drop_stale_cache() -> None:
         pass
 
 
+# ------------------------------------------- Python side shared by the compiled loops
+def _loop_inputs(protocol, t_out):
+    """Checkpoints (output and switch times) and the protocol's loads as arrays.
+
+    Returns ``(checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out)``:
+    per checkpoint k the load on [t_{k-1}, t_k) (``seg_load``), the load at t_k
+    (``out_load``) and whether t_k is an output time (``is_out``).
+    """
+    t_out = np.asarray(t_out, dtype=float)
+    t_end = float(t_out[-1])
+    switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
+    checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
+    out_set = set(t_out.tolist())
+    loads = [ld for _, ld in protocol.steps]  # one entry per protocol step
+    index = {id(ld): j for j, ld in enumerate(loads)}
+    kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
+    la = np.array([getattr(ld, "P_ext", getattr(ld, "c_H", 0.0)) for ld in loads])
+    lb = np.array([ld.R_ref if ld.kind == "gel" else 0.0 for ld in loads])
+    seg_load = np.zeros(checkpoints.size, dtype=np.int64)
+    out_load = np.zeros(checkpoints.size, dtype=np.int64)
+    is_out = np.zeros(checkpoints.size, dtype=np.bool_)
+    for kc, tk in enumerate(checkpoints):
+        if kc > 0:
+            seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
+        out_load[kc] = index[id(protocol.load_at(float(tk)))]
+        is_out[kc] = float(tk) in out_set
+    return checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out
+
+
+def _loop_buffers(y, is_out, out_load, t_end, dt_guess, n_checkpoints, max_steps):
+    """Output states, per-step trace (grown on demand) and the loop's resumable state."""
+    n_out_max = int(is_out[1:].sum()) + 2
+    y_out = np.empty((n_out_max, y.size))
+    y_out[0] = y
+    out_load_idx = np.zeros(n_out_max, dtype=np.int64)
+    out_load_idx[0] = out_load[0]
+    cap = min(int(1.2 * t_end / dt_guess) + n_checkpoints + 16, max_steps + 1)
+    trace_t = np.empty(cap + 1)
+    trace_R = np.empty(cap + 1)
+    trace_t[0] = 0.0
+    trace_R[0] = y[-1]
+    # [t, checkpoint index, n_steps, n_trace, n_out, dt_min, dt_max]
+    state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0])
+    return y_out, out_load_idx, trace_t, trace_R, state
+
+
+def _run_growing(run, trace_t, trace_R):
+    """Call ``run(trace_t, trace_R)`` until it stops for a reason other than a full
+    trace buffer, doubling the buffer each time; returns (status, trace_t, trace_R)."""
+    while True:
+        status = run(trace_t, trace_R)
+        if status != _TRACE_FULL:
+            return status, trace_t, trace_R
+        trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
+        trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+
+
+def _collect(res, status, state, trace_t, trace_R, checkpoints, out_set, y_out,
+             out_load_idx, loads) -> float:
+    """Fill the IntegrationResult from the compiled loop's buffers; returns the end time."""
+    t = state[0]
+    n_trace, n_out = int(state[3]), int(state[4])
+    res.n_steps = int(state[2])
+    res.dt_min, res.dt_max = float(state[5]), float(state[6])
+    res.trace_t = trace_t[:n_trace].tolist()
+    res.trace_R = trace_R[:n_trace].tolist()
+    res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
+    if status == _VANISHED:  # the last saved state is the one at the vanishing time
+        res.t_out = res.t_out[:n_out - 1] + [float(t)]
+    else:
+        res.t_out = res.t_out[:n_out]
+    res.y_out = [y_out[j].copy() for j in range(n_out)]
+    res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+    return t
+
+
+def _common_message(status, info, options, R0, t, n_steps, xi, h):
+    """(status, message) of the outcomes both compiled loops share, else None."""
+    if status == _SUCCESS:
+        return "success", message_success(float(t), n_steps)
+    if status == _VANISHED:
+        return "vanished", message_vanished(info[2], options.vanish_fraction * R0, info[0])
+    if status == _MAX_STEPS:
+        return "max_steps", message_max_steps(options.max_steps, t)
+    if status == _CFL:
+        vmax, courant = info[4], info[3]
+        return "cfl_violated", message_cfl(info[0], options.dt, courant, options.cfl_max,
+                                           vmax, xi[int(info[5])], options.cfl * h / vmax)
+    return None
+
+
 class FastIncompressibleModel(IncompressibleModel):
     """The incompressible model with a compiled time loop (``backend="numba"``).
 
@@ -488,45 +589,20 @@ class FastIncompressibleModel(IncompressibleModel):
         res = IntegrationResult()
         res.backend = "numba"
         wall0 = _time.perf_counter()
-        t_out = np.asarray(t_out, dtype=float)
-        t_end = float(t_out[-1])
-        switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
-        checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
-        out_set = set(t_out.tolist())
-        # loads as arrays: one entry per protocol step
-        loads = [ld for _, ld in protocol.steps]
-        index = {id(ld): j for j, ld in enumerate(loads)}
-        kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
-        la = np.array([getattr(ld, "P_ext", getattr(ld, "c_H", 0.0)) for ld in loads])
-        lb = np.array([ld.R_ref if ld.kind == "gel" else 0.0 for ld in loads])
-        seg_load = np.zeros(checkpoints.size, dtype=np.int64)  # load on [t_{k-1}, t_k)
-        out_load = np.zeros(checkpoints.size, dtype=np.int64)
-        is_out = np.zeros(checkpoints.size, dtype=np.bool_)
-        for kc, tk in enumerate(checkpoints):
-            if kc > 0:
-                seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
-            out_load[kc] = index[id(protocol.load_at(float(tk)))]
-            is_out[kc] = float(tk) in out_set
+        t_end = float(np.asarray(t_out)[-1])
+        (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
+         is_out) = _loop_inputs(protocol, t_out)
         y = np.array(y0, dtype=float)
         self.constrain(y)
-        # buffers: output states and the per-step trace (grown on demand)
-        n_out_max = int(is_out[1:].sum()) + 2
-        y_out = np.empty((n_out_max, y.size))
-        y_out[0] = y
-        out_load_idx = np.zeros(n_out_max, dtype=np.int64)
-        out_load_idx[0] = out_load[0]
         dt_guess = options.dt if options.dt is not None else options.dt_max
-        cap = min(int(1.2 * t_end / dt_guess) + checkpoints.size + 16, options.max_steps + 1)
-        trace_t = np.empty(cap + 1)
-        trace_R = np.empty(cap + 1)
-        trace_t[0] = 0.0
-        trace_R[0] = y[-1]
-        state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0])
+        y_out, out_load_idx, trace_t, trace_R, state = _loop_buffers(
+            y, is_out, out_load, t_end, dt_guess, checkpoints.size, options.max_steps)
         info = np.zeros(7)
         q = self.quad
         par = self.p
-        while True:
-            status = _run(
+
+        def run(trace_t, trace_R):
+            return _run(
                 y, state, info, self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right,
                 self._lower, self._diag, self._upper, par.eta, par.k, par.beta, par.D,
                 par.gamma_c, checkpoints, is_out, seg_load, out_load, kinds, la, lb,
@@ -534,23 +610,10 @@ class FastIncompressibleModel(IncompressibleModel):
                 options.dt_max, options.cfl, options.cfl_max,
                 options.vanish_fraction * R0, options.max_steps, trace_t, trace_R, y_out,
                 out_load_idx)
-            if status != _TRACE_FULL:
-                break
-            trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
-            trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
-        t = state[0]
-        n_trace, n_out = int(state[3]), int(state[4])
-        res.n_steps = int(state[2])
-        res.dt_min, res.dt_max = float(state[5]), float(state[6])
-        res.trace_t = trace_t[:n_trace].tolist()
-        res.trace_R = trace_R[:n_trace].tolist()
-        res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
-        if status == _VANISHED:  # the last saved state is the one at the vanishing time
-            res.t_out = res.t_out[:n_out - 1] + [float(t)]
-        else:
-            res.t_out = res.t_out[:n_out]
-        res.y_out = [y_out[j].copy() for j in range(n_out)]
-        res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+
+        status, trace_t, trace_R = _run_growing(run, trace_t, trace_R)
+        t = _collect(res, status, state, trace_t, trace_R, checkpoints, out_set, y_out,
+                     out_load_idx, loads)
         res.status, res.message = self._message(status, info, options, R0, t, res.n_steps)
         if progress is not None:
             progress(t if status != _SUCCESS else t_end, t_end)
@@ -576,29 +639,12 @@ class FastIncompressibleModel(IncompressibleModel):
 
     def _message(self, status, info, options, R0, t, n_steps):
         """Status and message exactly as :func:`stepping.integrate` words them."""
-        if status == _SUCCESS:
-            return "success", f"reached t_end = {float(t):g} day in {n_steps} steps"
-        if status == _VANISHED:
-            R_vanish = options.vanish_fraction * R0
-            return "vanished", (f"the tumour vanished: R = {info[2]:.4g} um fell below "
-                                f"vanish_fraction * R0 = {R_vanish:.4g} um at t = "
-                                f"{info[0]:.6g} day")
-        if status == _MAX_STEPS:
-            return "max_steps", (f"the step budget max_steps={options.max_steps} ran out at "
-                                 f"t = {t:.6g} day; raise max_steps or dt_max")
-        if status == _CFL:
-            vmax, courant = info[4], info[3]
-            return "cfl_violated", (
-                f"at t = {info[0]:.6g} day the fixed time step dt = {options.dt:g} gives "
-                f"Courant number {courant:.3g} > cfl_max = {options.cfl_max:g} "
-                f"(max |v_tilde| = {vmax:.3g} /day at xi = {self.xi[int(info[5])]:.3g}); use "
-                f"dt <= {options.cfl * self.h / vmax:.3g} or leave dt unset for the "
-                "automatic step")
-        what = _BREAKDOWN_WHAT[int(info[6])]
-        return "breakdown", (
-            f"breakdown at t = {info[0]:.6g} day: {what} at xi = {self.xi[int(info[5])]:.3g} "
-            f"(R = {info[2]:.4g} um, dt = {info[1]:.3g} day, N = {self.N}); "
-            "reduce dt (or dt_max / cfl) or refine N")
+        common = _common_message(status, info, options, R0, t, n_steps, self.xi, self.h)
+        if common is not None:
+            return common
+        return "breakdown", message_breakdown(info[0], _BREAKDOWN_WHAT[int(info[6])],
+                                              self.xi[int(info[5])], info[2], info[1],
+                                              self.N)
 
 
 _drop_stale_cache()

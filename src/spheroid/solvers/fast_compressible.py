@@ -41,8 +41,25 @@ import numpy as np
 from .. import constitutive as cm
 from . import _compressible_coefficients as cc
 from .compressible import CompressibleModel
-from .fast import _LOAD_CODES, LOAD_GEL, LOAD_PRESSURE, _jit, _jit_formula
-from .stepping import _DELTA, _G, IntegrationResult, _finish
+from .fast import (
+    LOAD_GEL,
+    LOAD_PRESSURE,
+    _collect,
+    _common_message,
+    _jit,
+    _jit_formula,
+    _loop_buffers,
+    _loop_inputs,
+    _run_growing,
+)
+from .stepping import (
+    _DELTA,
+    _G,
+    IntegrationResult,
+    _finish,
+    message_breakdown,
+    message_stiff,
+)
 from .stepping import integrate as _reference_integrate
 
 __all__ = ["FastCompressibleModel"]
@@ -644,45 +661,22 @@ class FastCompressibleModel(CompressibleModel):
         res = IntegrationResult()
         res.backend = "numba"
         wall0 = _time.perf_counter()
-        t_out = np.asarray(t_out, dtype=float)
-        t_end = float(t_out[-1])
-        switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
-        checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
-        out_set = set(t_out.tolist())
-        loads = [ld for _, ld in protocol.steps]
-        index = {id(ld): j for j, ld in enumerate(loads)}
-        kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
-        la = np.array([getattr(ld, "P_ext", getattr(ld, "c_H", 0.0)) for ld in loads])
-        lb = np.array([ld.R_ref if ld.kind == "gel" else 0.0 for ld in loads])
-        seg_load = np.zeros(checkpoints.size, dtype=np.int64)
-        out_load = np.zeros(checkpoints.size, dtype=np.int64)
-        is_out = np.zeros(checkpoints.size, dtype=np.bool_)
-        for kc, tk in enumerate(checkpoints):
-            if kc > 0:
-                seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
-            out_load[kc] = index[id(protocol.load_at(float(tk)))]
-            is_out[kc] = float(tk) in out_set
+        t_end = float(np.asarray(t_out)[-1])
+        (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
+         is_out) = _loop_inputs(protocol, t_out)
         y = np.array(y0, dtype=float)
         self.constrain(y)
-        n_out_max = int(is_out[1:].sum()) + 2
-        y_out = np.empty((n_out_max, y.size))
-        y_out[0] = y
-        out_load_idx = np.zeros(n_out_max, dtype=np.int64)
-        out_load_idx[0] = out_load[0]
         dt_guess = options.dt if options.dt is not None else min(
             options.dt_max, self.max_time_step(y))
-        cap = min(int(1.2 * t_end / dt_guess) + checkpoints.size + 16, options.max_steps + 1)
-        trace_t = np.empty(cap + 1)
-        trace_R = np.empty(cap + 1)
-        trace_t[0] = 0.0
-        trace_R[0] = y[-1]
-        state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0])
+        y_out, out_load_idx, trace_t, trace_R, state = _loop_buffers(
+            y, is_out, out_load, t_end, dt_guess, checkpoints.size, options.max_steps)
         info = np.zeros(8)
         y_bad = np.zeros(y.size)
         pos = self._vt_positive.copy()
         par = self.p
-        while True:
-            status = _run(
+
+        def run(trace_t, trace_R):
+            return _run(
                 y, state, info, self.xi, self.inv_xi, self._face2, self._volume,
                 par.eta, par.k, par.beta, par.K, par.D, par.gamma_c, self.beta_tilde,
                 self.centre == "paper", pos, checkpoints, is_out, seg_load, out_load,
@@ -690,24 +684,11 @@ class FastCompressibleModel(CompressibleModel):
                 options.dt if options.dt is not None else -1.0, options.dt_max,
                 options.cfl, options.cfl_max, options.vanish_fraction * R0,
                 options.max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad)
-            if status != _TRACE_FULL:
-                break
-            trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
-            trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+
+        status, trace_t, trace_R = _run_growing(run, trace_t, trace_R)
         self._vt_positive = pos
-        t = state[0]
-        n_trace, n_out = int(state[3]), int(state[4])
-        res.n_steps = int(state[2])
-        res.dt_min, res.dt_max = float(state[5]), float(state[6])
-        res.trace_t = trace_t[:n_trace].tolist()
-        res.trace_R = trace_R[:n_trace].tolist()
-        res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
-        if status == _VANISHED:
-            res.t_out = res.t_out[:n_out - 1] + [float(t)]
-        else:
-            res.t_out = res.t_out[:n_out]
-        res.y_out = [y_out[j].copy() for j in range(n_out)]
-        res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+        t = _collect(res, status, state, trace_t, trace_R, checkpoints, out_set, y_out,
+                     out_load_idx, loads)
         res.status, res.message = self._message(status, info, options, R0, t, res.n_steps,
                                                 y_bad)
         if progress is not None:
@@ -716,41 +697,18 @@ class FastCompressibleModel(CompressibleModel):
 
     def _message(self, status, info, options, R0, t, n_steps, y_bad):
         """Status and message exactly as :func:`stepping.integrate` words them."""
-        if status == _SUCCESS:
-            return "success", f"reached t_end = {float(t):g} day in {n_steps} steps"
-        if status == _VANISHED:
-            R_vanish = options.vanish_fraction * R0
-            return "vanished", (f"the tumour vanished: R = {info[2]:.4g} um fell below "
-                                f"vanish_fraction * R0 = {R_vanish:.4g} um at t = "
-                                f"{info[0]:.6g} day")
-        if status == _MAX_STEPS:
-            return "max_steps", (f"the step budget max_steps={options.max_steps} ran out at "
-                                 f"t = {t:.6g} day; raise max_steps or dt_max")
+        common = _common_message(status, info, options, R0, t, n_steps, self.xi, self.h)
+        if common is not None:
+            return common
         if status == _STIFF:
-            dt_stiff = info[7]
-            return "cfl_violated", (
-                f"at t = {info[0]:.6g} day the fixed time step dt = {options.dt:g} exceeds "
-                f"the stability bound 2/lambda = {2.0 * dt_stiff:.3g} day of the "
-                f"stiff explicit terms of the {self.name} model (lambda = "
-                f"{1.0 / dt_stiff:.3g} /day); use dt <= {dt_stiff:.3g} or leave "
-                "dt unset for the automatic step")
-        if status == _CFL:
-            vmax, courant = info[4], info[3]
-            return "cfl_violated", (
-                f"at t = {info[0]:.6g} day the fixed time step dt = {options.dt:g} gives "
-                f"Courant number {courant:.3g} > cfl_max = {options.cfl_max:g} "
-                f"(max |v_tilde| = {vmax:.3g} /day at xi = {self.xi[int(info[5])]:.3g}); use "
-                f"dt <= {options.cfl * self.h / vmax:.3g} or leave dt unset for the "
-                "automatic step")
+            return "cfl_violated", message_stiff(info[0], options.dt, info[7], self.name)
         # breakdown: word it with the reference check on the failed state
         self._failure = (_VELOCITY_FAILURE, self.N) if int(info[6]) == 0 else None
         bad = self.check(y_bad)
         self._failure = None
         what, i = bad if bad is not None else ("unknown failure", int(info[5]))
-        return "breakdown", (
-            f"breakdown at t = {info[0]:.6g} day: {what} at xi = {self.xi[i]:.3g} "
-            f"(R = {info[2]:.4g} um, dt = {info[1]:.3g} day, N = {self.N}); "
-            "reduce dt (or dt_max / cfl) or refine N")
+        return "breakdown", message_breakdown(info[0], what, self.xi[i], info[2], info[1],
+                                              self.N)
 
 
 def _drop_stale_cache() -> None:

@@ -51,6 +51,43 @@ class IntegrationResult:
         self.backend = "numpy"  # which time loop ran: "numpy" (this one) or "numba"
 
 
+# ----------------------------------------------------------------- status messages
+# Worded once here; the compiled loops (fast.py, fast_compressible.py) use them too, so
+# every time loop reports a failure in the same words.
+def message_success(t_end: float, n_steps: int) -> str:
+    return f"reached t_end = {t_end:g} day in {n_steps} steps"
+
+
+def message_max_steps(max_steps: int, t: float) -> str:
+    return (f"the step budget max_steps={max_steps} ran out at t = {t:.6g} day; raise "
+            "max_steps or dt_max")
+
+
+def message_stiff(t: float, dt: float, dt_stiff: float, model_name: str) -> str:
+    return (f"at t = {t:.6g} day the fixed time step dt = {dt:g} exceeds the stability "
+            f"bound 2/lambda = {2.0 * dt_stiff:.3g} day of the stiff explicit terms of the "
+            f"{model_name} model (lambda = {1.0 / dt_stiff:.3g} /day); use dt <= "
+            f"{dt_stiff:.3g} or leave dt unset for the automatic step")
+
+
+def message_cfl(t: float, dt: float, courant: float, cfl_max: float, vmax: float,
+                xi_at: float, dt_suggested: float) -> str:
+    return (f"at t = {t:.6g} day the fixed time step dt = {dt:g} gives Courant number "
+            f"{courant:.3g} > cfl_max = {cfl_max:g} (max |v_tilde| = {vmax:.3g} /day at "
+            f"xi = {xi_at:.3g}); use dt <= {dt_suggested:.3g} or leave dt unset for the "
+            "automatic step")
+
+
+def message_breakdown(t: float, what: str, xi_at: float, R: float, dt: float, N: int) -> str:
+    return (f"breakdown at t = {t:.6g} day: {what} at xi = {xi_at:.3g} (R = {R:.4g} um, "
+            f"dt = {dt:.3g} day, N = {N}); reduce dt (or dt_max / cfl) or refine N")
+
+
+def message_vanished(R: float, R_vanish: float, t: float) -> str:
+    return (f"the tumour vanished: R = {R:.4g} um fell below vanish_fraction * R0 = "
+            f"{R_vanish:.4g} um at t = {t:.6g} day")
+
+
 def _implicit_solve(model, y_stage: np.ndarray, theta_dt: float) -> None:
     """Solve (I - θΔt A) c = y_stage[c] in place (A from the stage's R and ρ)."""
     cs = model.c_slice
@@ -123,8 +160,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
         while t < t_next - 1e-12 * max(1.0, t_next):
             if res.n_steps >= options.max_steps:
                 res.status = "max_steps"
-                res.message = (f"the step budget max_steps={options.max_steps} ran out at "
-                               f"t = {t:.6g} day; raise max_steps or dt_max")
+                res.message = message_max_steps(options.max_steps, t)
                 return _finish(res, wall0)
             # step size: CFL bound from the rescaled velocity at the current state
             K1, e1 = model.rhs(y, load)
@@ -139,22 +175,13 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
                     dt_stiff = model.max_time_step(y, e1)
                     if dt > 2.0 * dt_stiff:
                         res.status = "cfl_violated"
-                        res.message = (
-                            f"at t = {t:.6g} day the fixed time step dt = {fixed_dt:g} exceeds "
-                            f"the stability bound 2/lambda = {2.0 * dt_stiff:.3g} day of the "
-                            f"stiff explicit terms of the {model.name} model (lambda = "
-                            f"{1.0 / dt_stiff:.3g} /day); use dt <= {dt_stiff:.3g} or leave "
-                            "dt unset for the automatic step")
+                        res.message = message_stiff(t, fixed_dt, dt_stiff, model.name)
                         return _finish(res, wall0)
                 if courant > options.cfl_max:
                     i = int(np.argmax(np.abs(vt)))
                     res.status = "cfl_violated"
-                    res.message = (
-                        f"at t = {t:.6g} day the fixed time step dt = {fixed_dt:g} gives "
-                        f"Courant number {courant:.3g} > cfl_max = {options.cfl_max:g} "
-                        f"(max |v_tilde| = {vmax:.3g} /day at xi = {model.xi[i]:.3g}); use "
-                        f"dt <= {options.cfl * h / vmax:.3g} or leave dt unset for the "
-                        "automatic step")
+                    res.message = message_cfl(t, fixed_dt, courant, options.cfl_max, vmax,
+                                              model.xi[i], options.cfl * h / vmax)
                     return _finish(res, wall0)
             else:
                 dt_allowed = min(options.dt_max, dt_cfl)
@@ -171,10 +198,8 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
             if bad is not None:
                 what, i = bad
                 res.status = "breakdown"
-                res.message = (
-                    f"breakdown at t = {t + dt:.6g} day: {what} at xi = {model.xi[i]:.3g} "
-                    f"(R = {model.radius(y):.4g} um, dt = {dt:.3g} day, N = {model.N}); "
-                    "reduce dt (or dt_max / cfl) or refine N")
+                res.message = message_breakdown(t + dt, what, model.xi[i], model.radius(y), dt,
+                                                model.N)
                 return _finish(res, wall0)
             y = y_new
             t = t + dt if abs(t_next - (t + dt)) > 1e-12 * max(1.0, t_next) else float(t_next)
@@ -186,8 +211,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
             res.trace_R.append(R_now)
             if R_now < R_vanish:
                 res.status = "vanished"
-                res.message = (f"the tumour vanished: R = {R_now:.4g} um fell below "
-                               f"vanish_fraction * R0 = {R_vanish:.4g} um at t = {t:.6g} day")
+                res.message = message_vanished(R_now, R_vanish, t)
                 res.t_out.append(t)
                 res.y_out.append(y.copy())
                 res.load_out.append(load)
@@ -199,7 +223,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
             res.t_out.append(float(t_next))
             res.y_out.append(y.copy())
             res.load_out.append(protocol.load_at(float(t_next)))
-    res.message = f"reached t_end = {t_end:g} day in {res.n_steps} steps"
+    res.message = message_success(t_end, res.n_steps)
     if progress is not None:
         progress(t_end, t_end)
     return _finish(res, wall0)
