@@ -252,7 +252,7 @@ R0 = 50.0
 
 
 def test_cli_one_case_and_grid(tmp_path, capsys):
-    from spheroid.cli_equilibrium import main
+    from spheroid.cli.equilibrium import main
 
     cfg = _write(tmp_path, BASE.format(beta=0.0, load='kind = "gel"\nc_H = 0.32')
                  + "[equilibrium]\nN = 500\n")
@@ -284,7 +284,7 @@ def test_cli_one_case_and_grid(tmp_path, capsys):
     (0.0, 'kind = "gel"\nc_H = 0.32', "compressible", "incompressible"),
 ])
 def test_cli_bad_input_says_what_the_method_assumes(tmp_path, capsys, beta, load, model, match):
-    from spheroid.cli_equilibrium import main
+    from spheroid.cli.equilibrium import main
 
     text = BASE.format(beta=beta, load=load).replace('"incompressible"', f'"{model}"')
     if model == "compressible":

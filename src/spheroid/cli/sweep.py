@@ -24,7 +24,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 __all__ = ["add_parser", "cmd_sweep"]
 
@@ -66,8 +66,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Entry point of ``spheroid sweep``; returns the exit code."""
-    from . import sweeps
-    from .config import load_config
+    from .. import sweeps
+    from ..config import load_config
 
     if args.status is not None:
         if args.config is not None:
@@ -111,7 +111,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:  # pragma: no cover - thin wrapper
-    from .errors import SpheroidError
+    from ..errors import SpheroidError
 
     parser = argparse.ArgumentParser(prog="spheroid")
     sub = parser.add_subparsers(dest="command", required=True)

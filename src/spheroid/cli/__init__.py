@@ -12,18 +12,18 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import __version__
-from .config import RunConfig, default_config_path, example_config_paths, load_config
-from .errors import SpheroidError
+from .. import __version__
+from ..config import RunConfig, default_config_path, example_config_paths, load_config
+from ..errors import SpheroidError
 
 __all__ = ["main", "run_config", "SUBCOMMAND_MODULES"]
 
 #: modules that add a subcommand through ``add_parser(subparsers)``
 SUBCOMMAND_MODULES: list[str] = [
-    "spheroid.cli_equilibrium",
-    "spheroid.cli_fit",
-    "spheroid.cli_sweep",
-    "spheroid.cli_reproduce",
+    "spheroid.cli.equilibrium",
+    "spheroid.cli.fit",
+    "spheroid.cli.sweep",
+    "spheroid.cli.reproduce",
 ]
 
 
@@ -58,8 +58,8 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     """Simulate ``config`` and write radius.csv, solution.nc, config.toml, summary.json and
     solution.png into ``out``. Files are written to a temporary folder first and moved into
     ``out`` at the end, so ``out`` never holds a half-written result. Returns the summary."""
-    from .plotting import plot_solution
-    from .simulate import simulate
+    from ..plotting import plot_solution
+    from ..simulate import simulate
 
     out = Path(out)
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
@@ -104,7 +104,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from .parameters import parameter_set, parameter_sets
+    from ..parameters import parameter_set, parameter_sets
 
     print(f"spheroid {__version__}")
     print("parameter sets:")

@@ -8,14 +8,14 @@ import math
 import tomllib
 from pathlib import Path
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 __all__ = ["add_parser"]
 
 
 def add_parser(subparsers) -> None:
     """Register the ``fit`` subcommand."""
-    from .fitting.config import paper_fit_names
+    from ..fitting.config import paper_fit_names
 
     p = subparsers.add_parser(
         "fit", help="fit parameters to spheroid-radius data (a fit TOML or a bundled paper "
@@ -56,8 +56,8 @@ def _read_params(path: str) -> dict[str, float]:
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from .fitting.config import load_fit_config, paper_fit_path
-    from .fitting.run import run_fit
+    from ..fitting.config import load_fit_config, paper_fit_path
+    from ..fitting.run import run_fit
 
     if (args.config is None) == (args.paper is None):
         raise ConfigError("give either a fit configuration CONFIG or --paper NAME")

@@ -20,7 +20,7 @@ One case writes ``DIR/equilibrium.json`` (``R_eq`` in µm or null, ``status``,
 ``spheroid equilibrium --figure8 --out DIR`` regenerates the paper's Figure 8 A–D.
 
 The module is registered by :mod:`spheroid.cli` through :func:`add_parser`; it also runs
-alone as ``python -m spheroid.cli_equilibrium``.
+alone as ``python -m spheroid.cli.equilibrium``.
 """
 
 from __future__ import annotations
@@ -34,9 +34,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, SpheroidError
-from .parameters import Parameters
-from .scenarios import Free, Gel, Protocol
+from ..errors import ConfigError, SpheroidError
+from ..parameters import Parameters
+from ..scenarios import Free, Gel, Protocol
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
@@ -75,7 +75,7 @@ def read_config(path_or_dict) -> dict[str, Any]:
     if isinstance(path_or_dict, dict):
         raw = dict(path_or_dict)
     else:
-        from .config import read_toml
+        from ..config import read_toml
 
         raw = read_toml(path_or_dict, "config file")
     options = dict(raw.pop("equilibrium", {}))
@@ -89,7 +89,7 @@ def read_config(path_or_dict) -> dict[str, Any]:
         except (TypeError, ValueError):
             raise ConfigError(f"[equilibrium] {key} = {val!r} is not a "
                               f"{_EQ_KEYS[key].__name__}") from None
-    from .config import load_config
+    from ..config import load_config
 
     # [time] does not enter an equilibrium; a `spheroid run` config may carry it
     raw.setdefault("time", {"t_end": 1.0})
@@ -156,7 +156,7 @@ def _write_profile_csv(path: Path, result) -> None:
 
 
 def _one_case(cfg, out: Path, quiet: bool) -> int:
-    from .equilibrium import equilibrium_radius
+    from ..equilibrium import equilibrium_radius
 
     t0 = time.perf_counter()
     res = equilibrium_radius(cfg["parameters"], cfg["load"], cfg["R0"], **cfg["options"])
@@ -173,8 +173,8 @@ def _one_case(cfg, out: Path, quiet: bool) -> int:
 
 
 def _grid(cfg, out: Path, quiet: bool) -> int:
-    from .phase import phase_diagram
-    from .plotting.equilibrium import plot_phase_diagram
+    from ..phase import phase_diagram
+    from ..plotting.equilibrium import plot_phase_diagram
 
     g = cfg["grid"]
     t0 = time.perf_counter()
@@ -191,7 +191,7 @@ def _grid(cfg, out: Path, quiet: bool) -> int:
 
 
 def _write_phase_summary(ds, path: Path, wall: float) -> None:
-    from .equilibrium import STATUSES
+    from ..equilibrium import STATUSES
 
     axis = "c_H" if "c_H" in ds.dims else "P_ext"
     counts = {s: int((ds.status == i).sum()) for i, s in enumerate(STATUSES)}
@@ -210,7 +210,7 @@ def run(args) -> int:
     out = Path(args.out)
     try:
         if args.figure8:
-            from .phase import figure8
+            from ..phase import figure8
             out.mkdir(parents=True, exist_ok=True)
             t0 = time.perf_counter()
             files = figure8(out)
