@@ -61,7 +61,7 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
 
 _TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
-        "solver", "fixed", "stage", "near_optimal", "paper")
+        "solver", "fixed", "stage", "near_optimal", "paper", "inference")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name")
@@ -100,6 +100,8 @@ class FitConfig:
     description: str = ""
     paper: dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    #: the ``[inference]`` table, validated by ``spheroid.inference.settings``
+    inference: dict[str, Any] = field(default_factory=dict)
 
 
 def paper_fit_names() -> list[str]:
@@ -308,4 +310,4 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     return FitConfig(name=raw.get("name", "fit"), model=model, objective=objective,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),
-                     source=where)
+                     source=where, inference=raw.get("inference", {}))

@@ -1,0 +1,87 @@
+"""``spheroid infer``: Bayesian calibration of a fit configuration (thin CLI layer).
+
+``spheroid infer CONFIG --out DIR`` takes the TOML of ``spheroid fit`` plus an optional
+``[inference]`` table (:mod:`spheroid.inference.settings`); ``spheroid infer --paper NAME
+--out DIR`` runs a bundled paper fit. Re-running the same command resumes from the
+checkpoint in DIR.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ..errors import ConfigError
+
+__all__ = ["add_parser"]
+
+
+def add_parser(subparsers) -> None:
+    """Register the ``infer`` subcommand."""
+    from ..fitting.config import paper_fit_names
+
+    p = subparsers.add_parser(
+        "infer", help="Bayesian calibration: posterior of the parameters of a fit "
+        "configuration (emcee), with convergence check, PSIS-LOO and figures",
+        description="Sample the posterior of the first stage of a fit configuration. "
+        "Needs pip install 'spheroid[infer]'. Re-running with the same --out resumes "
+        "from DIR/checkpoint.h5.")
+    p.add_argument("config", nargs="?", default=None,
+                   help="fit configuration (TOML) with an optional [inference] table")
+    p.add_argument("--paper", choices=paper_fit_names(), default=None,
+                   help="a bundled configuration of the paper's fits")
+    p.add_argument("--out", default=None, help="output folder (default: ./infer-out)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="processes (default: all CPU cores; 1 = serial)")
+    p.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (needs pip "
+                   "install 'spheroid[dask]')")
+    p.add_argument("--noise", default=None, help="override [inference] noise")
+    p.add_argument("--seed", type=int, default=None, help="override [inference] seed")
+    p.add_argument("--walkers", type=int, default=None, help="override [inference] walkers")
+    p.add_argument("--max-evaluations", type=int, default=None,
+                   help="override [inference] budget.evaluations")
+    p.add_argument("--max-wall", type=float, default=None, metavar="SECONDS",
+                   help="override [inference] budget.wall_s")
+    p.add_argument("--overwrite", action="store_true",
+                   help="discard the checkpoint in --out and start afresh")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_infer)
+
+
+def _cmd_infer(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..fitting.config import load_fit_config, paper_fit_path
+    from ..inference.run import run_inference
+
+    if (args.config is None) == (args.paper is None):
+        raise ConfigError("give either a fit configuration CONFIG or --paper NAME")
+    source = paper_fit_path(args.paper) if args.paper else Path(args.config)
+    config = load_fit_config(source)
+    budget = dict(config.inference.get("budget", {}))
+    if args.max_evaluations is not None:
+        budget["evaluations"] = args.max_evaluations
+    if args.max_wall is not None:
+        budget["wall_s"] = args.max_wall
+    out = args.out or "infer-out"
+    s = run_inference(config, out, workers=args.workers, scheduler=args.scheduler,
+                      overwrite=args.overwrite, progress=not args.quiet,
+                      figures=not args.no_figures, noise=args.noise, seed=args.seed,
+                      walkers=args.walkers, budget=budget or None)
+    conv = "converged" if s["converged"] else "NOT CONVERGED"
+    print(f"{s['name']} ({s['model']}, noise {s['noise']}): {conv} - {s['convergence']}")
+    print(f"{s['n_samples']} posterior draws from {s['walkers']} walkers x {s['steps']} "
+          f"steps (burn-in {s['burn_in']}, thin {s['thin']}), {s['evaluations']} "
+          f"evaluations, {s['wall_s']:.0f} s")
+    print(f"{'parameter':>12} {'median':>10} {'90 % interval':>24} {'r_hat':>6} "
+          f"{'ess':>6}")
+    for name, d in s["parameters"].items():
+        r = d["r_hat"]
+        print(f"{name:>12} {d['median']:10.4g} [{d['q05']:10.4g}, {d['q95']:10.4g}] "
+              f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}")
+    print(f"elpd_loo = {s['elpd_loo']:.2f} +- {s['elpd_loo_se']:.2f}; ERR_best = "
+          f"{s['ERR_best']:.4f}; AICc = {s['AICc']}")
+    print(f"wrote posterior.nc, summary.json, corner.png, predictive.png to {out}")
+    return 0 if s["converged"] else 1

@@ -1,0 +1,382 @@
+"""Bayesian calibration of a fit configuration end to end (``spheroid infer``).
+
+:func:`run_inference` samples the posterior of the **first stage** of a fit configuration
+(the shared tumour parameters and the load parameters of its curves, e.g. c_H of the
+0.7 % and 1 % gels of the paper's gel fit). Later stages of a multi-stage configuration
+(the paper's test gels, each refitting one c_H with the tumour parameters fixed) are not
+sampled: their posteriors would be conditional on fixed tumour parameters, which is what
+the first stage's posterior is meant to replace. They are listed in ``summary.json`` as
+``stages_not_inferred``.
+
+Output folder ``DIR`` (results are written to a temporary folder and moved in at the end;
+the checkpoint lives in ``DIR`` so that re-running the same command resumes):
+
+* ``posterior.nc`` — ArviZ InferenceData (:mod:`.outputs`);
+* ``summary.json`` — per parameter ``mean``, ``median``, ``q005`` … ``q995``, ``r_hat``,
+  ``ess_bulk``, ``identifiability``, ``prior``; and ``sampler``, ``noise``,
+  ``n_samples``, ``evaluations``, ``wall_s``, ``converged``, ``convergence``, ``tau``,
+  ``elpd_loo``, ``elpd_loo_se``, ``p_loo``, ``log_evidence`` (null: not computed),
+  ``model``, ``growth_law``, ``n_data``, ``n_params``, ``ERR_best``, ``AICc``;
+* ``corner.png``, ``predictive.png``;
+* ``checkpoint.h5`` / ``checkpoint.json`` (the chain; resume), ``init_evaluations.jsonl``
+  (the initial fit's cache).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..errors import ConfigError
+from ..fitting.config import FitConfig
+from ..fitting.objective import aicc
+from ..fitting.search import Evaluator
+from .likelihood import NoiseModel, half_widths
+from .outputs import corner_figure, inference_data, parameter_summary, predictive_figure
+from .priors import model_prior, noise_prior
+from .sampler import LogPosterior, import_emcee, run_emcee
+from .settings import InferenceSettings, inference_settings
+
+__all__ = ["run_inference", "build_posterior", "SUMMARY_KEYS"]
+
+#: keys of summary.json shared with the model-comparison table
+SUMMARY_KEYS = ("model", "growth_law", "n_data", "n_params", "ERR_best", "AICc", "elpd_loo",
+                "elpd_loo_se", "log_evidence", "converged")
+CHECKPOINT_FILES = ("checkpoint.h5", "checkpoint.json", "init_evaluations.jsonl")
+
+
+def build_posterior(config: FitConfig, settings: InferenceSettings):
+    """The first stage's problem, its noise model and the priors of every sampled
+    parameter: ``(problem, noise, priors)``."""
+    from ..fitting.run import _check_model, stage_problem
+
+    _check_model(config.model)
+    problem = stage_problem(config, config.stages[0], {})
+    curves = [t.curve for t in problem.targets]
+    noise = NoiseModel(settings.noise, np.concatenate([c.R for c in curves]),
+                       half_widths(curves), nu=settings.nu, inflation=settings.inflation)
+    clash = set(noise.parameter_names) & set(problem.names)
+    if clash:
+        raise ConfigError(f"parameter name(s) {sorted(clash)} are reserved for the noise "
+                          "model; rename the fit parameter")
+    names = problem.names + noise.parameter_names
+    unknown = set(settings.priors) - set(names)
+    if unknown:
+        raise ConfigError(f"[inference.priors]: {sorted(unknown)} are not sampled "
+                          f"parameters; sampled: {', '.join(names)}")
+    priors = ([model_prior(f, settings.priors) for f in problem.free]
+              + [noise_prior(n, settings.priors) for n in noise.parameter_names])
+    return problem, noise, priors
+
+
+def _noise_start(noise: NoiseModel, Rm: np.ndarray) -> dict[str, float]:
+    """Noise parameters that fit the residuals of the initial point."""
+    r = (Rm - noise.R_data) / noise.R_data
+    out: dict[str, float] = {}
+    if noise.kind == "error_bars":
+        bar = noise.has_bar
+        if not bar.all():
+            out["sigma"] = float(np.sqrt(np.mean(r[~bar] ** 2)))
+        if noise.inflation == "sampled":
+            z = (Rm - noise.R_data)[bar] / noise.half_width[bar]
+            out["inflation"] = float(np.sqrt(np.mean(z ** 2)))
+    elif noise.kind == "laplace":
+        out["sigma"] = float(np.mean(np.abs(r)))
+    else:
+        out["sigma"] = float(np.sqrt(np.mean(r ** 2)))
+        if noise.kind == "student_t" and noise.nu == "sampled":
+            out["nu"] = 10.0
+    return out
+
+
+def _initial_ensemble(logpost: LogPosterior, settings: InferenceSettings, walkers: int,
+                      centre_x: list[float] | None, centre_rec) -> tuple[np.ndarray, int]:
+    """Walkers with finite log-posterior: a ball around the fit (init = "fit") or prior
+    draws; returns (positions, evaluations used)."""
+    rng = np.random.default_rng(settings.seed)
+    priors = logpost.priors
+    lo = np.array([p.u_bounds[0] for p in priors])
+    hi = np.array([p.u_bounds[1] for p in priors])
+    span = hi - lo
+    if centre_x is not None:
+        Rm = LogPosterior.model_radii(centre_rec)
+        start = dict(zip(logpost.names[:logpost.m], centre_x, strict=True))
+        start.update(_noise_start(logpost.noise, Rm))
+        u0 = np.array([float(p.to_u(min(max(start[p.name], p.low), p.high)))
+                       for p in priors])
+
+        def draw(k: int, shrink: float) -> np.ndarray:
+            u = u0 + shrink * 0.01 * span * rng.standard_normal((k, len(priors)))
+            return np.clip(u, lo + 1e-9 * span, hi - 1e-9 * span)
+    else:
+        def draw(k: int, shrink: float) -> np.ndarray:
+            return np.column_stack([p.sample_u(rng, k) for p in priors])
+    pos = draw(walkers, 1.0)
+    used = 0
+    lp = logpost(pos)
+    used += walkers
+    for attempt in range(50):
+        bad = ~np.isfinite(lp)
+        if not bad.any():
+            return pos, used
+        pos[bad] = draw(int(bad.sum()), 0.7 ** (attempt + 1))
+        lp[bad] = logpost(pos[bad])
+        used += int(bad.sum())
+    raise ConfigError(f"could not place {walkers} walkers where the simulation succeeds "
+                      f"({int((~np.isfinite(lp)).sum())} still fail after 50 attempts); "
+                      "narrow the parameter bounds or use init = \"fit\"")
+
+
+def _make_executor(workers: int | None, scheduler: str | None):
+    from ..fitting.search import default_workers
+    from ..sweeps import Mapper
+
+    if scheduler is not None:
+        return Mapper("dask", scheduler=scheduler), workers or 4
+    n = default_workers() if workers is None else max(1, int(workers))
+    return (Mapper("process", workers=n) if n > 1 else None), n
+
+
+def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = None,
+                  scheduler: str | None = None, executor=None, overwrite: bool = False,
+                  progress: bool = True, figures: bool = True,
+                  profile: Callable[..., dict[str, Any]] | None = None,
+                  **overrides) -> dict[str, Any]:
+    """Sample the posterior of ``config``'s first stage and write the results to ``out``.
+
+    Parameters
+    ----------
+    config : FitConfig
+        A fit configuration; its ``[inference]`` table (see
+        :mod:`spheroid.inference.settings`) sets sampler, noise, priors and budget.
+    out : path
+        Output folder. Re-running into the same folder resumes from its checkpoint.
+    workers : int, optional
+        Local processes (default: all cores; 1 = serial in this process).
+    scheduler : str, optional
+        Dask scheduler address (``tcp://host:port``); overrides ``workers``.
+    executor : object with ``map``, optional
+        Use this executor (e.g. a :class:`spheroid.sweeps.Mapper`) instead.
+    overwrite : bool
+        Discard an existing checkpoint in ``out``.
+    profile : callable, optional
+        ``profile(problem, out_dir) -> {parameter: classification}``; fills
+        ``identifiability`` in the summary (profile likelihoods).
+    **overrides
+        Entries of ``[inference]`` (e.g. ``seed=1``, ``budget={...}``).
+    """
+    import_emcee()
+    import arviz as az
+
+    settings = inference_settings(config.inference, **overrides)
+    problem, noise, priors = build_posterior(config, settings)
+    ndim = len(priors)
+    walkers = settings.walkers or max(32, 4 * ndim)
+    if walkers < 2 * ndim + 2:
+        raise ConfigError(f"[inference] walkers = {walkers} is too few for {ndim} sampled "
+                          f"parameters; use at least {2 * ndim + 2}")
+    if walkers % 2:
+        raise ConfigError(f"[inference] walkers must be even (emcee splits the ensemble in "
+                          f"halves), got {walkers}")
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r} is a file; give a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    if overwrite:
+        for name in CHECKPOINT_FILES:
+            (out / name).unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    own = None
+    if executor is None:
+        own, n_workers = _make_executor(workers, scheduler)
+        executor = own
+    else:
+        n_workers = workers or 4
+    try:
+        # the initial fit (its evaluations are cached in DIR: resumed on a rerun)
+        centre_x, centre_rec, fit_records = None, None, []
+        with Evaluator(problem, out / "init_evaluations.jsonl", workers=n_workers,
+                       executor=executor, progress=progress,
+                       label=f"{config.name}:initial fit") as ev_fit:
+            if settings.init == "fit":
+                from ..fitting.run import _run_search
+
+                res = _run_search(ev_fit, config.stages[0].search)
+                centre_x, centre_rec = res["x"], res["best"]
+                fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
+            n_fit = ev_fit.n_evaluations
+        ev = Evaluator(problem, None, workers=n_workers, executor=executor, progress=False)
+        logpost = LogPosterior(ev, noise, priors)
+        meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
+                "settings": {k: v for k, v in settings.to_dict().items()
+                             if k not in ("budget", "max_draws", "tau_factor", "tau_rtol")},
+                "names": logpost.names}
+        init_used = {"n": 0}
+
+        def init():
+            pos, used = _initial_ensemble(logpost, settings, walkers, centre_x, centre_rec)
+            init_used["n"] = used
+            return pos
+
+        if progress:
+            print(f"[infer] {config.name}: {ndim} sampled parameters "
+                  f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
+                  f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
+        run = run_emcee(logpost, init, walkers=walkers, seed=settings.seed,
+                        checkpoint=out / "checkpoint.h5", meta=meta, moves=settings.moves,
+                        check_every=settings.check_every, tau_factor=settings.tau_factor,
+                        tau_rtol=settings.tau_rtol,
+                        max_evaluations=settings.max_evaluations,
+                        max_wall_s=settings.max_wall_s, max_draws=settings.max_draws,
+                        init_evaluations=n_fit, progress=progress)
+        # posterior draws: re-simulated once for the predictive and pointwise likelihood
+        U = run.draws()                                  # (chain, draw, ndim)
+        W, D, _ = U.shape
+        flat = U.reshape(-1, ndim)
+        uniq, inv = np.unique(flat, axis=0, return_inverse=True)
+        recs = logpost.evaluate(uniq)
+        ev.close()
+    finally:
+        if own is not None:
+            own.close()
+    nobs = noise.R_data.size
+    n_curves = len(problem.targets)
+    n_dense = len(problem.targets[0].dense_times())
+    R_model = np.full((len(uniq), nobs), np.nan)
+    R_dense = np.full((len(uniq), n_curves, n_dense), np.nan)
+    ll = np.full((len(uniq), nobs), -np.inf)
+    errs, rss = [], []
+    for i, rec in enumerate(recs):
+        Rm = LogPosterior.model_radii(rec)
+        if Rm is None:
+            continue
+        R_model[i] = Rm
+        R_dense[i] = np.asarray(rec["R_dense"], dtype=float)
+        ll[i] = noise.pointwise(Rm, logpost.to_values(uniq[i])[logpost.m:])
+        errs.append(rec["ERR"])
+        rss.append(rec["RSS"])
+    values = logpost.to_values(U)
+    rng = np.random.default_rng(settings.seed + 1)
+    R_rep = np.stack([noise.replicate(R_model[inv[k]], values.reshape(-1, ndim)[k,
+                                      logpost.m:], rng) for k in range(W * D)])
+    shape = (W, D)
+    R_model_d = R_model[inv].reshape(*shape, nobs)
+    ll_d = ll[inv].reshape(*shape, nobs)
+    R_dense_d = R_dense[inv].reshape(*shape, n_curves, n_dense)
+    t_dense = np.stack([t.dense_times(n_dense) + t.curve.t0 for t in problem.targets])
+    lp = run.draws_log_prob()
+    attrs = {"spheroid_version": __version__, "config": config.name, "model": config.model,
+             "noise": noise.kind, "sampler": "emcee", "converged": int(run.converged),
+             "stage": config.stages[0].name,
+             "sampling_coordinates": json.dumps({p.name: "log10" if p.log else "linear"
+                                                 for p in priors})}
+    idata = inference_data(logpost.names, values, lp, ll_d, R_model_d,
+                           R_rep.reshape(*shape, nobs), R_dense_d, t_dense, problem, attrs)
+    params = parameter_summary(idata, logpost.names)
+    for p in priors:
+        params[p.name]["prior"] = p.to_dict()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        loo = az.loo(idata, pointwise=True)
+    pareto_k = np.asarray(loo.pareto_k)
+    best_err = min([r["ERR"] for r in fit_records] + errs, default=math.inf)
+    best_rss = min([r["RSS"] for r in fit_records] + rss, default=math.inf)
+    n, m = problem.n, problem.m
+    identifiability = None
+    if profile is not None:
+        identifiability = profile(problem, out)
+        for name, cls in (identifiability or {}).items():
+            if name in params:
+                params[name]["identifiability"] = cls
+    summary: dict[str, Any] = {
+        "name": config.name, "model": config.model,
+        "growth_law": getattr(config, "growth", None) and getattr(config.growth, "name",
+                                                                  config.growth),
+        "stage": config.stages[0].name,
+        "stages_not_inferred": [s.name for s in config.stages[1:]],
+        "n_data": n, "n_params": m, "n_noise_params": len(noise.parameter_names),
+        "noise": noise.kind, "noise_parameters": noise.parameter_names,
+        "ERR_best": best_err,
+        "AICc": aicc(best_rss, n, m) if n > m + 1 and math.isfinite(best_rss) else None,
+        "elpd_loo": float(loo.elpd_loo), "elpd_loo_se": float(loo.se),
+        "p_loo": float(loo.p_loo), "loo_pareto_k_above_0.7": int(np.sum(pareto_k > 0.7)),
+        "loo_warnings": sorted({str(w.message).split("\n")[0] for w in caught}),
+        "log_evidence": None, "converged": bool(run.converged),
+        "convergence": run.reason,
+        "convergence_rule": (f"chain >= {settings.tau_factor:g} integrated autocorrelation "
+                             f"times and tau changed < {100 * settings.tau_rtol:g} % between "
+                             f"checks every {settings.check_every} steps"),
+        "parameters": params,
+        "sampler": "emcee", "moves": settings.moves, "walkers": walkers,
+        "steps": int(run.chain.shape[0]), "burn_in": run.discard, "thin": run.thin,
+        "n_samples": int(W * D), "tau": dict(zip(logpost.names, map(float, run.tau),
+                                                 strict=True)),
+        "acceptance_fraction": float(np.mean(run.acceptance)),
+        "evaluations": int(run.evaluations), "initial_fit_evaluations": n_fit,
+        "simulated_this_session": int(ev.n_new), "failed_this_session": logpost.n_failed,
+        "sampler_wall_s": run.wall_s, "wall_s": time.perf_counter() - t0,
+        "resumed_from_step": run.resumed_from,
+        "settings": settings.to_dict(),
+        "error_measure": ("ERR_best = min over the initial fit and the posterior draws of "
+                          "sum_i |R(t_i) - R_i| / R_i; AICc = n ln(RSS/n) + 2m + 2m(m+1)/"
+                          "(n-m-1) at the smallest RSS [um^2] among the same points, m = "
+                          "n_params (model parameters, noise excluded); elpd_loo: PSIS-LOO "
+                          "of the pointwise log-density of R_i in 1/um"),
+        "profile": None if identifiability is None else "profile likelihoods",
+        "source": config.source, "spheroid_version": __version__,
+    }
+    if not run.converged:
+        print(f"[infer] WARNING: not converged ({run.reason}); the posterior summaries are "
+              "from an unconverged chain", file=sys.stderr, flush=True)
+    _write(out, idata, summary, problem, logpost, priors, U, R_dense_d, t_dense, R_rep,
+           figures, config)
+    return summary
+
+
+def _json(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def _write(out: Path, idata, summary, problem, logpost, priors, U, R_dense, t_dense, R_rep,
+           figures: bool, config) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
+        tmpd = Path(tmp)
+        idata.to_netcdf(str(tmpd / "posterior.nc"))
+        text = json.dumps(summary, indent=2, default=_json).replace("Infinity", "null")
+        (tmpd / "summary.json").write_text(text + "\n")
+        if figures:
+            import matplotlib
+            matplotlib.use("Agg", force=False)
+            import matplotlib.pyplot as plt
+
+            labels = [("log10 " if p.log else "") + p.name for p in priors]
+            fig = corner_figure(U.reshape(-1, U.shape[-1]), labels)
+            fig.savefig(tmpd / "corner.png", dpi=90)
+            plt.close(fig)
+            conv = "converged" if summary["converged"] else "NOT converged"
+            fig = predictive_figure(problem, R_dense, t_dense, R_rep.reshape(
+                *U.shape[:2], -1), title=f"{config.name} ({config.model}, noise "
+                f"{summary['noise']}): posterior, {summary['n_samples']} draws, {conv}")
+            fig.savefig(tmpd / "predictive.png", dpi=110)
+            plt.close(fig)
+        for f in tmpd.iterdir():
+            dest = out / f.name
+            if dest.exists():
+                dest.unlink()
+            shutil.move(str(f), dest)

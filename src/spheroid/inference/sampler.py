@@ -1,0 +1,304 @@
+r"""Posterior sampling with emcee, its convergence rule and its checkpoint.
+
+The log-posterior of a point u (sampling coordinates, see :mod:`.priors`) is
+
+.. math:: \log p(u \mid R) = \sum_j \log p_j(u_j) + \sum_i \ell_i(u),
+
+with ℓᵢ the pointwise log-likelihood of :mod:`.likelihood`. The model part of every
+proposal is simulated through :class:`spheroid.fitting.search.Evaluator`, i.e.
+:func:`spheroid.fitting.problem.evaluate_point` on the sweep engine: emcee runs with
+``vectorize=True`` and hands over half of the ensemble at a time, which the evaluator maps
+over its executor (local processes with ``workers``, or a Dask cluster). A proposal
+outside the prior support is not simulated; a failed or vanished simulation has
+log-likelihood −inf. Nothing random happens in the workers, so a run is the same for a
+fixed seed whatever the executor.
+
+Convergence (checked every ``check_every`` steps, from the whole stored chain): the chain
+is at least ``tau_factor`` (50) integrated autocorrelation times τ long for every
+parameter (τ from :func:`emcee.autocorr.integrated_time`) **and** every τ changed by less
+than ``tau_rtol`` (2 %) since the previous check. A run whose budget (log-posterior
+evaluations or wall time) runs out first ends with ``converged = False``. The posterior
+sample then drops a burn-in of 2 max τ steps and keeps every ⌈min τ / 2⌉-th step.
+
+Checkpoint: emcee's HDF5 backend stores every step with the random state; re-running
+resumes from the last stored step and gives the same chain as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from .likelihood import NoiseModel
+from .priors import Prior
+
+__all__ = ["LogPosterior", "SamplerRun", "run_emcee", "EMCEE_INSTALL_HINT", "import_emcee"]
+
+EMCEE_INSTALL_HINT = ("spheroid infer needs the optional dependencies emcee, arviz, h5py "
+                      "and corner; install them with  pip install 'spheroid[infer]'")
+
+
+def import_emcee():
+    try:
+        import emcee
+        import h5py  # noqa: F401  (the checkpoint backend)
+    except ImportError as exc:
+        raise ConfigError(f"{EMCEE_INSTALL_HINT} ({exc})") from None
+    return emcee
+
+
+class LogPosterior:
+    """The vectorised log-posterior of a :class:`~spheroid.fitting.problem.FitProblem`.
+
+    Parameters
+    ----------
+    evaluator : spheroid.fitting.search.Evaluator
+        Simulates batches of model points (its problem defines the model parameters).
+    noise : NoiseModel
+    priors : list of Prior
+        One per sampled parameter: the problem's free parameters, then
+        ``noise.parameter_names``.
+    """
+
+    def __init__(self, evaluator, noise: NoiseModel, priors: list[Prior]):
+        self.evaluator = evaluator
+        self.noise = noise
+        self.priors = list(priors)
+        self.m = evaluator.problem.m
+        names = evaluator.problem.names + noise.parameter_names
+        if [p.name for p in self.priors] != names:
+            raise ValueError(f"priors {[p.name for p in self.priors]} do not match the "
+                             f"sampled parameters {names}")
+        self.names = names
+        self.n_calls = 0          # log-posterior evaluations
+        self.n_failed = 0         # simulations that failed or vanished
+
+    @property
+    def ndim(self) -> int:
+        return len(self.priors)
+
+    def to_values(self, u) -> np.ndarray:
+        """Parameter values θ of sampling coordinates ``u`` (..., ndim)."""
+        u = np.asarray(u, dtype=float)
+        return np.stack([p.from_u(u[..., j]) for j, p in enumerate(self.priors)], axis=-1)
+
+    def log_prior(self, u) -> float:
+        return float(sum(p.logpdf(v) for p, v in zip(self.priors, u, strict=True)))
+
+    def evaluate(self, U) -> list[dict[str, Any] | None]:
+        """Records of :func:`evaluate_point` for the model part of each row of ``U``
+        (``None`` where the prior is zero: not simulated)."""
+        U = np.atleast_2d(np.asarray(U, dtype=float))
+        lp = np.array([self.log_prior(u) for u in U])
+        ok = np.isfinite(lp)
+        recs: list[dict[str, Any] | None] = [None] * len(U)
+        if ok.any():
+            X = self.to_values(U[ok])[:, :self.m]
+            got = self.evaluator.evaluate([list(x) for x in X])
+            # an MCMC run never asks for the same point twice (except rejected proposals
+            # already evaluated in the same batch): do not keep every record in memory
+            self.evaluator.cache.records.clear()
+            self.evaluator.order.clear()
+            for i, r in zip(np.flatnonzero(ok), got, strict=True):
+                recs[i] = r
+        return recs
+
+    @staticmethod
+    def model_radii(rec) -> np.ndarray | None:
+        if rec is None or rec.get("status") != "success" or rec.get("R") is None:
+            return None
+        return np.concatenate([np.asarray(r, dtype=float) for r in rec["R"]])
+
+    def __call__(self, U) -> np.ndarray:
+        U = np.atleast_2d(np.asarray(U, dtype=float))
+        recs = self.evaluate(U)
+        out = np.full(len(U), -np.inf)
+        for i, (u, rec) in enumerate(zip(U, recs, strict=True)):
+            self.n_calls += 1
+            if rec is None:
+                continue
+            Rm = self.model_radii(rec)
+            if Rm is None:
+                self.n_failed += 1
+                continue
+            theta = self.to_values(u)[self.m:]
+            out[i] = self.log_prior(u) + self.noise.loglike(Rm, theta)
+        return out
+
+
+@dataclass
+class SamplerRun:
+    """Outcome of :func:`run_emcee`."""
+
+    chain: np.ndarray              # (steps, walkers, ndim) full stored chain, sampling coords
+    log_prob: np.ndarray           # (steps, walkers)
+    acceptance: np.ndarray         # (walkers,) acceptance fraction
+    converged: bool
+    reason: str
+    tau: np.ndarray                # (ndim,) at the last check
+    tau_history: list[tuple[int, list[float]]]
+    discard: int
+    thin: int
+    evaluations: int               # log-posterior evaluations (all sessions)
+    wall_s: float                  # sampler wall time (all sessions)
+    resumed_from: int = 0          # steps found in the checkpoint
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def draws(self) -> np.ndarray:
+        """Posterior draws (walkers, draws, ndim) after burn-in and thinning."""
+        return np.swapaxes(self.chain[self.discard::self.thin], 0, 1)
+
+    def draws_log_prob(self) -> np.ndarray:
+        return np.swapaxes(self.log_prob[self.discard::self.thin], 0, 1)
+
+
+def _moves(emcee, name: str):
+    if name == "de":
+        return [(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)]
+    return emcee.moves.StretchMove()
+
+
+def _tau(emcee, chain: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):  # a walker that never moved
+        return np.asarray(emcee.autocorr.integrated_time(chain, tol=0, quiet=True), dtype=float)
+
+
+def _check(tau: np.ndarray, prev: np.ndarray | None, it: int, factor: float,
+           rtol: float) -> bool:
+    if prev is None or not np.all(np.isfinite(tau)):
+        return False
+    return bool(it >= factor * np.max(tau) and np.all(np.abs(tau - prev) < rtol * tau))
+
+
+def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoint: Path,
+              meta: dict[str, Any], moves: str = "stretch", check_every: int = 100,
+              tau_factor: float = 50.0, tau_rtol: float = 0.02,
+              max_evaluations: int = 400_000, max_wall_s: float = math.inf,
+              max_draws: int = 200, init_evaluations: int = 0,
+              progress: bool = True) -> SamplerRun:
+    """Run (or resume) the ensemble until convergence or the budget; see module docstring.
+
+    Parameters
+    ----------
+    init : callable () -> ndarray (walkers, ndim)
+        Initial positions (sampling coordinates); called only for a fresh run.
+    checkpoint : Path
+        HDF5 file of the chain; ``checkpoint.with_suffix(".json")`` holds ``meta`` (a run
+        with other ``meta`` refuses to resume from it) and the wall time.
+    meta : dict
+        Everything that determines the chain (problem fingerprint, settings).
+    init_evaluations : int
+        Evaluations spent before sampling (the initial fit), counted in ``evaluations``.
+    """
+    emcee = import_emcee()
+    checkpoint = Path(checkpoint)
+    info_path = checkpoint.with_suffix(".json")
+    ndim = logpost.ndim
+    meta = json.loads(json.dumps(meta, default=str))
+    wall_before = 0.0
+    resume = checkpoint.exists() and info_path.exists()
+    if resume:
+        info = json.loads(info_path.read_text())
+        if info.get("meta") != meta:
+            raise ConfigError(f"the checkpoint {checkpoint} belongs to a different "
+                              "configuration or settings; use another --out folder or "
+                              "--overwrite to start afresh")
+        wall_before = float(info.get("wall_s", 0.0))
+        init_evaluations = int(info.get("init_evaluations", init_evaluations))
+    backend = emcee.backends.HDFBackend(str(checkpoint))
+    if not resume or backend.iteration == 0:
+        backend.reset(walkers, ndim)
+        resume = False
+    sampler = emcee.EnsembleSampler(walkers, ndim, logpost, vectorize=True,
+                                    backend=backend, moves=_moves(emcee, moves))
+
+    def save_info() -> None:
+        info_path.write_text(json.dumps({"meta": meta, "wall_s": wall_before + elapsed(),
+                                         "init_evaluations": init_evaluations,
+                                         "iteration": int(backend.iteration)}, indent=1))
+
+    t0 = time.perf_counter()
+
+    def elapsed() -> float:
+        return time.perf_counter() - t0
+
+    resumed_from = backend.iteration if resume else 0
+    if resume:
+        state = backend.get_last_sample()
+    else:
+        p0 = np.asarray(init(), dtype=float)
+        state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
+    save_info()
+    # tau at every earlier check, recomputed from the stored chain (deterministic)
+    history: list[tuple[int, list[float]]] = []
+    it = backend.iteration
+    full = backend.get_chain() if it else None
+    for k in range(check_every, it + 1, check_every):
+        history.append((k, _tau(emcee, full[:k]).tolist()))
+    converged, reason = False, ""
+    if len(history) >= 2:
+        converged = _check(np.array(history[-1][1]), np.array(history[-2][1]),
+                           history[-1][0], tau_factor, tau_rtol)
+        if converged and history[-1][0] == it:
+            reason = "converged before the interruption"
+    last_print = 0.0
+
+    def evaluations() -> int:
+        return init_evaluations + walkers * (backend.iteration + 1)
+
+    while not converged:
+        it = backend.iteration
+        n = check_every - it % check_every
+        if evaluations() + n * walkers > max_evaluations:
+            reason = (f"budget of {max_evaluations} evaluations would be exceeded "
+                      f"(used {evaluations()})")
+            break
+        if wall_before + elapsed() > max_wall_s:
+            reason = f"wall-time budget of {max_wall_s:g} s ran out"
+            break
+        for state in sampler.sample(state, iterations=n, progress=False,
+                                    skip_initial_state_check=resume):
+            pass
+        resume = True
+        save_info()
+        it = backend.iteration
+        if it % check_every == 0:
+            tau = _tau(emcee, backend.get_chain())
+            prev = np.array(history[-1][1]) if history else None
+            history.append((it, tau.tolist()))
+            converged = _check(tau, prev, it, tau_factor, tau_rtol)
+            if converged:
+                reason = (f"chain of {it} steps >= {tau_factor:g} x max tau "
+                          f"({np.max(tau):.1f}) and tau changed < {100 * tau_rtol:g} %")
+        if progress and (time.perf_counter() - last_print > 5 or converged):
+            last_print = time.perf_counter()
+            tau_s = (f"max tau {max(history[-1][1]):.1f} (need chain >= "
+                     f"{tau_factor * max(history[-1][1]):.0f})" if history else "tau -")
+            acc = float(np.mean(backend.accepted / max(it, 1)))
+            print(f"[infer] step {it}, {evaluations()} evaluations, acceptance {acc:.2f}, "
+                  f"{tau_s}, {wall_before + elapsed():.0f} s", file=sys.stderr, flush=True)
+    save_info()
+    chain = backend.get_chain()
+    log_prob = backend.get_log_prob()
+    it = chain.shape[0]
+    tau = np.array(history[-1][1]) if history else _tau(emcee, chain)
+    if np.all(np.isfinite(tau)) and it:
+        discard = min(int(math.ceil(2 * np.max(tau))), it // 2)
+        thin = max(1, int(math.ceil(0.5 * np.min(tau))))
+    else:
+        discard, thin = it // 2, 1
+    thin = max(thin, int(math.ceil((it - discard) / max_draws)))
+    return SamplerRun(chain=chain, log_prob=log_prob,
+                      acceptance=np.asarray(backend.accepted, dtype=float) / max(it, 1),
+                      converged=converged, reason=reason or "not converged", tau=tau,
+                      tau_history=history, discard=discard, thin=thin,
+                      evaluations=evaluations(), wall_s=wall_before + elapsed(),
+                      resumed_from=resumed_from)
