@@ -41,6 +41,9 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     load = { kind = "release", c_H = 0.5, T = "T_mine" }
 
 Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel until T).
+
+An optional ``[inference]`` table is read by ``spheroid infer`` (its keys are declared in
+:data:`spheroid.inference.settings.INFERENCE_KEYS`); ``spheroid fit`` ignores it.
 """
 
 from __future__ import annotations

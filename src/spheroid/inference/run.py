@@ -63,6 +63,22 @@ def build_posterior(config: FitConfig, settings: InferenceSettings):
 
     _check_model(config.model)
     problem = stage_problem(config, config.stages[0], {})
+    if settings.solver:
+        from dataclasses import fields, replace
+
+        from ..errors import ParameterError
+        from ..solvers.options import SolverOptions
+
+        allowed = [f.name for f in fields(SolverOptions)]
+        for k in settings.solver:
+            if k not in allowed:
+                raise ConfigError(f"[inference.solver]: unknown key {k!r}; allowed: "
+                                  f"{', '.join(allowed)}")
+        try:
+            options = replace(problem.options, **settings.solver)
+        except (ParameterError, TypeError) as exc:
+            raise ConfigError(f"[inference.solver] {exc}") from None
+        problem = replace(problem, options=options)
     curves = [t.curve for t in problem.targets]
     noise = NoiseModel(settings.noise, np.concatenate([c.R for c in curves]),
                        half_widths(curves), nu=settings.nu, inflation=settings.inflation)

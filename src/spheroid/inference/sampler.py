@@ -264,9 +264,7 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
         if wall_before + elapsed() > max_wall_s:
             reason = f"wall-time budget of {max_wall_s:g} s ran out"
             break
-        for state in sampler.sample(state, iterations=n, progress=False,
-                                    skip_initial_state_check=resume):
-            pass
+        state = sampler.run_mcmc(state, n, progress=False, skip_initial_state_check=resume)
         resume = True
         save_info()
         it = backend.iteration

@@ -59,6 +59,10 @@ INFERENCE_KEYS: dict[str, tuple[str, str, Any, str]] = {
                                 "of BUDGET_KEYS"),
     "max_draws": ("int", "", 200, "posterior draws kept per walker (thinning is raised "
                                   "above tau/2 if needed)"),
+    "solver": ("table", "", {}, "SolverOptions of the sampler's simulations replacing "
+                                "entries of the fit's [solver] (e.g. N = 25, dt_max = "
+                                "0.1: check them against the default with "
+                                "benchmarks/inference.py)"),
     "priors": ("table", "", {}, "per-parameter priors replacing the default (uniform on "
                                 "the stated scale); see spheroid.inference.priors"),
 }
@@ -89,6 +93,7 @@ class InferenceSettings:
     max_wall_s: float = math.inf
     max_draws: int = 200
     priors: dict[str, Any] = field(default_factory=dict)
+    solver: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {"sampler": self.sampler, "noise": self.noise, "nu": self.nu,
@@ -98,7 +103,8 @@ class InferenceSettings:
                 "budget": {"evaluations": self.max_evaluations,
                            "wall_s": None if math.isinf(self.max_wall_s) else
                            self.max_wall_s},
-                "max_draws": self.max_draws, "priors": self.priors}
+                "max_draws": self.max_draws, "priors": self.priors,
+                "solver": self.solver}
 
 
 def _choice(v, allowed, key):
@@ -159,7 +165,7 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
     if not isinstance(budget, dict):
         raise ConfigError("[inference] budget must be a table, e.g. budget = { evaluations "
                           "= 400000, wall_s = 3600 }")
-    for k, v in budget.items():
+    for k in budget:
         if k not in BUDGET_KEYS:
             raise ConfigError(f"[inference] budget: unknown key {k!r}; allowed: "
                               f"{', '.join(BUDGET_KEYS)}")
@@ -171,4 +177,9 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
     if not isinstance(priors, dict):
         raise ConfigError("[inference.priors] must be a table of parameter = { dist = ... }")
     kw["priors"] = priors
+    solver = table.get("solver", {})
+    if not isinstance(solver, dict):
+        raise ConfigError("[inference.solver] must be a table of SolverOptions, e.g. "
+                          "solver = { N = 25, dt_max = 0.1 }")
+    kw["solver"] = solver
     return InferenceSettings(**kw)

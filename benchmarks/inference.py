@@ -1,0 +1,188 @@
+"""Speed of ``spheroid infer`` on the paper's gel fit (incompressible, 7 parameters + σ).
+
+Three parts, all in one run so that the baseline shares the machine's load:
+
+1. **Throughput inside the sampler**: the same emcee run (32 walkers, a fixed number of
+   steps from the same start, seed 0) serially (``workers=1``: the serial emcee baseline)
+   and on ``--workers`` processes, at the fit's solver settings (N = 40, dt_max = 0.05)
+   and at the coarse inference settings (``--coarse``, default N = 25, dt_max = 0.1).
+   Printed: log-posterior evaluations/s and simulations/s (3 curves per evaluation).
+2. **Accuracy of the coarse settings** against the package default ``SolverOptions()``
+   (N = 100, dt_max = 0.02 — the reference of every fit's ``ERR_default_solver``): the
+   largest relative difference of R at the data times over 64 points of a ball around
+   the paper's parameters, next to the noise level σ the posterior finds (≈ 3-5 %).
+3. **Wall time to convergence** (``--full``): ``run_inference`` of the bundled
+   ``gel-incompressible`` fit with the coarse settings on ``--workers`` processes, until
+   the chain is 50 τ long and τ is stable (the package's rule), from a fresh folder.
+
+Usage::
+
+    python benchmarks/inference.py                 # parts 1-2 (~3 min on 2 quiet cores)
+    python benchmarks/inference.py --full          # + part 3
+    python benchmarks/inference.py --steps 50 --workers 2 --coarse 25,0.1
+
+The machine load (``uptime``) is printed before and after: on a shared machine the
+figures are lower bounds of what 2 free cores do.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+for _v in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+_SRC = Path(__file__).resolve().parent.parent / "src"
+if (_SRC / "spheroid").is_dir() and str(_SRC) not in sys.path:
+    sys.path.insert(0, str(_SRC))
+    # worker processes (fork server) must import this checkout too
+    os.environ["PYTHONPATH"] = os.pathsep.join(
+        [str(_SRC)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
+
+import numpy as np  # noqa: E402
+
+from spheroid.fitting.config import load_fit_config, paper_fit_path  # noqa: E402
+from spheroid.fitting.problem import evaluate_point  # noqa: E402
+from spheroid.fitting.search import Evaluator  # noqa: E402
+from spheroid.inference import build_posterior, inference_settings  # noqa: E402
+from spheroid.inference.run import _make_executor, run_inference  # noqa: E402
+from spheroid.inference.sampler import LogPosterior, run_emcee  # noqa: E402
+from spheroid.solvers.options import SolverOptions  # noqa: E402
+
+PAPER = [0.8, 2.5, 0.8, 65.0, 0.01, 0.32, 0.82]  # Table 1 (beta moved off its bound)
+SIGMA0 = 0.04
+
+
+def uptime() -> str:
+    return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+
+
+def _setup(solver):
+    config = load_fit_config(paper_fit_path("gel-incompressible"))
+    return config, build_posterior(config, inference_settings({"solver": solver}))
+
+
+def throughput(solver, workers: int, steps: int, walkers: int = 32) -> dict:
+    _, (problem, noise, priors) = _setup(solver)
+    mapper, n = _make_executor(workers, None)
+    ev = Evaluator(problem, None, workers=n, executor=mapper)
+    lp = LogPosterior(ev, noise, priors)
+    rng = np.random.default_rng(0)
+    u0 = np.array([float(p.to_u(v)) for p, v in zip(priors, PAPER + [SIGMA0], strict=True)])
+    span = np.array([p.u_bounds[1] - p.u_bounds[0] for p in priors])
+    p0 = u0 + 0.01 * span * rng.standard_normal((walkers, len(priors)))
+    lp(p0[:2])  # compile / start the workers outside the timing
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        n0 = ev.n_new
+        run = run_emcee(lp, lambda: p0, walkers=walkers, seed=0,
+                        checkpoint=Path(tmp) / "c.h5", meta={}, check_every=steps,
+                        max_evaluations=walkers * (steps + 1), progress=False)
+        wall = time.perf_counter() - t0
+    sims = ev.n_new - n0
+    ev.close()
+    if mapper is not None:
+        mapper.close()
+    return {"solver": solver, "workers": workers, "steps": int(run.chain.shape[0]),
+            "evaluations": int(lp.n_calls), "simulated_points": int(sims),
+            "wall_s": wall, "evaluations_per_s": lp.n_calls / wall,
+            "simulations_per_s": 3 * sims / wall, "chain_last": run.chain[-1].tolist()}
+
+
+def accuracy(solver, n: int = 64) -> dict:
+    _, (problem, _, priors) = _setup(solver)
+    from dataclasses import replace
+
+    ref = replace(problem, options=SolverOptions())
+    rng = np.random.default_rng(1)
+    u0 = np.array([float(p.to_u(v)) for p, v in zip(priors[:7], PAPER, strict=True)])
+    span = np.array([p.u_bounds[1] - p.u_bounds[0] for p in priors[:7]])
+    worst = 0.0
+    for _ in range(n):
+        u = u0 + 0.05 * span * rng.standard_normal(7)
+        u = np.clip(u, [p.u_bounds[0] for p in priors[:7]], [p.u_bounds[1] for p in priors[:7]])
+        x = [float(p.from_u(v)) for p, v in zip(priors[:7], u, strict=True)]
+        a, b = evaluate_point(problem, x), evaluate_point(ref, x)
+        if a["status"] != "success" or b["status"] != "success":
+            continue
+        Ra = np.concatenate([np.asarray(r) for r in a["R"]])
+        Rb = np.concatenate([np.asarray(r) for r in b["R"]])
+        worst = max(worst, float(np.max(np.abs(Ra / Rb - 1))))
+    return {"solver": solver, "points": n, "max_rel_diff_vs_default": worst}
+
+
+def full(solver, workers: int) -> dict:
+    config = load_fit_config(paper_fit_path("gel-incompressible"))
+    config.inference.update({"solver": solver})
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        s = run_inference(config, Path(tmp) / "gel", workers=workers, progress=True,
+                          figures=False)
+        wall = time.perf_counter() - t0
+    return {"wall_s": wall, "converged": s["converged"], "convergence": s["convergence"],
+            "steps": s["steps"], "evaluations": s["evaluations"],
+            "initial_fit_evaluations": s["initial_fit_evaluations"], "tau": s["tau"],
+            "evaluations_per_s": s["evaluations"] / s["sampler_wall_s"],
+            "elpd_loo": s["elpd_loo"],
+            "medians": {k: v["median"] for k, v in s["parameters"].items()}}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--steps", type=int, default=40)
+    ap.add_argument("--coarse", default="25,0.1", help="N,dt_max of the coarse settings")
+    ap.add_argument("--full", action="store_true", help="also run to convergence")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    N, dt = args.coarse.split(",")
+    coarse = {"N": int(N), "dt_max": float(dt)}
+    fit = {"N": 40, "dt_max": 0.05}
+    out: dict = {"uptime_before": uptime(), "cpus": os.cpu_count()}
+    print(out["uptime_before"])
+    print("== 1. throughput inside the sampler (32 walkers, "
+          f"{args.steps} steps, same start and seed) ==")
+    rows = []
+    for solver in (fit, coarse):
+        for w in (1, args.workers):
+            r = throughput(solver, w, args.steps)
+            rows.append(r)
+            print(f"  N={solver['N']:3d} dt_max={solver['dt_max']:<5g} workers={w}: "
+                  f"{r['evaluations_per_s']:7.1f} evaluations/s, {r['simulations_per_s']:7.1f}"
+                  f" simulations/s ({r['evaluations']} evaluations, {r['wall_s']:.1f} s)",
+                  flush=True)
+    for a, b in ((rows[0], rows[1]), (rows[2], rows[3])):
+        same = np.array_equal(np.array(a["chain_last"]), np.array(b["chain_last"]))
+        print(f"  speed-up {b['evaluations_per_s'] / a['evaluations_per_s']:.2f}x on "
+              f"{args.workers} workers; same chain as serial: {same}")
+    gain = rows[3]["evaluations_per_s"] / rows[1]["evaluations_per_s"]
+    print(f"  coarse vs fit settings: {gain:.2f}x")
+    out["throughput"] = [{k: v for k, v in r.items() if k != "chain_last"} for r in rows]
+    print("== 2. accuracy of the coarse settings against SolverOptions() ==")
+    for solver in (fit, coarse):
+        a = accuracy(solver)
+        print(f"  N={solver['N']} dt_max={solver['dt_max']}: max |R/R_default - 1| at the "
+              f"data times over {a['points']} points = {a['max_rel_diff_vs_default']:.2e}")
+        out.setdefault("accuracy", []).append(a)
+    if args.full:
+        print(f"== 3. wall time to convergence, coarse settings, {args.workers} workers ==")
+        f = full(coarse, args.workers)
+        print(f"  converged={f['converged']} ({f['convergence']}); {f['wall_s']:.0f} s, "
+              f"{f['steps']} steps, {f['evaluations']} evaluations "
+              f"({f['evaluations_per_s']:.1f}/s), max tau {max(f['tau'].values()):.1f}")
+        out["full"] = f
+    out["uptime_after"] = uptime()
+    print(out["uptime_after"])
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
