@@ -5,7 +5,7 @@ Three parts, all in one run so that the baseline shares the machine's load:
 1. **Throughput inside the sampler**: the same emcee run (32 walkers, a fixed number of
    steps from the same start, seed 0) serially (``workers=1``: the serial emcee baseline)
    and on ``--workers`` processes, at the fit's solver settings (N = 40, dt_max = 0.05)
-   and at the coarse inference settings (``--coarse``, default N = 25, dt_max = 0.1).
+   and at the coarse inference settings (``--coarse``, default N = 25, dt_max = 0.2).
    Printed: log-posterior evaluations/s and simulations/s (3 curves per evaluation).
 2. **Accuracy of the coarse settings** against the package default ``SolverOptions()``
    (N = 100, dt_max = 0.02 — the reference of every fit's ``ERR_default_solver``): the
@@ -19,7 +19,7 @@ Usage::
 
     python benchmarks/inference.py                 # parts 1-2 (~3 min on 2 quiet cores)
     python benchmarks/inference.py --full          # + part 3
-    python benchmarks/inference.py --steps 50 --workers 2 --coarse 25,0.1
+    python benchmarks/inference.py --steps 50 --workers 2 --coarse 25,0.2
 
 The machine load (``uptime``) is printed before and after: on a shared machine the
 figures are lower bounds of what 2 free cores do.
@@ -137,7 +137,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--steps", type=int, default=40)
-    ap.add_argument("--coarse", default="25,0.1", help="N,dt_max of the coarse settings")
+    ap.add_argument("--coarse", default="25,0.2", help="N,dt_max of the coarse settings")
     ap.add_argument("--full", action="store_true", help="also run to convergence")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()

@@ -163,6 +163,16 @@ def test_settings_are_validated():
         inference_settings({"budget": {"steps": 10}})
 
 
+def test_missing_optional_dependency_says_how_to_install(monkeypatch):
+    import sys
+
+    from spheroid.inference.sampler import import_emcee
+
+    monkeypatch.setitem(sys.modules, "emcee", None)
+    with pytest.raises(ConfigError, match=r"pip install 'spheroid\[infer\]'"):
+        import_emcee()
+
+
 # --------------------------------------------------------------------------- helpers
 def _curve(load, R0, times, name, noise=0.02, seed=0, bars=True):
     s = sp.simulate(sp.Parameters(eta=0.8, k=TRUTH["k"], gamma_c=0.8, D=65.0 ** 2), load,
@@ -309,6 +319,7 @@ def test_cli_recovers_known_parameters_and_writes_readable_outputs(tmp_path, cap
     post = xr.open_dataset(path, group="posterior")
     assert post["k"].dims == ("chain", "draw") and post.sizes["chain"] == 12
     assert float(post["k"].median()) == pytest.approx(s["parameters"]["k"]["median"])
+    assert post.attrs["noise"] == "error_bars" and post.attrs["converged"] == 1
     obs = xr.open_dataset(path, group="observed_data")
     assert obs["R"].sizes["obs"] == 8 and list(obs["condition"].values[:1]) == ["free"]
     pp = xr.open_dataset(path, group="posterior_predictive")

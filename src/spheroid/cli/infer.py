@@ -83,5 +83,8 @@ def _cmd_infer(args: argparse.Namespace) -> int:
               f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}")
     print(f"elpd_loo = {s['elpd_loo']:.2f} +- {s['elpd_loo_se']:.2f}; ERR_best = "
           f"{s['ERR_best']:.4f}; AICc = {s['AICc']}")
+    if s["stages_not_inferred"]:
+        print(f"sampled stage {s['stage']!r} only (the shared parameters); not sampled: "
+              f"{', '.join(s['stages_not_inferred'])} (use spheroid fit for those)")
     print(f"wrote posterior.nc, summary.json, corner.png, predictive.png to {out}")
     return 0 if s["converged"] else 1

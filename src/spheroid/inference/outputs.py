@@ -63,6 +63,8 @@ def inference_data(names, values, lp, ll_point, R_model, R_rep, R_dense, t_dense
         posterior_predictive={"R": R_rep, "R_model": R_model, "R_model_dense": R_dense},
         observed_data={"R": R_obs, "R_lower": lower, "R_upper": upper},
         coords=coords, dims=dims, attrs=attrs)
+    for group in idata.groups():
+        getattr(idata, group).attrs.update(attrs)
     for group in ("log_likelihood", "posterior_predictive", "observed_data"):
         ds = getattr(idata, group)
         ds = ds.assign_coords(condition=("obs", cond), t=("obs", t_obs))
@@ -107,6 +109,7 @@ def corner_figure(u_flat: np.ndarray, labels, truths=None):
     fig = corner.corner(u_flat, labels=labels, quantiles=[0.05, 0.5, 0.95],
                         show_titles=True, title_fmt=".3g", truths=truths,
                         plot_datapoints=False, fill_contours=True, levels=(0.5, 0.9),
+                        color="C0",
                         title_kwargs={"fontsize": 8}, label_kwargs={"fontsize": 8})
     return fig
 

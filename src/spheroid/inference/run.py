@@ -368,13 +368,24 @@ def _json(o):
     return str(o)
 
 
+def _finite(o):
+    """The same structure with non-finite floats as None (JSON has no inf/NaN)."""
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if isinstance(o, (float, np.floating)):
+        return float(o) if math.isfinite(o) else None
+    return o
+
+
 def _write(out: Path, idata, summary, problem, logpost, priors, U, R_dense, t_dense, R_rep,
            figures: bool, config) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
         idata.to_netcdf(str(tmpd / "posterior.nc"))
-        text = json.dumps(summary, indent=2, default=_json).replace("Infinity", "null")
+        text = json.dumps(_finite(summary), indent=2, default=_json, allow_nan=False)
         (tmpd / "summary.json").write_text(text + "\n")
         if figures:
             import matplotlib
