@@ -82,7 +82,7 @@ def throughput(solver, workers: int, steps: int, walkers: int = 32) -> dict:
         t0 = time.perf_counter()
         n0 = ev.n_new
         run = run_emcee(lp, lambda: p0, walkers=walkers, seed=0,
-                        checkpoint=Path(tmp) / "c.h5", meta={}, check_every=steps,
+                        checkpoint=Path(tmp) / "c.npz", meta={}, check_every=steps,
                         max_evaluations=walkers * (steps + 1), progress=False)
         wall = time.perf_counter() - t0
     sims = ev.n_new - n0

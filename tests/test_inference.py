@@ -231,8 +231,36 @@ def test_vanished_or_failed_points_have_zero_posterior_and_do_not_crash():
     assert lp.n_failed == 1 and lp.n_calls == 3
 
 
+class _Gaussian:
+    """A standard normal log-density in 2-D (the sampler's analytic test case)."""
+
+    ndim = 2
+
+    def __call__(self, U):
+        return -0.5 * np.sum(np.atleast_2d(U) ** 2, axis=1)
+
+
+def test_convergence_rule_on_an_analytic_posterior(tmp_path):
+    from spheroid.inference.sampler import run_emcee
+
+    rng = np.random.default_rng(0)
+    run = run_emcee(_Gaussian(), lambda: 0.1 * rng.standard_normal((16, 2)), walkers=16,
+                    seed=0, checkpoint=tmp_path / "g.npz", meta={}, check_every=50,
+                    progress=False)
+    assert run.converged, run.reason
+    n = run.chain.shape[0]
+    tau = emcee.autocorr.integrated_time(run.chain, tol=0)
+    assert n >= 50 * np.max(tau) and n % 50 == 0
+    d = run.draws().reshape(-1, 2)
+    # N(0, 1): mean 0 and standard deviation 1 within the Monte Carlo error
+    assert np.abs(d.mean(axis=0)).max() < 0.15
+    assert np.std(d, axis=0) == pytest.approx([1.0, 1.0], abs=0.12)
+    assert run.discard >= 2 * np.max(run.tau) - 1 and run.thin >= 1
+
+
 def _chain(path):
-    return emcee.backends.HDFBackend(str(path), read_only=True).get_chain()
+    with np.load(path) as z:
+        return z["chain"]
 
 
 def test_interrupted_run_resumes_to_the_same_chain(tmp_path, monkeypatch):
@@ -254,12 +282,12 @@ def test_interrupted_run_resumes_to_the_same_chain(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         run_inference(cfg, tmp_path / "cut", workers=1, progress=False, figures=False)
     assert not (tmp_path / "cut" / "summary.json").exists()
-    assert 0 < _chain(tmp_path / "cut" / "checkpoint.h5").shape[0] < 30
+    assert 0 < _chain(tmp_path / "cut" / "checkpoint.npz").shape[0] < 30
     monkeypatch.setattr(LogPosterior, "__call__", orig)
     res = run_inference(cfg, tmp_path / "cut", workers=1, progress=False, figures=False)
     assert res["resumed_from_step"] > 0
-    np.testing.assert_array_equal(_chain(tmp_path / "cut" / "checkpoint.h5"),
-                                  _chain(tmp_path / "ref" / "checkpoint.h5"))
+    np.testing.assert_array_equal(_chain(tmp_path / "cut" / "checkpoint.npz"),
+                                  _chain(tmp_path / "ref" / "checkpoint.npz"))
     assert res["parameters"] == ref["parameters"]
     # a different configuration refuses to resume from this checkpoint
     other = load_fit_config(_config(tmp_path, inference=dict(inf, seed=5)))
@@ -278,8 +306,8 @@ def test_dask_run_is_identical_to_serial(tmp_path):
     with Mapper("dask", workers=1) as m:
         dask = run_inference(cfg, tmp_path / "dask", executor=m, workers=2, progress=False,
                              figures=False)
-    np.testing.assert_array_equal(_chain(tmp_path / "dask" / "checkpoint.h5"),
-                                  _chain(tmp_path / "serial" / "checkpoint.h5"))
+    np.testing.assert_array_equal(_chain(tmp_path / "dask" / "checkpoint.npz"),
+                                  _chain(tmp_path / "serial" / "checkpoint.npz"))
     assert dask["parameters"] == serial["parameters"]
 
 

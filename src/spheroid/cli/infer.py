@@ -25,7 +25,7 @@ def add_parser(subparsers) -> None:
         "configuration (emcee), with convergence check, PSIS-LOO and figures",
         description="Sample the posterior of the first stage of a fit configuration. "
         "Needs pip install 'spheroid[infer]'. Re-running with the same --out resumes "
-        "from DIR/checkpoint.h5.")
+        "from DIR/checkpoint.npz.")
     p.add_argument("config", nargs="?", default=None,
                    help="fit configuration (TOML) with an optional [inference] table")
     p.add_argument("--paper", choices=paper_fit_names(), default=None,

@@ -12,7 +12,7 @@ engine):
 - :mod:`.run` — :func:`run_inference`: posterior.nc, summary.json, figures;
 - :mod:`.outputs` — the InferenceData and the figures.
 
-emcee, arviz, h5py and corner are the optional extra ``spheroid[infer]``.
+emcee, arviz and corner are the optional extra ``spheroid[infer]``.
 """
 
 from __future__ import annotations

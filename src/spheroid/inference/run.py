@@ -18,7 +18,7 @@ the checkpoint lives in ``DIR`` so that re-running the same command resumes):
   ``elpd_loo``, ``elpd_loo_se``, ``p_loo``, ``log_evidence`` (null: not computed),
   ``model``, ``growth_law``, ``n_data``, ``n_params``, ``ERR_best``, ``AICc``;
 * ``corner.png``, ``predictive.png``;
-* ``checkpoint.h5`` / ``checkpoint.json`` (the chain; resume), ``init_evaluations.jsonl``
+* ``checkpoint.npz`` / ``checkpoint.json`` (the chain, written every ``check_every`` steps; resume), ``init_evaluations.jsonl``
   (the initial fit's cache).
 """
 
@@ -53,7 +53,7 @@ __all__ = ["run_inference", "build_posterior", "SUMMARY_KEYS"]
 #: keys of summary.json shared with the model-comparison table
 SUMMARY_KEYS = ("model", "growth_law", "n_data", "n_params", "ERR_best", "AICc", "elpd_loo",
                 "elpd_loo_se", "log_evidence", "converged")
-CHECKPOINT_FILES = ("checkpoint.h5", "checkpoint.json", "init_evaluations.jsonl")
+CHECKPOINT_FILES = ("checkpoint.npz", "checkpoint.json", "init_evaluations.jsonl")
 
 
 def build_posterior(config: FitConfig, settings: InferenceSettings):
@@ -250,7 +250,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
                   f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
                   f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
         run = run_emcee(logpost, init, walkers=walkers, seed=settings.seed,
-                        checkpoint=out / "checkpoint.h5", meta=meta, moves=settings.moves,
+                        checkpoint=out / "checkpoint.npz", meta=meta, moves=settings.moves,
                         check_every=settings.check_every, tau_factor=settings.tau_factor,
                         tau_rtol=settings.tau_rtol,
                         max_evaluations=settings.max_evaluations,

@@ -20,8 +20,11 @@ than ``tau_rtol`` (2 %) since the previous check. A run whose budget (log-poster
 evaluations or wall time) runs out first ends with ``converged = False``. The posterior
 sample then drops a burn-in of 2 max τ steps and keeps every ⌈min τ / 2⌉-th step.
 
-Checkpoint: emcee's HDF5 backend stores every step with the random state; re-running
-resumes from the last stored step and gives the same chain as an uninterrupted run.
+Checkpoint: after every ``check_every`` steps the chain, the acceptance counts and the
+random state are written (atomically) to an ``.npz`` file; re-running resumes from the last
+checkpoint and gives the same chain as an uninterrupted run (an interruption loses at
+most ``check_every`` steps). emcee's HDF5 backend was not used: it reopens the file
+several times per step (≈ 50 ms per step on the loaded test machine).
 """
 
 from __future__ import annotations
@@ -42,14 +45,13 @@ from .priors import Prior
 
 __all__ = ["LogPosterior", "SamplerRun", "run_emcee", "EMCEE_INSTALL_HINT", "import_emcee"]
 
-EMCEE_INSTALL_HINT = ("spheroid infer needs the optional dependencies emcee, arviz, h5py "
-                      "and corner; install them with  pip install 'spheroid[infer]'")
+EMCEE_INSTALL_HINT = ("spheroid infer needs the optional dependencies emcee, arviz and "
+                      "corner; install them with  pip install 'spheroid[infer]'")
 
 
 def import_emcee():
     try:
         import emcee
-        import h5py  # noqa: F401  (the checkpoint backend)
     except ImportError as exc:
         raise ConfigError(f"{EMCEE_INSTALL_HINT} ({exc})") from None
     return emcee
@@ -160,6 +162,23 @@ class SamplerRun:
         return np.swapaxes(self.log_prob[self.discard::self.thin], 0, 1)
 
 
+def _restore(backend, path: Path, walkers: int, ndim: int) -> None:
+    """Load a checkpoint written by :func:`run_emcee` into an in-memory emcee backend."""
+    with np.load(path) as z:
+        chain, log_prob = z["chain"], z["log_prob"]
+        if chain.shape[1:] != (walkers, ndim):
+            raise ConfigError(f"the checkpoint {path} holds {chain.shape[1]} walkers x "
+                              f"{chain.shape[2]} parameters, expected {walkers} x {ndim}")
+        backend.reset(walkers, ndim)
+        backend.grow(chain.shape[0], None)
+        backend.chain[:] = chain
+        backend.log_prob[:] = log_prob
+        backend.accepted[:] = z["accepted"]
+        backend.iteration = chain.shape[0]
+        backend.random_state = (str(z["rs_key"]), z["rs_keys"], int(z["rs_pos"]),
+                                int(z["rs_has_gauss"]), float(z["rs_cached"]))
+
+
 def _moves(emcee, name: str):
     if name == "de":
         return [(emcee.moves.DEMove(), 0.8), (emcee.moves.DESnookerMove(), 0.2)]
@@ -191,7 +210,7 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     init : callable () -> ndarray (walkers, ndim)
         Initial positions (sampling coordinates); called only for a fresh run.
     checkpoint : Path
-        HDF5 file of the chain; ``checkpoint.with_suffix(".json")`` holds ``meta`` (a run
+        ``.npz`` file of the chain; ``checkpoint.with_suffix(".json")`` holds ``meta`` (a run
         with other ``meta`` refuses to resume from it) and the wall time.
     meta : dict
         Everything that determines the chain (problem fingerprint, settings).
@@ -204,6 +223,7 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     ndim = logpost.ndim
     meta = json.loads(json.dumps(meta, default=str))
     wall_before = 0.0
+    backend = emcee.backends.Backend()       # in memory; saved to `checkpoint` per chunk
     resume = checkpoint.exists() and info_path.exists()
     if resume:
         info = json.loads(info_path.read_text())
@@ -213,22 +233,29 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
                               "--overwrite to start afresh")
         wall_before = float(info.get("wall_s", 0.0))
         init_evaluations = int(info.get("init_evaluations", init_evaluations))
-    backend = emcee.backends.HDFBackend(str(checkpoint))
-    if not resume or backend.iteration == 0:
+        _restore(backend, checkpoint, walkers, ndim)
+    else:
         backend.reset(walkers, ndim)
-        resume = False
     sampler = emcee.EnsembleSampler(walkers, ndim, logpost, vectorize=True,
                                     backend=backend, moves=_moves(emcee, moves))
-
-    def save_info() -> None:
-        info_path.write_text(json.dumps({"meta": meta, "wall_s": wall_before + elapsed(),
-                                         "init_evaluations": init_evaluations,
-                                         "iteration": int(backend.iteration)}, indent=1))
-
     t0 = time.perf_counter()
 
     def elapsed() -> float:
         return time.perf_counter() - t0
+
+    def save() -> None:
+        """Chain, acceptance and random state (atomically), then the run's info."""
+        tmp = checkpoint.with_name(checkpoint.name + ".part.npz")
+        it = backend.iteration
+        key, keys, pos, has_gauss, cached = backend.random_state
+        np.savez(tmp, chain=backend.chain[:it], log_prob=backend.log_prob[:it],
+                 accepted=backend.accepted, rs_key=np.array(key), rs_keys=keys,
+                 rs_pos=np.array(pos), rs_has_gauss=np.array(has_gauss),
+                 rs_cached=np.array(cached))
+        tmp.replace(checkpoint)
+        info_path.write_text(json.dumps({"meta": meta, "wall_s": wall_before + elapsed(),
+                                         "init_evaluations": init_evaluations,
+                                         "iteration": int(it)}, indent=1))
 
     resumed_from = backend.iteration if resume else 0
     if resume:
@@ -236,7 +263,6 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     else:
         p0 = np.asarray(init(), dtype=float)
         state = emcee.State(p0, random_state=np.random.RandomState(seed).get_state())
-    save_info()
     # tau at every earlier check, recomputed from the stored chain (deterministic)
     history: list[tuple[int, list[float]]] = []
     it = backend.iteration
@@ -266,7 +292,7 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
             break
         state = sampler.run_mcmc(state, n, progress=False, skip_initial_state_check=resume)
         resume = True
-        save_info()
+        save()
         it = backend.iteration
         if it % check_every == 0:
             tau = _tau(emcee, backend.get_chain())
@@ -283,7 +309,6 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
             acc = float(np.mean(backend.accepted / max(it, 1)))
             print(f"[infer] step {it}, {evaluations()} evaluations, acceptance {acc:.2f}, "
                   f"{tau_s}, {wall_before + elapsed():.0f} s", file=sys.stderr, flush=True)
-    save_info()
     chain = backend.get_chain()
     log_prob = backend.get_log_prob()
     it = chain.shape[0]
