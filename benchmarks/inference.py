@@ -51,7 +51,7 @@ from spheroid.fitting.config import load_fit_config, paper_fit_path  # noqa: E40
 from spheroid.fitting.problem import evaluate_point  # noqa: E402
 from spheroid.fitting.search import Evaluator  # noqa: E402
 from spheroid.inference import build_posterior, inference_settings  # noqa: E402
-from spheroid.inference.run import _make_executor, run_inference  # noqa: E402
+from spheroid.inference.run import _batch_workers, _make_executor, run_inference  # noqa: E402
 from spheroid.inference.sampler import LogPosterior, run_emcee  # noqa: E402
 from spheroid.solvers.options import SolverOptions  # noqa: E402
 
@@ -71,7 +71,7 @@ def _setup(solver):
 def throughput(solver, workers: int, steps: int, walkers: int = 32) -> dict:
     _, (problem, noise, priors) = _setup(solver)
     mapper, n = _make_executor(workers, None)
-    ev = Evaluator(problem, None, workers=n, executor=mapper)
+    ev = Evaluator(problem, None, workers=_batch_workers(n, walkers), executor=mapper)
     lp = LogPosterior(ev, noise, priors)
     rng = np.random.default_rng(0)
     u0 = np.array([float(p.to_u(v)) for p, v in zip(priors, PAPER + [SIGMA0], strict=True)])

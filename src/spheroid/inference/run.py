@@ -18,8 +18,8 @@ the checkpoint lives in ``DIR`` so that re-running the same command resumes):
   ``elpd_loo``, ``elpd_loo_se``, ``p_loo``, ``log_evidence`` (null: not computed),
   ``model``, ``growth_law``, ``n_data``, ``n_params``, ``ERR_best``, ``AICc``;
 * ``corner.png``, ``predictive.png``;
-* ``checkpoint.npz`` / ``checkpoint.json`` (the chain, written every ``check_every`` steps; resume), ``init_evaluations.jsonl``
-  (the initial fit's cache).
+* ``checkpoint.npz`` / ``checkpoint.json`` (the chain, written every ``check_every``
+  steps; resume), ``init_evaluations.jsonl`` (the initial fit's cache).
 """
 
 from __future__ import annotations
@@ -164,6 +164,13 @@ def _make_executor(workers: int | None, scheduler: str | None):
     return (Mapper("process", workers=n) if n > 1 else None), n
 
 
+def _batch_workers(workers: int, walkers: int) -> int:
+    """The ``workers`` given to the sampler's Evaluator: it maps points in chunks of
+    4 x workers, so this sends each half-ensemble (emcee's batch) in one map call — a
+    round trip per chunk costs more than a cheap simulation."""
+    return max(workers, -(-walkers // 8))
+
+
 def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = None,
                   scheduler: str | None = None, executor=None, overwrite: bool = False,
                   progress: bool = True, figures: bool = True,
@@ -232,7 +239,8 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
                 centre_x, centre_rec = res["x"], res["best"]
                 fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
             n_fit = ev_fit.n_evaluations
-        ev = Evaluator(problem, None, workers=n_workers, executor=executor, progress=False)
+        ev = Evaluator(problem, None, workers=_batch_workers(n_workers, walkers),
+                       executor=executor, progress=False)
         logpost = LogPosterior(ev, noise, priors)
         meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
                 "settings": {k: v for k, v in settings.to_dict().items()
