@@ -50,5 +50,5 @@ def test_law_parameters_are_validated_by_name_and_range():
         law.theta({"g1": 0.2})
     with pytest.raises(ParameterError, match="not to model = 'incompressible': it needs J_e"):
         law.require_model("incompressible")
-    assert law.ignored() == ("K",)
+    assert law.ignored() == ()  # uses eta, k, beta (the default); K is never ignored
     assert math.isnan(tumour_array(sp.parameter_set("table1-incompressible").parameters)[5])

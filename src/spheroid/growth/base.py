@@ -62,6 +62,7 @@ __all__ = [
     "growth_law",
     "growth_laws",
     "ENTRY_POINT_GROUP",
+    "import_growth_law",
 ]
 
 #: order of the entries of the ``tumour`` array passed to :attr:`GrowthLaw.rates`
@@ -132,8 +133,19 @@ class GrowthLaw:
         The models the law applies to; :meth:`require_model` refuses the others with
         :attr:`refusal`.
     uses
-        Which tumour parameters of :data:`TUMOUR_FIELDS` the law's rates read (γ_c and D
-        are always used by the nutrient); the others are reported as ignored.
+        Which tumour parameters of :data:`TUMOUR_FIELDS` the law's rates read; η, k and β
+        not listed are reported as ignored (:meth:`ignored`). K is the elasticity of the
+        compressible model and is never ignored.
+    reads_nutrient
+        Whether the rates depend on the nutrient c. The nutrient is always solved, but
+        for a law that does not read it γ_c and D cannot change R(t) and are reported as
+        ignored too.
+    refusal
+        Why the law does not apply to the models it leaves out (used by
+        :meth:`require_model`).
+    assumptions
+        What the package assumed where the cited source does not fix the form (or was
+        not available); shown in the documentation and ``spheroid info``.
     """
 
     name: str
@@ -146,6 +158,7 @@ class GrowthLaw:
     refusal: str = ""
     assumptions: str = ""
     description: str = ""
+    reads_nutrient: bool = True
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -186,8 +199,16 @@ class GrowthLaw:
                                  f"model = {model!r}{why}")
 
     def ignored(self) -> tuple[str, ...]:
-        """Tumour parameters the rates do not read (the nutrient always uses γ_c and D)."""
-        return tuple(f for f in ("eta", "k", "beta", "K") if f not in self.uses)
+        """Tumour parameters that cannot change R(t) under this law.
+
+        η, k and β when the rates do not read them; γ_c and D (L) as well when the rates
+        do not read the nutrient (it is still solved, but does not feed back). K is
+        never ignored: it is the elasticity of the compressible model.
+        """
+        out = [f for f in ("eta", "k", "beta") if f not in self.uses]
+        if not self.reads_nutrient:
+            out += ["gamma_c", "D"]
+        return tuple(out)
 
 
 def tumour_array(parameters) -> np.ndarray:
@@ -221,8 +242,14 @@ def _load_entry_points() -> None:
     from importlib.metadata import entry_points
 
     for ep in entry_points(group=ENTRY_POINT_GROUP):
-        obj = ep.load()
-        law = obj() if callable(obj) and not isinstance(obj, GrowthLaw) else obj
+        try:
+            law = _as_law(ep.load(), f"entry point {ep.name} = {ep.value}")
+        except Exception as exc:  # noqa: BLE001 -- a broken plug-in must not hide the rest
+            import warnings
+
+            warnings.warn(f"growth-law entry point {ep.name!r} ({ep.value}) could not be "
+                          f"loaded and is skipped: {exc}", stacklevel=2)
+            continue
         register_growth_law(law, replace=True)
 
 
@@ -232,10 +259,60 @@ def growth_laws() -> list[str]:
     return sorted(_REGISTRY)
 
 
+def _as_law(obj: Any, where: str) -> GrowthLaw:
+    """``obj`` if it is a :class:`GrowthLaw`, else ``obj()`` if that is one."""
+    if isinstance(obj, GrowthLaw):
+        return obj
+    if callable(obj):
+        made = obj()
+        if isinstance(made, GrowthLaw):
+            return made
+        obj = made
+    raise ParameterError(f"growth law {where!r} is a {type(obj).__name__}, not a "
+                         "spheroid.growth.GrowthLaw (or a function returning one)")
+
+
+def import_growth_law(path: str) -> GrowthLaw:
+    """Import a law from ``"package.module:NAME"`` and register it under its own name.
+
+    ``NAME`` is a :class:`GrowthLaw` or a function without arguments returning one. This
+    is how a configuration uses a law that is not shipped (``[growth] law =
+    "mypkg.laws:MY_LAW"``) without editing the package or installing an entry point.
+    """
+    import importlib
+
+    module, _, attr = str(path).partition(":")
+    if not module or not attr:
+        raise ParameterError(f"growth law {path!r}: an import path must look like "
+                             "'package.module:NAME'")
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        raise ParameterError(f"growth law {path!r}: cannot import module {module!r} "
+                             f"({exc}); is it installed or on PYTHONPATH?") from None
+    obj = mod
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ParameterError(f"growth law {path!r}: module {module!r} has no "
+                                 f"attribute {attr!r}")
+        obj = getattr(obj, part)
+    law = _as_law(obj, path)
+    return register_growth_law(law, replace=True)
+
+
 def growth_law(name: str | GrowthLaw) -> GrowthLaw:
-    """The registered law ``name`` (a :class:`GrowthLaw` is returned as it is)."""
+    """The registered law ``name`` (a :class:`GrowthLaw` is returned as it is).
+
+    ``name`` may also be an import path ``"package.module:NAME"``
+    (:func:`import_growth_law`).
+    """
     if isinstance(name, GrowthLaw):
         return name
+    if not isinstance(name, str):
+        raise ParameterError(f"growth law must be a name (str) or a GrowthLaw, got "
+                             f"{type(name).__name__}")
+    if ":" in name:
+        return import_growth_law(name)
     _load_entry_points()
     if name not in _REGISTRY:
         import difflib
@@ -243,5 +320,6 @@ def growth_law(name: str | GrowthLaw) -> GrowthLaw:
         close = difflib.get_close_matches(str(name), list(_REGISTRY), n=2)
         hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
         raise ParameterError(f"growth law {name!r} is unknown; allowed: "
-                             f"{', '.join(sorted(_REGISTRY))}{hint}")
+                             f"{', '.join(sorted(_REGISTRY))}, or an import path "
+                             f"'package.module:NAME' of your own law{hint}")
     return _REGISTRY[name]
