@@ -25,6 +25,10 @@ the initial radius, the load or load protocol, the time span and the solver opti
     output_interval = 1.0               # days
     [solver]                            # optional: SolverOptions fields
     N = 100
+    [growth]                            # optional: the growth law (default "paper")
+    law = "garcia2017"                  # a registered law, or "package.module:NAME"
+    g0 = 0.05                           # the law's own parameters (defaults if omitted)
+    g_sigma = 0.0
 
 Instead of ``[load]`` a multi-step protocol may be given as an array of tables::
 
@@ -51,16 +55,25 @@ from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from .solvers.options import SolverOptions
 
 __all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
-           "example_config_paths", "to_toml"]
+           "example_config_paths", "to_toml", "growth_from_table", "GROWTH_KEYS"]
 
 _TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
-             "solver")
+             "solver", "growth")
 _LOAD_KEYS = {
     "free": ("kind", "release_time", "start_time"),
     "pressure": ("kind", "P_ext", "release_time", "start_time"),
     "gel": ("kind", "c_H", "R_ref", "release_time", "start_time"),
 }
 _PARAM_KEYS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+#: keys of the ``[growth]`` table besides the chosen law's own parameters (whose names,
+#: units, defaults and bounds are declared by the law: ``spheroid.growth.growth_law(NAME)
+#: .parameters``): key -> (type, unit, default, meaning)
+GROWTH_KEYS: dict[str, tuple[type, str, str, str]] = {
+    "law": (str, "", "paper", "the growth law: a shipped or registered name ('paper', "
+            "'budday2015', 'garcia2017', 'araujo2004', 'yan2021', 'greenspan', or one "
+            "registered by an installed package) or an import path 'package.module:NAME' "
+            "of a spheroid.growth.GrowthLaw"),
+}
 
 
 @dataclass(frozen=True)
@@ -76,6 +89,15 @@ class RunConfig:
     options: SolverOptions
     parameter_set: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    growth: str = "paper"
+    growth_parameters: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def growth_law(self):
+        """The :class:`~spheroid.growth.GrowthLaw` of :attr:`growth`."""
+        from .growth import growth_law
+
+        return growth_law(self.growth)
 
     def to_dict(self) -> dict[str, Any]:
         """A plain dict in the TOML layout (fully resolved: no set lookup needed)."""
@@ -91,6 +113,8 @@ class RunConfig:
             d["load"] = self.load.to_dict()
         d["time"] = {"t_end": self.t_end, "output_interval": self.output_interval}
         d["solver"] = {k: v for k, v in self.options.to_dict().items() if v is not None}
+        if self.growth != "paper" or self.growth_parameters:
+            d["growth"] = {"law": self.growth, **self.growth_parameters}
         d.update(self.extra)
         return d
 
@@ -234,10 +258,43 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
         raise ConfigError(f"[solver] {exc}") from None
     except TypeError as exc:
         raise ConfigError(f"[solver] {exc}") from None
+    growth, growth_parameters = growth_from_table(_table(raw, "growth", required=False),
+                                                  model)
     extra = {k: raw[k] for k in extra_sections if k in raw}
     return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
                      output_interval=output_interval, options=options,
-                     parameter_set=set_name, extra=extra)
+                     parameter_set=set_name, extra=extra, growth=growth,
+                     growth_parameters=growth_parameters)
+
+
+def growth_from_table(table: dict[str, Any], model: str,
+                      where: str = "[growth]") -> tuple[str, dict[str, float]]:
+    """``(law name, all its parameter values)`` from a ``[growth]`` table.
+
+    The table holds ``law`` (:data:`GROWTH_KEYS`) and any of the law's own parameters;
+    omitted ones take the law's defaults. Refuses an unknown law, an unknown or
+    out-of-range parameter and a law that does not apply to ``model``, with a
+    :class:`ConfigError` saying why.
+    """
+    from .growth import growth_law
+
+    name = table.get("law", GROWTH_KEYS["law"][2])
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{where} 'law' must be a string (a growth-law name or "
+                          f"'package.module:NAME'), got {name!r}")
+    try:
+        law = growth_law(name)
+        values = {k: v for k, v in table.items() if k != "law"}
+        unknown = sorted(set(values) - set(law.parameter_names))
+        if unknown:
+            allowed = ["law", *law.parameter_names]
+            raise ConfigError(_unknown_message(f"key in {where} (law = {name!r})",
+                                               unknown[0], allowed))
+        theta = law.theta(values)
+        law.require_model(model)
+    except ParameterError as exc:
+        raise ConfigError(f"{where} {exc}") from None
+    return name, {p: float(v) for p, v in zip(law.parameter_names, theta, strict=True)}
 
 
 def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:

@@ -39,6 +39,24 @@ to 0 under grid refinement.
 
 All integrals are over the current tumour :math:`B_t`, :math:`dV = 4\pi r^2 dr =
 4\pi R^3\xi^2 d\xi`; energies in μ·µm³, rates in μ·µm³/day.
+
+**Per growth law.** The identity above is kinematics: it holds for every growth law
+(:mod:`spheroid.growth`) once γ and :math:`\Gamma_D` are the law's, and the residual
+converges to 0 at second order for every law. What distinguishes a law the paper calls
+*energy-dissipative* is the sign of its two growth terms, pointwise:
+
+* the growth coupling density :math:`q = -\gamma\,B`, with the energy bracket
+  :math:`B = \rho(\mathcal E_c'c - \mathcal E_c) + \sigma_N - J_e^{-1}W`, must be
+  :math:`\le 0` (the law grows only where B > 0 and shrinks only where B < 0; the
+  paper's law γ = ηcB gives :math:`q = -\eta c B^2`);
+* the rearrangement density :math:`\sigma_D:\Gamma_D` must be :math:`\ge 0`.
+
+:func:`energy_budget` reports, besides the terms of the identity, ``Q_generating`` =
+:math:`\int\max(q, 0)\,dV` and ``D_rearrangement_negative`` =
+:math:`\int\min(\sigma_D:\Gamma_D, 0)\,dV` — the parts of the budget where energy is
+*created* by growth — and where they are largest (``xi_Q_generating``,
+``xi_D_rearrangement_negative``, ξ = r/R; NaN where there is none). Both are 0 for a
+dissipative law; a non-dissipative law shows here where its budget fails.
 """
 
 from __future__ import annotations
@@ -62,13 +80,17 @@ __all__ = [
     "external_work",
     "energy_rate",
     "energy_budget",
+    "energy_bracket",
+    "dissipation_densities",
+    "law_rates",
     "BUDGET_TERMS",
 ]
 
 #: names of the diagnostics returned by :func:`energy_budget`
 BUDGET_TERMS = ("E_w", "E_c", "E", "dE_dt", "Q", "D_rearrangement", "D_uptake",
                 "D_diffusion", "influx", "external_work", "energy_residual",
-                "energy_residual_rel")
+                "energy_residual_rel", "Q_generating", "D_rearrangement_negative",
+                "xi_Q_generating", "xi_D_rearrangement_negative")
 
 
 def sphere_integral(xi: np.ndarray, R: float, f: np.ndarray) -> float:
@@ -118,6 +140,50 @@ def boundary_influx(xi, R, c, rho, k, D) -> float:
     (one-sided second-order ∂ξc) [μ µm³/day]."""
     dc = d_xi(c, xi[1] - xi[0])[-1] / R
     return float(4.0 * math.pi * R * R * D * rho[-1] * cm.chemical_energy_derivative(c[-1], k) * dc)
+
+
+def energy_bracket(c, rho, sigma_N, W, J_e, k):
+    r"""The bracket of the growth coupling (paper Eq. ``Q equation``) [μ]:
+    :math:`B = \rho(\mathcal E_c'c - \mathcal E_c) + \sigma_N - J_e^{-1}W`."""
+    chem = rho * (cm.chemical_energy_derivative(c, k) * c - cm.chemical_energy(c, k))
+    return chem + sigma_N - W / J_e
+
+
+def dissipation_densities(gamma, Gamma_D_rr, Gamma_D_tt, fields, k):
+    r"""Local growth-coupling density :math:`q = -\gamma B` and rearrangement
+    dissipation :math:`\sigma:\Gamma_D = \sigma_{rr}\Gamma_{D,rr} +
+    2\sigma_{\theta\theta}\Gamma_{D,\theta\theta}` [μ/day].
+
+    A dissipative law has q ≤ 0 and σ:Γ_D ≥ 0 everywhere. ``fields`` holds ``c``,
+    ``rho``, ``sigma_N``, ``W``, ``J_e``, ``sigma_rr``, ``sigma_tt`` (as
+    ``output_fields``).
+    """
+    B = energy_bracket(fields["c"], fields["rho"], fields["sigma_N"], fields["W"],
+                       fields["J_e"], k)
+    q = -gamma * B
+    d_rearr = fields["sigma_rr"] * Gamma_D_rr + 2.0 * fields["sigma_tt"] * Gamma_D_tt
+    return q, d_rearr
+
+
+def _model_law(model):
+    """(law, theta) of a semi-discretisation (the paper's law when it carries none)."""
+    from .growth import growth_law
+
+    law = getattr(model, "law", None) or growth_law("paper")
+    theta = getattr(model, "theta", None)
+    if theta is None:
+        theta = law.theta()
+    return law, theta
+
+
+def law_rates(law, theta, fields, xi, R, parameters):
+    """(γ, Γ_D,rr, Γ_D,θθ) of ``law`` at the saved ``fields`` of a state."""
+    from .growth import tumour_array
+
+    f = fields
+    return law.rates(f["c"], f["J_e"], f["J_g"], f["fe_r"], f["fe_theta"], f["sigma_rr"],
+                     f["sigma_tt"], f["p"], f["rho"], xi, R, tumour_array(parameters),
+                     np.asarray(theta, dtype=float))
 
 
 def external_work(R, F_ext, v_R) -> float:
@@ -180,12 +246,14 @@ def energy_budget(model, y, load) -> dict[str, float]:
     xi = model.xi
     R = float(y[-1])
     c, rho, J = f["c"], f["rho"], f["J_e"]
+    law, theta = _model_law(model)
+    _, G_rr, G_tt = law_rates(law, theta, f, xi, R, par)
+    q, d_rearr = dissipation_densities(f["gamma"], G_rr, G_tt, f, par.k)
     out = {
         "E_w": elastic_energy(xi, R, f["W"], J),
         "E_c": chemical_energy(xi, R, c, rho, par.k),
         "Q": growth_coupling(xi, R, f["gamma"], c, rho, f["sigma_N"], f["W"], J, par.k),
-        "D_rearrangement": rearrangement_dissipation(xi, R, f["sigma_rr"], f["sigma_tt"],
-                                                     f["fe_r"], f["fe_theta"], par.beta),
+        "D_rearrangement": sphere_integral(xi, R, d_rearr),
         "D_uptake": uptake_dissipation(xi, R, c, rho, par.k, par.gamma_c),
         "D_diffusion": diffusion_dissipation(xi, R, c, rho, par.k, par.D),
         "influx": boundary_influx(xi, R, c, rho, par.k, par.D),
@@ -199,4 +267,12 @@ def energy_budget(model, y, load) -> dict[str, float]:
     scale = max([abs(x) for x in rhs_terms] + [abs(out["dE_dt"])])
     out["energy_residual"] = res
     out["energy_residual_rel"] = res / scale if scale > 0 else 0.0
+    # where growth creates energy (0 for a dissipative law): the budget's failure points
+    q_pos = np.maximum(q, 0.0)
+    d_neg = np.minimum(d_rearr, 0.0)
+    out["Q_generating"] = sphere_integral(xi, R, q_pos)
+    out["D_rearrangement_negative"] = sphere_integral(xi, R, d_neg)
+    out["xi_Q_generating"] = float(xi[np.argmax(q_pos)]) if q_pos.max() > 0 else math.nan
+    out["xi_D_rearrangement_negative"] = (float(xi[np.argmin(d_neg)]) if d_neg.min() < 0
+                                          else math.nan)
     return out

@@ -62,10 +62,13 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     from ..simulate import simulate
 
     out = Path(out)
+    growth = {}  # the default law needs no arguments
+    if config.growth != "paper" or config.growth_parameters:
+        growth = {"growth": config.growth, "growth_parameters": config.growth_parameters}
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress))
+                   progress=_Progress("spheroid run", progress), **growth)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
@@ -81,6 +84,7 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
             "R_final_um": float(sol.R[-1]),
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
+            **growth_summary(config),
             "spheroid_version": __version__,
         }
         (tmpd / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -92,11 +96,23 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     return summary
 
 
+def growth_summary(config: RunConfig) -> dict:
+    """``growth_law``, ``growth_parameters`` and ``ignored_parameters`` (tumour parameters
+    of ``[parameters]`` that cannot change R(t) under the law) for summary.json."""
+    law = config.growth_law
+    return {"growth_law": config.growth, "growth_parameters": dict(config.growth_parameters),
+            "growth_law_dissipative": bool(law.dissipative),
+            "ignored_parameters": list(law.ignored())}
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     source = args.config if args.config is not None else default_config_path()
     config = load_config(source)
     summary = run_config(config, args.out, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
+    if summary["ignored_parameters"]:
+        print(f"growth law {summary['growth_law']!r} does not use "
+              f"{', '.join(summary['ignored_parameters'])} of [parameters] (no effect on R)")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
           f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
           f"{args.out}")
@@ -111,6 +127,14 @@ def _cmd_info(args: argparse.Namespace) -> int:
     for name in parameter_sets():
         ps = parameter_set(name)
         print(f"  {name}: {ps.parameters.to_dict()} conditions={list(ps.loads)}")
+    from ..growth import growth_law, growth_laws
+
+    print("growth laws ([growth] law = NAME):")
+    for name in growth_laws():
+        law = growth_law(name)
+        pars = ", ".join(f"{p.name}={p.default:g} [{p.unit}]" for p in law.parameters)
+        print(f"  {name}: {law.description}; models: {', '.join(law.models)}"
+              + (f"; parameters: {pars}" if pars else ""))
     print("example configs:")
     for name, path in example_config_paths().items():
         print(f"  {name}: {path}")
