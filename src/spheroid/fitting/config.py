@@ -41,6 +41,12 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     load = { kind = "release", c_H = 0.5, T = "T_mine" }
 
 Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel until T).
+
+Growth law: a ``[growth]`` table as in run configurations (``law = "NAME"`` and fixed
+values of the law's parameters); the law's parameters are fitted like any other by
+naming them in ``[stage.parameters]`` (e.g. ``g0 = { low = 0.01, high = 0.5 }``), with
+bounds inside the law's declared range. Tumour parameters a law does not read must still
+be fixed (they are reported as ignored in summary.json).
 """
 
 from __future__ import annotations
@@ -61,7 +67,7 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
 
 _TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
-        "solver", "fixed", "stage", "near_optimal", "paper")
+        "solver", "fixed", "stage", "near_optimal", "paper", "growth")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name")
@@ -100,6 +106,14 @@ class FitConfig:
     description: str = ""
     paper: dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    growth: str = "paper"
+
+    @property
+    def law(self):
+        """The growth law (:class:`~spheroid.growth.GrowthLaw`) of the fit."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth)
 
 
 def paper_fit_names() -> list[str]:
@@ -266,6 +280,16 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         raise ConfigError("[fixed] must be a table of parameter = number")
     for k, v in ftab.items():
         put(k, _num(v, f"[fixed] {k}"))
+    # [growth]: law = NAME and fixed values of its parameters (as in run configs); its
+    # parameters may also be fitted, like any other, in [stage.parameters]
+    gtab = raw.get("growth", {})
+    if not isinstance(gtab, dict):
+        raise ConfigError("[growth] must be a table (law = NAME and the law's parameters)")
+    growth = _growth_law_name(gtab, model)
+    law_names = _law_parameter_names(growth)
+    for k, v in gtab.items():
+        if k != "law":
+            fixed[k] = _num(v, f"[growth] {k}")
     for k, v in override.items():
         put(k, v)
     solver = dict(DEFAULT_SOLVER, **raw.get("solver", {}))
@@ -290,6 +314,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         for pname, v in st.get("parameters", {}).items():
             if isinstance(v, dict):
                 free.append(_free(pname, v, f"{sw} parameters.{pname}"))
+                if pname in law_names:
+                    _check_law_bounds(growth, free[-1], f"{sw} parameters.{pname}")
             else:
                 sfixed[pname] = _num(v, f"{sw} parameters.{pname}")
         if not free:
@@ -308,4 +334,30 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     return FitConfig(name=raw.get("name", "fit"), model=model, objective=objective,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),
-                     source=where)
+                     source=where, growth=growth)
+
+
+def _growth_law_name(table: dict, model: str) -> str:
+    """The law of a fit's ``[growth]`` table, validated like a run configuration's."""
+    from ..config import growth_from_table
+
+    name, _ = growth_from_table(table, model)
+    return name
+
+
+def _law_parameter_names(growth: str) -> tuple[str, ...]:
+    from ..growth import growth_law
+
+    return growth_law(growth).parameter_names
+
+
+def _check_law_bounds(growth: str, free: FreeParameter, where: str) -> None:
+    """A fitted law parameter must search inside the law's declared bounds."""
+    from ..growth import growth_law
+
+    par = {p.name: p for p in growth_law(growth).parameters}[free.name]
+    lo, hi = par.bounds
+    if free.low < lo or free.high > hi:
+        raise ConfigError(f"{where}: bounds [{free.low:g}, {free.high:g}] leave the range "
+                          f"[{lo:g}, {hi:g}] of growth-law parameter {free.name!r} "
+                          f"({par.unit}; {par.meaning})")

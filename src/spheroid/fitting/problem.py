@@ -194,6 +194,7 @@ class FitProblem:
     ----------
     model : {"incompressible", "compressible"}
     targets : tuple of Target
+        (free and fixed values may name the growth law's own parameters, e.g. ``g0``)
     free : tuple of FreeParameter
     fixed : dict
         Values of the parameters that are not fitted.
@@ -202,6 +203,8 @@ class FitProblem:
         Solver settings of every simulation of the search.
     name : str
         Label (e.g. the stage name).
+    growth : str
+        The growth law of every simulation (a registered name or an import path).
     """
 
     model: str
@@ -211,6 +214,18 @@ class FitProblem:
     objective: str = "relative"
     options: SolverOptions = field(default_factory=lambda: SolverOptions(N=40, dt_max=0.05))
     name: str = "fit"
+    growth: str = "paper"
+
+    @property
+    def law(self):
+        """The growth law (:class:`~spheroid.growth.GrowthLaw`) of every simulation."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth)
+
+    def growth_parameters(self, values: dict[str, float]) -> dict[str, float]:
+        """The law's own parameters among ``values`` (the law's defaults for the rest)."""
+        return {n: float(values[n]) for n in self.law.parameter_names if n in values}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "targets", tuple(self.targets))
@@ -231,6 +246,15 @@ class FitProblem:
         if both:
             raise ConfigError(f"parameters both free and fixed: {sorted(both)}")
         known = set(names) | set(self.fixed)
+        try:
+            law = self.law
+            law.require_model(self.model)
+        except ParameterError as exc:
+            raise ConfigError(str(exc)) from None
+        clash = set(law.parameter_names) & set(TUMOUR_PARAMETERS)
+        if clash:
+            raise ConfigError(f"growth law {law.name!r}: parameter names {sorted(clash)} "
+                              "clash with tumour parameters")
         for t in self.targets:
             for pname in t.load.parameter_names:
                 if pname not in known:
@@ -282,7 +306,7 @@ class FitProblem:
 
         desc = {
             "version": __version__, "model": self.model, "objective": self.objective,
-            "fixed": self.fixed,
+            "fixed": self.fixed, "growth": self.growth,
             "free": [p.name for p in self.free], "options": self.options.to_dict(),
             "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
                          "R0": t.initial_radius, "origin": t.release_origin}
@@ -320,11 +344,15 @@ def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
     try:
         values = problem.values(x)
         params = problem.tumour_parameters(values)
+        growth = {}  # the default law needs no arguments
+        if problem.growth != "paper":
+            growth = {"growth": problem.growth,
+                      "growth_parameters": problem.growth_parameters(values)}
         for t in problem.targets:
             load = t.make_load(values)
             sol = simulate(params, load, t.initial_radius, float(t.t_sim[-1]),
                            model=problem.model, options=problem.options,
-                           t_eval=t.t_sim, output_interval=None)
+                           t_eval=t.t_sim, output_interval=None, **growth)
             if sol.status != "success":
                 out["status"] = sol.status
                 out["message"] = f"{t.curve.name}: {sol.message}"

@@ -56,10 +56,11 @@ def stage_problem(config: FitConfig, stage: StageConfig,
     if config.model == "incompressible":
         fixed.pop("K", None)
     needed = {n for t in stage.targets for n in t.load.parameter_names}
-    keep = set(TUMOUR_PARAMETERS) | needed
+    keep = set(TUMOUR_PARAMETERS) | needed | set(config.law.parameter_names)
     fixed = {k: v for k, v in fixed.items() if k in keep}
     return FitProblem(config.model, stage.targets, stage.free, fixed,
-                      objective=config.objective, options=config.options, name=stage.name)
+                      objective=config.objective, options=config.options, name=stage.name,
+                      growth=config.growth)
 
 
 def near_optimal(records: list[dict], best: float, margin: float) -> list[dict]:
@@ -151,6 +152,10 @@ def _run_toml(config: FitConfig, values: dict[str, float], target: Target) -> st
     else:
         d["load"] = {k: v for k, v in ld.items() if k != "R_ref"}
     d["time"] = {"t_end": float(target.t_sim[-1]), "output_interval": 1.0}
+    law = config.law
+    if law.name != "paper":
+        d["growth"] = {"law": config.growth, **{n: float(values[n]) for n in
+                                                 law.parameter_names if n in values}}
     header = (f"# Best fit of '{config.name}' ({config.model}) for {target.curve.name}.\n"
               f"# Simulation time 0 = day {target.curve.t0:g} of the experiment (first data "
               "point).\n# Fitted values: " +
@@ -204,7 +209,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
         if check_default_solver:
             fine = FitProblem(problem.model, problem.targets, problem.free, problem.fixed,
                               objective=problem.objective, options=SolverOptions(),
-                              name=problem.name)
+                              name=problem.name, growth=problem.growth)
             chk = evaluate_point(fine, best["x"])
             st["ERR_default_solver"] = chk["ERR"]
             st["default_solver"] = "SolverOptions() (N = 100, dt_max = 0.02)"
@@ -232,6 +237,8 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     main = stages_out[0]
     summary = {
         "name": config.name, "model": config.model, "objective": config.objective,
+        "growth_law": config.growth, "growth_law_dissipative": config.law.dissipative,
+        "ignored_parameters": list(config.law.ignored()),
         "ERR": main["ERR"], "AICc": main["AICc"], "n": main["n"], "m": main["m"],
         "parameters": dict(main["parameters"], **carried),
         "evaluations": sum(s["evaluations"] for s in stages_out),

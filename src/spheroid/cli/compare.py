@@ -1,0 +1,44 @@
+"""``spheroid compare-laws``: fit every growth law to the same data and rank them
+(thin CLI layer over :func:`spheroid.fitting.compare.run_comparison`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+__all__ = ["add_parser"]
+
+
+def add_parser(subparsers) -> None:
+    """Register the ``compare-laws`` subcommand."""
+    p = subparsers.add_parser(
+        "compare-laws", help="fit every growth law to the Helmlinger gel and Montel "
+        "pressure groups and rank them by AICc (table, Akaike weights, free-growth fate)",
+        description="Model comparison of growth laws: the bundled compare-GROUP-LAW fit "
+        "configurations, the same curves, solver and budget for every law. Re-running "
+        "with the same --out resumes.")
+    p.add_argument("--out", default="compare-out", help="output folder (default: "
+                   "./compare-out)")
+    p.add_argument("--groups", default="gel,pressure", help="comma-separated: gel, "
+                   "pressure (default: both)")
+    p.add_argument("--laws", default="", help="comma-separated growth laws (default: all "
+                   "with a bundled comparison configuration)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default: 1)")
+    p.add_argument("--t-long", type=float, default=200.0, help="length [day] of the "
+                   "free-growth run that tests for an equilibrium (default: 200)")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd)
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    from ..fitting.compare import run_comparison
+
+    split = [s.strip() for s in args.groups.split(",") if s.strip()]
+    laws = [s.strip() for s in args.laws.split(",") if s.strip()] or None
+    run_comparison(args.out, groups=split, laws=laws, workers=args.workers,
+                   t_long=args.t_long, progress=not args.quiet,
+                   figures=not args.no_figures)
+    print((Path(args.out) / "comparison.md").read_text(), end="")
+    print(f"wrote comparison.md, comparison.csv, fits_*.png and every fit to {args.out}")
+    return 0
