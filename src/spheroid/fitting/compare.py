@@ -17,10 +17,12 @@ n = 44). Per group the laws are ranked by the small-sample Akaike criterion
 weight :math:`w_i` is the relative support of law i among the laws compared).
 
 *Free-growth equilibrium.* With its best-fit parameters each law is also run under free
-growth from the group's free-curve initial radius to ``t_long`` days (default 200): the
-law *has a finite free-growth equilibrium* in that run when the relative growth rate over
-the last 20 % of the run is below 0.1 %/day (``"equilibrium"``), it ``"vanished"``, or it
-still grows (``"grows"``; the relative rate is reported).
+growth from the group's free-curve initial radius to ``t_long`` days (default 200). The
+run is classified by the mean speed dR/dt over its last 20 %: ``"equilibrium"`` when
+|dR/dt| < :data:`EQUILIBRIUM_SPEED` (0.1 µm/day), else ``"grows"`` or ``"shrinks"``
+(or ``"vanished"``). A nutrient-limited law without a sink grows at a constant speed
+(a proliferating rim of fixed thickness), one with a sink stops; the speed and the
+relative rate are both reported.
 
 Outputs in ``out``: ``GROUP/LAW/`` (the full ``spheroid fit`` output of each fit,
 resumable), ``comparison.csv``, ``comparison.md`` (the table) and ``fits_GROUP.png``
@@ -44,6 +46,9 @@ __all__ = ["comparison_names", "run_comparison", "akaike_weights", "free_growth_
            "GROUPS"]
 
 GROUPS = ("gel", "pressure")
+#: |dR/dt| [µm/day] over the last 20 % of the long free run below which a law is said to
+#: have reached a finite free-growth equilibrium
+EQUILIBRIUM_SPEED = 0.1
 
 
 def comparison_names() -> dict[tuple[str, str], str]:
@@ -93,10 +98,11 @@ def free_growth_fate(config, values: dict[str, float], R0: float, t_long: float 
         return out
     R = sol.radius_at(t)
     i0 = int(0.8 * (len(t) - 1))
+    speed = (R[-1] - R[i0]) / (t[-1] - t[i0])
     rate = math.log(R[-1] / R[i0]) / (t[-1] - t[i0])
-    out.update(R_end=float(R[-1]), rate_end=float(rate),
-               fate="equilibrium" if abs(rate) < 1e-3 else ("grows" if rate > 0
-                                                            else "shrinks"))
+    out.update(R_end=float(R[-1]), rate_end=float(rate), speed_end=float(speed),
+               fate="equilibrium" if abs(speed) < EQUILIBRIUM_SPEED else
+               ("grows" if speed > 0 else "shrinks"))
     return out
 
 
@@ -140,6 +146,7 @@ def run_comparison(out: str | Path, *, groups=GROUPS, laws=None, workers: int | 
                    "dissipative": summary["growth_law_dissipative"],
                    "free_growth": fate["fate"], "R_free_end_um": fate["R_end"],
                    "free_rate_end_per_day": fate["rate_end"],
+                   "free_speed_end_um_per_day": fate.get("speed_end", math.nan),
                    "parameters": {k: summary["parameters"][k] for k in main["free"]}}
             group_rows.append(row)
             curves[g].append((law, cfg, summary))
@@ -165,7 +172,7 @@ def _fmt(v, spec=".4g") -> str:
 def _write_table(out: Path, rows: list[dict], t_long: float) -> None:
     cols = ["group", "law", "model", "n", "m", "ERR", "RSS_um2", "AICc", "dAICc", "weight",
             "dissipative", "free_growth", "R_free_end_um", "free_rate_end_per_day",
-            "evaluations"]
+            "free_speed_end_um_per_day", "evaluations"]
     with (out / "comparison.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols + ["parameters"])
@@ -177,8 +184,8 @@ def _write_table(out: Path, rows: list[dict], t_long: float) -> None:
     for r in rows:
         fate = r["free_growth"]
         if fate in ("grows", "shrinks", "equilibrium"):
-            fate += (f" (R = {_fmt(r['R_free_end_um'], '.0f')} µm, "
-                     f"{_fmt(100 * r['free_rate_end_per_day'], '.2f')} %/day)")
+            fate += (f" (R = {_fmt(r['R_free_end_um'], '.0f')} µm, dR/dt = "
+                     f"{_fmt(r['free_speed_end_um_per_day'], '.2g')} µm/day)")
         lines.append(f"| {r['group']} | {r['law']} | {r['model']} | {r['n']} | {r['m']} | "
                      f"{_fmt(r['ERR'])} | {_fmt(r['AICc'], '.2f')} | "
                      f"{_fmt(r['dAICc'], '.2f')} | {_fmt(r['weight'], '.3g')} | "
