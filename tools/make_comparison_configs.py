@@ -89,6 +89,7 @@ def main():
                 "[solver]",
                 "N = 40",
                 "dt_max = 0.05",
+                "backend = \"numba\"   # the compiled path for both models",
                 "",
             ]
             fixed = dict(spec.get("fixed", {}))
