@@ -88,17 +88,25 @@ def test_fast_trace_buffer_grows():
 
 
 def test_compiled_formulas_are_the_constitutive_ones():
-    """The kernel's formulas are constitutive.py's, compiled (not re-written copies)."""
+    """The kernel's formulas are constitutive.py's and the growth law's, compiled (not
+    re-written copies)."""
+    import math
+
     from spheroid import constitutive as cm
+    from spheroid.growth.paper import paper_rates
     from spheroid.solvers import fast
 
     rng = np.random.default_rng(7)
     c, p, fe_r, fe, R = rng.uniform(0.5, 1.5, size=(5, 20))
+    tumour = np.array([0.8, 2.5, 0.8, 4225.0, 0.1, math.nan])
+    theta = np.empty(0)
     for i in range(20):
-        assert fast._growth_rate(c[i], p[i], fe_r[i], fe[i], 0.8, 2.5) == pytest.approx(
+        got = fast._rates(c[i], 1.0, 1.0, fe_r[i], fe[i], 0.0, 0.0, p[i], 1.0, 0.5, 1.0,
+                          tumour, theta)
+        assert got[0] == pytest.approx(
             cm.growth_rate_incompressible(c[i], p[i], fe_r[i], fe[i], 0.8, 2.5), rel=1e-15)
-        assert fast._rearrangement(fe_r[i], fe[i], 0.1) == pytest.approx(
-            cm.rearrangement_rates(fe_r[i], fe[i], 0.1), rel=1e-15)
+        assert got[1:] == pytest.approx(cm.rearrangement_rates(fe_r[i], fe[i], 0.1),
+                                        rel=1e-15)
         assert fast._gel_traction(100 * R[i], 0.32, 80.0) == pytest.approx(
             cm.gel_traction(100 * R[i], 0.32, 80.0), rel=1e-15)
-    assert fast._growth_rate.py_func.__code__ is cm.growth_rate_incompressible.__code__
+    assert fast._rates.py_func.__code__ is paper_rates.__code__

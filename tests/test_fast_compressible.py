@@ -81,9 +81,19 @@ def test_fast_compressible_max_steps_like_reference():
 
 
 def test_paper_velocity_falls_back_to_reference():
-    ref, fast = _pair(*CASES["t1-gel0.7"], N=30, velocity="paper")
+    """``velocity="paper"`` has no compiled loop: asking for the compiled path must run
+    the reference loop (and say so in ``stats["backend"]``), and what it runs must be the
+    paper's continuum velocity solve — close to, but not the same as, the discrete one."""
+    par, load, R0, t_end = CASES["t1-gel0.7"]
+    ref, fast = _pair(par, load, R0, t_end, N=30, velocity="paper")
     assert ref.status == "success"
+    assert fast.stats["backend"] == "numpy"  # the fallback happened and is reported
     _assert_agree(ref, fast)
+    discrete = sp.simulate(par, load, R0, t_end, output_interval=0.5,
+                           options=SolverOptions(N=30, backend="numba"))
+    assert discrete.stats["backend"] == "numba"
+    rel = np.max(np.abs(fast.R / discrete.R - 1.0))
+    assert 1e-9 < rel < 1e-2, rel  # another velocity solve, same equations
 
 
 def test_backend_routing():
@@ -106,12 +116,17 @@ def test_compiled_formulas_are_the_constitutive_ones():
     for i in range(10):
         assert fc._sigma_rr(fr[i], ft[i], 10.0) == pytest.approx(
             cm.sigma_rr_compressible(fr[i], ft[i], 10.0), rel=1e-14)
-        assert fc._growth_rate(c[i], fr[i], ft[i], 0.7, 2.5, 10.0) == pytest.approx(
+        tumour = np.array([0.7, 2.5, 1.3, 8100.0, 0.0, 10.0])
+        gamma = fc._rates(c[i], 1.0, 1.0, fr[i], ft[i], 0.0, 0.0, 0.0, 1.0, 0.5, 1.0,
+                          tumour, np.empty(0))[0]
+        assert gamma == pytest.approx(
             cm.growth_rate_compressible(c[i], fr[i], ft[i], 0.7, 2.5, 10.0), rel=1e-13)
         np.testing.assert_allclose(fc._stress_gradients(fr[i], ft[i], 10.0),
                                    cc.stress_gradients(fr[i], ft[i], 10.0), rtol=1e-13)
     assert fc._stress_gradients.py_func.__code__ is cc.stress_gradients.__code__
-    assert fc._growth_rate.py_func.__code__ is cm.growth_rate_compressible.__code__
+    from spheroid.growth.paper import paper_rates
+
+    assert fc._rates.py_func.__code__ is paper_rates.__code__
 
 
 def test_band_solver_pivots():

@@ -8,6 +8,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from .errors import ParameterError, SolverError
+from .growth import GrowthLaw, growth_law
 from .parameters import Parameters
 from .scenarios import LoadLike, as_protocol
 from .solution import Solution
@@ -27,8 +28,27 @@ def _have_numba() -> bool:
     return True
 
 
-def make_model(model: str, parameters: Parameters, options: SolverOptions):
-    """The semi-discretisation object of ``model`` (``"incompressible"``/``"compressible"``)."""
+def resolve_growth(growth: str | GrowthLaw, growth_parameters, model: str):
+    """(law, theta) of ``growth`` for ``model``: the law looked up and checked against the
+    model, its parameters validated (defaults for the omitted ones)."""
+    if not isinstance(growth, (str, GrowthLaw)):
+        raise ParameterError(f"'growth' must be a growth-law name or a GrowthLaw, got "
+                             f"{type(growth).__name__}")
+    law = growth_law(growth)
+    if model in MODELS:
+        law.require_model(model)
+    return law, law.theta(growth_parameters)
+
+
+def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
+               growth: str | GrowthLaw = "paper", growth_parameters=None):
+    """The semi-discretisation object of ``model`` (``"incompressible"``/``"compressible"``)
+    with the growth law ``growth`` (a registered name or a :class:`~spheroid.growth.
+    GrowthLaw`) and its parameters ``growth_parameters`` (a mapping; defaults for the
+    omitted ones)."""
+    if model not in MODELS:
+        raise ParameterError(f"unknown model {model!r}; allowed: {', '.join(MODELS)}")
+    law, theta = resolve_growth(growth, growth_parameters, model)
     if model == "incompressible":
         if parameters.K is not None:
             raise ParameterError(
@@ -36,19 +56,18 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions):
                 "compressible model; remove it or choose model='compressible'")
         if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
             from .solvers.fast import FastIncompressibleModel
-            return FastIncompressibleModel(parameters, options.N)
+            return FastIncompressibleModel(parameters, options.N, law, theta)
         from .solvers.incompressible import IncompressibleModel
-        return IncompressibleModel(parameters, options.N)
+        return IncompressibleModel(parameters, options.N, law, theta)
     if model == "compressible":
         if parameters.K is None:
             raise ParameterError("the compressible model needs the bulk modulus 'K' (> 0, "
                                  "in units of mu); give K or choose model='incompressible'")
         if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
             from .solvers.fast_compressible import FastCompressibleModel
-            return FastCompressibleModel(parameters, options.N, options)
+            return FastCompressibleModel(parameters, options.N, options, law, theta)
         from .solvers.compressible import CompressibleModel
-        return CompressibleModel(parameters, options.N, options)
-    raise ParameterError(f"unknown model {model!r}; allowed: {', '.join(MODELS)}")
+        return CompressibleModel(parameters, options.N, options, law, theta)
 
 
 def _output_times(t_end: float, output_interval: float | None,
@@ -80,7 +99,8 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
              model: str | None = None, options: SolverOptions | None = None,
              output_interval: float | None = 1.0, t_eval: Sequence[float] | None = None,
              progress: Callable[[float, float], None] | None = None,
-             raise_on_failure: bool = False) -> Solution:
+             raise_on_failure: bool = False, growth: str | GrowthLaw = "paper",
+             growth_parameters=None) -> Solution:
     """Simulate the growth of a spheroid.
 
     Parameters
@@ -105,6 +125,11 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
         Called now and then with the current time.
     raise_on_failure : bool
         Raise :class:`~spheroid.SolverError` instead of returning a failed Solution.
+    growth : str or GrowthLaw
+        The growth law giving γ and Γ_D (:func:`spheroid.growth.growth_laws` lists the
+        registered ones); default the paper's.
+    growth_parameters : mapping, optional
+        The law's own parameters (its defaults for the omitted ones).
 
     Returns
     -------
@@ -125,7 +150,8 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     model = model or parameters.model
     t_out = _output_times(t_end, output_interval, t_eval)
     protocol = as_protocol(load).resolve(float(R0))
-    disc = make_model(model, parameters, options)
+    disc = make_model(model, parameters, options, growth=growth,
+                      growth_parameters=growth_parameters)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
     if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
         res = disc.integrate(y0, protocol, t_out, options, float(R0), progress)
@@ -158,6 +184,8 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         parameters=parameters, load=load, options=options, R0=R0,
         trace_t=np.array(res.trace_t), trace_R=np.array(res.trace_R),
         diagnostics=diagnostics,
+        growth=disc.law.name,
+        growth_parameters=dict(zip(disc.law.parameter_names, disc.theta.tolist(), strict=True)),
         stats={"n_steps": res.n_steps, "dt_min": res.dt_min, "dt_max": res.dt_max,
                "wall_s": res.wall_s, "backend": res.backend},
     )

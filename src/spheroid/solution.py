@@ -78,6 +78,10 @@ class Solution:
         Scalar diagnostics at the saved times (e.g. energy budget, force residual).
     stats : dict
         Solver statistics (steps, smallest and largest time step, wall time).
+    growth : str
+        Name of the growth law that gave γ and Γ_D.
+    growth_parameters : dict[str, float]
+        The law's parameters (all of them, defaults filled in).
     """
 
     t: np.ndarray
@@ -95,6 +99,8 @@ class Solution:
     trace_R: np.ndarray
     diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
     stats: dict[str, Any] = field(default_factory=dict)
+    growth: str = "paper"
+    growth_parameters: dict[str, float] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -168,6 +174,8 @@ class Solution:
             "load": json.dumps(_jsonable(self.load)),
             "options": json.dumps(_jsonable(self.options)),
             "stats": json.dumps(_jsonable(self.stats)),
+            "growth_law": self.growth,
+            "growth_parameters": json.dumps(_jsonable(self.growth_parameters)),
             "units": "length um, time day, stress in units of the tumour shear modulus mu",
             "sign_convention": "F_ext is compressive: sigma_rr(R) = -F_ext",
         }

@@ -80,6 +80,7 @@ from scipy.optimize import brentq
 
 from .. import constitutive as cm
 from ..errors import ParameterError
+from ..growth import growth_law, tumour_array
 from ._compressible_coefficients import boundary_coefficients, bulk_coefficients, stress_gradients
 from .grid import d_xi, make_grid, upwind2
 
@@ -107,13 +108,25 @@ class CompressibleModel:
         Grid intervals on ξ ∈ [0, 1].
     options : SolverOptions
         Uses ``beta_tilde``, ``centre``, ``dt`` and ``dt_max``.
+    law : GrowthLaw or str, optional
+        The growth law giving γ and Γ_D (default: the paper's), with its parameter array
+        ``theta`` (:meth:`spheroid.growth.GrowthLaw.theta`).
     """
 
     name = "compressible"
 
-    def __init__(self, parameters, N: int, options):
+    def __init__(self, parameters, N: int, options, law=None, theta=None):
         if parameters.K is None:
             raise ParameterError("the compressible model needs the bulk modulus 'K'")
+        self.law = growth_law(law if law is not None else "paper")
+        self.law.require_model(self.name)
+        self.theta = self.law.theta() if theta is None else np.asarray(theta, dtype=float)
+        self.tumour = tumour_array(parameters)
+        if options.velocity == "paper" and self.law.name != "paper":
+            raise ParameterError(
+                f"option velocity='paper' solves the paper's continuum velocity problem, "
+                f"whose coefficients hold for the paper's growth law only, not for growth "
+                f"law {self.law.name!r}; use velocity='discrete' (the default)")
         self.p = parameters
         self.N = N
         self.xi = make_grid(N)
@@ -221,17 +234,17 @@ class CompressibleModel:
         fe_t = y[s["fe_theta"]]
         c = y[s["c"]]
         R = float(y[-1])
-        par = self.p
         h = self.h
         F_ext = load.traction(R)
         dF_ext = load.traction_derivative(R)
-        gamma = cm.growth_rate_compressible(c, fe_r, fe_t, par.eta, par.k, par.K)
+        gamma, G_rr, G_tt = self.rates(y)
         self._failure = None
         with np.errstate(all="ignore"):
             if self.velocity == "paper":
                 v = self._velocity_paper(fe_r, fe_t, gamma, R, F_ext, dF_ext)
             else:
-                v = self._velocity_discrete(fe_r, fe_t, gamma, R, F_ext, dF_ext)
+                v = self._velocity_discrete(fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext,
+                                            dF_ext)
         if not np.all(np.isfinite(v)):
             self._failure = ("the velocity system (damped force balance) is singular or not "
                              "finite; J_e may be near 0, or reduce beta_tilde / dt", self.N)
@@ -243,7 +256,8 @@ class CompressibleModel:
         q[0] = dv[0] / R
         v_tilde = (v - self.xi * R_dot) / R
         return {"fe_r": fe_r, "fe_theta": fe_t, "c": c, "R": R, "F_ext": F_ext,
-                "dF_ext": dF_ext, "gamma": gamma, "v": v, "dv": dv, "q": q,
+                "dF_ext": dF_ext, "gamma": gamma, "G_rr": G_rr, "G_tt": G_tt, "v": v,
+                "dv": dv, "q": q,
                 "R_dot": R_dot, "v_tilde": v_tilde}
 
     # --------------------------------------------------------- velocity solves
@@ -280,7 +294,21 @@ class CompressibleModel:
             v[1:] = np.nan
         return v
 
-    def _velocity_discrete(self, fe_r, fe_t, gamma, R, F_ext, dF_ext) -> np.ndarray:
+    def rates(self, y: np.ndarray):
+        """(γ, Γ_D,rr, Γ_D,θθ) of the growth law at state ``y`` [1/day]."""
+        s = self.slices
+        fe_r = y[s["fe_r"]]
+        fe_t = y[s["fe_theta"]]
+        g_r = y[s["g_r"]]
+        g_t = y[s["g_theta"]]
+        s_rr, s_tt = self.stresses(fe_r, fe_t)
+        J = cm.elastic_jacobian(fe_r, fe_t)
+        p = cm.first_invariant(fe_r, fe_t) / 3.0 - cm.normal_stress_average(s_rr, s_tt)
+        return self.law.rates(y[s["c"]], J, g_r * g_t * g_t, fe_r, fe_t, s_rr, s_tt, p,
+                              1.0 / J, self.xi, float(y[-1]), self.tumour, self.theta)
+
+    def _velocity_discrete(self, fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext,
+                           dF_ext) -> np.ndarray:
         r"""Velocity that makes the *discrete* force balance obey
         :math:`\dot f_i + \tilde\beta f_i = 0` (i = 1..N−1) and the traction
         :math:`\dot g + \tilde\beta g = 0` exactly along the semi-discrete right-hand side.
@@ -297,7 +325,6 @@ class CompressibleModel:
         """
         par, h, N, bt, xi = self.p, self.h, self.N, self.beta_tilde, self.xi
         n1 = N + 1
-        G_rr, G_tt = cm.rearrangement_rates(fe_r, fe_t, par.beta)
         Pr, Pt, Qr, Qt = stress_gradients(fe_r, fe_t, par.K)
         s_rr, s_tt = self.stresses(fe_r, fe_t)
         f_res = self.force_residual(fe_r, fe_t)[1:N]
@@ -398,7 +425,7 @@ class CompressibleModel:
         s = self.slices
         e = self.evaluate(y, load)
         fe_r, fe_t, gamma, vt, R = e["fe_r"], e["fe_theta"], e["gamma"], e["v_tilde"], e["R"]
-        G_rr, G_tt = cm.rearrangement_rates(fe_r, fe_t, self.p.beta)
+        G_rr, G_tt = e["G_rr"], e["G_tt"]
         dy = np.empty_like(y)
         h = self.h
         d_fr = (e["dv"] / R - gamma / 3.0 - G_rr) * fe_r - vt * upwind2(fe_r, vt, h)

@@ -30,16 +30,16 @@ paid once per installation, not once per process.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time as _time
-import types
-from pathlib import Path
 
 import numba
 import numpy as np
 
 from .. import constitutive as cm
+from ..growth.paper import paper_rates
+from ._jit import KERNEL_OPTIONS, specialise
+from ._jit import jit_formula as _jit_formula
 from .grid import _nutrient_stencil
 from .incompressible import IncompressibleModel, saved_fields
 from .stepping import (
@@ -66,33 +66,14 @@ _BREAKDOWN_WHAT = ("fe_theta is not finite", "c is not finite", "g_r is not fini
                    "g_theta is not finite", "fe_theta <= 0", "R is not finite")
 
 
-def _jit_formula(func):
-    """Compile a plain-arithmetic formula of :mod:`spheroid.constitutive` with Numba.
-
-    Formulas that call other formulas of the module (e.g. the growth rate calls
-    ``first_invariant``) see compiled versions of those, so every formula stays written
-    once, in :mod:`spheroid.constitutive`.
-    """
-    glb = dict(func.__globals__)
-    for name in func.__code__.co_names:
-        dep = glb.get(name)
-        if isinstance(dep, types.FunctionType) and dep.__module__ == func.__module__:
-            glb[name] = _jit_formula(dep)
-    clone = types.FunctionType(func.__code__, glb, func.__name__, func.__defaults__)
-    clone.__module__ = func.__module__
-    clone.__qualname__ = func.__qualname__
-    return numba.njit(cache=True, inline="always", error_model="numpy")(clone)
-
-
 _fe_r = _jit_formula(cm.fe_r_incompressible)
-_growth_rate = _jit_formula(cm.growth_rate_incompressible)
-_rearrangement = _jit_formula(cm.rearrangement_rates)
+_sigma_tt = _jit_formula(cm.sigma_tt_incompressible)
+#: the growth law's rates; :func:`_law_kernels` rebinds it per law
+_rates = _jit_formula(paper_rates)
 _gel_traction = _jit_formula(cm.gel_traction)
 
-# IEEE arithmetic (no fastmath: results agree with the NumPy path to round-off);
-# error_model="numpy": a division by zero gives inf/nan (caught by the breakdown check)
-# instead of a Python exception, which spares a branch per division.
-_jit = numba.njit(cache=True, fastmath=False, nogil=True, error_model="numpy")
+# IEEE arithmetic, division by zero gives inf/nan (see _jit.KERNEL_OPTIONS)
+_jit = numba.njit(cache=True, **KERNEL_OPTIONS)
 
 
 @_jit
@@ -118,14 +99,17 @@ def _upwind2(f, vel, inv_h, i):
 
 
 @_jit
-def _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext,
-                fe_r, q, gamma, p, v, vt):
-    """Pressure, growth rate and velocities of state y (as ``IncompressibleModel.evaluate``).
+def _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F_ext,
+                fe_r, q, gamma, G_rr, G_tt, p, v, vt):
+    """Pressure, growth rates and velocities of state y (as ``IncompressibleModel.evaluate``).
 
-    Fills fe_r, q = v/(ξR), γ, p, v and ṽ; returns (Ṙ, max|ṽ|).
+    Fills fe_r, q = v/(ξR), γ, Γ_D (G_rr, G_tt, from the growth law ``_rates``), p, v
+    and ṽ; returns (Ṙ, max|ṽ|).
     """
     fe = y[0:n]
     c = y[n:2 * n]
+    g_r = y[2 * n:3 * n]
+    g_t = y[3 * n:4 * n]
     R = y[4 * n]
     g = q  # q holds the force-balance integrand first
     for i in range(n):
@@ -138,7 +122,10 @@ def _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext,
         acc += 0.5 * h * (g[i] + g[i + 1])
         p[i] = fe_r[i] * fe_r[i] - (-F_ext + acc)
     for i in range(n):
-        gamma[i] = _growth_rate(c[i], p[i], fe_r[i], fe[i], eta, k)
+        s_rr = fe_r[i] * fe_r[i] - p[i]
+        gamma[i], G_rr[i], G_tt[i] = _rates(
+            c[i], 1.0, g_r[i] * g_t[i] * g_t[i], fe_r[i], fe[i], s_rr,
+            _sigma_tt(fe[i], p[i]), p[i], 1.0, xi[i], R, tumour, theta)
     # velocity of the volume source: q = xi^-3 int_0^xi gamma s^2 ds, v = R xi q
     M = 0.0
     q[0] = gamma[0] / 3.0
@@ -158,14 +145,15 @@ def _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext,
 
 
 @_jit
-def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
-         dy, fe_r, g, gamma, vt, p, v):
+def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F_ext,
+         dy, fe_r, g, gamma, G_rr, G_tt, vt, p, v):
     """Explicit right-hand side dy of state y (as ``IncompressibleModel.rhs``).
 
-    Fills the work arrays fe_r, g (= q), gamma, vt (ṽ), p and v; returns max|ṽ|.
+    Fills the work arrays fe_r, g (= q), gamma, G_rr, G_tt, vt (ṽ), p and v; returns
+    max|ṽ|.
     """
-    R_dot, vmax = _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k,
-                              F_ext, fe_r, g, gamma, p, v, vt)
+    R_dot, vmax = _kinematics(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta,
+                              F_ext, fe_r, g, gamma, G_rr, G_tt, p, v, vt)
     fe = y[0:n]
     c = y[n:2 * n]
     g_r = y[2 * n:3 * n]
@@ -173,7 +161,6 @@ def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
     # transport of the stretches and the nutrient
     inv_h = 1.0 / h
     for i in range(n):
-        G_rr, G_tt = _rearrangement(fe_r[i], fe[i], beta)
         s = gamma[i] * (1.0 / 3.0)
         if 0 < i < n - 1:
             vi = vt[i]
@@ -183,10 +170,10 @@ def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F_ext,
             a_gt = vi * _upwind2(g_t, vi, inv_h, i)
         else:
             a_fe = a_c = a_gr = a_gt = 0.0
-        dy[i] = (g[i] - s - G_tt) * fe[i] - a_fe
+        dy[i] = (g[i] - s - G_tt[i]) * fe[i] - a_fe
         dy[n + i] = -a_c - gamma[i] * c[i]
-        dy[2 * n + i] = (s + G_rr) * g_r[i] - a_gr
-        dy[3 * n + i] = (s + G_tt) * g_t[i] - a_gt
+        dy[2 * n + i] = (s + G_rr[i]) * g_r[i] - a_gr
+        dy[3 * n + i] = (s + G_tt[i]) * g_t[i] - a_gt
     dy[0] = 0.0  # centre: f_etheta = 1
     dy[2 * n - 1] = 0.0  # Dirichlet c = 1
     dy[4 * n] = R_dot
@@ -292,7 +279,7 @@ def _check(y, n):
 
 @_jit
 def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, upper,
-         eta, k, beta, D, uptake, checkpoints, is_out, seg_load, out_load,
+         tumour, theta, D, uptake, checkpoints, is_out, seg_load, out_load,
          load_kind, load_a, load_b, euler, fixed_dt, dt_max, cfl, cfl_max, R_vanish,
          max_steps, trace_t, trace_R, y_out, out_load_idx):
     """The time loop of :func:`stepping.integrate`, compiled.
@@ -320,6 +307,8 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
     fe_r = np.empty(n)
     g = np.empty(n)
     gamma = np.empty(n)
+    G_rr = np.empty(n)
+    G_tt = np.empty(n)
     vt = np.empty(n)
     p = np.empty(n)
     v = np.empty(n)
@@ -341,8 +330,8 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
                 status = _TRACE_FULL
                 break
             F1 = _traction(kind, la, lb, y[size - 1])
-            vmax = _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F1,
-                        K1, fe_r, g, gamma, vt, p, v)
+            vmax = _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F1,
+                        K1, fe_r, g, gamma, G_rr, G_tt, vt, p, v)
             dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
             remaining = t_next - t
             if fixed_dt > 0.0:
@@ -382,8 +371,8 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
                 y2[2 * n - 1] = 1.0
                 _nutrient_solve(y2, n, lower, diag, upper, D, uptake, gdt, cp, dp)
                 F2 = _traction(kind, la, lb, y2[size - 1])
-                _rhs(y2, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, beta, F2,
-                     K2, fe_r, g, gamma, vt, p, v)
+                _rhs(y2, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F2,
+                     K2, fe_r, g, gamma, G_rr, G_tt, vt, p, v)
                 _nutrient_apply(y2, n, lower, diag, upper, D, uptake, G2)
                 for j in range(size):
                     y3[j] = y[j] + dt * (_DELTA * K1[j] + (1.0 - _DELTA) * K2[j])
@@ -442,39 +431,31 @@ def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, uppe
 
 
 @_jit
-def _saved_kinematics(Y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext,
+def _saved_kinematics(Y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F_ext,
                       P, GAMMA, V):
     """p, γ and v of every saved state Y[j] under traction F_ext[j] (rows of P, GAMMA, V)."""
     fe_r = np.empty(n)
     q = np.empty(n)
     vt = np.empty(n)
+    G_rr = np.empty(n)
+    G_tt = np.empty(n)
     for j in range(Y.shape[0]):
-        _kinematics(Y[j], n, xi, inv_xi, inv_xi3, w_left, w_right, h, eta, k, F_ext[j],
-                    fe_r, q, GAMMA[j], P[j], V[j], vt)
+        _kinematics(Y[j], n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta,
+                    F_ext[j], fe_r, q, GAMMA[j], G_rr, G_tt, P[j], V[j], vt)
 
 
-def _drop_stale_cache() -> None:
-    """Flush this module's Numba cache when :mod:`spheroid.constitutive` has changed.
+_KERNELS: dict = {}
 
-    Numba keys the on-disk cache of a function on its own source file only, but these
-    kernels inline the formulas of ``constitutive.py``: after an edit there, the cached
-    machine code would still hold the old formulas. A digest of ``constitutive.py`` kept
-    next to the cache detects that, and the kernels are recompiled.
-    """
-    try:
-        digest = hashlib.sha256(Path(cm.__file__).read_bytes()).hexdigest()
-        cache_dir = Path(_run._cache.cache_path)
-        stamp = cache_dir / "spheroid-fast-constitutive.sha256"
-        if stamp.is_file() and stamp.read_text() == digest:
-            return
-        for obj in list(globals().values()):
-            if isinstance(obj, numba.core.registry.CPUDispatcher) \
-                    and obj.py_func.__module__ == __name__:
-                obj._cache.flush()
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        stamp.write_text(digest)
-    except (OSError, AttributeError):  # the cache is an optimisation only
-        pass
+
+def _law_kernels(law):
+    """(time loop, saved kinematics) compiled with ``_rates`` bound to ``law.rates``
+    (once per law and process; cached on disk where the law's source allows, see
+    :mod:`._jit`)."""
+    key = (law.name, id(law.rates))
+    if key not in _KERNELS:
+        b = {"_rates": law.rates}
+        _KERNELS[key] = (specialise(_run, b), specialise(_saved_kinematics, b))
+    return _KERNELS[key]
 
 
 # ------------------------------------------- Python side shared by the compiled loops
@@ -577,8 +558,8 @@ class FastIncompressibleModel(IncompressibleModel):
     compiled call.
     """
 
-    def __init__(self, parameters, N: int):
-        super().__init__(parameters, N)
+    def __init__(self, parameters, N: int, law=None, theta=None):
+        super().__init__(parameters, N, law, theta)
         self._lower, self._diag, self._upper = _nutrient_stencil(self.xi, self.ones, self.h)
 
     def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
@@ -600,11 +581,12 @@ class FastIncompressibleModel(IncompressibleModel):
         info = np.zeros(7)
         q = self.quad
         par = self.p
+        run_kernel = _law_kernels(self.law)[0]
 
         def run(trace_t, trace_R):
-            return _run(
+            return run_kernel(
                 y, state, info, self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right,
-                self._lower, self._diag, self._upper, par.eta, par.k, par.beta, par.D,
+                self._lower, self._diag, self._upper, self.tumour, self.theta, par.D,
                 par.gamma_c, checkpoints, is_out, seg_load, out_load, kinds, la, lb,
                 options.scheme == "euler", options.dt if options.dt is not None else -1.0,
                 options.dt_max, options.cfl, options.cfl_max,
@@ -631,9 +613,10 @@ class FastIncompressibleModel(IncompressibleModel):
         F_ext = np.array([ld.traction(float(y[-1])) for y, ld in zip(Y, load_out,
                                                                       strict=True)])
         P, GAMMA, V = (np.empty((Y.shape[0], n)) for _ in range(3))
-        q, par = self.quad, self.p
-        _saved_kinematics(Y, n, self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right,
-                          self.h, par.eta, par.k, F_ext, P, GAMMA, V)
+        q = self.quad
+        _law_kernels(self.law)[1](Y, n, self.xi, self.inv_xi, q.inv_xi3, q.w_left,
+                                  q.w_right, self.h, self.tumour, self.theta, F_ext, P,
+                                  GAMMA, V)
         return saved_fields(Y[:, :n].copy(), Y[:, n:2 * n].copy(), Y[:, 2 * n:3 * n].copy(),
                             Y[:, 3 * n:4 * n].copy(), P, GAMMA, V)
 
@@ -645,6 +628,3 @@ class FastIncompressibleModel(IncompressibleModel):
         return "breakdown", message_breakdown(info[0], _BREAKDOWN_WHAT[int(info[6])],
                                               self.xi[int(info[5])], info[2], info[1],
                                               self.N)
-
-
-_drop_stale_cache()

@@ -30,16 +30,15 @@ checks that both paths agree to round-off.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import time as _time
-from pathlib import Path
 
-import numba
 import numpy as np
 
 from .. import constitutive as cm
+from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
+from ._jit import specialise
 from .compressible import CompressibleModel
 from .fast import (
     LOAD_GEL,
@@ -70,8 +69,10 @@ _FIELDS = ("fe_r", "fe_theta", "c", "g_r", "g_theta")
 
 _sigma_rr = _jit_formula(cm.sigma_rr_compressible)
 _sigma_tt = _jit_formula(cm.sigma_tt_compressible)
-_growth_rate = _jit_formula(cm.growth_rate_compressible)
-_rearrangement = _jit_formula(cm.rearrangement_rates)
+_first_invariant = _jit_formula(cm.first_invariant)
+_normal_stress_average = _jit_formula(cm.normal_stress_average)
+#: the growth law's rates; :func:`_law_kernels` rebinds it per law
+_rates = _jit_formula(paper_rates)
 _jacobian = _jit_formula(cm.elastic_jacobian)
 _gel_traction = _jit_formula(cm.gel_traction)
 _gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
@@ -152,8 +153,8 @@ def _band_solve2(ab, b, N):
 
 
 @_jit
-def _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, paper_centre,
-              pos, v, Pr, Pt, Qr, Qt, gs, hs, Ur, Ut, r0, ab, bb):
+def _velocity(fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext, dF_ext, xi, inv_xi, h, K, bt,
+              paper_centre, pos, v, Pr, Pt, Qr, Qt, gs, hs, Ur, Ut, r0, ab, bb):
     """Velocity of the discrete damped force balance (``_velocity_discrete``) into ``v``.
 
     ``pos`` (upwind directions, ṽ > 0) is read and updated. Returns False if the
@@ -167,9 +168,8 @@ def _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, p
         Pt[i] = a_rt
         Qr[i] = a_tr
         Qt[i] = a_tt
-        G_rr, G_tt = _rearrangement(fe_r[i], fe_t[i], beta)
-        sr = (-gamma[i] / 3.0 - G_rr) * fe_r[i]
-        st = (-gamma[i] / 3.0 - G_tt) * fe_t[i]
+        sr = (-gamma[i] / 3.0 - G_rr[i]) * fe_r[i]
+        st = (-gamma[i] / 3.0 - G_tt[i]) * fe_t[i]
         if i == 0:
             if paper_centre:
                 sr = st = 0.0
@@ -273,12 +273,12 @@ def _add_w(ab, N, inv_2h, w2, Pr, Pt, Qr, Qt, m, nn, val, is_t):
 
 # rows of the work array ``wk`` (shape (_NW, n)) of the kernels
 (_GAMMA, _V, _VT, _PR, _PT, _QR, _QT, _GS, _HS, _UR, _UT, _DV, _RHO, _LO, _DI, _UP,
- _CP, _DP, _R0) = range(19)
-_NW = 19
+ _CP, _DP, _R0, _GRR, _GTT) = range(21)
+_NW = 21
 
 
 @_jit
-def _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind, la, lb,
+def _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind, la, lb,
          dy, wk, pos, ab, bb):
     """Explicit right-hand side dy of state y (as ``CompressibleModel.rhs``).
 
@@ -296,10 +296,18 @@ def _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind, la, lb,
     vt = wk[_VT]
     dv = wk[_DV]
     F_ext, dF_ext = _traction2(kind, la, lb, R)
+    G_rr = wk[_GRR]
+    G_tt = wk[_GTT]
     for i in range(n):
-        gamma[i] = _growth_rate(c[i], fe_r[i], fe_t[i], eta, k, K)
-    _velocity(fe_r, fe_t, gamma, R, F_ext, dF_ext, xi, inv_xi, h, beta, K, bt, paper_centre,
-              pos, v, wk[_PR], wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR],
+        s_rr = _sigma_rr(fe_r[i], fe_t[i], K)
+        s_tt = _sigma_tt(fe_r[i], fe_t[i], K)
+        J = _jacobian(fe_r[i], fe_t[i])
+        p = _first_invariant(fe_r[i], fe_t[i]) / 3.0 - _normal_stress_average(s_rr, s_tt)
+        gamma[i], G_rr[i], G_tt[i] = _rates(c[i], J, g_r[i] * g_t[i] * g_t[i], fe_r[i],
+                                            fe_t[i], s_rr, s_tt, p, 1.0 / J, xi[i], R,
+                                            tumour, theta)
+    _velocity(fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext, dF_ext, xi, inv_xi, h, K, bt,
+              paper_centre, pos, v, wk[_PR], wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR],
               wk[_UT], wk[_R0], ab, bb)
     ok = True
     for i in range(n):
@@ -322,14 +330,13 @@ def _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind, la, lb,
             vmax = a if a == a else math.nan
     for i in range(n):
         vi = vt[i]
-        G_rr, G_tt = _rearrangement(fe_r[i], fe_t[i], beta)
         s = gamma[i] / 3.0
         q = v[i] * inv_xi[i] / R if i > 0 else dv[0] / R
-        dy[i] = (dv[i] / R - s - G_rr) * fe_r[i] - vi * _upwind(fe_r, vi, inv_h, i)
-        dy[n + i] = (q - s - G_tt) * fe_t[i] - vi * _upwind(fe_t, vi, inv_h, i)
+        dy[i] = (dv[i] / R - s - G_rr[i]) * fe_r[i] - vi * _upwind(fe_r, vi, inv_h, i)
+        dy[n + i] = (q - s - G_tt[i]) * fe_t[i] - vi * _upwind(fe_t, vi, inv_h, i)
         dy[2 * n + i] = -vi * _upwind(c, vi, inv_h, i) - gamma[i] * c[i]
-        dy[3 * n + i] = (s + G_rr) * g_r[i] - vi * _upwind(g_r, vi, inv_h, i)
-        dy[4 * n + i] = (s + G_tt) * g_t[i] - vi * _upwind(g_t, vi, inv_h, i)
+        dy[3 * n + i] = (s + G_rr[i]) * g_r[i] - vi * _upwind(g_r, vi, inv_h, i)
+        dy[4 * n + i] = (s + G_tt[i]) * g_t[i] - vi * _upwind(g_t, vi, inv_h, i)
     if paper_centre:
         dy[0] = dy[n] = 0.0
     else:  # isotropic centre: v/(xi R) = v'/R and Gamma_D = 0 there
@@ -459,7 +466,7 @@ def _check(y, n, failed):
 
 
 @_jit
-def _run(y, state, info, xi, inv_xi, face2, volume, eta, k, beta, K, D, uptake, bt,
+def _run(y, state, info, xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt,
          paper_centre, pos, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
          load_b, euler, fixed_dt, dt_max, cfl, cfl_max, R_vanish, max_steps, trace_t,
          trace_R, y_out, out_load_idx, y_bad):
@@ -502,12 +509,12 @@ def _run(y, state, info, xi, inv_xi, face2, volume, eta, k, beta, K, D, uptake, 
             if n_trace >= trace_t.size:
                 status = _TRACE_FULL
                 break
-            vmax, ok = _rhs(y, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind,
+            vmax, ok = _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind,
                             la, lb, K1, wk, pos, ab, bb)
             failed = not ok
             dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
             remaining = t_next - t
-            dt_stiff = _stiff_step(y, n, eta, K, bt)
+            dt_stiff = _stiff_step(y, n, tumour[0], K, bt)
             if fixed_dt > 0.0:
                 dt = min(fixed_dt, remaining)
                 courant = vmax * dt / h
@@ -548,7 +555,7 @@ def _run(y, state, info, xi, inv_xi, face2, volume, eta, k, beta, K, D, uptake, 
                     y2[j] = y[j] + gdt * K1[j]
                 _constrain(y2, n, paper_centre)
                 _nutrient_solve(y2, n, face2, volume, h, D, uptake, gdt, wk)
-                _, ok2 = _rhs(y2, n, xi, inv_xi, h, eta, k, beta, K, bt, paper_centre, kind,
+                _, ok2 = _rhs(y2, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind,
                               la, lb, K2, wk, pos, ab, bb)
                 failed = not ok2
                 _nutrient_apply(y2, n, face2, volume, h, D, uptake, G2, wk)
@@ -623,8 +630,8 @@ class FastCompressibleModel(CompressibleModel):
     the reference loop).
     """
 
-    def __init__(self, parameters, N: int, options):
-        super().__init__(parameters, N, options)
+    def __init__(self, parameters, N: int, options, law=None, theta=None):
+        super().__init__(parameters, N, options, law, theta)
         xi, h = self.xi, self.h
         face = xi[:-1] + 0.5 * h
         lo_face = np.concatenate([[0.0], face])
@@ -633,7 +640,8 @@ class FastCompressibleModel(CompressibleModel):
         self._volume = (hi_face**3 - lo_face**3) / 3.0
         self._work = None
 
-    def _velocity_discrete(self, fe_r, fe_t, gamma, R, F_ext, dF_ext) -> np.ndarray:
+    def _velocity_discrete(self, fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext,
+                           dF_ext) -> np.ndarray:
         """The discrete velocity solve of the reference, compiled (same algorithm and
         upwind-direction state). Used by :meth:`evaluate`, hence by the saved fields and
         the diagnostics; the time loop calls the kernel directly."""
@@ -644,8 +652,10 @@ class FastCompressibleModel(CompressibleModel):
         v = np.empty(n)
         _velocity(np.ascontiguousarray(fe_r, dtype=float),
                   np.ascontiguousarray(fe_t, dtype=float),
-                  np.ascontiguousarray(gamma, dtype=float), float(R), float(F_ext),
-                  float(dF_ext), self.xi, self.inv_xi, self.h, self.p.beta, self.p.K,
+                  np.ascontiguousarray(gamma, dtype=float),
+                  np.ascontiguousarray(G_rr, dtype=float),
+                  np.ascontiguousarray(G_tt, dtype=float), float(R), float(F_ext),
+                  float(dF_ext), self.xi, self.inv_xi, self.h, self.p.K,
                   self.beta_tilde, self.centre == "paper", self._vt_positive, v, wk[_PR],
                   wk[_PT], wk[_QR], wk[_QT], wk[_GS], wk[_HS], wk[_UR], wk[_UT], wk[_R0],
                   ab, bb)
@@ -674,11 +684,12 @@ class FastCompressibleModel(CompressibleModel):
         y_bad = np.zeros(y.size)
         pos = self._vt_positive.copy()
         par = self.p
+        run_kernel = _law_kernels(self.law)
 
         def run(trace_t, trace_R):
-            return _run(
+            return run_kernel(
                 y, state, info, self.xi, self.inv_xi, self._face2, self._volume,
-                par.eta, par.k, par.beta, par.K, par.D, par.gamma_c, self.beta_tilde,
+                self.tumour, self.theta, par.K, par.D, par.gamma_c, self.beta_tilde,
                 self.centre == "paper", pos, checkpoints, is_out, seg_load, out_load,
                 kinds, la, lb, options.scheme == "euler",
                 options.dt if options.dt is not None else -1.0, options.dt_max,
@@ -711,25 +722,13 @@ class FastCompressibleModel(CompressibleModel):
                                               self.N)
 
 
-def _drop_stale_cache() -> None:
-    """Flush this module's Numba cache when ``constitutive.py`` or the generated
-    ``_compressible_coefficients.py`` changed (the kernels inline their formulas, but
-    Numba keys its cache on this file only; see ``fast._drop_stale_cache``)."""
-    try:
-        digest = hashlib.sha256(Path(cm.__file__).read_bytes()
-                                + Path(cc.__file__).read_bytes()).hexdigest()
-        cache_dir = Path(_run._cache.cache_path)
-        stamp = cache_dir / "spheroid-fast-compressible-formulas.sha256"
-        if stamp.is_file() and stamp.read_text() == digest:
-            return
-        for obj in list(globals().values()):
-            if isinstance(obj, numba.core.registry.CPUDispatcher) \
-                    and obj.py_func.__module__ == __name__:
-                obj._cache.flush()
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        stamp.write_text(digest)
-    except (OSError, AttributeError):  # the cache is an optimisation only
-        pass
+_KERNELS: dict = {}
 
 
-_drop_stale_cache()
+def _law_kernels(law):
+    """The compiled time loop with ``_rates`` bound to ``law.rates`` (compiled once per
+    law and process; cached on disk where the law's source allows, see :mod:`._jit`)."""
+    key = (law.name, id(law.rates))
+    if key not in _KERNELS:
+        _KERNELS[key] = specialise(_run, {"_rates": law.rates})
+    return _KERNELS[key]

@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import constitutive as cm
+from ..growth import growth_law, tumour_array
 from .grid import SphereIntegrals, make_grid, upwind2
 
 __all__ = ["IncompressibleModel"]
@@ -38,11 +39,17 @@ class IncompressibleModel:
     """Semi-discretisation of the incompressible model on a flat state vector.
 
     The state ``y`` is ``[fe_theta (N+1), c (N+1), g_r (N+1), g_theta (N+1), R]``.
+    γ and Γ_D come from the growth law ``law`` (default: the paper's) with its parameter
+    array ``theta`` (:meth:`spheroid.growth.GrowthLaw.theta`).
     """
 
     name = "incompressible"
 
-    def __init__(self, parameters, N: int):
+    def __init__(self, parameters, N: int, law=None, theta=None):
+        self.law = growth_law(law if law is not None else "paper")
+        self.law.require_model(self.name)
+        self.theta = self.law.theta() if theta is None else np.asarray(theta, dtype=float)
+        self.tumour = tumour_array(parameters)
         self.p = parameters
         self.N = N
         self.xi = make_grid(N)
@@ -84,28 +91,33 @@ class IncompressibleModel:
         fe_theta = y[s["fe_theta"]]
         c = y[s["c"]]
         R = y[-1]
-        par = self.p
         fe_r = cm.fe_r_incompressible(fe_theta)
         F_ext = load.traction(R)
         # force balance: sigma_rr(xi) = -F_ext + int_xi^1 (2/s)(fe_r^2 - fe_theta^2) ds
         g = 2.0 * (fe_r * fe_r - fe_theta * fe_theta) * self.inv_xi
         sigma_rr = -F_ext + self.quad.outward(g)
         p = fe_r * fe_r - sigma_rr
-        gamma = cm.growth_rate_incompressible(c, p, fe_r, fe_theta, par.eta, par.k)
+        g_r = y[s["g_r"]]
+        g_t = y[s["g_theta"]]
+        one = self.ones
+        gamma, G_rr, G_tt = self.law.rates(
+            c, one, g_r * g_t * g_t, fe_r, fe_theta, sigma_rr,
+            cm.sigma_tt_incompressible(fe_theta, p), p, one, self.xi, R, self.tumour,
+            self.theta)
         q = self.quad.velocity_factor(gamma)  # v / (xi R)
         v = R * self.xi * q
         R_dot = v[-1]
         v_tilde = (v - self.xi * R_dot) / R
         return {"fe_r": fe_r, "fe_theta": fe_theta, "c": c, "R": R, "F_ext": F_ext,
-                "sigma_rr": sigma_rr, "p": p, "gamma": gamma, "q": q, "v": v,
-                "R_dot": R_dot, "v_tilde": v_tilde}
+                "sigma_rr": sigma_rr, "p": p, "gamma": gamma, "G_rr": G_rr, "G_tt": G_tt,
+                "q": q, "v": v, "R_dot": R_dot, "v_tilde": v_tilde}
 
     def rhs(self, y: np.ndarray, load) -> tuple[np.ndarray, dict]:
         """Explicit part of dy/dt (everything but nutrient diffusion and uptake)."""
         s = self.slices
         e = self.evaluate(y, load)
-        fe_theta, fe_r, gamma, vt = e["fe_theta"], e["fe_r"], e["gamma"], e["v_tilde"]
-        G_rr, G_tt = cm.rearrangement_rates(fe_r, fe_theta, self.p.beta)
+        fe_theta, gamma, vt = e["fe_theta"], e["gamma"], e["v_tilde"]
+        G_rr, G_tt = e["G_rr"], e["G_tt"]
         dy = np.empty_like(y)
         d_fe = (e["q"] - gamma / 3.0 - G_tt) * fe_theta - vt * upwind2(fe_theta, vt, self.h)
         d_fe[0] = 0.0  # centre: f_etheta = 1
