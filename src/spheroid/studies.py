@@ -30,6 +30,7 @@ import xarray as xr
 
 from .errors import ParameterError
 from .parameters import Parameters, parameter_set
+from .runner import varying_names
 from .scenarios import Gel, LoadLike, Pressure
 from .solution import FIELD_INFO
 from .solvers.options import SolverOptions
@@ -38,8 +39,8 @@ __all__ = ["parameter_study", "paper_study", "case_study", "CaseSpec", "PAPER_CA
            "PAPER_SWEEPS", "STUDY_PARAMETERS", "LOAD_PARAMETERS", "paper_base",
            "compressible_available", "Plan", "DEFAULT_FIELDS", "quick_options", "full_options"]
 
-#: Parameters fields that can be swept
-STUDY_PARAMETERS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+#: Parameters fields that can be swept (the fields of Parameters, and L = sqrt(D))
+STUDY_PARAMETERS = varying_names()["parameters"]
 #: load parameters that can be swept (and the load they belong to)
 LOAD_PARAMETERS = {"c_H": Gel, "P_ext": Pressure}
 #: profiles saved by default
@@ -123,37 +124,17 @@ class CaseSpec:
 
 
 def _run_point(spec: CaseSpec) -> dict[str, Any]:
-    """Simulate one point; return R on ``spec.t_eval`` (NaN after vanishing or failure) and
+    """Simulate one point with :func:`spheroid.runner.run_point`; return R on
+    ``spec.t_eval`` (0 after vanishing, NaN after a failure: the runner's convention) and
     the profiles at ``spec.profile_times``. Never raises: a failure becomes its status."""
-    from .simulate import simulate
+    from .runner import PointSpec, run_point
 
-    t = np.asarray(spec.t_eval)
-    n_xi = spec.options.N + 1
-    R = np.full(t.size, np.nan)
-    prof = {f: np.full((len(spec.profile_times), n_xi), np.nan) for f in spec.fields}
-    options = spec.options
-    if spec.model != "incompressible" and options.backend == "numba":
-        options = options.replace(backend="auto")  # the compiled path is incompressible
-    try:
-        sol = simulate(spec.parameters, spec.load, spec.R0, spec.t_end, model=spec.model,
-                       options=options, t_eval=spec.t_eval)
-    except Exception as exc:  # noqa: BLE001 - one point must not stop a study
-        return {"R": R, "profiles": prof, "status": "error",
-                "message": f"{type(exc).__name__}: {exc}", "wall_s": 0.0}
-    idx = np.searchsorted(t, sol.t - 1e-9)
-    ok = (idx < t.size) & (np.abs(t[np.minimum(idx, t.size - 1)] - sol.t) < 1e-6)
-    R[idx[ok]] = sol.R[ok]
-    if sol.status == "vanished":
-        R[t > sol.t[-1] + 1e-9] = 0.0
-    for j, tp in enumerate(spec.profile_times):
-        i = np.flatnonzero(np.abs(sol.t - tp) < 1e-6)
-        if i.size == 0:
-            continue
-        for f in spec.fields:
-            if f in sol.fields:
-                prof[f][j] = sol.fields[f][i[0]]
-    return {"R": R, "profiles": prof, "status": sol.status, "message": sol.message,
-            "wall_s": float(sol.stats.get("wall_s", 0.0))}
+    res = run_point(PointSpec(parameters=spec.parameters, load=spec.load, R0=spec.R0,
+                              times=tuple(spec.t_eval), model=spec.model,
+                              options=spec.options, profile_times=tuple(spec.profile_times),
+                              fields=tuple(spec.fields)))
+    return {"R": res.R, "profiles": res.profiles, "status": res.status,
+            "message": res.message, "wall_s": res.wall_s}
 
 
 def default_workers() -> int:

@@ -25,6 +25,7 @@ import numpy as np
 from ..data.curves import Curve
 from ..errors import ConfigError, ParameterError
 from ..parameters import Parameters
+from ..runner import PointSpec, run_point, varying_names
 from ..scenarios import Free, Gel, Pressure, Protocol
 from ..solvers.options import SolverOptions
 from .objective import (
@@ -38,8 +39,8 @@ from .objective import (
 __all__ = ["FreeParameter", "LoadSpec", "Target", "FitProblem", "evaluate_point",
            "TUMOUR_PARAMETERS", "LOAD_KINDS", "RELEASE_ORIGINS"]
 
-#: tumour parameters a fit may set (``L`` = √D may replace ``D``)
-TUMOUR_PARAMETERS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+#: tumour parameters a fit may set: the fields of Parameters (``L`` = √D may replace ``D``)
+TUMOUR_PARAMETERS = varying_names()["parameters"]
 LOAD_KINDS = ("free", "gel", "pressure", "release")
 RELEASE_ORIGINS = ("experiment", "first_point")
 SCALES = ("log", "linear")
@@ -202,6 +203,9 @@ class FitProblem:
         Solver settings of every simulation of the search.
     name : str
         Label (e.g. the stage name).
+    growth : str or GrowthLaw
+        Growth law of every simulation (default the paper's); its parameters may be free
+        or fixed like the tumour parameters.
     """
 
     model: str
@@ -211,6 +215,7 @@ class FitProblem:
     objective: str = "relative"
     options: SolverOptions = field(default_factory=lambda: SolverOptions(N=40, dt_max=0.05))
     name: str = "fit"
+    growth: Any = "paper"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "targets", tuple(self.targets))
@@ -236,6 +241,11 @@ class FitProblem:
                 if pname not in known:
                     raise ConfigError(f"curve {t.curve.name!r}: load parameter {pname!r} is "
                                       f"neither free nor fixed; known: {sorted(known)}")
+        law_names = set(self.law_parameter_names)
+        clash = law_names & set(TUMOUR_PARAMETERS)
+        if clash:
+            raise ConfigError(f"growth-law parameter(s) {sorted(clash)} clash with tumour "
+                              "parameter names")
         tum = known & set(TUMOUR_PARAMETERS)
         if "D" in tum and "L" in tum:
             raise ConfigError("give either 'D' or 'L' (D = L^2), not both")
@@ -247,6 +257,17 @@ class FitProblem:
         if (self.model == "compressible") != ("K" in tum):
             raise ConfigError("the compressible model needs 'K' (free or fixed) and the "
                               "incompressible model must not have it")
+
+    @property
+    def law_parameter_names(self) -> tuple[str, ...]:
+        """Parameters of the growth law (free or fixed like the tumour parameters)."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth).parameter_names
+
+    def growth_parameters(self, values: dict[str, float]) -> dict[str, float]:
+        """The growth-law parameters among ``values``."""
+        return {k: float(values[k]) for k in self.law_parameter_names if k in values}
 
     @property
     def names(self) -> list[str]:
@@ -282,6 +303,7 @@ class FitProblem:
 
         desc = {
             "version": __version__, "model": self.model, "objective": self.objective,
+            "growth": self.growth if isinstance(self.growth, str) else self.growth.name,
             "fixed": self.fixed,
             "free": [p.name for p in self.free], "options": self.options.to_dict(),
             "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
@@ -310,8 +332,6 @@ def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
         at :meth:`Target.dense_times`), ``wall_s``. A failure has ERR = RSS = inf: it is
         infinitely bad and never raises.
     """
-    from ..simulate import simulate
-
     t_start = time.perf_counter()
     x = [float(v) for v in x]
     out: dict[str, Any] = {"x": x, "key": point_key(x), "status": "success", "message": ""}
@@ -320,17 +340,18 @@ def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
     try:
         values = problem.values(x)
         params = problem.tumour_parameters(values)
+        law_values = problem.growth_parameters(values)
         for t in problem.targets:
-            load = t.make_load(values)
-            sol = simulate(params, load, t.initial_radius, float(t.t_sim[-1]),
-                           model=problem.model, options=problem.options,
-                           t_eval=t.t_sim, output_interval=None)
-            if sol.status != "success":
-                out["status"] = sol.status
-                out["message"] = f"{t.curve.name}: {sol.message}"
+            res = run_point(PointSpec(parameters=params, load=t.make_load(values),
+                                      R0=t.initial_radius, times=tuple(t.t_sim.tolist()),
+                                      model=problem.model, options=problem.options,
+                                      growth=problem.growth, growth_parameters=law_values))
+            if res.status != "success":  # vanished or failed: infinitely bad
+                out["status"] = res.status
+                out["message"] = f"{t.curve.name}: {res.message}"
                 break
-            R_all.append(sol.radius_at(t.t_sim).tolist())
-            R_dense.append(np.round(sol.radius_at(t.dense_times()), 4).tolist())
+            R_all.append(res.radius_at(t.t_sim).tolist())
+            R_dense.append(np.round(res.radius_at(t.dense_times()), 4).tolist())
     except ParameterError as exc:
         out["status"], out["message"] = "invalid", str(exc)
     except Exception as exc:  # noqa: BLE001 -- a failed point is an outcome, not a crash

@@ -22,8 +22,9 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..parameters import Parameters
+from ..runner import PointSpec, run_point, varying_names
 from ..scenarios import Free, Gel, LoadLike, Pressure, Protocol
-from ..simulate import _output_times, simulate
+from ..simulate import _output_times
 from ..solution import FIELD_INFO
 from ..solvers.grid import make_grid
 from ..solvers.options import SolverOptions
@@ -31,10 +32,13 @@ from ..solvers.options import SolverOptions
 __all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
            "SyntheticTask"]
 
-PARAMETER_NAMES = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
-LOAD_NAMES = ("c_H", "P_ext", "R_ref", "release_time")
+_VARYING = varying_names()
+#: tumour parameters a point can set (the fields of Parameters, and L = sqrt(D))
+PARAMETER_NAMES = _VARYING["parameters"]
+#: load keys a point can set (the numeric fields of the load classes, release_time)
+LOAD_NAMES = _VARYING["load"]
 RUN_NAMES = ("R0", "t_end")
-#: every name a simulation sweep can vary
+#: every name a simulation sweep can vary (plus the parameters of the task's growth law)
 SWEEPABLE = PARAMETER_NAMES + LOAD_NAMES + RUN_NAMES
 SUMMARIES = ("R_final", "R_max", "R_min", "t_final", "n_steps")
 
@@ -112,11 +116,15 @@ class SimulationTask:
         vanished or broke down; ``t_final`` says which time that was).
     profiles : tuple of str
         Fields (e.g. ``"sigma_rr"``, ``"c"``) to store on (time, ξ) for every point.
+    growth, growth_parameters
+        Growth law and its parameters; a point may also set the law's parameters.
 
     Returns (per call)
     ------------------
-    dict with ``status``, ``message``, ``R`` (on :attr:`time`), ``R_final``, ``R_max``,
-    ``R_min`` [µm], ``t_final`` [day] (time reached), ``n_steps``, and the profiles.
+    dict with ``status``, ``message``, ``R`` (on :attr:`time`; the convention of
+    :mod:`spheroid.runner`: 0 after the tumour vanished, NaN after a failure or after the
+    point's own t_end), ``R_final``, ``R_max``, ``R_min`` [µm] (over the simulated
+    times), ``t_final`` [day] (time reached), ``n_steps``, and the profiles.
     """
 
     model: str
@@ -128,6 +136,8 @@ class SimulationTask:
     options: SolverOptions
     t_grid_end: float | None = None
     profiles: tuple[str, ...] = ()
+    growth: Any = "paper"
+    growth_parameters: tuple[tuple[str, float], ...] = ()
 
     sweep_name = "spheroid.simulate"
 
@@ -140,24 +150,30 @@ class SimulationTask:
     @classmethod
     def from_config(cls, config: Any, *, names: tuple[str, ...] = (),
                     t_grid_end: float | None = None,
-                    profiles: tuple[str, ...] = ()) -> SimulationTask:
+                    profiles: tuple[str, ...] = (), growth: Any = "paper",
+                    growth_parameters: dict[str, float] | None = None) -> SimulationTask:
         """From a :class:`~spheroid.config.RunConfig`, a TOML path or a parsed dict.
 
-        ``names`` (the swept names) are checked against :data:`SWEEPABLE`.
+        ``names`` (the swept names) are checked against :data:`SWEEPABLE` and the
+        parameters of the growth law ``growth``.
         """
         from ..config import RunConfig, load_config
+        from ..growth import growth_law
 
         if not isinstance(config, RunConfig):
             config = load_config(config if isinstance(config, dict) else Path(config),
                                  extra_sections=("sweep",))
-        check_names(names)
+        law = growth_law(growth)
+        law.theta(growth_parameters)  # validated here, before any point runs
+        check_names(names, law.parameter_names)
         # the store keeps R, summaries and profiles, not the per-output energy budget that
         # `spheroid run` configs switch on (it would cost more than the simulation)
         options = config.options.replace(diagnostics=False)
         return cls(model=config.model, parameters=config.parameters, R0=float(config.R0),
                    load=config.load, t_end=float(config.t_end),
                    output_interval=float(config.output_interval), options=options,
-                   t_grid_end=t_grid_end, profiles=tuple(profiles))
+                   t_grid_end=t_grid_end, profiles=tuple(profiles), growth=growth,
+                   growth_parameters=tuple(sorted((growth_parameters or {}).items())))
 
     # ------------------------------------------------------------------ store schema
     @property
@@ -184,7 +200,9 @@ class SimulationTask:
 
     def config_dict(self) -> dict[str, Any]:
         """The base configuration as plain data (recorded in the store)."""
+        law = self.growth if isinstance(self.growth, str) else self.growth.name
         return {"model": self.model, "parameters": self.parameters.to_dict(),
+                "growth": law, "growth_parameters": dict(self.growth_parameters),
                 "R0": self.R0, "load": self.load.to_dict(), "t_end": self.t_end,
                 "output_interval": self.output_interval, "options": self.options.to_dict(),
                 "t_grid_end": self.t_grid_end, "profiles": list(self.profiles)}
@@ -192,52 +210,68 @@ class SimulationTask:
     # ------------------------------------------------------------------ one point
     def inputs(self, point: dict[str, float]) -> dict[str, Any]:
         """The simulate() arguments of ``point`` (validated; raises on bad values)."""
-        check_names(tuple(point))
+        check_names(tuple(point), self.law_parameter_names)
         pars = {k: float(v) for k, v in point.items() if k in PARAMETER_NAMES}
+        law_pars = dict(self.growth_parameters)
+        law_pars.update({k: float(v) for k, v in point.items()
+                         if k in self.law_parameter_names})
         parameters = self.parameters.replace(**pars) if pars else self.parameters
         model = self.model
         if "K" in pars:
             model = "compressible"
-        return {"parameters": parameters, "model": model,
+        return {"parameters": parameters, "model": model, "growth_parameters": law_pars,
                 "load": apply_load_overrides(self.load, point),
                 "R0": float(point.get("R0", self.R0)),
                 "t_end": float(point.get("t_end", self.t_end))}
 
+    @property
+    def law_parameter_names(self) -> tuple[str, ...]:
+        """The parameters of the task's growth law (a point may set them)."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth).parameter_names
+
     def __call__(self, point: dict[str, float]) -> dict[str, Any]:
         args = self.inputs(point)
         grid = self.time
-        t_end = args.pop("t_end")
+        t_end = args["t_end"]
         t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
-        sol = simulate(args["parameters"], args["load"], args["R0"], t_end,
-                       model=args["model"], options=self.options, t_eval=t_eval)
+        res = run_point(PointSpec(
+            parameters=args["parameters"], load=args["load"], R0=args["R0"],
+            times=tuple(t_eval.tolist()), model=args["model"], options=self.options,
+            growth=self.growth, growth_parameters=args["growth_parameters"],
+            profile_times=tuple(t_eval.tolist()) if self.profiles else (),
+            fields=self.profiles))
         R = np.full(grid.size, np.nan)
-        idx = np.searchsorted(grid, sol.t)
-        on_grid = (idx < grid.size) & np.isclose(grid[np.minimum(idx, grid.size - 1)], sol.t,
-                                                 rtol=0, atol=1e-9 * max(1.0, t_end))
-        R[idx[on_grid]] = sol.R[on_grid]
+        R[:t_eval.size] = res.R
+        reached = np.concatenate([res.R[t_eval <= res.t_final + 1e-9],
+                                  res.trace_R[-1:]])
+        reached = reached[np.isfinite(reached)]
         out: dict[str, Any] = {
-            "status": sol.status, "message": sol.message, "R": R,
-            "R_final": float(sol.R[-1]) if sol.R.size else math.nan,
-            "R_max": float(np.nanmax(sol.R)) if sol.R.size else math.nan,
-            "R_min": float(np.nanmin(sol.R)) if sol.R.size else math.nan,
-            "t_final": float(sol.t[-1]) if sol.t.size else math.nan,
-            "n_steps": float(sol.stats.get("n_steps", math.nan)),
+            "status": res.status, "message": res.message, "R": R,
+            "R_final": float(res.trace_R[-1]) if res.trace_R.size else math.nan,
+            "R_max": float(reached.max()) if reached.size else math.nan,
+            "R_min": float(reached.min()) if reached.size else math.nan,
+            "t_final": res.t_final,
+            "n_steps": float(res.n_steps) if res.status not in ("invalid", "error")
+            else math.nan,
         }
         for p in self.profiles:
             prof = np.full((grid.size, self.options.N + 1), np.nan)
-            if p in sol.fields:
-                prof[idx[on_grid]] = sol.fields[p][on_grid]
+            prof[:t_eval.size] = res.profiles[p]
             out[p] = prof
         return out
 
 
-def check_names(names: tuple[str, ...]) -> None:
-    """Raise :class:`ConfigError` for a swept name a simulation cannot vary."""
-    bad = [n for n in names if n not in SWEEPABLE]
+def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = ()) -> None:
+    """Raise :class:`ConfigError` for a swept name a simulation cannot vary
+    (``law_names``: the parameters of the growth law, which can be swept too)."""
+    bad = [n for n in names if n not in SWEEPABLE + tuple(law_names)]
     if bad:
+        law = f", growth-law parameters ({', '.join(law_names)})" if law_names else ""
         raise ConfigError(f"cannot sweep {bad[0]!r}; a simulation sweep varies parameters "
                           f"({', '.join(PARAMETER_NAMES)}), load keys "
-                          f"({', '.join(LOAD_NAMES)}) or {', '.join(RUN_NAMES)}")
+                          f"({', '.join(LOAD_NAMES)}){law} or {', '.join(RUN_NAMES)}")
     if "D" in names and "L" in names:
         raise ConfigError("sweep either 'D' or 'L' (D = L^2), not both")
 

@@ -1,0 +1,229 @@
+r"""One simulation, sampled on given times: the unit of work of sweeps, studies, fits and
+inference.
+
+:func:`run_point` runs :func:`spheroid.simulate` for one :class:`PointSpec` and returns a
+:class:`PointResult` holding R at the requested times and the requested profiles. It never
+raises: bad input becomes status ``"invalid"``, an unexpected exception ``"error"``.
+
+Convention for runs that end early (the one convention every consumer uses)
+--------------------------------------------------------------------------
+``vanished``
+    The tumour shrank below ``vanish_fraction · R0``: a legitimate outcome.
+    ``R`` is the simulated radius up to the vanishing time and **0.0 at every requested
+    time after it**; profiles after it are NaN (there is no tissue).
+``breakdown``, ``cfl_violated``, ``max_steps``, ``invalid``, ``error``
+    A failure: ``R`` is **NaN at every requested time after the failure time** (for
+    ``invalid`` and ``error``, at every time), and the message says why.
+
+Consumers: sweeps and studies store R = 0 after vanishing and NaN after a failure, as
+returned; fits treat a vanished or failed point as objective = ∞
+(:func:`spheroid.fitting.problem.evaluate_point`); inference treats it as
+log-likelihood = −∞. :attr:`PointResult.ok` is True for ``success`` and ``vanished``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ConfigError, ParameterError
+from .growth import GrowthLaw
+from .parameters import Parameters
+from .scenarios import LoadLike
+from .solvers.options import SolverOptions
+
+__all__ = ["PointSpec", "PointResult", "run_point", "POINT_STATUSES", "varying_names"]
+
+#: status -> meaning of a :class:`PointResult`
+POINT_STATUSES = {
+    "success": "reached the last requested time",
+    "vanished": "the tumour vanished (a legitimate outcome); R = 0 after the vanishing time",
+    "breakdown": "the solver broke down; R is NaN after the failure time",
+    "cfl_violated": "a fixed time step violated a stability bound; R is NaN after it",
+    "max_steps": "the step budget ran out; R is NaN after that time",
+    "invalid": "the inputs were refused (ParameterError/ConfigError); R is NaN",
+    "error": "an unexpected exception; R is NaN",
+}
+
+
+@dataclass(frozen=True)
+class PointSpec:
+    """What to simulate and what to keep.
+
+    Parameters
+    ----------
+    parameters : Parameters
+    load : Free, Pressure, Gel or Protocol
+    R0 : float
+        Initial radius [µm].
+    times : tuple of float
+        Sample times [day] (≥ 0); the run ends at ``max(times)``.
+    model : {"incompressible", "compressible"}
+    options : SolverOptions
+    growth : str or GrowthLaw
+        Growth law (default the paper's).
+    growth_parameters : mapping
+        The law's parameters (defaults for the omitted ones).
+    profile_times : tuple of float
+        Times [day] at which the ``fields`` are kept (must lie in [0, max(times)]).
+    fields : tuple of str
+        Names of saved fields (:data:`spheroid.solution.FIELD_INFO`) to keep.
+    """
+
+    parameters: Parameters
+    load: LoadLike
+    R0: float
+    times: tuple[float, ...]
+    model: str = "incompressible"
+    options: SolverOptions = field(default_factory=SolverOptions)
+    growth: str | GrowthLaw = "paper"
+    growth_parameters: Mapping[str, float] = field(default_factory=dict)
+    profile_times: tuple[float, ...] = ()
+    fields: tuple[str, ...] = ()
+
+    @property
+    def t_end(self) -> float:
+        return float(max(self.times))
+
+
+@dataclass(frozen=True, eq=False)
+class PointResult:
+    """The outcome of :func:`run_point` (convention in the module docstring).
+
+    Attributes
+    ----------
+    status, message : str
+        One of :data:`POINT_STATUSES`, and what happened.
+    t : ndarray
+        The requested times [day] (``spec.times``).
+    R : ndarray
+        R at ``t`` [µm]: 0.0 after vanishing, NaN after a failure.
+    profiles : dict[str, ndarray of shape (len(profile_times), N+1)]
+        NaN where not reached.
+    n_steps : int
+    wall_s : float
+        Wall time of the point [s].
+    t_final : float
+        The time the run reached [day] (the vanishing or failure time, or t_end).
+    trace_t, trace_R : ndarray
+        Time and radius after every step (empty for ``invalid``/``error``).
+    """
+
+    status: str
+    message: str
+    t: np.ndarray
+    R: np.ndarray
+    profiles: dict[str, np.ndarray]
+    n_steps: int
+    wall_s: float
+    t_final: float = math.nan
+    trace_t: np.ndarray = field(default_factory=lambda: np.empty(0))
+    trace_R: np.ndarray = field(default_factory=lambda: np.empty(0))
+
+    @property
+    def ok(self) -> bool:
+        """True for the legitimate outcomes ``success`` and ``vanished``."""
+        return self.status in ("success", "vanished")
+
+    def radius_at(self, times) -> np.ndarray:
+        """R at arbitrary times by linear interpolation of the per-step trace, with the
+        convention of the module (0 after vanishing, NaN after a failure)."""
+        times = np.asarray(times, dtype=float)
+        if self.trace_t.size == 0:
+            return np.full(times.shape, np.nan)
+        out = np.interp(times, self.trace_t, self.trace_R)
+        late = times > self.trace_t[-1] + 1e-12
+        return np.where(late, 0.0 if self.status == "vanished" else np.nan, out)
+
+
+def _check_times(name: str, values) -> np.ndarray:
+    t = np.asarray(values, dtype=float)
+    if t.ndim != 1 or not np.all(np.isfinite(t)) or (t < 0).any():
+        raise ParameterError(f"'{name}' must be a sequence of finite times >= 0 [day], "
+                             f"got {values!r}")
+    return t
+
+
+def run_point(spec: PointSpec) -> PointResult:
+    """Simulate ``spec`` and sample it on ``spec.times``; never raises.
+
+    See the module docstring for the convention after vanishing or a failure.
+    """
+    from .simulate import simulate
+
+    wall0 = time.perf_counter()
+    try:
+        times = _check_times("times", spec.times)
+    except ParameterError as exc:
+        return PointResult("invalid", str(exc), np.asarray([], dtype=float), np.empty(0), {},
+                           0, time.perf_counter() - wall0)
+    n_xi = spec.options.N + 1 if isinstance(spec.options, SolverOptions) else 0
+    R = np.full(times.size, np.nan)
+    profiles = {f: np.full((len(spec.profile_times), n_xi), np.nan) for f in spec.fields}
+    try:
+        if times.size == 0 or times.max() <= 0:
+            raise ParameterError(f"'times' must contain a time > 0 [day], got {spec.times!r}")
+        ptimes = _check_times("profile_times", spec.profile_times)
+        t_end = float(times.max())
+        if (ptimes > t_end).any():
+            raise ParameterError(f"profile times {ptimes.tolist()} must lie in "
+                                 f"[0, max(times) = {t_end:g}]")
+        t_eval = np.unique(np.concatenate([times, ptimes]))
+        sol = simulate(spec.parameters, spec.load, spec.R0, t_end, model=spec.model,
+                       options=spec.options, t_eval=t_eval, output_interval=None,
+                       growth=spec.growth, growth_parameters=spec.growth_parameters)
+    except (ParameterError, ConfigError) as exc:
+        return PointResult("invalid", str(exc), times, R, profiles, 0,
+                           time.perf_counter() - wall0)
+    except Exception as exc:  # noqa: BLE001 - one point must not stop a sweep or a fit
+        return PointResult("error", f"{type(exc).__name__}: {exc}", times, R, profiles, 0,
+                           time.perf_counter() - wall0)
+    tol = 1e-9 * max(1.0, t_end)
+    for j, tj in enumerate(times):
+        i = np.flatnonzero(np.abs(sol.t - tj) <= tol)
+        if i.size:
+            R[j] = sol.R[i[0]]
+    t_final = float(sol.t[-1]) if sol.t.size else 0.0
+    if sol.status == "vanished":
+        R[times > t_final + tol] = 0.0
+    for j, tp in enumerate(spec.profile_times):
+        i = np.flatnonzero(np.abs(sol.t - tp) <= tol)
+        if i.size == 0:
+            continue
+        for f in spec.fields:
+            if f in sol.fields:
+                profiles[f][j] = sol.fields[f][i[0]]
+    return PointResult(sol.status, sol.message, times, R, profiles,
+                       int(sol.stats.get("n_steps", 0)), time.perf_counter() - wall0,
+                       t_final=t_final, trace_t=np.asarray(sol.trace_t),
+                       trace_R=np.asarray(sol.trace_R))
+
+
+def varying_names(growth: str | GrowthLaw | None = None) -> dict[str, tuple[str, ...]]:
+    """What a sweep or a fit can vary, derived from the definitions (not typed again).
+
+    Returns ``{"parameters": …, "load": …, "growth": …}``: the fields of
+    :class:`~spheroid.Parameters` (with ``L`` = √D as an alternative to ``D``), the
+    numeric fields of the load classes and ``release_time``, and the parameters of the
+    growth law ``growth`` (none if not given).
+    """
+    from dataclasses import fields as dc_fields
+
+    from .growth import growth_law
+    from .scenarios import Gel, Pressure
+
+    pars = [f.name for f in dc_fields(Parameters)]
+    if "D" in pars and "L" not in pars:
+        pars.insert(pars.index("D") + 1, "L")
+    load = []
+    for cls in (Gel, Pressure):
+        for f in dc_fields(cls):
+            if f.name not in load and f.name != "kind":
+                load.append(f.name)
+    load.append("release_time")
+    law = () if growth is None else growth_law(growth).parameter_names
+    return {"parameters": tuple(pars), "load": tuple(load), "growth": tuple(law)}
