@@ -25,6 +25,7 @@ import numpy as np
 from ..data.curves import Curve
 from ..errors import ConfigError, ParameterError
 from ..parameters import Parameters
+from ..runner import PointSpec, run_point, varying_names
 from ..scenarios import Free, Gel, Pressure, Protocol
 from ..solvers.options import SolverOptions
 from .objective import (
@@ -38,8 +39,8 @@ from .objective import (
 __all__ = ["FreeParameter", "LoadSpec", "Target", "FitProblem", "evaluate_point",
            "TUMOUR_PARAMETERS", "LOAD_KINDS", "RELEASE_ORIGINS"]
 
-#: tumour parameters a fit may set (``L`` = √D may replace ``D``)
-TUMOUR_PARAMETERS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+#: tumour parameters a fit may set: the fields of Parameters (``L`` = √D may replace ``D``)
+TUMOUR_PARAMETERS = varying_names()["parameters"]
 LOAD_KINDS = ("free", "gel", "pressure", "release")
 RELEASE_ORIGINS = ("experiment", "first_point")
 SCALES = ("log", "linear")
@@ -194,7 +195,6 @@ class FitProblem:
     ----------
     model : {"incompressible", "compressible"}
     targets : tuple of Target
-        (free and fixed values may name the growth law's own parameters, e.g. ``g0``)
     free : tuple of FreeParameter
     fixed : dict
         Values of the parameters that are not fitted.
@@ -203,8 +203,9 @@ class FitProblem:
         Solver settings of every simulation of the search.
     name : str
         Label (e.g. the stage name).
-    growth : str
-        The growth law of every simulation (a registered name or an import path).
+    growth : str or GrowthLaw
+        Growth law of every simulation (default the paper's); its parameters may be free
+        or fixed like the tumour parameters.
     """
 
     model: str
@@ -214,18 +215,7 @@ class FitProblem:
     objective: str = "relative"
     options: SolverOptions = field(default_factory=lambda: SolverOptions(N=40, dt_max=0.05))
     name: str = "fit"
-    growth: str = "paper"
-
-    @property
-    def law(self):
-        """The growth law (:class:`~spheroid.growth.GrowthLaw`) of every simulation."""
-        from ..growth import growth_law
-
-        return growth_law(self.growth)
-
-    def growth_parameters(self, values: dict[str, float]) -> dict[str, float]:
-        """The law's own parameters among ``values`` (the law's defaults for the rest)."""
-        return {n: float(values[n]) for n in self.law.parameter_names if n in values}
+    growth: Any = "paper"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "targets", tuple(self.targets))
@@ -246,20 +236,20 @@ class FitProblem:
         if both:
             raise ConfigError(f"parameters both free and fixed: {sorted(both)}")
         known = set(names) | set(self.fixed)
-        try:
-            law = self.law
-            law.require_model(self.model)
-        except ParameterError as exc:
-            raise ConfigError(str(exc)) from None
-        clash = set(law.parameter_names) & set(TUMOUR_PARAMETERS)
-        if clash:
-            raise ConfigError(f"growth law {law.name!r}: parameter names {sorted(clash)} "
-                              "clash with tumour parameters")
         for t in self.targets:
             for pname in t.load.parameter_names:
                 if pname not in known:
                     raise ConfigError(f"curve {t.curve.name!r}: load parameter {pname!r} is "
                                       f"neither free nor fixed; known: {sorted(known)}")
+        try:
+            self.law.require_model(self.model)
+        except ParameterError as exc:
+            raise ConfigError(str(exc)) from None
+        law_names = set(self.law_parameter_names)
+        clash = law_names & set(TUMOUR_PARAMETERS)
+        if clash:
+            raise ConfigError(f"growth-law parameter(s) {sorted(clash)} clash with tumour "
+                              "parameter names")
         tum = known & set(TUMOUR_PARAMETERS)
         if "D" in tum and "L" in tum:
             raise ConfigError("give either 'D' or 'L' (D = L^2), not both")
@@ -271,6 +261,24 @@ class FitProblem:
         if (self.model == "compressible") != ("K" in tum):
             raise ConfigError("the compressible model needs 'K' (free or fixed) and the "
                               "incompressible model must not have it")
+
+    @property
+    def law(self):
+        """The growth law (:class:`~spheroid.growth.GrowthLaw`) of every simulation."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth)
+
+    @property
+    def law_parameter_names(self) -> tuple[str, ...]:
+        """Parameters of the growth law (free or fixed like the tumour parameters)."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth).parameter_names
+
+    def growth_parameters(self, values: dict[str, float]) -> dict[str, float]:
+        """The growth-law parameters among ``values``."""
+        return {k: float(values[k]) for k in self.law_parameter_names if k in values}
 
     @property
     def names(self) -> list[str]:
@@ -306,7 +314,8 @@ class FitProblem:
 
         desc = {
             "version": __version__, "model": self.model, "objective": self.objective,
-            "fixed": self.fixed, "growth": self.growth,
+            "growth": self.growth if isinstance(self.growth, str) else self.growth.name,
+            "fixed": self.fixed,
             "free": [p.name for p in self.free], "options": self.options.to_dict(),
             "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
                          "R0": t.initial_radius, "origin": t.release_origin}
@@ -334,8 +343,6 @@ def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
         at :meth:`Target.dense_times`), ``wall_s``. A failure has ERR = RSS = inf: it is
         infinitely bad and never raises.
     """
-    from ..simulate import simulate
-
     t_start = time.perf_counter()
     x = [float(v) for v in x]
     out: dict[str, Any] = {"x": x, "key": point_key(x), "status": "success", "message": ""}
@@ -344,21 +351,18 @@ def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
     try:
         values = problem.values(x)
         params = problem.tumour_parameters(values)
-        growth = {}  # the default law needs no arguments
-        if problem.growth != "paper":
-            growth = {"growth": problem.growth,
-                      "growth_parameters": problem.growth_parameters(values)}
+        law_values = problem.growth_parameters(values)
         for t in problem.targets:
-            load = t.make_load(values)
-            sol = simulate(params, load, t.initial_radius, float(t.t_sim[-1]),
-                           model=problem.model, options=problem.options,
-                           t_eval=t.t_sim, output_interval=None, **growth)
-            if sol.status != "success":
-                out["status"] = sol.status
-                out["message"] = f"{t.curve.name}: {sol.message}"
+            res = run_point(PointSpec(parameters=params, load=t.make_load(values),
+                                      R0=t.initial_radius, times=tuple(t.t_sim.tolist()),
+                                      model=problem.model, options=problem.options,
+                                      growth=problem.growth, growth_parameters=law_values))
+            if res.status != "success":  # vanished or failed: infinitely bad
+                out["status"] = res.status
+                out["message"] = f"{t.curve.name}: {res.message}"
                 break
-            R_all.append(sol.radius_at(t.t_sim).tolist())
-            R_dense.append(np.round(sol.radius_at(t.dense_times()), 4).tolist())
+            R_all.append(res.radius_at(t.t_sim).tolist())
+            R_dense.append(np.round(res.radius_at(t.dense_times()), 4).tolist())
     except ParameterError as exc:
         out["status"], out["message"] = "invalid", str(exc)
     except Exception as exc:  # noqa: BLE001 -- a failed point is an outcome, not a crash
