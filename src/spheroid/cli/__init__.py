@@ -63,13 +63,11 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     from ..simulate import simulate
 
     out = Path(out)
-    growth = {}  # the default law needs no arguments
-    if config.growth != "paper" or config.growth_parameters:
-        growth = {"growth": config.growth, "growth_parameters": config.growth_parameters}
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress), **growth)
+                   progress=_Progress("spheroid run", progress), growth=config.growth,
+                   growth_parameters=config.growth_parameters)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)

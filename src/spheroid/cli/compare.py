@@ -26,6 +26,10 @@ def add_parser(subparsers) -> None:
     p.add_argument("--workers", type=int, default=1, help="processes (default: 1)")
     p.add_argument("--t-long", type=float, default=200.0, help="length [day] of the "
                    "free-growth run that tests for an equilibrium (default: 200)")
+    p.add_argument("--starts", type=int, default=None, help="random starts of every "
+                   "law's multistart search (default: as configured, 2)")
+    p.add_argument("--max-nfev", type=int, default=None, help="iterations per start "
+                   "(default: as configured, 12)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd)
@@ -36,9 +40,11 @@ def _cmd(args: argparse.Namespace) -> int:
 
     split = [s.strip() for s in args.groups.split(",") if s.strip()]
     laws = [s.strip() for s in args.laws.split(",") if s.strip()] or None
+    search = {k: v for k, v in (("starts", args.starts), ("max_nfev", args.max_nfev))
+              if v is not None}
     run_comparison(args.out, groups=split, laws=laws, workers=args.workers,
                    t_long=args.t_long, progress=not args.quiet,
-                   figures=not args.no_figures)
+                   figures=not args.no_figures, search=search or None)
     print((Path(args.out) / "comparison.md").read_text(), end="")
     print(f"wrote comparison.md, comparison.csv, fits_*.png and every fit to {args.out}")
     return 0

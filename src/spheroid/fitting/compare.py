@@ -82,13 +82,10 @@ def free_growth_fate(config, values: dict[str, float], R0: float, t_long: float 
 
     problem = stage_problem(config, config.stages[0], {})
     params = problem.tumour_parameters(values)
-    growth = {}
-    if config.growth != "paper":
-        growth = {"growth": config.growth,
-                  "growth_parameters": problem.growth_parameters(values)}
     t = np.linspace(0.0, t_long, 51)
     sol = simulate(params, Free(), R0, t_long, model=config.model, options=config.options,
-                   t_eval=t, output_interval=None, **growth)
+                   t_eval=t, output_interval=None, growth=config.growth,
+                   growth_parameters=problem.growth_parameters(values))
     out: dict[str, Any] = {"status": sol.status, "t_long": t_long}
     if sol.status == "vanished":
         out.update(fate="vanished", R_end=0.0, rate_end=math.nan)
@@ -107,10 +104,12 @@ def free_growth_fate(config, values: dict[str, float], R0: float, t_long: float 
 
 
 def run_comparison(out: str | Path, *, groups=GROUPS, laws=None, workers: int | None = 1,
-                   t_long: float = 200.0, progress: bool = False,
-                   figures: bool = True) -> list[dict[str, Any]]:
+                   t_long: float = 200.0, progress: bool = False, figures: bool = True,
+                   search: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Fit every (group, law) configuration, rank by AICc, write the table and figures.
 
+    ``search`` overrides options of every configuration's multistart search (e.g.
+    ``{"starts": 6, "max_nfev": 25}``: a larger budget, the same for every law).
     Re-running into the same ``out`` resumes every fit from its evaluation cache.
     Returns the table rows (dicts).
     """
@@ -135,6 +134,9 @@ def run_comparison(out: str | Path, *, groups=GROUPS, laws=None, workers: int | 
         group_rows = []
         for law in laws:
             cfg = load_fit_config(paper_fit_path(names[(g, law)]))
+            if search:
+                for st in cfg.stages:
+                    st.search.update(search)
             summary = run_fit(cfg, out / g / law, workers=workers, progress=progress,
                               figures=False, check_default_solver=False)
             main = summary["stages"][0]

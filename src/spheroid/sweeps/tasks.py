@@ -150,12 +150,13 @@ class SimulationTask:
     @classmethod
     def from_config(cls, config: Any, *, names: tuple[str, ...] = (),
                     t_grid_end: float | None = None,
-                    profiles: tuple[str, ...] = (), growth: Any = "paper",
+                    profiles: tuple[str, ...] = (), growth: Any = None,
                     growth_parameters: dict[str, float] | None = None) -> SimulationTask:
         """From a :class:`~spheroid.config.RunConfig`, a TOML path or a parsed dict.
 
         ``names`` (the swept names) are checked against :data:`SWEEPABLE` and the
-        parameters of the growth law ``growth``.
+        parameters of the growth law ``growth``. ``growth`` and ``growth_parameters``
+        default to the configuration's ``[growth]`` table (the paper's law without one).
         """
         from ..config import RunConfig, load_config
         from ..growth import growth_law
@@ -163,6 +164,10 @@ class SimulationTask:
         if not isinstance(config, RunConfig):
             config = load_config(config if isinstance(config, dict) else Path(config),
                                  extra_sections=("sweep",))
+        if growth is None:  # the configuration's [growth] table (the paper's law if none)
+            growth = getattr(config, "growth", "paper")
+            if growth_parameters is None:
+                growth_parameters = dict(getattr(config, "growth_parameters", {}))
         law = growth_law(growth)
         law.theta(growth_parameters)  # validated here, before any point runs
         check_names(names, law.parameter_names)
