@@ -24,6 +24,7 @@ SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli.fit",
     "spheroid.cli.sweep",
     "spheroid.cli.reproduce",
+    "spheroid.cli.compare",
 ]
 
 

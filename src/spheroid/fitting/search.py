@@ -158,11 +158,17 @@ class Evaluator:
         Use this instead of a private process pool.
     progress : bool
         Print progress lines to stderr.
+    point_function : callable, optional
+        ``f(problem, x) -> record`` replacing :func:`evaluate_point` (same record keys),
+        e.g. an algebraic test model run through the same searches; it must be picklable
+        to run on worker processes.
     """
 
     def __init__(self, problem: FitProblem, cache_path=None, *, workers: int | None = None,
-                 executor=None, progress: bool = False, label: str | None = None):
+                 executor=None, progress: bool = False, label: str | None = None,
+                 point_function: Callable | None = None):
         self.problem = problem
+        self.point_function = evaluate_point if point_function is None else point_function
         self.cache = EvaluationCache(cache_path, problem.fingerprint())
         self.workers = default_workers() if workers is None else max(1, int(workers))
         self._own_pool = executor is None
@@ -211,7 +217,7 @@ class Evaluator:
                 if k not in todo:
                     self.n_cached += 1
         if todo:
-            fn = functools.partial(evaluate_point, self.problem)
+            fn = functools.partial(self.point_function, self.problem)
             items = list(todo.values())
             # batches keep the cache file current, so an interruption loses little
             step = max(1, 4 * self.workers)

@@ -1,0 +1,175 @@
+"""Profile likelihoods: the statistic, the interval against an exact identity, and the
+three identifiability classes (algebraic models through the real Evaluator and search,
+and the growth model itself)."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+import spheroid as sp
+from spheroid import ConfigError
+from spheroid.data import Curve
+from spheroid.fitting import FitProblem, FreeParameter, LoadSpec, Target
+from spheroid.fitting.objective import relative_error, relative_sum_of_squares, sum_of_squares
+from spheroid.fitting.problem import point_key
+from spheroid.inference.profile import (
+    IDENTIFIABLE,
+    PRACTICAL,
+    STRUCTURAL,
+    chi2_threshold,
+    profile_likelihood,
+    statistic,
+)
+
+FIXED = dict(eta=1.0, k=1.0, gamma_c=1.0, L=50.0)  # unused by the algebraic models
+
+
+def _toy_point(model, problem, x):
+    """A record like evaluate_point's, with R(t) = model(t, *x) instead of a simulation."""
+    t = problem.targets[0].curve.t
+    Rd = problem.targets[0].curve.R
+    vals = problem.values(x)
+    Rm = np.asarray(model(t, **{k: vals[k] for k in ("a", "b") if k in vals}), dtype=float)
+    rec = {"x": [float(v) for v in x], "key": point_key(x), "status": "success",
+           "message": "", "wall_s": 0.0, "R": [Rm.tolist()], "R_dense": [Rm.tolist()]}
+    if not np.all(np.isfinite(Rm)) or np.any(Rm <= 0):
+        rec.update(status="invalid", ERR=math.inf, RSS=math.inf, RSS_rel=math.inf,
+                   objective=math.inf, R=None, R_dense=None)
+        return rec
+    rec.update(ERR=relative_error(Rm, Rd), RSS=sum_of_squares(Rm, Rd),
+               RSS_rel=relative_sum_of_squares(Rm, Rd), objective=relative_error(Rm, Rd))
+    return rec
+
+
+def _toy_problem(model, truth, bounds, t, noise, seed=0):
+    rng = np.random.default_rng(seed)
+    R = model(t, **truth) * (1.0 + noise * rng.standard_normal(t.size))
+    curve = Curve("toy", "toy", t, R)
+    free = [FreeParameter(nm, lo, hi, scale=sc) for nm, (lo, hi, sc) in bounds.items()]
+    prob = FitProblem("incompressible", [Target(curve, LoadSpec("free", {}))], free,
+                      FIXED, name="toy")
+    return prob, functools.partial(_toy_point, model)
+
+
+def _product(t, a, b):        # a and b enter only as a·b: a flat direction
+    return 100.0 * np.exp(a * b * t)
+
+
+def _line(t, a, b):           # linear in (a, b): the profile is known exactly
+    return 100.0 + a * t + b * t ** 2
+
+
+def _saturating(t, a, b):     # A(1 - exp(-t/tau)), a = A, b = tau; linear when tau >> t
+    return 100.0 + a * (1.0 - np.exp(-t / b))
+
+
+def test_statistic_hand_example():
+    rec = {"RSS_rel": 0.02, "RSS": 50.0, "ERR": 0.4, "status": "success"}
+    n = 10
+    assert statistic(rec, n) == pytest.approx(10 * math.log(2 * math.pi * 0.002) + 10)
+    assert statistic(rec, n, objective="least_squares") == pytest.approx(
+        10 * math.log(2 * math.pi * 5.0) + 10)
+    assert statistic(rec, n, "laplace") == pytest.approx(20 * math.log(0.08) + 20)
+    assert statistic({"RSS_rel": math.inf}, n) == math.inf
+    assert chi2_threshold(0.95) == pytest.approx(3.841459, rel=1e-6)
+    with pytest.raises(ConfigError, match="noise"):
+        statistic(rec, n, "cauchy")
+
+
+def test_product_of_two_parameters_is_structurally_non_identifiable():
+    t = np.linspace(0.0, 2.0, 9)
+    # b's bounds let it compensate any a in a's bounds (a·b ≈ 1)
+    bounds = {"a": (0.3, 3.0, "log"), "b": (0.01, 100.0, "log")}
+    prob, fn = _toy_problem(_product, {"a": 2.0, "b": 0.5}, bounds, t, 0.01)
+    res = profile_likelihood(prob, points=7, point_function=fn, fit_starts=2,
+                             parameters=["a"])
+    pr = res["a"]
+    assert pr.classification == STRUCTURAL, (pr.rise, pr.profile)
+    assert pr.lo_open and pr.hi_open
+    assert (pr.lo, pr.hi) == (0.3, 3.0)
+    # b was re-optimised along the valley a·b = const
+    prods = [g * o["b"] for g, o in zip(pr.grid, pr.others, strict=True)]
+    assert np.ptp(prods) < 1e-3 * np.mean(prods)
+    d = res.to_dict()
+    assert d["parameters"]["a"]["classification"] == STRUCTURAL
+    assert "structurally non identifiable" in res.table()
+
+
+def test_linear_model_interval_matches_the_exact_profile_identity():
+    # relative residuals r = A θ - 1 with A = diag(1/y) X are linear in θ = (a, b), so
+    # RSS_rel(θ_j) = RSS_min + (θ_j - θ̂_j)² / C_jj with C = (AᵀA)⁻¹, and the interval
+    # ends solve n log(1 + (θ - θ̂)²/(C_jj RSS_min)) = Δ exactly.
+    t = np.linspace(0.0, 3.0, 12)
+    truth = {"a": 20.0, "b": 3.0}
+    bounds = {"a": (-40.0, 80.0, "linear"), "b": (-20.0, 30.0, "linear")}
+    prob, fn = _toy_problem(_line, truth, bounds, t, 0.02, seed=3)
+    y = prob.targets[0].curve.R
+    A = np.column_stack([t / y, t ** 2 / y])
+    rhs = 1.0 - 100.0 / y
+    theta, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+    rss = float(np.sum((A @ theta - rhs) ** 2))
+    C = np.linalg.inv(A.T @ A)
+    n, delta = t.size, chi2_threshold(0.95)
+    res = profile_likelihood(prob, points=25, refine=5, point_function=fn)
+    for j, nm in enumerate(("a", "b")):
+        half = math.sqrt(C[j, j] * rss * math.expm1(delta / n))
+        pr = res[nm]
+        assert pr.classification == IDENTIFIABLE
+        assert pr.best == pytest.approx(theta[j], rel=1e-4, abs=1e-4)
+        assert pr.lo == pytest.approx(theta[j] - half, abs=2e-3 * half)
+        assert pr.hi == pytest.approx(theta[j] + half, abs=2e-3 * half)
+        assert pr.lo < truth[nm] < pr.hi
+
+
+def test_saturation_not_seen_in_the_data_is_practically_non_identifiable():
+    # tau = 100 days >> the 2-day window: the data look linear, A and tau grow together
+    t = np.linspace(0.0, 2.0, 10)
+    bounds = {"a": (1.0, 1e5, "log"), "b": (0.05, 1e4, "log")}
+    prob, fn = _toy_problem(_saturating, {"a": 1000.0, "b": 100.0}, bounds, t, 0.003,
+                            seed=1)
+    res = profile_likelihood(prob, points=9, point_function=fn, parameters=["b"],
+                             fit_starts=4, starts=1)
+    pr = res["b"]
+    assert pr.classification == PRACTICAL
+    assert pr.hi_open and not pr.lo_open
+    assert pr.hi == 1e4 and 0.05 < pr.lo < 100.0
+
+
+def test_bad_arguments_name_what_is_allowed():
+    t = np.linspace(0.0, 2.0, 5)
+    prob, fn = _toy_problem(_line, {"a": 1.0, "b": 1.0}, {"a": (0.0, 5.0, "linear")}, t,
+                            0.0)
+    with pytest.raises(ConfigError, match="not a free parameter"):
+        profile_likelihood(prob, parameters=["zz"], point_function=fn)
+    with pytest.raises(ConfigError, match="noise"):
+        profile_likelihood(prob, noise="cauchy", point_function=fn)
+
+
+@pytest.mark.slow
+def test_growth_model_gel_stiffness_identified_on_synthetic_data():
+    # the real model: a free and a gel curve from known parameters, L and c_H free
+    fast = sp.SolverOptions(N=16, dt_max=0.25)
+    p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=65.0 ** 2)
+    times = np.array([0.0, 2.0, 4.0, 6.0, 8.0, 10.0])
+    rng = np.random.default_rng(5)
+    curves = []
+    for load, nm in ((sp.Free(), "free"), (sp.Gel(0.5), "gel")):
+        s = sp.simulate(p, load, 50.0, 10.0, t_eval=times, options=fast,
+                        output_interval=None)
+        R = s.radius_at(times) * (1 + 0.01 * rng.standard_normal(times.size))
+        R[0] = 50.0
+        curves.append(Curve(nm, nm, times, R))
+    prob = FitProblem("incompressible",
+                      [Target(curves[0], LoadSpec("free", {})),
+                       Target(curves[1], LoadSpec("gel", {"c_H": "c_H"}))],
+                      [FreeParameter("L", 10.0, 300.0), FreeParameter("c_H", 0.01, 5.0)],
+                      dict(eta=0.8, k=2.5, gamma_c=0.8, beta=0.0), options=fast)
+    res = profile_likelihood(prob, points=7, best=[65.0, 0.5])
+    for nm, truth in (("L", 65.0), ("c_H", 0.5)):
+        pr = res[nm]
+        assert pr.classification == IDENTIFIABLE, (nm, pr.profile)
+        assert pr.lo < truth < pr.hi
