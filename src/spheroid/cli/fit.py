@@ -37,6 +37,12 @@ def add_parser(subparsers) -> None:
                    "configured)")
     p.add_argument("--maxiter", type=int, default=None,
                    help="override the generations of every differential-evolution stage")
+    p.add_argument("--profile", action="store_true",
+                   help="also compute the profile likelihood of every free parameter of "
+                   "the main stage: 95 %% intervals and identifiability classes in "
+                   "summary.json ('identifiability') and profile_<stage>.png")
+    p.add_argument("--profile-points", type=int, default=11, metavar="N",
+                   help="grid values per parameter of --profile (default: 11)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_fit)
@@ -69,8 +75,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             if st.search.get("method") == "de":
                 st.search["maxiter"] = int(args.maxiter)
     out = args.out or "fit-out"
+    profile = {"points": args.profile_points} if args.profile else None
     summary = run_fit(config, out, workers=args.workers, progress=not args.quiet,
-                      figures=not args.no_figures)
+                      figures=not args.no_figures, profile=profile)
     aic = summary["AICc"]
     print(f"{summary['name']}: ERR = {summary['ERR']:.4f} (n = {summary['n']}, m = "
           f"{summary['m']}), AICc = {aic if aic is None else round(aic, 4)}, "
@@ -84,6 +91,19 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             f"{k} = {st['parameters'][k]:.4g}" for k in st["free"]))
     print("parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in
                                      sorted(summary["parameters"].items())))
+    for w in summary["warnings"]:
+        print(f"warning: {w}")
+    spread = summary["stages"][0].get("search_spread")
+    if spread:
+        print("search spread (evaluated sets within "
+              f"{100 * summary['stages'][0]['near_optimal_margin']:g} % of the best; not a "
+              "confidence interval): " + ", ".join(
+                  f"{k} in [{lo:.4g}, {hi:.4g}]" for k, (lo, hi) in spread.items()))
+    if "identifiability" in summary:
+        from ..inference.profile import table_from_dict
+
+        print("profile likelihood (" + summary["identifiability"]["statistic"] + "):")
+        print(table_from_dict(summary["identifiability"]))
     print(f"wrote summary.json, best_parameters.toml, results.csv, evaluations_*.csv, "
           f"figures to {out}")
     return 0

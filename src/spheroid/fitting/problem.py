@@ -97,6 +97,17 @@ class FreeParameter:
     def unit_bounds(self) -> tuple[float, float]:
         return self.to_unit(self.low), self.to_unit(self.high)
 
+    def at_bound(self, value: float, tol: float = 0.01) -> str | None:
+        """``"low"``/``"high"`` when ``value`` lies within ``tol`` × the range of a bound,
+        measured on the parameter's scale (log10 or linear); else ``None``."""
+        lo, hi = self.unit_bounds
+        u = self.to_unit(value) if (self.scale == "linear" or value > 0) else -math.inf
+        if u <= lo + tol * (hi - lo):
+            return "low"
+        if u >= hi - tol * (hi - lo):
+            return "high"
+        return None
+
     def coarse_grid(self, points: int) -> np.ndarray:
         """The coarse grid: explicit ``grid`` or ``points`` values spaced by ``scale``."""
         if self.grid is not None:

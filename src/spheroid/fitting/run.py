@@ -12,9 +12,15 @@ Output folder:
 * ``evaluations_<stage>.csv`` — every evaluated parameter set with objective and status
   (``%`` in names written as ``pc``);
 * ``evaluations.jsonl`` — the cache that lets an interrupted fit resume;
-* ``fit_<stage>.png`` (data with error bars, best fits, bands within the near-optimal
-  margin), ``violins_<stage>.png`` (distribution of near-optimal parameter sets) and,
-  with several stages, ``fit_all.png`` (all curves, paper Fig 2A style).
+* ``fit_<stage>.png`` (data with error bars, best fits, bands spanned by the evaluated
+  sets within the near-optimal margin), ``violins_<stage>.png`` (distribution of those
+  sets) and, with several stages, ``fit_all.png`` (all curves, paper Fig 2A style).
+
+Honesty: a best-fit value within 1 % of a bound of its range (on its scale) is flagged
+(``at_bound`` per stage and ``warnings``); the spread of the near-optimal sets is called
+``search_spread`` — it is where the search went, not a confidence interval. With
+``profile=`` (``spheroid fit --profile``) the main stage also gets profile-likelihood
+intervals and their identifiability classes (``identifiability``).
 """
 
 from __future__ import annotations
@@ -36,7 +42,34 @@ from .objective import aicc, aicc_paper_printed
 from .problem import TUMOUR_PARAMETERS, FitProblem, Target, evaluate_point
 from .search import Evaluator, de_search, grid_search, multistart_search
 
-__all__ = ["run_fit", "stage_problem", "near_optimal", "bands"]
+__all__ = ["run_fit", "stage_problem", "near_optimal", "bands", "bound_warnings",
+           "BOUND_TOLERANCE", "SEARCH_SPREAD_NOTE"]
+
+#: a best-fit value within this fraction of its range (on its scale) of a bound is flagged
+BOUND_TOLERANCE = 0.01
+SEARCH_SPREAD_NOTE = (
+    "search_spread: per parameter, the [min, max] over the {n} points the search evaluated "
+    "whose objective is within {pc:g} % of the best. It measures where the search went, "
+    "not the uncertainty: it is not a confidence interval (see identifiability, from "
+    "'spheroid fit --profile', or 'spheroid infer').")
+
+
+def bound_warnings(problem: FitProblem, x, tol: float = BOUND_TOLERANCE
+                   ) -> tuple[dict[str, str | None], list[str]]:
+    """Per free parameter ``"low"``/``"high"``/``None``: the best value ``x`` lies within
+    ``tol`` × its range (on its scale) of that bound; and one warning per flagged one."""
+    flags, msgs = {}, []
+    for p, v in zip(problem.free, x, strict=True):
+        side = p.at_bound(float(v), tol)
+        flags[p.name] = side
+        if side is not None:
+            b = p.low if side == "low" else p.high
+            msgs.append(f"[{problem.name}] {p.name} = {float(v):.6g} is at its {side}er "
+                        f"search bound {b:g} (within {100 * tol:g} % of the range "
+                        f"[{p.low:g}, {p.high:g}] on its {p.scale} scale): the data may "
+                        "favour a value beyond it; widen the bound or treat the value as "
+                        "a limit, not an estimate")
+    return flags, msgs
 
 
 def stage_problem(config: FitConfig, stage: StageConfig,
@@ -160,11 +193,17 @@ def _run_toml(config: FitConfig, values: dict[str, float], target: Target) -> st
 
 def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
             executor=None, progress: bool = True, figures: bool = True,
-            check_default_solver: bool = True) -> dict[str, Any]:
+            check_default_solver: bool = True,
+            profile: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run all stages of ``config``; write the results into ``out``; return the summary.
 
     Re-running into the same ``out`` reuses every simulation already in
     ``out/evaluations.jsonl`` (resume after an interruption).
+
+    ``profile`` (a dict of options of
+    :func:`spheroid.inference.profile.profile_likelihood`, ``{}`` for the defaults) adds
+    the profile likelihood of every free parameter of the main stage from its best fit:
+    ``identifiability`` in summary.json, ``profile_<stage>.png``, ``profile_<stage>.json``.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -215,10 +254,17 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
             st["status_at_paper_parameters"] = at_paper["status"]
             st["curves_at_paper_parameters"] = (_curve_errors(problem, at_paper)
                                                 if at_paper["R"] else None)
+        st["at_bound"], st["warnings"] = bound_warnings(problem, best["x"])
         if near and len(problem.names):
-            st["near_optimal_ranges"] = {
+            st["search_spread"] = {
                 nm: [float(min(r["x"][j] for r in near)), float(max(r["x"][j] for r in near))]
                 for j, nm in enumerate(problem.names)}
+            st["search_spread_note"] = SEARCH_SPREAD_NOTE.format(
+                pc=100 * config.near_optimal, n=len(near))
+        if profile is not None and stage is config.stages[0]:
+            prof = _profile(out, problem, best, profile, workers, executor, progress,
+                            figures, _safe(stage.name))
+            st["identifiability"] = prof.to_dict()
         _write_evaluations(out / f"evaluations_{_safe(stage.name)}.csv", problem, records)
         for t in problem.targets:
             fname = _safe(f"{stage.name}__{t.curve.condition}")
@@ -230,6 +276,10 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     if figures and len(plotted) > 1:
         _figure_all(out, plotted, config)
     main = stages_out[0]
+    if "identifiability" in main:
+        ident = {"identifiability": main["identifiability"]}
+    else:
+        ident = {}
     summary = {
         "name": config.name, "model": config.model, "objective": config.objective,
         "ERR": main["ERR"], "AICc": main["AICc"], "n": main["n"], "m": main["m"],
@@ -244,8 +294,11 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
         "time_origin": ("each curve is simulated from its first data point (t_sim = t - "
                         "t_0, R(0) = first radius or stated R0); release times are on the "
                         f"{_ORIGIN_TEXT[_origin(config)]} axis"),
+        "at_bound": main["at_bound"],
+        "warnings": [w for s in stages_out for w in s["warnings"]],
         "paper": config.paper, "stages": stages_out, "source": config.source,
         "spheroid_version": __version__,
+        **ident,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json) + "\n")
     first = config.stages[0].targets[0]
@@ -292,8 +345,9 @@ def _figure_all(out: Path, plotted, config: FitConfig) -> None:
 
     from ..plotting.fit import plot_fit_stages
 
-    fig = plot_fit_stages(plotted, title=f"{config.name}: all stages (bands: sets within "
-                          f"{100 * config.near_optimal:g} % of each stage's best)")
+    fig = plot_fit_stages(plotted, title=f"{config.name}: all stages (bands: search spread,"
+                          f" evaluated sets within {100 * config.near_optimal:g} % of each "
+                          "stage's best; not a confidence band)")
     fig.savefig(out / "fit_all.png", dpi=110)
     plt.close(fig)
 
@@ -310,6 +364,32 @@ def _figures(out: Path, problem: FitProblem, best: dict, near: list[dict],
     fig.savefig(out / f"fit_{stage}.png", dpi=110)
     plt.close(fig)
     if len(near) >= 2:
-        fig = plot_violins(problem.names, near)
+        fig = plot_violins(problem.names, near, title="search spread: evaluated sets near "
+                           "the best (not a confidence interval)")
         fig.savefig(out / f"violins_{stage}.png", dpi=110)
         plt.close(fig)
+
+
+def _profile(out: Path, problem: FitProblem, best: dict, options: dict[str, Any], workers,
+             executor, progress: bool, figures: bool, stage: str):
+    """Profile likelihoods of the main stage from its best point (``--profile``)."""
+    from ..inference.profile import profile_likelihood
+
+    opts = dict(options)
+    opts.setdefault("workers", 1 if executor is None and workers is None else workers)
+    res = profile_likelihood(problem, best=best["x"], executor=executor,
+                             cache_path=out / "evaluations.jsonl", progress=progress,
+                             **opts)
+    (out / f"profile_{stage}.json").write_text(json.dumps(res.to_dict(), indent=2) + "\n")
+    if figures:
+        import matplotlib
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        from ..plotting.profile import plot_profiles_likelihood
+
+        fig = plot_profiles_likelihood(res, title=f"{problem.name}: profile likelihoods "
+                                       f"({100 * res.level:g} % threshold)")
+        fig.savefig(out / f"profile_{stage}.png", dpi=110)
+        plt.close(fig)
+    return res

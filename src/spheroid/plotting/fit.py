@@ -1,6 +1,9 @@
-"""Figures of a calibration: data against best fits with near-optimal bands (paper
-Fig 2A/B/C style) and violin plots of the near-optimal parameter sets (Supplement
-Figs S1, S2). Every function returns a :class:`matplotlib.figure.Figure`."""
+"""Figures of a calibration: data against best fits with the search-spread bands (the
+envelope over the evaluated sets within the near-optimal margin of the best, paper
+Fig 2A/B/C style) and violin plots of those sets (Supplement Figs S1, S2). The bands and
+violins show where the search went, not confidence intervals (for those see
+:mod:`spheroid.plotting.profile`). Every function returns a
+:class:`matplotlib.figure.Figure`."""
 
 from __future__ import annotations
 
@@ -21,10 +24,12 @@ def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
     best : dict
         Record of the best point (from :func:`spheroid.fitting.evaluate_point`).
     near : list of dict, optional
-        Near-optimal records; their envelope of R(t) is drawn as a band.
+        Near-optimal records; their envelope of R(t) is drawn as a band (the search
+        spread, not a confidence band).
     """
     title = title or (f"{problem.name}: {problem.model}, ERR = {best['ERR']:.4g}"
-                      + (f", band: {len(near)} sets" if near else ""))
+                      + (f"\nband: search spread of {len(near)} evaluated sets (not a "
+                         "confidence band)" if near else ""))
     return plot_fit_stages([(problem, best, near)], title=title)
 
 
@@ -62,7 +67,7 @@ def plot_fit_stages(stages, *, title: str = "") -> Figure:
 
 
 def plot_violins(names: list[str], records: list[dict], *,
-                 title: str = "near-optimal parameter sets") -> Figure:
+                 title: str = "search spread: evaluated sets near the best") -> Figure:
     """One violin (with median and quartiles) per free parameter over ``records``."""
     k = len(names)
     fig = Figure(figsize=(max(3.0, 1.6 * k), 3.4))
