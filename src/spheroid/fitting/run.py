@@ -63,8 +63,8 @@ def bound_warnings(problem: FitProblem, x, tol: float = BOUND_TOLERANCE
         side = p.at_bound(float(v), tol)
         flags[p.name] = side
         if side is not None:
-            b = p.low if side == "low" else p.high
-            msgs.append(f"[{problem.name}] {p.name} = {float(v):.6g} is at its {side}er "
+            b, which = (p.low, "lower") if side == "low" else (p.high, "upper")
+            msgs.append(f"[{problem.name}] {p.name} = {float(v):.6g} is at its {which} "
                         f"search bound {b:g} (within {100 * tol:g} % of the range "
                         f"[{p.low:g}, {p.high:g}] on its {p.scale} scale): the data may "
                         "favour a value beyond it; widen the bound or treat the value as "

@@ -393,7 +393,9 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
     parameters : names, optional
         Profile only these (default: every free parameter).
     best : point or {name: value}, optional
-        The best fit (e.g. from ``spheroid fit``); default: found here by
+        The best fit (e.g. from ``spheroid fit``), from which the maximum of the
+        likelihood is found by a local re-fit (for the Gaussian statistic it differs from
+        the minimum of ERR); default: found here by
         :func:`~spheroid.fitting.search.multistart_search` with ``fit_starts`` random
         starts besides the config's start points.
     level : float
