@@ -99,6 +99,20 @@ def test_product_of_two_parameters_is_structurally_non_identifiable():
     assert "structurally non identifiable" in res.table()
 
 
+def test_an_interval_set_by_the_bounds_of_another_parameter_says_so():
+    # a·b ≈ 1 with b in [0.3, 3]: a is only "identified" on [1/3, 10/3] because b
+    # cannot compensate beyond its bounds; the ends must name b
+    t = np.linspace(0.0, 2.0, 9)
+    bounds = {"a": (0.1, 10.0, "log"), "b": (0.3, 3.0, "log")}
+    prob, fn = _toy_problem(_product, {"a": 2.0, "b": 0.5}, bounds, t, 0.01)
+    res = profile_likelihood(prob, points=9, point_function=fn, parameters=["a"])
+    pr = res["a"]
+    assert not pr.lo_open and not pr.hi_open
+    assert pr.limited_by == {"lo": ["b"], "hi": ["b"]}
+    assert 0.2 < pr.lo < 0.5 and 2.5 < pr.hi < 5.0
+    assert "b" in res.table()
+
+
 def test_linear_model_interval_matches_the_exact_profile_identity():
     # relative residuals r = A θ - 1 with A = diag(1/y) X are linear in θ = (a, b), so
     # RSS_rel(θ_j) = RSS_min + (θ_j - θ̂_j)² / C_jj with C = (AᵀA)⁻¹, and the interval

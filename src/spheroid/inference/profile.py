@@ -171,6 +171,10 @@ class ParameterProfile:
         max − min of the computed profile (the flatness measure).
     evaluations : int
         Distinct points evaluated for this profile.
+    limited_by : dict
+        ``{"lo": [...], "hi": [...]}``: other parameters that sit on one of their bounds
+        where the profile crosses the threshold — that end is set (at least partly) by
+        those bounds, not by the data alone.
     """
 
     name: str
@@ -190,6 +194,7 @@ class ParameterProfile:
     classification: str
     rise: float
     evaluations: int = 0
+    limited_by: dict[str, list[str]] = field(default_factory=lambda: {"lo": [], "hi": []})
 
     @property
     def interval(self) -> tuple[float, float]:
@@ -211,6 +216,7 @@ class ParameterProfile:
             "grid": [float(v) for v in self.grid],
             "profile": [_finite(v) for v in self.profile],
             "evaluations": self.evaluations,
+            "limited_by": self.limited_by,
         }
 
 
@@ -225,7 +231,9 @@ class ProfileResult:
 
     ``parameters`` maps a name to its :class:`ParameterProfile`; ``best_x`` and
     ``best_statistic`` are the best point found (by the initial fit or, if lower, along
-    a profile — then ``improved`` is true and the intervals refer to the better point).
+    a profile — then ``improved`` is true and the intervals refer to the better point);
+    ``at_bound`` lists the free parameters on a bound there (every interval is conditional
+    on the bounds: a parameter pinned at a bound cannot compensate beyond it).
     """
 
     problem: str
@@ -240,6 +248,7 @@ class ProfileResult:
     evaluations: int
     wall_s: float
     improved: bool = False
+    at_bound: list[str] = field(default_factory=list)
     settings: dict[str, Any] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> ParameterProfile:
@@ -256,6 +265,7 @@ class ProfileResult:
             "best": dict(zip(self.names, self.best_x, strict=True)),
             "best_statistic": _finite(self.best_statistic),
             "improved_on_initial_fit": self.improved,
+            "at_bound": self.at_bound,
             "evaluations": self.evaluations, "wall_s": self.wall_s,
             "settings": self.settings,
             "parameters": {k: v.to_dict() for k, v in self.parameters.items()},
@@ -268,14 +278,18 @@ class ProfileResult:
 
 def table_from_dict(d: dict[str, Any], fmt: str = "text") -> str:
     """The identifiability table of a :meth:`ProfileResult.to_dict` (e.g. read back from
-    summary.json): parameter, best, interval (an open end marked ≤/≥ the bound), class."""
-    head = ["parameter", "best", f"{100 * d['level']:g} % interval", "classification"]
+    summary.json): parameter, best, interval (an open end marked ≤/≥ the bound), class,
+    and the other parameters on a bound where an end was found (``limited_by``)."""
+    head = ["parameter", "best", f"{100 * d['level']:g} % interval", "classification",
+            "end set by bound of"]
     rows = []
     for name, p in d["parameters"].items():
         lo = ("≤ " if p["lo_open"] else "") + f"{p['interval'][0]:.4g}"
         hi = ("≥ " if p["hi_open"] else "") + f"{p['interval'][1]:.4g}"
+        lim = sorted(set(p.get("limited_by", {}).get("lo", []))
+                     | set(p.get("limited_by", {}).get("hi", [])))
         rows.append([name, f"{p['best']:.4g}", f"[{lo}, {hi}]",
-                     p["classification"].replace("_", " ")])
+                     p["classification"].replace("_", " "), ", ".join(lim)])
     if fmt == "markdown":
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -490,8 +504,11 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
         print(f"[{problem.name}] a profile found a better point than the fit "
               f"(-2 log L {s_best:.6g} -> {s_min:.6g}); intervals refer to it",
               file=sys.stderr)
+    by_name = {q.name: q for q in problem.free}
     out = {nm: _classify(problem.free[names.index(nm)], x_best[names.index(nm)], *raw[nm],
-                         s_min, delta, flat_tol) for nm in todo}
+                         s_min, delta, flat_tol, by_name) for nm in todo}
+    pinned = [q.name for q, x in zip(problem.free, x_best, strict=True)
+              if q.at_bound(x) is not None]
     settings = dict(points=points, starts=starts, fit_starts=fit_starts, max_nfev=max_nfev,
                     refine=refine, stop_factor=stop_factor, flat_tolerance=flat_tol,
                     seed=seed)
@@ -500,7 +517,7 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
                          best_statistic=s_min, parameters=out,
                          evaluations=fitter.evaluations,
                          wall_s=time.perf_counter() - t0, improved=improved,
-                         settings=settings)
+                         at_bound=pinned, settings=settings)
 
 
 def _walk(problem, j, x_best, s_best, fitter, points, delta, stop_factor, refine,
@@ -577,7 +594,8 @@ def _cross(us, vals, ib, step, thr):
     return None, None
 
 
-def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol) -> ParameterProfile:
+def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol,
+              free_by_name) -> ParameterProfile:
     thr = s_min + delta
     u = np.array([p.to_unit(x) if (p.scale == "linear" or x > 0) else p.unit_bounds[0]
                   for x in g])
@@ -586,20 +604,27 @@ def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol) -> Parame
     ub = p.to_unit(best) if (p.scale == "linear" or best > 0) else p.unit_bounds[0]
     ib = int(np.argmin(np.abs(uu - ub)))
 
-    def end(step: int) -> tuple[float, bool]:
+    oth_ok = [o for o, k in zip(oth, ok, strict=True) if k]
+
+    def pinned(i: int) -> set[str]:  # other parameters on a bound at grid point i
+        return {q for q, x in oth_ok[i].items()
+                if q in free_by_name and free_by_name[q].at_bound(x) is not None}
+
+    def end(step: int) -> tuple[float, bool, list[str]]:
         i = ib
         while 0 <= i + step < len(uu):
             a, b = vv[i], vv[i + step]
             if b >= thr:
+                lim = sorted(pinned(i) | pinned(i + step))
                 if not math.isfinite(b):
-                    return p.from_unit(float(uu[i + step])), False
+                    return p.from_unit(float(uu[i + step])), False, lim
                 f = (thr - a) / (b - a) if b > a else 1.0
-                return p.from_unit(float(uu[i] + f * (uu[i + step] - uu[i]))), False
+                return p.from_unit(float(uu[i] + f * (uu[i + step] - uu[i]))), False, lim
             i += step
-        return (p.low if step < 0 else p.high), True
+        return (p.low if step < 0 else p.high), True, []
 
-    lo, lo_open = end(-1)
-    hi, hi_open = end(+1)
+    lo, lo_open, lim_lo = end(-1)
+    hi, hi_open, lim_hi = end(+1)
     fin = vv[np.isfinite(vv)]
     rise = float(fin.max() - fin.min()) if fin.size else math.inf
     if rise < flat_tol and np.all(np.isfinite(vv)):
@@ -612,4 +637,5 @@ def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol) -> Parame
                             best=float(best), grid=g, profile=v, others=oth, delta=delta,
                             threshold=thr, lo=float(lo), hi=float(hi), lo_open=lo_open,
                             hi_open=hi_open, classification=cls, rise=rise,
-                            evaluations=evaluations)
+                            evaluations=evaluations,
+                            limited_by={"lo": lim_lo, "hi": lim_hi})
