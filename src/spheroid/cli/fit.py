@@ -102,7 +102,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     if "identifiability" in summary:
         from ..inference.profile import table_from_dict
 
-        print("profile likelihood (" + summary["identifiability"]["statistic"] + "):")
+        idf = summary["identifiability"]
+        print(f"profile likelihood ({100 * idf['level']:g} % intervals, {idf['noise']} "
+              "noise on the relative residuals; see summary.json 'identifiability'):")
         print(table_from_dict(summary["identifiability"]))
     print(f"wrote summary.json, best_parameters.toml, results.csv, evaluations_*.csv, "
           f"figures to {out}")

@@ -66,9 +66,9 @@ def bound_warnings(problem: FitProblem, x, tol: float = BOUND_TOLERANCE
             b, which = (p.low, "lower") if side == "low" else (p.high, "upper")
             msgs.append(f"[{problem.name}] {p.name} = {float(v):.6g} is at its {which} "
                         f"search bound {b:g} (within {100 * tol:g} % of the range "
-                        f"[{p.low:g}, {p.high:g}] on its {p.scale} scale): the data may "
-                        "favour a value beyond it; widen the bound or treat the value as "
-                        "a limit, not an estimate")
+                        f"[{p.low:g}, {p.high:g}] on its {p.scale} scale): the best value "
+                        "may lie beyond it; widen the bound unless it is a physical "
+                        "limit, and report the value as a limit, not an estimate")
     return flags, msgs
 
 

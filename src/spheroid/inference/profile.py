@@ -173,8 +173,8 @@ class ParameterProfile:
         Distinct points evaluated for this profile.
     limited_by : dict
         ``{"lo": [...], "hi": [...]}``: other parameters that sit on one of their bounds
-        where the profile crosses the threshold — that end is set (at least partly) by
-        those bounds, not by the data alone.
+        where the profile crosses the threshold (and are not on it at the best fit) —
+        that end is set (at least partly) by those bounds, not by the data alone.
     """
 
     name: str
@@ -505,10 +505,10 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
               f"(-2 log L {s_best:.6g} -> {s_min:.6g}); intervals refer to it",
               file=sys.stderr)
     by_name = {q.name: q for q in problem.free}
-    out = {nm: _classify(problem.free[names.index(nm)], x_best[names.index(nm)], *raw[nm],
-                         s_min, delta, flat_tol, by_name) for nm in todo}
     pinned = [q.name for q, x in zip(problem.free, x_best, strict=True)
               if q.at_bound(x) is not None]
+    out = {nm: _classify(problem.free[names.index(nm)], x_best[names.index(nm)], *raw[nm],
+                         s_min, delta, flat_tol, by_name, set(pinned)) for nm in todo}
     settings = dict(points=points, starts=starts, fit_starts=fit_starts, max_nfev=max_nfev,
                     refine=refine, stop_factor=stop_factor, flat_tolerance=flat_tol,
                     seed=seed)
@@ -595,7 +595,7 @@ def _cross(us, vals, ib, step, thr):
 
 
 def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol,
-              free_by_name) -> ParameterProfile:
+              free_by_name, pinned_at_best) -> ParameterProfile:
     thr = s_min + delta
     u = np.array([p.to_unit(x) if (p.scale == "linear" or x > 0) else p.unit_bounds[0]
                   for x in g])
@@ -606,9 +606,10 @@ def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol,
 
     oth_ok = [o for o, k in zip(oth, ok, strict=True) if k]
 
-    def pinned(i: int) -> set[str]:  # other parameters on a bound at grid point i
+    def pinned(i: int) -> set[str]:  # others on a bound at grid point i, not at the best
         return {q for q, x in oth_ok[i].items()
-                if q in free_by_name and free_by_name[q].at_bound(x) is not None}
+                if q in free_by_name and free_by_name[q].at_bound(x) is not None
+                and q not in pinned_at_best}
 
     def end(step: int) -> tuple[float, bool, list[str]]:
         i = ib

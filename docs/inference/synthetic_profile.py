@@ -1,0 +1,53 @@
+"""Profile likelihoods on synthetic data with known parameters (docs/inference.md).
+
+Data: a free and a 0.7 % gel curve at the Helmlinger times, simulated with
+eta = 0.8, k = 2.5, gamma_c = 0.8, L = 65, c_H = 0.32 (beta = 0) and 3 % relative noise.
+Five parameters are fitted and profiled. Run from the repository root:
+
+    python docs/inference/synthetic_profile.py docs/inference
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import numpy as np
+
+import spheroid as sp
+from spheroid.data import Curve, load_dataset
+from spheroid.fitting import FitProblem, FreeParameter, LoadSpec, Target
+from spheroid.inference.profile import profile_likelihood
+from spheroid.plotting.profile import plot_profiles_likelihood
+
+TRUTH = {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "L": 65.0, "c_H": 0.32}
+out = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
+opts = sp.SolverOptions(N=40, dt_max=0.05)
+p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=65.0 ** 2)
+ds = load_dataset("helmlinger1997-fig1a")
+rng = np.random.default_rng(2024)
+targets = []
+for cond, load, spec in (("free", sp.Free(), LoadSpec("free", {})),
+                         ("gel-0.7%", sp.Gel(0.32), LoadSpec("gel", {"c_H": "c_H"}))):
+    c = ds[cond]
+    ts = c.t - c.t0
+    s = sp.simulate(p, load, float(c.R0), float(ts[-1]), t_eval=ts, options=opts,
+                    output_interval=None)
+    R = s.radius_at(ts) * (1 + 0.03 * rng.standard_normal(ts.size))
+    R[0] = c.R0
+    targets.append(Target(Curve(f"synthetic/{cond}", cond, c.t, R), spec))
+free = [FreeParameter("eta", 0.1, 10.0), FreeParameter("k", 0.3, 30.0),
+        FreeParameter("gamma_c", 0.1, 10.0), FreeParameter("L", 10.0, 300.0),
+        FreeParameter("c_H", 0.01, 5.0)]
+prob = FitProblem("incompressible", targets, free, {"beta": 0.0}, options=opts,
+                  name="synthetic")
+res = profile_likelihood(prob, points=11, fit_starts=4, seed=1)
+print(res.table())
+print(f"{res.evaluations} evaluations, {res.wall_s:.0f} s")
+(out / "synthetic-profile.json").write_text(json.dumps(
+    dict(res.to_dict(), truth=TRUTH), indent=2) + "\n")
+fig = plot_profiles_likelihood(res, title="synthetic gel data (truth: eta 0.8, k 2.5, "
+                               "gamma_c 0.8, L 65, c_H 0.32; 3 % noise)", ncols=5)
+fig.savefig(out / "synthetic-profile.png", dpi=100)
