@@ -153,6 +153,20 @@ def test_saturation_not_seen_in_the_data_is_practically_non_identifiable():
     assert pr.hi == 1e4 and 0.05 < pr.lo < 100.0
 
 
+def test_rerun_with_a_cache_simulates_nothing_and_gives_the_same_profile(tmp_path):
+    t = np.linspace(0.0, 3.0, 8)
+    bounds = {"a": (-40.0, 80.0, "linear"), "b": (-20.0, 30.0, "linear")}
+    prob, fn = _toy_problem(_line, {"a": 20.0, "b": 3.0}, bounds, t, 0.02, seed=4)
+    cache = tmp_path / "evaluations.jsonl"
+    first = profile_likelihood(prob, points=7, point_function=fn, cache_path=cache)
+    again = profile_likelihood(prob, points=7, point_function=fn, cache_path=cache)
+    assert first.simulated > 0 and again.simulated == 0
+    assert again.evaluations == first.evaluations
+    for nm in ("a", "b"):
+        assert again[nm].interval == first[nm].interval
+        assert np.array_equal(again[nm].profile, first[nm].profile, equal_nan=True)
+
+
 def test_bad_arguments_name_what_is_allowed():
     t = np.linspace(0.0, 2.0, 5)
     prob, fn = _toy_problem(_line, {"a": 1.0, "b": 1.0}, {"a": (0.0, 5.0, "linear")}, t,

@@ -61,11 +61,13 @@ reduced fit fails): it closes an interval like any value above the threshold.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -232,8 +234,10 @@ class ProfileResult:
     ``parameters`` maps a name to its :class:`ParameterProfile`; ``best_x`` and
     ``best_statistic`` are the best point found (by the initial fit or, if lower, along
     a profile — then ``improved`` is true and the intervals refer to the better point);
-    ``at_bound`` lists the free parameters on a bound there (every interval is conditional
-    on the bounds: a parameter pinned at a bound cannot compensate beyond it).
+    ``evaluations`` counts distinct points per reduced problem, ``simulated`` those not
+    served by the cache; ``at_bound`` lists the free parameters on a bound there (every
+    interval is conditional on the bounds: a parameter pinned at a bound cannot
+    compensate beyond it).
     """
 
     problem: str
@@ -249,6 +253,7 @@ class ProfileResult:
     wall_s: float
     improved: bool = False
     at_bound: list[str] = field(default_factory=list)
+    simulated: int = 0
     settings: dict[str, Any] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> ParameterProfile:
@@ -266,7 +271,8 @@ class ProfileResult:
             "best_statistic": _finite(self.best_statistic),
             "improved_on_initial_fit": self.improved,
             "at_bound": self.at_bound,
-            "evaluations": self.evaluations, "wall_s": self.wall_s,
+            "evaluations": self.evaluations, "simulated": self.simulated,
+            "wall_s": self.wall_s,
             "settings": self.settings,
             "parameters": {k: v.to_dict() for k, v in self.parameters.items()},
         }
@@ -359,13 +365,35 @@ class _Fitter:
         self.progress = progress
         self.evaluations = 0
         self.simulated = 0
+        self._store: dict[str, dict[str, dict]] | None = None
+
+    def _records(self, fingerprint: str) -> dict[str, dict]:
+        """The cached records of one problem, from a single read of the cache file."""
+        if self._store is None:
+            from ..fitting.search import _decode  # the cache's own record decoding
+
+            self._store = {}
+            if self.cache_path is not None and Path(self.cache_path).exists():
+                with Path(self.cache_path).open(encoding="utf-8") as fh:
+                    for line in fh:
+                        try:
+                            rec = json.loads(line) if line.strip() else None
+                        except json.JSONDecodeError:
+                            rec = None  # a line cut by an interruption
+                        if rec and "fingerprint" in rec and "key" in rec:
+                            self._store.setdefault(rec["fingerprint"], {})[rec["key"]] = \
+                                _decode(rec)
+        return self._store.setdefault(fingerprint, {})
 
     def __call__(self, problem: FitProblem, init: Sequence[Sequence[float]],
                  starts: int | None = None) -> tuple[float, list[float]]:
         from ..fitting.search import Evaluator, multistart_search
 
-        with Evaluator(problem, self.cache_path, workers=1, executor=self.executor,
+        with Evaluator(problem, None, workers=1, executor=self.executor,
                        progress=False, point_function=self.point_function) as ev:
+            # one parse of the cache file for all reduced problems (not one per grid point)
+            ev.cache.path = self.cache_path
+            ev.cache.records = self._records(ev.cache.fingerprint)
             if problem.m == 0:
                 ev.evaluate([[]])
             else:
@@ -517,7 +545,7 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
                          best_statistic=s_min, parameters=out,
                          evaluations=fitter.evaluations,
                          wall_s=time.perf_counter() - t0, improved=improved,
-                         at_bound=pinned, settings=settings)
+                         at_bound=pinned, simulated=fitter.simulated, settings=settings)
 
 
 def _walk(problem, j, x_best, s_best, fitter, points, delta, stop_factor, refine,
