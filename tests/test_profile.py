@@ -201,3 +201,22 @@ def test_growth_model_gel_stiffness_identified_on_synthetic_data():
         pr = res[nm]
         assert pr.classification == IDENTIFIABLE, (nm, pr.profile)
         assert pr.lo < truth < pr.hi
+
+
+def test_profile_figure_has_one_panel_per_parameter_with_threshold_and_truth():
+    from spheroid.plotting.profile import plot_profiles_likelihood
+
+    t = np.linspace(0.0, 3.0, 8)
+    bounds = {"a": (-40.0, 80.0, "linear"), "b": (-20.0, 30.0, "linear")}
+    prob, fn = _toy_problem(_line, {"a": 20.0, "b": 3.0}, bounds, t, 0.02, seed=4)
+    res = profile_likelihood(prob, points=5, point_function=fn)
+    fig = plot_profiles_likelihood(res, truth={"a": 20.0, "b": 3.0})
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_xlabel() for ax in axes] == ["a", "b"]
+    for ax in axes:  # the threshold Δ and the truth are drawn as straight lines
+        ys = {tuple(ln.get_ydata()) for ln in ax.get_lines()}
+        xs = {tuple(ln.get_xdata()) for ln in ax.get_lines()}
+        assert (res.delta, res.delta) in ys
+        assert any(x in xs for x in ((20.0, 20.0), (3.0, 3.0)))
+    # the same figure from the JSON form (summary.json)
+    assert len(plot_profiles_likelihood(res.to_dict()).axes) == 2

@@ -4,7 +4,9 @@ Data: a free and a 0.7 % gel curve at the Helmlinger times, simulated with
 eta = 0.8, k = 2.5, gamma_c = 0.8, L = 65, c_H = 0.32 (beta = 0) and 3 % relative noise.
 Five parameters are fitted and profiled. Run from the repository root:
 
-    python docs/inference/synthetic_profile.py docs/inference
+    python docs/inference/synthetic_profile.py docs/inference [SEED]
+
+(the page shows seed 2024, the default).
 """
 
 import json
@@ -27,7 +29,8 @@ out = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
 opts = sp.SolverOptions(N=40, dt_max=0.05)
 p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=65.0 ** 2)
 ds = load_dataset("helmlinger1997-fig1a")
-rng = np.random.default_rng(2024)
+seed = int(sys.argv[2]) if len(sys.argv) > 2 else 2024
+rng = np.random.default_rng(seed)
 targets = []
 for cond, load, spec in (("free", sp.Free(), LoadSpec("free", {})),
                          ("gel-0.7%", sp.Gel(0.32), LoadSpec("gel", {"c_H": "c_H"}))):
@@ -46,8 +49,10 @@ prob = FitProblem("incompressible", targets, free, {"beta": 0.0}, options=opts,
 res = profile_likelihood(prob, points=11, fit_starts=4, seed=1)
 print(res.table())
 print(f"{res.evaluations} evaluations, {res.wall_s:.0f} s")
-(out / "synthetic-profile.json").write_text(json.dumps(
-    dict(res.to_dict(), truth=TRUTH), indent=2) + "\n")
+tag = "" if seed == 2024 else f"-seed{seed}"
+(out / f"synthetic-profile{tag}.json").write_text(json.dumps(
+    dict(res.to_dict(), truth=TRUTH, seed=seed), indent=2) + "\n")
 fig = plot_profiles_likelihood(res, title="synthetic gel data (truth: eta 0.8, k 2.5, "
-                               "gamma_c 0.8, L 65, c_H 0.32; 3 % noise)", ncols=5)
-fig.savefig(out / "synthetic-profile.png", dpi=100)
+                               "gamma_c 0.8, L 65, c_H 0.32 dotted; 3 % noise)", ncols=5,
+                               truth=TRUTH)
+fig.savefig(out / f"synthetic-profile{tag}.png", dpi=100)

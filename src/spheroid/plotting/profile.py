@@ -15,14 +15,15 @@ _COLOUR = {"identifiable": "C0", "practically_non_identifiable": "C1",
            "structurally_non_identifiable": "C3"}
 
 
-def plot_profiles_likelihood(result, *, title: str | None = None,
-                             ncols: int = 4) -> Figure:
+def plot_profiles_likelihood(result, *, title: str | None = None, ncols: int = 4,
+                             truth: dict[str, float] | None = None) -> Figure:
     """Profiles of a :class:`~spheroid.inference.profile.ProfileResult` (or its
     ``to_dict()``).
 
     Each panel: Δ(−2 log L) = PL − min PL against the parameter (log axis for log-scale
     parameters), the threshold Δ_α (dashed), the interval (shaded; an open end is drawn
-    to the bound and marked "open"), the best value (dot) and the classification.
+    to the bound and marked "open"), the best value (dot) and the classification;
+    ``truth`` (e.g. of synthetic data) adds a vertical line per parameter.
     """
     d = result if isinstance(result, dict) else result.to_dict()
     pars = d["parameters"]
@@ -44,6 +45,8 @@ def plot_profiles_likelihood(result, *, title: str | None = None,
         lo, hi = p["interval"]
         ax.axvspan(lo, hi, color=c, alpha=0.12, lw=0)
         ax.plot([p["best"]], [0.0], "o", color="k", ms=4)
+        if truth and name in truth:
+            ax.axvline(truth[name], color="0.3", lw=1.0, ls=":")
         top = max(2.0 * delta, float(np.nanmax(np.where(ok, dv, np.nan))) if ok.any()
                   else 2.0 * delta)
         ax.set_ylim(-0.05 * min(top, 3 * delta), min(top, 3 * delta) * 1.05)
