@@ -177,9 +177,8 @@ def test_bad_arguments_name_what_is_allowed():
         profile_likelihood(prob, noise="cauchy", point_function=fn)
 
 
-@pytest.mark.slow
-def test_growth_model_gel_stiffness_identified_on_synthetic_data():
-    # the real model: a free and a gel curve from known parameters, L and c_H free
+def _growth_problem():
+    """A free and a gel curve simulated from known parameters (1 % noise); L, c_H free."""
     fast = sp.SolverOptions(N=16, dt_max=0.25)
     p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=65.0 ** 2)
     times = np.array([0.0, 2.0, 4.0, 6.0, 8.0, 10.0])
@@ -191,16 +190,30 @@ def test_growth_model_gel_stiffness_identified_on_synthetic_data():
         R = s.radius_at(times) * (1 + 0.01 * rng.standard_normal(times.size))
         R[0] = 50.0
         curves.append(Curve(nm, nm, times, R))
-    prob = FitProblem("incompressible",
+    return FitProblem("incompressible",
                       [Target(curves[0], LoadSpec("free", {})),
                        Target(curves[1], LoadSpec("gel", {"c_H": "c_H"}))],
                       [FreeParameter("L", 10.0, 300.0), FreeParameter("c_H", 0.01, 5.0)],
                       dict(eta=0.8, k=2.5, gamma_c=0.8, beta=0.0), options=fast)
-    res = profile_likelihood(prob, points=7, best=[65.0, 0.5])
+
+
+@pytest.mark.slow
+def test_growth_model_gel_stiffness_identified_on_synthetic_data():
+    res = profile_likelihood(_growth_problem(), points=7, best=[65.0, 0.5])
     for nm, truth in (("L", 65.0), ("c_H", 0.5)):
         pr = res[nm]
         assert pr.classification == IDENTIFIABLE, (nm, pr.profile)
         assert pr.lo < truth < pr.hi
+
+
+@pytest.mark.slow
+def test_profile_on_worker_processes_equals_the_serial_one():
+    prob = _growth_problem()
+    serial = profile_likelihood(prob, points=5, best=[65.0, 0.5], workers=1).to_dict()
+    pooled = profile_likelihood(prob, points=5, best=[65.0, 0.5], workers=2).to_dict()
+    for d in (serial, pooled):
+        d.pop("wall_s")
+    assert pooled == serial
 
 
 def test_profile_figure_has_one_panel_per_parameter_with_threshold_and_truth():
