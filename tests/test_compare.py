@@ -78,3 +78,32 @@ def test_cli_compare_writes_the_table(tmp_path, capsys):
     assert "dAICc" in printed and "comp" in printed
     assert out.read_text().startswith("| run |")
     assert main(["compare", str(a), str(b), "--table-out", str(tmp_path / "x.txt")]) == 2
+
+
+def test_paired_standard_error_from_pointwise_loo(tmp_path):
+    # two runs with posterior.nc: the se of Δelpd is the paired one of arviz.compare,
+    # sqrt(n Var(elpd_a,i - elpd_b,i)), smaller than the unpaired sqrt(se_a² + se_b²)
+    az = pytest.importorskip("arviz")
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    n = 30
+    base = rng.normal(-3.0, 1.0, n)                 # shared per-point difficulty
+    runs = []
+    for name, shift in (("a", 0.0), ("b", -0.05)):
+        ll = base + shift + 0.02 * rng.standard_normal((2, 200, n))  # chains, draws, obs
+        idata = az.from_dict(posterior={"theta": rng.standard_normal((2, 200))},
+                             log_likelihood={"R": ll})
+        loo = az.loo(idata, pointwise=True)
+        d = _run(tmp_path, name, elpd_loo=float(loo.elpd_loo), elpd_loo_se=float(loo.se),
+                 n_data=n)
+        idata.to_netcdf(str(d / "posterior.nc"))
+        runs.append((d, loo))
+    rows = compare_runs([r[0] for r in runs])
+    la, lb = (np.asarray(r[1].loo_i) for r in runs)
+    paired = math.sqrt(n * np.var(la - lb))
+    rb = rows[1]
+    assert rb["d_elpd_se_kind"] == "paired"
+    assert rb["d_elpd_se"] == pytest.approx(paired, rel=1e-6)
+    assert rb["d_elpd_se"] < math.hypot(rows[0]["elpd_loo_se"], rb["elpd_loo_se"]) / 5
+    assert rb["d_elpd"] == pytest.approx(float(np.sum(lb - la)), rel=1e-9)
