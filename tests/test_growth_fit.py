@@ -86,3 +86,22 @@ def test_akaike_weights_hand_values():
     assert w[1] == pytest.approx(e / (1 + e), rel=1e-14)
     assert w[2] == 0.0 and w[3] == 0.0
     assert sum(w) == pytest.approx(1.0, abs=1e-15)
+
+
+def test_comparison_end_to_end_on_a_tiny_budget(tmp_path):
+    """Two laws on the pressure group with a tiny search: table, weights, fate, figure."""
+    from spheroid.fitting.compare import run_comparison
+
+    rows = run_comparison(tmp_path, groups=("pressure",), laws=("garcia2017", "paper"),
+                          search={"starts": 0, "max_nfev": 1, "polish": False},
+                          t_long=20.0)
+    assert [r["law"] for r in rows] == ["garcia2017", "paper"]
+    assert sum(r["weight"] for r in rows) == pytest.approx(1.0)
+    assert min(r["dAICc"] for r in rows) == 0.0
+    by = {r["law"]: r for r in rows}
+    assert by["paper"]["AICc"] < by["garcia2017"]["AICc"]  # seeded at the paper's values
+    assert by["garcia2017"]["free_growth"] == "grows"
+    text = (tmp_path / "comparison.md").read_text()
+    assert "garcia2017" in text and "ΔAICc" in text
+    assert (tmp_path / "fits_pressure.png").stat().st_size > 0
+    assert (tmp_path / "pressure" / "paper" / "summary.json").is_file()

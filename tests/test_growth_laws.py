@@ -214,3 +214,34 @@ def test_import_path_registers_a_user_law(tmp_path, monkeypatch):
     with pytest.raises(ParameterError, match="not a spheroid.growth.GrowthLaw"):
         growth_law("math:pi")
     assert math.isfinite(law.theta()[0])
+
+
+def test_installed_entry_points_register_laws_and_a_broken_one_is_skipped(monkeypatch):
+    """A package registers a law through the ``spheroid.growth_laws`` entry-point group;
+    a plug-in that fails to load warns and does not hide the others."""
+    import importlib.metadata as md
+
+    from spheroid.growth import GrowthLaw, base
+
+    def rates(c, J_e, J_g, fe_r, fe_theta, srr, stt, p, rho, xi, R, tumour, theta):
+        return 0.0 * c, 0.0 * c, 0.0 * c
+
+    class EP:
+        def __init__(self, name, value, obj):
+            self.name, self.value, self._obj = name, value, obj
+
+        def load(self):
+            if isinstance(self._obj, Exception):
+                raise self._obj
+            return self._obj
+
+    eps = [EP("ep-law", "pkg:make", lambda: GrowthLaw(name="ep-law", rates=rates)),
+           EP("broken", "pkg:nope", ImportError("no module named pkg"))]
+    monkeypatch.setattr(md, "entry_points",
+                        lambda group=None: eps if group == base.ENTRY_POINT_GROUP else [])
+    monkeypatch.setattr(base, "_ENTRY_POINTS_LOADED", False)
+    monkeypatch.setattr(base, "_REGISTRY", dict(base._REGISTRY))
+    with pytest.warns(UserWarning, match="'broken'.*skipped"):
+        names = growth_laws()
+    assert "ep-law" in names and "broken" not in names
+    assert growth_law("ep-law").name == "ep-law"
