@@ -45,6 +45,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from ._schema import REQUIRED, Key
 from .errors import ConfigError, ParameterError
 from .parameters import Parameters, _unknown_message, parameter_set
 from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
@@ -61,6 +62,65 @@ _LOAD_KEYS = {
     "gel": ("kind", "c_H", "R_ref", "release_time", "start_time"),
 }
 _PARAM_KEYS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+_CONDITION_KEYS = ("condition", "release_time", "start_time")
+_INITIAL_KEYS = ("R0",)
+_TIME_KEYS = ("t_end", "output_interval")
+
+# What each key means (the documentation's configuration reference is generated from the
+# declarations above and these entries; [parameters] and [solver] are documented by the
+# fields of Parameters and SolverOptions).
+_KEY_DOCS: dict[str, dict[str, Key]] = {
+    "": {
+        "model": Key("string", "which model to solve", default="incompressible",
+                     allowed='"incompressible" | "compressible"'),
+        "parameter_set": Key("string", "a bundled, cited parameter set (`spheroid info`); it "
+                             "supplies the parameters [parameters] omits and the loads of "
+                             "[load] condition", allowed="a name of spheroid.parameter_sets()"),
+        "parameters": Key("table", "tumour parameters (below)",
+                          default="required unless parameter_set"),
+        "initial": Key("table", "initial condition (below)", default=REQUIRED),
+        "load": Key("table", "one load, optionally applied late or removed (below)",
+                    default="[load] or [[protocol]] required"),
+        "protocol": Key("array of tables", "loads switched on at given times (below); "
+                        "instead of [load]"),
+        "time": Key("table", "time span and output (below)", default=REQUIRED),
+        "solver": Key("table", "discretisation and time stepping (below)",
+                      default="SolverOptions defaults"),
+    },
+    "initial": {
+        "R0": Key("float", "initial radius; a gel is stress-free at R0 unless R_ref is given",
+                  unit="µm", default=REQUIRED, allowed="> 0"),
+    },
+    "load": {
+        "kind": Key("string", "the load", default="required unless condition",
+                    allowed='"free" | "pressure" | "gel"'),
+        "P_ext": Key("float", "applied compressive pressure, σ_rr(R) = −P_ext (kind = "
+                     "\"pressure\"; the paper's 500/2000/5000 Pa are fitted values, see "
+                     "Theory)", unit="μ", default="required for a pressure", allowed=">= 0"),
+        "c_H": Key("float", "gel stiffness (kind = \"gel\")", unit="μ",
+                   default="required for a gel", allowed=">= 0"),
+        "R_ref": Key("float", "radius at which the gel is stress-free (kind = \"gel\")",
+                     unit="µm", default="R0", allowed="> 0"),
+        "condition": Key("string", "take the load from the parameter set instead of kind "
+                         "(needs parameter_set)",
+                         allowed='a condition of the set, e.g. "gel-1%", "2000Pa"'),
+        "release_time": Key("float", "the load is removed at this time (free growth after)",
+                            unit="day", allowed="> start_time"),
+        "start_time": Key("float", "the load is applied at this time (free growth before)",
+                          unit="day", default=0.0, allowed="> 0"),
+    },
+    "protocol": {
+        "t": Key("float", "time at which this step's load starts; the first step at t = 0",
+                 unit="day", default=REQUIRED, allowed="increasing"),
+        "kind": Key("string", "the step's load, with its keys P_ext / c_H / R_ref as in "
+                    "[load]; or condition", allowed='"free" | "pressure" | "gel"'),
+    },
+    "time": {
+        "t_end": Key("float", "end time", unit="day", default=REQUIRED, allowed="> 0"),
+        "output_interval": Key("float", "interval between saved times", unit="day",
+                               default=1.0, allowed="> 0"),
+    },
+}
 
 
 @dataclass(frozen=True)
@@ -151,7 +211,7 @@ def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, A
 
 
 def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
-    allowed = _TOP_KEYS + tuple(extra_sections)
+    allowed = tuple(_TOP_KEYS) + tuple(extra_sections)
     for key in raw:
         if key not in allowed:
             raise ConfigError(_unknown_message("top-level key", key, list(allowed)))
@@ -195,7 +255,7 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
 
     # initial radius
     itable = _table(raw, "initial", required=True)
-    _only(itable, ("R0",), "[initial]")
+    _only(itable, _INITIAL_KEYS, "[initial]")
     if "R0" not in itable:
         raise ConfigError("[initial] 'R0' (initial radius, um, > 0) is required")
     R0 = _number(itable["R0"], "[initial] R0", positive=True)
@@ -213,7 +273,7 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
 
     # time
     ttable = _table(raw, "time", required=True)
-    _only(ttable, ("t_end", "output_interval"), "[time]")
+    _only(ttable, _TIME_KEYS, "[time]")
     if "t_end" not in ttable:
         raise ConfigError("[time] 't_end' (end time, days, > 0) is required")
     t_end = _number(ttable["t_end"], "[time] t_end", positive=True)
@@ -245,7 +305,7 @@ def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> 
     if "condition" in table:
         if pset is None:
             raise ConfigError(f"{where} 'condition' needs a top-level 'parameter_set'")
-        _only(table, ("condition", "release_time", "start_time"), where)
+        _only(table, _CONDITION_KEYS, where)
         try:
             base = pset.load(table["condition"])
         except ParameterError as exc:
