@@ -50,6 +50,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .._schema import REQUIRED, Key
 from ..config import read_toml
 from ..data import load_csv, load_dataset
 from ..errors import ConfigError, DataError, ParameterError
@@ -73,6 +74,102 @@ _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
 _FREE = ("low", "high", "scale", "grid")
 DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
 DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
+
+# What each key means (the docs' configuration reference is generated from the
+# declarations above, these entries, SolverOptions and the search functions' defaults).
+_KEY_DOCS: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key("string", "name of the fit (in summary.json)", default="fit"),
+        "description": Key("string", "free text, kept in summary.json", default=""),
+        "model": Key("string", "which model is fitted", default="incompressible",
+                     allowed='"incompressible" | "compressible"'),
+        "objective": Key("string", "what the search minimises: ERR = Σ|R(tᵢ) − Rᵢ|/Rᵢ "
+                         "(the paper's) or RSS = Σ(R(tᵢ) − Rᵢ)²", default="relative",
+                         allowed='"relative" | "least_squares"'),
+        "parameter_set": Key("string", "a bundled parameter set whose values are fixed "
+                             "unless a stage frees them", allowed="spheroid.parameter_sets()"),
+        "release_origin": Key("string", "time axis of a release time T: the day axis of the "
+                              "data, or counted from each curve's first point",
+                              default="experiment", allowed='"experiment" | "first_point"'),
+        "solver": Key("table", "SolverOptions of the simulations (coarser than `spheroid "
+                      "run`'s by default: N = 40, dt_max = 0.05)"),
+        "fixed": Key("table", "parameter = number: values held fixed (any tumour parameter "
+                     "eta, k, gamma_c, D, L, beta, K, or a load parameter name)"),
+        "stage": Key("array of tables", "the stages, fitted in order; the first is the main "
+                     "fit (ERR, AICc, n, m reported)", default=REQUIRED),
+        "near_optimal": Key("float", "sets within this fraction of the best objective are "
+                            "'near-optimal' (bands, violins)", default=0.10, allowed="> 0"),
+        "paper": Key("table", "reference values printed next to the fit (bundled paper fits: "
+                     "the paper's parameters and ERR)"),
+    },
+    "stage": {
+        "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),
+        "description": Key("string", "free text"),
+        "parameters": Key("table", "NAME = number (fixed in this stage) or NAME = {low, high, "
+                          "...} (free); at least one free", default=REQUIRED),
+        "search": Key("table", "the search method and its options (below)",
+                      default='method = "de"'),
+        "curves": Key("array of tables", "the data curves fitted together (below)",
+                      default=REQUIRED),
+    },
+    "stage.parameters.NAME": {
+        "low": Key("float", "lower bound", default=REQUIRED),
+        "high": Key("float", "upper bound", default=REQUIRED),
+        "scale": Key("string", "search coordinate", default="log",
+                     allowed='"log" | "linear"'),
+        "grid": Key("list of floats", "explicit values for the grid search's coarse grid"),
+    },
+    "stage.search": {
+        "method": Key("string", "search method", default="de",
+                      allowed='"grid" | "de" | "multistart"'),
+        "grid": Key("table", "options of the grid method (lets one stage configure several "
+                    "methods; `spheroid fit --search` picks)"),
+        "de": Key("table", "options of the de method"),
+        "multistart": Key("table", "options of the multistart method"),
+        "points": Key("int", "grid: values per parameter of the coarse grid"),
+        "levels": Key("int", "grid: refinement levels around the best point"),
+        "refine_points": Key("int", "grid: values per parameter of each finer grid"),
+        "maxiter": Key("int", "de: generations"),
+        "popsize": Key("int", "de: population = popsize × free parameters"),
+        "tol": Key("float", "de: relative convergence tolerance"),
+        "seed": Key("int", "de, multistart: random seed (a rerun asks for the same points, "
+                    "which the cache serves)"),
+        "polish": Key("bool", "de, multistart: bounded Nelder–Mead from the best point"),
+        "polish_maxfev": Key("int", "de, multistart: evaluations of the polish"),
+        "init": Key("list of tables", "de, multistart: start points [{NAME = value, ...}]; "
+                    "missing names take the middle of their bounds"),
+        "starts": Key("int", "multistart: Latin-hypercube starts after the init points"),
+        "max_nfev": Key("int", "multistart: least-squares evaluations per start"),
+        "fd_step": Key("float", "multistart: finite-difference step (unit coordinates)"),
+    },
+    "stage.curves": {
+        "dataset": Key("string", "a bundled dataset (spheroid.data.list_datasets())",
+                       default="dataset or file required"),
+        "condition": Key("string", "the dataset's condition (required with dataset); a "
+                         "label for a file", allowed='e.g. "free", "gel-0.7%", "2000Pa"'),
+        "file": Key("string", "your CSV: t [day], value[, err] or t, value, bar_a, bar_b; "
+                    "relative to the config file", default="dataset or file required"),
+        "kind": Key("string", "file only: what the value column holds (diameters are "
+                    "halved)", default="radius", allowed='"radius" | "diameter"'),
+        "error_order": Key("string", "file only: order of two error-bar columns",
+                           default="lower-upper", allowed='"lower-upper" | "upper-lower"'),
+        "name": Key("string", "file only: the curve's name", default="file name"),
+        "R0": Key("float", "stated initial radius (instead of the first data point)",
+                  unit="µm", default="first data radius", allowed="> 0"),
+        "start_index": Key("int", "drop the points before this index", default=0,
+                           allowed=">= 0"),
+        "load": Key("table or string", "the curve's load: {kind, ...} with numbers or "
+                    "names of fitted/fixed parameters (below)", default='{ kind = "free" }'),
+    },
+    "stage.curves.load": {
+        "kind": Key("string", "the load", default="free",
+                    allowed='"free" | "gel" | "pressure" | "release"'),
+        "c_H": Key("float or name", "gel stiffness (gel, release)", unit="μ"),
+        "P_ext": Key("float or name", "applied pressure (pressure)", unit="μ"),
+        "T": Key("float or name", "release: time the gel is removed (see release_origin)",
+                 unit="day"),
+    },
+}
 
 
 @dataclass(frozen=True, eq=False)
