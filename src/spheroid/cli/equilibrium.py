@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from .._schema import Key
 from ..errors import ConfigError, SpheroidError
 from ..parameters import Parameters
 from ..scenarios import Free, Gel, Protocol
@@ -42,6 +43,34 @@ __all__ = ["add_parser", "main", "read_config", "run"]
 
 _EQ_KEYS = {"N": int, "root": str, "quadrature": str, "R_max": float, "R_min": float,
             "n_scan": int, "rtol": float}
+_GRID_KEYS = ("k", "k_half", "c_H", "P_ext")
+
+# What each key means (the docs' configuration reference is generated from these
+# declarations; the defaults of [equilibrium] are those of equilibrium_radius).
+_KEY_DOCS: dict[str, dict[str, Key]] = {
+    "equilibrium": {
+        "N": Key("int", "shooting intervals on r ∈ [0, R]"),
+        "root": Key("string", "root of the cubic at each node: the paper's smallest positive "
+                    "root, or the one continuous with the previous node",
+                    allowed='"smallest" | "continuous"'),
+        "quadrature": Key("string", "predictor-corrector trapezoid (order 2) or the paper's "
+                          "right-endpoint rule (order 1)", allowed='"trapezoid" | "right"'),
+        "R_min": Key("float", "lower end of the scan for R (default: just above a gel's "
+                     "stress-free radius, 1e-3 µm for a pressure)", unit="µm"),
+        "R_max": Key("float", "upper end of the scan for R", unit="µm"),
+        "n_scan": Key("int", "scan points (log-spaced) bracketing the root in R"),
+        "rtol": Key("float", "relative tolerance of the bisection in R"),
+    },
+    "grid": {
+        "k": Key("list of floats", "values of k (a phase-diagram axis)", unit="μ",
+                 default="[parameters] k"),
+        "k_half": Key("list of floats", "values of k/2 instead of k", unit="μ"),
+        "c_H": Key("list of floats", "gel stiffnesses (the load axis of a gel diagram)",
+                   unit="μ", default="c_H or P_ext required"),
+        "P_ext": Key("list of floats", "pressures (the load axis of a pressure diagram)",
+                     unit="μ", default="c_H or P_ext required"),
+    },
+}
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -124,10 +153,10 @@ def read_config(path_or_dict) -> dict[str, Any]:
 
 
 def _check_grid(grid: dict[str, Any], parameters: Parameters) -> dict[str, Any]:
-    allowed = {"k", "k_half", "c_H", "P_ext"}
     for key in grid:
-        if key not in allowed:
-            raise ConfigError(f"[grid] unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
+        if key not in _GRID_KEYS:
+            raise ConfigError(f"[grid] unknown key {key!r}; allowed: "
+                              f"{', '.join(sorted(_GRID_KEYS))}")
     if "k" in grid and "k_half" in grid:
         raise ConfigError("[grid] give either k or k_half (= k/2), not both")
     if ("c_H" in grid) == ("P_ext" in grid):

@@ -30,12 +30,41 @@ from typing import Any
 
 import numpy as np
 
+from .._schema import Key
 from ..errors import ConfigError
 
 __all__ = ["Design", "grid", "from_list", "latin_hypercube", "sobol", "design_from_config",
            "DESIGNS"]
 
 DESIGNS = ("grid", "list", "lhs", "sobol")
+_SWEEP_KEYS = ("design", "parameters", "samples", "seed", "retries")
+_AXIS_KEYS = ("min", "max", "num", "scale")
+
+# What each key of a [sweep] table means (the docs' configuration reference is generated
+# from these declarations; sweepable names are spheroid.sweeps.tasks.SWEEPABLE).
+_KEY_DOCS: dict[str, dict[str, Key]] = {
+    "sweep": {
+        "design": Key("string", "how the points are chosen", default="grid",
+                      allowed='"grid" | "list" | "lhs" | "sobol"'),
+        "parameters": Key("table", "NAME = values (grid, list) or NAME = {min, max[, num], "
+                          "scale} (below); NAME is a parameter (eta, k, gamma_c, D, L, beta, "
+                          "K), a load key (c_H, P_ext, R_ref, release_time), R0 or t_end",
+                          default="required"),
+        "samples": Key("int", "lhs, sobol: number of points", default="required for lhs/sobol",
+                       allowed=">= 1"),
+        "seed": Key("int", "lhs, sobol: random seed", default=0, allowed=">= 0"),
+        "retries": Key("int", "restarts of a point whose worker died (--retries overrides)",
+                       default=2, allowed=">= 0"),
+    },
+    "sweep.parameters.NAME": {
+        "min": Key("float", "lower bound", default="required"),
+        "max": Key("float", "upper bound", default="required", allowed="> min"),
+        "num": Key("int", "grid: number of values between min and max (ignored by lhs/sobol)",
+                   default="required for a grid axis", allowed=">= 1"),
+        "scale": Key("string", "spacing (log: uniform in log10; needs min > 0)",
+                     default="linear", allowed='"linear" | "log"'),
+    },
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +126,7 @@ def _check_name(name: Any) -> str:
 def _values(name: str, axis: Any) -> np.ndarray:
     """The values of a grid axis: a list, or ``{min, max, num, scale}``."""
     if isinstance(axis, Mapping):
-        unknown = set(axis) - {"min", "max", "num", "scale"}
+        unknown = set(axis) - set(_AXIS_KEYS)
         if unknown:
             raise ConfigError(f"sweep parameter {name!r}: unknown key(s) "
                               f"{', '.join(sorted(unknown))}; a grid axis is a list of values "
@@ -135,7 +164,7 @@ def _bounds(name: str, b: Any) -> tuple[float, float, str]:
     if not isinstance(b, Mapping) or "min" not in b or "max" not in b:
         raise ConfigError(f"sweep parameter {name!r}: bounds must be {{min = ..., max = ...}} "
                           f"(optionally scale = 'log'), got {b!r}")
-    unknown = set(b) - {"min", "max", "scale", "num"}
+    unknown = set(b) - set(_AXIS_KEYS)
     if unknown:
         raise ConfigError(f"sweep parameter {name!r}: unknown key(s) "
                           f"{', '.join(sorted(unknown))}; allowed: min, max, scale")
@@ -249,7 +278,7 @@ def design_from_config(sweep: Mapping[str, Any]) -> Design:
     """
     if not isinstance(sweep, Mapping):
         raise ConfigError("[sweep] must be a table")
-    allowed = {"design", "parameters", "samples", "seed", "retries"}
+    allowed = set(_SWEEP_KEYS)
     unknown = set(sweep) - allowed
     if unknown:
         raise ConfigError(f"[sweep]: unknown key(s) {', '.join(sorted(unknown))}; allowed: "
