@@ -100,14 +100,16 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "c_H": Key("float", "gel stiffness (kind = \"gel\")", unit="μ",
                    default="required for a gel", allowed=">= 0"),
         "R_ref": Key("float", "radius at which the gel is stress-free (kind = \"gel\")",
-                     unit="µm", default="R0", allowed="> 0"),
+                     unit="µm", default="R0 (stress-free at the initial radius)",
+                     allowed="> 0"),
         "condition": Key("string", "take the load from the parameter set instead of kind "
                          "(needs parameter_set)",
                          allowed='a condition of the set, e.g. "gel-1%", "2000Pa"'),
         "release_time": Key("float", "the load is removed at this time (free growth after)",
                             unit="day", allowed="> start_time"),
         "start_time": Key("float", "the load is applied at this time (free growth before)",
-                          unit="day", default=0.0, allowed="> 0"),
+                          unit="day", default="0 (from the start)",
+                          allowed="> 0"),
     },
     "protocol": {
         "t": Key("float", "time at which this step's load starts; the first step at t = 0",

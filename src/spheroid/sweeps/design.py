@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .._schema import Key
+from .._schema import REQUIRED, Key
 from ..errors import ConfigError
 
 __all__ = ["Design", "grid", "from_list", "latin_hypercube", "sobol", "design_from_config",
@@ -49,7 +49,7 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "parameters": Key("table", "NAME = values (grid, list) or NAME = {min, max[, num], "
                           "scale} (below); NAME is a parameter (eta, k, gamma_c, D, L, beta, "
                           "K), a load key (c_H, P_ext, R_ref, release_time), R0 or t_end",
-                          default="required"),
+                          default=REQUIRED),
         "samples": Key("int", "lhs, sobol: number of points", default="required for lhs/sobol",
                        allowed=">= 1"),
         "seed": Key("int", "lhs, sobol: random seed", default=0, allowed=">= 0"),
@@ -57,7 +57,7 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                        default=2, allowed=">= 0"),
     },
     "sweep.parameters.NAME": {
-        "min": Key("float", "lower bound", default="required"),
+        "min": Key("float", "lower bound", default=REQUIRED),
         "max": Key("float", "upper bound", default="required", allowed="> min"),
         "num": Key("int", "grid: number of values between min and max (ignored by lhs/sobol)",
                    default="required for a grid axis", allowed=">= 1"),
