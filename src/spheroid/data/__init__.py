@@ -1,5 +1,7 @@
 """Experimental growth curves: bundled, cited datasets and a reader for users' CSVs.
 
+Examples
+--------
 >>> from spheroid.data import load_dataset, list_datasets
 >>> [c.condition for c in load_dataset("helmlinger1997-fig1a")][:3]
 ['free', 'gel-0.3%', 'gel-0.5%']
