@@ -89,6 +89,21 @@ def test_run_load_and_protocol_keys_are_documented():
         assert _probe(_run, cfg, "protocol", 0) - {"release_time", "start_time"} <= steps
 
 
+def test_run_growth_tables_document_every_law_parameter():
+    from spheroid.growth import growth_law, growth_laws
+
+    assert _probe(_run, dict(RUN, growth={"law": "paper"}), "growth") >= {"law"}
+    for name in growth_laws():
+        model = "compressible" if "incompressible" not in growth_law(name).models \
+            else "incompressible"
+        cfg = dict(RUN, model=model, growth={"law": name})
+        if model == "compressible":
+            cfg["parameters"] = {"K": 10.0}
+        accepted = _probe(_run, cfg, "growth")
+        assert accepted == {"law"} | _documented("run", f"growth.{name}"), name
+    assert _documented("run", "growth") == {"law"}
+
+
 def _fit(cfg):
     from spheroid.fitting.config import load_fit_config
 

@@ -44,10 +44,10 @@ class Table:
 def _declared(module: ModuleType, name: str) -> tuple[str, ...] | None:
     """The keys a module declares for table ``name`` (``_NAME_KEYS`` or ``_NAME``)."""
     stem = name.upper().replace(".", "_")
-    for attr in (f"_{stem}_KEYS", f"_{stem}"):
+    for attr in (f"_{stem}_KEYS", f"{stem}_KEYS", f"_{stem}"):
         value = getattr(module, attr, None)
         if isinstance(value, (tuple, list, dict, set, frozenset)):
-            return tuple(value)
+            return value
     return None
 
 
@@ -59,7 +59,48 @@ def _doc(module: ModuleType, table: str, key: str) -> Key:
 
 
 def _keys(module: ModuleType, table: str, names) -> dict[str, Key]:
-    return {k: _doc(module, table, k) for k in names}
+    """Keys of a declaration: names documented in ``_KEY_DOCS``, or a dict whose values
+    are :class:`Key` or ``(type, unit, default, meaning)`` tuples."""
+    out = {}
+    for k in names:
+        value = names[k] if isinstance(names, dict) else None
+        if isinstance(value, Key):
+            out[k] = value
+        elif isinstance(value, tuple) and len(value) == 4:
+            typ, unit, default, meaning = value
+            typ = {str: "string", float: "float", int: "int", bool: "bool"}.get(typ, str(typ))
+            out[k] = Key(typ, meaning, unit, default)
+        else:
+            out[k] = _doc(module, table, k)
+    return out
+
+
+def _growth_law_tables(reader: str) -> list[Table]:
+    """One table per registered growth law: its own parameters (``[growth]`` keys)."""
+    try:
+        from .growth import growth_law, growth_laws
+    except ImportError:
+        return []
+    tables = []
+    for name in growth_laws():
+        law = growth_law(name)
+        keys = {}
+        for p in law.parameters:
+            lo, hi = p.bounds
+            unit = p.unit.replace("um", "µm").replace("mu", "μ")
+            keys[p.name] = Key("float", p.meaning, unit, p.default,
+                               f"[{lo:g}, {hi:g}]" + (", log scale" if p.scale == "log"
+                                                      else ""))
+        models = ", ".join(getattr(law, "models", ()) or ())
+        intro = f"Parameters of `law = \"{name}\"`"
+        if getattr(law, "citation", ""):
+            intro += f" ({law.citation})"
+        if models:
+            intro += f"; models: {models}"
+        intro += "." if keys else "; it has no parameters of its own."
+        tables.append(Table(reader, f"growth.{name}", intro, keys,
+                            heading=f'[growth] law = "{name}"'))
+    return tables
 
 
 def _numpydoc_parameters(doc: str) -> dict[str, str]:
@@ -172,7 +213,14 @@ def _run_tables() -> list[Table]:
             continue
         declared = _declared(m, name)
         if declared is not None:
-            tables.append(Table("run", name, "", _keys(m, name, declared)))
+            intro = ""
+            if name == "growth":
+                intro = ("The growth law (`spheroid.growth`): `law` and any of the law's own "
+                         "parameters (the tables that follow); omitted ones take the law's "
+                         "defaults.")
+            tables.append(Table("run", name, intro, _keys(m, name, declared)))
+            if name == "growth":
+                tables += _growth_law_tables("run")
     return tables
 
 
