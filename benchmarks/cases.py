@@ -1,4 +1,4 @@
-"""The benchmark cases of issue 7: the paper's Table 1 and Table 2 set-ups.
+"""The benchmark cases: the paper's Table 1 and Table 2 set-ups.
 
 Each case is a plain record; :func:`run_case` runs it through the public
 :func:`spheroid.simulate` with the given grid ``N``, largest time step ``dt_max`` and

@@ -1,4 +1,4 @@
-"""Benchmark of issue 7: the cost of one simulation at a stated accuracy.
+"""Benchmark: the cost of one simulation at a stated accuracy.
 
 Usage::
 
@@ -432,7 +432,7 @@ def _settings():
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="spheroid speed benchmark (issue 7)")
+    ap = argparse.ArgumentParser(description="spheroid speed benchmark")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     ap.add_argument("--quick", action="store_true", help="fewer repeats, smaller studies")
     ap.add_argument("--cases", nargs="*", default=None)

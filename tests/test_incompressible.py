@@ -1,4 +1,4 @@
-"""Verification of the incompressible solver (issue 2, checks a-f)."""
+"""Verification of the incompressible solver: convergence orders, analytic limits, outcomes."""
 
 import numpy as np
 import pytest
