@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import re
@@ -40,6 +41,7 @@ EXAMPLE_RE = re.compile(r"<!--\s*example:\s*([\w.-]+\.py)\s*-->")
 INCLUDE_RE = re.compile(r"<!--\s*include:\s*([\w./-]+)\s*-->")
 IF_PAGE_RE = re.compile(r"<!--\s*if-page:\s*([\w./-]+\.md)\s*-->(.*?)<!--\s*end-if\s*-->",
                         re.S)
+SLOW_EXAMPLES = {"dask_sweep.py"}
 FENCE = {".toml": "toml", ".py": "python", ".csv": "text", ".json": "json"}
 
 _results: dict[str, dict] = {}
@@ -75,23 +77,34 @@ def on_config(config, **kwargs):
 
 
 # ------------------------------------------------------------------ generated files
-def _run_example(name: str) -> dict:
-    script = EXAMPLES / name
-    if not script.is_file():
-        raise PluginError(f"<!-- example: {name} -->: examples/{name} does not exist")
-    tmp = Path(tempfile.mkdtemp(prefix=f"spheroid-docs-{script.stem}-"))
+def _run_group(names: list[str]) -> dict[str, dict]:
+    """Run ``examples/NAME`` for each name, in one Python process, each in a fresh
+    temporary folder; return stdout, figures and wall time per name."""
+    folders = {}
+    for name in names:
+        if not (EXAMPLES / name).is_file():
+            raise PluginError(f"<!-- example: {name} -->: examples/{name} does not exist")
+        folders[name] = Path(tempfile.mkdtemp(prefix=f"spheroid-docs-{Path(name).stem}-"))
+    results = Path(tempfile.mkdtemp(prefix="spheroid-docs-")) / "walls.json"
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONHASHSEED="0")
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), env.get("PYTHONPATH", "")])
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, str(script)], cwd=tmp, env=env,
-                          capture_output=True, text=True, timeout=300)
-    wall = time.perf_counter() - t0
+    args = [a for name in names for a in (str(EXAMPLES / name), str(folders[name]))]
+    proc = subprocess.run([sys.executable, str(Path(__file__).with_name("run_examples.py")),
+                           str(results), *args], env=env, capture_output=True, text=True,
+                          timeout=600)
     if proc.returncode != 0:
-        raise PluginError(f"examples/{name} failed (exit {proc.returncode}) while building "
-                          f"the docs:\n{proc.stdout[-2000:]}\n{proc.stderr[-4000:]}")
-    figures = sorted(p for p in tmp.rglob("*.png"))
-    log.info("ran examples/%s in %.1f s (%d figures)", name, wall, len(figures))
-    return {"stdout": proc.stdout, "figures": figures, "wall": wall, "tmp": tmp}
+        raise PluginError("an example failed while building the docs:\n"
+                          f"{proc.stdout[-2000:]}\n{proc.stderr[-4000:]}")
+    walls = json.loads(results.read_text())
+    out = {}
+    for name in names:
+        tmp = folders[name]
+        stdout = (tmp / "_stdout.txt").read_text()
+        figures = sorted(tmp.rglob("*.png"))
+        wall = walls[str(EXAMPLES / name)]
+        log.info("ran examples/%s in %.1f s (%d figures)", name, wall, len(figures))
+        out[name] = {"stdout": stdout, "figures": figures, "wall": wall, "tmp": tmp}
+    return out
 
 
 def on_files(files: Files, config, **kwargs):
@@ -105,10 +118,13 @@ def on_files(files: Files, config, **kwargs):
             for name in EXAMPLE_RE.findall(Path(f.abs_src_path).read_text()):
                 if name not in wanted:
                     wanted.append(name)
+    # two processes (the machine's cores); the slowest example (a Dask cluster) alone
+    slow = [n for n in wanted if n in SLOW_EXAMPLES]
+    groups = [g for g in (slow, [n for n in wanted if n not in SLOW_EXAMPLES]) if g]
     t0 = time.perf_counter()
     with ThreadPoolExecutor(max_workers=2) as pool:
-        for name, res in zip(wanted, pool.map(_run_example, wanted), strict=True):
-            _results[name] = res
+        for res in pool.map(_run_group, groups):
+            _results.update(res)
     if wanted:
         log.info("ran %d examples in %.1f s", len(wanted), time.perf_counter() - t0)
     for name, res in _results.items():
