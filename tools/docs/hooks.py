@@ -2,7 +2,8 @@
 
 * **Optional pages.** A nav entry whose Markdown file does not exist (a page that another
   branch adds) is dropped from the navigation instead of failing the build; so is a block
-  ``<!-- if-page: NAME.md --> ... <!-- end-if -->`` in a page when NAME.md is missing.
+  ``<!-- if-page: NAME.md --> ... <!-- end-if -->`` in a page when NAME.md is missing. A
+  page that exists but is not in the nav is listed under "More".
 * **Generated pages.** ``reference/configuration.md`` is rendered from the TOML readers'
   own declarations (:func:`spheroid._config_reference.reference_markdown`).
 * **Executed tutorials.** ``<!-- example: NAME.py -->`` in a page runs ``examples/NAME.py``
@@ -70,9 +71,34 @@ def _exists(path: str, docs_dir: Path) -> bool:
     return "://" in path or path in GENERATED or (docs_dir / path).is_file()
 
 
+def _nav_paths(nav) -> set[str]:
+    out: set[str] = set()
+    for item in nav:
+        value = next(iter(item.values())) if isinstance(item, dict) else item
+        out |= _nav_paths(value) if isinstance(value, list) else {value}
+    return out
+
+
+def _title(path: Path) -> str:
+    for line in path.read_text().splitlines():
+        if line.startswith("# "):
+            return line[2:].strip()
+    return path.stem.replace("-", " ").capitalize()
+
+
 def on_config(config, **kwargs):
     if config.nav:
-        config.nav = _filter_nav(config.nav, Path(config.docs_dir))
+        docs_dir = Path(config.docs_dir)
+        config.nav = _filter_nav(config.nav, docs_dir)
+        # a page another branch adds without a nav entry still gets one, under "More"
+        listed = _nav_paths(config.nav)
+        extra = [{_title(p): p.relative_to(docs_dir).as_posix()}
+                 for p in sorted(docs_dir.rglob("*.md"))
+                 if p.relative_to(docs_dir).as_posix() not in listed]
+        if extra:
+            log.info("nav: pages not in mkdocs.yml's nav listed under 'More': %s",
+                     ", ".join(next(iter(e.values())) for e in extra))
+            config.nav.append({"More": extra})
     return config
 
 
