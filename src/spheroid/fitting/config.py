@@ -107,6 +107,11 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                             "'near-optimal' (bands, violins)", default=0.10, allowed="> 0"),
         "paper": Key("table", "reference values printed next to the fit (bundled paper fits: "
                      "the paper's parameters and ERR)"),
+        "growth": Key("table", "the growth law: `law` and fixed values of its own "
+                      "parameters, as the `[growth]` table of `spheroid run` "
+                      "configurations; a law parameter is fitted by naming it in "
+                      "`[stage.parameters]` (bounds inside the law's range)",
+                      default='law = "paper"'),
     },
     "stage": {
         "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),
