@@ -1,0 +1,188 @@
+r"""Tensor form of the compressible neo-Hookean tissue for the axisymmetric solver.
+
+Tensors are stored as arrays of shape ``(..., 3, 3)`` in the cylindrical basis
+:math:`(e_r, e_z, e_\theta)`; in axisymmetry without torsion every tensor of the model is
+block-diagonal: an (r, z) block and the hoop component :math:`(\theta\theta)`.
+
+With :math:`\mathbf F = \mathbf F_e\mathbf F_g`, :math:`J_e = \det\mathbf F_e`,
+:math:`I_1 = \operatorname{tr}(\mathbf F_e\mathbf F_e^T)` and the energy of paper Eq.
+``eq:W_elas`` (d = 3, per unit volume of the grown state, shear modulus μ):
+
+.. math::
+
+   W &= \tfrac12\mu(J_e^{-2/3}I_1 - 3) + \tfrac12 K(J_e - 1)^2, \\
+   \mathbf P_e &= \partial W/\partial\mathbf F_e
+       = \mu J_e^{-2/3}\bigl(\mathbf F_e - \tfrac{I_1}{3}\mathbf F_e^{-T}\bigr)
+         + K(J_e - 1)J_e\mathbf F_e^{-T}, \\
+   \boldsymbol\sigma &= J_e^{-1}\mathbf P_e\mathbf F_e^T
+       = \mu J_e^{-5/3}\bigl(\mathbf B_e - \tfrac{I_1}{3}\mathbf I\bigr) + K(J_e-1)\mathbf I
+       \quad\text{(paper Eq. ``stress``)}, \\
+   \mathbf P &= J_g\,\mathbf P_e\,\mathbf F_g^{-T}
+       \quad\text{(first Piola stress on the initial configuration)}.
+
+The radial formulas of :mod:`spheroid.constitutive` are the diagonal case of these; the
+tests check that. The directional derivative :func:`piola_derivative` is the consistent
+tangent of Newton's method (checked against finite differences in the tests).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["COMPONENTS", "det", "inv", "elastic_part", "first_invariant", "strain_energy",
+           "piola_elastic", "piola", "cauchy", "piola_derivative", "tangent",
+           "rearrangement_tensor", "growth_increment"]
+
+#: order of the non-zero components of a block-diagonal axisymmetric tensor (row, col)
+COMPONENTS = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 2))
+
+
+def _mm(A, B):
+    return np.einsum("...ij,...jk->...ik", A, B)
+
+
+def _tr(A):
+    return np.einsum("...ii->...", A)
+
+
+def det(A):
+    """Determinant of block-diagonal tensors ``(..., 3, 3)``."""
+    return (A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]) * A[..., 2, 2]
+
+
+def inv(A):
+    """Inverse of block-diagonal tensors ``(..., 3, 3)`` (closed form)."""
+    d2 = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
+    out = np.zeros_like(A)
+    out[..., 0, 0] = A[..., 1, 1] / d2
+    out[..., 1, 1] = A[..., 0, 0] / d2
+    out[..., 0, 1] = -A[..., 0, 1] / d2
+    out[..., 1, 0] = -A[..., 1, 0] / d2
+    out[..., 2, 2] = 1.0 / A[..., 2, 2]
+    return out
+
+
+def elastic_part(F, Fg):
+    r""":math:`\mathbf F_e = \mathbf F\mathbf F_g^{-1}`."""
+    return _mm(F, inv(Fg))
+
+
+def first_invariant(Fe):
+    r""":math:`I_1 = \operatorname{tr}(\mathbf F_e\mathbf F_e^T) = \mathbf F_e:\mathbf F_e`."""
+    return np.einsum("...ij,...ij->...", Fe, Fe)
+
+
+def strain_energy(Fe, mu, K):
+    r"""Compressible neo-Hookean energy :math:`W` [μ] per unit grown volume (Eq. ``eq:W_elas``)."""
+    J = det(Fe)
+    return 0.5 * mu * (J ** (-2.0 / 3.0) * first_invariant(Fe) - 3.0) + 0.5 * K * (J - 1.0) ** 2
+
+
+def piola_elastic(Fe, mu, K):
+    r""":math:`\mathbf P_e = \partial W/\partial\mathbf F_e` [μ]."""
+    J = det(Fe)
+    I1 = first_invariant(Fe)
+    FiT = np.swapaxes(inv(Fe), -1, -2)
+    a = mu * J ** (-2.0 / 3.0)
+    b = -a * I1 / 3.0 + K * (J - 1.0) * J
+    return a[..., None, None] * Fe + b[..., None, None] * FiT
+
+
+def piola(F, Fg, mu, K):
+    r"""First Piola stress :math:`\mathbf P = J_g\mathbf P_e\mathbf F_g^{-T}` [μ]."""
+    Fe = elastic_part(F, Fg)
+    Jg = det(Fg)
+    return Jg[..., None, None] * _mm(piola_elastic(Fe, mu, K), np.swapaxes(inv(Fg), -1, -2))
+
+
+def cauchy(Fe, mu, K):
+    r"""Cauchy stress :math:`\boldsymbol\sigma = J_e^{-1}\mathbf P_e\mathbf F_e^T` [μ] (Eq. ``stress``)."""
+    J = det(Fe)
+    I1 = first_invariant(Fe)
+    B = _mm(Fe, np.swapaxes(Fe, -1, -2))
+    a = mu * J ** (-5.0 / 3.0)
+    out = a[..., None, None] * B
+    iso = -a * I1 / 3.0 + K * (J - 1.0)
+    for i in range(3):
+        out[..., i, i] += iso
+    return out
+
+
+def _piola_elastic_derivative(Fe, H, mu, K):
+    r"""Directional derivative :math:`d\mathbf P_e[\mathbf H]` of :func:`piola_elastic`."""
+    J = det(Fe)
+    I1 = first_invariant(Fe)
+    Fi = inv(Fe)
+    FiT = np.swapaxes(Fi, -1, -2)
+    trFiH = _tr(_mm(Fi, H))              # dJ = J tr(Fe^-1 H)
+    FH = np.einsum("...ij,...ij->...", Fe, H)   # dI1 = 2 Fe:H
+    FiTHTFiT = _mm(_mm(FiT, np.swapaxes(H, -1, -2)), FiT)   # d(Fe^-T) = -Fe^-T H^T Fe^-T
+    a = mu * J ** (-2.0 / 3.0)
+    e = lambda s: s[..., None, None]  # noqa: E731
+    return (e(-2.0 / 3.0 * a * trFiH) * (Fe - e(I1 / 3.0) * FiT)
+            + e(a) * (H - e(2.0 / 3.0 * FH) * FiT + e(I1 / 3.0) * FiTHTFiT)
+            + e(K * (2.0 * J - 1.0) * J * trFiH) * FiT
+            - e(K * (J - 1.0) * J) * FiTHTFiT)
+
+
+def piola_derivative(F, Fg, H, mu, K):
+    r"""Directional derivative of :func:`piola` in F: :math:`d\mathbf P[\mathbf H] =
+    J_g\,d\mathbf P_e[\mathbf H\mathbf F_g^{-1}]\,\mathbf F_g^{-T}` (F_g fixed)."""
+    Fgi = inv(Fg)
+    Fe = _mm(F, Fgi)
+    Jg = det(Fg)
+    dPe = _piola_elastic_derivative(Fe, _mm(H, Fgi), mu, K)
+    return Jg[..., None, None] * _mm(dPe, np.swapaxes(Fgi, -1, -2))
+
+
+def tangent(F, Fg, mu, K):
+    r"""The 5×5 tangent :math:`A_{kl} = \partial P_k/\partial F_l` over :data:`COMPONENTS`,
+    shape ``(..., 5, 5)``."""
+    shape = F.shape[:-2]
+    A = np.empty(shape + (5, 5))
+    for m, (k, l) in enumerate(COMPONENTS):
+        H = np.zeros(shape + (3, 3))
+        H[..., k, l] = 1.0
+        dP = piola_derivative(F, Fg, H, mu, K)
+        for n, (i, j) in enumerate(COMPONENTS):
+            A[..., n, m] = dP[..., i, j]
+    return A
+
+
+def rearrangement_tensor(Fe, beta):
+    r"""Rearrangement rate of the growth tensor in the grown state,
+    :math:`\tilde{\boldsymbol\Gamma}_D = \mathbf F_e^{-1}\boldsymbol\Gamma_D\mathbf F_e
+    = \beta\bigl(\mathbf C_e - \tfrac13\operatorname{tr}\mathbf C_e\,\mathbf I\bigr)`,
+    :math:`\mathbf C_e = \mathbf F_e^T\mathbf F_e` — the pull-back of paper Eq.
+    ``eq:gamma_D`` :math:`\boldsymbol\Gamma_D = \beta(\mathbf B_e - \tfrac13 I_1\mathbf I)`
+    [1/day] (see docs/axisymmetric.md)."""
+    C = _mm(np.swapaxes(Fe, -1, -2), Fe)
+    I1 = _tr(C)
+    out = beta * C
+    for i in range(3):
+        out[..., i, i] -= beta * I1 / 3.0
+    return out
+
+
+def growth_increment(G, dt):
+    r"""Exact exponential :math:`\exp(\Delta t\,\tilde{\boldsymbol\Gamma})` of a symmetric
+    block-diagonal growth velocity gradient (closed form of the 2×2 block), so that
+    :math:`\mathbf F_g^{n+1} = \exp(\Delta t\tilde{\boldsymbol\Gamma}^n)\mathbf F_g^n` keeps
+    :math:`\det\mathbf F_g^{n+1} = e^{\Delta t\gamma^n}\det\mathbf F_g^n` exactly."""
+    S = dt * G
+    a = S[..., 0, 0]
+    d = S[..., 1, 1]
+    b = 0.5 * (S[..., 0, 1] + S[..., 1, 0])
+    m = 0.5 * (a + d)
+    delta = np.sqrt((0.5 * (a - d)) ** 2 + b * b)
+    em = np.exp(m)
+    ch = np.cosh(delta)
+    sh = np.where(delta > 1e-12, np.sinh(delta) / np.where(delta > 1e-12, delta, 1.0),
+                  1.0 + delta * delta / 6.0)
+    out = np.zeros_like(S)
+    out[..., 0, 0] = em * (ch + sh * (a - m))
+    out[..., 1, 1] = em * (ch + sh * (d - m))
+    out[..., 0, 1] = em * sh * b
+    out[..., 1, 0] = em * sh * b
+    out[..., 2, 2] = np.exp(S[..., 2, 2])
+    return out

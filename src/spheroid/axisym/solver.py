@@ -1,0 +1,563 @@
+r"""Axisymmetric (r, z) finite-element solver of the growth-elasticity framework.
+
+Lagrangian formulation on the initial configuration (quarter section r ≥ 0, z ≥ 0 of
+the body; axis and mirror plane are symmetry boundaries), compressible model:
+
+* **Kinematics.** Displacement u = (u_r, u_z) in quadratic (P2) triangles
+  (:mod:`scikit-fem <skfem>`); :math:`\mathbf F = \mathbf I + \nabla_X\mathbf u` with
+  the hoop stretch :math:`F_{\theta\theta} = 1 + u_r/R`; the growth tensor
+  :math:`\mathbf F_g` is stored at every quadrature point (components rr, rz, zr, zz,
+  θθ), :math:`\mathbf F_e = \mathbf F\mathbf F_g^{-1}`.
+* **Equilibrium** (paper Eq. ``eq:mech_equil``), quasi-static, by Newton's method with
+  the consistent tangent of :mod:`.material`:
+  :math:`\int J_g\mathbf P_e\mathbf F_g^{-T}:\nabla_X\delta\mathbf u\,2\pi R\,dA
+  = \delta W_{ext}`.
+* **Loads.** Free; a follower pressure :math:`-P\mathbf n` on the current surface;
+  a gel (a surrounding neo-Hookean domain of shear modulus :math:`c_H` and bulk
+  modulus ``gel_K``·c_H, stress-free at t = 0, traction-free far boundary); optional
+  rigid frictionless plates at :math:`z = \pm z_w` (penalty contact).
+* **Nutrient** (paper Eq. ``eq:c_evol``) on the current configuration, pulled back:
+  material time derivative, backward Euler, c = 1 on the tumour surface,
+  :math:`\int J_g[(c - c^n)/\Delta t + (\gamma_c + \gamma)c]\phi
+  + D J_g\,\mathbf C^{-1}\nabla_X c\cdot\nabla_X\phi = 0` (ρJ = J_g).
+* **Growth** (paper Eqs. ``eq:Fg_evol``, ``eq:Gamma_decomp``, ``eq:gamma_D``):
+  :math:`\dot{\mathbf F}_g = \tilde{\boldsymbol\Gamma}\mathbf F_g`,
+  :math:`\tilde{\boldsymbol\Gamma} = \tfrac13\gamma\mathbf I
+  + \beta\,\mathrm{dev}(\mathbf F_e^T\mathbf F_e)`, γ from the growth-law interface
+  (:func:`spheroid.growth.growth_law`), updated by the exact exponential of the rate at
+  the start of the step (first order in Δt).
+
+One step: rates at t_n → F_g^{n+1} → Newton for u^{n+1} → nutrient c^{n+1}.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+from ..constitutive import (
+    normal_stress_average,
+    sigma_rr_compressible,
+    sigma_tt_compressible,
+)
+from ..errors import ParameterError, SolverError
+from ..parameters import Parameters
+from ..scenarios import Free, Gel, Pressure
+from . import material as mat
+from .mesh import SectionMesh, section_mesh
+
+__all__ = ["AxisymmetricModel", "AxisymmetricResult", "equivalent_radial_stretches"]
+
+
+def equivalent_radial_stretches(J, I1, hoop_sq):
+    r"""Radial stretches :math:`(f_{er}, f_{e\theta})` with the same invariants
+    :math:`J_e = f_{er}f_{e\theta}^2` and :math:`I_1 = f_{er}^2 + 2f_{e\theta}^2`.
+
+    :math:`s = f_{e\theta}^2` solves :math:`2s^3 - I_1 s^2 + J_e^2 = 0` (two positive
+    roots, on either side of :math:`I_1/3`); the root on the side of the actual hoop
+    stretch squared ``hoop_sq`` is taken, so that in radial symmetry the true stretches
+    are returned. Used to evaluate a growth law (whose interface is written in the radial
+    stretches) at a general axisymmetric state; exact for laws that depend on the state
+    only through the invariants (the paper's law).
+    """
+    J = np.asarray(J, dtype=float)
+    I1 = np.asarray(I1, dtype=float)
+    # depressed cubic y^3 + p y + q = 0 with s = y + I1/6
+    p = -I1 * I1 / 12.0
+    q = -I1 ** 3 / 108.0 + 0.5 * J * J
+    m = 2.0 * np.sqrt(-p / 3.0)
+    arg = np.clip(3.0 * q / (p * m), -1.0, 1.0)
+    th = np.arccos(arg) / 3.0
+    s_big = m * np.cos(th) + I1 / 6.0
+    s_mid = m * np.cos(th - 2.0 * math.pi / 3.0) + I1 / 6.0
+    s = np.where(hoop_sq >= I1 / 3.0, s_big, s_mid)
+    fe_t = np.sqrt(s)
+    return J / s, fe_t
+
+
+@dataclass
+class AxisymmetricResult:
+    """Saved output of an axisymmetric run.
+
+    ``t`` [day], ``R`` volume-equivalent radius (3V/4π)^{1/3} [µm], ``extent_r`` and
+    ``extent_z`` the surface's largest r and z [µm] (semi-axes of an ellipsoid),
+    ``snapshots`` the nodal fields at each saved time (see
+    :meth:`AxisymmetricModel.snapshot`), ``stats`` step counts and timings.
+    """
+
+    t: np.ndarray
+    R: np.ndarray
+    extent_r: np.ndarray
+    extent_z: np.ndarray
+    snapshots: list
+    status: str = "success"
+    message: str = ""
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def aspect_ratio(self) -> np.ndarray:
+        """extent_z / extent_r (1 for a sphere, < 1 oblate, > 1 prolate)."""
+        return self.extent_z / self.extent_r
+
+
+class AxisymmetricModel:
+    """The axisymmetric compressible growth model on a quarter-section mesh.
+
+    Parameters
+    ----------
+    parameters : Parameters
+        Tumour parameters; ``K`` (bulk modulus, units of μ) is required.
+    load : Free, Pressure or Gel
+        A gel is meshed (``gel_extent``, ``gel_K``) and stress-free at t = 0.
+    a, c : float
+        Initial semi-axes along r and z [µm] (a = c: sphere).
+    h : float, optional
+        Mesh size [µm] (default max(a, c)/8).
+    gel_extent : float
+        Outer boundary of the gel domain in units of the tumour size (default 10).
+    gel_K : float
+        Gel bulk modulus in units of its shear modulus c_H (default 1000: nearly
+        incompressible, like the analytic gel traction of the radial model).
+    wall_z : float, optional
+        Rigid frictionless plates at z = ±wall_z [µm] (penalty contact).
+    growth : str
+        Growth law name (only ``"paper"``: its rearrangement is written in tensor form).
+    """
+
+    def __init__(self, parameters: Parameters, load, a: float, c: float, *,
+                 h: float | None = None, gel_extent: float = 10.0, gel_K: float = 1000.0,
+                 wall_z: float | None = None, wall_penalty: float = 100.0,
+                 growth: str = "paper", newton_tol: float = 1e-9, max_newton: int = 25):
+        from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
+
+        from ..growth import growth_law, tumour_array
+
+        if not isinstance(parameters, Parameters):
+            raise ParameterError("'parameters' must be a spheroid.Parameters")
+        if parameters.K is None:
+            raise ParameterError("the axisymmetric solver implements the compressible model: "
+                                 "give the bulk modulus 'K' (> 0, units of mu)")
+        if not isinstance(load, (Free, Pressure, Gel)):
+            raise ParameterError(f"axisymmetric solver: load {load!r} is not supported; "
+                                 "allowed: Free, Pressure, Gel (no load protocols)")
+        if isinstance(load, Gel) and load.R_ref is not None:
+            raise ParameterError("axisymmetric solver: the gel is stress-free at t = 0; "
+                                 f"R_ref = {load.R_ref} is not supported (leave it unset)")
+        law = growth_law(growth)
+        if law.name != "paper":
+            raise ParameterError(f"axisymmetric solver: growth law {growth!r} is not "
+                                 "supported; only 'paper' has a tensor form of Gamma_D here")
+        self.law = law
+        self.tumour = tumour_array(parameters)
+        self.theta = np.zeros(0)
+        self.p = parameters
+        self.load = load
+        self.semi_a, self.semi_c = float(a), float(c)
+        L = max(self.semi_a, self.semi_c)
+        self.h = float(h) if h is not None else L / 8.0
+        self.gel = isinstance(load, Gel)
+        self.sm: SectionMesh = section_mesh(self.semi_a, self.semi_c, self.h,
+                                            gel_extent=gel_extent if self.gel else None)
+        mesh = self.sm.mesh
+        self.mesh = mesh
+        self.newton_tol = newton_tol
+        self.max_newton = max_newton
+        self.L = L
+
+        # --- mechanics
+        self.ev = ElementVector(ElementTriP2())
+        bu = Basis(mesh, self.ev, intorder=4)
+        self.bu = bu
+        X = bu.global_coordinates().value
+        self.Xr = X[0]
+        nb = bu.Nbfun
+        nel, nq = bu.dx.shape
+        B = np.zeros((nel, nq, 5, nb))
+        for i in range(nb):
+            f = bu.basis[i][0]
+            B[:, :, 0, i] = f.grad[0, 0]
+            B[:, :, 1, i] = f.grad[0, 1]
+            B[:, :, 2, i] = f.grad[1, 0]
+            B[:, :, 3, i] = f.grad[1, 1]
+            B[:, :, 4, i] = f.value[0] / self.Xr
+        self.B = B
+        self.w = bu.dx * self.Xr
+        self.edofs = bu.element_dofs
+        self.ndof = bu.N
+        self.tumour_el = np.sort(self.sm.tumour_elements)
+        mu = np.ones(nel)
+        K = np.full(nel, float(parameters.K))
+        if self.gel:
+            gel_el = self.sm.gel_elements
+            mu[gel_el] = load.c_H
+            K[gel_el] = gel_K * load.c_H
+        self.mu = np.repeat(mu[:, None], nq, axis=1)
+        self.Kb = np.repeat(K[:, None], nq, axis=1)
+        self.Fg = np.broadcast_to(np.eye(3), (nel, nq, 3, 3)).copy()
+        fixed = [bu.get_dofs("axis").all("u^1"), bu.get_dofs("equator").all("u^2")]
+        self.fixed = np.unique(np.concatenate(fixed))
+        self.free = np.setdiff1d(np.arange(self.ndof), self.fixed)
+        rows = np.repeat(self.edofs.T[:, :, None], nb, axis=2)
+        self._rows = rows.ravel()
+        self._cols = np.swapaxes(rows, 1, 2).ravel()
+        self.u = np.zeros(self.ndof)
+        self.P_ext = float(load.P_ext) if isinstance(load, Pressure) else 0.0
+        self.fb = None
+        if self.P_ext != 0.0 or wall_z is not None:
+            self.fb = FacetBasis(mesh, self.ev, facets=mesh.boundaries["surface"], intorder=4)
+        self.wall_z = None if wall_z is None else float(wall_z)
+        self.wall_k = wall_penalty * (parameters.K + 1.0) / self.h
+        if self.wall_z is not None and self.wall_z <= 0:
+            raise ParameterError(f"'wall_z' must be > 0 (um), got {wall_z!r}")
+
+        # --- nutrient (scalar P2 on the tumour elements)
+        bc = Basis(mesh, ElementTriP2(), intorder=4, elements=self.tumour_el)
+        self.bc = bc
+        assert np.array_equal(bc.tind, self.tumour_el)
+        nbc = bc.Nbfun
+        self.phi = np.stack([bc.basis[i][0].value for i in range(nbc)], axis=-1)  # (ne,nq,nb)
+        self.dphi = np.stack([np.moveaxis(bc.basis[i][0].grad, 0, -1) for i in range(nbc)],
+                             axis=-1)  # (ne, nq, 2, nb)
+        self.wc = bc.dx * self.Xr[self.tumour_el]
+        self.cdofs = bc.element_dofs
+        used = np.unique(self.cdofs)
+        surf = bc.get_dofs("surface").all()
+        self.c_free = np.setdiff1d(used, surf)
+        self.c = np.ones(bc.N)
+        rows = np.repeat(self.cdofs.T[:, :, None], nbc, axis=2)
+        self._crows = rows.ravel()
+        self._ccols = np.swapaxes(rows, 1, 2).ravel()
+        self.gamma = np.zeros(self.wc.shape)
+        self.stats = {"newton_iterations": 0, "t_mech": 0.0, "t_nutrient": 0.0,
+                      "t_growth": 0.0, "steps": 0}
+
+    # ------------------------------------------------------------------ kinematics
+    def deformation_gradient(self, u: np.ndarray | None = None) -> np.ndarray:
+        """F at the quadrature points, shape (nel, nq, 3, 3)."""
+        u = self.u if u is None else u
+        H = np.einsum("eqka,ae->eqk", self.B, u[self.edofs])
+        F = np.zeros(H.shape[:2] + (3, 3))
+        F[..., 0, 0] = 1.0 + H[..., 0]
+        F[..., 0, 1] = H[..., 1]
+        F[..., 1, 0] = H[..., 2]
+        F[..., 1, 1] = 1.0 + H[..., 3]
+        F[..., 2, 2] = 1.0 + H[..., 4]
+        return F
+
+    def _scatter(self, fe: np.ndarray) -> np.ndarray:
+        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.ndof)
+
+    def residual(self, u: np.ndarray, with_tangent: bool = True):
+        """Residual (internal minus external virtual work) and, optionally, its
+        Jacobian (CSR) at displacement ``u``."""
+        F = self.deformation_gradient(u)
+        P = mat.piola(F, self.Fg, self.mu, self.Kb)
+        Pk = np.stack([P[..., i, j] for i, j in mat.COMPONENTS], axis=-1)
+        fe = np.einsum("eqka,eqk,eq->ae", self.B, Pk, self.w)
+        res = self._scatter(fe)
+        Kmat = None
+        if with_tangent:
+            A = mat.tangent(F, self.Fg, self.mu, self.Kb)
+            AB = np.einsum("eqkl,eqlb->eqkb", A, self.B)
+            Ke = np.einsum("eqka,eqkb,eq->eab", self.B, AB, self.w)
+            Kmat = sp.coo_matrix((Ke.ravel(), (self._rows, self._cols)),
+                                 shape=(self.ndof, self.ndof)).tocsr()
+        if self.fb is not None:
+            r2, K2 = self._surface_terms(u, with_tangent)
+            res = res + r2
+            if with_tangent:
+                Kmat = Kmat + K2
+        return res, Kmat
+
+    def _surface_terms(self, u, with_tangent):
+        """Follower pressure −P n on the current surface and wall-contact penalty."""
+        fb = self.fb
+        nb = fb.Nbfun
+        ul = u[fb.element_dofs]  # (nb, nf)
+        val = np.stack([fb.basis[i][0].value for i in range(nb)])       # (nb, 2, nf, nq)
+        grd = np.stack([fb.basis[i][0].grad for i in range(nb)])        # (nb, 2, 2, nf, nq)
+        U = np.einsum("anfq,af->nfq", val, ul)
+        G = np.einsum("aijfq,af->ijfq", grd, ul)
+        N = fb.normals.value
+        X = fb.global_coordinates().value
+        dx = fb.dx
+        r_cur = X[0] + U[0]
+        fe = np.zeros((nb, dx.shape[0]))
+        Ke = np.zeros((dx.shape[0], nb, nb))
+        if self.P_ext != 0.0:
+            F00, F01, F10, F11 = 1 + G[0, 0], G[0, 1], G[1, 0], 1 + G[1, 1]
+            cn0 = F11 * N[0] - F10 * N[1]
+            cn1 = -F01 * N[0] + F00 * N[1]
+            P = self.P_ext
+            # residual += -f_ext = +P ∫ (cof F N)·φ r
+            fe += P * np.einsum("afq,fq->af", val[:, 0] * cn0 + val[:, 1] * cn1, r_cur * dx)
+            if with_tangent:
+                # d(cof F N) for phi_b: cof(grad phi_b) N
+                gb = grd  # (nb, 2, 2, nf, nq)
+                dcn0 = gb[:, 1, 1] * N[0] - gb[:, 1, 0] * N[1]
+                dcn1 = -gb[:, 0, 1] * N[0] + gb[:, 0, 0] * N[1]
+                Ke += P * (np.einsum("afq,bfq,fq->fab", val[:, 0], dcn0, r_cur * dx)
+                           + np.einsum("afq,bfq,fq->fab", val[:, 1], dcn1, r_cur * dx)
+                           + np.einsum("afq,bfq,fq->fab", val[:, 0] * cn0 + val[:, 1] * cn1,
+                                       val[:, 0], dx))
+        if self.wall_z is not None:
+            gap = X[1] + U[1] - self.wall_z
+            act = gap > 0
+            pen = self.wall_k * np.where(act, gap, 0.0)
+            fe += np.einsum("afq,fq->af", val[:, 1], pen * X[0] * dx)
+            if with_tangent:
+                Ke += self.wall_k * np.einsum("afq,bfq,fq->fab", val[:, 1], val[:, 1],
+                                              np.where(act, 1.0, 0.0) * X[0] * dx)
+        res = np.bincount(fb.element_dofs.ravel(), weights=fe.ravel(), minlength=self.ndof)
+        K2 = None
+        if with_tangent:
+            rows = np.repeat(fb.element_dofs.T[:, :, None], nb, axis=2)
+            K2 = sp.coo_matrix((Ke.ravel(), (rows.ravel(), np.swapaxes(rows, 1, 2).ravel())),
+                               shape=(self.ndof, self.ndof)).tocsr()
+        return res, K2
+
+    def wall_force(self) -> float:
+        """Total force of the plate z = wall_z on the body (≥ 0, pushing down) [μ µm²]."""
+        if self.wall_z is None:
+            return 0.0
+        fb = self.fb
+        nb = fb.Nbfun
+        ul = self.u[fb.element_dofs]
+        val = np.stack([fb.basis[i][0].value for i in range(nb)])
+        U = np.einsum("anfq,af->nfq", val, ul)
+        X = fb.global_coordinates().value
+        gap = X[1] + U[1] - self.wall_z
+        return float(2 * math.pi * np.sum(self.wall_k * np.maximum(gap, 0) * X[0] * fb.dx))
+
+    def solve_equilibrium(self, t: float = 0.0) -> int:
+        """Newton's method for u with the current F_g; returns the iteration count."""
+        t0 = time.perf_counter()
+        u = self.u.copy()
+        free = self.free
+        scale = self.L
+        for it in range(1, self.max_newton + 1):
+            res, Kmat = self.residual(u)
+            if not np.all(np.isfinite(res)):
+                raise SolverError(f"axisymmetric solver: non-finite residual at t = {t:g} "
+                                  "day (an element inverted?); reduce the time step "
+                                  "[solver] dt or refine the mesh [geometry] h")
+            Kff = Kmat[free][:, free]
+            du = spsolve(Kff.tocsc(), -res[free])
+            u[free] += du
+            if np.max(np.abs(du)) < self.newton_tol * scale:
+                break
+        else:
+            raise SolverError(f"axisymmetric solver: Newton did not converge in "
+                              f"{self.max_newton} iterations at t = {t:g} day (last "
+                              f"|du| = {np.max(np.abs(du)):.3g} um); reduce [solver] dt")
+        F = self.deformation_gradient(u)
+        Fe = mat.elastic_part(F, self.Fg)
+        if np.any(mat.det(Fe) <= 0):
+            raise SolverError(f"axisymmetric solver: J_e <= 0 at t = {t:g} day; reduce "
+                              "[solver] dt or refine [geometry] h")
+        self.u = u
+        self.stats["newton_iterations"] += it
+        self.stats["t_mech"] += time.perf_counter() - t0
+        return it
+
+    # ------------------------------------------------------------------ local state
+    def tumour_state(self):
+        """F, F_e, J_e, I1 at the tumour quadrature points (ne, nq, ...)."""
+        F = self.deformation_gradient()[self.tumour_el]
+        Fe = mat.elastic_part(F, self.Fg[self.tumour_el])
+        return F, Fe, mat.det(Fe), mat.first_invariant(Fe)
+
+    def c_at_quadrature(self) -> np.ndarray:
+        return np.einsum("eqa,ae->eq", self.phi, self.c[self.cdofs])
+
+    def growth_rates(self):
+        r"""(γ, Γ̃) at the tumour quadrature points from the current state."""
+        p = self.p
+        F, Fe, J, I1 = self.tumour_state()
+        c = self.c_at_quadrature()
+        fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
+        K = p.K
+        s_rr = sigma_rr_compressible(fe_r, fe_t, K)
+        s_tt = sigma_tt_compressible(fe_r, fe_t, K)
+        sN = normal_stress_average(s_rr, s_tt)
+        x = self.current_quadrature_points()[:, self.tumour_el]
+        Req = self.radius()
+        xi = np.hypot(x[0], x[1]) / Req
+        gamma, _, _ = self.law.rates(c, J, mat.det(self.Fg[self.tumour_el]), fe_r, fe_t,
+                                     s_rr, s_tt, I1 / 3.0 - sN, 1.0 / J, xi, Req,
+                                     self.tumour, self.theta)
+        G = mat.rearrangement_tensor(Fe, p.beta)
+        for i in range(3):
+            G[..., i, i] += gamma / 3.0
+        return gamma, G
+
+    def current_quadrature_points(self) -> np.ndarray:
+        """Current (r, z) of the quadrature points, shape (2, nel, nq)."""
+        val = np.stack([self.bu.basis[i][0].value for i in range(self.bu.Nbfun)])
+        U = np.einsum("aneq,ae->neq", val, self.u[self.edofs])
+        return self.bu.global_coordinates().value + U
+
+    # ------------------------------------------------------------------ nutrient
+    def solve_nutrient(self, dt: float) -> None:
+        """Backward-Euler step of the nutrient on the current configuration."""
+        t0 = time.perf_counter()
+        p = self.p
+        F, _, _, _ = self.tumour_state()
+        Jg = mat.det(self.Fg[self.tumour_el])
+        F2 = F[..., :2, :2]
+        d2 = F2[..., 0, 0] * F2[..., 1, 1] - F2[..., 0, 1] * F2[..., 1, 0]
+        Fi = np.empty_like(F2)
+        Fi[..., 0, 0] = F2[..., 1, 1] / d2
+        Fi[..., 1, 1] = F2[..., 0, 0] / d2
+        Fi[..., 0, 1] = -F2[..., 0, 1] / d2
+        Fi[..., 1, 0] = -F2[..., 1, 0] / d2
+        Cinv = np.einsum("eqij,eqkj->eqik", Fi, Fi)   # F^-1 F^-T
+        wm = self.wc * Jg
+        mass_w = wm * (1.0 / dt + p.gamma_c + self.gamma)
+        Me = np.einsum("eqa,eqb,eq->eab", self.phi, self.phi, mass_w)
+        Se = np.einsum("eqia,eqij,eqjb,eq->eab", self.dphi, Cinv, self.dphi, p.D * wm)
+        n = self.bc.N
+        A = sp.coo_matrix(((Me + Se).ravel(), (self._crows, self._ccols)),
+                          shape=(n, n)).tocsr()
+        c_old_q = self.c_at_quadrature()
+        rhs_e = np.einsum("eqa,eq->ae", self.phi, c_old_q * wm / dt)
+        rhs = np.bincount(self.cdofs.ravel(), weights=rhs_e.ravel(), minlength=n)
+        c_new = np.ones(n)
+        fr = self.c_free
+        rhs = rhs - A @ c_new
+        c_new[fr] += spsolve(A[fr][:, fr].tocsc(), rhs[fr])
+        self.c = c_new
+        self.stats["t_nutrient"] += time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ step & outputs
+    def step(self, dt: float, t: float) -> None:
+        """Advance by dt: growth rates at t → F_g → equilibrium → nutrient."""
+        t0 = time.perf_counter()
+        gamma, G = self.growth_rates()
+        self.gamma = gamma
+        E = mat.growth_increment(G, dt)
+        self.Fg[self.tumour_el] = np.einsum("eqij,eqjk->eqik", E, self.Fg[self.tumour_el])
+        self.stats["t_growth"] += time.perf_counter() - t0
+        self.solve_equilibrium(t + dt)
+        self.solve_nutrient(dt)
+        self.stats["steps"] += 1
+
+    def volume(self) -> float:
+        r"""Current tumour volume :math:`V = 2\cdot 2\pi\int J\,R\,dA` [µm³] (both halves)."""
+        J = mat.det(self.deformation_gradient()[self.tumour_el])
+        return float(4.0 * math.pi * np.sum(J * self.w[self.tumour_el]))
+
+    def radius(self) -> float:
+        """Volume-equivalent radius (3V/4π)^{1/3} [µm]."""
+        return (3.0 * self.volume() / (4.0 * math.pi)) ** (1.0 / 3.0)
+
+    def surface_nodes(self) -> np.ndarray:
+        """Vertex indices of the tumour surface, ordered from the equator to the axis."""
+        f = self.mesh.facets[:, self.mesh.boundaries["surface"]]
+        nodes = np.unique(f)
+        p = self.bu.doflocs[:, self.bu.nodal_dofs[0, nodes]]
+        order = np.argsort(np.arctan2(p[1] / self.semi_c, p[0] / self.semi_a))
+        return nodes[order]
+
+    def current_points(self) -> np.ndarray:
+        """Current vertex coordinates (2, n_vertices) [µm]."""
+        nd = self.bu.nodal_dofs
+        return self.bu.doflocs[:, nd[0]] + self.u[nd]
+
+    def extents(self) -> tuple[float, float]:
+        """Largest current r and z of the tumour surface [µm]."""
+        x = self.current_points()[:, self.surface_nodes()]
+        return float(x[0].max()), float(x[1].max())
+
+    def quadrature_fields(self) -> dict:
+        """Fields at the tumour quadrature points: ``rho`` (current distance from the
+        centre), ``J_e``, ``sigma_rr`` (along the position vector), ``sigma_tt`` (hoop),
+        ``sigma_N``, ``c``, ``gamma``."""
+        F, Fe, J, I1 = self.tumour_state()
+        s = mat.cauchy(Fe, self.mu[self.tumour_el], self.Kb[self.tumour_el])
+        x = self.current_quadrature_points()[:, self.tumour_el]
+        rho = np.hypot(x[0], x[1])
+        er = x / rho
+        s_rr = (er[0] * er[0] * s[..., 0, 0] + er[0] * er[1] * (s[..., 0, 1] + s[..., 1, 0])
+                + er[1] * er[1] * s[..., 1, 1])
+        return {"rho": rho, "J_e": J, "sigma_rr": s_rr, "sigma_tt": s[..., 2, 2],
+                "sigma_N": (s[..., 0, 0] + s[..., 1, 1] + s[..., 2, 2]) / 3.0,
+                "c": self.c_at_quadrature(), "gamma": self.gamma}
+
+    def snapshot(self) -> dict:
+        """Nodal fields on the mesh vertices (lumped L2 projection of the quadrature
+        values; gel vertices get NaN for tumour-only fields)."""
+        q = self.quadrature_fields()
+        nv = self.bu.nodal_dofs.shape[1]
+        bc = self.bc
+        # P1 hat functions at the quadrature points = barycentric coordinates: use the
+        # vertex part of the P2 basis projected with weights of the P2 vertex functions
+        # is not positive; use the P1 values instead.
+        from skfem import Basis, ElementTriP1
+        b1 = Basis(self.mesh, ElementTriP1(), intorder=4, elements=self.tumour_el)
+        phi1 = np.stack([b1.basis[i][0].value for i in range(3)])  # (3, ne, nq)
+        dofs = b1.element_dofs
+        den = np.bincount(dofs.ravel(), weights=np.einsum("aeq,eq->ae", phi1,
+                                                          bc.dx).ravel(), minlength=nv)
+        out = {"u": self.u[self.bu.nodal_dofs].T.copy()}
+        for name in ("J_e", "sigma_rr", "sigma_tt", "sigma_N", "c", "gamma"):
+            num = np.bincount(dofs.ravel(), weights=np.einsum("aeq,eq->ae", phi1,
+                                                              q[name] * bc.dx).ravel(),
+                              minlength=nv)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[name] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
+        out["points"] = self.current_points().T.copy()
+        return out
+
+    # ------------------------------------------------------------------ time loop
+    def run(self, t_end: float, *, dt: float = 0.05, output_interval: float | None = None,
+            progress=None, keep_snapshots: bool = True) -> AxisymmetricResult:
+        """Integrate to ``t_end`` [day] with steps ≤ ``dt`` that land on the save times."""
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ParameterError(f"'dt' must be a number of days > 0, got {dt!r}")
+        if output_interval is None:
+            output_interval = t_end
+        n_out = max(1, int(round(t_end / output_interval)))
+        t_save = np.linspace(0.0, t_end, n_out + 1)
+        wall0 = time.perf_counter()
+        self.solve_equilibrium(0.0)      # pre-load (pressure) at t = 0
+        t = 0.0
+        ts, Rs, ers, ezs, snaps = [], [], [], [], []
+
+        def save():
+            ts.append(t)
+            Rs.append(self.radius())
+            er, ez = self.extents()
+            ers.append(er)
+            ezs.append(ez)
+            if keep_snapshots:
+                snaps.append(self.snapshot())
+
+        save()
+        status, message = "success", f"reached t = {t_end:g} day"
+        try:
+            for k in range(n_out):
+                span = t_save[k + 1] - t_save[k]
+                n = max(1, math.ceil(span / dt - 1e-9))
+                h = span / n
+                for _ in range(n):
+                    self.step(h, t)
+                    t += h
+                    if progress is not None:
+                        progress(t, t_end)
+                t = float(t_save[k + 1])
+                save()
+        except SolverError as exc:
+            status, message = "breakdown", str(exc)
+        self.stats["wall_s"] = time.perf_counter() - wall0
+        self.stats["n_dofs"] = int(self.ndof)
+        self.stats["n_elements"] = int(self.mesh.t.shape[1])
+        self.stats["n_tumour_elements"] = int(len(self.tumour_el))
+        return AxisymmetricResult(t=np.array(ts), R=np.array(Rs), extent_r=np.array(ers),
+                                  extent_z=np.array(ezs), snapshots=snaps, status=status,
+                                  message=message, stats=dict(self.stats))
