@@ -12,8 +12,7 @@ meshio).
 
 from __future__ import annotations
 
-__all__ = ["AxisymmetricModel", "AxisymmetricResult", "section_mesh", "run_config",
-           "GEOMETRY_KEYS"]
+__all__ = ["AxisymmetricModel", "AxisymmetricResult", "section_mesh", "run_config"]
 
 
 def __getattr__(name):

@@ -38,11 +38,11 @@ COMPONENTS = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 2))
 
 
 def _mm(A, B):
-    return np.einsum("...ij,...jk->...ik", A, B)
+    return np.matmul(A, B)
 
 
 def _tr(A):
-    return np.einsum("...ii->...", A)
+    return A[..., 0, 0] + A[..., 1, 1] + A[..., 2, 2]
 
 
 def det(A):
@@ -69,7 +69,7 @@ def elastic_part(F, Fg):
 
 def first_invariant(Fe):
     r""":math:`I_1 = \operatorname{tr}(\mathbf F_e\mathbf F_e^T) = \mathbf F_e:\mathbf F_e`."""
-    return np.einsum("...ij,...ij->...", Fe, Fe)
+    return (Fe * Fe).sum(axis=(-2, -1))
 
 
 def strain_energy(Fe, mu, K):
@@ -115,7 +115,7 @@ def _piola_elastic_derivative(Fe, H, mu, K):
     Fi = inv(Fe)
     FiT = np.swapaxes(Fi, -1, -2)
     trFiH = _tr(_mm(Fi, H))              # dJ = J tr(Fe^-1 H)
-    FH = np.einsum("...ij,...ij->...", Fe, H)   # dI1 = 2 Fe:H
+    FH = (Fe * H).sum(axis=(-2, -1))   # dI1 = 2 Fe:H
     FiTHTFiT = _mm(_mm(FiT, np.swapaxes(H, -1, -2)), FiT)   # d(Fe^-T) = -Fe^-T H^T Fe^-T
     a = mu * J ** (-2.0 / 3.0)
     e = lambda s: s[..., None, None]  # noqa: E731
@@ -137,15 +137,15 @@ def piola_derivative(F, Fg, H, mu, K):
 
 def tangent(F, Fg, mu, K):
     r"""The 5×5 tangent :math:`A_{kl} = \partial P_k/\partial F_l` over :data:`COMPONENTS`,
-    shape ``(..., 5, 5)``."""
+    shape ``(..., 5, 5)`` (the five directional derivatives evaluated at once)."""
     shape = F.shape[:-2]
-    A = np.empty(shape + (5, 5))
+    H = np.zeros((5,) + shape + (3, 3))
     for m, (k, l) in enumerate(COMPONENTS):
-        H = np.zeros(shape + (3, 3))
-        H[..., k, l] = 1.0
-        dP = piola_derivative(F, Fg, H, mu, K)
-        for n, (i, j) in enumerate(COMPONENTS):
-            A[..., n, m] = dP[..., i, j]
+        H[m, ..., k, l] = 1.0
+    dP = piola_derivative(F, Fg, H, mu, K)          # (5, ..., 3, 3)
+    A = np.empty(shape + (5, 5))
+    for n, (i, j) in enumerate(COMPONENTS):
+        A[..., n, :] = np.moveaxis(dP[..., i, j], 0, -1)
     return A
 
 

@@ -121,8 +121,9 @@ class AxisymmetricModel:
     gel_extent : float
         Outer boundary of the gel domain in units of the tumour size (default 10).
     gel_K : float
-        Gel bulk modulus in units of its shear modulus c_H (default 1000: nearly
-        incompressible, like the analytic gel traction of the radial model).
+        Gel bulk modulus in units of its shear modulus c_H (default 100, Poisson ratio
+        0.495: nearly incompressible like the analytic gel of the radial model; larger
+        values lock the quadratic triangles — see docs/axisymmetric.md).
     wall_z : float, optional
         Rigid frictionless plates at z = ±wall_z [µm] (penalty contact).
     growth : str
@@ -130,7 +131,7 @@ class AxisymmetricModel:
     """
 
     def __init__(self, parameters: Parameters, load, a: float, c: float, *,
-                 h: float | None = None, gel_extent: float = 10.0, gel_K: float = 1000.0,
+                 h: float | None = None, gel_extent: float = 10.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
                  growth: str = "paper", newton_tol: float = 1e-9, max_newton: int = 25):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
@@ -173,7 +174,7 @@ class AxisymmetricModel:
         self.ev = ElementVector(ElementTriP2())
         bu = Basis(mesh, self.ev, intorder=4)
         self.bu = bu
-        X = bu.global_coordinates().value
+        X = bu.global_coordinates().view(np.ndarray)
         self.Xr = X[0]
         nb = bu.Nbfun
         nel, nq = bu.dx.shape
@@ -184,8 +185,9 @@ class AxisymmetricModel:
             B[:, :, 1, i] = f.grad[0, 1]
             B[:, :, 2, i] = f.grad[1, 0]
             B[:, :, 3, i] = f.grad[1, 1]
-            B[:, :, 4, i] = f.value[0] / self.Xr
+            B[:, :, 4, i] = np.asarray(f)[0] / self.Xr
         self.B = B
+        self._Bt = np.ascontiguousarray(B.transpose(0, 3, 1, 2).reshape(nel, nb, nq * 5))
         self.w = bu.dx * self.Xr
         self.edofs = bu.element_dofs
         self.ndof = bu.N
@@ -206,6 +208,8 @@ class AxisymmetricModel:
         self._rows = rows.ravel()
         self._cols = np.swapaxes(rows, 1, 2).ravel()
         self.u = np.zeros(self.ndof)
+        self._u_prev = None
+        self._dt_prev = None
         self.P_ext = float(load.P_ext) if isinstance(load, Pressure) else 0.0
         self.fb = None
         if self.P_ext != 0.0 or wall_z is not None:
@@ -220,7 +224,7 @@ class AxisymmetricModel:
         self.bc = bc
         assert np.array_equal(bc.tind, self.tumour_el)
         nbc = bc.Nbfun
-        self.phi = np.stack([bc.basis[i][0].value for i in range(nbc)], axis=-1)  # (ne,nq,nb)
+        self.phi = np.stack([np.asarray(bc.basis[i][0]) for i in range(nbc)], axis=-1)  # (ne,nq,nb)
         self.dphi = np.stack([np.moveaxis(bc.basis[i][0].grad, 0, -1) for i in range(nbc)],
                              axis=-1)  # (ne, nq, 2, nb)
         self.wc = bc.dx * self.Xr[self.tumour_el]
@@ -240,7 +244,7 @@ class AxisymmetricModel:
     def deformation_gradient(self, u: np.ndarray | None = None) -> np.ndarray:
         """F at the quadrature points, shape (nel, nq, 3, 3)."""
         u = self.u if u is None else u
-        H = np.einsum("eqka,ae->eqk", self.B, u[self.edofs])
+        H = np.matmul(self.B, u[self.edofs].T[:, None, :, None])[..., 0]
         F = np.zeros(H.shape[:2] + (3, 3))
         F[..., 0, 0] = 1.0 + H[..., 0]
         F[..., 0, 1] = H[..., 1]
@@ -258,13 +262,15 @@ class AxisymmetricModel:
         F = self.deformation_gradient(u)
         P = mat.piola(F, self.Fg, self.mu, self.Kb)
         Pk = np.stack([P[..., i, j] for i, j in mat.COMPONENTS], axis=-1)
-        fe = np.einsum("eqka,eqk,eq->ae", self.B, Pk, self.w)
+        ne, nq, _, nb = self.B.shape
+        fe = np.matmul(self._Bt, (Pk * self.w[..., None]).reshape(ne, nq * 5, 1))[..., 0].T
         res = self._scatter(fe)
         Kmat = None
         if with_tangent:
             A = mat.tangent(F, self.Fg, self.mu, self.Kb)
-            AB = np.einsum("eqkl,eqlb->eqkb", A, self.B)
-            Ke = np.einsum("eqka,eqkb,eq->eab", self.B, AB, self.w)
+            ne, nq, _, nb = self.B.shape
+            AB = np.matmul(A * self.w[..., None, None], self.B).reshape(ne, nq * 5, nb)
+            Ke = np.matmul(self._Bt, AB)
             Kmat = sp.coo_matrix((Ke.ravel(), (self._rows, self._cols)),
                                  shape=(self.ndof, self.ndof)).tocsr()
         if self.fb is not None:
@@ -279,12 +285,12 @@ class AxisymmetricModel:
         fb = self.fb
         nb = fb.Nbfun
         ul = u[fb.element_dofs]  # (nb, nf)
-        val = np.stack([fb.basis[i][0].value for i in range(nb)])       # (nb, 2, nf, nq)
+        val = np.stack([np.asarray(fb.basis[i][0]) for i in range(nb)])       # (nb, 2, nf, nq)
         grd = np.stack([fb.basis[i][0].grad for i in range(nb)])        # (nb, 2, 2, nf, nq)
         U = np.einsum("anfq,af->nfq", val, ul)
         G = np.einsum("aijfq,af->ijfq", grd, ul)
-        N = fb.normals.value
-        X = fb.global_coordinates().value
+        N = np.asarray(fb.normals)
+        X = fb.global_coordinates().view(np.ndarray)
         dx = fb.dx
         r_cur = X[0] + U[0]
         fe = np.zeros((nb, dx.shape[0]))
@@ -328,16 +334,18 @@ class AxisymmetricModel:
         fb = self.fb
         nb = fb.Nbfun
         ul = self.u[fb.element_dofs]
-        val = np.stack([fb.basis[i][0].value for i in range(nb)])
+        val = np.stack([np.asarray(fb.basis[i][0]) for i in range(nb)])
         U = np.einsum("anfq,af->nfq", val, ul)
-        X = fb.global_coordinates().value
+        X = fb.global_coordinates().view(np.ndarray)
         gap = X[1] + U[1] - self.wall_z
         return float(2 * math.pi * np.sum(self.wall_k * np.maximum(gap, 0) * X[0] * fb.dx))
 
-    def solve_equilibrium(self, t: float = 0.0) -> int:
+    def solve_equilibrium(self, t: float = 0.0, guess: np.ndarray | None = None) -> int:
         """Newton's method for u with the current F_g; returns the iteration count."""
         t0 = time.perf_counter()
         u = self.u.copy()
+        if guess is not None:
+            u = guess.copy()
         free = self.free
         scale = self.L
         for it in range(1, self.max_newton + 1):
@@ -348,7 +356,16 @@ class AxisymmetricModel:
                                   "[solver] dt or refine the mesh [geometry] h")
             Kff = Kmat[free][:, free]
             du = spsolve(Kff.tocsc(), -res[free])
-            u[free] += du
+            # damped step: halve until every element keeps det F > 0
+            alpha = 1.0
+            for _ in range(12):
+                trial = u.copy()
+                trial[free] += alpha * du
+                if np.all(mat.det(self.deformation_gradient(trial)) > 0):
+                    break
+                alpha *= 0.5
+            u = trial
+            du = alpha * du
             if np.max(np.abs(du)) < self.newton_tol * scale:
                 break
         else:
@@ -398,9 +415,9 @@ class AxisymmetricModel:
 
     def current_quadrature_points(self) -> np.ndarray:
         """Current (r, z) of the quadrature points, shape (2, nel, nq)."""
-        val = np.stack([self.bu.basis[i][0].value for i in range(self.bu.Nbfun)])
+        val = np.stack([np.asarray(self.bu.basis[i][0]) for i in range(self.bu.Nbfun)])
         U = np.einsum("aneq,ae->neq", val, self.u[self.edofs])
-        return self.bu.global_coordinates().value + U
+        return self.bu.global_coordinates().view(np.ndarray) + U
 
     # ------------------------------------------------------------------ nutrient
     def solve_nutrient(self, dt: float) -> None:
@@ -443,7 +460,13 @@ class AxisymmetricModel:
         E = mat.growth_increment(G, dt)
         self.Fg[self.tumour_el] = np.einsum("eqij,eqjk->eqik", E, self.Fg[self.tumour_el])
         self.stats["t_growth"] += time.perf_counter() - t0
-        self.solve_equilibrium(t + dt)
+        # linear extrapolation of u from the last two steps as Newton's first guess
+        guess = None
+        if self._u_prev is not None and self._dt_prev is not None:
+            guess = self.u + (dt / self._dt_prev) * (self.u - self._u_prev)
+        u_old = self.u.copy()
+        self.solve_equilibrium(t + dt, guess)
+        self._u_prev, self._dt_prev = u_old, dt
         self.solve_nutrient(dt)
         self.stats["steps"] += 1
 
@@ -500,7 +523,7 @@ class AxisymmetricModel:
         # is not positive; use the P1 values instead.
         from skfem import Basis, ElementTriP1
         b1 = Basis(self.mesh, ElementTriP1(), intorder=4, elements=self.tumour_el)
-        phi1 = np.stack([b1.basis[i][0].value for i in range(3)])  # (3, ne, nq)
+        phi1 = np.stack([np.asarray(b1.basis[i][0]) for i in range(3)])  # (3, ne, nq)
         dofs = b1.element_dofs
         den = np.bincount(dofs.ravel(), weights=np.einsum("aeq,eq->ae", phi1,
                                                           bc.dx).ravel(), minlength=nv)

@@ -1,0 +1,166 @@
+"""Verification of the axisymmetric finite-element solver: consistent tangent, exact
+elastic solutions, the gel domain against the analytic gel traction, agreement with the
+radial solver for a sphere, sphericity, and observed orders of convergence."""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("skfem")
+
+from spheroid import constitutive as cm  # noqa: E402
+from spheroid import simulate  # noqa: E402
+from spheroid.axisym.mesh import section_mesh  # noqa: E402
+from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
+from spheroid.errors import ParameterError  # noqa: E402
+from spheroid.parameters import parameter_set  # noqa: E402
+from spheroid.scenarios import Free, Gel, Pressure  # noqa: E402
+
+P1 = parameter_set("table1-compressible").parameters      # K = 10, beta = 0
+P2 = parameter_set("table2-compressible").parameters      # K = 30, beta = 0.08
+
+
+def test_mesh_volume_and_tags():
+    for a, c in ((50.0, 50.0), (60.0, 35.0)):
+        sm = section_mesh(a, c, 8.0, gel_extent=4.0)
+        from skfem import Basis, ElementTriP2
+        b = Basis(sm.mesh, ElementTriP2(), intorder=4, elements=sm.tumour_elements)
+        X = b.global_coordinates().view(np.ndarray)
+        V = 4 * math.pi * float(np.sum(X[0] * b.dx))
+        assert V == pytest.approx(4 / 3 * math.pi * a * a * c, rel=2e-5)
+        assert {"axis", "equator", "surface", "outer"} <= set(sm.mesh.boundaries)
+        assert len(sm.tumour_elements) + len(sm.gel_elements) == sm.mesh.t.shape[1]
+    with pytest.raises(ParameterError, match="'h'"):
+        section_mesh(50.0, 50.0, 40.0)
+
+
+@pytest.mark.parametrize("load, wall", [(Pressure(0.4), 49.0), (Gel(0.8), None)])
+def test_assembled_tangent_matches_finite_differences(load, wall):
+    m = AxisymmetricModel(P1, load, 50.0, 40.0, h=15.0, wall_z=wall)
+    rng = np.random.default_rng(0)
+    te = m.tumour_el
+    m.Fg[te, :, 0, 0] += 0.05 * rng.random(m.Fg[te].shape[:2])
+    m.Fg[te, :, 0, 1] += 0.03 * rng.random(m.Fg[te].shape[:2])
+    m.Fg[te, :, 2, 2] += 0.04
+    u = np.zeros(m.ndof)
+    u[m.free] = 0.5 * rng.standard_normal(m.free.size)
+    u[m.fixed] = 0.0
+    _, Kmat = m.residual(u)
+    v = np.zeros(m.ndof)
+    v[m.free] = rng.standard_normal(m.free.size)
+    eps = 1e-6
+    fd = (m.residual(u + eps * v, False)[0] - m.residual(u - eps * v, False)[0]) / (2 * eps)
+    Kv = Kmat @ v
+    assert np.max(np.abs(Kv - fd)[m.free]) < 1e-6 * np.max(np.abs(Kv))
+
+
+@pytest.mark.parametrize("a, c", [(50.0, 50.0), (60.0, 35.0)])
+def test_uniform_pressure_gives_the_homogeneous_elastic_solution(a, c):
+    """Growth off: any ellipsoid under a follower pressure P is compressed uniformly,
+    K(J - 1) = -P, with its shape (aspect ratio) unchanged."""
+    P = 0.65
+    m = AxisymmetricModel(P1, Pressure(P), a, c, h=10.0)
+    m.solve_equilibrium()
+    q = m.quadrature_fields()
+    J = 1.0 - P / P1.K
+    np.testing.assert_allclose(q["J_e"], J, rtol=1e-10)
+    np.testing.assert_allclose(q["sigma_rr"], -P, atol=1e-9)
+    np.testing.assert_allclose(q["sigma_tt"], -P, atol=1e-9)
+    er, ez = m.extents()
+    assert er == pytest.approx(a * J ** (1 / 3), rel=1e-10)
+    assert ez == pytest.approx(c * J ** (1 / 3), rel=1e-10)
+
+
+def test_gel_domain_reproduces_the_analytic_gel_traction():
+    """A sphere grown isotropically by 30 % in volume (growth law off) inside the gel
+    domain: the tumour is under the uniform pressure of the gel, which must be the
+    analytic traction of a neo-Hookean gel, F_ext(R) = c_H/2 (5 - R0(R0^3 + 4R^3)/R^4)."""
+    c_H = 0.87
+    m = AxisymmetricModel(P1, Gel(c_H), 50.0, 50.0, h=7.0)
+    m.Fg[m.tumour_el] = 1.3 ** (1 / 3) * np.eye(3)
+    m.solve_equilibrium()
+    q = m.quadrature_fields()
+    F_an = cm.gel_traction(m.radius(), c_H, 50.0)
+    assert -np.mean(q["sigma_N"]) == pytest.approx(F_an, rel=3e-3)
+    assert np.std(q["sigma_N"]) < 0.02 * F_an
+
+
+def _compare_with_radial(params, load, t_end, h, dt, tol_R, tol_prof):
+    m = AxisymmetricModel(params, load, 50.0, 50.0, h=h)
+    res = m.run(t_end, dt=dt, output_interval=t_end / 2, keep_snapshots=False)
+    assert res.status == "success", res.message
+    sol = simulate(params, load, 50.0, t_end, model="compressible", output_interval=t_end)
+    R_rad = sol.radius_at(res.t)
+    np.testing.assert_allclose(res.R, R_rad, rtol=tol_R)
+    # a sphere stays a sphere
+    np.testing.assert_allclose(res.aspect_ratio, 1.0, atol=2e-3)
+    q = m.quadrature_fields()
+    xi = q["rho"] / sol.R[-1]
+    for name in ("J_e", "sigma_rr", "sigma_tt", "c"):
+        ref = np.interp(xi, sol.xi, sol.profile(name, t_end))
+        scale = max(np.ptp(sol.profile(name, t_end)), 1e-2)
+        err = np.max(np.abs(q[name] - ref)) / scale
+        assert err < tol_prof, (name, err)
+    return res, sol
+
+
+def test_free_growth_of_a_sphere_matches_the_radial_solver():
+    _compare_with_radial(P1, Free(), 3.0, 10.0, 0.05, 5e-3, 0.1)
+
+
+def test_growth_under_pressure_matches_the_radial_solver():
+    _compare_with_radial(P1, Pressure(0.65), 2.0, 10.0, 0.05, 5e-3, 0.1)
+
+
+def test_growth_with_rearrangement_matches_the_radial_solver():
+    """beta > 0 exercises the tensor rearrangement beta dev(C_e) end to end."""
+    _compare_with_radial(P2, Free(), 1.0, 10.0, 0.02, 5e-3, 0.1)
+
+
+def test_growth_in_a_gel_matches_the_radial_solver():
+    _compare_with_radial(P1, Gel(0.87), 2.0, 10.0, 0.05, 5e-3, 0.15)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("load", [Free(), Gel(0.87), Pressure(0.65)])
+def test_ten_days_within_one_percent_of_the_radial_solver(load):
+    _compare_with_radial(P1, load, 10.0, 7.0, 0.05, 1e-2, 0.1)
+
+
+def test_far_wall_changes_nothing_and_a_near_wall_flattens():
+    free = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0)
+    far = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0, wall_z=500.0)
+    near = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0, wall_z=55.0)
+    rf = free.run(2.0, dt=0.1, keep_snapshots=False)
+    rw = far.run(2.0, dt=0.1, keep_snapshots=False)
+    rn = near.run(2.0, dt=0.1, keep_snapshots=False)
+    np.testing.assert_allclose(rw.R, rf.R, rtol=1e-12)
+    assert rn.extent_z[-1] < 55.0 * 1.01
+    assert rn.aspect_ratio[-1] < 0.95
+    assert near.wall_force() > 0
+
+
+def _observed_order(values, ratio=2.0):
+    e1 = abs(values[0] - values[1])
+    e2 = abs(values[1] - values[2])
+    return math.log(e1 / e2) / math.log(ratio)
+
+
+def test_time_convergence_is_first_order():
+    R = []
+    for dt in (0.2, 0.1, 0.05):
+        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+        R.append(m.run(2.0, dt=dt, keep_snapshots=False).R[-1])
+    order = _observed_order(R)
+    assert 0.8 < order < 1.3, (R, order)
+
+
+@pytest.mark.slow
+def test_mesh_convergence_of_the_radius():
+    R = []
+    for h in (20.0, 10.0, 5.0):
+        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h)
+        R.append(m.run(2.0, dt=0.05, keep_snapshots=False).R[-1])
+    order = _observed_order(R)
+    assert order > 1.5, (R, order)
