@@ -54,13 +54,29 @@ __all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_
            "example_config_paths", "to_toml"]
 
 _TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
-             "solver")
+             "solver", "geometry")
 _LOAD_KEYS = {
     "free": ("kind", "release_time", "start_time"),
     "pressure": ("kind", "P_ext", "release_time", "start_time"),
     "gel": ("kind", "c_H", "R_ref", "release_time", "start_time"),
 }
 _PARAM_KEYS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+#: ``[geometry]`` table: key -> (type, unit, default, meaning). Without the table (or with
+#: kind = "radial") the radially symmetric solvers run; kind = "axisymmetric" runs the
+#: finite-element solver of :mod:`spheroid.axisym` (compressible model).
+_GEOMETRY_KEYS: dict[str, tuple[type, str, Any, str]] = {
+    "kind": (str, "", "radial", "'radial' (radially symmetric solvers) or 'axisymmetric' "
+             "((r, z) finite elements, spheroid.axisym)"),
+    "shape": (str, "", "sphere", "'sphere' (radius [initial] R0) or 'ellipsoid' (semi-axes "
+              "a, c)"),
+    "a": (float, "um", None, "ellipsoid semi-axis along r (the equatorial radius)"),
+    "c": (float, "um", None, "ellipsoid semi-axis along z (the symmetry axis)"),
+    "h": (float, "um", None, "mesh size (default: the larger semi-axis / 8)"),
+    "wall_z": (float, "um", None, "rigid frictionless plates at z = +-wall_z (optional)"),
+    "gel_extent": (float, "", 10.0, "outer boundary of the gel domain / tumour size (gel "
+                   "loads)"),
+    "gel_K": (float, "", 100.0, "gel bulk modulus / gel shear modulus c_H (gel loads)"),
+}
 
 
 @dataclass(frozen=True)
@@ -76,6 +92,7 @@ class RunConfig:
     options: SolverOptions
     parameter_set: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    geometry: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """A plain dict in the TOML layout (fully resolved: no set lookup needed)."""
@@ -91,6 +108,8 @@ class RunConfig:
             d["load"] = self.load.to_dict()
         d["time"] = {"t_end": self.t_end, "output_interval": self.output_interval}
         d["solver"] = {k: v for k, v in self.options.to_dict().items() if v is not None}
+        if self.geometry is not None:
+            d["geometry"] = dict(self.geometry)
         d.update(self.extra)
         return d
 
@@ -193,12 +212,16 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     except ParameterError as exc:
         raise ConfigError(f"[parameters] {exc}") from None
 
-    # initial radius
-    itable = _table(raw, "initial", required=True)
+    geometry = _geometry(raw)
+    # initial radius (an ellipsoid's default: its volume-equivalent radius)
+    itable = _table(raw, "initial", required=geometry is None or geometry["shape"] == "sphere")
     _only(itable, ("R0",), "[initial]")
-    if "R0" not in itable:
+    if "R0" in itable:
+        R0 = _number(itable["R0"], "[initial] R0", positive=True)
+    elif geometry is not None and geometry["shape"] == "ellipsoid":
+        R0 = (geometry["a"] ** 2 * geometry["c"]) ** (1.0 / 3.0)
+    else:
         raise ConfigError("[initial] 'R0' (initial radius, um, > 0) is required")
-    R0 = _number(itable["R0"], "[initial] R0", positive=True)
 
     # load
     if "load" in raw and "protocol" in raw:
@@ -237,7 +260,46 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     extra = {k: raw[k] for k in extra_sections if k in raw}
     return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
                      output_interval=output_interval, options=options,
-                     parameter_set=set_name, extra=extra)
+                     parameter_set=set_name, extra=extra, geometry=geometry)
+
+
+def _geometry(raw: dict[str, Any]) -> dict[str, Any] | None:
+    """The validated ``[geometry]`` table (see :data:`_GEOMETRY_KEYS`), or None."""
+    table = _table(raw, "geometry", required=False)
+    if not table:
+        return None
+    _only(table, tuple(_GEOMETRY_KEYS), "[geometry]")
+    g: dict[str, Any] = {}
+    for key, (typ, _unit, default, _meaning) in _GEOMETRY_KEYS.items():
+        value = table.get(key, default)
+        if value is None:
+            continue
+        if typ is str:
+            if not isinstance(value, str):
+                raise ConfigError(f"[geometry] {key} must be a string, got {value!r}")
+            g[key] = value
+        else:
+            g[key] = _number(value, f"[geometry] {key}", positive=True)
+    if g["kind"] not in ("radial", "axisymmetric"):
+        raise ConfigError(f"[geometry] kind = {g['kind']!r} is unknown; allowed: 'radial', "
+                          "'axisymmetric'")
+    if g["shape"] not in ("sphere", "ellipsoid"):
+        raise ConfigError(f"[geometry] shape = {g['shape']!r} is unknown; allowed: "
+                          "'sphere', 'ellipsoid'")
+    if g["shape"] == "ellipsoid":
+        for key in ("a", "c"):
+            if key not in g:
+                raise ConfigError(f"[geometry] shape = 'ellipsoid' needs '{key}' (semi-axis "
+                                  f"along {'r' if key == 'a' else 'z'}, um, > 0)")
+    elif "a" in g or "c" in g:
+        raise ConfigError("[geometry] 'a' and 'c' are for shape = 'ellipsoid'; a sphere "
+                          "takes its radius from [initial] R0")
+    if g["kind"] == "radial" and (g["shape"] != "sphere" or set(table) - {"kind", "shape"}):
+        raise ConfigError("[geometry] kind = 'radial' is the radially symmetric sphere; "
+                          "other shapes and mesh keys need kind = 'axisymmetric'")
+    if g["kind"] == "radial":
+        return None
+    return g
 
 
 def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:

@@ -58,6 +58,9 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     """Simulate ``config`` and write radius.csv, solution.nc, config.toml, summary.json and
     solution.png into ``out``. Files are written to a temporary folder first and moved into
     ``out`` at the end, so ``out`` never holds a half-written result. Returns the summary."""
+    if config.geometry is not None and config.geometry.get("kind") == "axisymmetric":
+        from ..axisym import run_config as run_axisymmetric
+        return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
     from ..simulate import simulate
 
@@ -97,9 +100,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = load_config(source)
     summary = run_config(config, args.out, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
+    files = summary.get("files", "radius.csv, solution.nc, solution.png, config.toml, "
+                                 "summary.json")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
-          f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
-          f"{args.out}")
+          f"wrote {files} to {args.out}")
     return 0 if summary["status"] in ("success", "vanished") else 3
 
 
