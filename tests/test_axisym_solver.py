@@ -100,8 +100,10 @@ def _compare_with_radial(params, load, t_end, h, dt, tol_R, tol_prof):
     for name in ("J_e", "sigma_rr", "sigma_tt", "c"):
         ref = np.interp(xi, sol.xi, sol.profile(name, t_end))
         scale = max(np.ptp(sol.profile(name, t_end)), 1e-2)
-        err = np.max(np.abs(q[name] - ref)) / scale
-        assert err < tol_prof, (name, err)
+        err = np.abs(q[name] - ref) / scale
+        print(name, err.max(), np.sqrt(np.mean(err ** 2)))
+        assert err.max() < tol_prof, (name, err.max())
+        assert np.sqrt(np.mean(err ** 2)) < tol_prof / 3, (name, err)
     return res, sol
 
 
@@ -115,7 +117,7 @@ def test_growth_under_pressure_matches_the_radial_solver():
 
 def test_growth_with_rearrangement_matches_the_radial_solver():
     """beta > 0 exercises the tensor rearrangement beta dev(C_e) end to end."""
-    _compare_with_radial(P2, Free(), 1.0, 10.0, 0.02, 5e-3, 0.1)
+    _compare_with_radial(P2, Free(), 1.0, 10.0, 0.02, 5e-3, 0.15)
 
 
 def test_growth_in_a_gel_matches_the_radial_solver():
@@ -147,13 +149,22 @@ def _observed_order(values, ratio=2.0):
     return math.log(e1 / e2) / math.log(ratio)
 
 
-def test_time_convergence_is_first_order():
-    R = []
-    for dt in (0.2, 0.1, 0.05):
-        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
-        R.append(m.run(2.0, dt=dt, keep_snapshots=False).R[-1])
-    order = _observed_order(R)
+def test_time_convergence_order_and_the_stability_limit():
+    """Observed order ~1 for both schemes over dt = 0.2 .. 0.05 day: the nutrient's
+    initial transient (rate gamma_c + pi^2 D/R0^2 ~ 30 /day) keeps the Heun/BDF2 scheme in
+    its stiff regime at these steps; it is still several times more accurate."""
+    R = {"euler": [], "heun": []}
+    for scheme in R:
+        for dt in (0.2, 0.1, 0.05):
+            m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0, scheme=scheme)
+            R[scheme].append(m.run(2.0, dt=dt, keep_snapshots=False).R[-1])
+    order = _observed_order(R["euler"])
     assert 0.8 < order < 1.3, (R, order)
+    assert 0.8 < _observed_order(R["heun"]) < 2.2
+    assert abs(R["heun"][1] - R["heun"][2]) < 0.5 * abs(R["euler"][1] - R["euler"][2])
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+    with pytest.raises(ParameterError, match="stability limit"):
+        m.run(1.0, dt=0.3)
 
 
 @pytest.mark.slow

@@ -176,7 +176,7 @@ def plot_fields(model, snap, t):
     from matplotlib.figure import Figure
     from matplotlib.tri import Triangulation
 
-    fig = Figure(figsize=(10.0, 7.0), layout="constrained")
+    fig = Figure(figsize=(8.0, 8.0), layout="constrained")
     axes = fig.subplots(2, 2).ravel()
     tri = model.mesh.t[:, model.tumour_el].T
     pts = snap["points"]

@@ -24,10 +24,10 @@ the body; axis and mirror plane are symmetry boundaries), compressible model:
   :math:`\dot{\mathbf F}_g = \tilde{\boldsymbol\Gamma}\mathbf F_g`,
   :math:`\tilde{\boldsymbol\Gamma} = \tfrac13\gamma\mathbf I
   + \beta\,\mathrm{dev}(\mathbf F_e^T\mathbf F_e)`, γ from the growth-law interface
-  (:func:`spheroid.growth.growth_law`), updated by the exact exponential of the rate at
-  the start of the step (first order in Δt).
+  (:func:`spheroid.growth.growth_law`), updated by exact exponentials of the rate.
 
-One step: rates at t_n → F_g^{n+1} → Newton for u^{n+1} → nutrient c^{n+1}.
+One step (:meth:`AxisymmetricModel.step`): Heun predictor–corrector for F_g with BDF2
+for the nutrient (second order), or the first-order explicit update.
 """
 
 from __future__ import annotations
@@ -128,12 +128,15 @@ class AxisymmetricModel:
         Rigid frictionless plates at z = ±wall_z [µm] (penalty contact).
     growth : str
         Growth law name (only ``"paper"``: its rearrangement is written in tensor form).
+    scheme : {"heun", "euler"}
+        Time integration of growth and nutrient (see :meth:`step`).
     """
 
     def __init__(self, parameters: Parameters, load, a: float, c: float, *,
                  h: float | None = None, gel_extent: float = 10.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
-                 growth: str = "paper", newton_tol: float = 1e-9, max_newton: int = 25):
+                 growth: str = "paper", scheme: str = "heun", newton_tol: float = 1e-9,
+                 max_newton: int = 25):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
         from ..growth import growth_law, tumour_array
@@ -210,6 +213,12 @@ class AxisymmetricModel:
         self.u = np.zeros(self.ndof)
         self._u_prev = None
         self._dt_prev = None
+        self._c_prev = None
+        self._c_prev_dt = None
+        if scheme not in ("heun", "euler"):
+            raise ParameterError(f"'scheme' = {scheme!r} is unknown; allowed: 'heun' "
+                                 "(second order), 'euler' (first order)")
+        self.scheme = scheme
         self.P_ext = float(load.P_ext) if isinstance(load, Pressure) else 0.0
         self.fb = None
         if self.P_ext != 0.0 or wall_z is not None:
@@ -420,8 +429,11 @@ class AxisymmetricModel:
         return self.bu.global_coordinates().view(np.ndarray) + U
 
     # ------------------------------------------------------------------ nutrient
-    def solve_nutrient(self, dt: float) -> None:
-        """Backward-Euler step of the nutrient on the current configuration."""
+    def solve_nutrient(self, dt: float, c_prev: np.ndarray | None = None) -> None:
+        r"""One implicit step of the nutrient on the current configuration: backward
+        Euler from ``self.c``, or BDF2 when the value one step earlier ``c_prev`` is
+        given, :math:`\dot c \approx (3c^{n+1} - 4c^n + c^{n-1})/(2\Delta t)`. The
+        growth rate in the uptake term is ``self.gamma``."""
         t0 = time.perf_counter()
         p = self.p
         F, _, _, _ = self.tumour_state()
@@ -435,13 +447,17 @@ class AxisymmetricModel:
         Fi[..., 1, 0] = -F2[..., 1, 0] / d2
         Cinv = np.einsum("eqij,eqkj->eqik", Fi, Fi)   # F^-1 F^-T
         wm = self.wc * Jg
-        mass_w = wm * (1.0 / dt + p.gamma_c + self.gamma)
+        a0 = 1.0 if c_prev is None else 1.5
+        mass_w = wm * (a0 / dt + p.gamma_c + self.gamma)
         Me = np.einsum("eqa,eqb,eq->eab", self.phi, self.phi, mass_w)
         Se = np.einsum("eqia,eqij,eqjb,eq->eab", self.dphi, Cinv, self.dphi, p.D * wm)
         n = self.bc.N
         A = sp.coo_matrix(((Me + Se).ravel(), (self._crows, self._ccols)),
                           shape=(n, n)).tocsr()
         c_old_q = self.c_at_quadrature()
+        if c_prev is not None:
+            c_prev_q = np.einsum("eqa,ae->eq", self.phi, c_prev[self.cdofs])
+            c_old_q = 2.0 * c_old_q - 0.5 * c_prev_q
         rhs_e = np.einsum("eqa,eq->ae", self.phi, c_old_q * wm / dt)
         rhs = np.bincount(self.cdofs.ravel(), weights=rhs_e.ravel(), minlength=n)
         c_new = np.ones(n)
@@ -453,12 +469,22 @@ class AxisymmetricModel:
 
     # ------------------------------------------------------------------ step & outputs
     def step(self, dt: float, t: float) -> None:
-        """Advance by dt: growth rates at t → F_g → equilibrium → nutrient."""
+        r"""Advance by dt.
+
+        ``scheme="heun"`` (default, second order): rates :math:`\tilde\Gamma^n` →
+        predictor :math:`\mathbf F_g^* = e^{\Delta t\tilde\Gamma^n}\mathbf F_g^n`,
+        equilibrium, backward-Euler nutrient c* → rates :math:`\tilde\Gamma^*` →
+        corrector :math:`\mathbf F_g^{n+1} = e^{\Delta t(\tilde\Gamma^n +
+        \tilde\Gamma^*)/2}\mathbf F_g^n`, equilibrium, γ at the new state, BDF2 nutrient
+        (backward Euler on the first step). ``scheme="euler"`` (first order): rates at
+        t_n, one growth update, equilibrium, backward-Euler nutrient.
+        """
+        te = self.tumour_el
         t0 = time.perf_counter()
         gamma, G = self.growth_rates()
         self.gamma = gamma
-        E = mat.growth_increment(G, dt)
-        self.Fg[self.tumour_el] = np.einsum("eqij,eqjk->eqik", E, self.Fg[self.tumour_el])
+        Fg_n = self.Fg[te].copy()
+        self.Fg[te] = np.matmul(mat.growth_increment(G, dt), Fg_n)
         self.stats["t_growth"] += time.perf_counter() - t0
         # linear extrapolation of u from the last two steps as Newton's first guess
         guess = None
@@ -466,8 +492,26 @@ class AxisymmetricModel:
             guess = self.u + (dt / self._dt_prev) * (self.u - self._u_prev)
         u_old = self.u.copy()
         self.solve_equilibrium(t + dt, guess)
+        if self.scheme == "euler":
+            self._u_prev, self._dt_prev = u_old, dt
+            self.solve_nutrient(dt)
+            self.stats["steps"] += 1
+            return
+        c_n = self.c.copy()
+        self.solve_nutrient(dt)                      # predictor c*
+        t0 = time.perf_counter()
+        _, G_star = self.growth_rates()
+        self.Fg[te] = np.matmul(mat.growth_increment(0.5 * (G + G_star), dt), Fg_n)
+        self.stats["t_growth"] += time.perf_counter() - t0
+        self.solve_equilibrium(t + dt)
         self._u_prev, self._dt_prev = u_old, dt
-        self.solve_nutrient(dt)
+        t0 = time.perf_counter()
+        self.gamma, _ = self.growth_rates()          # γ at t_{n+1} (c from the predictor)
+        self.stats["t_growth"] += time.perf_counter() - t0
+        self.c = c_n
+        c_prev = self._c_prev if self._c_prev_dt == dt else None
+        self.solve_nutrient(dt, c_prev)
+        self._c_prev, self._c_prev_dt = c_n, dt
         self.stats["steps"] += 1
 
     def volume(self) -> float:
@@ -518,9 +562,7 @@ class AxisymmetricModel:
         q = self.quadrature_fields()
         nv = self.bu.nodal_dofs.shape[1]
         bc = self.bc
-        # P1 hat functions at the quadrature points = barycentric coordinates: use the
-        # vertex part of the P2 basis projected with weights of the P2 vertex functions
-        # is not positive; use the P1 values instead.
+        # lumped L2 projection with the (positive) P1 hat functions
         from skfem import Basis, ElementTriP1
         b1 = Basis(self.mesh, ElementTriP1(), intorder=4, elements=self.tumour_el)
         phi1 = np.stack([np.asarray(b1.basis[i][0]) for i in range(3)])  # (3, ne, nq)
@@ -534,8 +576,17 @@ class AxisymmetricModel:
                               minlength=nv)
             with np.errstate(invalid="ignore", divide="ignore"):
                 out[name] = np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
+        # the nutrient is a P2 field: its vertex values are exact nodal values
+        out["c"] = np.where(den > 0, self.c[bc.nodal_dofs[0]], np.nan)
         out["points"] = self.current_points().T.copy()
         return out
+
+    def max_time_step(self) -> float:
+        r"""Stability limit of the explicit growth update, :math:`2/(\eta K)` [day]: the
+        growth law's volumetric feedback :math:`\partial\gamma/\partial J_e \approx
+        \eta c K` (c ≤ 1) is integrated explicitly (Euler and Heun are stable for
+        :math:`\lambda\Delta t \le 2`)."""
+        return 2.0 / (self.p.eta * self.p.K)
 
     # ------------------------------------------------------------------ time loop
     def run(self, t_end: float, *, dt: float = 0.05, output_interval: float | None = None,
@@ -543,6 +594,13 @@ class AxisymmetricModel:
         """Integrate to ``t_end`` [day] with steps ≤ ``dt`` that land on the save times."""
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ParameterError(f"'dt' must be a number of days > 0, got {dt!r}")
+        dt_stable = self.max_time_step()
+        if dt > dt_stable:
+            raise ParameterError(
+                f"'dt' = {dt:g} day is above the stability limit {dt_stable:.3g} day of the "
+                f"explicit growth update (2/(eta K) = 2/({self.p.eta:g}*{self.p.K:g}): the "
+                "growth law feeds back on the volumetric stress at the rate eta c K); use "
+                f"[solver] dt <= {dt_stable:.3g}")
         if output_interval is None:
             output_interval = t_end
         n_out = max(1, int(round(t_end / output_interval)))
