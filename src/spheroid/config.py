@@ -72,6 +72,8 @@ _GEOMETRY_KEYS: dict[str, tuple[type, str, Any, str]] = {
     "a": (float, "um", None, "ellipsoid semi-axis along r (the equatorial radius)"),
     "c": (float, "um", None, "ellipsoid semi-axis along z (the symmetry axis)"),
     "h": (float, "um", None, "mesh size (default: the larger semi-axis / 8)"),
+    "h_surface": (float, "um", None, "mesh size at the surface, graded inward to h (default "
+                  "h)"),
     "wall_z": (float, "um", None, "rigid frictionless plates at z = +-wall_z (optional)"),
     "gel_extent": (float, "", 10.0, "outer boundary of the gel domain / tumour size (gel "
                    "loads)"),

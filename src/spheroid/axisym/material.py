@@ -96,7 +96,8 @@ def piola(F, Fg, mu, K):
 
 
 def cauchy(Fe, mu, K):
-    r"""Cauchy stress :math:`\boldsymbol\sigma = J_e^{-1}\mathbf P_e\mathbf F_e^T` [μ] (Eq. ``stress``)."""
+    r"""Cauchy stress :math:`\boldsymbol\sigma = J_e^{-1}\mathbf P_e\mathbf F_e^T` [μ]
+    (paper Eq. ``stress``)."""
     J = det(Fe)
     I1 = first_invariant(Fe)
     B = _mm(Fe, np.swapaxes(Fe, -1, -2))

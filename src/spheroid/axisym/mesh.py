@@ -4,11 +4,12 @@ The section of an ellipsoid of revolution with semi-axes ``a`` (along r) and ``c
 (along z) is the quarter ellipse :math:`r, z \ge 0,\ (r/a)^2 + (z/c)^2 \le 1`; the
 mirror plane z = 0 and the axis r = 0 are symmetry boundaries. Points are laid on
 concentric rings :math:`(r, z) = (a\rho\cos\phi, c\rho\sin\phi)` with ring spacing and
-arc spacing ≈ h (in units of the larger semi-axis), triangulated by Delaunay
-(:class:`scipy.spatial.Delaunay`; the quarter ellipse is convex), and wrapped as a
-quadratic :class:`skfem.MeshTri2` whose curved edges lie on the ellipses. A gel is a band of further rings :math:`1 < \rho \le \rho_{out}`
-whose spacing grows geometrically; the tumour–gel interface ring is shared, so the
-mesh is conforming across it (checked).
+arc spacing ≈ h (in units of the larger semi-axis; optionally graded to h_surface at the
+surface), triangulated by Delaunay (:class:`scipy.spatial.Delaunay`; the quarter
+ellipse is convex), and wrapped as a quadratic :class:`skfem.MeshTri2` whose curved
+edges lie on the ellipses. A gel is a band of further rings
+:math:`1 < \rho \le \rho_{out}` whose spacing grows geometrically; the tumour–gel
+interface ring is shared, so the mesh is conforming across it (checked).
 
 Boundaries: ``axis`` (r = 0), ``equator`` (z = 0), ``surface`` (the tumour's outer
 boundary, ρ = 1; with a gel it is the interface), ``outer`` (the gel's outer boundary).
@@ -62,7 +63,8 @@ def _ring(rho: float, n_arc: int) -> np.ndarray:
     return np.stack([rho * np.cos(phi), rho * np.sin(phi)])
 
 
-def section_mesh(a: float, c: float, h: float, *, gel_extent: float | None = None,
+def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None,
+                 grading: float = 1.2, gel_extent: float | None = None,
                  gel_growth: float = 1.25) -> SectionMesh:
     r"""Mesh the quarter section of an ellipsoid (a along r, c along z) with size ≈ h.
 
@@ -71,7 +73,12 @@ def section_mesh(a: float, c: float, h: float, *, gel_extent: float | None = Non
     a, c : float
         Semi-axes [µm], > 0.
     h : float
-        Mesh size [µm], 0 < h ≤ max(a, c)/2.
+        Mesh size [µm] in the interior, 0 < h ≤ max(a, c)/2.
+    h_surface : float, optional
+        Mesh size at the surface [µm] (≤ h; default h: a uniform mesh). Growth and the
+        nutrient gradient concentrate in the rim, so a finer rim pays off in long runs.
+    grading : float
+        Ratio of successive ring spacings from the surface inward (> 1).
     gel_extent : float, optional
         If given (> 1), add a gel band out to ρ = gel_extent (outer boundary the
         ellipse with semi-axes ``gel_extent·a``, ``gel_extent·c``).
@@ -88,13 +95,30 @@ def section_mesh(a: float, c: float, h: float, *, gel_extent: float | None = Non
     if h > 0.5 * L:
         raise ParameterError(f"mesh: 'h' = {h} um is too coarse for semi-axes a = {a}, c = "
                              f"{c}; use h <= {0.5 * L:g} um")
-    n = max(2, math.ceil(L / h))
-    d0 = 1.0 / n
+    if h_surface is None:
+        h_surface = h
+    if not (isinstance(h_surface, (int, float)) and 0 < h_surface <= h):
+        raise ParameterError(f"mesh: 'h_surface' must be a number in (0, h = {h}] (um), "
+                             f"got {h_surface!r}")
+    # ring radii (unit section): spacing h_surface/L at the surface, growing inward by
+    # the factor `grading` up to h/L; uniform when h_surface = h
+    d_in = 1.0 / max(2, math.ceil(L / h))
+    d_out = d_in if h_surface == h else min(h_surface / L, d_in)
+    radii, rho, d = [1.0], 1.0, d_out
+    while True:
+        rho -= d
+        if rho < 0.5 * d:
+            break
+        radii.append(rho)
+        d = min(d * grading, d_in)
+    radii = np.array(radii[::-1])
+    spacing = np.diff(np.concatenate([[0.0], radii]))
+    spacing[:-1] = np.minimum(spacing[:-1], spacing[1:]) if len(spacing) > 1 else spacing[:-1]
     pts = [np.zeros((2, 1))]
-    for i in range(1, n + 1):
-        rho = i * d0
-        pts.append(_ring(rho, max(2, math.ceil(0.5 * math.pi * rho / d0))))
-    n_tumour_rings = n
+    for rho, d in zip(radii, spacing, strict=True):
+        pts.append(_ring(rho, max(2, math.ceil(0.5 * math.pi * rho / d))))
+    d0 = d_out
+    n_tumour_rings = len(radii)
     if gel_extent is not None:
         if not gel_extent > 1.0:
             raise ParameterError(f"mesh: 'gel_extent' must be > 1, got {gel_extent!r}")

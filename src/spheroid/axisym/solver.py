@@ -118,6 +118,8 @@ class AxisymmetricModel:
         Initial semi-axes along r and z [µm] (a = c: sphere).
     h : float, optional
         Mesh size [µm] (default max(a, c)/8).
+    h_surface : float, optional
+        Mesh size at the surface [µm] (≤ h; default h), graded inward by 1.2 per ring.
     gel_extent : float
         Outer boundary of the gel domain in units of the tumour size (default 10).
     gel_K : float
@@ -133,7 +135,8 @@ class AxisymmetricModel:
     """
 
     def __init__(self, parameters: Parameters, load, a: float, c: float, *,
-                 h: float | None = None, gel_extent: float = 10.0, gel_K: float = 100.0,
+                 h: float | None = None, h_surface: float | None = None,
+                 gel_extent: float = 10.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
                  growth: str = "paper", scheme: str = "heun", newton_tol: float = 1e-9,
                  max_newton: int = 25):
@@ -166,6 +169,7 @@ class AxisymmetricModel:
         self.h = float(h) if h is not None else L / 8.0
         self.gel = isinstance(load, Gel)
         self.sm: SectionMesh = section_mesh(self.semi_a, self.semi_c, self.h,
+                                            h_surface=h_surface,
                                             gel_extent=gel_extent if self.gel else None)
         mesh = self.sm.mesh
         self.mesh = mesh
@@ -357,7 +361,8 @@ class AxisymmetricModel:
             u = guess.copy()
         free = self.free
         scale = self.L
-        for it in range(1, self.max_newton + 1):
+        it = 0
+        for it in range(1, self.max_newton + 1):  # noqa: B007 - `it` is reported below
             res, Kmat = self.residual(u)
             if not np.all(np.isfinite(res)):
                 raise SolverError(f"axisymmetric solver: non-finite residual at t = {t:g} "
