@@ -46,6 +46,11 @@ def model_from_config(config):
         a = c = config.R0
     else:
         a, c = g["a"], g["c"]
+    growth = getattr(config, "growth", "paper")
+    if growth != "paper" or getattr(config, "growth_parameters", {}):
+        raise ConfigError(f"[growth] law = {growth!r}: the axisymmetric solver has the "
+                          "tensor form of the paper's law only; remove [growth] or use the "
+                          "radial solver")
     try:
         return AxisymmetricModel(config.parameters, config.load, a, c, h=g.get("h"),
                                  h_surface=g.get("h_surface"),
@@ -73,6 +78,9 @@ def run_config(config, out, *, progress=None) -> dict:
             "message": res.message,
             "model": "compressible",
             "geometry": dict(config.geometry or {}),
+            "growth_law": "paper",
+            "growth_parameters": {},
+            "ignored_parameters": [],
             "R0_um": float(res.R[0]),
             "t_final_day": float(res.t[-1]),
             "R_final_um": float(res.R[-1]),
