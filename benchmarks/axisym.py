@@ -7,8 +7,12 @@ Case: Table 1 compressible parameters, free growth, R0 = 50 um, 30 days, daily o
 Reference: the radial solver (spheroid.simulate, model="compressible") at N = 400, in the
 same process (its own accuracy is printed: N = 200 vs N = 400). For each mesh the script
 prints the mesh (h, elements, DOFs), the steps, the wall time, the cost per step, where
-the time goes (mechanics = assembly + Newton solves, nutrient, growth update) and the
-largest relative error of R(t) over the daily outputs.
+the time goes (mechanics = assembly + Newton solves, nutrient, growth update), the
+largest relative error of R(t) over the daily outputs (all, and up to day 20) and the
+final departure of the aspect ratio from 1. The free sphere is shape-unstable at
+R >> L (docs/axisymmetric.md): mesh-level asymmetries grow and, after day ~25, make R(t)
+depart from the radially symmetric solution; the day-20 column is the discretisation
+error.
 """
 
 from __future__ import annotations
@@ -54,17 +58,22 @@ def main(argv=None) -> int:
           f"N=200 vs 400: max |dR/R| = "
           f"{np.max(np.abs(ref2.radius_at(days) / R_ref - 1)):.2e}")
     print(f"{'h_um':>6} {'elems':>6} {'dofs':>6} {'steps':>6} {'wall_s':>8} {'ms/step':>8} "
-          f"{'mech%':>6} {'nutr%':>6} {'grow%':>6} {'newton/step':>11} {'max|dR/R|':>10}")
+          f"{'mech%':>6} {'nutr%':>6} {'grow%':>6} {'newton/step':>11} {'max|dR/R|':>10} "
+          f"{'(t<=20d)':>9} {'|AR-1|(T)':>10}")
     for h in args.h:
         m = AxisymmetricModel(p, Free(), 50.0, 50.0, h=h, scheme=args.scheme)
         res = m.run(T, dt=args.dt, output_interval=1.0, keep_snapshots=False)
         st = res.stats
-        err = np.max(np.abs(res.R / R_ref[: len(res.R)] - 1))
+        rel = np.abs(res.R / R_ref[: len(res.R)] - 1)
+        err = np.max(rel)
+        err20 = np.max(rel[res.t <= 20.0 + 1e-9])
+        ar = abs(res.aspect_ratio[-1] - 1)
         w = st["wall_s"]
         print(f"{h:6.1f} {st['n_elements']:6d} {st['n_dofs']:6d} {st['steps']:6d} {w:8.2f} "
               f"{1e3 * w / st['steps']:8.1f} {100 * st['t_mech'] / w:6.1f} "
               f"{100 * st['t_nutrient'] / w:6.1f} {100 * st['t_growth'] / w:6.1f} "
-              f"{st['newton_iterations'] / st['steps']:11.2f} {err:10.2e}  {res.status}")
+              f"{st['newton_iterations'] / st['steps']:11.2f} {err:10.2e} {err20:9.2e} "
+              f"{ar:10.2e}  {res.status}")
     return 0
 
 

@@ -198,6 +198,10 @@ def plot_fields(model, snap, t):
             pc = ax.tripcolor(T, np.nan_to_num(vals), shading="gouraud",
                               vmin=np.nanmin(vals[tri]), vmax=np.nanmax(vals[tri]))
         fig.colorbar(pc, ax=ax)
+        used = np.unique(tri)
+        rmax, zmax = 1.05 * pts[used, 0].max(), 1.05 * pts[used, 1].max()
+        ax.set_xlim(0.0, rmax)
+        ax.set_ylim(-zmax, zmax)
         ax.set_aspect("equal")
         ax.set_title(f"{labels[name]} at t = {t:g} day")
         ax.set_xlabel("r [µm]")

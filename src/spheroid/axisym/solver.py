@@ -138,7 +138,7 @@ class AxisymmetricModel:
                  h: float | None = None, h_surface: float | None = None,
                  gel_extent: float = 10.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
-                 growth: str = "paper", scheme: str = "heun", newton_tol: float = 1e-9,
+                 growth: str = "paper", scheme: str = "heun", newton_tol: float = 1e-7,
                  max_newton: int = 25):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
