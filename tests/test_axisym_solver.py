@@ -101,7 +101,6 @@ def _compare_with_radial(params, load, t_end, h, dt, tol_R, tol_prof):
         ref = np.interp(xi, sol.xi, sol.profile(name, t_end))
         scale = max(np.ptp(sol.profile(name, t_end)), 1e-2)
         err = np.abs(q[name] - ref) / scale
-        print(name, err.max(), np.sqrt(np.mean(err ** 2)))
         assert err.max() < tol_prof, (name, err.max())
         assert np.sqrt(np.mean(err ** 2)) < tol_prof / 3, (name, err)
     return res, sol
@@ -174,4 +173,5 @@ def test_mesh_convergence_of_the_radius():
         m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h)
         R.append(m.run(2.0, dt=0.05, keep_snapshots=False).R[-1])
     order = _observed_order(R)
+    print(f"mesh convergence: R(2 days) = {R} for h = 20, 10, 5 um: order {order:.2f}")
     assert order > 1.5, (R, order)
