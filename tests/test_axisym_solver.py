@@ -175,3 +175,20 @@ def test_mesh_convergence_of_the_radius():
     order = _observed_order(R)
     print(f"mesh convergence: R(2 days) = {R} for h = 20, 10, 5 um: order {order:.2f}")
     assert order > 1.5, (R, order)
+
+
+def test_plate_contact_penalty_converges():
+    """Growth off, a sphere grown isotropically to 1.2x its volume between plates at
+    z = +-52 um (free extent 53.1 um): the plate force converges like 1/k in the penalty
+    k and the surface stays behind the plates."""
+    force = []
+    for penalty in (30.0, 300.0, 3000.0):
+        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=10.0, wall_z=52.0,
+                              wall_penalty=penalty)
+        m.Fg[m.tumour_el] = 1.2 ** (1 / 3) * np.eye(3)
+        m.solve_equilibrium()
+        assert m.extents()[1] < 52.0 + 0.05
+        force.append(m.wall_force())
+    assert force[2] > 0
+    ratio = (force[1] - force[0]) / (force[2] - force[1])
+    assert ratio == pytest.approx(10.0, rel=0.2)
