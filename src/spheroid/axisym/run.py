@@ -33,6 +33,13 @@ FIELDS = ("J_e", "sigma_rr", "sigma_tt", "sigma_N", "gamma", "c")
 
 def model_from_config(config):
     """The :class:`~spheroid.axisym.AxisymmetricModel` of a validated run configuration."""
+    try:
+        import meshio  # noqa: F401
+        import skfem  # noqa: F401
+    except ImportError as exc:
+        raise ConfigError(f"[geometry] kind = 'axisymmetric' needs the optional extra "
+                          f"'axisym' ({exc.name} is not installed): "
+                          "pip install \"spheroid[axisym]\"") from None
     from .solver import AxisymmetricModel
 
     g = config.geometry or {}
