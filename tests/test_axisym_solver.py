@@ -192,3 +192,28 @@ def test_plate_contact_penalty_converges():
     assert force[2] > 0
     ratio = (force[1] - force[0]) / (force[2] - force[1])
     assert ratio == pytest.approx(10.0, rel=0.2)
+
+
+@pytest.mark.slow
+def test_heun_is_more_than_first_order_after_the_nutrient_transient():
+    """From a state past the initial nutrient transient (1 day at dt = 0.01), one more day
+    at dt = 0.2 .. 0.025: Euler is first order, Heun/BDF2 clearly higher (measured
+    1.41, 1.46 for successive pairs: pre-asymptotic, the nutrient's diffusive rate
+    pi^2 D/R^2 ~ 12 /day still makes dt = 0.2 stiff)."""
+    import copy
+
+    base = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+    base.run(1.0, dt=0.01, keep_snapshots=False)
+    orders = {}
+    for scheme in ("heun", "euler"):
+        R = []
+        for dt in (0.2, 0.1, 0.05, 0.025):
+            m = copy.deepcopy(base)
+            m.scheme = scheme
+            m._u_prev = m._c_prev = None
+            for i in range(round(1.0 / dt)):
+                m.step(dt, i * dt)
+            R.append(m.radius())
+        orders[scheme] = [_observed_order(R[i:i + 3]) for i in range(2)]
+    assert all(0.9 < o < 1.15 for o in orders["euler"]), orders
+    assert all(o > 1.3 for o in orders["heun"]), orders
