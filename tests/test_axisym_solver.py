@@ -13,7 +13,7 @@ from spheroid import constitutive as cm  # noqa: E402
 from spheroid import simulate  # noqa: E402
 from spheroid.axisym.mesh import section_mesh  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
-from spheroid.errors import ParameterError  # noqa: E402
+from spheroid.errors import ParameterError, SolverError  # noqa: E402
 from spheroid.parameters import parameter_set  # noqa: E402
 from spheroid.scenarios import Free, Gel, Pressure  # noqa: E402
 
@@ -164,6 +164,9 @@ def test_time_convergence_order_and_the_stability_limit():
     m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
     with pytest.raises(ParameterError, match="stability limit"):
         m.run(1.0, dt=0.3)
+    m.run(0.1, dt=0.1, keep_snapshots=False)
+    with pytest.raises(SolverError, match="already"):
+        m.run(0.1, dt=0.1)
 
 
 @pytest.mark.slow

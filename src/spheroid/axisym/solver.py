@@ -599,6 +599,9 @@ class AxisymmetricModel:
         """Integrate to ``t_end`` [day] with steps ≤ ``dt`` that land on the save times."""
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ParameterError(f"'dt' must be a number of days > 0, got {dt!r}")
+        if self.stats["steps"] > 0:
+            raise SolverError("this AxisymmetricModel has already been advanced; run() "
+                              "starts at t = 0, so create a new model for a new run")
         dt_stable = self.max_time_step()
         if dt > dt_stable:
             raise ParameterError(
