@@ -297,6 +297,36 @@ def test_bundled_paper_configs_parse(name):
     assert "parameters" in raw["paper"]
 
 
+@pytest.mark.parametrize("name", ["gel-incompressible", "gel-compressible",
+                                  "release-incompressible", "release-compressible",
+                                  "pressure-incompressible", "pressure-compressible"])
+def test_bundled_paper_fit_runs_on_the_compiled_path(name, monkeypatch):
+    """Every simulation a bundled fit evaluates goes through the compiled time loop."""
+    import importlib
+
+    from spheroid.fitting.config import paper_fit_path
+    from spheroid.fitting.run import stage_problem
+
+    cfg = load_fit_config(paper_fit_path(name))
+    ref = tomllib.loads(paper_fit_path(name).read_text())["paper"]["parameters"]
+    simulate_module = importlib.import_module("spheroid.simulate")
+    used = []
+    real = simulate_module.simulate
+
+    def recording(*args, **kwargs):
+        sol = real(*args, **kwargs)
+        used.append((sol.model, sol.stats["backend"]))
+        return sol
+
+    monkeypatch.setattr(simulate_module, "simulate", recording)
+    problem = stage_problem(cfg, cfg.stages[0], {})
+    x = [ref.get(p.name, 0.5 * (p.low + p.high)) for p in problem.free]
+    rec = evaluate_point(problem, x)
+    assert rec["status"] == "success", rec["message"]
+    model = "compressible" if name.endswith("-compressible") else "incompressible"
+    assert used and used == [(model, "numba")] * len(problem.targets)
+
+
 def test_multistart_least_squares_recovers_exact_parameters():
     """Noise-free synthetic data: the trust-region search from a distant start lands on
     the true (eta, gamma_c) to 1e-4 relative."""
