@@ -104,8 +104,8 @@ def test_free_growth_has_no_equilibrium_and_bad_inputs():
     assert equilibrium_radius(T1, sp.Gel(0.0), 50.0).status == "free-growth"
     with pytest.raises(ParameterError, match="beta = 0"):
         equilibrium_radius(T1.replace(beta=0.1), sp.Gel(0.3), 50.0)
-    with pytest.raises(ParameterError, match="incompressible"):
-        equilibrium_radius(T1.replace(K=10.0), sp.Gel(0.3), 50.0)
+    with pytest.raises(ParameterError, match="quadrature"):  # no cubic in the compressible model
+        equilibrium_radius(T1.replace(K=10.0), sp.Gel(0.3), 50.0, quadrature="right")
     with pytest.raises(ParameterError, match="root"):
         equilibrium_radius(T1, sp.Gel(0.3), 50.0, root="largest")
     with pytest.raises(ParameterError, match="R0"):

@@ -102,20 +102,33 @@ _QUAD_CODE = {"right": 0, "trapezoid": 1}
 
 
 # ----------------------------------------------------------------------------- analytic
-def pressure_threshold(k: float) -> float:
-    r"""Largest constant pressure that admits an equilibrium, :math:`P_{ext} = k/2` [μ].
+def pressure_threshold(k: float, K: float | None = None) -> float:
+    r"""Largest constant pressure that admits an equilibrium (β = 0) [μ].
 
-    From the cubic at r = R (Supplement Eq. EqR:Pext_and_k):
-    :math:`-[\tfrac12(2x + x^{-2} - 3) + \tfrac23(x^{-2} - x)] = F_{ext} - k/2` with a
-    non-positive left side for :math:`x \in (0, 1]`.
+    Incompressible (K None): :math:`P^* = k/2`, from the cubic at r = R (Supplement Eq.
+    EqR:Pext_and_k): :math:`-[\tfrac12(2x + x^{-2} - 3) + \tfrac23(x^{-2} - x)] =
+    F_{ext} - k/2` with a non-positive left side for :math:`x \in (0, 1]`.
+
+    Compressible (bulk modulus K): :math:`P^* = K(1 - \sqrt{1 - k/K}) = k/2 + k^2/(8K) +
+    O(K^{-2})` for k < K and :math:`P^* = K` for k ≥ K
+    (:func:`spheroid.equilibrium_compressible.threshold_closed_form`); → k/2 as K → ∞.
     """
     if isinstance(k, bool) or not isinstance(k, (int, float)) or not k > 0:
         raise ParameterError(f"'k' must be a number > 0, got {k!r}")
-    return 0.5 * float(k)
+    if K is None:
+        return 0.5 * float(k)
+    if isinstance(K, bool) or not isinstance(K, (int, float)) or not K > 0:
+        raise ParameterError(f"'K' (bulk modulus) must be a number > 0 or None, got {K!r}")
+    from .equilibrium_compressible import threshold_closed_form
+
+    return threshold_closed_form(float(k), float(K))
 
 
 def admits_equilibrium(parameters: Parameters, load) -> tuple[bool, str]:
-    """Whether the analysis of Sec. 5.2.3 admits a finite equilibrium radius.
+    """Whether a finite equilibrium radius exists for a constant load (β = 0).
+
+    Incompressible parameters: the rule of Sec. 5.2.3 (P_ext < k/2). Compressible
+    parameters (K set): P_ext < :func:`pressure_threshold` (k, K), which exceeds k/2.
 
     Returns
     -------
@@ -126,17 +139,22 @@ def admits_equilibrium(parameters: Parameters, load) -> tuple[bool, str]:
     k = parameters.k
     if isinstance(load, Free) or (isinstance(load, Gel) and load.c_H == 0.0) \
             or (isinstance(load, Pressure) and load.P_ext == 0.0):
-        return False, ("free-growth: without a load (F_ext = 0) the centre condition "
-                       "k/2 c(R,0)^2 - J(0) = F_ext cannot hold (its left side is > 0); "
-                       "the tumour grows without bound")
+        return False, ("free-growth: without a load (F_ext = 0) the tissue at zero growth "
+                       "always pushes outwards (the centre condition cannot hold); the "
+                       "tumour grows without bound")
     if isinstance(load, Pressure):
-        Pc = pressure_threshold(k)
-        if load.P_ext >= Pc:
-            return False, (f"shrinks: constant pressure P_ext = {load.P_ext:g} >= k/2 = "
-                           f"{Pc:g}; the boundary condition needs F_ext <= k/2 for "
-                           "f_etheta(R) <= 1, so the tumour shrinks to zero "
-                           "(R_eq -> 0 as P_ext -> k/2 from below)")
-        return True, f"pressure P_ext = {load.P_ext:g} < k/2 = {Pc:g}"
+        if parameters.K is None:
+            Pc = pressure_threshold(k)
+            rule = f"k/2 = {Pc:g}"
+        else:
+            Pc = pressure_threshold(k, parameters.K)
+            rule = (f"the compressible threshold P* = {Pc:.6g} (k = {k:g}, K = "
+                    f"{parameters.K:g}; k/2 = {k / 2:g} only as K -> infinity)")
+        if not math.isfinite(Pc) or load.P_ext >= Pc:
+            return False, (f"shrinks: constant pressure P_ext = {load.P_ext:g} >= {rule}; "
+                           "no state with zero growth balances it, so the tumour shrinks "
+                           "to zero (R_eq -> 0 as P_ext -> the threshold from below)")
+        return True, f"pressure P_ext = {load.P_ext:g} < {rule}"
     if isinstance(load, Gel):
         return True, (f"gel c_H = {load.c_H:g} > 0: F_ext grows with R, an equilibrium "
                       "with R_eq > R_ref exists")
@@ -302,7 +320,7 @@ def shoot(parameters: Parameters, F_ext: float, R: float, N: int = 2000, *,
 # ----------------------------------------------------------------------------- result
 @dataclass(frozen=True)
 class EquilibriumResult:
-    r"""Equilibrium of the incompressible, β = 0 spheroid.
+    r"""Equilibrium of the β = 0 spheroid (incompressible or compressible model).
 
     Attributes
     ----------
@@ -359,24 +377,45 @@ class EquilibriumResult:
     @property
     def gamma(self) -> np.ndarray:
         """Growth rate at the nodes divided by η (should vanish) [1/day per η]."""
+        if self.model == "compressible":
+            return cm.growth_rate_compressible(self.c, self.fe_r, self.fe_theta, 1.0, self.k,
+                                               self.K)
         return cm.growth_rate_incompressible(self.c, self.p, self.fe_r, self.fe_theta, 1.0,
                                              self.k)
 
     k: float = 0.0  #: chemical energy coefficient used [μ]
+    #: ``"incompressible"`` or ``"compressible"``
+    model: str = "incompressible"
+    #: bulk modulus [μ] (compressible only)
+    K: float | None = None
+    #: elastic volume ratio J_e at the nodes (compressible; 1 for incompressible)
+    J_e: np.ndarray = field(default_factory=lambda: np.empty(0))
+    #: for a constant pressure: the largest P_ext with an equilibrium [μ]
+    threshold_P_ext: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no profiles)."""
-        return {"R_eq": self.R_eq, "status": self.status, "message": self.message,
-                "F_ext": self.F_ext, "residual": self.residual, "root": self.root,
-                "quadrature": self.quadrature, "root_choices": dict(self.root_choices),
-                "N": self.N, "R_ref": self.R_ref,
-                "bracket": None if self.bracket is None else list(self.bracket),
-                "units": {"R_eq": "um", "F_ext": "mu"}}
+        d = {"R_eq": self.R_eq, "status": self.status, "message": self.message,
+             "model": self.model, "F_ext": self.F_ext, "residual": self.residual,
+             "N": self.N, "R_ref": self.R_ref,
+             "bracket": None if self.bracket is None else list(self.bracket),
+             "units": {"R_eq": "um", "F_ext": "mu"}}
+        if self.model == "incompressible":
+            d.update(root=self.root, quadrature=self.quadrature,
+                     root_choices=dict(self.root_choices))
+        if self.threshold_P_ext is not None:
+            d["threshold_P_ext"] = self.threshold_P_ext
+            d["units"]["threshold_P_ext"] = "mu"
+        return d
 
     def profile_table(self) -> dict[str, np.ndarray]:
-        """The profile as columns (r [µm], f_eθ, f_er, c, p, σ_rr, σ_θθ [μ])."""
-        return {"r": self.r, "fe_theta": self.fe_theta, "fe_r": self.fe_r, "c": self.c,
+        """The profile as columns (r [µm], f_eθ, f_er, c, p, σ_rr, σ_θθ [μ]; compressible:
+        also J_e; there p = −(σ_rr + 2σ_θθ)/3)."""
+        cols = {"r": self.r, "fe_theta": self.fe_theta, "fe_r": self.fe_r, "c": self.c,
                 "p": self.p, "sigma_rr": self.sigma_rr, "sigma_tt": self.sigma_tt}
+        if self.model == "compressible":
+            cols["J_e"] = self.J_e
+        return cols
 
 
 def _empty(status, message, **kw) -> EquilibriumResult:
@@ -388,11 +427,6 @@ def _empty(status, message, **kw) -> EquilibriumResult:
 def _check_inputs(parameters, load, N, root, quadrature):
     if not isinstance(parameters, Parameters):
         raise ParameterError(f"'parameters' must be a spheroid.Parameters, got {parameters!r}")
-    if parameters.K is not None:
-        raise ParameterError(
-            f"the equilibrium solver assumes the incompressible model (J_e = 1); got the "
-            f"compressible model (K = {parameters.K}). Remove K, or run the time-dependent "
-            "compressible solver to its long-time limit instead")
     if parameters.beta != 0.0:
         raise ParameterError(
             f"the equilibrium solver assumes beta = 0 (no rearrangement), where gamma = 0 "
@@ -420,7 +454,11 @@ def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,
     Parameters
     ----------
     parameters : Parameters
-        Incompressible (K = None) with β = 0; uses k, γ_c, D.
+        β = 0; uses k, γ_c, D and, for the compressible model, K. K = None: the
+        incompressible shooting of Supplement E (below); K set: the outward shooting of
+        :mod:`spheroid.equilibrium_compressible` (force balance, zero growth and the
+        density-weighted quasi-steady nutrient; ``root`` and ``quadrature`` do not apply,
+        the march is Heun's second-order rule).
     load : Gel or Pressure
         Constant load. A :class:`~spheroid.Gel` without ``R_ref`` is stress free at R0.
         :class:`~spheroid.Free` returns status ``free-growth``.
@@ -442,8 +480,9 @@ def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,
     rtol : float
         Relative tolerance of the bisection on R.
     check_threshold : bool
-        Return ``shrinks`` at once when :func:`admits_equilibrium` says P_ext ≥ k/2; set
-        False to let the shooting find that out numerically.
+        Return ``shrinks`` at once when :func:`admits_equilibrium` says P_ext is at or
+        above the threshold (k/2, or :func:`pressure_threshold` (k, K)); set False to let
+        the shooting find that out numerically.
 
     Returns
     -------
@@ -458,6 +497,9 @@ def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,
                                      "radius, µm)")
             load = load.resolve(float(R0))
         common["R_ref"] = load.R_ref
+    if parameters.K is not None:
+        return _equilibrium_compressible(parameters, load, common, R_min, R_max, rtol,
+                                         check_threshold)
     admits, why = admits_equilibrium(parameters, load)
     if not admits and (why.startswith("free-growth") or check_threshold):
         return _empty(why.split(":")[0], why, **common)
@@ -572,3 +614,39 @@ def _result(parameters, load, a, b, N, root, quadrature, n_eq, common):
                              sigma_tt=sigma_tt, F_ext=float(F), residual=s.residual,
                              root_choices=choices, bracket=(float(bracket[0]),
                                                             float(bracket[1])), **common)
+
+
+def _equilibrium_compressible(parameters, load, common, R_min, R_max, rtol, check_threshold):
+    """Compressible branch of :func:`equilibrium_radius`."""
+    from .equilibrium_compressible import _profiles, solve_compressible
+
+    if common["quadrature"] != "trapezoid" or common["root"] != "smallest":
+        raise ParameterError("'root' and 'quadrature' choose the incompressible cubic's root "
+                             "and quadrature; the compressible shooting has neither (leave "
+                             "them at their defaults)")
+    common = dict(common, model="compressible", K=float(parameters.K))
+    threshold = None
+    if isinstance(load, Pressure):
+        threshold = pressure_threshold(parameters.k, parameters.K)
+        common["threshold_P_ext"] = float(threshold)
+    admits, why = admits_equilibrium(parameters, load)
+    if not admits and (why.startswith("free-growth") or check_threshold):
+        return _empty(why.split(":")[0], why, **common)
+    if R_min is None:
+        R_min = load.R_ref * (1.0 + 1e-9) if isinstance(load, Gel) else 1e-2
+    if not (0 < R_min < R_max):
+        raise ParameterError(f"need 0 < R_min < R_max, got R_min = {R_min}, R_max = {R_max}")
+    status, msg, R_eq, shot, _ = solve_compressible(
+        parameters, load, N=common["N"], R_min=R_min, R_max=R_max, rtol=rtol,
+        threshold=threshold)
+    if status != "equilibrium":
+        return _empty(status, msg, **common)
+    pr = _profiles(parameters, shot)
+    F = load.traction(R_eq)
+    msg = (f"equilibrium R_eq = {R_eq:.6g} µm (F_ext = {F:.4g}; compressible, K = "
+           f"{parameters.K:g}; J_e from {pr['J_e'].min():.4g} to {pr['J_e'].max():.4g})")
+    return EquilibriumResult(status="equilibrium", message=msg, R_eq=R_eq, r=shot.r,
+                             fe_theta=pr["fe_theta"], fe_r=pr["fe_r"], c=shot.c, p=pr["p"],
+                             sigma_rr=pr["sigma_rr"], sigma_tt=pr["sigma_tt"], F_ext=float(F),
+                             residual=float(-pr["sigma_rr"][-1] - F), J_e=pr["J_e"],
+                             bracket=(R_eq * (1 - rtol), R_eq * (1 + rtol)), **common)
