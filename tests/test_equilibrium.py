@@ -281,16 +281,40 @@ def test_cli_one_case_and_grid(tmp_path, capsys):
 @pytest.mark.parametrize("beta,load,model,match", [
     (0.1, 'kind = "gel"\nc_H = 0.32', "incompressible", "beta = 0"),
     (0.0, 'kind = "free"', "incompressible", "free growth has no finite equilibrium"),
-    (0.0, 'kind = "gel"\nc_H = 0.32', "compressible", "incompressible"),
+    (0.1, 'kind = "gel"\nc_H = 0.32', "compressible", "beta = 0"),
 ])
 def test_cli_bad_input_says_what_the_method_assumes(tmp_path, capsys, beta, load, model, match):
     from spheroid.cli.equilibrium import main
 
     text = BASE.format(beta=beta, load=load).replace('"incompressible"', f'"{model}"')
     if model == "compressible":
-        text = text.replace("beta = 0.0", "beta = 0.0\nK = 10.0")
+        text = text.replace(f"beta = {beta}", f"beta = {beta}\nK = 10.0")
     assert main(["equilibrium", str(_write(tmp_path, text)), "--out", str(tmp_path)]) == 2
     assert match in capsys.readouterr().err
+
+
+def test_cli_compressible_one_case_writes_R_eq_status_and_threshold(tmp_path):
+    from spheroid.cli.equilibrium import main
+    from spheroid.equilibrium import pressure_threshold
+
+    text = BASE.format(beta=0.0, load='kind = "pressure"\nP_ext = 1.3').replace(
+        '"incompressible"', '"compressible"').replace("beta = 0.0", "beta = 0.0\nK = 10.0")
+    text += "[equilibrium]\nN = 200\n"
+    assert main(["equilibrium", str(_write(tmp_path, text)), "--out",
+                 str(tmp_path / "c")]) == 0
+    out = json.loads((tmp_path / "c" / "equilibrium.json").read_text())
+    # P_ext = 1.3 > k/2 = 1.25 but below the compressible threshold: an equilibrium
+    assert out["status"] == "equilibrium" and out["model"] == "compressible"
+    assert out["R_eq"] > 0
+    assert out["threshold_P_ext"] == pytest.approx(pressure_threshold(2.5, 10.0))
+    header = (tmp_path / "c" / "profile.csv").read_text().splitlines()[0]
+    assert header.startswith("r_um,fe_theta") and header.endswith("J_e")
+    gel = text.replace('kind = "pressure"\nP_ext = 1.3', 'kind = "gel"\nc_H = 0.32')
+    assert main(["equilibrium", str(_write(tmp_path, gel)), "--out",
+                 str(tmp_path / "g")]) == 0
+    out = json.loads((tmp_path / "g" / "equilibrium.json").read_text())
+    assert out["status"] == "equilibrium" and out["R_eq"] > 50.0
+    assert "threshold_P_ext" not in out
 
 
 def test_figure8_command_writes_data_and_figures(tmp_path):

@@ -21,7 +21,6 @@ from spheroid.equilibrium import admits_equilibrium, equilibrium_radius, pressur
 from spheroid.equilibrium_compressible import (
     family_pressure,
     pressure_threshold_numerical,
-    threshold_closed_form,
     zero_growth_jacobian,
 )
 
@@ -90,7 +89,7 @@ def test_threshold_closed_form_is_the_small_tumour_limit_and_tends_to_k_half():
     # the shooting's P_eq(R) decreases with R; its sup (R -> 0) is the closed form
     Rs = np.geomspace(0.01, 3000.0, 12)
     P = [family_pressure(C1, R, 200)[0] for R in Rs]
-    assert all(a > b for a, b in zip(P, P[1:]))
+    assert all(np.diff(P) < 0)
     assert pressure_threshold_numerical(C1, 200) == pytest.approx(P_star, rel=1e-6)
     # k >= K: crushed-centre limit, P* = K
     soft = C1.replace(K=2.0)
@@ -183,3 +182,36 @@ def test_above_the_threshold_the_tumour_shrinks_to_zero():
                       options=sp.SolverOptions(N=50), output_interval=250.0)
     R_eq = equilibrium_radius(C1, sp.Pressure(P_star * 0.985), N=1000).R_eq
     assert sol.status == "success" and abs(sol.R[-1] / R_eq - 1) < 1e-2
+
+
+def test_soft_tissue_collapse_is_physical_and_reported():
+    """k > K: J_e -> 0 at the rim at a time that converges under refinement (a property of
+    the model, not of the grid), reported with the physical reason; K > k runs."""
+    ps = sp.parameter_set("table2-compressible")          # k = 3.5
+    load = ps.load("5000Pa")
+    times = []
+    for N, dt_max in ((50, 0.05), (100, 0.025), (200, 0.0125)):
+        sol = sp.simulate(ps.parameters.replace(K=3.0), load, 100.0, 6.0,
+                          options=sp.SolverOptions(N=N, dt_max=dt_max), output_interval=0.5)
+        assert sol.status == "breakdown"
+        assert "model's own collapse" in sol.message and "K > 3.5" in sol.message
+        times.append(float(sol.message.split("t = ")[1].split(" day")[0]))
+    assert all(2.9 < t < 3.2 for t in times)
+    assert abs(times[2] - times[1]) < abs(times[1] - times[0]) + 0.02   # converging
+    ok = sp.simulate(ps.parameters.replace(K=3.6), load, 100.0, 10.0,
+                     options=sp.SolverOptions(N=50), output_interval=1.0)
+    assert ok.status == "success" and np.nanmin(ok.fields["J_e"]) > 0.2
+    from spheroid.equilibrium_compressible import collapse_message
+    assert collapse_message(ps.parameters.replace(K=3.6)) is None
+    assert collapse_message(ps.parameters) is None                       # K = 30
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("load", [sp.Free(), sp.Gel(0.34), sp.Pressure(0.65)],
+                         ids=["free", "gel", "pressure"])
+def test_collapse_boundary_is_K_equals_k(load):
+    """Table 1 tumour (k = 2.5): collapse for K < k under any load, none for K > k."""
+    for K, collapses in ((2.4, True), (2.6, False)):
+        sol = sp.simulate(C1.replace(K=K), load, 100.0, 60.0,
+                          options=sp.SolverOptions(N=50), output_interval=5.0)
+        assert (sol.status == "breakdown") == collapses, (K, sol.message)

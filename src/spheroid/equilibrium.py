@@ -87,6 +87,7 @@ __all__ = [
     "cubic_H",
     "cubic_roots",
     "shoot",
+    "check_equilibrium_case",
     "equilibrium_radius",
 ]
 
@@ -442,6 +443,41 @@ def _check_inputs(parameters, load, N, root, quadrature):
     if quadrature not in QUADRATURES:
         raise ParameterError(f"'quadrature' = {quadrature!r}; allowed: "
                              f"{', '.join(QUADRATURES)}")
+
+
+def check_equilibrium_case(model: str, parameters: Parameters, load, R0: float | None
+                           ) -> None:
+    """Refuse a case the equilibrium method does not cover, saying what it assumes.
+
+    The method (either model) assumes β = 0 (then γ = 0 everywhere at equilibrium) and
+    one constant gel or pressure load; free growth has no finite equilibrium; a gel
+    needs its stress-free radius. ``load=None`` checks the model and parameters only.
+    Raises :class:`~spheroid.errors.ParameterError`.
+    """
+    from .scenarios import Protocol
+
+    if model not in ("incompressible", "compressible"):
+        raise ParameterError(f"model = {model!r}; allowed: 'incompressible', 'compressible'")
+    if (model == "compressible") != (parameters.K is not None):
+        raise ParameterError(
+            f"model = {model!r} with K = {parameters.K}: the compressible model needs the "
+            "bulk modulus K, the incompressible model (J_e = 1) takes none")
+    if parameters.beta != 0.0:
+        raise ParameterError(
+            f"beta = {parameters.beta}: the equilibrium method assumes beta = 0 (no "
+            "rearrangement; then gamma = 0 everywhere at equilibrium). Set beta = 0, or "
+            "run the time-dependent solver to a long time for beta > 0")
+    if isinstance(load, Protocol):
+        raise ParameterError("the load is a protocol that changes in time; the equilibrium "
+                             "method needs one constant gel or pressure load")
+    if isinstance(load, Free):
+        thr = "k/2" if parameters.K is None else "K(1 - sqrt(1 - k/K))"
+        raise ParameterError(
+            "load 'free': free growth has no finite equilibrium (F_ext = 0 cannot balance "
+            "the tissue at zero growth, the tumour grows without bound). The method "
+            f"assumes a gel (c_H > 0) or a constant pressure (0 < P_ext < {thr})")
+    if isinstance(load, Gel) and load.R_ref is None and R0 is None:
+        raise ParameterError("a gel needs R0 (its stress-free radius, µm)")
 
 
 def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,

@@ -378,3 +378,24 @@ def solve_compressible(parameters, load, *, N: int, R_min: float, R_max: float,
     if shot is None:
         return ("failed", f"the shot at R = {Rq:g} µm broke down", None, None, None)
     return "equilibrium", "", float(Rq), shot, (float(a), float(b))
+
+
+def collapse_message(parameters) -> str | None:
+    r"""Why the compressible model collapses (J_e → 0 at the rim) when k ≥ K, else None.
+
+    With zero growth, :math:`K(J_e^2 - 1) = (\bar I_1 - 3) - kc^2`; for an isotropic state
+    :math:`J_e\gamma/(\eta c) = \tfrac12(kc^2 - K + KJ_e^2)`. Where :math:`kc^2 > K` (at
+    the rim, c = 1, as soon as k > K) growth stays positive at any compression: the
+    chemical drive :math:`\tfrac12 k\rho c^2` grows like :math:`1/J_e` while the bulk
+    stress :math:`K(J_e - 1)` cannot exceed K in compression. Compression then feeds growth
+    (d ln J_e/dt = ∇·v − γ) and J_e reaches 0 in finite time, at any resolution.
+    """
+    K, k = parameters.K, parameters.k
+    if K is None or k < K:
+        return None
+    return (f"This is the model's own collapse, not a numerical failure: k = {k:g} >= "
+            f"K = {K:g}, so where the nutrient is rich (k c^2 > K; at the rim c = 1) no "
+            "compression stops growth (the chemical drive k rho c^2/2 grows like 1/J_e, the "
+            "bulk stress K(J_e - 1) is bounded by K) and J_e -> 0 in finite time at any "
+            f"N and dt. The compressible model needs K > k (here K > {k:g}); see "
+            "docs/equilibrium.md")

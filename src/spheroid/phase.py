@@ -22,7 +22,7 @@ from .parameters import Parameters
 from .scenarios import Gel, Pressure
 
 __all__ = ["LOAD_AXES", "phase_point", "phase_diagram", "status_names", "figure8",
-           "FIGURE8_PARAMETERS"]
+           "FIGURE8_PARAMETERS", "threshold_figure"]
 
 #: load axis name -> (load factory, units, long name)
 LOAD_AXES = {
@@ -68,7 +68,8 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
     Parameters
     ----------
     parameters : Parameters
-        Incompressible, β = 0; k is replaced by the grid values, the rest (γ_c, L) kept.
+        β = 0, incompressible or compressible (K set); k is replaced by the grid values,
+        the rest (γ_c, L, K) kept.
     k : sequence of float
         Chemical-energy coefficients (> 0); the paper plots k/2.
     c_H, P_ext : sequence of float
@@ -87,7 +88,8 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
         Dims ``(k, c_H)`` or ``(k, P_ext)``, coordinate ``k_half`` = k/2; variables
         ``R_eq`` [µm] (NaN where none), ``status`` (int code, names in attribute
         ``flag_meanings``), ``message`` (str), ``fe_theta_min``; for a pressure also
-        ``P_threshold`` = k/2 along k.
+        ``P_threshold`` along k (k/2, or the compressible :math:`P^*(k, K)`).
+        Attributes ``model`` and ``K_mu`` (NaN when incompressible).
     """
     if (c_H is None) == (P_ext is None):
         raise ParameterError("give exactly one load axis: 'c_H' (gel) or 'P_ext' (pressure)")
@@ -126,15 +128,20 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
         coords={"k": ("k", ks, {"units": "mu", "long_name": "chemical energy coefficient k"}),
                 "k_half": ("k", ks / 2, {"units": "mu", "long_name": "k/2"}),
                 axis: (axis, values, {"units": units, "long_name": long})},
-        attrs={"title": f"equilibrium radius over k and {axis} (incompressible, beta = 0)",
+        attrs={"title": f"equilibrium radius over k and {axis} ({parameters.model}, "
+               "beta = 0)", "model": parameters.model,
+               "K_mu": float("nan") if parameters.K is None else float(parameters.K),
                "load": "gel" if axis == "c_H" else "pressure",
                "gamma_c": parameters.gamma_c, "L_um": parameters.L, "eta": parameters.eta,
-               "R0_um": float(R0), "method": "shooting + bisection, Supplement E",
+               "R0_um": float(R0),
+               "method": ("shooting + bisection, Supplement E" if parameters.K is None else
+                          "outward shooting (spheroid.equilibrium_compressible)"),
                **{f"option_{key}": str(val) for key, val in options.items()}})
     if axis == "P_ext":
-        ds["P_threshold"] = ("k", np.array([pressure_threshold(kk) if kk > 0 else np.nan
-                                            for kk in ks]),
-                             {"units": "mu", "long_name": "P_ext = k/2 threshold"})
+        ds["P_threshold"] = ("k", np.array([pressure_threshold(kk, parameters.K)
+                                            if kk > 0 else np.nan for kk in ks]),
+                             {"units": "mu", "long_name": "largest P_ext with an "
+                              "equilibrium (k/2, or K(1 - sqrt(1 - k/K)) compressible)"})
     return ds
 
 
@@ -147,12 +154,18 @@ FIGURE8_P_EXT = tuple(float(v) for v in np.round(np.linspace(0.1, 3.0, 16), 4))
 
 def figure8(out, *, parameters: Parameters = FIGURE8_PARAMETERS,
             k_half: Sequence[float] = FIGURE8_K_HALF, c_H: Sequence[float] = FIGURE8_C_H,
-            P_ext: Sequence[float] = FIGURE8_P_EXT, R0: float = 50.0, **options):
+            P_ext: Sequence[float] = FIGURE8_P_EXT, R0: float = 50.0,
+            K: float | None = None, **options):
     """Regenerate Figure 8 A–D into directory ``out``; returns the written paths.
 
     A: R_eq over (k/2, c_H) for a gel stress-free at R0 = 50 µm; B: over (k/2, P_ext) with
-    the line P_ext = k/2; C, D: f_eθ(r) profiles at a few (k, c_H) and (k, P_ext).
+    the threshold line (k/2); C, D: f_eθ(r) profiles at a few (k, c_H) and (k, P_ext).
     Data: ``figure8_gel.nc``, ``figure8_pressure.nc``, ``figure8_profiles.nc``.
+
+    ``K`` set: the same layout for the compressible model with bulk modulus K (the
+    threshold line is :math:`P^*(k, K)`; k/2 dotted); files are named ``figure8c_*``
+    and ``N`` defaults to 400 (R_eq to ~1e-5 relative), plus
+    :func:`threshold_figure` (``threshold_vs_K.png``).
     """
     from pathlib import Path
 
@@ -161,13 +174,18 @@ def figure8(out, *, parameters: Parameters = FIGURE8_PARAMETERS,
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    stem = "figure8"
+    if K is not None:
+        parameters = parameters.replace(K=float(K))
+        options.setdefault("N", 400)
+        stem = "figure8c"
     ks = [2.0 * v for v in k_half]
     gel = phase_diagram(parameters, ks, c_H=c_H, R0=R0, **options)
     prs = phase_diagram(parameters, ks, P_ext=P_ext, R0=R0, **options)
-    files = [out / "figure8_gel.nc", out / "figure8_pressure.nc"]
+    files = [out / f"{stem}_gel.nc", out / f"{stem}_pressure.nc"]
     gel.to_netcdf(files[0])
     prs.to_netcdf(files[1])
-    for ds, name in ((gel, "figure8A_gel.png"), (prs, "figure8B_pressure.png")):
+    for ds, name in ((gel, f"{stem}A_gel.png"), (prs, f"{stem}B_pressure.png")):
         plot_phase_diagram(ds).savefig(out / name, dpi=130)
         files.append(out / name)
     # C, D: profiles
@@ -187,7 +205,7 @@ def figure8(out, *, parameters: Parameters = FIGURE8_PARAMETERS,
         fig = plot_fe_theta_profiles(res, labels, scaled=True,
                                      title=f"Fig. 8{tag}: f_eθ at equilibrium "
                                      f"({'gel' if tag == 'C' else 'pressure'})")
-        name = out / f"figure8{tag}_profiles.png"
+        name = out / f"{stem}{tag}_profiles.png"
         fig.savefig(name, dpi=130)
         files.append(name)
     n = max(len(r.r) for r in profiles.values())
@@ -195,6 +213,51 @@ def figure8(out, *, parameters: Parameters = FIGURE8_PARAMETERS,
     for key, r in profiles.items():
         dsP[f"r_{key}"] = ("node", r.r, {"units": "um"})
         dsP[f"fe_theta_{key}"] = ("node", r.fe_theta, {"units": "1", "R_eq_um": r.R_eq})
-    files.append(out / "figure8_profiles.nc")
+    files.append(out / f"{stem}_profiles.nc")
     dsP.to_netcdf(files[-1])
+    if K is not None:
+        files += threshold_figure(out, parameters=parameters)
     return files
+
+
+def threshold_figure(out, *, parameters: Parameters = FIGURE8_PARAMETERS,
+                     k: Sequence[float] = (1.0, 2.5, 5.0),
+                     K: Sequence[float] | None = None, check_K: Sequence[float] = (
+                         0.5, 2.0, 5.0, 20.0, 100.0, 1000.0), N: int = 200):
+    r"""The compressible pressure threshold :math:`P^*(k, K)` against K into ``out``.
+
+    Lines: the closed form; markers: the largest :math:`P_{eq}(R)` found by the shooting
+    (:func:`spheroid.equilibrium_compressible.pressure_threshold_numerical`, R ≥ 0.01 µm)
+    at ``check_K`` with γ_c, D of ``parameters``. Writes ``threshold_vs_K.png`` and
+    ``threshold_vs_K.nc``; returns the paths.
+    """
+    from pathlib import Path
+
+    from .equilibrium import pressure_threshold
+    from .equilibrium_compressible import pressure_threshold_numerical
+    from .plotting.equilibrium import plot_threshold_curve
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    Ks = np.geomspace(0.3, 1.0e4, 200) if K is None else np.asarray(K, dtype=float)
+    numerical = {}
+    for kk in k:
+        Pn = [pressure_threshold_numerical(parameters.replace(k=float(kk), K=float(v)), N)
+              for v in check_K]
+        numerical[kk] = (np.asarray(check_K, dtype=float), np.asarray(Pn))
+    fig = plot_threshold_curve(k, Ks, numerical=numerical)
+    png = out / "threshold_vs_K.png"
+    fig.savefig(png, dpi=130)
+    ds = xr.Dataset(
+        {"P_threshold": (("k", "K"), np.array([[pressure_threshold(float(kk), float(v))
+                                                 for v in Ks] for kk in k]),
+                         {"units": "mu", "long_name": "K(1 - sqrt(1 - k/K)), K if k >= K"}),
+         "P_threshold_shooting": (("k", "K_check"), np.array([numerical[kk][1] for kk in k]),
+                                  {"units": "mu", "long_name": "max P_eq(R) by shooting"})},
+        coords={"k": ("k", np.asarray(k, dtype=float), {"units": "mu"}),
+                "K": ("K", Ks, {"units": "mu"}),
+                "K_check": ("K_check", np.asarray(check_K, dtype=float), {"units": "mu"})},
+        attrs={"gamma_c": parameters.gamma_c, "L_um": parameters.L, "N": N})
+    nc = out / "threshold_vs_K.nc"
+    ds.to_netcdf(nc)
+    return [png, nc]

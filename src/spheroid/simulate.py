@@ -154,10 +154,21 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
     return Solution(
         t=np.array(res.t_out), xi=disc.xi.copy(),
         R=np.array([disc.radius(y) for y in res.y_out]),
-        fields=fields, status=res.status, message=res.message, model=model,
+        fields=fields, status=res.status, message=_explained(res, model, parameters),
+        model=model,
         parameters=parameters, load=load, options=options, R0=R0,
         trace_t=np.array(res.trace_t), trace_R=np.array(res.trace_R),
         diagnostics=diagnostics,
         stats={"n_steps": res.n_steps, "dt_min": res.dt_min, "dt_max": res.dt_max,
                "wall_s": res.wall_s, "backend": res.backend},
     )
+
+
+def _explained(res, model: str, parameters: Parameters) -> str:
+    """The loop's message, plus the physical reason when a compressible run collapses."""
+    if res.status != "breakdown" or model != "compressible":
+        return res.message
+    from .equilibrium_compressible import collapse_message
+
+    why = collapse_message(parameters)
+    return res.message if why is None else f"{res.message}. {why}"

@@ -17,7 +17,10 @@ two optional tables read only here::
 One case writes ``DIR/equilibrium.json`` (``R_eq`` in µm or null, ``status``,
 ``message``, ...) and ``DIR/profile.csv``; a grid writes ``DIR/phase.nc``,
 ``DIR/phase.png`` and ``DIR/phase.json`` (counts and the failed points).
-``spheroid equilibrium --figure8 --out DIR`` regenerates the paper's Figure 8 A–D.
+``spheroid equilibrium --figure8 --out DIR`` regenerates the paper's Figure 8 A–D;
+``--figure8 --K 10`` draws the same layout for the compressible model (and the threshold
+against K). ``model = "compressible"`` (with K) solves the compressible equilibrium;
+for a pressure, equilibrium.json also holds ``threshold_P_ext``.
 
 The module is registered by :mod:`spheroid.cli` through :func:`add_parser`; it also runs
 alone as ``python -m spheroid.cli.equilibrium``.
@@ -36,7 +39,7 @@ from typing import Any
 
 from ..errors import ConfigError, SpheroidError
 from ..parameters import Parameters
-from ..scenarios import Free, Gel, Protocol
+from ..scenarios import Protocol
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
@@ -47,11 +50,11 @@ _EQ_KEYS = {"N": int, "root": str, "quadrature": str, "R_max": float, "R_min": f
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``equilibrium`` subcommand on an argparse ``subparsers`` object."""
     p = subparsers.add_parser(
-        "equilibrium", help="equilibrium radius (incompressible, beta = 0) for one case or "
+        "equilibrium", help="equilibrium radius (beta = 0, either model) for one case or "
         "a phase-diagram grid",
-        description=__doc__.split("\n\n")[0] + " Method: shooting and bisection on the "
-        "cubic of Supplement E; assumes the incompressible model with beta = 0 and a "
-        "gel or constant-pressure load.")
+        description=__doc__.split("\n\n")[0] + " Method: shooting (incompressible: the "
+        "cubic of Supplement E; compressible: force balance, zero growth and the steady "
+        "nutrient); assumes beta = 0 and a gel or constant-pressure load.")
     p.add_argument("config", nargs="?", help="TOML file (same as `spheroid run`)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--N", type=int, default=None, help="shooting intervals (default 2000)")
@@ -60,6 +63,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--quadrature", choices=("trapezoid", "right"), default=None)
     p.add_argument("--figure8", action="store_true",
                    help="regenerate the paper's Figure 8 (A-D) into --out; no CONFIG needed")
+    p.add_argument("--K", type=float, default=None,
+                   help="with --figure8: the compressible model with this bulk modulus "
+                   "(figure8c_* files and threshold_vs_K.png)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=run)
     return p
@@ -95,30 +101,17 @@ def read_config(path_or_dict) -> dict[str, Any]:
     raw.setdefault("time", {"t_end": 1.0})
     rc = load_config(raw)
     model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
-    if model != "incompressible" or parameters.K is not None:
-        raise ConfigError(
-            f"model = {model!r}: the equilibrium solver assumes the incompressible model "
-            "(J_e = 1) with beta = 0, where gamma = 0 everywhere at equilibrium; use "
-            "model = 'incompressible' without K, or `spheroid run` for the compressible model")
-    if parameters.beta != 0.0:
-        raise ConfigError(
-            f"[parameters] beta = {parameters.beta}: the equilibrium solver assumes beta = 0 "
-            "(no rearrangement; then gamma = 0 everywhere at equilibrium). Set beta = 0, "
-            "or use `spheroid run` to a long time for beta > 0")
-    if isinstance(load, Protocol):
-        raise ConfigError("[load] is a protocol that changes in time; the equilibrium "
-                          "solver needs one constant gel or pressure load")
+    from ..equilibrium import check_equilibrium_case
+    from ..errors import ParameterError
+
+    try:  # the method's assumptions are checked by the library, reported as config errors
+        # (a [grid] replaces the load strength, so a free [load] is fine there)
+        skip_load = grid is not None and not isinstance(load, Protocol)
+        check_equilibrium_case(model, parameters, None if skip_load else load, R0)
+    except ParameterError as exc:
+        raise ConfigError(str(exc)) from None
     if grid is not None:
         grid = _check_grid(grid, parameters)
-    elif isinstance(load, Free):
-        raise ConfigError(
-            "[load] kind = 'free': free growth has no finite equilibrium (F_ext = 0 cannot "
-            "balance the centre condition, the tumour grows without bound). The method "
-            "assumes a gel (kind = 'gel', c_H > 0) or a constant pressure "
-            "(kind = 'pressure', 0 < P_ext < k/2)")
-    if isinstance(load, Gel) and load.R_ref is None and R0 is None:
-        raise ConfigError("[initial] R0 is required for a gel: it is the gel's stress-free "
-                          "radius (µm)")
     return {"model": model, "parameters": parameters, "R0": R0, "load": load,
             "options": options, "grid": grid}
 
@@ -150,7 +143,7 @@ def _write_profile_csv(path: Path, result) -> None:
     cols = result.profile_table()
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["r_um", "fe_theta", "fe_r", "c", "p", "sigma_rr", "sigma_tt"])
+        w.writerow(["r_um" if name == "r" else name for name in cols])
         for row in zip(*cols.values(), strict=True):
             w.writerow([f"{v:.12g}" for v in row])
 
@@ -213,7 +206,7 @@ def run(args) -> int:
             from ..phase import figure8
             out.mkdir(parents=True, exist_ok=True)
             t0 = time.perf_counter()
-            files = figure8(out)
+            files = figure8(out, K=args.K)
             if not args.quiet:
                 print(f"Figure 8 in {time.perf_counter() - t0:.1f} s: "
                       + ", ".join(str(f.name) for f in files))

@@ -13,14 +13,15 @@ import xarray as xr
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-__all__ = ["plot_phase_diagram", "plot_fe_theta_profiles"]
+__all__ = ["plot_phase_diagram", "plot_fe_theta_profiles", "plot_threshold_curve"]
 
 
 def plot_phase_diagram(ds: xr.Dataset, *, ax=None, title: str | None = None) -> Figure:
     """Heat map of log R_eq over (k/2, load) from :func:`spheroid.phase.phase_diagram`.
 
     Points without an equilibrium are left blank (white); for a pressure diagram the
-    threshold line P_ext = k/2 is drawn.
+    threshold line is drawn: P_ext = k/2 (incompressible) or the compressible
+    :math:`P^*(k, K)` with k/2 dotted (when the Dataset has attribute ``K_mu``).
     """
     axis = "c_H" if "c_H" in ds.dims else "P_ext"
     if ax is None:
@@ -43,8 +44,17 @@ def plot_phase_diagram(ds: xr.Dataset, *, ax=None, title: str | None = None) -> 
             cs = ax.contour(kh, load, Rm, levels=levels, colors="w", linewidths=0.7)
             ax.clabel(cs, fmt="%.0f", fontsize=7)
     if axis == "P_ext":
-        kk = np.linspace(kh.min(), kh.max(), 50)
-        ax.plot(kk, kk, "r--", lw=1.5, label=r"$P_{ext} = k/2$ (no equilibrium above)")
+        K = ds.attrs.get("K_mu")
+        if K is None or not np.isfinite(K):
+            kk = np.linspace(kh.min(), kh.max(), 50)
+            ax.plot(kk, kk, "r--", lw=1.5, label=r"$P_{ext} = k/2$ (no equilibrium above)")
+        else:
+            from ..equilibrium import pressure_threshold
+
+            kk = np.linspace(kh.min(), kh.max(), 100)
+            ax.plot(kk, [pressure_threshold(2.0 * v, K) for v in kk], "r--", lw=1.5,
+                    label=rf"$P^* = K(1-\sqrt{{1-k/K}})$, K = {K:g} (none above)")
+            ax.plot(kk, kk, "r:", lw=1.0, label=r"$k/2$ (incompressible threshold)")
         ax.set_ylim(load.min(), load.max())
         ax.legend(loc="upper left", fontsize=8)
         ax.set_ylabel(r"external pressure $P_{ext}$ [$\mu$]")
@@ -53,7 +63,9 @@ def plot_phase_diagram(ds: xr.Dataset, *, ax=None, title: str | None = None) -> 
         if load.min() > 0 and load.max() / load.min() > 20:
             ax.set_yscale("log")
     ax.set_xlabel(r"chemical energy coefficient $k/2$ [$\mu$]")
-    ax.set_title(title or (f"R_eq, {'gel' if axis == 'c_H' else 'pressure'}; "
+    Kt = ds.attrs.get("K_mu")
+    model = "" if Kt is None or not np.isfinite(Kt) else f"compressible K = {Kt:g}, "
+    ax.set_title(title or (f"R_eq, {'gel' if axis == 'c_H' else 'pressure'}; {model}"
                            f"L = {ds.attrs.get('L_um', float('nan')):.0f} µm, "
                            f"γ_c = {ds.attrs.get('gamma_c', float('nan')):g}"), fontsize=10)
     return fig
@@ -81,4 +93,37 @@ def plot_fe_theta_profiles(results: Sequence, labels: Sequence[str], *, ax=None,
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=10)
+    return fig
+
+
+def plot_threshold_curve(k: Sequence[float], K: Sequence[float], *, ax=None,
+                         numerical: dict | None = None) -> Figure:
+    r"""The pressure threshold :math:`P^*(k, K)` against K for several k (log K axis).
+
+    Lines: :func:`spheroid.equilibrium.pressure_threshold`; dotted: the incompressible
+    limit k/2. ``numerical`` = {k: (K values, P values)} adds markers (e.g. the
+    shooting's sup of P_eq).
+    """
+    from ..equilibrium import pressure_threshold
+
+    if ax is None:
+        fig = Figure(figsize=(6.0, 4.0), layout="constrained")
+        ax = fig.add_subplot()
+    else:
+        fig = ax.figure
+    Ks = np.asarray(K, dtype=float)
+    for i, kk in enumerate(k):
+        color = f"C{i}"
+        ax.plot(Ks, [pressure_threshold(float(kk), float(v)) for v in Ks], color=color,
+                label=f"k = {kk:g}")
+        ax.axhline(kk / 2, color=color, ls=":", lw=1.0)
+        if numerical and kk in numerical:
+            kn, pn = numerical[kk]
+            ax.plot(kn, pn, "o", color=color, ms=4, mfc="none")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"bulk modulus $K$ [$\mu$]")
+    ax.set_ylabel(r"threshold pressure $P^*$ [$\mu$]")
+    ax.set_title(r"$P^* = K(1-\sqrt{1-k/K})$ ($=K$ for $k \geq K$); dotted: $k/2$",
+                 fontsize=10)
+    ax.legend(fontsize=8)
     return fig
