@@ -90,11 +90,11 @@ def test_threshold_closed_form_is_the_small_tumour_limit_and_tends_to_k_half():
     Rs = np.geomspace(0.01, 3000.0, 12)
     P = [family_pressure(C1, R, 200)[0] for R in Rs]
     assert all(np.diff(P) < 0)
-    assert pressure_threshold_numerical(C1, 200) == pytest.approx(P_star, rel=1e-6)
+    assert pressure_threshold_numerical(C1, 200, n_scan=10) == pytest.approx(P_star, rel=1e-6)
     # k >= K: crushed-centre limit, P* = K
     soft = C1.replace(K=2.0)
     assert pressure_threshold(2.5, 2.0) == 2.0
-    assert pressure_threshold_numerical(soft, 200) == pytest.approx(2.0, rel=1e-3)
+    assert pressure_threshold_numerical(soft, 200, n_scan=10) == pytest.approx(2.0, rel=1e-3)
     # K -> infinity: P* -> k/2 with P* - k/2 ~ k^2/(8K)
     for k in (0.5, 2.5, 7.0):
         Ks = np.array([1e2, 1e3, 1e4, 1e5, 1e6]) * k
