@@ -215,3 +215,20 @@ def test_collapse_boundary_is_K_equals_k(load):
         sol = sp.simulate(C1.replace(K=K), load, 100.0, 60.0,
                           options=sp.SolverOptions(N=50), output_interval=5.0)
         assert (sol.status == "breakdown") == collapses, (K, sol.message)
+
+
+def test_check_equilibrium_case_refuses_what_the_method_does_not_cover():
+    from spheroid.equilibrium import check_equilibrium_case
+
+    check_equilibrium_case("compressible", C1, sp.Pressure(1.0), None)
+    for args, match in [(("compressible", C1.replace(beta=0.1), sp.Pressure(1.0), None),
+                         "beta = 0"),
+                        (("incompressible", C1, sp.Pressure(1.0), None), "bulk modulus"),
+                        (("compressible", C1, sp.Free(), None), "free growth"),
+                        (("compressible", C1, sp.Gel(0.3), None), "R0"),
+                        (("compressible", C1, sp.Protocol.release(sp.Gel(0.3), 5.0), 50.0),
+                         "protocol")]:
+        with pytest.raises(sp.ParameterError, match=match):
+            check_equilibrium_case(*args)
+    with pytest.raises(sp.ParameterError, match="paper's growth law"):
+        check_equilibrium_case("compressible", C1, sp.Pressure(1.0), None, growth="greenspan")

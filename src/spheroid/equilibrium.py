@@ -445,17 +445,23 @@ def _check_inputs(parameters, load, N, root, quadrature):
                              f"{', '.join(QUADRATURES)}")
 
 
-def check_equilibrium_case(model: str, parameters: Parameters, load, R0: float | None
-                           ) -> None:
+def check_equilibrium_case(model: str, parameters: Parameters, load, R0: float | None,
+                           growth: str = "paper") -> None:
     """Refuse a case the equilibrium method does not cover, saying what it assumes.
 
     The method (either model) assumes β = 0 (then γ = 0 everywhere at equilibrium) and
     one constant gel or pressure load; free growth has no finite equilibrium; a gel
-    needs its stress-free radius. ``load=None`` checks the model and parameters only.
+    needs its stress-free radius; the growth law is the paper's. ``load=None`` checks
+    the model and parameters only.
     Raises :class:`~spheroid.errors.ParameterError`.
     """
     from .scenarios import Protocol
 
+    if growth != "paper":
+        raise ParameterError(
+            f"growth law {growth!r}: the equilibrium method is derived for the paper's "
+            "growth law (gamma = 0 gives its cubic / zero-growth manifold); use [growth] "
+            "law = 'paper', or `spheroid run` to a long time for another law")
     if model not in ("incompressible", "compressible"):
         raise ParameterError(f"model = {model!r}; allowed: 'incompressible', 'compressible'")
     if (model == "compressible") != (parameters.K is not None):

@@ -180,7 +180,8 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
     return Solution(
         t=np.array(res.t_out), xi=disc.xi.copy(),
         R=np.array([disc.radius(y) for y in res.y_out]),
-        fields=fields, status=res.status, message=_explained(res, model, parameters),
+        fields=fields, status=res.status,
+        message=_explained(res, model, parameters, disc.law.name),
         model=model,
         parameters=parameters, load=load, options=options, R0=R0,
         trace_t=np.array(res.trace_t), trace_R=np.array(res.trace_R),
@@ -192,9 +193,10 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
     )
 
 
-def _explained(res, model: str, parameters: Parameters) -> str:
-    """The loop's message, plus the physical reason when a compressible run collapses."""
-    if res.status != "breakdown" or model != "compressible":
+def _explained(res, model: str, parameters: Parameters, law: str) -> str:
+    """The loop's message, plus the physical reason when a compressible run of the paper's
+    growth law collapses (k >= K, :func:`spheroid.equilibrium_compressible.collapse_message`)."""
+    if res.status != "breakdown" or model != "compressible" or law != "paper":
         return res.message
     from .equilibrium_compressible import collapse_message
 

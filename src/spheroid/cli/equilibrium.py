@@ -107,7 +107,8 @@ def read_config(path_or_dict) -> dict[str, Any]:
     try:  # the method's assumptions are checked by the library, reported as config errors
         # (a [grid] replaces the load strength, so a free [load] is fine there)
         skip_load = grid is not None and not isinstance(load, Protocol)
-        check_equilibrium_case(model, parameters, None if skip_load else load, R0)
+        check_equilibrium_case(model, parameters, None if skip_load else load, R0,
+                               growth=getattr(rc, "growth", "paper"))
     except ParameterError as exc:
         raise ConfigError(str(exc)) from None
     if grid is not None:
