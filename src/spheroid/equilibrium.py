@@ -1,4 +1,9 @@
-r"""Equilibrium radius of an incompressible spheroid with β = 0 (paper Sec. 5.2.3, Supplement E).
+r"""Equilibrium radius of a spheroid with β = 0 (paper Sec. 5.2.3, Supplement E).
+
+:func:`equilibrium_radius` covers both models: parameters with a bulk modulus K go to the
+compressible shooting of :mod:`spheroid.equilibrium_compressible` (threshold
+:math:`P^* = K(1 - \sqrt{1 - k/K})`); the rest of this docstring is the incompressible
+method.
 
 For the incompressible model without rearrangement the growth rate vanishes everywhere at
 equilibrium (γ ≡ 0). With :math:`x = f_{e\theta}^2` (so :math:`f_{er}^2 = x^{-2}`) and the
