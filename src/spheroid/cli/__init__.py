@@ -25,6 +25,8 @@ SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli.sweep",
     "spheroid.cli.reproduce",
     "spheroid.cli.infer",
+    "spheroid.cli.compare",
+    "spheroid.cli.compare_laws",
 ]
 
 
@@ -59,6 +61,9 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     """Simulate ``config`` and write radius.csv, solution.nc, config.toml, summary.json and
     solution.png into ``out``. Files are written to a temporary folder first and moved into
     ``out`` at the end, so ``out`` never holds a half-written result. Returns the summary."""
+    if config.geometry is not None and config.geometry.get("kind") == "axisymmetric":
+        from ..axisym import run_config as run_axisymmetric
+        return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
     from ..simulate import simulate
 
@@ -66,7 +71,8 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress))
+                   progress=_Progress("spheroid run", progress), growth=config.growth,
+                   growth_parameters=config.growth_parameters)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
@@ -82,6 +88,7 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
             "R_final_um": float(sol.R[-1]),
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
+            **growth_summary(config),
             "spheroid_version": __version__,
         }
         (tmpd / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -93,14 +100,27 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     return summary
 
 
+def growth_summary(config: RunConfig) -> dict:
+    """``growth_law``, ``growth_parameters`` and ``ignored_parameters`` (tumour parameters
+    of ``[parameters]`` that cannot change R(t) under the law) for summary.json."""
+    law = config.growth_law
+    return {"growth_law": config.growth, "growth_parameters": dict(config.growth_parameters),
+            "growth_law_dissipative": bool(law.dissipative),
+            "ignored_parameters": list(law.ignored())}
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     source = args.config if args.config is not None else default_config_path()
     config = load_config(source)
     summary = run_config(config, args.out, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
+    if summary.get("ignored_parameters"):
+        print(f"growth law {summary['growth_law']!r} does not use "
+              f"{', '.join(summary['ignored_parameters'])} of [parameters] (no effect on R)")
+    files = summary.get("files", "radius.csv, solution.nc, solution.png, config.toml, "
+                                 "summary.json")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
-          f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
-          f"{args.out}")
+          f"wrote {files} to {args.out}")
     return 0 if summary["status"] in ("success", "vanished") else 3
 
 
@@ -112,6 +132,14 @@ def _cmd_info(args: argparse.Namespace) -> int:
     for name in parameter_sets():
         ps = parameter_set(name)
         print(f"  {name}: {ps.parameters.to_dict()} conditions={list(ps.loads)}")
+    from ..growth import growth_law, growth_laws
+
+    print("growth laws ([growth] law = NAME):")
+    for name in growth_laws():
+        law = growth_law(name)
+        pars = ", ".join(f"{p.name}={p.default:g} [{p.unit}]" for p in law.parameters)
+        print(f"  {name}: {law.description}; models: {', '.join(law.models)}"
+              + (f"; parameters: {pars}" if pars else ""))
     print("example configs:")
     for name, path in example_config_paths().items():
         print(f"  {name}: {path}")

@@ -13,7 +13,7 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     [solver]                            # SolverOptions of the search (coarse by default)
     N = 40
     dt_max = 0.05
-    # backend = "numba"                 # default: numba when spheroid.solvers.fast exists
+    # backend = "numba"                 # default: numba (the compiled loop of either model)
     [fixed]                             # optional fixed values (any parameter)
     beta = 0.0
 
@@ -42,6 +42,12 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
 
 Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel until T).
 
+Growth law: a ``[growth]`` table as in run configurations (``law = "NAME"`` and fixed
+values of the law's parameters); the law's parameters are fitted like any other by
+naming them in ``[stage.parameters]`` (e.g. ``g0 = { low = 0.01, high = 0.5 }``), with
+bounds inside the law's declared range. Tumour parameters a law does not read must still
+be fixed (they are reported as ignored in summary.json).
+
 An optional ``[inference]`` table is read by ``spheroid infer`` (its keys are declared in
 :data:`spheroid.inference.settings.INFERENCE_KEYS`); ``spheroid fit`` ignores it.
 """
@@ -53,6 +59,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .._schema import REQUIRED, Key
 from ..config import read_toml
 from ..data import load_csv, load_dataset
 from ..errors import ConfigError, DataError, ParameterError
@@ -64,7 +71,7 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
 
 _TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
-        "solver", "fixed", "stage", "near_optimal", "paper", "inference")
+        "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name")
@@ -76,6 +83,107 @@ _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
 _FREE = ("low", "high", "scale", "grid")
 DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
 DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
+
+# What each key means (the docs' configuration reference is generated from the
+# declarations above, these entries, SolverOptions and the search functions' defaults).
+_KEY_DOCS: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key("string", "name of the fit (in summary.json)", default="fit"),
+        "description": Key("string", "free text, kept in summary.json", default=""),
+        "model": Key("string", "which model is fitted", default="incompressible",
+                     allowed='"incompressible" | "compressible"'),
+        "objective": Key("string", "what the search minimises: ERR = Σ|R(tᵢ) − Rᵢ|/Rᵢ "
+                         "(the paper's) or RSS = Σ(R(tᵢ) − Rᵢ)²", default="relative",
+                         allowed='"relative" | "least_squares"'),
+        "parameter_set": Key("string", "a bundled parameter set whose values are fixed "
+                             "unless a stage frees them", allowed="spheroid.parameter_sets()"),
+        "release_origin": Key("string", "time axis of a release time T: the day axis of the "
+                              "data, or counted from each curve's first point",
+                              default="experiment", allowed='"experiment" | "first_point"'),
+        "solver": Key("table", "SolverOptions of the simulations (coarser than `spheroid "
+                      "run`'s by default: N = 40, dt_max = 0.05)"),
+        "fixed": Key("table", "parameter = number: values held fixed (any tumour parameter "
+                     "eta, k, gamma_c, D, L, beta, K, or a load parameter name)"),
+        "stage": Key("array of tables", "the stages, fitted in order; the first is the main "
+                     "fit (ERR, AICc, n, m reported)", default=REQUIRED),
+        "near_optimal": Key("float", "sets within this fraction of the best objective are "
+                            "'near-optimal' (bands, violins)", default=0.10, allowed="> 0"),
+        "paper": Key("table", "reference values printed next to the fit (bundled paper fits: "
+                     "the paper's parameters and ERR)"),
+        "growth": Key("table", "the growth law: `law` and fixed values of its own "
+                      "parameters, as the `[growth]` table of `spheroid run` "
+                      "configurations; a law parameter is fitted by naming it in "
+                      "`[stage.parameters]` (bounds inside the law's range)",
+                      default='law = "paper"'),
+    },
+    "stage": {
+        "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),
+        "description": Key("string", "free text"),
+        "parameters": Key("table", "NAME = number (fixed in this stage) or NAME = {low, high, "
+                          "...} (free); at least one free", default=REQUIRED),
+        "search": Key("table", "the search method and its options (below)",
+                      default='method = "de"'),
+        "curves": Key("array of tables", "the data curves fitted together (below)",
+                      default=REQUIRED),
+    },
+    "stage.parameters.NAME": {
+        "low": Key("float", "lower bound", default=REQUIRED),
+        "high": Key("float", "upper bound", default=REQUIRED),
+        "scale": Key("string", "search coordinate", default="log",
+                     allowed='"log" | "linear"'),
+        "grid": Key("list of floats", "explicit values for the grid search's coarse grid"),
+    },
+    "stage.search": {
+        "method": Key("string", "search method", default="de",
+                      allowed='"grid" | "de" | "multistart"'),
+        "grid": Key("table", "options of the grid method (lets one stage configure several "
+                    "methods; `spheroid fit --search` picks)"),
+        "de": Key("table", "options of the de method"),
+        "multistart": Key("table", "options of the multistart method"),
+        "points": Key("int", "grid: values per parameter of the coarse grid"),
+        "levels": Key("int", "grid: refinement levels around the best point"),
+        "refine_points": Key("int", "grid: values per parameter of each finer grid"),
+        "maxiter": Key("int", "de: generations"),
+        "popsize": Key("int", "de: population = popsize × free parameters"),
+        "tol": Key("float", "de: relative convergence tolerance"),
+        "seed": Key("int", "de, multistart: random seed (a rerun asks for the same points, "
+                    "which the cache serves)"),
+        "polish": Key("bool", "de, multistart: bounded Nelder–Mead from the best point"),
+        "polish_maxfev": Key("int", "de, multistart: evaluations of the polish"),
+        "init": Key("list of tables", "de, multistart: start points [{NAME = value, ...}]; "
+                    "missing names take the middle of their bounds"),
+        "starts": Key("int", "multistart: Latin-hypercube starts after the init points"),
+        "max_nfev": Key("int", "multistart: least-squares evaluations per start"),
+        "fd_step": Key("float", "multistart: finite-difference step (unit coordinates)"),
+    },
+    "stage.curves": {
+        "dataset": Key("string", "a bundled dataset (spheroid.data.list_datasets())",
+                       default="dataset or file required"),
+        "condition": Key("string", "the dataset's condition (required with dataset); a "
+                         "label for a file", allowed='e.g. "free", "gel-0.7%", "2000Pa"'),
+        "file": Key("string", "your CSV: t [day], value[, err] or t, value, bar_a, bar_b; "
+                    "relative to the config file", default="dataset or file required"),
+        "kind": Key("string", "file only: what the value column holds (diameters are "
+                    "halved)", default="radius", allowed='"radius" | "diameter"'),
+        "error_order": Key("string", "file only: order of two error-bar columns",
+                           default="lower-upper", allowed='"lower-upper" | "upper-lower"'),
+        "name": Key("string", "file only: the curve's name", default="file name"),
+        "R0": Key("float", "stated initial radius (instead of the first data point)",
+                  unit="µm", default="first data radius", allowed="> 0"),
+        "start_index": Key("int", "drop the points before this index", default=0,
+                           allowed=">= 0"),
+        "load": Key("table or string", "the curve's load: {kind, ...} with numbers or "
+                    "names of fitted/fixed parameters (below)", default='{ kind = "free" }'),
+    },
+    "stage.curves.load": {
+        "kind": Key("string", "the load", default="free",
+                    allowed='"free" | "gel" | "pressure" | "release"'),
+        "c_H": Key("float or name", "gel stiffness (gel, release)", unit="μ"),
+        "P_ext": Key("float or name", "applied pressure (pressure)", unit="μ"),
+        "T": Key("float or name", "release: time the gel is removed (see release_origin)",
+                 unit="day"),
+    },
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,8 +211,16 @@ class FitConfig:
     description: str = ""
     paper: dict[str, Any] = field(default_factory=dict)
     source: str = ""
+    growth: str = "paper"
     #: the ``[inference]`` table, validated by ``spheroid.inference.settings``
     inference: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def law(self):
+        """The growth law (:class:`~spheroid.growth.GrowthLaw`) of the fit."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth)
 
 
 def paper_fit_names() -> list[str]:
@@ -135,11 +251,17 @@ def _num(v, where: str) -> float:
 
 
 def _default_backend(model: str) -> str:
-    """The compiled fast path when it is installed for ``model``, else numpy."""
-    if model != "incompressible":
-        return "numpy"
+    """The compiled fast path of ``model`` when Numba is installed, else numpy.
+
+    Both models have one (:mod:`spheroid.solvers.fast`, :mod:`spheroid.solvers.fast_compressible`);
+    each agrees with the NumPy reference loop to round-off, also in the stiff corners of
+    the bundled fit boxes (large ηK), where it is 20-50x faster.
+    """
     try:
-        from ..solvers import fast  # noqa: F401
+        if model == "compressible":
+            from ..solvers import fast_compressible  # noqa: F401
+        else:
+            from ..solvers import fast  # noqa: F401
     except ImportError:
         return "numpy"
     return "numba"
@@ -271,6 +393,16 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         raise ConfigError("[fixed] must be a table of parameter = number")
     for k, v in ftab.items():
         put(k, _num(v, f"[fixed] {k}"))
+    # [growth]: law = NAME and fixed values of its parameters (as in run configs); its
+    # parameters may also be fitted, like any other, in [stage.parameters]
+    gtab = raw.get("growth", {})
+    if not isinstance(gtab, dict):
+        raise ConfigError("[growth] must be a table (law = NAME and the law's parameters)")
+    growth = _growth_law_name(gtab, model)
+    law_names = _law_parameter_names(growth)
+    for k, v in gtab.items():
+        if k != "law":
+            fixed[k] = _num(v, f"[growth] {k}")
     for k, v in override.items():
         put(k, v)
     solver = dict(DEFAULT_SOLVER, **raw.get("solver", {}))
@@ -295,6 +427,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         for pname, v in st.get("parameters", {}).items():
             if isinstance(v, dict):
                 free.append(_free(pname, v, f"{sw} parameters.{pname}"))
+                if pname in law_names:
+                    _check_law_bounds(growth, free[-1], f"{sw} parameters.{pname}")
             else:
                 sfixed[pname] = _num(v, f"{sw} parameters.{pname}")
         if not free:
@@ -313,4 +447,31 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     return FitConfig(name=raw.get("name", "fit"), model=model, objective=objective,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),
-                     source=where, inference=raw.get("inference", {}))
+                     source=where, growth=growth,
+                     inference=raw.get("inference", {}))
+
+
+def _growth_law_name(table: dict, model: str) -> str:
+    """The law of a fit's ``[growth]`` table, validated like a run configuration's."""
+    from ..config import growth_from_table
+
+    name, _ = growth_from_table(table, model)
+    return name
+
+
+def _law_parameter_names(growth: str) -> tuple[str, ...]:
+    from ..growth import growth_law
+
+    return growth_law(growth).parameter_names
+
+
+def _check_law_bounds(growth: str, free: FreeParameter, where: str) -> None:
+    """A fitted law parameter must search inside the law's declared bounds."""
+    from ..growth import growth_law
+
+    par = {p.name: p for p in growth_law(growth).parameters}[free.name]
+    lo, hi = par.bounds
+    if free.low < lo or free.high > hi:
+        raise ConfigError(f"{where}: bounds [{free.low:g}, {free.high:g}] leave the range "
+                          f"[{lo:g}, {hi:g}] of growth-law parameter {free.name!r} "
+                          f"({par.unit}; {par.meaning})")
