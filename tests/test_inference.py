@@ -325,7 +325,7 @@ def test_cli_recovers_known_parameters_and_writes_readable_outputs(tmp_path, cap
     assert tomllib.loads(text)["inference"]["noise"] == "error_bars"
     (tmp_path / "syn.toml").write_text(text)
     code = main(["infer", str(tmp_path / "syn.toml"), "--out", str(tmp_path / "out"),
-                 "--workers", "1", "--quiet"])
+                 "--workers", "1", "--quiet", "--profile"])
     assert code == 0, capsys.readouterr()
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["converged"] is True
@@ -334,6 +334,8 @@ def test_cli_recovers_known_parameters_and_writes_readable_outputs(tmp_path, cap
         assert d["q025"] < true < d["q975"], (name, d)
         assert set(d) >= {"mean", "median", "q005", "q025", "q05", "q95", "q975", "q995",
                           "r_hat", "ess_bulk", "identifiability"}
+        # profile likelihoods (--profile): both parameters are identifiable here
+        assert d["identifiability"]["classification"] == "identifiable", (name, d)
     for key in ("model", "growth_law", "n_data", "n_params", "ERR_best", "AICc",
                 "elpd_loo", "elpd_loo_se", "log_evidence", "converged", "sampler",
                 "n_samples", "evaluations", "wall_s", "tau"):
@@ -352,9 +354,14 @@ def test_cli_recovers_known_parameters_and_writes_readable_outputs(tmp_path, cap
     assert obs["R"].sizes["obs"] == 8 and list(obs["condition"].values[:1]) == ["free"]
     pp = xr.open_dataset(path, group="posterior_predictive")
     assert pp["R_model_dense"].dims == ("chain", "draw", "curve", "dense")
-    for fig in ("corner.png", "predictive.png"):
+    assert json.loads((tmp_path / "out" / "profile.json").read_text())["parameters"]
+    for fig in ("corner.png", "predictive.png", "profile.png"):
         assert (tmp_path / "out" / fig).stat().st_size > 1000
     assert not list(tmp_path.glob(".out.*"))     # no temporary folder left behind
+    # the comparison table of finished runs (same data): a run against itself
+    capsys.readouterr()
+    assert main(["infer", "--compare", str(tmp_path / "out"), str(tmp_path / "out")]) == 0
+    assert "elpd" in capsys.readouterr().out
 
 
 @pytest.mark.slow

@@ -45,8 +45,14 @@ def add_parser(subparsers) -> None:
                    help="override [inference] budget.wall_s")
     p.add_argument("--overwrite", action="store_true",
                    help="discard the checkpoint in --out and start afresh")
+    p.add_argument("--profile", action="store_true",
+                   help="also compute profile likelihoods and fill 'identifiability' per "
+                   "parameter (profile.json, profile.png; minutes per parameter)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    from ..inference.compare import add_compare_arguments
+
+    add_compare_arguments(p)
     p.set_defaults(func=_cmd_infer)
 
 
@@ -56,8 +62,16 @@ def _cmd_infer(args: argparse.Namespace) -> int:
     from ..fitting.config import load_fit_config, paper_fit_path
     from ..inference.run import run_inference
 
+    if args.compare:
+        if args.config is not None or args.paper is not None:
+            raise ConfigError("--compare DIR ... compares finished runs; give no CONFIG or "
+                              "--paper with it")
+        from ..inference.compare import run_compare
+
+        return run_compare(args)
     if (args.config is None) == (args.paper is None):
-        raise ConfigError("give either a fit configuration CONFIG or --paper NAME")
+        raise ConfigError("give either a fit configuration CONFIG or --paper NAME (or "
+                          "--compare DIR1 DIR2 ...)")
     source = paper_fit_path(args.paper) if args.paper else Path(args.config)
     config = load_fit_config(source)
     budget = dict(config.inference.get("budget", {}))
@@ -68,7 +82,8 @@ def _cmd_infer(args: argparse.Namespace) -> int:
     out = args.out or "infer-out"
     s = run_inference(config, out, workers=args.workers, scheduler=args.scheduler,
                       overwrite=args.overwrite, progress=not args.quiet,
-                      figures=not args.no_figures, noise=args.noise, seed=args.seed,
+                      figures=not args.no_figures, profile=args.profile,
+                      noise=args.noise, seed=args.seed,
                       walkers=args.walkers, budget=budget or None)
     conv = "converged" if s["converged"] else "NOT CONVERGED"
     print(f"{s['name']} ({s['model']}, noise {s['noise']}): {conv} - {s['convergence']}")
@@ -76,11 +91,13 @@ def _cmd_infer(args: argparse.Namespace) -> int:
           f"steps (burn-in {s['burn_in']}, thin {s['thin']}), {s['evaluations']} "
           f"evaluations, {s['wall_s']:.0f} s")
     print(f"{'parameter':>12} {'median':>10} {'90 % interval':>24} {'r_hat':>6} "
-          f"{'ess':>6}")
+          f"{'ess':>6}  identifiability")
     for name, d in s["parameters"].items():
         r = d["r_hat"]
+        ident = d.get("identifiability")
+        ident = ident.get("classification", "") if isinstance(ident, dict) else (ident or "-")
         print(f"{name:>12} {d['median']:10.4g} [{d['q05']:10.4g}, {d['q95']:10.4g}] "
-              f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}")
+              f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}  {ident}")
     print(f"elpd_loo = {s['elpd_loo']:.2f} +- {s['elpd_loo_se']:.2f}; ERR_best = "
           f"{s['ERR_best']:.4f}; AICc = {s['AICc']}")
     if s["stages_not_inferred"]:

@@ -115,6 +115,8 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                       "configurations; a law parameter is fitted by naming it in "
                       "`[stage.parameters]` (bounds inside the law's range)",
                       default='law = "paper"'),
+        "inference": Key("table", "settings of `spheroid infer` (sampler, noise model, "
+                         "priors, budget); ignored by `spheroid fit`"),
     },
     "stage": {
         "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),
@@ -221,6 +223,16 @@ class FitConfig:
         from ..growth import growth_law
 
         return growth_law(self.growth)
+
+
+def __getattr__(name: str):
+    """``_INFERENCE_KEYS``: the ``[inference]`` keys, declared in
+    :mod:`spheroid.inference.settings` (imported on use: that package imports this one)."""
+    if name == "_INFERENCE_KEYS":
+        from ..inference.settings import INFERENCE_KEYS
+
+        return INFERENCE_KEYS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def paper_fit_names() -> list[str]:

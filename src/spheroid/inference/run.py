@@ -164,6 +164,33 @@ def _make_executor(workers: int | None, scheduler: str | None):
     return (Mapper("process", workers=n) if n > 1 else None), n
 
 
+def _profile_hook(problem, out: Path, best_x, *, noise: str, workers: int,
+                  progress: bool) -> dict[str, Any]:
+    """Profile likelihoods of every free parameter; their entries per parameter."""
+    from .profile import profile_likelihood
+
+    prof = profile_likelihood(problem, best=best_x,
+                              noise=noise if noise in ("gaussian", "laplace") else "gaussian",
+                              workers=workers, cache_path=out / "profile_evaluations.jsonl",
+                              progress=progress)
+    d = prof.to_dict()
+    (out / "profile.json").write_text(json.dumps(_finite(d), indent=2, default=_json,
+                                                 allow_nan=False) + "\n")
+    try:
+        import matplotlib
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        from ..plotting.profile import plot_profiles_likelihood
+
+        fig = plot_profiles_likelihood(prof)
+        fig.savefig(out / "profile.png", dpi=100)
+        plt.close(fig)
+    except ImportError:  # pragma: no cover - plotting is a core dependency
+        pass
+    return {nm: d["parameters"][nm] for nm in problem.names if nm in d["parameters"]}
+
+
 def _batch_workers(workers: int, walkers: int) -> int:
     """The ``workers`` given to the sampler's Evaluator: it maps points in chunks of
     4 x workers, so this sends each half-ensemble (emcee's batch) in one map call — a
@@ -174,7 +201,7 @@ def _batch_workers(workers: int, walkers: int) -> int:
 def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = None,
                   scheduler: str | None = None, executor=None, overwrite: bool = False,
                   progress: bool = True, figures: bool = True,
-                  profile: Callable[..., dict[str, Any]] | None = None,
+                  profile: bool | Callable[..., dict[str, Any]] = False,
                   **overrides) -> dict[str, Any]:
     """Sample the posterior of ``config``'s first stage and write the results to ``out``.
 
@@ -193,9 +220,12 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         Use this executor (e.g. a :class:`spheroid.sweeps.Mapper`) instead.
     overwrite : bool
         Discard an existing checkpoint in ``out``.
-    profile : callable, optional
-        ``profile(problem, out_dir) -> {parameter: classification}``; fills
-        ``identifiability`` in the summary (profile likelihoods).
+    profile : bool or callable, optional
+        ``True``: profile likelihoods (:func:`spheroid.inference.profile.profile_likelihood`,
+        from the best posterior draw, noise "gaussian" or "laplace" as sampled, else
+        "gaussian") fill ``identifiability`` per parameter and write ``profile.json`` and
+        ``profile.png``; a callable ``profile(problem, out, best_x, noise=, workers=,
+        progress=) -> {parameter: entry}`` replaces that.
     **overrides
         Entries of ``[inference]`` (e.g. ``seed=1``, ``budget={...}``).
     """
@@ -318,8 +348,13 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     best_rss = min([r["RSS"] for r in fit_records] + rss, default=math.inf)
     n, m = problem.n, problem.m
     identifiability = None
-    if profile is not None:
-        identifiability = profile(problem, out)
+    if profile:
+        ll_sum = ll.sum(axis=1)
+        k_best = int(np.argmax(np.where(np.isfinite(ll_sum), ll_sum, -np.inf)))
+        best_x = [float(v) for v in logpost.to_values(uniq[k_best])[:logpost.m]]
+        hook = _profile_hook if profile is True else profile
+        identifiability = hook(problem, out, best_x, noise=noise.kind, workers=n_workers,
+                               progress=progress)
         for name, cls in (identifiability or {}).items():
             if name in params:
                 params[name]["identifiability"] = cls
@@ -357,7 +392,8 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
                           "(n-m-1) at the smallest RSS [um^2] among the same points, m = "
                           "n_params (model parameters, noise excluded); elpd_loo: PSIS-LOO "
                           "of the pointwise log-density of R_i in 1/um"),
-        "profile": None if identifiability is None else "profile likelihoods",
+        "profile": None if identifiability is None else
+        "profile likelihoods (profile.json, profile.png; spheroid.inference.profile)",
         "source": config.source, "spheroid_version": __version__,
     }
     if not run.converged:
