@@ -41,17 +41,19 @@ from __future__ import annotations
 
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, ParameterError
+from .errors import ConfigError, ParameterError, SpheroidWarning
 from .parameters import Parameters, _unknown_message, parameter_set
 from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from .solvers.options import SolverOptions
 
 __all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
-           "example_config_paths", "to_toml"]
+           "example_config_paths", "bundled_configs", "resolve_config", "to_toml",
+           "questionable_values"]
 
 _TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
              "solver")
@@ -105,9 +107,45 @@ def default_config_path() -> Path:
 
 
 def example_config_paths() -> dict[str, Path]:
-    """Bundled example configurations by name."""
+    """Bundled ``spheroid run`` configurations by name (the equilibrium-grid configs,
+    which ``spheroid run`` does not accept, are in :func:`bundled_configs`)."""
+    return dict(bundled_configs()["run"])
+
+
+def bundled_configs() -> dict[str, dict[str, Path]]:
+    """Bundled configurations by command: ``{"run": {name: path}, "equilibrium": {...},
+    "fit": {...}}``. A top-level config with a ``[grid]`` or ``[equilibrium]`` table is
+    an equilibrium config; ``configs/fit/`` holds the paper's fits."""
     folder = Path(__file__).parent / "configs"
-    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    out: dict[str, dict[str, Path]] = {"run": {}, "equilibrium": {}, "fit": {}}
+    for path in sorted(folder.glob("*.toml")):
+        raw = tomllib.loads(path.read_text())
+        kind = "equilibrium" if ("grid" in raw or "equilibrium" in raw) else "run"
+        out[kind][path.stem] = path
+    out["fit"] = {p.stem: p for p in sorted((folder / "fit").glob("*.toml"))}
+    return out
+
+
+def resolve_config(source: str | Path, command: str = "run") -> Path:
+    """The file ``source`` names: an existing path, or the name of a bundled ``command``
+    configuration (``spheroid run gel-1``); a name bundled for another command or unknown
+    is a :class:`ConfigError` listing the valid names."""
+    path = Path(source)
+    if path.exists() or path.suffix == ".toml" or len(path.parts) > 1:
+        return path
+    name = str(source)
+    bundled = bundled_configs()
+    if name in bundled[command]:
+        return bundled[command][name]
+    for other, names in bundled.items():
+        if name in names:
+            verb = {"fit": "spheroid fit --paper", "equilibrium": "spheroid equilibrium",
+                    "run": "spheroid run"}[other]
+            raise ConfigError(f"{name!r} is a bundled {other} configuration, not a {command} "
+                              f"configuration; use `{verb} {name}`")
+    raise ConfigError(_unknown_message(f"configuration file or bundled {command} config",
+                                       name, list(bundled[command])) +
+                      " (`spheroid info` lists them)")
 
 
 def load_config(source: str | Path | dict[str, Any], *,
@@ -134,9 +172,37 @@ def load_config(source: str | Path | dict[str, Any], *,
         raw = read_toml(source)
         where = str(source)
     try:
-        return _parse(raw, extra_sections)
+        config = _parse(raw, extra_sections)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    for message in questionable_values(config):
+        warnings.warn(f"{where}: {message}", SpheroidWarning, stacklevel=2)
+    return config
+
+
+def questionable_values(config: RunConfig) -> list[str]:
+    """Valid but questionable settings of ``config``, one message each.
+
+    Flags an output interval longer than the run (only t = 0 and t_end are saved), a load
+    switch (``release_time``, ``start_time`` or a ``[[protocol]]`` step) at or after
+    ``t_end`` (it never happens), and loads far outside the range of the paper's fits
+    (:func:`spheroid.units.load_scale_warnings`: usually a value typed in Pa).
+    """
+    from .units import load_scale_warnings
+
+    out = []
+    if config.output_interval > config.t_end:
+        out.append(f"[time] output_interval = {config.output_interval:g} day is longer than "
+                   f"t_end = {config.t_end:g} day: only t = 0 and t_end are saved")
+    if isinstance(config.load, Protocol):
+        late = [t for t, _ in config.load.steps[1:] if t >= config.t_end]
+        if late:
+            out.append(f"a load switch at t = {', '.join(f'{t:g}' for t in late)} day "
+                       f"(release_time, start_time or a [[protocol]] step) is at or after "
+                       f"t_end = {config.t_end:g} day, so it never happens; raise [time] "
+                       "t_end or move the switch")
+    out.extend(load_scale_warnings(config.parameters, config.load))
+    return out
 
 
 def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, Any]:

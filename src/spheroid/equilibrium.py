@@ -88,6 +88,7 @@ __all__ = [
     "cubic_roots",
     "shoot",
     "equilibrium_radius",
+    "check_case",
 ]
 
 ROOT_CHOICES = ("smallest", "continuous")
@@ -391,13 +392,14 @@ def _check_inputs(parameters, load, N, root, quadrature):
     if parameters.K is not None:
         raise ParameterError(
             f"the equilibrium solver assumes the incompressible model (J_e = 1); got the "
-            f"compressible model (K = {parameters.K}). Remove K, or run the time-dependent "
-            "compressible solver to its long-time limit instead")
+            f"compressible model (K = {parameters.K}). Use model = 'incompressible' without "
+            "K, or run the time-dependent compressible solver (`spheroid run`) to its "
+            "long-time limit instead")
     if parameters.beta != 0.0:
         raise ParameterError(
             f"the equilibrium solver assumes beta = 0 (no rearrangement), where gamma = 0 "
-            f"everywhere at equilibrium; got beta = {parameters.beta}. With beta > 0 gamma "
-            "changes sign at equilibrium: use the time-dependent solver")
+            f"everywhere at equilibrium; got beta = {parameters.beta}. Set beta = 0, or use "
+            "the time-dependent solver (`spheroid run` to a long time) for beta > 0")
     if not isinstance(load, (Free, Gel, Pressure)):
         raise ParameterError(f"'load' must be Free, Gel or Pressure (a constant load), got "
                              f"{load!r}")
@@ -408,6 +410,35 @@ def _check_inputs(parameters, load, N, root, quadrature):
     if quadrature not in QUADRATURES:
         raise ParameterError(f"'quadrature' = {quadrature!r}; allowed: "
                              f"{', '.join(QUADRATURES)}")
+
+
+def check_case(parameters: Parameters, load, R0: float | None = None, *,
+               grid: bool = False) -> None:
+    """Refuse a case the equilibrium solver does not handle, saying what it assumes.
+
+    The solver assumes the incompressible model (K = None) with β = 0 and one constant
+    gel or pressure load; free growth (one case, ``grid=False``) has no finite
+    equilibrium; a gel without ``R_ref`` needs ``R0`` (its stress-free radius).
+
+    Raises
+    ------
+    ParameterError
+        Naming the offending value and what to do instead.
+    """
+    from .scenarios import Protocol
+
+    if isinstance(load, Protocol):
+        raise ParameterError("the load is a protocol that changes in time; the equilibrium "
+                             "solver needs one constant gel or pressure load")
+    _check_inputs(parameters, load, 2000, ROOT_CHOICES[0], QUADRATURES[1])
+    if not grid and isinstance(load, Free):
+        raise ParameterError(
+            "load kind = 'free': free growth has no finite equilibrium (F_ext = 0 cannot "
+            "balance the centre condition, the tumour grows without bound). The method "
+            "assumes a gel (kind = 'gel', c_H > 0) or a constant pressure "
+            "(kind = 'pressure', 0 < P_ext < k/2)")
+    if isinstance(load, Gel) and load.R_ref is None and R0 is None:
+        raise ParameterError("a gel needs R0 (or R_ref): the gel's stress-free radius (µm)")
 
 
 def equilibrium_radius(parameters: Parameters, load, R0: float | None = None, *,

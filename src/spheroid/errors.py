@@ -12,6 +12,7 @@ __all__ = [
     "ConfigError",
     "SolverError",
     "DataError",
+    "SpheroidWarning",
 ]
 
 
@@ -37,3 +38,10 @@ class SolverError(SpheroidError, RuntimeError):
 
 class DataError(SpheroidError, ValueError):
     """A dataset file is malformed (the message names the file and line)."""
+
+
+class SpheroidWarning(UserWarning):
+    """A valid but questionable input: e.g. a load far outside the range of the paper's
+    fits (often a value typed in Pa instead of units of μ), an output interval longer
+    than the run, or a load switch after the end time. The command line prints it as a
+    one-line ``warning:``."""

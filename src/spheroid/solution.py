@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Solution", "FIELD_INFO", "STATUSES"]
+__all__ = ["Solution", "FIELD_INFO", "DIAGNOSTIC_INFO", "STATUSES", "variable_attrs"]
 
 #: status → meaning. ``success`` and ``vanished`` are legitimate outcomes.
 STATUSES = {
@@ -28,24 +28,74 @@ STATUSES = {
     "velocity_solve_failed": "the linear system for the velocity was singular or ill-posed",
 }
 
-#: field name → (long name, units)
+#: CF-style units of a quantity in units of the shear modulus μ: the value is μ-scaled,
+#: i.e. dimensionless; every such variable also carries ``units_note`` (see
+#: :data:`spheroid.units.STRESS_UNIT_NOTE`) saying which scale it is in.
+MU = "1"
+_MU_NOTE = "in units of the tumour shear modulus mu (mu = 1), not Pa"
+_MU_VOLUME_NOTE = "in units of mu um3 (shear modulus times cubic micrometre)"
+_MU_POWER_NOTE = "in units of mu um3 day-1 (shear modulus times cubic micrometre per day)"
+
+#: field name → (long name, CF units); stress-like fields have units "1" = units of μ
 FIELD_INFO: dict[str, tuple[str, str]] = {
     "fe_r": ("radial elastic stretch f_er", "1"),
     "fe_theta": ("hoop elastic stretch f_etheta", "1"),
     "J_e": ("elastic volume ratio J_e = f_er f_etheta^2", "1"),
     "rho": ("density rho = 1/J_e (units of rho_0)", "1"),
-    "sigma_rr": ("radial Cauchy stress sigma_rr", "mu"),
-    "sigma_tt": ("hoop Cauchy stress sigma_thetatheta", "mu"),
-    "sigma_N": ("normal stress average sigma_N = tr(sigma)/3", "mu"),
-    "p": ("pressure p (Lagrange multiplier; incompressible) or -sigma_N + I_1/3", "mu"),
-    "gamma": ("volumetric growth rate gamma", "1/day"),
-    "v": ("radial velocity v", "um/day"),
+    "sigma_rr": ("radial Cauchy stress sigma_rr (units of mu)", MU),
+    "sigma_tt": ("hoop Cauchy stress sigma_thetatheta (units of mu)", MU),
+    "sigma_N": ("normal stress average sigma_N = tr(sigma)/3 (units of mu)", MU),
+    "p": ("pressure p (Lagrange multiplier; incompressible) or -sigma_N + I_1/3 "
+          "(units of mu)", MU),
+    "gamma": ("volumetric growth rate gamma", "day-1"),
+    "v": ("radial velocity v", "um day-1"),
     "c": ("nutrient concentration c (units of c_0)", "1"),
-    "W": ("strain energy density W", "mu"),
+    "W": ("strain energy density W (units of mu)", MU),
     "g_r": ("radial growth stretch F_g,rr", "1"),
     "g_theta": ("hoop growth stretch F_g,thetatheta", "1"),
     "J_g": ("growth volume ratio J_g = det F_g", "1"),
 }
+#: fields in units of μ (they get the ``units_note`` attribute)
+MU_FIELDS = frozenset({"sigma_rr", "sigma_tt", "sigma_N", "p", "W"})
+
+#: scalar diagnostic → (long name, CF units, note); energies in μ µm³, rates in μ µm³/day
+DIAGNOSTIC_INFO: dict[str, tuple[str, str, str]] = {
+    "E_w": ("elastic energy E_w = integral of W/J_e dV", "um3", _MU_VOLUME_NOTE),
+    "E_c": ("chemical energy E_c = integral of rho k c^2/2 dV", "um3", _MU_VOLUME_NOTE),
+    "E": ("total free energy E = E_w + E_c", "um3", _MU_VOLUME_NOTE),
+    "dE_dt": ("rate of change of the free energy dE/dt", "um3 day-1", _MU_POWER_NOTE),
+    "Q": ("growth coupling Q", "um3 day-1", _MU_POWER_NOTE),
+    "D_rearrangement": ("rearrangement dissipation", "um3 day-1", _MU_POWER_NOTE),
+    "D_uptake": ("nutrient uptake dissipation", "um3 day-1", _MU_POWER_NOTE),
+    "D_diffusion": ("nutrient diffusion dissipation", "um3 day-1", _MU_POWER_NOTE),
+    "influx": ("nutrient energy influx through the boundary", "um3 day-1", _MU_POWER_NOTE),
+    "external_work": ("power of the external traction", "um3 day-1", _MU_POWER_NOTE),
+    "energy_residual": ("residual of the energy identity dE/dt - (Q - D + influx + "
+                        "external_work)", "um3 day-1", _MU_POWER_NOTE),
+    "energy_residual_rel": ("energy identity residual relative to its largest term", "1",
+                            ""),
+    "force_residual": ("largest force-balance residual max |R div sigma|", MU, _MU_NOTE),
+    "traction_error": ("boundary traction error |sigma_rr(R) + F_ext|", MU, _MU_NOTE),
+}
+
+
+def variable_attrs(name: str) -> dict[str, str]:
+    """CF-style ``long_name`` and ``units`` (plus ``units_note`` for quantities in
+    units of μ) of a saved field or diagnostic; an undeclared name gets
+    ``units = "1"`` and a note that no unit is declared."""
+    if name in FIELD_INFO:
+        long, units = FIELD_INFO[name]
+        attrs = {"long_name": long, "units": units}
+        if name in MU_FIELDS:
+            attrs["units_note"] = _MU_NOTE
+        return attrs
+    if name in DIAGNOSTIC_INFO:
+        long, units, note = DIAGNOSTIC_INFO[name]
+        attrs = {"long_name": long, "units": units}
+        if note:
+            attrs["units_note"] = note
+        return attrs
+    return {"long_name": name, "units": "1", "units_note": "no unit declared"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,15 +189,15 @@ class Solution:
         import xarray as xr
 
         from . import __version__
+        from .units import STRESS_UNIT_NOTE
 
         data_vars = {
             "R": (("time",), self.R, {"long_name": "tumour radius", "units": "um"}),
         }
         for name, arr in self.fields.items():
-            long, units = FIELD_INFO.get(name, (name, ""))
-            data_vars[name] = (("time", "xi"), arr, {"long_name": long, "units": units})
+            data_vars[name] = (("time", "xi"), arr, variable_attrs(name))
         for name, arr in self.diagnostics.items():
-            data_vars[name] = (("time",), np.asarray(arr), _DIAG_ATTRS.get(name, {}))
+            data_vars[name] = (("time",), np.asarray(arr), variable_attrs(name))
         data_vars["trace_R"] = (("step",), self.trace_R,
                                 {"long_name": "radius after every time step", "units": "um"})
         coords = {
@@ -169,6 +219,8 @@ class Solution:
             "options": json.dumps(_jsonable(self.options)),
             "stats": json.dumps(_jsonable(self.stats)),
             "units": "length um, time day, stress in units of the tumour shear modulus mu",
+            "stress_units": STRESS_UNIT_NOTE,
+            "Conventions": "CF-1.10",
             "sign_convention": "F_ext is compressive: sigma_rr(R) = -F_ext",
         }
         return xr.Dataset(data_vars, coords=coords, attrs=attrs)
@@ -187,9 +239,6 @@ class Solution:
             for ti, Ri in zip(self.t, self.R, strict=True):
                 fh.write(f"{ti:.10g},{Ri:.10g}\n")
         return path
-
-
-_DIAG_ATTRS: dict[str, dict[str, str]] = {}
 
 
 def _jsonable(obj: Any) -> Any:

@@ -1,22 +1,36 @@
 """Command line: ``spheroid run``, ``spheroid info`` and the subcommands of the analysis
-modules. This layer parses arguments and writes files; it holds no physics."""
+modules. This layer parses arguments and writes files; it holds no physics.
+
+One entry point, :func:`main`, turns every error a user can cause into a one-line
+``spheroid CMD: error: ...`` and exit code 2: a :class:`~spheroid.SpheroidError` from
+the library, an OS error on a file or folder, a malformed TOML, JSON or CSV file.
+Ctrl-C ends with a line and exit code 130. An unexpected internal error (a bug) prints
+one line saying so and where its traceback was written (``--debug`` shows it instead).
+Warnings (:class:`~spheroid.SpheroidWarning`) are printed as one ``warning:`` line.
+
+Exit codes: 0 success (including a tumour that vanished), 2 refused input or a failed
+simulation (its outputs say why), 1 an internal error (a bug: please report it),
+130 interrupted. ``spheroid sweep`` returns 1 when points are left unfinished and
+``spheroid reproduce`` 1 when a figure failed.
+
+A subcommand is a module ``spheroid.cli.NAME`` with ``add_parser(subparsers)`` that sets
+``func``, listed in :data:`SUBCOMMAND_MODULES`; ``add_parser`` must stay cheap (no
+NumPy-heavy imports), so that ``spheroid --version`` and ``--help`` start fast.
+"""
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import shutil
 import sys
-import tempfile
 import time
+import warnings
 from pathlib import Path
 
 from .. import __version__
-from ..config import RunConfig, default_config_path, example_config_paths, load_config
 from ..errors import SpheroidError
 
-__all__ = ["main", "run_config", "SUBCOMMAND_MODULES"]
+__all__ = ["main", "run_config", "SUBCOMMAND_MODULES", "build_parser"]
 
 #: modules that add a subcommand through ``add_parser(subparsers)``
 SUBCOMMAND_MODULES: list[str] = [
@@ -54,10 +68,19 @@ class _Progress:
         sys.stderr.flush()
 
 
-def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> dict:
+def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     """Simulate ``config`` and write radius.csv, solution.nc, config.toml, summary.json and
     solution.png into ``out``. Files are written to a temporary folder first and moved into
-    ``out`` at the end, so ``out`` never holds a half-written result. Returns the summary."""
+    ``out`` at the end, so ``out`` never holds a half-written result. Returns the summary.
+
+    A failed simulation (breakdown, step budget, ...) is a complete result too: its files
+    hold the solution up to the failure, ``summary.json`` the status and message, and the
+    figure says that it failed.
+    """
+    import json
+    import shutil
+    import tempfile
+
     from ..plotting import plot_solution
     from ..simulate import simulate
 
@@ -76,15 +99,18 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
             "status": sol.status,
             "message": sol.message,
             "model": sol.model,
+            "parameter_set": config.parameter_set,
+            "load": config.load.to_dict(),
             "R0_um": sol.R0,
             "t_final_day": float(sol.t[-1]),
             "R_final_um": float(sol.R[-1]),
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
+            "units": "length um, time day, stresses in units of the tumour shear modulus mu",
             "spheroid_version": __version__,
         }
         (tmpd / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        fig = plot_solution(sol)
+        fig = plot_solution(sol, parameter_set=config.parameter_set)
         fig.savefig(tmpd / "solution.png", dpi=110)
         out.mkdir(parents=True, exist_ok=True)
         for f in tmpd.iterdir():
@@ -93,59 +119,228 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    source = args.config if args.config is not None else default_config_path()
+    from ..config import default_config_path, load_config, resolve_config
+    from ._output import prepare_output
+
+    source = (resolve_config(args.config, "run") if args.config is not None
+              else default_config_path())
     config = load_config(source)
-    summary = run_config(config, args.out, progress=not args.quiet)
+    with prepare_output(args.out, overwrite=args.overwrite, kind="run") as folder:
+        summary = run_config(config, folder.path, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
           f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
           f"{args.out}")
-    return 0 if summary["status"] in ("success", "vanished") else 3
+    if summary["status"] in ("success", "vanished"):
+        return 0
+    print(f"spheroid run: error: the simulation failed ({summary['status']}); the files in "
+          f"{args.out} describe the failure", file=sys.stderr)
+    return 2
 
 
-def _cmd_info(args: argparse.Namespace) -> int:
+_UNITS_TEXT = """units: length um, time day, nutrient in units of its boundary value c_0,
+  stresses (sigma, p, W, P_ext, c_H, k, K) in units of the tumour shear modulus mu
+  (mu = 1; not Pa). The paper's pressure levels are fitted values per condition, not
+  converted from Pa: use them by name, e.g. parameter_set = "table2-incompressible" and
+  [load] condition = "2000Pa" (P_ext = 0.45 mu)."""
+
+
+def _describe_load(load) -> str:
+    d = load.to_dict()
+    kind = d.pop("kind")
+    return kind if not d else f"{kind} " + ", ".join(f"{k} = {v:g}" for k, v in d.items())
+
+
+def _first_comment(path: Path) -> str:
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            return line.lstrip("# ").strip()
+    return ""
+
+
+def _info_overview() -> None:
+    from ..config import bundled_configs
+    from ..data import dataset_info, list_datasets
     from ..parameters import parameter_set, parameter_sets
 
     print(f"spheroid {__version__}")
-    print("parameter sets:")
+    print(_UNITS_TEXT)
+    print("\nparameter sets (`spheroid info NAME` prints values, units and citation):")
     for name in parameter_sets():
         ps = parameter_set(name)
-        print(f"  {name}: {ps.parameters.to_dict()} conditions={list(ps.loads)}")
-    print("example configs:")
-    for name, path in example_config_paths().items():
-        print(f"  {name}: {path}")
-    return 0
+        conds = "; ".join(f"{c}: {_describe_load(ld)}" for c, ld in ps.loads.items())
+        print(f"  {name} ({ps.model})\n    conditions: {conds}")
+    configs = bundled_configs()
+    for kind, usage in (("run", "spheroid run NAME --out DIR"),
+                        ("equilibrium", "spheroid equilibrium NAME --out DIR"),
+                        ("fit", "spheroid fit --paper NAME --out DIR")):
+        print(f"\n{kind} configs ({usage}):")
+        for name, path in configs[kind].items():
+            print(f"  {name:28s} {_first_comment(path)}")
+    print("\ndatasets (`spheroid info NAME`; in fit configs: dataset = \"NAME\"):")
+    for name in list_datasets():
+        info = dataset_info(name)
+        print(f"  {name:28s} {info['citation']}, {info['figure']}")
+
+
+def _info_parameter_set(name: str) -> None:
+    from ..parameters import PARAMETER_FIELDS, parameter_set
+
+    ps = parameter_set(name)
+    print(f"parameter set {ps.name} ({ps.model} model)")
+    print(f"citation: {ps.citation}")
+    print("parameters:")
+    for key, value in ps.parameters.to_dict().items():
+        if value is None:
+            continue
+        meta = PARAMETER_FIELDS[key]
+        print(f"  {key:8s} = {value:<10g} [{meta['units']}]  {meta['meaning']}")
+    print(f"  {'L':8s} = {ps.parameters.L:<10g} [um]  nutrient diffusion length L = sqrt(D)")
+    print("conditions (use as [load] condition = \"NAME\" with parameter_set = "
+          f"\"{ps.name}\"):")
+    for cond, load in ps.loads.items():
+        print(f"  {cond:10s} {_describe_load(load)}")
+    print("units: stresses, P_ext, c_H, k and K in units of the tumour shear modulus mu; the "
+          "pressure and gel values are fitted per condition (not converted from Pa)")
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    if args.name is None:
+        _info_overview()
+        return 0
+    from ..config import bundled_configs
+    from ..data import dataset_info, list_datasets
+    from ..errors import ConfigError
+    from ..parameters import _unknown_message, parameter_sets
+
+    name = args.name
+    if name in parameter_sets():
+        _info_parameter_set(name)
+        return 0
+    if name in list_datasets():
+        info = dataset_info(name)
+        print(f"dataset {name}: {info['description']}\ncitation: {info['citation']}, "
+              f"{info['figure']}\nsource: {info['source']}")
+        if info.get("note"):
+            print(f"note: {info['note']}")
+        for c in info["curves"]:
+            print(f"  condition {c['condition']!r}: {c['description']} ({c['kind']})")
+        return 0
+    for kind, configs in bundled_configs().items():
+        if name in configs:
+            print(f"# bundled {kind} config {name}: {configs[name]}")
+            print(configs[name].read_text(), end="")
+            return 0
+    known = parameter_sets() + list_datasets() + [
+        n for c in bundled_configs().values() for n in c]
+    raise ConfigError(_unknown_message("parameter set, dataset or bundled config", name,
+                                       known))
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``spheroid`` with every subcommand registered."""
     parser = argparse.ArgumentParser(
         prog="spheroid",
         description="Chemomechanical growth of tumour spheroids (Olaranont, Wei, Lowengrub "
-        "& Wu). Units: um, day, stresses in units of the tumour shear modulus.")
+        "& Wu). Units: um, day, stresses in units of the tumour shear modulus mu (not Pa); "
+        "`spheroid info` lists parameter sets, bundled configs and datasets.")
     parser.add_argument("--version", action="version", version=f"spheroid {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("run", help="simulate one configuration (TOML); no CONFIG runs the "
-                       "bundled default (Table 1 incompressible, free growth, 30 days)")
-    p.add_argument("config", nargs="?", default=None, help="run configuration (TOML)")
+    p = sub.add_parser("run", help="simulate one configuration (TOML file or the NAME of a "
+                       "bundled run config); no CONFIG runs the bundled default (Table 1 "
+                       "incompressible, free growth, 30 days)")
+    p.add_argument("config", nargs="?", default=None,
+                   help="run configuration: a TOML file or a bundled name (spheroid info)")
     p.add_argument("--out", default="spheroid-out", help="output folder (default: "
-                   "./spheroid-out)")
+                   "./spheroid-out); refused if it holds earlier results, unless --overwrite")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the earlier results in --out")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_run)
-    p = sub.add_parser("info", help="list parameter sets and example configurations")
+    p = sub.add_parser("info", help="units; parameter sets, bundled configs and datasets; "
+                       "`info NAME` for one of them")
+    p.add_argument("name", nargs="?", default=None,
+                   help="a parameter set, dataset or bundled config")
     p.set_defaults(func=_cmd_info)
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).add_parser(sub)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _user_error_types() -> tuple[type[BaseException], ...]:
+    """Errors a user causes with a bad file: OS errors and malformed TOML/JSON/CSV."""
+    import csv
+    import json
+    import tomllib
+
+    return (OSError, tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError,
+            csv.Error)
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f": {exc.filename!s}" if exc.filename else ""
+        return f"{exc.strerror}{where}"
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    sys.stderr.write(f"spheroid: warning: {' '.join(str(message).split())}\n")
+
+
+def _internal_error(command: str, exc: BaseException, debug: bool) -> int:
+    import tempfile
+    import traceback
+
+    if debug:
+        traceback.print_exception(exc)
+        return 1
+    text = "".join(traceback.format_exception(exc))
     try:
-        return int(args.func(args) or 0)
-    except SpheroidError as exc:
-        print(f"spheroid {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        with tempfile.NamedTemporaryFile("w", prefix="spheroid-traceback-", suffix=".txt",
+                                         delete=False) as fh:
+            fh.write(f"spheroid {__version__}: {' '.join(sys.argv)}\n{text}")
+            where = f"traceback written to {fh.name}"
+    except OSError:
+        where = "rerun with --debug to see the traceback"
+    print(f"spheroid {command}: internal error (a bug in spheroid, not in your input): "
+          f"{type(exc).__name__}: {_one_line(exc)}; {where}; please report it",
+          file=sys.stderr)
+    return 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the ``spheroid`` command line with ``argv`` (default ``sys.argv[1:]``); returns
+    the exit code (see the module docstring)."""
+    args_list = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in args_list
+    command = "?"
+    with warnings.catch_warnings():
+        from ..errors import SpheroidWarning
+
+        warnings.simplefilter("default", SpheroidWarning)
+        warnings.showwarning = _show_warning
+        try:
+            parser = build_parser()
+            args = parser.parse_args(args_list)
+            command = args.command
+            return int(args.func(args) or 0)
+        except SpheroidError as exc:
+            print(f"spheroid {command}: error: {_one_line(exc)}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print(f"spheroid {command}: interrupted", file=sys.stderr)
+            return 130
+        except SystemExit:
+            raise
+        except Exception as exc:  # noqa: BLE001 - the one handler of the command line
+            if isinstance(exc, _user_error_types()):
+                print(f"spheroid {command}: error: {_one_line(exc)}", file=sys.stderr)
+                return 2
+            return _internal_error(command, exc, debug)
 
 
 if __name__ == "__main__":  # pragma: no cover

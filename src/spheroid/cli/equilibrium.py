@@ -34,9 +34,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, SpheroidError
-from ..parameters import Parameters
-from ..scenarios import Free, Gel, Protocol
+from ..errors import ConfigError
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
@@ -52,8 +50,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=__doc__.split("\n\n")[0] + " Method: shooting and bisection on the "
         "cubic of Supplement E; assumes the incompressible model with beta = 0 and a "
         "gel or constant-pressure load.")
-    p.add_argument("config", nargs="?", help="TOML file (same as `spheroid run`)")
+    p.add_argument("config", nargs="?", help="TOML file (same as `spheroid run`) or the name "
+                   "of a bundled equilibrium config (spheroid info)")
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the earlier results in --out")
     p.add_argument("--N", type=int, default=None, help="shooting intervals (default 2000)")
     p.add_argument("--root", choices=("smallest", "continuous"), default=None,
                    help="root of the cubic at each node (default: smallest, the paper's)")
@@ -78,8 +79,13 @@ def read_config(path_or_dict) -> dict[str, Any]:
         from ..config import read_toml
 
         raw = read_toml(path_or_dict, "config file")
-    options = dict(raw.pop("equilibrium", {}))
+    options = raw.pop("equilibrium", {})
     grid = raw.pop("grid", None)
+    if not isinstance(options, dict):
+        raise ConfigError(f"[equilibrium] must be a table, got {options!r}")
+    if grid is not None and not isinstance(grid, dict):
+        raise ConfigError(f"[grid] must be a table, got {grid!r}")
+    options = dict(options)
     for key, val in options.items():
         if key not in _EQ_KEYS:
             raise ConfigError(f"[equilibrium] unknown key {key!r}; allowed: "
@@ -95,35 +101,16 @@ def read_config(path_or_dict) -> dict[str, Any]:
     raw.setdefault("time", {"t_end": 1.0})
     rc = load_config(raw)
     model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
-    if model != "incompressible" or parameters.K is not None:
-        raise ConfigError(
-            f"model = {model!r}: the equilibrium solver assumes the incompressible model "
-            "(J_e = 1) with beta = 0, where gamma = 0 everywhere at equilibrium; use "
-            "model = 'incompressible' without K, or `spheroid run` for the compressible model")
-    if parameters.beta != 0.0:
-        raise ConfigError(
-            f"[parameters] beta = {parameters.beta}: the equilibrium solver assumes beta = 0 "
-            "(no rearrangement; then gamma = 0 everywhere at equilibrium). Set beta = 0, "
-            "or use `spheroid run` to a long time for beta > 0")
-    if isinstance(load, Protocol):
-        raise ConfigError("[load] is a protocol that changes in time; the equilibrium "
-                          "solver needs one constant gel or pressure load")
+    from ..equilibrium import check_case
+
+    check_case(parameters, load, R0, grid=grid is not None)
     if grid is not None:
         grid = _check_grid(grid, parameters)
-    elif isinstance(load, Free):
-        raise ConfigError(
-            "[load] kind = 'free': free growth has no finite equilibrium (F_ext = 0 cannot "
-            "balance the centre condition, the tumour grows without bound). The method "
-            "assumes a gel (kind = 'gel', c_H > 0) or a constant pressure "
-            "(kind = 'pressure', 0 < P_ext < k/2)")
-    if isinstance(load, Gel) and load.R_ref is None and R0 is None:
-        raise ConfigError("[initial] R0 is required for a gel: it is the gel's stress-free "
-                          "radius (µm)")
     return {"model": model, "parameters": parameters, "R0": R0, "load": load,
             "options": options, "grid": grid}
 
 
-def _check_grid(grid: dict[str, Any], parameters: Parameters) -> dict[str, Any]:
+def _check_grid(grid: dict[str, Any], parameters) -> dict[str, Any]:
     allowed = {"k", "k_half", "c_H", "P_ext"}
     for key in grid:
         if key not in allowed:
@@ -206,39 +193,40 @@ def _write_phase_summary(ds, path: Path, wall: float) -> None:
 
 
 def run(args) -> int:
-    """Entry of the subcommand; returns the exit code (0 ok, 2 bad input)."""
-    out = Path(args.out)
-    try:
-        if args.figure8:
-            from ..phase import figure8
-            out.mkdir(parents=True, exist_ok=True)
+    """Entry of the subcommand; returns the exit code (errors go to the one handler of
+    :func:`spheroid.cli.main`)."""
+    from ._output import prepare_output
+
+    if args.figure8:
+        from ..phase import figure8
+
+        with prepare_output(args.out, overwrite=args.overwrite, kind="equilibrium") as folder:
             t0 = time.perf_counter()
-            files = figure8(out)
-            if not args.quiet:
-                print(f"Figure 8 in {time.perf_counter() - t0:.1f} s: "
-                      + ", ".join(str(f.name) for f in files))
-            return 0
-        if args.config is None:
-            raise ConfigError("give a CONFIG file (or --figure8)")
-        cfg = read_config(args.config)
-        for key in ("N", "root", "quadrature"):
-            if getattr(args, key) is not None:
-                cfg["options"][key] = getattr(args, key)
-        out.mkdir(parents=True, exist_ok=True)
+            files = figure8(folder.path)
+        if not args.quiet:
+            print(f"Figure 8 in {time.perf_counter() - t0:.1f} s: "
+                  + ", ".join(str(f.name) for f in files))
+        return 0
+    if args.config is None:
+        raise ConfigError("give a CONFIG file (or --figure8)")
+    from ..config import resolve_config
+
+    cfg = read_config(resolve_config(args.config, "equilibrium"))
+    for key in ("N", "root", "quadrature"):
+        if getattr(args, key) is not None:
+            cfg["options"][key] = getattr(args, key)
+    with prepare_output(args.out, overwrite=args.overwrite, kind="equilibrium") as folder:
         if cfg["grid"] is not None:
-            return _grid(cfg, out, args.quiet)
-        return _one_case(cfg, out, args.quiet)
-    except SpheroidError as exc:
-        print(f"spheroid equilibrium: error: {exc}", file=sys.stderr)
-        return 2
+            return _grid(cfg, folder.path, args.quiet)
+        return _one_case(cfg, folder.path, args.quiet)
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="spheroid")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
+    """``python -m spheroid.cli.equilibrium``: the ``spheroid`` command line (give
+    ``equilibrium`` as the first argument)."""
+    from . import main as spheroid_main
+
+    return spheroid_main(argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,29 +12,37 @@ from ..errors import ConfigError
 
 __all__ = ["add_parser"]
 
+#: search methods of ``--search`` (the keys of ``spheroid.fitting.config._SEARCH``)
+SEARCH_METHODS = ("grid", "de", "multistart")
+
 
 def add_parser(subparsers) -> None:
-    """Register the ``fit`` subcommand."""
-    from ..fitting.config import paper_fit_names
-
+    """Register the ``fit`` subcommand (cheap: the fitting modules load when it runs)."""
     p = subparsers.add_parser(
         "fit", help="fit parameters to spheroid-radius data (a fit TOML or a bundled paper "
         "fit)", description="Fit model parameters to growth curves. Re-running with the "
-        "same --out resumes: finished simulations are read from DIR/evaluations.jsonl.")
+        "same --out resumes: finished simulations are read from DIR/evaluations.jsonl. "
+        "A folder holding other results is refused.")
     p.add_argument("config", nargs="?", default=None, help="fit configuration (TOML)")
-    p.add_argument("--paper", choices=paper_fit_names(), default=None,
-                   help="run a bundled configuration reproducing the paper's fits")
+    p.add_argument("--paper", default=None, metavar="NAME",
+                   help="run a bundled configuration reproducing the paper's fits "
+                   "(`spheroid info` lists them, e.g. gel-incompressible)")
     p.add_argument("--out", required=False, default=None,
                    help="output folder (default: ./fit-out)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="delete the earlier results in --out and start over (default: "
+                   "resume a fit in the same folder)")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: all CPU cores)")
     p.add_argument("--params", default=None,
                    help="summary.json or best_parameters.toml of an earlier fit: its "
                    "parameters replace the fixed values (e.g. gel fit -> release fit)")
-    p.add_argument("--search", choices=("grid", "de", "multistart"), default=None,
+    p.add_argument("--search", choices=SEARCH_METHODS, default=None,
                    help="search method of every stage: the paper's coarse-then-fine grid, "
                    "differential evolution, or multistart least squares (default: as "
-                   "configured)")
+                   "configured). A stage configured with another method uses its options "
+                   "for this method if it has them, else this method's defaults, and says "
+                   "so in a warning")
     p.add_argument("--maxiter", type=int, default=None,
                    help="override the generations of every differential-evolution stage")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -46,31 +54,54 @@ def _read_params(path: str) -> dict[str, float]:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"--params file {path!r} does not exist")
-    if p.suffix == ".json":
-        d = json.loads(p.read_text()).get("parameters")
-    else:
-        d = tomllib.loads(p.read_text()).get("parameters")
+    try:
+        if p.suffix == ".json":
+            d = json.loads(p.read_text()).get("parameters")
+        else:
+            d = tomllib.loads(p.read_text()).get("parameters")
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"--params file {path!r} is not valid "
+                          f"{'JSON' if p.suffix == '.json' else 'TOML'}: {exc}") from None
+    except AttributeError:
+        d = None
     if not isinstance(d, dict):
         raise ConfigError(f"--params file {path!r} has no 'parameters' table")
-    return {k: float(v) for k, v in d.items() if v is not None}
+    out = {}
+    for k, v in d.items():
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f"--params file {path!r}: parameter {k!r} = {v!r} is not a "
+                              "finite number")
+        out[k] = float(v)
+    return out
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
     from ..fitting.config import load_fit_config, paper_fit_path
     from ..fitting.run import run_fit
+    from ._output import prepare_output
 
     if (args.config is None) == (args.paper is None):
         raise ConfigError("give either a fit configuration CONFIG or --paper NAME")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
+    if args.maxiter is not None and args.maxiter < 1:
+        raise ConfigError(f"--maxiter must be >= 1, got {args.maxiter}")
     source = paper_fit_path(args.paper) if args.paper else Path(args.config)
     override = _read_params(args.params) if args.params else None
     config = load_fit_config(source, override_fixed=override, method=args.search)
     if args.maxiter is not None:
-        for st in config.stages:
-            if st.search.get("method") == "de":
-                st.search["maxiter"] = int(args.maxiter)
+        stages = [st for st in config.stages if st.search.get("method") == "de"]
+        if not stages:
+            raise ConfigError("--maxiter applies to differential-evolution stages, and this "
+                              "fit has none; add --search de or drop --maxiter")
+        for st in stages:
+            st.search["maxiter"] = int(args.maxiter)
     out = args.out or "fit-out"
-    summary = run_fit(config, out, workers=args.workers, progress=not args.quiet,
-                      figures=not args.no_figures)
+    with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder:
+        summary = run_fit(config, folder.path, workers=args.workers,
+                          progress=not args.quiet, figures=not args.no_figures)
     aic = summary["AICc"]
     print(f"{summary['name']}: ERR = {summary['ERR']:.4f} (n = {summary['n']}, m = "
           f"{summary['m']}), AICc = {aic if aic is None else round(aic, 4)}, "

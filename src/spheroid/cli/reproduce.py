@@ -11,6 +11,7 @@ __all__ = ["add_parser"]
 
 def _cmd(args: argparse.Namespace) -> int:
     from ..reproduce import figure_names, reproduce
+    from ._output import prepare_output
 
     only = None
     if args.only:
@@ -21,8 +22,11 @@ def _cmd(args: argparse.Namespace) -> int:
                               f"allowed: {', '.join(figure_names())}")
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
-    index = reproduce(args.out, only=only, quick=args.quick, workers=args.workers,
-                      progress=not args.quiet, dpi=args.dpi)
+    if args.dpi < 10:
+        raise ConfigError(f"--dpi must be >= 10, got {args.dpi}")
+    with prepare_output(args.out, overwrite=args.overwrite, kind="reproduce") as folder:
+        index = reproduce(folder.path, only=only, quick=args.quick, workers=args.workers,
+                          progress=not args.quiet, dpi=args.dpi)
     missing = {k: v["missing"] for k, v in index["figures"].items() if "missing" in v}
     made = [k for k, v in index["figures"].items() if "missing" not in v and "error" not in v]
     print(f"wrote {len(index['files'])} files for {', '.join(made) or 'nothing'} to "
@@ -43,8 +47,11 @@ def add_parser(subparsers) -> None:
         "reproduce", help="regenerate the paper's figures (2-9, S1-S7) and Table 3",
         description="Regenerate every result figure and table of the paper: PNG + PDF per "
         "figure, the data behind it (netCDF), OUT/index.json. Computed datasets are cached "
-        "in OUT/data/ by a hash of their configuration and reused on re-runs.")
+        "in OUT/data/ by a hash of their configuration and reused on re-runs into the same "
+        "folder; a folder holding other results is refused.")
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--overwrite", action="store_true",
+                   help="delete the earlier results (and cache) in --out and start over")
     p.add_argument("--only", default=None,
                    help="comma-separated figures, e.g. fig5,fig6 (default: all)")
     p.add_argument("--quick", action="store_true",

@@ -40,6 +40,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    "table (TOML)")
     p.add_argument("--out", default=None, help="results store (a Zarr directory), e.g. "
                    "sweep.zarr; open it with xarray.open_zarr")
+    p.add_argument("--overwrite", action="store_true",
+                   help="delete the earlier results in --out and start over (default: "
+                   "resume the same sweep; a store of another sweep is refused)")
     p.add_argument("--status", metavar="STORE", default=None,
                    help="report the progress and failures of a store and exit")
     p.add_argument("--executor", choices=("serial", "process", "dask"), default=None,
@@ -68,6 +71,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Entry point of ``spheroid sweep``; returns the exit code."""
     from .. import sweeps
     from ..config import load_config
+    from ._output import prepare_output, write_marker
 
     if args.status is not None:
         if args.config is not None:
@@ -78,51 +82,48 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.config is None or args.out is None:
         raise ConfigError("usage: spheroid sweep CONFIG --out STORE (or spheroid sweep "
                           "--status STORE)")
+    for name in ("workers", "retries"):
+        value = getattr(args, name)
+        if value is not None and value < (1 if name == "workers" else 0):
+            raise ConfigError(f"--{name} must be >= {1 if name == 'workers' else 0}, got "
+                              f"{value}")
     path = Path(args.config)
     cfg = load_config(path, extra_sections=("sweep",))
     table = cfg.extra.get("sweep")
     if table is None:
         raise ConfigError(f"{path}: no [sweep] table; add e.g.\n[sweep]\ndesign = \"grid\"\n"
                           "[sweep.parameters]\nk = [1.5, 2.5, 3.5]")
+    if not isinstance(table, dict):
+        raise ConfigError(f"{path}: [sweep] must be a table, got {table!r}")
     try:
         design = sweeps.design_from_config(table)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     retries = args.retries if args.retries is not None else table.get("retries", 2)
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise ConfigError(f"{path}: [sweep] retries must be an integer >= 0, got {retries!r}")
     t_grid_end = None
     if "t_end" in design.names:
         t_grid_end = float(design.values[:, design.names.index("t_end")].max())
     profiles = tuple(p.strip() for p in args.profiles.split(",") if p.strip())
     task = sweeps.SimulationTask.from_config(cfg, names=design.names, t_grid_end=t_grid_end,
                                              profiles=profiles)
-    try:
-        summary = sweeps.run_sweep(
-            task, design, args.out, executor=args.executor, workers=args.workers,
-            scheduler=args.scheduler, retries=retries, progress=not args.quiet,
-            retry_failed=args.retry_failed,
-            attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
-    except KeyboardInterrupt:
-        print(f"spheroid sweep: interrupted; finished points are saved in {args.out}. Run "
-              "the same command again to resume.", file=sys.stderr)
-        print(sweeps.sweep_status(args.out), file=sys.stderr)
-        return 130
+    # the store is built atomically by run_sweep; the marker is added once it exists
+    with prepare_output(args.out, overwrite=args.overwrite, kind="sweep",
+                        create=False) as folder:
+        try:
+            summary = sweeps.run_sweep(
+                task, design, args.out, executor=args.executor, workers=args.workers,
+                scheduler=args.scheduler, retries=retries, progress=not args.quiet,
+                retry_failed=args.retry_failed,
+                attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
+        except KeyboardInterrupt:
+            if Path(args.out).is_dir():
+                write_marker(args.out, "sweep")
+            print(f"spheroid sweep: interrupted; finished points are saved in {args.out}. "
+                  "Run the same command again to resume.", file=sys.stderr)
+            print(sweeps.sweep_status(args.out), file=sys.stderr)
+            return 130
+        write_marker(folder.path, "sweep")
     print(summary.report())
     return 0 if summary.complete else 1
-
-
-def main(argv: list[str] | None = None) -> int:  # pragma: no cover - thin wrapper
-    from ..errors import SpheroidError
-
-    parser = argparse.ArgumentParser(prog="spheroid")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return args.func(args)
-    except SpheroidError as exc:
-        print(f"spheroid sweep: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -45,6 +45,7 @@ Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel u
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
@@ -52,7 +53,7 @@ from typing import Any
 
 from ..config import read_toml
 from ..data import load_csv, load_dataset
-from ..errors import ConfigError, DataError, ParameterError
+from ..errors import ConfigError, DataError, ParameterError, SpheroidWarning
 from ..parameters import _unknown_message, parameter_set
 from ..solvers.options import SolverOptions
 from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
@@ -195,12 +196,24 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
 
 def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any]:
     """Search options; ``grid``/``de``/``multistart`` sub-tables hold per-method options;
-    ``method`` (or the ``method`` argument, e.g. from ``--search``) picks one."""
+    ``method`` (or the ``method`` argument, e.g. from ``--search``) picks one.
+
+    An override ``method`` always applies. When it differs from the stage's configured
+    method, the stage's options of that method (its sub-table, if any) are used, else the
+    method's defaults, and a :class:`~spheroid.SpheroidWarning` says what was replaced.
+    """
     _only(table, set().union(*_SEARCH.values(), _SEARCH), where)
-    has_sub = any(k in table for k in _SEARCH)
-    if method is not None and has_sub and method not in table:
-        method = None  # an override applies only where the stage configures that method
-    method = method or table.get("method", "de")
+    configured = table.get("method", "de")
+    if method is not None and method not in _SEARCH:
+        raise ConfigError(f"search method override must be one of {', '.join(_SEARCH)}, got "
+                          f"{method!r}")
+    if method is not None and method != configured:
+        own = (f"its {method} sub-table" if method in table
+               else f"the default {method} options")
+        warnings.warn(f"{where}: --search {method} replaces the configured method "
+                      f"{configured!r} (using {own}; the {configured} options are not used)",
+                      SpheroidWarning, stacklevel=3)
+    method = method or configured
     if method not in _SEARCH:
         raise ConfigError(f"{where} method must be one of {', '.join(_SEARCH)}, got "
                           f"{method!r}")
@@ -208,7 +221,7 @@ def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any
     sub = table.get(method, {})
     _only(sub, _SEARCH[method], f"{where}.{method}")
     opts = dict(DEFAULT_SEARCH_OPTIONS) if method == "de" else {"method": method}
-    if table.get("method", method) == method:
+    if configured == method:
         opts.update(flat)
     opts.update(sub)
     opts["method"] = method

@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from ..errors import ConfigError, DataError, ParameterError
+
 __all__ = ["relative_error", "sum_of_squares", "relative_sum_of_squares", "aicc",
            "aicc_paper_printed", "OBJECTIVES", "objective_value"]
 
@@ -27,7 +29,7 @@ def _pair(model, data) -> tuple[np.ndarray, np.ndarray]:
     m = np.asarray(model, dtype=float)
     d = np.asarray(data, dtype=float)
     if m.shape != d.shape:
-        raise ValueError(f"model and data radii differ in shape: {m.shape} vs {d.shape}")
+        raise DataError(f"model and data radii differ in shape: {m.shape} vs {d.shape}")
     return m, d
 
 
@@ -72,7 +74,7 @@ def objective_value(name: str, R_model, R_data) -> float:
         return relative_error(R_model, R_data)
     if name == "least_squares":
         return sum_of_squares(R_model, R_data)
-    raise ValueError(f"unknown objective {name!r}; allowed: {', '.join(OBJECTIVES)}")
+    raise ConfigError(f"unknown objective {name!r}; allowed: {', '.join(OBJECTIVES)}")
 
 
 def aicc(rss: float, n: int, m: int) -> float:
@@ -91,7 +93,8 @@ def aicc(rss: float, n: int, m: int) -> float:
         Number of fitted parameters; needs n > m + 1.
     """
     if n <= m + 1:
-        raise ValueError(f"AICc needs n > m + 1, got n = {n}, m = {m}")
+        raise ParameterError(f"AICc needs more data points than parameters + 1 (n > m + 1), "
+                             f"got n = {n}, m = {m}")
     if not math.isfinite(rss):
         return math.inf
     if rss <= 0:
@@ -107,7 +110,8 @@ def aicc_paper_printed(err: float, n: int, m: int) -> float:
     values of the paper's Table 3.
     """
     if n <= m + 1:
-        raise ValueError(f"AICc needs n > m + 1, got n = {n}, m = {m}")
+        raise ParameterError(f"AICc needs more data points than parameters + 1 (n > m + 1), "
+                             f"got n = {n}, m = {m}")
     if not math.isfinite(err):
         return math.inf
     return n * math.log(err / n + 2 * m * n / (n - m - 1))

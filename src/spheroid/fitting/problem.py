@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..data.curves import Curve
-from ..errors import ConfigError, ParameterError
+from ..errors import ConfigError, DataError, ParameterError
 from ..parameters import Parameters
 from ..scenarios import Free, Gel, Pressure, Protocol
 from ..solvers.options import SolverOptions
@@ -154,6 +154,12 @@ class Target:
         if self.release_origin not in RELEASE_ORIGINS:
             raise ConfigError(f"release_origin must be one of {', '.join(RELEASE_ORIGINS)},"
                               f" got {self.release_origin!r}")
+        span = float(self.t_sim[-1]) if len(self.t_sim) else 0.0
+        if not span > 0:
+            raise DataError(
+                f"curve {self.curve.name!r} ({self.curve.condition}): its {len(self.t_sim)} "
+                f"data point(s) span no time (simulated time 0 to {span:g} day), so there "
+                "is nothing to fit; a curve needs data at two or more times")
 
     @property
     def initial_radius(self) -> float:

@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import SolverError
 from .problem import FitProblem, evaluate_point, point_key
 
 __all__ = ["Evaluator", "EvaluationCache", "map_points", "grid_search", "de_search",
@@ -256,8 +257,14 @@ class SearchResult(dict):
 def _finish(ev: Evaluator, method: str, t0: float, **extra) -> SearchResult:
     ok = [r for r in ev.records() if math.isfinite(r["objective"])]
     if not ok:
-        raise RuntimeError(f"[{ev.label}] every one of {ev.n_evaluations} evaluated points "
-                           "failed; widen or move the bounds, or refine the solver settings")
+        from collections import Counter
+
+        causes = Counter(f"{r['status']}: {r.get('message', '')}".strip()
+                         for r in ev.records())
+        cause, count = causes.most_common(1)[0] if causes else ("none recorded", 0)
+        raise SolverError(f"[{ev.label}] every one of {ev.n_evaluations} evaluated points "
+                          f"failed (most common cause, {count} points: {cause}); widen or "
+                          "move the bounds, or refine the solver settings")
     best = min(ok, key=lambda r: r["objective"])
     ev._report(force=True)
     return SearchResult(method=method, best=best, x=best["x"],

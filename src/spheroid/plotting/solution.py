@@ -8,7 +8,7 @@ import numpy as np
 
 from ..solution import FIELD_INFO, Solution
 
-__all__ = ["plot_radius", "plot_profiles", "plot_solution"]
+__all__ = ["plot_radius", "plot_profiles", "plot_solution", "load_label", "switch_times"]
 
 _LABELS = {
     "gamma": r"growth rate $\gamma$ [1/day]",
@@ -69,16 +69,66 @@ def plot_profiles(solution: Solution, name: str, times: Sequence[float] | None =
     return fig if fig is not None else ax.figure
 
 
-def plot_solution(solution: Solution):
-    """Overview: R(t) and the profiles of γ, σ_N, c and f_eθ (J_e if compressible)."""
+def load_label(load) -> str:
+    """A short description of a load for titles, e.g. ``gel c_H = 0.32`` or
+    ``gel c_H = 0.82 -> free at t = 26 d``."""
+    from ..scenarios import Protocol
+
+    def one(ld) -> str:
+        d = ld.to_dict()
+        kind = d.pop("kind")
+        return kind + "".join(f" {k} = {v:g}" for k, v in d.items())
+
+    if isinstance(load, Protocol):
+        parts = [one(load.steps[0][1])]
+        parts += [f"{one(ld)} at t = {t:g} d" for t, ld in load.steps[1:]]
+        return " -> ".join(parts)
+    return one(load)
+
+
+def switch_times(load) -> list[float]:
+    """Times [day] at which a load protocol switches (empty for a constant load)."""
+    from ..scenarios import Protocol
+
+    if isinstance(load, Protocol):
+        return [float(t) for t, _ in load.steps[1:]]
+    return []
+
+
+def plot_solution(solution: Solution, *, parameter_set: str | None = None):
+    """Overview: R(t) and the profiles of γ, σ_N, c and f_eθ (J_e if compressible).
+
+    The title names the model, the load, the parameter set (``parameter_set``, else
+    "explicit parameters") and R0; switch times of a load protocol are marked on every
+    time axis; a failed run says so in red at the top, with its message.
+    """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(11.0, 6.5), layout="constrained")
+    fig = Figure(figsize=(11.0, 6.8), layout="constrained")
     axes = fig.subplots(2, 3)
     plot_radius(solution, ax=axes[0, 0])
-    axes[0, 0].set_title(f"{solution.model}: {solution.status}", fontsize="medium")
+    for i, t in enumerate(switch_times(solution.load)):
+        axes[0, 0].axvline(t, color="0.4", linestyle=":", linewidth=1.0,
+                           label="load switch" if i == 0 else None)
+    if switch_times(solution.load):
+        axes[0, 0].legend(fontsize="x-small")
+    axes[0, 0].set_title(f"R(t): {solution.status}", fontsize="medium")
     names = ["gamma", "sigma_N", "c", "fe_theta",
              "J_e" if solution.model == "compressible" else "v"]
     for ax, name in zip(axes.flat[1:], names, strict=True):
-        plot_profiles(solution, name, ax=ax)
+        if name in solution.fields and len(solution.t):
+            plot_profiles(solution, name, ax=ax)
+        else:
+            ax.set_axis_off()
+    pset = parameter_set or "explicit parameters"
+    title = (f"{solution.model} model, {load_label(solution.load)}, {pset}, "
+             f"R0 = {solution.R0:g} um")
+    if solution.ok:
+        fig.suptitle(title, fontsize="medium")
+    else:
+        msg = " ".join(solution.message.split())
+        if len(msg) > 150:
+            msg = msg[:147] + "..."
+        fig.suptitle(f"FAILED ({solution.status}): {title}\n{msg}", fontsize="medium",
+                     color="firebrick")
     return fig

@@ -234,7 +234,8 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     rs = ResultsStore.create_or_resume(
         store, design, config=config, task_name=_task_name(task),
         coords=getattr(task, "output_coords", None), outputs=getattr(task, "output_dims", None),
-        version=__version__, attrs=attrs)
+        version=__version__, attrs=attrs,
+        variable_attrs=getattr(task, "output_attrs", None))
     todo = rs.pending(retry_failed=retry_failed)
     n_skipped = len(design) - len(todo)
     if stop_after is not None:

@@ -125,7 +125,9 @@ class ResultsStore:
                          task_name: str = "", coords: Mapping[str, np.ndarray] | None = None,
                          outputs: Mapping[str, tuple[tuple[str, ...], Any]] | None = None,
                          version: str = "",
-                         attrs: Mapping[str, str] | None = None) -> ResultsStore:
+                         attrs: Mapping[str, str] | None = None,
+                         variable_attrs: Mapping[str, Mapping[str, str]] | None = None
+                         ) -> ResultsStore:
         """Open the store at ``path`` for ``design``, creating it if absent.
 
         An existing store must have been made by the same design, configuration and
@@ -138,6 +140,8 @@ class ResultsStore:
         outputs : mapping name -> (dims, dtype), optional
             Output variables known in advance (without the leading ``point`` dim);
             others are created when a result first contains them.
+        variable_attrs : mapping name -> attrs, optional
+            CF-style ``long_name``/``units`` of outputs, coordinates and swept names.
         """
         path = Path(path)
         fp = fingerprint(design, config, task_name)
@@ -160,11 +164,12 @@ class ResultsStore:
                     "holds results of one version only: give a new --out store")
             return store
         cls._create(path, design, config, task_name, dict(coords or {}), dict(outputs or {}),
-                    version, fp, dict(attrs or {}))
+                    version, fp, dict(attrs or {}), dict(variable_attrs or {}))
         return cls(path)
 
     @staticmethod
-    def _create(path, design, config, task_name, coords, outputs, version, fp, attrs):
+    def _create(path, design, config, task_name, coords, outputs, version, fp, attrs,
+                variable_attrs=None):
         _require_zarr()
         import xarray as xr
 
@@ -211,6 +216,14 @@ class ResultsStore:
             "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         })
         ds.attrs.update({str(k): str(v) for k, v in attrs.items()})
+        for name, va in (variable_attrs or {}).items():
+            if name in ds.variables:
+                ds[name].attrs.update({str(k): str(v) for k, v in va.items()})
+        ds["point"].attrs.setdefault("long_name", "index of the design point")
+        for name in ("attempts", "wall_s"):
+            ds[name].attrs.update({"attempts": {"long_name": "runs of the point", "units": "1"},
+                                   "wall_s": {"long_name": "wall time of the point",
+                                              "units": "s"}}[name])
         path.parent.mkdir(parents=True, exist_ok=True)
         # build the store beside its final place and rename it: a crash while creating
         # never leaves a half-made store that a rerun would take for a sweep to resume

@@ -37,6 +37,24 @@ RUN_NAMES = ("R0", "t_end")
 #: every name a simulation sweep can vary
 SWEEPABLE = PARAMETER_NAMES + LOAD_NAMES + RUN_NAMES
 SUMMARIES = ("R_final", "R_max", "R_min", "t_final", "n_steps")
+_MU = "in units of the tumour shear modulus mu (mu = 1), not Pa"
+#: CF-style attributes of every sweepable name (the design's coordinates in a store)
+SWEEP_NAME_ATTRS: dict[str, dict[str, str]] = {
+    "eta": {"long_name": "growth-rate scaling eta", "units": "day-1",
+            "units_note": "per day per unit of the shear modulus mu"},
+    "k": {"long_name": "chemical energy coefficient k", "units": "1", "units_note": _MU},
+    "gamma_c": {"long_name": "nutrient uptake rate gamma_c", "units": "day-1"},
+    "D": {"long_name": "nutrient diffusion coefficient D = L^2", "units": "um2 day-1"},
+    "L": {"long_name": "nutrient diffusion length L", "units": "um"},
+    "beta": {"long_name": "rearrangement rate beta", "units": "day-1"},
+    "K": {"long_name": "bulk modulus K", "units": "1", "units_note": _MU},
+    "c_H": {"long_name": "gel stiffness c_H", "units": "1", "units_note": _MU},
+    "P_ext": {"long_name": "applied pressure P_ext", "units": "1", "units_note": _MU},
+    "R_ref": {"long_name": "stress-free radius of the gel", "units": "um"},
+    "release_time": {"long_name": "time the load is removed", "units": "day"},
+    "R0": {"long_name": "initial radius", "units": "um"},
+    "t_end": {"long_name": "end time", "units": "day"},
+}
 
 
 def _override_single(load, ov: dict[str, float]):
@@ -180,6 +198,28 @@ class SimulationTask:
             d[s] = ((), np.float64)
         for p in self.profiles:
             d[p] = (("time", "xi"), np.float64)
+        return d
+
+    @property
+    def output_attrs(self) -> dict[str, dict[str, str]]:
+        """CF-style ``long_name`` and ``units`` of every output, coordinate and sweepable
+        name (recorded in the store; quantities in units of μ carry ``units_note``)."""
+        from ..solution import variable_attrs
+
+        d = dict(SWEEP_NAME_ATTRS)
+        d.update({
+            "R": {"long_name": "tumour radius R at the sample times (NaN after a failure, "
+                  "0 after vanishing)", "units": "um"},
+            "time": {"long_name": "time", "units": "day"},
+            "xi": {"long_name": "rescaled radius xi = r/R", "units": "1"},
+            "R_final": {"long_name": "radius at the last saved time", "units": "um"},
+            "R_max": {"long_name": "largest saved radius", "units": "um"},
+            "R_min": {"long_name": "smallest saved radius", "units": "um"},
+            "t_final": {"long_name": "last saved time", "units": "day"},
+            "n_steps": {"long_name": "time steps taken", "units": "1"},
+        })
+        for p in self.profiles:
+            d[p] = variable_attrs(p)
         return d
 
     def config_dict(self) -> dict[str, Any]:

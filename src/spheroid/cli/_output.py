@@ -1,0 +1,203 @@
+"""Output folders of the commands: checked before any computation, never overwritten
+silently, never left half-written.
+
+:func:`prepare_output` is called by every command that writes a folder (``--out``),
+after its configuration has been read and before anything is computed:
+
+* an existing *file*, or a place where no folder can be created or written, is refused
+  (:class:`~spheroid.ConfigError` naming the path and the reason);
+* a new or empty folder is created and marked with a small ``.spheroid`` file that
+  records the command (``kind``) and the version that made it;
+* a folder holding results of the same command is resumed when the command is
+  resumable (``fit``, ``sweep``, ``infer``, ``reproduce``: finished work is reused) and
+  refused otherwise, unless ``--overwrite`` is given, which first deletes those results;
+* a folder holding results of another command, or files spheroid did not write, is
+  refused. ``--overwrite`` replaces results of another spheroid command, but never
+  deletes a folder that has no ``.spheroid`` marker (it may hold the user's own files).
+
+Used as a context manager, the folder is removed again when the command fails in a
+folder it created (or cleared with ``--overwrite``), so a failed command leaves no
+partial results; an interrupted resumable command (Ctrl-C) keeps its folder so that
+running the same command again resumes::
+
+    with prepare_output(args.out, overwrite=args.overwrite, kind="fit") as out:
+        run_fit(config, out.path)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import ConfigError
+
+__all__ = ["prepare_output", "OutputFolder", "MARKER", "RESUMABLE", "folder_kind",
+           "write_marker"]
+
+#: name of the marker file in every output folder
+MARKER = ".spheroid"
+#: commands that resume into their own folder instead of refusing it
+RESUMABLE = frozenset({"fit", "sweep", "infer", "reproduce"})
+
+
+@dataclass
+class OutputFolder:
+    """An output folder accepted by :func:`prepare_output`.
+
+    Attributes
+    ----------
+    path : Path
+    kind : str
+        The command writing it.
+    fresh : bool
+        True when this command created (or, with ``--overwrite``, emptied) the folder:
+        on failure it is removed again.
+    resumed : bool
+        True when the folder holds earlier results of the same resumable command.
+    """
+
+    path: Path
+    kind: str
+    fresh: bool
+    resumed: bool = False
+
+    def __enter__(self) -> OutputFolder:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None or not self.fresh:
+            return False
+        if issubclass(exc_type, KeyboardInterrupt) and self.kind in RESUMABLE:
+            return False  # keep what was finished: the same command resumes
+        self.discard()
+        return False
+
+    def discard(self) -> None:
+        """Remove the folder (only one this command made fresh)."""
+        if self.fresh and self.path.is_dir():
+            shutil.rmtree(self.path, ignore_errors=True)
+
+
+def folder_kind(path: str | Path) -> str | None:
+    """The command that wrote ``path`` (from its marker), ``"sweep"`` for an unmarked
+    sweep store, or None."""
+    path = Path(path)
+    marker = path / MARKER
+    if marker.is_file():
+        try:
+            return str(json.loads(marker.read_text()).get("kind")) or None
+        except (OSError, ValueError, AttributeError):
+            return "unknown"
+    for name in ("zarr.json", ".zattrs"):
+        f = path / name
+        if f.is_file():
+            try:
+                text = f.read_text()
+            except OSError:
+                continue
+            if "spheroid-sweep" in text:
+                return "sweep"
+    return None
+
+
+def write_marker(path: str | Path, kind: str) -> None:
+    """Write the ``.spheroid`` marker of a ``kind`` folder."""
+    from .. import __version__
+
+    Path(path, MARKER).write_text(json.dumps({"kind": kind, "spheroid_version": __version__})
+                                  + "\n")
+
+
+def _fail(path: Path, why: str) -> ConfigError:
+    return ConfigError(f"--out {str(path)!r}: {why}")
+
+
+def _clear(path: Path) -> None:
+    for child in path.iterdir():
+        if child.is_dir() and not child.is_symlink():
+            shutil.rmtree(child)
+        else:
+            child.unlink()
+
+
+def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
+                   create: bool = True) -> OutputFolder:
+    """Check (and create) the output folder of a ``kind`` command before it computes.
+
+    Parameters
+    ----------
+    path : path
+        The ``--out`` folder.
+    overwrite : bool
+        Replace earlier results of spheroid in ``path`` (``--overwrite``).
+    kind : str
+        The command: ``"run"``, ``"equilibrium"``, ``"fit"``, ``"sweep"``, ...
+    create : bool
+        Create and mark a new folder now (default). ``False`` only checks that it can be
+        created; the command creates it itself (a sweep store is built atomically) and
+        calls :func:`write_marker`.
+
+    Returns
+    -------
+    OutputFolder
+
+    Raises
+    ------
+    ConfigError
+        An existing file, an unwritable place, a folder of another command or with
+        files spheroid did not write, or earlier results without ``overwrite`` (for a
+        command that does not resume).
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise _fail(path, "is an existing file; give a folder (it is created if missing)")
+    if path.is_dir():
+        entries = [p for p in path.iterdir() if p.name != MARKER]
+        found = folder_kind(path)
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise _fail(path, "the folder is not writable")
+        if not entries and found in (None, kind):
+            if create:
+                write_marker(path, kind)
+            return OutputFolder(path, kind, fresh=found is None)
+        if found is None:
+            raise _fail(path, "the folder is not empty and was not written by spheroid (no "
+                        f"{MARKER} marker); give a new or empty folder (--overwrite never "
+                        "deletes files spheroid did not write)")
+        if found == kind and kind in RESUMABLE and not overwrite:
+            return OutputFolder(path, kind, fresh=False, resumed=True)
+        if not overwrite:
+            if found == kind:
+                raise _fail(path, f"holds the results of an earlier `spheroid {kind}`; give "
+                            "--overwrite to replace them, or another --out folder")
+            raise _fail(path, f"holds the results of `spheroid {found}`, not of `spheroid "
+                        f"{kind}`; give another --out folder (or --overwrite to replace "
+                        "them)")
+        try:
+            _clear(path)
+            if create:
+                write_marker(path, kind)
+        except OSError as exc:
+            raise _fail(path, f"cannot replace the earlier results: {exc.strerror or exc}"
+                        ) from None
+        return OutputFolder(path, kind, fresh=True)
+    # a new folder: its nearest existing ancestor must be a writable folder
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise _fail(path, f"{str(parent)!r} is a file, so no folder can be made there")
+    if not create:
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise _fail(path, f"cannot create it: {str(parent)!r} is not writable")
+        return OutputFolder(path, kind, fresh=True)
+    try:
+        path.mkdir(parents=True)
+        write_marker(path, kind)
+    except OSError as exc:
+        shutil.rmtree(path, ignore_errors=True) if path.is_dir() else None
+        raise _fail(path, f"cannot create the folder: {exc.strerror or exc}") from None
+    return OutputFolder(path, kind, fresh=True)
