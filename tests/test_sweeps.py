@@ -14,13 +14,13 @@ import textwrap
 import numpy as np
 import pytest
 import xarray as xr
+from sweep_doubles import SyntheticTask
 
 from spheroid import ConfigError, Free, Gel, Pressure, Protocol, simulate
 from spheroid.sweeps import (
     DaskExecutor,
     ProcessExecutor,
     SimulationTask,
-    SyntheticTask,
     design_from_config,
     evaluate,
     from_list,
@@ -147,7 +147,8 @@ def test_interrupted_sweep_resumes_and_computes_only_missing_points(tmp_path):
 _HARD_KILL_SCRIPT = """
 import sys
 import numpy as np
-from spheroid.sweeps import SyntheticTask, grid, run_sweep
+from spheroid.sweeps import grid, run_sweep
+from sweep_doubles import SyntheticTask
 run_sweep(SyntheticTask(sleep=0.05, log_file=sys.argv[2]), grid({"x": np.arange(40.0)}),
           sys.argv[1], executor="serial", progress=False)
 """

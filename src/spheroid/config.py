@@ -211,9 +211,12 @@ def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, A
     if not path.is_file():
         raise ConfigError(f"{what} {str(path)!r} does not exist")
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a UTF-8 text file (TOML): {exc.reason} at byte "
+                          f"{exc.start}") from None
 
 
 def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:

@@ -46,7 +46,8 @@ from .studies import (
     quick_options,
 )
 
-__all__ = ["reproduce", "FIGURES", "figure_names", "CAPTIONS"]
+__all__ = ["reproduce", "FIGURES", "figure_names", "CAPTIONS", "FigureSpec",
+           "FIGURE_SPECS", "register_figure", "Missing", "Inputs"]
 
 MODELS = ("incompressible", "compressible")
 STUDY_CASES = ("free", "gel-0.7%", "5000Pa")
@@ -139,6 +140,7 @@ class Context:
     quick: bool
     compressible: bool
     notes: list[str] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
     _curves: dict | None = None
 
     @property
@@ -228,15 +230,15 @@ def _fig2_cases(ctx: Context) -> tuple[Plan, dict[str, float]]:
                       output_interval=0.5, fields=("gamma",), _plan_only=True), t0s
 
 
+def _study_cases(param: str, ctx: Context) -> list[tuple[str, str]]:
+    """(case, model) of the runs of the study of ``param`` (K: compressible only)."""
+    return [(case, model) for case in STUDY_CASES for model in ctx.models
+            if not (param == "K" and model != "compressible")]
+
+
 def _study_plans(param: str, ctx: Context) -> dict[tuple[str, str], Plan]:
-    plans = {}
-    for case in STUDY_CASES:
-        for model in ctx.models:
-            if param == "K" and model != "compressible":
-                continue
-            plans[(case, model)] = paper_study(param, model, case, quick=ctx.quick,
-                                               _plan_only=True)
-    return plans
+    return {(case, model): paper_study(param, model, case, quick=ctx.quick, _plan_only=True)
+            for case, model in _study_cases(param, ctx)}
 
 
 def _combine_study(parts: dict[tuple[str, str], xr.Dataset], param: str) -> xr.Dataset:
@@ -256,10 +258,173 @@ def _combine_study(parts: dict[tuple[str, str], xr.Dataset], param: str) -> xr.D
 
 
 # ----------------------------------------------------------------------------------------
-# figures
+# figures: one registered spec each
 
-#: figure -> (datasets it needs, description)
-FIGURES: dict[str, str] = {
+
+@dataclass
+class Inputs:
+    """What a figure's ``draw`` receives: the computed datasets by key, the measured
+    curves, the context and where to write extra files."""
+
+    datasets: dict[str, xr.Dataset]
+    curves: dict[str, Any]
+    ctx: Context
+    out: Path
+    entry: dict[str, Any]
+    quick: bool
+    workers: int | None
+    log: Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure or table of the paper.
+
+    Attributes
+    ----------
+    name : str
+        ``fig5``, ``figS3``, ``table3``, ...
+    description : str
+        One line: what the figure shows here.
+    caption : str
+        The paper's caption (abridged only where it refers to other figures).
+    citation : str
+        Where it is in the paper.
+    plan : callable ``Context -> dict[key, Plan]``
+        The simulation datasets it needs; a key shared by several figures is computed
+        once (and cached in ``OUT/data/``).
+    draw : callable ``Inputs -> (Figure or None, Dataset or None)``
+        Draws the figure (and writes any extra files, listed in ``entry["files"]``);
+        returns the figure and the data behind it. Raises :class:`Missing` when a module
+        it needs is not available.
+    compressible : bool
+        Whether its curves include the compressible model (a note says so when that
+        model is unavailable).
+    needs_curves : bool
+        Whether it uses the measured data.
+    """
+
+    name: str
+    description: str
+    caption: str
+    citation: str
+    plan: Callable[[Context], dict[str, Plan]]
+    draw: Callable[[Inputs], tuple[Any, Any]]
+    compressible: bool = True
+    needs_curves: bool = False
+
+
+#: the registered figures, in the order ``spheroid reproduce`` makes them
+FIGURE_SPECS: dict[str, FigureSpec] = {}
+
+
+def register_figure(spec: FigureSpec) -> FigureSpec:
+    """Add ``spec`` to :data:`FIGURE_SPECS` (a new figure touches only its own spec)."""
+    if spec.name in FIGURE_SPECS:
+        raise ParameterError(f"figure {spec.name!r} is already registered")
+    FIGURE_SPECS[spec.name] = spec
+    return spec
+
+
+def figure_names() -> list[str]:
+    """All figure (and table) names ``spheroid reproduce`` knows."""
+    return list(FIGURE_SPECS)
+
+
+def _no_plan(ctx: Context) -> dict[str, Plan]:
+    return {}
+
+
+def _fig2_plan(ctx: Context) -> dict[str, Plan]:
+    plan, t0s = _fig2_cases(ctx)
+    ctx.extra["fig2_t0"] = t0s
+    return {"fig2": plan}
+
+
+def _fig2_data(inp: Inputs) -> xr.Dataset:
+    ds = inp.datasets["fig2"]
+    if "t0" not in ds:
+        t0 = inp.ctx.extra["fig2_t0"]
+        ds["t0"] = ("case", [t0[str(c)] for c in ds["case"].values],
+                    {"units": "day", "long_name": "day of the first data point"})
+    return ds
+
+
+def _study_keys(param: str, ctx: Context) -> dict[tuple[str, str], str]:
+    return {(case, model): f"study-{param}-{case}-{model}"
+            for case, model in _study_cases(param, ctx)}
+
+
+def _study_plan(param: str, with_base: bool = False):
+    def plan(ctx: Context) -> dict[str, Plan]:
+        by_case = _study_plans(param, ctx)
+        plans = {key: by_case[cm] for cm, key in _study_keys(param, ctx).items()}
+        if with_base:
+            plans["base100"] = _base100_cases(ctx)
+        return plans
+    return plan
+
+
+def _study_draw(fig: str, param: str, with_base: bool = False):
+    def draw(inp: Inputs):
+        from .plotting import paper as pp
+
+        ds = _combine_study({cm: inp.datasets[key] for cm, key in
+                             _study_keys(param, inp.ctx).items()}, param)
+        if ds.sizes.get("run", 0) == 0:
+            raise Missing("the compressible model is not available (K is swept only in "
+                          "the compressible model)")
+        if with_base:
+            return getattr(pp, fig)(ds, reference=inp.datasets["base100"]), ds
+        return getattr(pp, fig)(ds), ds
+    return draw
+
+
+def _draw_fig2(inp: Inputs):
+    from .plotting import paper as pp
+
+    ds = _fig2_data(inp)
+    return pp.fig2(ds, inp.curves), ds
+
+
+def _draw_profiles(fig: str):
+    def draw(inp: Inputs):
+        from .plotting import paper as pp
+
+        return getattr(pp, fig)(inp.datasets["profiles"]), inp.datasets["profiles"]
+    return draw
+
+
+def _draw_fig5(inp: Inputs):
+    from .plotting import paper as pp
+
+    data = {c: inp.curves.get(f"A:{c}") for c in ("free", "gel-0.7%")}
+    return pp.fig5(inp.datasets["fig5"], data), inp.datasets["fig5"]
+
+
+def _draw_fig8(inp: Inputs):
+    return _fig8(inp.out, inp.entry, inp.quick)
+
+
+def _draw_table3(inp: Inputs):
+    return None, _table3(_fig2_data(inp), inp.curves, inp.out, inp.entry)
+
+
+def _draw_violins(fig: str):
+    def draw(inp: Inputs):
+        return _fitting_figure(fig, inp.out, inp.entry, inp.quick, inp.workers, inp.ctx,
+                               inp.log)
+    return draw
+
+
+def _cite(what: str) -> str:
+    return f"Olaranont, Wei, Lowengrub & Wu, {what}"
+
+
+_STUDIES = {"fig6": ("k", False), "fig7": ("beta", False), "fig9": ("K", True),
+            "figS3": ("beta", False), "figS4": ("k", False), "figS5": ("K", True),
+            "figS6": ("gamma_c", False), "figS7": ("L", False)}
+_DESCRIPTIONS = {
     "fig2": "R(t) with the paper's best-fit parameters vs the data (Tables 1, 2)",
     "fig3": "sigma_N profiles at times (free, 0.7 % and 1 % gel)",
     "fig4": "gamma profiles at times (free, 0.7 % gel, free Table 2, 5000 Pa)",
@@ -278,13 +443,33 @@ FIGURES: dict[str, str] = {
     "table3": "ERR and AICc of both models (fitting module)",
 }
 
-_STUDY_OF = {"fig6": "k", "figS4": "k", "fig7": "beta", "figS3": "beta", "fig9": "K",
-             "figS5": "K", "figS6": "gamma_c", "figS7": "L"}
 
-
-def figure_names() -> list[str]:
-    """All figure (and table) names ``spheroid reproduce`` knows."""
-    return list(FIGURES)
+def _register_paper_figures() -> None:
+    for name, description in _DESCRIPTIONS.items():
+        where = ("Table 3" if name == "table3" else
+                 f"Supplement Figure {name[3:]}" if name.startswith("figS") else
+                 f"Figure {name[3:]}")
+        kw: dict[str, Any] = {}
+        if name in _STUDIES:
+            param, base = _STUDIES[name]
+            kw = dict(plan=_study_plan(param, base), draw=_study_draw(name, param, base))
+        elif name == "fig2":
+            kw = dict(plan=_fig2_plan, draw=_draw_fig2, needs_curves=True)
+        elif name in ("fig3", "fig4"):
+            kw = dict(plan=lambda ctx: {"profiles": _profile_cases(ctx)},
+                      draw=_draw_profiles(name))
+        elif name == "fig5":
+            kw = dict(plan=lambda ctx: {"fig5": _fig5_cases(ctx)}, draw=_draw_fig5,
+                      needs_curves=True)
+        elif name == "fig8":
+            kw = dict(plan=_no_plan, draw=_draw_fig8, compressible=False)
+        elif name == "table3":
+            kw = dict(plan=_fig2_plan, draw=_draw_table3, compressible=False,
+                      needs_curves=True)
+        else:  # figS1, figS2
+            kw = dict(plan=_no_plan, draw=_draw_violins(name), compressible=False)
+        register_figure(FigureSpec(name=name, description=description,
+                                   caption=CAPTIONS[name], citation=_cite(where), **kw))
 
 
 class _Log:
@@ -347,13 +532,11 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
     """
     import matplotlib.pyplot as plt
 
-    from .plotting import paper as pp
-
     names = figure_names() if not only else list(only)
-    bad = [n for n in names if n not in FIGURES]
+    bad = [n for n in names if n not in FIGURE_SPECS]
     if bad:
         raise ParameterError(f"unknown figure(s) {', '.join(map(repr, bad))} in 'only'; "
-                             f"allowed: {', '.join(FIGURES)}")
+                             f"allowed: {', '.join(FIGURE_SPECS)}")
     out = Path(out)
     datadir = out / "data"
     datadir.mkdir(parents=True, exist_ok=True)
@@ -365,28 +548,11 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
                          "(dashed) curves are skipped")
         log("note: the compressible model is not available; dashed curves are skipped")
 
-    # 1. the datasets every requested figure needs
+    # 1. the datasets every requested figure needs (a shared key is computed once)
     plans: dict[str, Plan] = {}
-    extra: dict[str, Any] = {}
-    need = set(names)
-    if need & {"fig3", "fig4"}:
-        plans["profiles"] = _profile_cases(ctx)
-    if "fig5" in need:
-        plans["fig5"] = _fig5_cases(ctx)
-    if need & {"fig9", "figS5"}:
-        plans["base100"] = _base100_cases(ctx)
-    if need & {"fig2", "table3"}:
-        plans["fig2"], extra["fig2_t0"] = _fig2_cases(ctx)
-    study_keys: dict[str, list[tuple[str, str, str]]] = {}
     for fig in names:
-        param = _STUDY_OF.get(fig)
-        if param is None or param in study_keys:
-            continue
-        study_keys[param] = []
-        for (case, model), plan in _study_plans(param, ctx).items():
-            key = f"study-{param}-{case}-{model}"
-            plans[key] = plan
-            study_keys[param].append((key, case, model))
+        for key, plan in FIGURE_SPECS[fig].plan(ctx).items():
+            plans.setdefault(key, plan)
 
     # 2. load cached datasets, compute the rest with one pool for all points
     datasets: dict[str, xr.Dataset] = {}
@@ -413,28 +579,25 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
                              "quick": int(quick)})
             _save_nc(ds, path)
             datasets[key] = ds
-    if "fig2" in datasets:
-        t0 = extra["fig2_t0"]
-        datasets["fig2"]["t0"] = ("case", [t0[str(c)] for c in datasets["fig2"]["case"].values],
-                                  {"units": "day", "long_name": "day of the first data point"})
-    studies = {param: _combine_study({(c, m): datasets[k] for k, c, m in keys}, param)
-               for param, keys in study_keys.items()}
 
     # 3. figures
     index: dict[str, Any] = {"spheroid_version": __version__, "quick": bool(quick),
                              "command": _command(out, only, quick), "figures": {},
                              "notes": ctx.notes}
-    curves = ctx.curves() if need & {"fig2", "fig5", "table3"} else {}
+    need_curves = any(FIGURE_SPECS[f].needs_curves for f in names)
+    curves = ctx.curves() if need_curves else {}
     for fig in names:
-        entry: dict[str, Any] = {"description": FIGURES[fig], "caption": CAPTIONS[fig],
-                                 "files": [], "notes": []}
+        spec = FIGURE_SPECS[fig]
+        entry: dict[str, Any] = {"description": spec.description, "caption": spec.caption,
+                                 "citation": spec.citation, "files": [], "notes": []}
         index["figures"][fig] = entry
-        if not ctx.compressible and fig not in ("fig8", "figS1", "figS2", "table3"):
+        if not ctx.compressible and spec.compressible:
             entry["notes"].append("incompressible only (compressible model not available)")
+        inputs = Inputs(datasets=datasets, curves=curves, ctx=ctx, out=out, entry=entry,
+                        quick=quick, workers=workers, log=log)
         try:
-            figure, data = _make_figure(fig, pp, datasets, studies, curves, ctx, out, entry,
-                                        quick, workers, log)
-        except _Missing as exc:
+            figure, data = spec.draw(inputs)
+        except Missing as exc:
             entry["missing"] = str(exc)
             log(f"{fig}: skipped ({exc})")
             continue
@@ -472,7 +635,7 @@ def _merge_previous_index(out: Path, index: dict) -> None:
     except (json.JSONDecodeError, AttributeError):
         return
     merged = {}
-    for name in FIGURES:
+    for name in FIGURE_SPECS:
         if name in index["figures"]:
             merged[name] = index["figures"][name]
         elif name in old and old[name].get("files") and \
@@ -481,8 +644,8 @@ def _merge_previous_index(out: Path, index: dict) -> None:
     index["figures"] = merged
 
 
-class _Missing(Exception):
-    """A figure cannot be made because a module it needs is not available."""
+class Missing(Exception):
+    """A figure cannot be made because a module or data it needs is not available."""
 
 
 def _command(out, only, quick) -> str:
@@ -492,34 +655,6 @@ def _command(out, only, quick) -> str:
     if quick:
         cmd += " --quick"
     return cmd
-
-
-def _make_figure(fig, pp, datasets, studies, curves, ctx: Context, out: Path, entry,
-                 quick: bool, workers, log):
-    if fig == "fig2":
-        return pp.fig2(datasets["fig2"], curves), datasets["fig2"]
-    if fig == "fig3":
-        return pp.fig3(datasets["profiles"]), datasets["profiles"]
-    if fig == "fig4":
-        return pp.fig4(datasets["profiles"]), datasets["profiles"]
-    if fig == "fig5":
-        data = {c: curves.get(f"A:{c}") for c in ("free", "gel-0.7%")}
-        return pp.fig5(datasets["fig5"], data), datasets["fig5"]
-    if fig in _STUDY_OF:
-        ds = studies[_STUDY_OF[fig]]
-        if ds.sizes.get("run", 0) == 0:
-            raise _Missing("the compressible model is not available (K is swept only in the "
-                           "compressible model)")
-        if fig in ("fig9", "figS5"):
-            return getattr(pp, fig)(ds, reference=datasets["base100"]), ds
-        return getattr(pp, fig)(ds), ds
-    if fig == "fig8":
-        return _fig8(out, entry, quick)
-    if fig == "table3":
-        return None, _table3(datasets["fig2"], curves, out, entry)
-    if fig in ("figS1", "figS2"):
-        return _fitting_figure(fig, out, entry, quick, workers, ctx, log)
-    raise _Missing(f"no recipe for {fig}")  # pragma: no cover
 
 
 def _fig8(out: Path, entry, quick: bool):
@@ -565,7 +700,7 @@ def _table3(fig2: xr.Dataset, curves: dict, out: Path, entry) -> xr.Dataset:
     from .fitting import aicc, relative_error, sum_of_squares
 
     if not curves:
-        raise _Missing("spheroid.data is not available (no data to score against)")
+        raise Missing("spheroid.data is not available (no data to score against)")
     rows = []
     for exp, (panel, conds) in TABLE3_GROUPS.items():
         for model in sorted({str(c).rsplit("/", 1)[1] for c in fig2["case"].values}):
@@ -652,7 +787,7 @@ def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers, ctx, log):
     for model in ctx.models:
         name = f"{exp}-{model}"
         if name not in paper_fit_names():
-            raise _Missing(f"no bundled paper fit {name!r}")
+            raise Missing(f"no bundled paper fit {name!r}")
         ens[model] = _fit_ensemble(name, out, quick, workers, log)
         entry["notes"].append(f"{name}: {ens[model]['n_evaluations']} evaluations, best ERR "
                               f"{ens[model]['best_ERR']:.4f}, {len(ens[model]['X'])} sets "
@@ -668,3 +803,8 @@ def _fitting_figure(fig: str, out: Path, entry, quick: bool, workers, ctx, log):
         data = data.assign_coords({f"parameter_{model}": e["names"]})
         data.attrs[f"best_ERR_{model}"] = e["best_ERR"]
     return figure, data
+
+
+_register_paper_figures()
+#: figure -> description (derived from :data:`FIGURE_SPECS`)
+FIGURES: dict[str, str] = {n: spec.description for n, spec in FIGURE_SPECS.items()}

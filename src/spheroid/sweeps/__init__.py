@@ -40,7 +40,7 @@ from .executors import (
 )
 from .layers import OUTCOMES, classify, growth_diagram, unstack
 from .store import OK_STATUSES, PENDING, ResultsStore, open_results
-from .tasks import SWEEPABLE, SimulationTask, SyntheticTask, null_task
+from .tasks import SWEEPABLE, SimulationTask, null_task
 
 __all__ = [
     "DESIGNS", "Design", "grid", "from_list", "latin_hypercube", "sobol",
@@ -50,6 +50,6 @@ __all__ = [
     "EXECUTORS", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
     "make_executor", "DASK_INSTALL_HINT",
     "ResultsStore", "open_results", "PENDING", "OK_STATUSES",
-    "SimulationTask", "SyntheticTask", "null_task", "SWEEPABLE",
+    "SimulationTask", "null_task", "SWEEPABLE",
     "unstack", "classify", "growth_diagram", "OUTCOMES",
 ]

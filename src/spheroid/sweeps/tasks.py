@@ -1,19 +1,17 @@
-"""Tasks for the sweep engine: a simulation per point, and synthetic tasks.
+"""Tasks for the sweep engine: a simulation per point, and a near-zero-cost task.
 
 A task is a picklable callable ``point -> result dict`` (see :mod:`.engine`).
 :class:`SimulationTask` maps a point — overrides of a base run configuration — to one
 :func:`spheroid.simulate` call and returns R(t) on a common time grid, the status and
-message, summary quantities and optionally profiles. The synthetic tasks are cheap
-stand-ins used by the tests and the benchmark to exercise the engine without physics.
+message, summary quantities and optionally profiles. :func:`null_task` measures the
+engine's own overhead in the benchmark. (The test doubles of the engine, which fail,
+raise or kill their own process on purpose, live in ``tests/sweep_doubles.py``.)
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import signal
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,8 +26,7 @@ from ..solution import FIELD_INFO
 from ..solvers.grid import make_grid
 from ..solvers.options import SolverOptions
 
-__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
-           "SyntheticTask"]
+__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task"]
 
 PARAMETER_NAMES = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
 LOAD_NAMES = ("c_H", "P_ext", "R_ref", "release_time")
@@ -287,79 +284,3 @@ def check_names(names: tuple[str, ...]) -> None:
 def null_task(point: dict[str, float]) -> dict[str, Any]:
     """Near-zero-cost task (measures the engine's scheduling overhead per point)."""
     return {"value": 0.0}
-
-
-@dataclass(frozen=True)
-class SyntheticTask:
-    """A cheap deterministic task for tests and benchmarks.
-
-    Returns ``y = sum of point values squared`` and ``curve = y * (1 + time)`` on a time
-    grid of ``n_time`` values, after sleeping ``sleep`` seconds.
-
-    Parameters
-    ----------
-    sleep : float
-        Seconds to sleep per point (so that a kill lands mid-sweep).
-    fail_where : tuple of (name, value)
-        Points with ``point[name] == value`` return status ``breakdown``.
-    raise_where : tuple of (name, value)
-        Points with ``point[name] == value`` raise ``ValueError`` (recorded as ``error``).
-    interrupt_after_file : str, optional
-        Raise ``KeyboardInterrupt`` once the file holds this many lines (each call appends
-        one): simulates Ctrl-C in the middle of a serial sweep.
-    interrupt_after : int
-    kill_where : tuple of (name, value)
-        Points with ``point[name] == value`` kill their own process with SIGKILL (the
-        worker dies). With ``kill_once_file`` only the first such call dies.
-    kill_once_file : str, optional
-    """
-
-    sleep: float = 0.0
-    n_time: int = 5
-    fail_where: tuple[tuple[str, float], ...] = ()
-    raise_where: tuple[tuple[str, float], ...] = ()
-    interrupt_after_file: str | None = None
-    interrupt_after: int = 0
-    kill_where: tuple[tuple[str, float], ...] = ()
-    kill_once_file: str | None = None
-    log_file: str | None = None
-
-    @property
-    def output_coords(self) -> dict[str, np.ndarray]:
-        return {"time": np.arange(self.n_time, dtype=float)}
-
-    @property
-    def output_dims(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        return {"curve": (("time",), np.float64), "y": ((), np.float64)}
-
-    @staticmethod
-    def _match(point, where) -> bool:
-        return any(point.get(n) == v for n, v in where)
-
-    def __call__(self, point: dict[str, float]) -> dict[str, Any]:
-        if self.log_file:
-            with open(self.log_file, "a") as fh:
-                fh.write(f"{os.getpid()} {sorted(point.items())}\n")
-        if self.interrupt_after_file:
-            with open(self.interrupt_after_file, "a+") as fh:
-                fh.seek(0)
-                n = len(fh.readlines())
-                fh.write("x\n")
-            if n >= self.interrupt_after:
-                raise KeyboardInterrupt
-        if self.sleep:
-            time.sleep(self.sleep)
-        if self._match(point, self.kill_where):
-            first = True
-            if self.kill_once_file:
-                first = not os.path.exists(self.kill_once_file)
-                Path(self.kill_once_file).touch()
-            if first:
-                os.kill(os.getpid(), signal.SIGKILL)
-        if self._match(point, self.raise_where):
-            raise ValueError(f"synthetic failure at {point}")
-        y = float(sum(v * v for v in point.values()))
-        out = {"y": y, "curve": y * (1.0 + np.arange(self.n_time, dtype=float))}
-        if self._match(point, self.fail_where):
-            out.update(status="breakdown", message=f"synthetic breakdown at {point}")
-        return out
