@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_reproduce import check_reproduce_index
 
 import spheroid as sp
 from spheroid.cli import main
@@ -103,7 +104,7 @@ def test_out_is_checked_before_any_computation(tmp_path, capsys, monkeypatch):
 
 @pytest.mark.parametrize("text, words", [
     ("model = ", "not valid TOML"),
-    ('parameter_set = "table1-incompressible"\n[initial]\nR0 = -1\n', "R0 must be > 0"),
+    ('parameter_set = "table1-incompressible"\n[initial]\nR0 = -1\n', "R0 (um) must be > 0"),
     (b"\xff\xfe not utf-8", "not a UTF-8 text file"),
 ])
 def test_bad_files_are_one_line_errors(tmp_path, capsys, text, words):
@@ -539,17 +540,6 @@ def test_a_new_figure_touches_one_place(tmp_path, monkeypatch):
     check_reproduce_index(index, tmp_path, ["figX"])
 
 
-def check_reproduce_index(index, out, names) -> None:
-    """Every requested figure was produced: files present and non-empty, none missing."""
-    assert set(index["figures"]) == set(names)
-    for name, entry in index["figures"].items():
-        assert "error" not in entry, (name, entry.get("error"))
-        assert "missing" not in entry, (name, entry.get("missing"))
-        assert entry["files"], name
-        for f in entry["files"]:
-            assert (out / f).is_file() and (out / f).stat().st_size > 0, f
-
-
 def test_reproduce_check_fails_when_every_figure_is_missing(tmp_path, monkeypatch):
     """The check used by the end-to-end reproduce test cannot pass on an index whose
     figures are all marked missing."""
@@ -582,3 +572,68 @@ def test_radius_outputs_are_finite_and_non_negative(tmp_path):
     assert main(["run", str(_cfg(tmp_path)), "--out", str(out), "--quiet"]) == 0
     R = np.loadtxt(out / "radius.csv", delimiter=",", skiprows=1)[:, 1]
     assert np.all(np.isfinite(R)) and np.all(R > 0)
+
+
+def test_folders_written_before_markers_are_recognised(tmp_path):
+    from spheroid.cli._output import folder_kind
+
+    old_fit = tmp_path / "old-fit"
+    old_fit.mkdir()
+    (old_fit / "evaluations.jsonl").write_text("{}\n")
+    assert folder_kind(old_fit) == "fit"
+    assert prepare_output(old_fit, kind="fit").resumed
+    old_run = tmp_path / "old-run"
+    old_run.mkdir()
+    (old_run / "solution.nc").write_text("x")
+    (old_run / "summary.json").write_text("{}")
+    with pytest.raises(sp.ConfigError, match="earlier `spheroid run`"):
+        prepare_output(old_run, kind="run")
+
+
+def test_a_blown_up_solution_is_never_a_result():
+    import dataclasses
+
+    p = sp.parameter_set("table1-incompressible").parameters
+    sol = sp.simulate(p, sp.Free(), 50.0, 0.5, options=sp.SolverOptions(N=12, dt_max=0.1),
+                      output_interval=0.25)
+    assert sol.checked() is sol
+    R = sol.R.copy()
+    R[-1] = -2.05e5
+    broken = dataclasses.replace(sol, status="vanished", R=R).checked()
+    assert broken.status == "breakdown" and "numerical blow-up" in broken.message
+    assert "t = 0.5 day" in broken.message
+
+
+def test_pressure_typed_in_pa_warns_and_never_writes_a_negative_radius(tmp_path, capsys):
+    cfg = tmp_path / "pa.toml"
+    cfg.write_text(SMALL_RUN.format(load='kind = "pressure"\nP_ext = 2000.0', t_end=0.5,
+                                    interval=0.25).replace("table1", "table2")
+                   .replace("R0 = 50.0", "R0 = 100.0"))
+    out = tmp_path / "o"
+    rc = main(["run", str(cfg), "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc in (0, 2) and "Traceback" not in err
+    assert "units of the tumour shear modulus mu, not Pa" in err
+    summary = json.loads((out / "summary.json").read_text())
+    R = np.loadtxt(out / "radius.csv", delimiter=",", skiprows=1, ndmin=2)[:, 1]
+    if rc == 0:
+        assert summary["status"] in ("success", "vanished") and np.all(R >= 0)
+    else:
+        assert summary["status"] not in ("success", "vanished")
+
+
+@pytest.mark.parametrize("edit, words", [
+    ("R0 = 50.0", "R0 (um) = 1e+300 is too large"),
+    ("R0 = 50.0", "R0 (um) = 1e-300 is too small"),
+    ("t_end = 0.5", "saved times is more than"),
+    ("N = 12", "grid intervals is more than"),
+])
+def test_runs_that_cannot_finish_are_refused_up_front(tmp_path, capsys, edit, words):
+    value = {"R0 (um) = 1e+300 is too large": "R0 = 1e300",
+             "R0 (um) = 1e-300 is too small": "R0 = 1e-300",
+             "saved times is more than": "t_end = 1e9",
+             "grid intervals is more than": "N = 1000000"}[words]
+    cfg = _cfg(tmp_path)
+    cfg.write_text(cfg.read_text().replace(edit, value))
+    assert main(["run", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert words in capsys.readouterr().err and not (tmp_path / "o").exists()

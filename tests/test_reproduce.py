@@ -90,23 +90,27 @@ def test_reproduce_rejects_unknown_figure(tmp_path, capsys):
     assert "fig99" in capsys.readouterr().err
 
 
+def check_reproduce_index(index, out, names) -> None:
+    """Every requested figure was produced: files present and non-empty, none failed and
+    none marked missing (every module a figure needs is part of the package)."""
+    assert set(index["figures"]) == set(names)
+    for name, entry in index["figures"].items():
+        assert "error" not in entry, (name, entry.get("error"))
+        assert "missing" not in entry, (name, entry.get("missing"))
+        assert entry["files"], name
+        for f in entry["files"]:
+            assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+
+
 @pytest.mark.slow
 def test_reproduce_quick_everything(tmp_path):
-    """``spheroid reproduce --quick``: every figure is produced or names what it misses."""
+    """``spheroid reproduce --quick``: every figure is produced."""
     from spheroid.reproduce import figure_names
 
     out = tmp_path / "repro"
     assert main(["reproduce", "--out", str(out), "--quick", "--quiet"]) == 0
     index = json.loads((out / "index.json").read_text())
-    assert set(index["figures"]) == set(figure_names())
-    for name, entry in index["figures"].items():
-        assert "error" not in entry, (name, entry.get("error"))
-        if "missing" in entry:
-            assert entry["missing"], name
-            continue
-        assert entry["files"], name
-        for f in entry["files"]:
-            assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    check_reproduce_index(index, out, figure_names())
 
 
 # ----------------------------------------------------------------------------------------

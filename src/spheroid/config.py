@@ -248,6 +248,8 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
         values.update({k: v for k, v in pset.parameters.to_dict().items() if v is not None})
         if "L" in ptable:
             values.pop("D", None)
+    for key, value in ptable.items():
+        _magnitude(value, f"[parameters] {key}")
     values.update(ptable)
     if model == "incompressible":
         if "K" in ptable:
@@ -267,7 +269,7 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     _only(itable, ("R0",), "[initial]")
     if "R0" not in itable:
         raise ConfigError("[initial] 'R0' (initial radius, um, > 0) is required")
-    R0 = _number(itable["R0"], "[initial] R0", positive=True)
+    R0 = _number(itable["R0"], "[initial] R0 (um)", positive=True, low=MIN_RADIUS)
 
     # load
     if "load" in raw and "protocol" in raw:
@@ -303,10 +305,35 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
         raise ConfigError(f"[solver] {exc}") from None
     except TypeError as exc:
         raise ConfigError(f"[solver] {exc}") from None
+    _check_cost(t_end, output_interval, options)
     extra = {k: raw[k] for k in extra_sections if k in raw}
     return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
                      output_interval=output_interval, options=options,
                      parameter_set=set_name, extra=extra)
+
+
+#: most saved times and grid intervals a run configuration may ask for
+MAX_SAVED_TIMES = 1_000_000
+MAX_GRID_INTERVALS = 100_000
+
+
+def _check_cost(t_end: float, output_interval: float, options: SolverOptions) -> None:
+    """Refuse a run that cannot finish: more saved times or grid intervals than memory
+    allows, or fewer allowed steps than the step size needs."""
+    n_saved = t_end / output_interval
+    if n_saved > MAX_SAVED_TIMES:
+        raise ConfigError(f"[time] t_end / output_interval = {n_saved:.3g} saved times is more "
+                          f"than {MAX_SAVED_TIMES:,}; raise output_interval")
+    if options.N > MAX_GRID_INTERVALS:
+        raise ConfigError(f"[solver] N = {options.N} grid intervals is more than "
+                          f"{MAX_GRID_INTERVALS:,}; the default N = 100 is accurate to ~1e-4")
+    step = options.dt if options.dt is not None else options.dt_max
+    if t_end / step > options.max_steps:
+        raise ConfigError(f"[time] t_end = {t_end:g} day needs at least t_end / "
+                          f"{'dt' if options.dt is not None else 'dt_max'} = "
+                          f"{t_end / step:.3g} steps, more than [solver] max_steps = "
+                          f"{options.max_steps}; raise max_steps or the step, or shorten "
+                          "the run")
 
 
 def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:
@@ -358,7 +385,8 @@ def _single_load(kind: str, table: dict[str, Any], where: str):
             raise ConfigError(f"{where} kind = 'gel' needs 'c_H' (gel stiffness / mu, >= 0)")
         R_ref = table.get("R_ref")
         return Gel(_number(table["c_H"], f"{where} c_H"),
-                   None if R_ref is None else _number(R_ref, f"{where} R_ref", positive=True))
+                   None if R_ref is None else _number(R_ref, f"{where} R_ref (um)", positive=True,
+                                                  low=MIN_RADIUS))
     except ParameterError as exc:
         raise ConfigError(f"{where} {exc}") from None
 
@@ -402,13 +430,33 @@ def _only(table: dict[str, Any], allowed: tuple[str, ...], where: str) -> None:
             raise ConfigError(_unknown_message(f"key in {where}", key, list(allowed)))
 
 
-def _number(value: Any, where: str, *, positive: bool = False) -> float:
+#: no number of a run configuration is larger in magnitude (in the package's units:
+#: µm, day, μ); beyond it the model's powers of R overflow and the value is a typo
+MAX_MAGNITUDE = 1e12
+
+
+def _magnitude(value: Any, where: str) -> None:
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and \
+            math.isfinite(value) and abs(value) > MAX_MAGNITUDE:
+        raise ConfigError(f"{where} = {value!r} is too large (|value| <= {MAX_MAGNITUDE:g} "
+                          "allowed); check the units: lengths in um, times in days, "
+                          "stresses in units of the shear modulus mu")
+
+
+#: smallest radius (R0, R_ref) a run configuration accepts [µm]
+MIN_RADIUS = 1e-6
+
+
+def _number(value: Any, where: str, *, positive: bool = False, low: float = 0.0) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(f"{where} must be a finite number, got {value!r}")
+    _magnitude(value, where)
     if positive and value <= 0:
         raise ConfigError(f"{where} must be > 0, got {value!r}")
     if not positive and value < 0:
         raise ConfigError(f"{where} must be >= 0, got {value!r}")
+    if low and value < low:
+        raise ConfigError(f"{where} = {value!r} is too small (>= {low:g} allowed)")
     return float(value)
 
 

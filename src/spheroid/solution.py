@@ -168,6 +168,26 @@ class Solution:
             raise KeyError(f"no field {name!r}; available: "
                            f"{', '.join(list(self.fields) + list(self.diagnostics))}") from None
 
+    def checked(self) -> Solution:
+        """``self``, or for a ``success``/``vanished`` solution whose radius went negative
+        or non-finite (a numerical blow-up the step control did not catch) a copy with
+        status ``breakdown`` and a message saying when: never a result."""
+        if not self.ok:
+            return self
+        t = np.concatenate([np.asarray(self.trace_t, float), np.asarray(self.t, float)])
+        R = np.concatenate([np.asarray(self.trace_R, float), np.asarray(self.R, float)])
+        bad = ~np.isfinite(R) | (R < 0)
+        if not bad.any():
+            return self
+        from dataclasses import replace
+
+        when = float(t[np.argmax(bad)])
+        return replace(self, status="breakdown", message=(
+            f"numerical blow-up: the radius became {R[np.argmax(bad)]:.4g} um at t = "
+            f"{when:g} day although the solver reported {self.status!r}; this is not a "
+            f"result. Reduce [solver] dt_max, or check the load's units (stresses in "
+            f"units of mu). Solver message: {self.message}"))
+
     def radius_at(self, times) -> np.ndarray:
         """R at arbitrary times [day] by linear interpolation of the per-step trace.
 

@@ -88,7 +88,7 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress))
+                   progress=_Progress("spheroid run", progress)).checked()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)

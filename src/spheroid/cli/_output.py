@@ -81,9 +81,16 @@ class OutputFolder:
             shutil.rmtree(self.path, ignore_errors=True)
 
 
+#: files by which a folder written before the marker existed is recognised
+_LEGACY = (("evaluations.jsonl", "fit"), ("index.json", "reproduce"),
+           ("equilibrium.json", "equilibrium"), ("phase.nc", "equilibrium"),
+           ("solution.nc", "run"))
+
+
 def folder_kind(path: str | Path) -> str | None:
-    """The command that wrote ``path`` (from its marker), ``"sweep"`` for an unmarked
-    sweep store, or None."""
+    """The command that wrote ``path``: from its marker; for a folder written before
+    markers existed, from its files (a sweep store's format attribute, a fit's
+    ``evaluations.jsonl``, ...); None for a folder spheroid did not write."""
     path = Path(path)
     marker = path / MARKER
     if marker.is_file():
@@ -100,6 +107,9 @@ def folder_kind(path: str | Path) -> str | None:
                 continue
             if "spheroid-sweep" in text:
                 return "sweep"
+    for name, kind in _LEGACY:
+        if (path / name).is_file() and (kind != "run" or (path / "summary.json").is_file()):
+            return kind
     return None
 
 

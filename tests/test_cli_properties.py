@@ -1,0 +1,254 @@
+"""Property-based tests of the command line: mutated run and fit configurations (dropped
+keys, wrong types, extreme and non-finite values, unknown keys) end with exit code 0 or
+2, never a traceback, never a partial output folder, and a successful run never writes a
+negative or NaN radius.
+
+The default suite runs a few examples on tiny problems (N = 12, t_end = 0.5 day);
+``pytest -m slow`` runs many more.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import io
+import json
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from spheroid.cli import main
+from spheroid.config import to_toml
+
+RUN_BASE = {
+    "model": "incompressible",
+    "parameter_set": "table1-incompressible",
+    "parameters": {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "D": 4225.0, "beta": 0.0},
+    "initial": {"R0": 50.0},
+    "load": {"kind": "gel", "c_H": 0.32, "release_time": 0.3},
+    "time": {"t_end": 0.5, "output_interval": 0.25},
+    "solver": {"N": 12, "dt_max": 0.1},
+}
+
+FIT_BASE = {
+    "name": "prop",
+    "model": "incompressible",
+    "solver": {"N": 12, "dt_max": 0.5},
+    "fixed": {"k": 2.5, "gamma_c": 0.8, "D": 4225.0, "beta": 0.0},
+    "stage": [{
+        "name": "fit",
+        "parameters": {"eta": {"low": 0.6, "high": 1.0}},
+        "search": {"method": "grid", "grid": {"points": 2, "levels": 1, "refine_points": 2}},
+        "curves": [{"dataset": "helmlinger1997-fig1a", "condition": "free"}],
+    }],
+}
+
+EQUILIBRIUM_BASE = {
+    "model": "incompressible",
+    "parameters": {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "D": 4225.0, "beta": 0.0},
+    "initial": {"R0": 50.0},
+    "load": {"kind": "gel", "c_H": 0.32},
+    "equilibrium": {"N": 200, "R_max": 2000.0},
+}
+
+SWEEP_BASE = {**RUN_BASE, "sweep": {"design": "list", "retries": 0,
+                                    "parameters": {"k": [2.0, 3.0]}}}
+
+VALUES = [0, -1, 0.0, -1e300, 1e300, 1e-300, 1e30, math.nan, math.inf, -math.inf, 10**12,
+          "text", True, [1.0, 2.0], {"unknown": 1.0}]
+OPS = ("drop", "set", "unknown_key")
+RUN_FILES = {"radius.csv", "solution.nc", "solution.png", "config.toml", "summary.json",
+             ".spheroid"}
+FIT_FILES = {"summary.json", "best_parameters.toml", "results.csv", ".spheroid"}
+
+
+def _paths(d, prefix=()):
+    for k, v in d.items():
+        yield prefix + (k,)
+        if isinstance(v, dict):
+            yield from _paths(v, prefix + (k,))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            for i, x in enumerate(v):
+                yield from _paths(x, prefix + (k, i))
+
+
+def _parent(d, path):
+    for key in path[:-1]:
+        d = d[key]
+    return d
+
+
+def mutate(base: dict, mutations) -> dict:
+    cfg = copy.deepcopy(base)
+    for index, op, value in mutations:
+        paths = list(_paths(cfg))
+        if not paths:
+            break
+        path = paths[index % len(paths)]
+        parent = _parent(cfg, path)
+        if op == "drop":
+            del parent[path[-1]]
+        elif op == "set":
+            parent[path[-1]] = copy.deepcopy(value)
+        else:
+            target = parent[path[-1]] if isinstance(parent[path[-1]], dict) else parent
+            target["not_a_key"] = copy.deepcopy(value)
+    return cfg
+
+
+mutations = st.lists(st.tuples(st.integers(0, 10**6), st.sampled_from(OPS),
+                               st.sampled_from(VALUES)), min_size=1, max_size=3)
+
+
+def _call(argv) -> tuple[int, str]:
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(argv)
+    return rc, err.getvalue()
+
+
+def _check_radius(values, where) -> None:
+    values = np.asarray(values, dtype=float)
+    assert np.all(np.isfinite(values)), (where, values)
+    assert np.all(values >= 0), (where, values)
+
+
+def check_run(cfg: dict) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        path = tmp / "run.toml"
+        path.write_text(to_toml(cfg))
+        out = tmp / "out"
+        rc, err = _call(["run", str(path), "--out", str(out), "--quiet"])
+        assert rc in (0, 2), (rc, err, cfg)
+        assert "Traceback" not in err, err
+        if not out.exists():
+            assert rc == 2, (rc, err)
+            return
+        names = {p.name for p in out.iterdir()}
+        assert names == RUN_FILES, ("partial output folder", names, err)
+        summary = json.loads((out / "summary.json").read_text())
+        assert (rc == 0) == (summary["status"] in ("success", "vanished")), (rc, summary)
+        if rc == 0:
+            import xarray as xr
+
+            R = np.loadtxt(out / "radius.csv", delimiter=",", skiprows=1, ndmin=2)[:, 1]
+            _check_radius(R, "radius.csv")
+            with xr.open_dataset(out / "solution.nc") as ds:
+                _check_radius(ds["R"].values, "solution.nc R")
+                _check_radius(ds["trace_R"].values, "solution.nc trace_R")
+                _check_radius(ds["r"].values, "solution.nc r")
+
+
+def check_fit(cfg: dict) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        path = tmp / "fit.toml"
+        path.write_text(to_toml(cfg))
+        out = tmp / "out"
+        rc, err = _call(["fit", str(path), "--out", str(out), "--quiet", "--workers", "1",
+                         "--no-figures"])
+        assert rc in (0, 2), (rc, err, cfg)
+        assert "Traceback" not in err, err
+        if rc == 2:
+            assert not out.exists(), ("partial output folder", sorted(out.iterdir()), err)
+            return
+        names = {p.name for p in out.iterdir()}
+        assert FIT_FILES <= names, ("partial output folder", names)
+        summary = json.loads((out / "summary.json").read_text())
+        assert math.isfinite(summary["ERR"]) and summary["ERR"] >= 0
+
+
+def _check_other(command: str, cfg: dict, extra=()) -> None:
+    """exit 0 or 2, no traceback, and after exit 2 no folder left behind."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        path = tmp / "cfg.toml"
+        path.write_text(to_toml(cfg))
+        out = tmp / "out"
+        rc, err = _call([command, str(path), "--out", str(out), "--quiet", *extra])
+        assert rc in (0, 2), (rc, err, cfg)
+        assert "Traceback" not in err, err
+        if rc == 2:
+            assert not out.exists(), ("partial output folder", sorted(out.iterdir()), err)
+        else:
+            assert (out / ".spheroid").is_file()
+
+
+def check_equilibrium(cfg: dict) -> None:
+    _check_other("equilibrium", cfg)
+
+
+def check_sweep(cfg: dict) -> None:
+    _check_other("sweep", cfg, ("--executor", "serial"))
+
+
+_FAST = settings(max_examples=12, deadline=None, derandomize=True,
+                 suppress_health_check=[HealthCheck.too_slow])
+_MANY = settings(max_examples=300, deadline=None,
+                 suppress_health_check=[HealthCheck.too_slow])
+
+
+def test_base_configs_are_valid_and_succeed():
+    """The unmutated configurations run (so every failure below is the mutation's)."""
+    check_run(RUN_BASE)
+    check_fit(FIT_BASE)
+    check_equilibrium(EQUILIBRIUM_BASE)
+    check_sweep(SWEEP_BASE)
+
+
+@settings(_FAST, max_examples=4)
+@given(mutations)
+def test_mutated_equilibrium_config(muts):
+    check_equilibrium(mutate(EQUILIBRIUM_BASE, muts))
+
+
+@settings(_FAST, max_examples=4)
+@given(mutations)
+def test_mutated_sweep_config(muts):
+    check_sweep(mutate(SWEEP_BASE, muts))
+
+
+@_FAST
+@given(mutations)
+def test_mutated_run_config(muts):
+    check_run(mutate(RUN_BASE, muts))
+
+
+@settings(_FAST, max_examples=5)
+@given(mutations)
+def test_mutated_fit_config(muts):
+    check_fit(mutate(FIT_BASE, muts))
+
+
+@pytest.mark.slow
+@_MANY
+@given(mutations)
+def test_mutated_run_config_many(muts):
+    check_run(mutate(RUN_BASE, muts))
+
+
+@pytest.mark.slow
+@settings(_MANY, max_examples=60)
+@given(mutations)
+def test_mutated_fit_config_many(muts):
+    check_fit(mutate(FIT_BASE, muts))
+
+
+@pytest.mark.slow
+@settings(_MANY, max_examples=100)
+@given(mutations)
+def test_mutated_equilibrium_config_many(muts):
+    check_equilibrium(mutate(EQUILIBRIUM_BASE, muts))
+
+
+@pytest.mark.slow
+@settings(_MANY, max_examples=100)
+@given(mutations)
+def test_mutated_sweep_config_many(muts):
+    check_sweep(mutate(SWEEP_BASE, muts))
