@@ -26,9 +26,13 @@ import sys
 import time
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import __version__
 from ..errors import SpheroidError
+
+if TYPE_CHECKING:
+    from ..config import RunConfig
 
 __all__ = ["main", "run_config", "SUBCOMMAND_MODULES", "build_parser"]
 
@@ -85,10 +89,13 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     from ..simulate import simulate
 
     out = Path(out)
+    growth = {}  # the default law needs no arguments
+    if config.growth != "paper" or config.growth_parameters:
+        growth = {"growth": config.growth, "growth_parameters": config.growth_parameters}
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress)).checked()
+                   progress=_Progress("spheroid run", progress), **growth).checked()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
@@ -107,6 +114,7 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
             "units": "length um, time day, stresses in units of the tumour shear modulus mu",
+            **growth_summary(config),
             "spheroid_version": __version__,
         }
         (tmpd / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -116,6 +124,15 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
         for f in tmpd.iterdir():
             shutil.move(str(f), out / f.name)
     return summary
+
+
+def growth_summary(config: RunConfig) -> dict:
+    """``growth_law``, ``growth_parameters`` and ``ignored_parameters`` (tumour parameters
+    of ``[parameters]`` that cannot change R(t) under the law) for summary.json."""
+    law = config.growth_law
+    return {"growth_law": config.growth, "growth_parameters": dict(config.growth_parameters),
+            "growth_law_dissipative": bool(law.dissipative),
+            "ignored_parameters": list(law.ignored())}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -128,6 +145,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with prepare_output(args.out, overwrite=args.overwrite, kind="run") as folder:
         summary = run_config(config, folder.path, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
+    if summary["ignored_parameters"]:
+        print(f"growth law {summary['growth_law']!r} does not use "
+              f"{', '.join(summary['ignored_parameters'])} of [parameters] (no effect on R)")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
           f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
           f"{args.out}")
@@ -170,6 +190,7 @@ def _info_overview() -> None:
         ps = parameter_set(name)
         conds = "; ".join(f"{c}: {_describe_load(ld)}" for c, ld in ps.loads.items())
         print(f"  {name} ({ps.model})\n    conditions: {conds}")
+    _info_growth_laws()
     configs = bundled_configs()
     for kind, usage in (("run", "spheroid run NAME --out DIR"),
                         ("equilibrium", "spheroid equilibrium NAME --out DIR"),
@@ -181,6 +202,17 @@ def _info_overview() -> None:
     for name in list_datasets():
         info = dataset_info(name)
         print(f"  {name:28s} {info['citation']}, {info['figure']}")
+
+
+def _info_growth_laws() -> None:
+    from ..growth import growth_law, growth_laws
+
+    print("\ngrowth laws ([growth] law = NAME, with the law's parameters in that table):")
+    for name in growth_laws():
+        law = growth_law(name)
+        pars = ", ".join(f"{p.name}={p.default:g} [{p.unit}]" for p in law.parameters)
+        print(f"  {name}: {law.description}; models: {', '.join(law.models)}"
+              + (f"; parameters: {pars}" if pars else ""))
 
 
 def _info_parameter_set(name: str) -> None:
