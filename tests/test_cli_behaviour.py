@@ -637,3 +637,14 @@ def test_runs_that_cannot_finish_are_refused_up_front(tmp_path, capsys, edit, wo
     cfg.write_text(cfg.read_text().replace(edit, value))
     assert main(["run", str(cfg), "--out", str(tmp_path / "o")]) == 2
     assert words in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_a_closed_pipe_is_not_an_error(capsys, monkeypatch):
+    import spheroid.cli as cli
+
+    def reader_left(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(cli, "_cmd_info", reader_left)
+    assert main(["info"]) == 141
+    assert capsys.readouterr().err == ""

@@ -57,7 +57,7 @@ EQUILIBRIUM_BASE = {
     "equilibrium": {"N": 200, "R_max": 2000.0},
 }
 
-SWEEP_BASE = {**{k: v for k, v in RUN_BASE.items() if k != "growth"}, "sweep": {"design": "list", "retries": 0,
+SWEEP_BASE = {**RUN_BASE, "sweep": {"design": "list", "retries": 0,
                                     "parameters": {"k": [2.0, 3.0]}}}
 
 VALUES = [0, -1, 0.0, -1e300, 1e300, 1e-300, 1e30, math.nan, math.inf, -math.inf, 10**12,

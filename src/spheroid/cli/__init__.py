@@ -10,7 +10,8 @@ Warnings (:class:`~spheroid.SpheroidWarning`) are printed as one ``warning:`` li
 
 Exit codes: 0 success (including a tumour that vanished), 2 refused input or a failed
 simulation (its outputs say why), 1 an internal error (a bug: please report it),
-130 interrupted. ``spheroid sweep`` returns 1 when points are left unfinished and
+130 interrupted, 141 when the reader of the output went away (``| head``).
+``spheroid sweep`` returns 1 when points are left unfinished and
 ``spheroid reproduce`` 1 when a figure failed.
 
 A subcommand is a module ``spheroid.cli.NAME`` with ``add_parser(subparsers)`` that sets
@@ -366,6 +367,14 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print(f"spheroid {command}: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:  # e.g. `spheroid info | head`: the reader left, not an error
+            import os
+
+            try:  # no second BrokenPipeError when Python flushes stdout at exit
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            except (OSError, ValueError):
+                pass
+            return 141  # 128 + SIGPIPE, as a shell reports it
         except SystemExit:
             raise
         except Exception as exc:  # noqa: BLE001 - the one handler of the command line
