@@ -648,3 +648,16 @@ def test_a_closed_pipe_is_not_an_error(capsys, monkeypatch):
     monkeypatch.setattr(cli, "_cmd_info", reader_left)
     assert main(["info"]) == 141
     assert capsys.readouterr().err == ""
+
+
+def test_resumable_folder_is_kept_when_interrupted_and_removed_when_refused(tmp_path):
+    for exc, kept in ((KeyboardInterrupt, True), (OSError, True), (sp.SolverError, False)):
+        path = tmp_path / exc.__name__
+        with pytest.raises(exc), prepare_output(path, kind="fit") as out:
+            (out.path / "evaluations.jsonl").write_text("{}\n")
+            raise exc("stop")
+        assert path.exists() == kept, exc
+        with pytest.raises(exc), prepare_output(tmp_path / f"run-{exc.__name__}",
+                                                kind="run"):
+            raise exc("stop")
+        assert not (tmp_path / f"run-{exc.__name__}").exists()

@@ -17,8 +17,10 @@ after its configuration has been read and before anything is computed:
 
 Used as a context manager, the folder is removed again when the command fails in a
 folder it created (or cleared with ``--overwrite``), so a failed command leaves no
-partial results; an interrupted resumable command (Ctrl-C) keeps its folder so that
-running the same command again resumes::
+partial results. A resumable command removes it only for a
+:class:`~spheroid.SpheroidError` (refused input, a search in which every point failed);
+when it is interrupted (Ctrl-C), runs out of disk or hits a bug it keeps the folder, so
+that running the same command again resumes::
 
     with prepare_output(args.out, overwrite=args.overwrite, kind="fit") as out:
         run_fit(config, out.path)
@@ -32,7 +34,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..errors import ConfigError, SpheroidError
 
 __all__ = ["prepare_output", "OutputFolder", "MARKER", "RESUMABLE", "folder_kind",
            "write_marker"]
@@ -70,8 +72,10 @@ class OutputFolder:
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is None or not self.fresh:
             return False
-        if issubclass(exc_type, KeyboardInterrupt) and self.kind in RESUMABLE:
-            return False  # keep what was finished: the same command resumes
+        if self.kind in RESUMABLE and not issubclass(exc_type, SpheroidError):
+            # interrupted, a full disk, a bug: keep what was finished, the same command
+            # resumes; a refused input or a failed search leaves nothing
+            return False
         self.discard()
         return False
 
