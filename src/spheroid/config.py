@@ -199,6 +199,10 @@ def load_config(source: str | Path | dict[str, Any], *,
         config = _parse(raw, extra_sections)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    except (TypeError, AttributeError) as exc:
+        # a value of the wrong kind reached code that assumes the right one
+        raise ConfigError(f"{where}: a value has the wrong type (a list, table or number "
+                          f"where another kind is expected): {exc}") from None
     for message in questionable_values(config):
         warnings.warn(f"{where}: {message}", SpheroidWarning, stacklevel=2)
     return config
@@ -399,6 +403,10 @@ def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> 
         if pset is None:
             raise ConfigError(f"{where} 'condition' needs a top-level 'parameter_set'")
         _only(table, ("condition", "release_time", "start_time"), where)
+        if not isinstance(table["condition"], str):
+            raise ConfigError(f"{where} 'condition' must be a string (a condition of the "
+                              f"parameter set: {', '.join(pset.loads)}), got "
+                              f"{table['condition']!r}")
         try:
             base = pset.load(table["condition"])
         except ParameterError as exc:
@@ -407,7 +415,7 @@ def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> 
         kind = table.get("kind")
         if kind is None:
             raise ConfigError(f"{where} 'kind' is required: one of 'free', 'pressure', 'gel'")
-        if kind not in _LOAD_KEYS:
+        if not isinstance(kind, str) or kind not in _LOAD_KEYS:
             raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
                               f"{', '.join(repr(k) for k in _LOAD_KEYS)}")
         _only(table, _LOAD_KEYS[kind], f"{where} (kind = {kind!r})")

@@ -204,6 +204,9 @@ def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any
     """
     _only(table, set().union(*_SEARCH.values(), _SEARCH), where)
     configured = table.get("method", "de")
+    if not isinstance(configured, str) or configured not in _SEARCH:
+        raise ConfigError(f"{where} method must be one of {', '.join(_SEARCH)}, got "
+                          f"{configured!r}")
     if method is not None and method not in _SEARCH:
         raise ConfigError(f"search method override must be one of {', '.join(_SEARCH)}, got "
                           f"{method!r}")
@@ -254,6 +257,11 @@ def load_fit_config(source: str | Path | dict, *,
         return _parse(raw, base, override_fixed or {}, where, method)
     except (ConfigError, ParameterError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    except (TypeError, AttributeError) as exc:
+        # a value of the wrong kind (a list or table where a name or number belongs)
+        # reached code that assumes the right one: still the file's fault, say where
+        raise ConfigError(f"{where}: a value has the wrong type (a list, table or "
+                          f"number where another kind is expected): {exc}") from None
 
 
 def _parse(raw: dict, base: Path | None, override: dict, where: str,

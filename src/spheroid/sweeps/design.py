@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, SpheroidError
 
 __all__ = ["Design", "grid", "from_list", "latin_hypercube", "sobol", "design_from_config",
            "DESIGNS"]
@@ -246,7 +246,17 @@ def design_from_config(sweep: Mapping[str, Any]) -> Design:
 
     Keys: ``design`` (``"grid"``, ``"list"``, ``"lhs"``, ``"sobol"``; default ``"grid"``),
     ``parameters`` (table name -> values or bounds), ``samples`` and ``seed`` (lhs/sobol).
+    A value of the wrong kind is a :class:`~spheroid.ConfigError`.
     """
+    try:
+        return _design_from_config(sweep)
+    except (TypeError, AttributeError, ValueError) as exc:
+        if isinstance(exc, SpheroidError):
+            raise
+        raise ConfigError(f"[sweep] a value has the wrong type or form: {exc}") from None
+
+
+def _design_from_config(sweep: Mapping[str, Any]) -> Design:
     if not isinstance(sweep, Mapping):
         raise ConfigError("[sweep] must be a table")
     allowed = {"design", "parameters", "samples", "seed", "retries"}
