@@ -661,3 +661,29 @@ def test_resumable_folder_is_kept_when_interrupted_and_removed_when_refused(tmp_
                                                 kind="run"):
             raise exc("stop")
         assert not (tmp_path / f"run-{exc.__name__}").exists()
+
+
+@pytest.mark.parametrize("old, new, words", [
+    ('kind = "free"', "kind = [1.0, 2.0]", "kind = [1.0, 2.0] is unknown"),
+    ('kind = "free"', "condition = [1.0]", "'condition' must be a string"),
+])
+def test_wrong_typed_values_are_config_errors(tmp_path, capsys, old, new, words):
+    cfg = _cfg(tmp_path)
+    cfg.write_text(cfg.read_text().replace(old, new))
+    assert main(["run", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    _one_error_line(err, "run")
+    assert words in err
+
+
+def test_wrong_typed_search_method_and_design_are_config_errors():
+    import tomllib
+
+    from spheroid.fitting.config import load_fit_config
+    from spheroid.sweeps import design_from_config
+
+    raw = tomllib.loads(MULTISTART_STAGE.replace('method = "multistart"', "method = [1]"))
+    with pytest.raises(sp.ConfigError, match="method must be one of"):
+        load_fit_config(raw)
+    with pytest.raises(sp.ConfigError, match=r"design = \['grid'\] is unknown"):
+        design_from_config({"design": ["grid"], "parameters": {"k": [1.0]}})
