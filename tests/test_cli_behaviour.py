@@ -687,3 +687,15 @@ def test_wrong_typed_search_method_and_design_are_config_errors():
         load_fit_config(raw)
     with pytest.raises(sp.ConfigError, match=r"design = \['grid'\] is unknown"):
         design_from_config({"design": ["grid"], "parameters": {"k": [1.0]}})
+
+
+def test_swept_growth_law_parameters_carry_units():
+    from spheroid.sweeps import SimulationTask
+
+    task = SimulationTask(model="incompressible",
+                          parameters=sp.parameter_set("table1-incompressible").parameters,
+                          R0=50.0, load=sp.Free(), t_end=0.5, output_interval=0.25,
+                          options=sp.SolverOptions(N=12, dt_max=0.1), growth="garcia2017")
+    attrs = task.output_attrs
+    assert attrs["g0"]["units"] == "day-1" and "garcia2017" in attrs["g0"]["long_name"]
+    assert attrs["g_sigma"]["units"] == "day-1" and "mu" in attrs["g_sigma"]["units_note"]

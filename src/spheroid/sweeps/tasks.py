@@ -233,6 +233,12 @@ class SimulationTask:
         })
         for p in self.profiles:
             d[p] = variable_attrs(p)
+        from ..growth import growth_law
+
+        law = growth_law(self.growth) if isinstance(self.growth, str) else self.growth
+        for par in law.parameters:
+            d.setdefault(par.name, {"long_name": f"{law.name} growth-law parameter "
+                                    f"{par.name}: {par.meaning}", **_cf_unit(par.unit)})
         return d
 
     def config_dict(self) -> dict[str, Any]:
@@ -298,6 +304,17 @@ class SimulationTask:
             prof[:t_eval.size] = res.profiles[p]
             out[p] = prof
         return out
+
+
+def _cf_unit(unit: str) -> dict[str, str]:
+    """A CF-style ``units`` (and ``units_note``) for a unit written as in the package
+    (``"1/day"``, ``"mu"``, ``"1/(day*mu)"``, ``"um"``, ``"1"``)."""
+    table = {"1/day": {"units": "day-1"}, "1": {"units": "1"}, "um": {"units": "um"},
+             "day": {"units": "day"}, "um^2/day": {"units": "um2 day-1"},
+             "mu": {"units": "1", "units_note": _MU},
+             "1/(day*mu)": {"units": "day-1",
+                            "units_note": "per day per unit of the shear modulus mu"}}
+    return dict(table.get(unit, {"units": "1", "units_note": f"in units of {unit}"}))
 
 
 def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = ()) -> None:
