@@ -377,6 +377,9 @@ def test_info_name_prints_values_units_and_citation(capsys):
     assert "5000Pa" in out and "P_ext = 0.65" in out
     assert main(["info", "helmlinger1997-fig1a"]) == 0
     assert "Helmlinger" in capsys.readouterr().out
+    assert main(["info", "garcia2017"]) == 0
+    out = capsys.readouterr().out
+    assert "citation: Garcia" in out and "g0" in out and "[1/day]" in out
     assert main(["info", "table9"]) == 2
 
 

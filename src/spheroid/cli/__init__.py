@@ -259,15 +259,29 @@ def _cmd_info(args: argparse.Namespace) -> int:
         for c in info["curves"]:
             print(f"  condition {c['condition']!r}: {c['description']} ({c['kind']})")
         return 0
+    from ..growth import growth_law, growth_laws
+
+    if name in growth_laws():
+        law = growth_law(name)
+        print(f"growth law {law.name}: {law.description}")
+        print(f"citation: {law.citation}")
+        print(f"models: {', '.join(law.models)}; energy-dissipative: "
+              f"{'yes' if law.dissipative else 'no'}; uses from [parameters]: "
+              f"{', '.join(law.uses) or 'none'}")
+        for par in law.parameters:
+            print(f"  {par.name:10s} = {par.default:<8g} [{par.unit}]  {par.meaning}")
+        if law.assumptions:
+            print(f"assumptions: {law.assumptions}")
+        return 0
     for kind, configs in bundled_configs().items():
         if name in configs:
             print(f"# bundled {kind} config {name}: {configs[name]}")
             print(configs[name].read_text(), end="")
             return 0
-    known = parameter_sets() + list_datasets() + [
+    known = parameter_sets() + list_datasets() + growth_laws() + [
         n for c in bundled_configs().values() for n in c]
-    raise ConfigError(_unknown_message("parameter set, dataset or bundled config", name,
-                                       known))
+    raise ConfigError(_unknown_message("parameter set, dataset, growth law or bundled "
+                                       "config", name, known))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -292,10 +306,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replace the earlier results in --out")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_run)
-    p = sub.add_parser("info", help="units; parameter sets, bundled configs and datasets; "
-                       "`info NAME` for one of them")
+    p = sub.add_parser("info", help="units; parameter sets, growth laws, bundled configs and "
+                       "datasets; `info NAME` for one of them")
     p.add_argument("name", nargs="?", default=None,
-                   help="a parameter set, dataset or bundled config")
+                   help="a parameter set, growth law, dataset or bundled config")
     p.set_defaults(func=_cmd_info)
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).add_parser(sub)
