@@ -600,11 +600,14 @@ def test_a_blown_up_solution_is_never_a_result():
     sol = sp.simulate(p, sp.Free(), 50.0, 0.5, options=sp.SolverOptions(N=12, dt_max=0.1),
                       output_interval=0.25)
     assert sol.checked() is sol
-    R = sol.R.copy()
-    R[-1] = -2.05e5
-    broken = dataclasses.replace(sol, status="vanished", R=R).checked()
+    R, trace = sol.R.copy(), sol.trace_R.copy()
+    R[-1], trace[-1] = -2.05e5, -2.05e5
+    broken = dataclasses.replace(sol, status="vanished", R=R, trace_R=trace).checked()
     assert broken.status == "breakdown" and "numerical blow-up" in broken.message
-    assert "t = 0.5 day" in broken.message
+    assert "-2.05e+05 um at t = 0.5 day" in broken.message
+    assert np.isnan(broken.R[-1]) and np.all(broken.R[:-1] == sol.R[:-1])
+    assert np.all(np.isnan(broken.fields["c"][-1])) and np.all(broken.trace_R >= 0)
+    assert len(broken.trace_R) == len(sol.trace_R) - 1
 
 
 def test_pressure_typed_in_pa_warns_and_never_writes_a_negative_radius(tmp_path, capsys):
@@ -619,6 +622,7 @@ def test_pressure_typed_in_pa_warns_and_never_writes_a_negative_radius(tmp_path,
     assert "units of the tumour shear modulus mu, not Pa" in err
     summary = json.loads((out / "summary.json").read_text())
     R = np.loadtxt(out / "radius.csv", delimiter=",", skiprows=1, ndmin=2)[:, 1]
+    assert not np.any(R < 0)  # NaN after a failure, never a negative radius
     if rc == 0:
         assert summary["status"] in ("success", "vanished") and np.all(R >= 0)
     else:

@@ -1,7 +1,8 @@
-"""Property-based tests of the command line: mutated run and fit configurations (dropped
-keys, wrong types, extreme and non-finite values, unknown keys) end with exit code 0 or
-2, never a traceback, never a partial output folder, and a successful run never writes a
-negative or NaN radius.
+"""Property-based tests of the command line: mutated run, fit, equilibrium and sweep
+configurations (dropped keys, wrong types, extreme and non-finite values, unknown keys)
+end with exit code 0 or 2, never a traceback, never a partial output folder; a
+successful run never writes a negative or NaN radius, a failed one never a negative one
+(NaN after the failure).
 
 The default suite runs a few examples on tiny problems (N = 12, t_end = 0.5 day);
 ``pytest -m slow`` runs many more.
@@ -135,6 +136,8 @@ def check_run(cfg: dict) -> None:
         assert names == RUN_FILES, ("partial output folder", names, err)
         summary = json.loads((out / "summary.json").read_text())
         assert (rc == 0) == (summary["status"] in ("success", "vanished")), (rc, summary)
+        R = np.loadtxt(out / "radius.csv", delimiter=",", skiprows=1, ndmin=2)[:, 1]
+        assert not np.any(R < 0), ("negative radius in a failed run's output", R)
         if rc == 0:
             import xarray as xr
 

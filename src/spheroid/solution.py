@@ -177,22 +177,45 @@ class Solution:
     def checked(self) -> Solution:
         """``self``, or for a ``success``/``vanished`` solution whose radius went negative
         or non-finite (a numerical blow-up the step control did not catch) a copy with
-        status ``breakdown`` and a message saying when: never a result."""
+        status ``breakdown``, a message saying when, and — following the runner's
+        convention for failures — NaN in R, the fields and the diagnostics from the first
+        bad saved time on, and the step trace cut before its first bad step. Never a
+        result, and never a negative radius in an output."""
         if not self.ok:
             return self
-        t = np.concatenate([np.asarray(self.trace_t, float), np.asarray(self.t, float)])
-        R = np.concatenate([np.asarray(self.trace_R, float), np.asarray(self.R, float)])
-        bad = ~np.isfinite(R) | (R < 0)
-        if not bad.any():
+        trace_R = np.asarray(self.trace_R, float)
+        R = np.asarray(self.R, float)
+        bad_trace = ~np.isfinite(trace_R) | (trace_R < 0)
+        bad_saved = ~np.isfinite(R) | (R < 0)
+        if not (bad_trace.any() or bad_saved.any()):
             return self
         from dataclasses import replace
 
-        when = float(t[np.argmax(bad)])
-        return replace(self, status="breakdown", message=(
-            f"numerical blow-up: the radius became {R[np.argmax(bad)]:.4g} um at t = "
-            f"{when:g} day although the solver reported {self.status!r}; this is not a "
-            f"result. Reduce [solver] dt_max, or check the load's units (stresses in "
-            f"units of mu). Solver message: {self.message}"))
+        if bad_trace.any():
+            k = int(np.argmax(bad_trace))
+            when, value = float(self.trace_t[k]), float(trace_R[k])
+        else:
+            k = len(trace_R)
+            i = int(np.argmax(bad_saved))
+            when, value = float(self.t[i]), float(R[i])
+        first = int(np.argmax(bad_saved)) if bad_saved.any() else \
+            int(np.searchsorted(self.t, when, side="left"))
+
+        def cut(a):
+            a = np.array(a, dtype=float, copy=True)
+            a[first:] = np.nan
+            return a
+
+        return replace(
+            self, status="breakdown", R=cut(R),
+            fields={n: cut(v) for n, v in self.fields.items()},
+            diagnostics={n: cut(v) for n, v in self.diagnostics.items()},
+            trace_t=np.asarray(self.trace_t)[:max(k, 1)], trace_R=trace_R[:max(k, 1)],
+            message=(f"numerical blow-up: the radius became {value:.4g} um at t = {when:g} "
+                     f"day although the solver reported {self.status!r}; this is not a "
+                     "result (radii from then on are NaN). Reduce [solver] dt_max, or check "
+                     "the load's units (stresses in units of mu). Solver message: "
+                     f"{self.message}"))
 
     def radius_at(self, times) -> np.ndarray:
         """R at arbitrary times [day] by linear interpolation of the per-step trace.
