@@ -45,6 +45,12 @@ def add_parser(subparsers) -> None:
                    "so in a warning")
     p.add_argument("--maxiter", type=int, default=None,
                    help="override the generations of every differential-evolution stage")
+    p.add_argument("--profile", action="store_true",
+                   help="also compute the profile likelihood of every free parameter of "
+                   "the main stage: 95 %% intervals and identifiability classes in "
+                   "summary.json ('identifiability') and profile_<stage>.png")
+    p.add_argument("--profile-points", type=int, default=11, metavar="N",
+                   help="grid values per parameter of --profile (default: 11)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_fit)
@@ -99,9 +105,13 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         for st in stages:
             st.search["maxiter"] = int(args.maxiter)
     out = args.out or "fit-out"
+    if args.profile and args.profile_points < 3:
+        raise ConfigError(f"--profile-points must be >= 3, got {args.profile_points}")
+    profile = {"points": args.profile_points} if args.profile else None
     with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder:
         summary = run_fit(config, folder.path, workers=args.workers,
-                          progress=not args.quiet, figures=not args.no_figures)
+                          progress=not args.quiet, figures=not args.no_figures,
+                          profile=profile)
     aic = summary["AICc"]
     print(f"{summary['name']}: ERR = {summary['ERR']:.4f} (n = {summary['n']}, m = "
           f"{summary['m']}), AICc = {aic if aic is None else round(aic, 4)}, "
@@ -115,6 +125,21 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             f"{k} = {st['parameters'][k]:.4g}" for k in st["free"]))
     print("parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in
                                      sorted(summary["parameters"].items())))
+    for w in summary["warnings"]:
+        print(f"warning: {w}")
+    spread = summary["stages"][0].get("search_spread")
+    if spread:
+        print("search spread (evaluated sets within "
+              f"{100 * summary['stages'][0]['near_optimal_margin']:g} % of the best; not a "
+              "confidence interval): " + ", ".join(
+                  f"{k} in [{lo:.4g}, {hi:.4g}]" for k, (lo, hi) in spread.items()))
+    if "identifiability" in summary:
+        from ..inference.profile import table_from_dict
+
+        idf = summary["identifiability"]
+        print(f"profile likelihood ({100 * idf['level']:g} % intervals, {idf['noise']} "
+              "noise on the relative residuals; see summary.json 'identifiability'):")
+        print(table_from_dict(summary["identifiability"]))
     print(f"wrote summary.json, best_parameters.toml, results.csv, evaluations_*.csv, "
           f"figures to {out}")
     return 0
