@@ -105,8 +105,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         for st in stages:
             st.search["maxiter"] = int(args.maxiter)
     out = args.out or "fit-out"
-    if args.profile and args.profile_points < 3:
-        raise ConfigError(f"--profile-points must be >= 3, got {args.profile_points}")
+    if args.profile and args.profile_points < 2:
+        raise ConfigError(f"--profile-points must be >= 2, got {args.profile_points}")
     profile = {"points": args.profile_points} if args.profile else None
     with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder:
         summary = run_fit(config, folder.path, workers=args.workers,
