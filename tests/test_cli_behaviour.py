@@ -171,19 +171,20 @@ def test_library_raises_spheroid_errors_for_user_conditions():
 
 
 def test_equilibrium_domain_checks_live_in_the_library():
-    from spheroid.equilibrium import check_case
+    from spheroid.equilibrium import check_equilibrium_case as check
 
     p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=4225.0)
-    check_case(p, sp.Gel(0.3), 50.0)
+    check("incompressible", p, sp.Gel(0.3), 50.0)
     with pytest.raises(sp.ParameterError, match="beta = 0"):
-        check_case(p.replace(beta=0.1), sp.Gel(0.3), 50.0)
+        check("incompressible", p.replace(beta=0.1), sp.Gel(0.3), 50.0)
     with pytest.raises(sp.ParameterError, match="free growth has no finite"):
-        check_case(p, sp.Free(), 50.0)
-    check_case(p, sp.Free(), 50.0, grid=True)
+        check("incompressible", p, sp.Free(), 50.0)
     with pytest.raises(sp.ParameterError, match="protocol"):
-        check_case(p, sp.Protocol.release(sp.Gel(0.3), 2.0), 50.0)
+        check("incompressible", p, sp.Protocol.release(sp.Gel(0.3), 2.0), 50.0)
     with pytest.raises(sp.ParameterError, match="R0"):
-        check_case(p, sp.Gel(0.3), None)
+        check("incompressible", p, sp.Gel(0.3), None)
+    src = (Path(sp.__file__).parent / "cli" / "equilibrium.py").read_text()
+    assert "beta = 0 (no" not in src and "free growth has no finite" not in src
 
 
 # --------------------------------------------------------------------------- output folders

@@ -87,6 +87,9 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     import shutil
     import tempfile
 
+    if config.geometry is not None and config.geometry.get("kind") == "axisymmetric":
+        from ..axisym import run_config as run_axisymmetric
+        return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
     from ..simulate import simulate
 
@@ -147,12 +150,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with prepare_output(args.out, overwrite=args.overwrite, kind="run") as folder:
         summary = run_config(config, folder.path, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
-    if summary["ignored_parameters"]:
+    if summary.get("ignored_parameters"):
         print(f"growth law {summary['growth_law']!r} does not use "
               f"{', '.join(summary['ignored_parameters'])} of [parameters] (no effect on R)")
+    files = summary.get("files", "radius.csv, solution.nc, solution.png, config.toml, "
+                                 "summary.json")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
-          f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
-          f"{args.out}")
+          f"wrote {files} to {args.out}")
     if summary["status"] in ("success", "vanished"):
         return 0
     print(f"spheroid run: error: the simulation failed ({summary['status']}); the files in "
