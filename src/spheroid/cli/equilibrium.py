@@ -39,7 +39,6 @@ from typing import Any
 
 from .._schema import Key
 from ..errors import ConfigError
-from ..scenarios import Protocol
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
@@ -139,6 +138,7 @@ def read_config(path_or_dict) -> dict[str, Any]:
     model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
     from ..equilibrium import check_equilibrium_case
     from ..errors import ParameterError
+    from ..scenarios import Protocol
 
     try:  # the method's assumptions are checked by the library, reported as config errors
         # (a [grid] replaces the load strength, so a free [load] is fine there)
