@@ -87,6 +87,8 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     import shutil
     import tempfile
 
+    import numpy as np
+
     if config.geometry is not None and config.geometry.get("kind") == "axisymmetric":
         from ..axisym import run_config as run_axisymmetric
         return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
@@ -115,7 +117,8 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
             "load": config.load.to_dict(),
             "R0_um": sol.R0,
             "t_final_day": float(sol.t[-1]),
-            "R_final_um": float(sol.R[-1]),
+            # null (valid JSON) rather than NaN after a failure
+            "R_final_um": float(sol.R[-1]) if np.isfinite(sol.R[-1]) else None,
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
             "units": "length um, time day, stresses in units of the tumour shear modulus mu",
@@ -155,8 +158,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"{', '.join(summary['ignored_parameters'])} of [parameters] (no effect on R)")
     files = summary.get("files", "radius.csv, solution.nc, solution.png, config.toml, "
                                  "summary.json")
-    print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
-          f"wrote {files} to {args.out}")
+    R_final = summary["R_final_um"]
+    R_text = "undefined (failed)" if R_final is None else f"{R_final:.4g} um"
+    print(f"R({summary['t_final_day']:g} day) = {R_text}; wrote {files} to {args.out}")
     if summary["status"] in ("success", "vanished"):
         return 0
     print(f"spheroid run: error: the simulation failed ({summary['status']}); the files in "
