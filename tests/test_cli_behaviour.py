@@ -707,3 +707,28 @@ def test_swept_growth_law_parameters_carry_units():
     attrs = task.output_attrs
     assert attrs["g0"]["units"] == "day-1" and "garcia2017" in attrs["g0"]["long_name"]
     assert attrs["g_sigma"]["units"] == "day-1" and "mu" in attrs["g_sigma"]["units_note"]
+
+
+@pytest.mark.parametrize("option, words", [
+    ("N = 1e300", "N = 1e+300 is out of range"),
+    ("N = 2.5", "N = 2.5 is not a finite integer"),
+    ('root = 3', "root = 3 is not a string"),
+])
+def test_equilibrium_options_are_checked(tmp_path, capsys, option, words):
+    cfg = tmp_path / "eq.toml"
+    cfg.write_text(SMALL_RUN.format(load='kind = "gel"\nc_H = 0.32', t_end=1.0, interval=1.0)
+                   + f"[equilibrium]\n{option}\n")
+    assert main(["equilibrium", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    _one_error_line(err, "equilibrium")
+    assert words in err and not (tmp_path / "o").exists()
+
+
+def test_fit_stage_name_must_be_a_string():
+    import tomllib
+
+    from spheroid.fitting.config import load_fit_config
+
+    raw = tomllib.loads(MULTISTART_STAGE.replace('name = "fit"', "name = 0"))
+    with pytest.raises(sp.ConfigError, match="'name' must be a non-empty string"):
+        load_fit_config(raw)

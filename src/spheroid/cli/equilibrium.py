@@ -44,6 +44,8 @@ __all__ = ["add_parser", "main", "read_config", "run"]
 
 _EQ_KEYS = {"N": int, "root": str, "quadrature": str, "R_max": float, "R_min": float,
             "n_scan": int, "rtol": float}
+#: largest values of the [equilibrium] options (memory and time stay bounded; R in µm)
+_EQ_LIMITS = {"N": 1_000_000, "n_scan": 100_000, "R_max": 1e12, "R_min": 1e12, "rtol": 1.0}
 _GRID_KEYS = ("k", "k_half", "c_H", "P_ext")
 
 # What each key means (the docs' configuration reference is generated from these
@@ -125,11 +127,18 @@ def read_config(path_or_dict) -> dict[str, Any]:
         if key not in _EQ_KEYS:
             raise ConfigError(f"[equilibrium] unknown key {key!r}; allowed: "
                               f"{', '.join(_EQ_KEYS)}")
-        try:
-            options[key] = _EQ_KEYS[key](val)
-        except (TypeError, ValueError):
-            raise ConfigError(f"[equilibrium] {key} = {val!r} is not a "
-                              f"{_EQ_KEYS[key].__name__}") from None
+        kind = _EQ_KEYS[key]
+        if kind is str:
+            if not isinstance(val, str):
+                raise ConfigError(f"[equilibrium] {key} = {val!r} is not a string")
+        elif isinstance(val, bool) or not isinstance(val, (int, float)) or \
+                not math.isfinite(val) or (kind is int and val != int(val)):
+            raise ConfigError(f"[equilibrium] {key} = {val!r} is not a finite "
+                              f"{'integer' if kind is int else 'number'}")
+        elif key in _EQ_LIMITS and not 0 < val <= _EQ_LIMITS[key]:
+            raise ConfigError(f"[equilibrium] {key} = {val!r} is out of range; allowed "
+                              f"(0, {_EQ_LIMITS[key]:g}]")
+        options[key] = kind(val)
     from ..config import load_config
 
     # [time] does not enter an equilibrium; a `spheroid run` config may carry it

@@ -409,6 +409,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         sw = f"[[stage]] {i + 1}"
         _only(st, _STAGE, sw)
         name = st.get("name", f"stage{i + 1}")
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(f"{sw} 'name' must be a non-empty string, got {name!r}")
         sw = f"[[stage]] {name!r}"
         free, sfixed = [], {}
         for pname, v in st.get("parameters", {}).items():
@@ -429,6 +431,9 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     if len({s.name for s in stages}) != len(stages):
         raise ConfigError("stage names must be unique")
     near = _num(raw.get("near_optimal", 0.10), "near_optimal")
+    for key in ("name", "description"):
+        if key in raw and not isinstance(raw[key], str):
+            raise ConfigError(f"'{key}' must be a string, got {raw[key]!r}")
     return FitConfig(name=raw.get("name", "fit"), model=model, objective=objective,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),
