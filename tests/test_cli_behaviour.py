@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import warnings
@@ -732,3 +733,20 @@ def test_fit_stage_name_must_be_a_string():
     raw = tomllib.loads(MULTISTART_STAGE.replace('name = "fit"', "name = 0"))
     with pytest.raises(sp.ConfigError, match="'name' must be a non-empty string"):
         load_fit_config(raw)
+
+
+@pytest.mark.parametrize("options, words", [
+    ("points = 0", "points must be an integer in [1, 10000], got 0"),
+    ("points = 2.5", "points must be an integer"),
+    ("levels = -1", "levels must be an integer in [0, 100]"),
+])
+def test_fit_search_options_are_checked_before_searching(options, words):
+    import tomllib
+
+    from spheroid.fitting.config import load_fit_config
+
+    text = MULTISTART_STAGE.replace('method = "multistart"\nmultistart = { starts = 2, '
+                                    'max_nfev = 3 }', f'method = "grid"\ngrid = {{ {options} }}')
+    assert "grid = {" in text
+    with pytest.raises(sp.ConfigError, match=re.escape(words)):
+        load_fit_config(tomllib.loads(text))

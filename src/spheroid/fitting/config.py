@@ -74,6 +74,30 @@ _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
                           "polish_maxfev", "init")}
 _FREE = ("low", "high", "scale", "grid")
 DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
+#: search option -> (kind, smallest allowed, largest allowed); checked before any search
+_SEARCH_BOUNDS = {"points": (int, 1, 10_000), "levels": (int, 0, 100),
+                  "refine_points": (int, 1, 10_000), "maxiter": (int, 1, 1_000_000),
+                  "popsize": (int, 1, 10_000), "seed": (int, 0, 2**32 - 1),
+                  "starts": (int, 1, 100_000), "max_nfev": (int, 1, 10_000_000),
+                  "polish_maxfev": (int, 0, 10_000_000), "tol": (float, 0.0, 1e6),
+                  "fd_step": (float, 1e-12, 1.0), "polish": (bool, None, None)}
+
+
+def _check_search_options(opts: dict[str, Any], where: str) -> None:
+    for key, value in opts.items():
+        if key not in _SEARCH_BOUNDS:
+            continue
+        kind, low, high = _SEARCH_BOUNDS[key]
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where} {key} must be true or false, got {value!r}")
+            continue
+        ok_type = not isinstance(value, bool) and (
+            isinstance(value, int) if kind is int else isinstance(value, (int, float)))
+        if not ok_type or not (low <= value <= high):
+            what = "an integer" if kind is int else "a number"
+            raise ConfigError(f"{where} {key} must be {what} in [{low:g}, {high:g}], got "
+                              f"{value!r}")
 DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
 
 # What each key means (the docs' configuration reference is generated from the
@@ -332,6 +356,7 @@ def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any
     opts.update(sub)
     opts["method"] = method
     _only(opts, _SEARCH[method], f"{where} (method = {method!r})")
+    _check_search_options(opts, where)
     return opts
 
 
