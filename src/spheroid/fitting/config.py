@@ -76,14 +76,17 @@ _FREE = ("low", "high", "scale", "grid")
 DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
 #: search option -> (kind, smallest allowed, largest allowed); checked before any search
 _SEARCH_BOUNDS = {"points": (int, 1, 10_000), "levels": (int, 0, 100),
-                  "refine_points": (int, 1, 10_000), "maxiter": (int, 1, 1_000_000),
+                  "refine_points": (int, 1, 10_000), "maxiter": (int, 0, 1_000_000),
                   "popsize": (int, 1, 10_000), "seed": (int, 0, 2**32 - 1),
-                  "starts": (int, 1, 100_000), "max_nfev": (int, 1, 10_000_000),
+                  "starts": (int, 0, 100_000), "max_nfev": (int, 1, 10_000_000),
                   "polish_maxfev": (int, 0, 10_000_000), "tol": (float, 0.0, 1e6),
                   "fd_step": (float, 1e-12, 1.0), "polish": (bool, None, None)}
 
 
 def _check_search_options(opts: dict[str, Any], where: str) -> None:
+    if opts.get("method") == "multistart" and opts.get("starts", 4) == 0 and \
+            not opts.get("init"):
+        raise ConfigError(f"{where} starts = 0 needs 'init' points to start from")
     for key, value in opts.items():
         if key not in _SEARCH_BOUNDS:
             continue
