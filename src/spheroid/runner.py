@@ -15,6 +15,13 @@ Convention for runs that end early (the one convention every consumer uses)
     A failure: ``R`` is **NaN at every requested time after the failure time** (for
     ``invalid`` and ``error``, at every time), and the message says why.
 
+At a load switch
+----------------
+The compressible model jumps elastically at a load switch (R(T⁻) ≠ R(T⁺); the Solution
+saves the switch time twice). A requested time equal to a switch time gets **R(T⁺)**,
+the radius after the jump (R is taken right-continuous, like the load, which holds on
+[T, next switch)), and so do profiles there.
+
 Consumers: sweeps and studies store R = 0 after vanishing and NaN after a failure, as
 returned; fits treat a vanished or failed point as objective = ∞
 (:func:`spheroid.fitting.problem.evaluate_point`); inference treats it as
@@ -185,8 +192,8 @@ def run_point(spec: PointSpec) -> PointResult:
     tol = 1e-9 * max(1.0, t_end)
     for j, tj in enumerate(times):
         i = np.flatnonzero(np.abs(sol.t - tj) <= tol)
-        if i.size:
-            R[j] = sol.R[i[0]]
+        if i.size:  # a switch time is saved twice (before/after the jump): take R(T+)
+            R[j] = sol.R[i[-1]]
     t_final = float(sol.t[-1]) if sol.t.size else 0.0
     if sol.status == "vanished":
         R[times > t_final + tol] = 0.0
@@ -196,7 +203,7 @@ def run_point(spec: PointSpec) -> PointResult:
             continue
         for f in spec.fields:
             if f in sol.fields:
-                profiles[f][j] = sol.fields[f][i[0]]
+                profiles[f][j] = sol.fields[f][i[-1]]
     return PointResult(sol.status, sol.message, times, R, profiles,
                        int(sol.stats.get("n_steps", 0)), time.perf_counter() - wall0,
                        t_final=t_final, trace_t=np.asarray(sol.trace_t),

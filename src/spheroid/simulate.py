@@ -153,10 +153,20 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     disc = make_model(model, parameters, options, growth=growth,
                       growth_parameters=growth_parameters)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
-    if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
-        res = disc.integrate(y0, protocol, t_out, options, float(R0), progress)
+
+    def run(y0, protocol, t_out, options, progress=progress):
+        if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
+            return disc.integrate(y0, protocol, t_out, options, float(R0), progress)
+        return integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+
+    if model == "compressible" and options.switch_response == "elastic" \
+            and any(0.0 < ts < t_out[-1] for ts in protocol.switch_times):
+        # quasi-static: jump to the new elastic equilibrium at every load switch
+        from .solvers.compressible_elastic import integrate_with_switches
+        res = integrate_with_switches(disc, y0, protocol, t_out, options, float(R0),
+                                      lambda *a: run(*a, progress=None), progress)
     else:
-        res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+        res = run(y0, protocol, t_out, options)
     sol = _build_solution(disc, res, model, parameters, load, options, float(R0))
     if raise_on_failure and not sol.ok:
         raise SolverError(f"{sol.status}: {sol.message}")
@@ -187,5 +197,6 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         growth=disc.law.name,
         growth_parameters=dict(zip(disc.law.parameter_names, disc.theta.tolist(), strict=True)),
         stats={"n_steps": res.n_steps, "dt_min": res.dt_min, "dt_max": res.dt_max,
-               "wall_s": res.wall_s, "backend": res.backend},
+               "wall_s": res.wall_s, "backend": res.backend,
+               "switches": list(getattr(res, "switches", []))},
     )

@@ -55,7 +55,9 @@ class Solution:
     Attributes
     ----------
     t : ndarray, shape (n_t,)
-        Saved times [day].
+        Saved times [day], non-decreasing: in the compressible model a load switch
+        time appears twice, the state before and after the elastic jump
+        (:attr:`switch_side`).
     xi : ndarray, shape (N+1,)
         Rescaled radius ξ = r/R.
     R : ndarray, shape (n_t,)
@@ -124,19 +126,46 @@ class Solution:
             raise KeyError(f"no field {name!r}; available: "
                            f"{', '.join(list(self.fields) + list(self.diagnostics))}") from None
 
+    @property
+    def switch_side(self) -> np.ndarray:
+        """Per saved time: −1 for the state just before a load switch's elastic jump
+        (R(T⁻)), +1 just after it (R(T⁺)), 0 elsewhere. A switch time of the
+        compressible model appears twice in :attr:`t` (T⁻ row first)."""
+        side = np.zeros(self.t.size, dtype=np.int8)
+        dup = np.flatnonzero(np.diff(self.t) == 0.0)
+        side[dup] = -1
+        side[dup + 1] = 1
+        return side
+
     def radius_at(self, times) -> np.ndarray:
         """R at arbitrary times [day] by linear interpolation of the per-step trace.
 
-        Times beyond the end of the run (e.g. after the tumour vanished) give NaN.
+        At a load switch of the compressible model, where R jumps, the trace holds the
+        switch time twice; there ``radius_at`` returns R(T⁺), the radius after the
+        elastic jump (R is right-continuous), and interpolates on each side of the jump
+        separately. Times beyond the end of the run (e.g. after the tumour vanished)
+        give NaN.
         """
         times = np.asarray(times, dtype=float)
-        out = np.interp(times, self.trace_t, self.trace_R)
-        out = np.where(times > self.trace_t[-1] + 1e-12, np.nan, out)
+        tt = np.asarray(self.trace_t, dtype=float)
+        RR = np.asarray(self.trace_R, dtype=float)
+        if tt.size < 2:
+            out = np.full(times.shape, RR[0] if RR.size else np.nan)
+        else:
+            i = np.clip(np.searchsorted(tt, times, side="right"), 1, tt.size - 1)
+            t0, t1 = tt[i - 1], tt[i]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                w = np.where(t1 > t0, (times - t0) / (t1 - t0), 1.0)
+            w = np.clip(w, 0.0, 1.0)
+            out = (1.0 - w) * RR[i - 1] + w * RR[i]
+        out = np.where(times > tt[-1] + 1e-12, np.nan, out)
         return out
 
     def profile(self, name: str, time: float) -> np.ndarray:
-        """The field ``name`` at the saved time nearest to ``time``."""
-        i = int(np.argmin(np.abs(self.t - time)))
+        """The field ``name`` at the saved time nearest to ``time`` (at a load switch
+        saved twice: the state after the jump, T⁺)."""
+        d = np.abs(self.t - time)
+        i = int(np.flatnonzero(d == d.min())[-1])
         return self[name][i]
 
     # ---------------------------------------------------------------- export
@@ -154,6 +183,9 @@ class Solution:
             data_vars[name] = (("time", "xi"), arr, {"long_name": long, "units": units})
         for name, arr in self.diagnostics.items():
             data_vars[name] = (("time",), np.asarray(arr), _DIAG_ATTRS.get(name, {}))
+        data_vars["switch_side"] = (("time",), self.switch_side, {
+            "long_name": "-1: just before a load switch's elastic jump (T-), "
+                         "+1: just after it (T+), 0: elsewhere", "units": "1"})
         data_vars["trace_R"] = (("step",), self.trace_R,
                                 {"long_name": "radius after every time step", "units": "um"})
         coords = {
@@ -188,7 +220,8 @@ class Solution:
         return path
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write R(t) at the saved times as CSV with header ``t,R`` (day, µm)."""
+        """Write R(t) at the saved times as CSV with header ``t,R`` (day, µm); a load
+        switch of the compressible model gives two rows with the same t, R(T⁻) first."""
         path = Path(path)
         with path.open("w") as fh:
             fh.write("t,R\n")

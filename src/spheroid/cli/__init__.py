@@ -85,6 +85,7 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
             "R_final_um": float(sol.R[-1]),
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
+            "load_switches": sol.stats.get("switches", []),
             **growth_summary(config),
             "spheroid_version": __version__,
         }

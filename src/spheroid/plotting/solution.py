@@ -28,7 +28,8 @@ _LABELS = {
 
 def plot_radius(solutions: Solution | Sequence[Solution], labels: Sequence[str] | None = None,
                 ax=None, **line_kw):
-    """R(t) of one or several solutions (dense per-step trace)."""
+    """R(t) of one or several solutions (dense per-step trace; an elastic jump at a load
+    switch of the compressible model shows as a vertical segment)."""
     from matplotlib.figure import Figure
 
     sols = [solutions] if isinstance(solutions, Solution) else list(solutions)
@@ -59,7 +60,9 @@ def plot_profiles(solution: Solution, name: str, times: Sequence[float] | None =
     if times is None:
         idx = np.unique(np.linspace(0, len(solution.t) - 1, 5).round().astype(int))
     else:
-        idx = [int(np.argmin(np.abs(solution.t - t))) for t in times]
+        # nearest saved time; at a load switch saved twice, the state after the jump
+        idx = [int(np.flatnonzero(d == d.min())[-1])
+               for d in (np.abs(solution.t - t) for t in times)]
     ls = "-" if solution.model == "incompressible" else "--"
     for i in idx:
         ax.plot(solution.xi, solution[name][i], ls, label=f"t = {solution.t[i]:g} d")

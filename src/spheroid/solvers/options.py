@@ -63,6 +63,13 @@ class SolverOptions:
         compressible model) into ``Solution.diagnostics``. Off by default in the API
         because it costs ~0.3 ms per saved time (more than the compiled simulation
         itself); ``spheroid run`` switches it on, so its ``solution.nc`` carries them.
+    switch_response : str
+        Compressible model, response to a load switch at t > 0: ``"elastic"``
+        (default; the quasi-static model jumps at once to the elastic equilibrium of
+        the new load with the growth tensor frozen, solved by Newton's method on the
+        discrete force balance, :mod:`.compressible_elastic`; the switch time is saved
+        twice, R(T⁻) then R(T⁺)) or ``"damped"`` (no jump: the damped force balance
+        relaxes the traction over a time ~1/β̃).
     backend : str
         ``"auto"`` (default: the compiled Numba path when Numba is installed, else
         NumPy), ``"numpy"`` (the readable reference path) or ``"numba"`` (the whole time
@@ -83,6 +90,7 @@ class SolverOptions:
     centre: str = "symmetry"
     velocity: str = "discrete"
     diagnostics: bool = False
+    switch_response: str = "elastic"
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -111,6 +119,9 @@ class SolverOptions:
         if self.velocity not in ("discrete", "paper"):
             raise ParameterError(f"option 'velocity' = {self.velocity!r} is unknown; allowed: "
                                  "'discrete', 'paper'")
+        if self.switch_response not in ("elastic", "damped"):
+            raise ParameterError(f"option 'switch_response' = {self.switch_response!r} is "
+                                 "unknown; allowed: 'elastic', 'damped'")
         if self.backend not in ("auto", "numpy", "numba"):
             raise ParameterError(f"option 'backend' = {self.backend!r} is unknown; allowed: "
                                  "'auto', 'numpy', 'numba'")
