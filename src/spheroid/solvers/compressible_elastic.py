@@ -53,8 +53,8 @@ import re
 import time
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 from scipy.integrate import quad
+from scipy.interpolate import CubicSpline
 
 from ..errors import SolverError
 from ..scenarios import as_protocol
@@ -317,7 +317,7 @@ def integrate_with_switches(model, y0, protocol, t_out, options, R0, run, progre
         if res.status != "success":
             total.status = res.status
             total.message = _T_IN_MESSAGE.sub(
-                lambda m: f"t = {float(m.group(1)) + T0:.6g} day", res.message)
+                lambda m, T0=T0: f"t = {float(m.group(1)) + T0:.6g} day", res.message)
             return _finish(total, wall0)
         y = np.array(res.y_out[-1], dtype=float)
     total.message = message_success(t_end, total.n_steps)
