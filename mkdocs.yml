@@ -77,6 +77,7 @@ nav:
       - Sweeps at scale (spheroid sweep): sweeps.md
       - Equilibrium radii: equilibrium.md
       - Axisymmetric growth: axisymmetric.md
+      - The compressible model: compressible.md
   - Theory: theory.md
   - Configuration reference: reference/configuration.md
   - Gallery (the paper's figures): gallery.md

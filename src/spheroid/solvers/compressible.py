@@ -68,8 +68,11 @@ load at t = 0 presses on it (F_ext(R0) ≠ 0, e.g. a constant pressure), the tis
 compressed elastically at once: the initial state is the exact uniform equilibrium
 :math:`f_{er} = f_{e\theta} = J^{1/3}`, :math:`R(0) = J^{1/3}R_0` with
 :math:`K(J - 1) = -F_{ext}(J^{1/3}R_0)` (for a pressure P: J = 1 − P/K), with
-:math:`F_g = I`. Load switches later in a protocol are relaxed by the damped traction
-equation (time scale 1/β̃).
+:math:`F_g = I`. At a load switch later in a protocol the tissue jumps to the elastic
+equilibrium of the new load with the growth tensor frozen (Newton on the discrete force
+balance, :mod:`.compressible_elastic`, called by :func:`spheroid.simulate`); option
+``switch_response="damped"`` relaxes it by the damped traction equation instead (time
+scale 1/β̃).
 """
 
 from __future__ import annotations
