@@ -46,7 +46,8 @@ class SolverOptions:
     beta_tilde : float or None
         Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
         time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
-        ``0.5 * max(1/dt_ref, eta*K)`` with dt_ref = dt or dt_max (β̃·Δt ≤ 0.5).
+        ``max(1/dt_ref, eta*K/2)`` with dt_ref = dt or dt_max
+        (:func:`.compressible.default_beta_tilde`).
         With a fixed dt, β̃·dt > 2 is refused.
     centre : str
         Compressible model: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
