@@ -49,6 +49,10 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
     if model not in MODELS:
         raise ParameterError(f"unknown model {model!r}; allowed: {', '.join(MODELS)}")
     law, theta = resolve_growth(growth, growth_parameters, model)
+    if model != "compressible" and options.scheme == "ros2":
+        raise ParameterError("option scheme='ros2' (linearly implicit, for stiff tissue) "
+                             "is for the compressible model; use 'imex2' or 'euler' for "
+                             f"model {model!r}")
     if model == "incompressible":
         if parameters.K is not None:
             raise ParameterError(

@@ -77,6 +77,8 @@ scale 1/β̃).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import solve_banded
 from scipy.optimize import brentq
@@ -136,7 +138,9 @@ class CompressibleModel:
         self.h = 1.0 / N
         self.centre = options.centre
         self.beta_tilde = default_beta_tilde(options, parameters)
-        if options.dt is not None and self.beta_tilde * options.dt > 2.0:
+        self.scheme = options.scheme
+        if options.dt is not None and self.beta_tilde * options.dt > 2.0 \
+                and options.scheme != "ros2":
             raise ParameterError(
                 f"option 'beta_tilde' = {self.beta_tilde:g} /day with the fixed step dt = "
                 f"{options.dt:g} day gives beta_tilde*dt = {self.beta_tilde * options.dt:.3g} "
@@ -191,7 +195,10 @@ class CompressibleModel:
 
     def max_time_step(self, y: np.ndarray, e: dict | None = None) -> float:
         r"""Stability bound of the explicit step [day]: 1/max(λ, β̃) with
-        :math:`\lambda = \eta K\max c\,\max J_e` (see the module docstring)."""
+        :math:`\lambda = \eta K\max c\,\max J_e` (see the module docstring); no bound
+        (inf) for the linearly implicit ``scheme="ros2"`` (:mod:`.compressible_stiff`)."""
+        if self.scheme == "ros2":
+            return math.inf
         s = self.slices
         J = cm.elastic_jacobian(y[s["fe_r"]], y[s["fe_theta"]])
         lam = self.p.eta * self.p.K * max(float(np.max(y[self.c_slice])), 1e-12) \

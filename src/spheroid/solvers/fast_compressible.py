@@ -666,7 +666,7 @@ class FastCompressibleModel(CompressibleModel):
 
         ``progress`` (if given) is called once, at the end: the loop runs compiled.
         """
-        if self.velocity != "discrete":
+        if self.velocity != "discrete" or options.scheme == "ros2":
             return _reference_integrate(self, y0, protocol, t_out, options, R0, progress)
         res = IntegrationResult()
         res.backend = "numba"

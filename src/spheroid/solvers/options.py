@@ -16,6 +16,9 @@ SCHEMES = {
     "R and nutrient advection/dilution, L-stable implicit for nutrient diffusion and uptake",
     "euler": "the paper's first-order scheme: forward Euler for the stretches and R, backward "
     "Euler for nutrient diffusion and uptake",
+    "ros2": "compressible model only: the second-order Rosenbrock W-method ROS2, linearly "
+    "implicit in the whole system (finite-difference Jacobian every step), so that the step "
+    "is set by accuracy, not by the stiffness eta*K; NumPy reference loop",
 }
 
 

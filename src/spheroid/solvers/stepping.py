@@ -110,6 +110,9 @@ def step(model, y: np.ndarray, load, dt: float, scheme: str,
     already evaluated."""
     if K1 is None:
         K1, _ = model.rhs(y, load)
+    if scheme == "ros2":  # stiff compressible model (linearly implicit W-method)
+        from .compressible_stiff import ros2_step
+        return ros2_step(model, y, load, dt, K1)
     if scheme == "euler":
         y1 = y + dt * K1
         model.constrain(y1)
