@@ -49,7 +49,9 @@ volumetric perturbations that the central-difference force balance does not see
 (grid-scale, odd–even) relax at the rate :math:`\lambda = \eta K \max c\,\max J_e`.
 The explicit part is stable only for λΔt ≲ 2; :meth:`CompressibleModel.max_time_step`
 returns 1/max(λ, β̃), the automatic step honours it and a fixed step above twice that
-is refused (K = 10 needs Δt ≤ 0.14 day, K = 10⁴ needs Δt ≤ 1.4·10⁻⁴ day).
+is refused (K = 10 needs Δt ≤ 0.14 day, K = 10⁴ needs Δt ≤ 1.4·10⁻⁴ day). The
+linearly implicit ``scheme="ros2"`` (:mod:`.compressible_stiff`, second order) has no
+such bound: its step is set by accuracy.
 
 **β̃ default.** ``beta_tilde = max(1/dt_ref, ηK/2)`` with ``dt_ref`` the fixed
 step ``dt`` or ``dt_max``: the damping acts on the time scale of one step
