@@ -44,6 +44,7 @@ SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli.sweep",
     "spheroid.cli.reproduce",
     "spheroid.cli.compare",
+    "spheroid.cli.compare_laws",
 ]
 
 
@@ -96,13 +97,11 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     from ..simulate import simulate
 
     out = Path(out)
-    growth = {}  # the default law needs no arguments
-    if config.growth != "paper" or config.growth_parameters:
-        growth = {"growth": config.growth, "growth_parameters": config.growth_parameters}
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress), **growth).checked()
+                   progress=_Progress("spheroid run", progress), growth=config.growth,
+                   growth_parameters=config.growth_parameters).checked()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
@@ -122,6 +121,7 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
             "units": "length um, time day, stresses in units of the tumour shear modulus mu",
+            "load_switches": sol.stats.get("switches", []),
             **growth_summary(config),
             "spheroid_version": __version__,
         }
