@@ -45,18 +45,20 @@ from __future__ import annotations
 
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from ._schema import REQUIRED, Key
-from .errors import ConfigError, ParameterError
+from .errors import ConfigError, ParameterError, SpheroidWarning
 from .parameters import Parameters, _unknown_message, parameter_set
 from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from .solvers.options import SolverOptions
 
 __all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
-           "example_config_paths", "to_toml", "growth_from_table", "GROWTH_KEYS"]
+           "example_config_paths", "bundled_configs", "resolve_config", "to_toml",
+           "questionable_values", "growth_from_table", "GROWTH_KEYS"]
 
 _TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
              "solver", "growth", "geometry")
@@ -218,9 +220,45 @@ def default_config_path() -> Path:
 
 
 def example_config_paths() -> dict[str, Path]:
-    """Bundled example configurations by name."""
+    """Bundled ``spheroid run`` configurations by name (the equilibrium-grid configs,
+    which ``spheroid run`` does not accept, are in :func:`bundled_configs`)."""
+    return dict(bundled_configs()["run"])
+
+
+def bundled_configs() -> dict[str, dict[str, Path]]:
+    """Bundled configurations by command: ``{"run": {name: path}, "equilibrium": {...},
+    "fit": {...}}``. A top-level config with a ``[grid]`` or ``[equilibrium]`` table is
+    an equilibrium config; ``configs/fit/`` holds the paper's fits."""
     folder = Path(__file__).parent / "configs"
-    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    out: dict[str, dict[str, Path]] = {"run": {}, "equilibrium": {}, "fit": {}}
+    for path in sorted(folder.glob("*.toml")):
+        raw = tomllib.loads(path.read_text())
+        kind = "equilibrium" if ("grid" in raw or "equilibrium" in raw) else "run"
+        out[kind][path.stem] = path
+    out["fit"] = {p.stem: p for p in sorted((folder / "fit").glob("*.toml"))}
+    return out
+
+
+def resolve_config(source: str | Path, command: str = "run") -> Path:
+    """The file ``source`` names: an existing path, or the name of a bundled ``command``
+    configuration (``spheroid run gel-1``); a name bundled for another command or unknown
+    is a :class:`ConfigError` listing the valid names."""
+    path = Path(source)
+    if path.exists() or path.suffix == ".toml" or len(path.parts) > 1:
+        return path
+    name = str(source)
+    bundled = bundled_configs()
+    if name in bundled[command]:
+        return bundled[command][name]
+    for other, names in bundled.items():
+        if name in names:
+            verb = {"fit": "spheroid fit --paper", "equilibrium": "spheroid equilibrium",
+                    "run": "spheroid run"}[other]
+            raise ConfigError(f"{name!r} is a bundled {other} configuration, not a {command} "
+                              f"configuration; use `{verb} {name}`")
+    raise ConfigError(_unknown_message(f"configuration file or bundled {command} config",
+                                       name, list(bundled[command])) +
+                      " (`spheroid info` lists them)")
 
 
 def load_config(source: str | Path | dict[str, Any], *,
@@ -247,9 +285,41 @@ def load_config(source: str | Path | dict[str, Any], *,
         raw = read_toml(source)
         where = str(source)
     try:
-        return _parse(raw, extra_sections)
+        config = _parse(raw, extra_sections)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    except (TypeError, AttributeError) as exc:
+        # a value of the wrong kind reached code that assumes the right one
+        raise ConfigError(f"{where}: a value has the wrong type (a list, table or number "
+                          f"where another kind is expected): {exc}") from None
+    for message in questionable_values(config):
+        warnings.warn(f"{where}: {message}", SpheroidWarning, stacklevel=2)
+    return config
+
+
+def questionable_values(config: RunConfig) -> list[str]:
+    """Valid but questionable settings of ``config``, one message each.
+
+    Flags an output interval longer than the run (only t = 0 and t_end are saved), a load
+    switch (``release_time``, ``start_time`` or a ``[[protocol]]`` step) at or after
+    ``t_end`` (it never happens), and loads far outside the range of the paper's fits
+    (:func:`spheroid.units.load_scale_warnings`: usually a value typed in Pa).
+    """
+    from .units import load_scale_warnings
+
+    out = []
+    if config.output_interval > config.t_end:
+        out.append(f"[time] output_interval = {config.output_interval:g} day is longer than "
+                   f"t_end = {config.t_end:g} day: only t = 0 and t_end are saved")
+    if isinstance(config.load, Protocol):
+        late = [t for t, _ in config.load.steps[1:] if t >= config.t_end]
+        if late:
+            out.append(f"a load switch at t = {', '.join(f'{t:g}' for t in late)} day "
+                       f"(release_time, start_time or a [[protocol]] step) is at or after "
+                       f"t_end = {config.t_end:g} day, so it never happens; raise [time] "
+                       "t_end or move the switch")
+    out.extend(load_scale_warnings(config.parameters, config.load))
+    return out
 
 
 def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, Any]:
@@ -258,9 +328,12 @@ def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, A
     if not path.is_file():
         raise ConfigError(f"{what} {str(path)!r} does not exist")
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a UTF-8 text file (TOML): {exc.reason} at byte "
+                          f"{exc.start}") from None
 
 
 def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
@@ -292,6 +365,8 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
         values.update({k: v for k, v in pset.parameters.to_dict().items() if v is not None})
         if "L" in ptable:
             values.pop("D", None)
+    for key, value in ptable.items():
+        _magnitude(value, f"[parameters] {key}")
     values.update(ptable)
     if model == "incompressible":
         if "K" in ptable:
@@ -311,7 +386,7 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     itable = _table(raw, "initial", required=geometry is None or geometry["shape"] == "sphere")
     _only(itable, _INITIAL_KEYS, "[initial]")
     if "R0" in itable:
-        R0 = _number(itable["R0"], "[initial] R0", positive=True)
+        R0 = _number(itable["R0"], "[initial] R0 (um)", positive=True, low=MIN_RADIUS)
     elif geometry is not None and geometry["shape"] == "ellipsoid":
         R0 = (geometry["a"] ** 2 * geometry["c"]) ** (1.0 / 3.0)
     else:
@@ -351,6 +426,7 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
         raise ConfigError(f"[solver] {exc}") from None
     except TypeError as exc:
         raise ConfigError(f"[solver] {exc}") from None
+    _check_cost(t_end, output_interval, options)
     growth, growth_parameters = growth_from_table(_table(raw, "growth", required=False),
                                                   model)
     extra = {k: raw[k] for k in extra_sections if k in raw}
@@ -431,12 +507,40 @@ def growth_from_table(table: dict[str, Any], model: str,
     return name, {p: float(v) for p, v in zip(law.parameter_names, theta, strict=True)}
 
 
+#: most saved times and grid intervals a run configuration may ask for
+MAX_SAVED_TIMES = 1_000_000
+MAX_GRID_INTERVALS = 100_000
+
+
+def _check_cost(t_end: float, output_interval: float, options: SolverOptions) -> None:
+    """Refuse a run that cannot finish: more saved times or grid intervals than memory
+    allows, or fewer allowed steps than the step size needs."""
+    n_saved = t_end / output_interval
+    if n_saved > MAX_SAVED_TIMES:
+        raise ConfigError(f"[time] t_end / output_interval = {n_saved:.3g} saved times is more "
+                          f"than {MAX_SAVED_TIMES:,}; raise output_interval")
+    if options.N > MAX_GRID_INTERVALS:
+        raise ConfigError(f"[solver] N = {options.N} grid intervals is more than "
+                          f"{MAX_GRID_INTERVALS:,}; the default N = 100 is accurate to ~1e-4")
+    step = options.dt if options.dt is not None else options.dt_max
+    if t_end / step > options.max_steps:
+        raise ConfigError(f"[time] t_end = {t_end:g} day needs at least t_end / "
+                          f"{'dt' if options.dt is not None else 'dt_max'} = "
+                          f"{t_end / step:.3g} steps, more than [solver] max_steps = "
+                          f"{options.max_steps}; raise max_steps or the step, or shorten "
+                          "the run")
+
+
 def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:
     """Build a load (or a release/apply protocol) from a ``[load]``-style table."""
     if "condition" in table:
         if pset is None:
             raise ConfigError(f"{where} 'condition' needs a top-level 'parameter_set'")
         _only(table, _CONDITION_KEYS, where)
+        if not isinstance(table["condition"], str):
+            raise ConfigError(f"{where} 'condition' must be a string (a condition of the "
+                              f"parameter set: {', '.join(pset.loads)}), got "
+                              f"{table['condition']!r}")
         try:
             base = pset.load(table["condition"])
         except ParameterError as exc:
@@ -445,7 +549,7 @@ def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> 
         kind = table.get("kind")
         if kind is None:
             raise ConfigError(f"{where} 'kind' is required: one of 'free', 'pressure', 'gel'")
-        if kind not in _LOAD_KEYS:
+        if not isinstance(kind, str) or kind not in _LOAD_KEYS:
             raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
                               f"{', '.join(repr(k) for k in _LOAD_KEYS)}")
         _only(table, _LOAD_KEYS[kind], f"{where} (kind = {kind!r})")
@@ -480,7 +584,8 @@ def _single_load(kind: str, table: dict[str, Any], where: str):
             raise ConfigError(f"{where} kind = 'gel' needs 'c_H' (gel stiffness / mu, >= 0)")
         R_ref = table.get("R_ref")
         return Gel(_number(table["c_H"], f"{where} c_H"),
-                   None if R_ref is None else _number(R_ref, f"{where} R_ref", positive=True))
+                   None if R_ref is None else _number(R_ref, f"{where} R_ref (um)", positive=True,
+                                                  low=MIN_RADIUS))
     except ParameterError as exc:
         raise ConfigError(f"{where} {exc}") from None
 
@@ -524,13 +629,33 @@ def _only(table: dict[str, Any], allowed: tuple[str, ...], where: str) -> None:
             raise ConfigError(_unknown_message(f"key in {where}", key, list(allowed)))
 
 
-def _number(value: Any, where: str, *, positive: bool = False) -> float:
+#: no number of a run configuration is larger in magnitude (in the package's units:
+#: µm, day, μ); beyond it the model's powers of R overflow and the value is a typo
+MAX_MAGNITUDE = 1e12
+
+
+def _magnitude(value: Any, where: str) -> None:
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and \
+            math.isfinite(value) and abs(value) > MAX_MAGNITUDE:
+        raise ConfigError(f"{where} = {value!r} is too large (|value| <= {MAX_MAGNITUDE:g} "
+                          "allowed); check the units: lengths in um, times in days, "
+                          "stresses in units of the shear modulus mu")
+
+
+#: smallest radius (R0, R_ref) a run configuration accepts [µm]
+MIN_RADIUS = 1e-6
+
+
+def _number(value: Any, where: str, *, positive: bool = False, low: float = 0.0) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigError(f"{where} must be a finite number, got {value!r}")
+    _magnitude(value, where)
     if positive and value <= 0:
         raise ConfigError(f"{where} must be > 0, got {value!r}")
     if not positive and value < 0:
         raise ConfigError(f"{where} must be >= 0, got {value!r}")
+    if low and value < low:
+        raise ConfigError(f"{where} = {value!r} is too small (>= {low:g} allowed)")
     return float(value)
 
 

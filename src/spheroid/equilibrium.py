@@ -436,8 +436,8 @@ def _check_inputs(parameters, load, N, root, quadrature):
     if parameters.beta != 0.0:
         raise ParameterError(
             f"the equilibrium solver assumes beta = 0 (no rearrangement), where gamma = 0 "
-            f"everywhere at equilibrium; got beta = {parameters.beta}. With beta > 0 gamma "
-            "changes sign at equilibrium: use the time-dependent solver")
+            f"everywhere at equilibrium; got beta = {parameters.beta}. Set beta = 0, or use "
+            "the time-dependent solver (`spheroid run` to a long time) for beta > 0")
     if not isinstance(load, (Free, Gel, Pressure)):
         raise ParameterError(f"'load' must be Free, Gel or Pressure (a constant load), got "
                              f"{load!r}")

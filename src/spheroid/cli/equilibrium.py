@@ -38,14 +38,14 @@ from pathlib import Path
 from typing import Any
 
 from .._schema import Key
-from ..errors import ConfigError, SpheroidError
-from ..parameters import Parameters
-from ..scenarios import Protocol
+from ..errors import ConfigError
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
 _EQ_KEYS = {"N": int, "root": str, "quadrature": str, "R_max": float, "R_min": float,
             "n_scan": int, "rtol": float}
+#: largest values of the [equilibrium] options (memory and time stay bounded; R in µm)
+_EQ_LIMITS = {"N": 1_000_000, "n_scan": 100_000, "R_max": 1e12, "R_min": 1e12, "rtol": 1.0}
 _GRID_KEYS = ("k", "k_half", "c_H", "P_ext")
 
 # What each key means (the docs' configuration reference is generated from these
@@ -84,8 +84,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description=__doc__.split("\n\n")[0] + " Method: shooting (incompressible: the "
         "cubic of Supplement E; compressible: force balance, zero growth and the steady "
         "nutrient); assumes beta = 0 and a gel or constant-pressure load.")
-    p.add_argument("config", nargs="?", help="TOML file (same as `spheroid run`)")
+    p.add_argument("config", nargs="?", help="TOML file (same as `spheroid run`) or the name "
+                   "of a bundled equilibrium config (spheroid info)")
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the earlier results in --out")
     p.add_argument("--N", type=int, default=None, help="shooting intervals (default 2000)")
     p.add_argument("--root", choices=("smallest", "continuous"), default=None,
                    help="root of the cubic at each node (default: smallest, the paper's)")
@@ -113,17 +116,29 @@ def read_config(path_or_dict) -> dict[str, Any]:
         from ..config import read_toml
 
         raw = read_toml(path_or_dict, "config file")
-    options = dict(raw.pop("equilibrium", {}))
+    options = raw.pop("equilibrium", {})
     grid = raw.pop("grid", None)
+    if not isinstance(options, dict):
+        raise ConfigError(f"[equilibrium] must be a table, got {options!r}")
+    if grid is not None and not isinstance(grid, dict):
+        raise ConfigError(f"[grid] must be a table, got {grid!r}")
+    options = dict(options)
     for key, val in options.items():
         if key not in _EQ_KEYS:
             raise ConfigError(f"[equilibrium] unknown key {key!r}; allowed: "
                               f"{', '.join(_EQ_KEYS)}")
-        try:
-            options[key] = _EQ_KEYS[key](val)
-        except (TypeError, ValueError):
-            raise ConfigError(f"[equilibrium] {key} = {val!r} is not a "
-                              f"{_EQ_KEYS[key].__name__}") from None
+        kind = _EQ_KEYS[key]
+        if kind is str:
+            if not isinstance(val, str):
+                raise ConfigError(f"[equilibrium] {key} = {val!r} is not a string")
+        elif isinstance(val, bool) or not isinstance(val, (int, float)) or \
+                not math.isfinite(val) or (kind is int and val != int(val)):
+            raise ConfigError(f"[equilibrium] {key} = {val!r} is not a finite "
+                              f"{'integer' if kind is int else 'number'}")
+        elif key in _EQ_LIMITS and not 0 < val <= _EQ_LIMITS[key]:
+            raise ConfigError(f"[equilibrium] {key} = {val!r} is out of range; allowed "
+                              f"(0, {_EQ_LIMITS[key]:g}]")
+        options[key] = kind(val)
     from ..config import load_config
 
     # [time] does not enter an equilibrium; a `spheroid run` config may carry it
@@ -132,6 +147,7 @@ def read_config(path_or_dict) -> dict[str, Any]:
     model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
     from ..equilibrium import check_equilibrium_case
     from ..errors import ParameterError
+    from ..scenarios import Protocol
 
     try:  # the method's assumptions are checked by the library, reported as config errors
         # (a [grid] replaces the load strength, so a free [load] is fine there)
@@ -146,7 +162,7 @@ def read_config(path_or_dict) -> dict[str, Any]:
             "options": options, "grid": grid}
 
 
-def _check_grid(grid: dict[str, Any], parameters: Parameters) -> dict[str, Any]:
+def _check_grid(grid: dict[str, Any], parameters) -> dict[str, Any]:
     for key in grid:
         if key not in _GRID_KEYS:
             raise ConfigError(f"[grid] unknown key {key!r}; allowed: "
@@ -229,39 +245,40 @@ def _write_phase_summary(ds, path: Path, wall: float) -> None:
 
 
 def run(args) -> int:
-    """Entry of the subcommand; returns the exit code (0 ok, 2 bad input)."""
-    out = Path(args.out)
-    try:
-        if args.figure8:
-            from ..phase import figure8
-            out.mkdir(parents=True, exist_ok=True)
+    """Entry of the subcommand; returns the exit code (errors go to the one handler of
+    :func:`spheroid.cli.main`)."""
+    from ._output import prepare_output
+
+    if args.figure8:
+        from ..phase import figure8
+
+        with prepare_output(args.out, overwrite=args.overwrite, kind="equilibrium") as folder:
             t0 = time.perf_counter()
-            files = figure8(out, K=args.K)
-            if not args.quiet:
-                print(f"Figure 8 in {time.perf_counter() - t0:.1f} s: "
-                      + ", ".join(str(f.name) for f in files))
-            return 0
-        if args.config is None:
-            raise ConfigError("give a CONFIG file (or --figure8)")
-        cfg = read_config(args.config)
-        for key in ("N", "root", "quadrature"):
-            if getattr(args, key) is not None:
-                cfg["options"][key] = getattr(args, key)
-        out.mkdir(parents=True, exist_ok=True)
+            files = figure8(folder.path, K=args.K)
+        if not args.quiet:
+            print(f"Figure 8 in {time.perf_counter() - t0:.1f} s: "
+                  + ", ".join(str(f.name) for f in files))
+        return 0
+    if args.config is None:
+        raise ConfigError("give a CONFIG file (or --figure8)")
+    from ..config import resolve_config
+
+    cfg = read_config(resolve_config(args.config, "equilibrium"))
+    for key in ("N", "root", "quadrature"):
+        if getattr(args, key) is not None:
+            cfg["options"][key] = getattr(args, key)
+    with prepare_output(args.out, overwrite=args.overwrite, kind="equilibrium") as folder:
         if cfg["grid"] is not None:
-            return _grid(cfg, out, args.quiet)
-        return _one_case(cfg, out, args.quiet)
-    except SpheroidError as exc:
-        print(f"spheroid equilibrium: error: {exc}", file=sys.stderr)
-        return 2
+            return _grid(cfg, folder.path, args.quiet)
+        return _one_case(cfg, folder.path, args.quiet)
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="spheroid")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
+    """``python -m spheroid.cli.equilibrium``: the ``spheroid`` command line (give
+    ``equilibrium`` as the first argument)."""
+    from . import main as spheroid_main
+
+    return spheroid_main(argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

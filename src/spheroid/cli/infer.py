@@ -44,7 +44,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--max-wall", type=float, default=None, metavar="SECONDS",
                    help="override [inference] budget.wall_s")
     p.add_argument("--overwrite", action="store_true",
-                   help="discard the checkpoint in --out and start afresh")
+                   help="replace earlier results in --out (and its checkpoint) and start "
+                   "afresh")
     p.add_argument("--profile", action="store_true",
                    help="also compute profile likelihoods and fill 'identifiability' per "
                    "parameter (profile.json, profile.png; minutes per parameter)")
@@ -79,12 +80,17 @@ def _cmd_infer(args: argparse.Namespace) -> int:
         budget["evaluations"] = args.max_evaluations
     if args.max_wall is not None:
         budget["wall_s"] = args.max_wall
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     out = args.out or "infer-out"
-    s = run_inference(config, out, workers=args.workers, scheduler=args.scheduler,
-                      overwrite=args.overwrite, progress=not args.quiet,
-                      figures=not args.no_figures, profile=args.profile,
-                      noise=args.noise, seed=args.seed,
-                      walkers=args.walkers, budget=budget or None)
+    from ._output import prepare_output
+
+    with prepare_output(out, overwrite=args.overwrite, kind="infer") as folder:
+        s = run_inference(config, folder.path, workers=args.workers,
+                          scheduler=args.scheduler, overwrite=args.overwrite,
+                          progress=not args.quiet, figures=not args.no_figures,
+                          profile=args.profile, noise=args.noise, seed=args.seed,
+                          walkers=args.walkers, budget=budget or None)
     conv = "converged" if s["converged"] else "NOT CONVERGED"
     print(f"{s['name']} ({s['model']}, noise {s['noise']}): {conv} - {s['convergence']}")
     print(f"{s['n_samples']} posterior draws from {s['walkers']} walkers x {s['steps']} "

@@ -54,6 +54,7 @@ An optional ``[inference]`` table is read by ``spheroid infer`` (its keys are de
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
@@ -62,7 +63,7 @@ from typing import Any
 from .._schema import REQUIRED, Key
 from ..config import read_toml
 from ..data import load_csv, load_dataset
-from ..errors import ConfigError, DataError, ParameterError
+from ..errors import ConfigError, DataError, ParameterError, SpheroidWarning
 from ..parameters import _unknown_message, parameter_set
 from ..solvers.options import SolverOptions
 from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
@@ -82,6 +83,33 @@ _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
                           "polish_maxfev", "init")}
 _FREE = ("low", "high", "scale", "grid")
 DEFAULT_SEARCH_OPTIONS = {"method": "de", "maxiter": 30, "popsize": 8, "seed": 0}
+#: search option -> (kind, smallest allowed, largest allowed); checked before any search
+_SEARCH_BOUNDS = {"points": (int, 1, 10_000), "levels": (int, 0, 100),
+                  "refine_points": (int, 1, 10_000), "maxiter": (int, 0, 1_000_000),
+                  "popsize": (int, 1, 10_000), "seed": (int, 0, 2**32 - 1),
+                  "starts": (int, 0, 100_000), "max_nfev": (int, 1, 10_000_000),
+                  "polish_maxfev": (int, 0, 10_000_000), "tol": (float, 0.0, 1e6),
+                  "fd_step": (float, 1e-12, 1.0), "polish": (bool, None, None)}
+
+
+def _check_search_options(opts: dict[str, Any], where: str) -> None:
+    if opts.get("method") == "multistart" and opts.get("starts", 4) == 0 and \
+            not opts.get("init"):
+        raise ConfigError(f"{where} starts = 0 needs 'init' points to start from")
+    for key, value in opts.items():
+        if key not in _SEARCH_BOUNDS:
+            continue
+        kind, low, high = _SEARCH_BOUNDS[key]
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where} {key} must be true or false, got {value!r}")
+            continue
+        ok_type = not isinstance(value, bool) and (
+            isinstance(value, int) if kind is int else isinstance(value, (int, float)))
+        if not ok_type or not (low <= value <= high):
+            what = "an integer" if kind is int else "a number"
+            raise ConfigError(f"{where} {key} must be {what} in [{low:g}, {high:g}], got "
+                              f"{value!r}")
 DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
 
 # What each key means (the docs' configuration reference is generated from the
@@ -334,12 +362,27 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
 
 def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any]:
     """Search options; ``grid``/``de``/``multistart`` sub-tables hold per-method options;
-    ``method`` (or the ``method`` argument, e.g. from ``--search``) picks one."""
+    ``method`` (or the ``method`` argument, e.g. from ``--search``) picks one.
+
+    An override ``method`` always applies. When it differs from the stage's configured
+    method, the stage's options of that method (its sub-table, if any) are used, else the
+    method's defaults, and a :class:`~spheroid.SpheroidWarning` says what was replaced.
+    """
     _only(table, set().union(*_SEARCH.values(), _SEARCH), where)
-    has_sub = any(k in table for k in _SEARCH)
-    if method is not None and has_sub and method not in table:
-        method = None  # an override applies only where the stage configures that method
-    method = method or table.get("method", "de")
+    configured = table.get("method", "de")
+    if not isinstance(configured, str) or configured not in _SEARCH:
+        raise ConfigError(f"{where} method must be one of {', '.join(_SEARCH)}, got "
+                          f"{configured!r}")
+    if method is not None and method not in _SEARCH:
+        raise ConfigError(f"search method override must be one of {', '.join(_SEARCH)}, got "
+                          f"{method!r}")
+    if method is not None and method != configured:
+        own = (f"its {method} sub-table" if method in table
+               else f"the default {method} options")
+        warnings.warn(f"{where}: --search {method} replaces the configured method "
+                      f"{configured!r} (using {own}; the {configured} options are not used)",
+                      SpheroidWarning, stacklevel=3)
+    method = method or configured
     if method not in _SEARCH:
         raise ConfigError(f"{where} method must be one of {', '.join(_SEARCH)}, got "
                           f"{method!r}")
@@ -347,11 +390,12 @@ def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any
     sub = table.get(method, {})
     _only(sub, _SEARCH[method], f"{where}.{method}")
     opts = dict(DEFAULT_SEARCH_OPTIONS) if method == "de" else {"method": method}
-    if table.get("method", method) == method:
+    if configured == method:
         opts.update(flat)
     opts.update(sub)
     opts["method"] = method
     _only(opts, _SEARCH[method], f"{where} (method = {method!r})")
+    _check_search_options(opts, where)
     return opts
 
 
@@ -380,6 +424,11 @@ def load_fit_config(source: str | Path | dict, *,
         return _parse(raw, base, override_fixed or {}, where, method)
     except (ConfigError, ParameterError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    except (TypeError, AttributeError) as exc:
+        # a value of the wrong kind (a list or table where a name or number belongs)
+        # reached code that assumes the right one: still the file's fault, say where
+        raise ConfigError(f"{where}: a value has the wrong type (a list, table or "
+                          f"number where another kind is expected): {exc}") from None
 
 
 def _parse(raw: dict, base: Path | None, override: dict, where: str,
@@ -434,6 +483,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         sw = f"[[stage]] {i + 1}"
         _only(st, _STAGE, sw)
         name = st.get("name", f"stage{i + 1}")
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(f"{sw} 'name' must be a non-empty string, got {name!r}")
         sw = f"[[stage]] {name!r}"
         free, sfixed = [], {}
         for pname, v in st.get("parameters", {}).items():
@@ -456,6 +507,9 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     if len({s.name for s in stages}) != len(stages):
         raise ConfigError("stage names must be unique")
     near = _num(raw.get("near_optimal", 0.10), "near_optimal")
+    for key in ("name", "description"):
+        if key in raw and not isinstance(raw[key], str):
+            raise ConfigError(f"'{key}' must be a string, got {raw[key]!r}")
     return FitConfig(name=raw.get("name", "fit"), model=model, objective=objective,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),

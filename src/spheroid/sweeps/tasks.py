@@ -1,19 +1,17 @@
-"""Tasks for the sweep engine: a simulation per point, and synthetic tasks.
+"""Tasks for the sweep engine: a simulation per point, and a near-zero-cost task.
 
 A task is a picklable callable ``point -> result dict`` (see :mod:`.engine`).
 :class:`SimulationTask` maps a point — overrides of a base run configuration — to one
 :func:`spheroid.simulate` call and returns R(t) on a common time grid, the status and
-message, summary quantities and optionally profiles. The synthetic tasks are cheap
-stand-ins used by the tests and the benchmark to exercise the engine without physics.
+message, summary quantities and optionally profiles. :func:`null_task` measures the
+engine's own overhead in the benchmark. (The test doubles of the engine, which fail,
+raise or kill their own process on purpose, live in ``tests/sweep_doubles.py``.)
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import signal
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,8 +27,7 @@ from ..solution import FIELD_INFO
 from ..solvers.grid import make_grid
 from ..solvers.options import SolverOptions
 
-__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
-           "SyntheticTask"]
+__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task"]
 
 _VARYING = varying_names()
 #: tumour parameters a point can set (the fields of Parameters, and L = sqrt(D))
@@ -41,6 +38,24 @@ RUN_NAMES = ("R0", "t_end")
 #: every name a simulation sweep can vary (plus the parameters of the task's growth law)
 SWEEPABLE = PARAMETER_NAMES + LOAD_NAMES + RUN_NAMES
 SUMMARIES = ("R_final", "R_max", "R_min", "t_final", "n_steps")
+_MU = "in units of the tumour shear modulus mu (mu = 1), not Pa"
+#: CF-style attributes of every sweepable name (the design's coordinates in a store)
+SWEEP_NAME_ATTRS: dict[str, dict[str, str]] = {
+    "eta": {"long_name": "growth-rate scaling eta", "units": "day-1",
+            "units_note": "per day per unit of the shear modulus mu"},
+    "k": {"long_name": "chemical energy coefficient k", "units": "1", "units_note": _MU},
+    "gamma_c": {"long_name": "nutrient uptake rate gamma_c", "units": "day-1"},
+    "D": {"long_name": "nutrient diffusion coefficient D = L^2", "units": "um2 day-1"},
+    "L": {"long_name": "nutrient diffusion length L", "units": "um"},
+    "beta": {"long_name": "rearrangement rate beta", "units": "day-1"},
+    "K": {"long_name": "bulk modulus K", "units": "1", "units_note": _MU},
+    "c_H": {"long_name": "gel stiffness c_H", "units": "1", "units_note": _MU},
+    "P_ext": {"long_name": "applied pressure P_ext", "units": "1", "units_note": _MU},
+    "R_ref": {"long_name": "stress-free radius of the gel", "units": "um"},
+    "release_time": {"long_name": "time the load is removed", "units": "day"},
+    "R0": {"long_name": "initial radius", "units": "um"},
+    "t_end": {"long_name": "end time", "units": "day"},
+}
 
 
 def _override_single(load, ov: dict[str, float]):
@@ -203,6 +218,34 @@ class SimulationTask:
             d[p] = (("time", "xi"), np.float64)
         return d
 
+    @property
+    def output_attrs(self) -> dict[str, dict[str, str]]:
+        """CF-style ``long_name`` and ``units`` of every output, coordinate and sweepable
+        name (recorded in the store; quantities in units of μ carry ``units_note``)."""
+        from ..solution import variable_attrs
+
+        d = dict(SWEEP_NAME_ATTRS)
+        d.update({
+            "R": {"long_name": "tumour radius R at the sample times (NaN after a failure, "
+                  "0 after vanishing)", "units": "um"},
+            "time": {"long_name": "time", "units": "day"},
+            "xi": {"long_name": "rescaled radius xi = r/R", "units": "1"},
+            "R_final": {"long_name": "radius at the last saved time", "units": "um"},
+            "R_max": {"long_name": "largest saved radius", "units": "um"},
+            "R_min": {"long_name": "smallest saved radius", "units": "um"},
+            "t_final": {"long_name": "last saved time", "units": "day"},
+            "n_steps": {"long_name": "time steps taken", "units": "1"},
+        })
+        for p in self.profiles:
+            d[p] = variable_attrs(p)
+        from ..growth import growth_law
+
+        law = growth_law(self.growth) if isinstance(self.growth, str) else self.growth
+        for par in law.parameters:
+            d.setdefault(par.name, {"long_name": f"{law.name} growth-law parameter "
+                                    f"{par.name}: {par.meaning}", **_cf_unit(par.unit)})
+        return d
+
     def config_dict(self) -> dict[str, Any]:
         """The base configuration as plain data (recorded in the store)."""
         law = self.growth if isinstance(self.growth, str) else self.growth.name
@@ -268,6 +311,17 @@ class SimulationTask:
         return out
 
 
+def _cf_unit(unit: str) -> dict[str, str]:
+    """A CF-style ``units`` (and ``units_note``) for a unit written as in the package
+    (``"1/day"``, ``"mu"``, ``"1/(day*mu)"``, ``"um"``, ``"1"``)."""
+    table = {"1/day": {"units": "day-1"}, "1": {"units": "1"}, "um": {"units": "um"},
+             "day": {"units": "day"}, "um^2/day": {"units": "um2 day-1"},
+             "mu": {"units": "1", "units_note": _MU},
+             "1/(day*mu)": {"units": "day-1",
+                            "units_note": "per day per unit of the shear modulus mu"}}
+    return dict(table.get(unit, {"units": "1", "units_note": f"in units of {unit}"}))
+
+
 def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = ()) -> None:
     """Raise :class:`ConfigError` for a swept name a simulation cannot vary
     (``law_names``: the parameters of the growth law, which can be swept too)."""
@@ -286,79 +340,3 @@ def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = ()) -> None
 def null_task(point: dict[str, float]) -> dict[str, Any]:
     """Near-zero-cost task (measures the engine's scheduling overhead per point)."""
     return {"value": 0.0}
-
-
-@dataclass(frozen=True)
-class SyntheticTask:
-    """A cheap deterministic task for tests and benchmarks.
-
-    Returns ``y = sum of point values squared`` and ``curve = y * (1 + time)`` on a time
-    grid of ``n_time`` values, after sleeping ``sleep`` seconds.
-
-    Parameters
-    ----------
-    sleep : float
-        Seconds to sleep per point (so that a kill lands mid-sweep).
-    fail_where : tuple of (name, value)
-        Points with ``point[name] == value`` return status ``breakdown``.
-    raise_where : tuple of (name, value)
-        Points with ``point[name] == value`` raise ``ValueError`` (recorded as ``error``).
-    interrupt_after_file : str, optional
-        Raise ``KeyboardInterrupt`` once the file holds this many lines (each call appends
-        one): simulates Ctrl-C in the middle of a serial sweep.
-    interrupt_after : int
-    kill_where : tuple of (name, value)
-        Points with ``point[name] == value`` kill their own process with SIGKILL (the
-        worker dies). With ``kill_once_file`` only the first such call dies.
-    kill_once_file : str, optional
-    """
-
-    sleep: float = 0.0
-    n_time: int = 5
-    fail_where: tuple[tuple[str, float], ...] = ()
-    raise_where: tuple[tuple[str, float], ...] = ()
-    interrupt_after_file: str | None = None
-    interrupt_after: int = 0
-    kill_where: tuple[tuple[str, float], ...] = ()
-    kill_once_file: str | None = None
-    log_file: str | None = None
-
-    @property
-    def output_coords(self) -> dict[str, np.ndarray]:
-        return {"time": np.arange(self.n_time, dtype=float)}
-
-    @property
-    def output_dims(self) -> dict[str, tuple[tuple[str, ...], Any]]:
-        return {"curve": (("time",), np.float64), "y": ((), np.float64)}
-
-    @staticmethod
-    def _match(point, where) -> bool:
-        return any(point.get(n) == v for n, v in where)
-
-    def __call__(self, point: dict[str, float]) -> dict[str, Any]:
-        if self.log_file:
-            with open(self.log_file, "a") as fh:
-                fh.write(f"{os.getpid()} {sorted(point.items())}\n")
-        if self.interrupt_after_file:
-            with open(self.interrupt_after_file, "a+") as fh:
-                fh.seek(0)
-                n = len(fh.readlines())
-                fh.write("x\n")
-            if n >= self.interrupt_after:
-                raise KeyboardInterrupt
-        if self.sleep:
-            time.sleep(self.sleep)
-        if self._match(point, self.kill_where):
-            first = True
-            if self.kill_once_file:
-                first = not os.path.exists(self.kill_once_file)
-                Path(self.kill_once_file).touch()
-            if first:
-                os.kill(os.getpid(), signal.SIGKILL)
-        if self._match(point, self.raise_where):
-            raise ValueError(f"synthetic failure at {point}")
-        y = float(sum(v * v for v in point.values()))
-        out = {"y": y, "curve": y * (1.0 + np.arange(self.n_time, dtype=float))}
-        if self._match(point, self.fail_where):
-            out.update(status="breakdown", message=f"synthetic breakdown at {point}")
-        return out
