@@ -18,8 +18,6 @@ __all__ = ["add_parser"]
 
 def add_parser(subparsers) -> None:
     """Register the ``infer`` subcommand."""
-    from ..fitting.config import paper_fit_names
-
     p = subparsers.add_parser(
         "infer", help="Bayesian calibration: posterior of the parameters of a fit "
         "configuration (emcee), with convergence check, PSIS-LOO and figures",
@@ -28,8 +26,9 @@ def add_parser(subparsers) -> None:
         "from DIR/checkpoint.npz.")
     p.add_argument("config", nargs="?", default=None,
                    help="fit configuration (TOML) with an optional [inference] table")
-    p.add_argument("--paper", choices=paper_fit_names(), default=None,
-                   help="a bundled configuration of the paper's fits")
+    p.add_argument("--paper", default=None, metavar="NAME",
+                   help="a bundled configuration of the paper's fits (the names of "
+                   "spheroid fit --paper, e.g. gel-incompressible)")
     p.add_argument("--out", default=None, help="output folder (default: ./infer-out)")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: all CPU cores; 1 = serial)")
@@ -51,9 +50,14 @@ def add_parser(subparsers) -> None:
                    "parameter (profile.json, profile.png; minutes per parameter)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
-    from ..inference.compare import add_compare_arguments
-
-    add_compare_arguments(p)
+    # the arguments of spheroid.inference.compare.add_compare_arguments, declared here so
+    # that building the parser imports no numerical module
+    p.add_argument("--compare", nargs="+", metavar="DIR", default=None,
+                   help="compare earlier runs (folders with summary.json of spheroid infer "
+                   "or fit, fitted to the same data): dAICc, Akaike weights, delta "
+                   "elpd_loo with its standard error, log-evidence differences")
+    p.add_argument("--table-out", metavar="FILE", default=None,
+                   help="also write the comparison table to FILE (.csv or .md)")
     p.set_defaults(func=_cmd_infer)
 
 
