@@ -381,3 +381,19 @@ def test_calibration_90pc_intervals_cover_the_truth(tmp_path):
             hits += p["q05"] < true < p["q95"]
             pairs += 1
     assert 0.80 <= hits / pairs <= 0.98, hits / pairs
+
+
+def test_cli_says_when_the_budget_ran_out_before_convergence(tmp_path, capsys):
+    from spheroid.cli import main
+    from spheroid.cli.infer import NOT_CONVERGED_EXIT
+    from spheroid.config import to_toml
+
+    cfg = _config(tmp_path, inference={"check_every": 5, "budget": {"evaluations": 12 * 6}})
+    (tmp_path / "short.toml").write_text(to_toml(cfg))
+    code = main(["infer", str(tmp_path / "short.toml"), "--out", str(tmp_path / "out"),
+                 "--workers", "1", "--quiet", "--no-figures"])
+    err = capsys.readouterr().err
+    assert code == NOT_CONVERGED_EXIT == 3
+    assert "did not converge" in err
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["converged"] is False

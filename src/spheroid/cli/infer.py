@@ -10,10 +10,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from ..errors import ConfigError
 
 __all__ = ["add_parser"]
+
+
+#: exit code of a run that finished but whose chains did not converge within the budget
+NOT_CONVERGED_EXIT = 3
 
 
 def add_parser(subparsers) -> None:
@@ -114,4 +119,8 @@ def _cmd_infer(args: argparse.Namespace) -> int:
         print(f"sampled stage {s['stage']!r} only (the shared parameters); not sampled: "
               f"{', '.join(s['stages_not_inferred'])} (use spheroid fit for those)")
     print(f"wrote posterior.nc, summary.json, corner.png, predictive.png to {out}")
-    return 0 if s["converged"] else 1
+    if not s["converged"]:
+        print("spheroid infer: warning: the chains did not converge within the budget "
+              "(summary.json: converged = false); raise the budget and re-run into the same "
+              "folder to resume", file=sys.stderr)
+    return 0 if s["converged"] else NOT_CONVERGED_EXIT
