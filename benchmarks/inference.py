@@ -11,14 +11,22 @@ Three parts, all in one run so that the baseline shares the machine's load:
    (N = 100, dt_max = 0.02 — the reference of every fit's ``ERR_default_solver``): the
    largest relative difference of R at the data times over 64 points of a ball around
    the paper's parameters, next to the noise level σ the posterior finds (≈ 3-5 %).
-3. **Wall time to convergence** (``--full``): ``run_inference`` of the bundled
-   ``gel-incompressible`` fit with the coarse settings on ``--workers`` processes, until
-   the chain is 50 τ long and τ is stable (the package's rule), from a fresh folder.
+3. **Autocorrelation per proposal** (``--tau-steps S``): for each of ``--moves`` (default
+   ``stretch,de``: emcee's stretch move, the serial-sampler baseline, and the
+   differential-evolution mixture), the same start (a 1 % ball around the paper's
+   parameters), seed and coarse settings, ``S`` steps on ``--workers`` processes; printed:
+   the largest integrated autocorrelation time τ of the chain and the chain length it
+   asks for (50 τ). τ of a short chain is a lower bound; compare at equal length.
+4. **Wall time to convergence** (``--full``): ``run_inference`` of the bundled
+   ``gel-incompressible`` fit with the coarse settings on ``--workers`` processes, for
+   each of ``--moves``, until the chain is 50 τ long and τ is stable (the package's rule),
+   from a fresh folder.
 
 Usage::
 
     python benchmarks/inference.py                 # parts 1-2 (~3 min on 2 quiet cores)
-    python benchmarks/inference.py --full          # + part 3
+    python benchmarks/inference.py --tau-steps 2000  # + part 3
+    python benchmarks/inference.py --full --moves stretch,de   # + part 4 (~10-20 min each)
     python benchmarks/inference.py --steps 50 --workers 2 --coarse 25,0.2
 
 The machine load (``uptime``) is printed before and after: on a shared machine the
@@ -68,7 +76,8 @@ def _setup(solver):
     return config, build_posterior(config, inference_settings({"solver": solver}))
 
 
-def throughput(solver, workers: int, steps: int, walkers: int = 32) -> dict:
+def throughput(solver, workers: int, steps: int, walkers: int = 32,
+               moves: str = "stretch") -> dict:
     _, (problem, noise, priors) = _setup(solver)
     mapper, n = _make_executor(workers, None)
     ev = Evaluator(problem, None, workers=_batch_workers(n, walkers), executor=mapper)
@@ -81,7 +90,7 @@ def throughput(solver, workers: int, steps: int, walkers: int = 32) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         n0 = ev.n_new
-        run = run_emcee(lp, lambda: p0, walkers=walkers, seed=0,
+        run = run_emcee(lp, lambda: p0, walkers=walkers, seed=0, moves=moves,
                         checkpoint=Path(tmp) / "c.npz", meta={}, check_every=steps,
                         max_evaluations=walkers * (steps + 1), progress=False)
         wall = time.perf_counter() - t0
@@ -92,40 +101,51 @@ def throughput(solver, workers: int, steps: int, walkers: int = 32) -> dict:
     return {"solver": solver, "workers": workers, "steps": int(run.chain.shape[0]),
             "evaluations": int(lp.n_calls), "simulated_points": int(sims),
             "wall_s": wall, "evaluations_per_s": lp.n_calls / wall,
-            "simulations_per_s": 3 * sims / wall, "chain_last": run.chain[-1].tolist()}
+            "simulations_per_s": 3 * sims / wall, "chain_last": run.chain[-1].tolist(),
+            "moves": moves, "walkers": walkers, "tau": run.tau.tolist(),
+            "acceptance": float(np.mean(run.acceptance))}
 
 
-def accuracy(solver, n: int = 64) -> dict:
-    _, (problem, _, priors) = _setup(solver)
+def accuracy(solver, n: int = 64, fit: str = "gel-incompressible") -> dict:
+    """Largest |R/R_default - 1| at the data times over ``n`` points of a ball (5 % of
+    each prior range) around the fit's ``[paper]`` parameters (β moved off its bound)."""
     from dataclasses import replace
 
+    config = load_fit_config(paper_fit_path(fit))
+    problem, _, priors = build_posterior(config, inference_settings({"solver": solver}))
     ref = replace(problem, options=SolverOptions())
+    m = len(priors) - 1                       # the last sampled parameter is sigma
+    centre = dict(config.paper["parameters"])
+    centre["beta"] = max(centre.get("beta", 0.01), 0.01)
     rng = np.random.default_rng(1)
-    u0 = np.array([float(p.to_u(v)) for p, v in zip(priors[:7], PAPER, strict=True)])
-    span = np.array([p.u_bounds[1] - p.u_bounds[0] for p in priors[:7]])
-    worst = 0.0
+    u0 = np.array([float(p.to_u(centre[p.name])) for p in priors[:m]])
+    lo = np.array([p.u_bounds[0] for p in priors[:m]])
+    hi = np.array([p.u_bounds[1] for p in priors[:m]])
+    worst, used = 0.0, 0
     for _ in range(n):
-        u = u0 + 0.05 * span * rng.standard_normal(7)
-        u = np.clip(u, [p.u_bounds[0] for p in priors[:7]], [p.u_bounds[1] for p in priors[:7]])
-        x = [float(p.from_u(v)) for p, v in zip(priors[:7], u, strict=True)]
+        u = np.clip(u0 + 0.05 * (hi - lo) * rng.standard_normal(m), lo, hi)
+        x = [float(p.from_u(v)) for p, v in zip(priors[:m], u, strict=True)]
         a, b = evaluate_point(problem, x), evaluate_point(ref, x)
         if a["status"] != "success" or b["status"] != "success":
             continue
+        used += 1
         Ra = np.concatenate([np.asarray(r) for r in a["R"]])
         Rb = np.concatenate([np.asarray(r) for r in b["R"]])
         worst = max(worst, float(np.max(np.abs(Ra / Rb - 1))))
-    return {"solver": solver, "points": n, "max_rel_diff_vs_default": worst}
+    return {"fit": fit, "solver": solver, "points": n, "successful_points": used,
+            "max_rel_diff_vs_default": worst}
 
 
-def full(solver, workers: int) -> dict:
+def full(solver, workers: int, moves: str) -> dict:
     config = load_fit_config(paper_fit_path("gel-incompressible"))
-    config.inference.update({"solver": solver})
+    config.inference.update({"solver": solver, "moves": moves})
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         s = run_inference(config, Path(tmp) / "gel", workers=workers, progress=True,
                           figures=False)
         wall = time.perf_counter() - t0
-    return {"wall_s": wall, "converged": s["converged"], "convergence": s["convergence"],
+    return {"moves": moves, "wall_s": wall, "converged": s["converged"],
+            "convergence": s["convergence"],
             "steps": s["steps"], "evaluations": s["evaluations"],
             "initial_fit_evaluations": s["initial_fit_evaluations"], "tau": s["tau"],
             "evaluations_per_s": s["evaluations"] / s["sampler_wall_s"],
@@ -138,6 +158,15 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--steps", type=int, default=40)
     ap.add_argument("--coarse", default="25,0.2", help="N,dt_max of the coarse settings")
+    ap.add_argument("--moves", default="stretch,de",
+                    help="comma-separated emcee proposals for parts 3-4 (stretch, de)")
+    ap.add_argument("--walkers", type=int, default=32, help="ensemble size of part 3")
+    ap.add_argument("--tau-steps", type=int, default=0,
+                    help="part 3: steps per proposal (0 = skip)")
+    ap.add_argument("--skip-throughput", action="store_true", help="skip parts 1-2")
+    ap.add_argument("--accuracy-only", action="store_true", help="only part 2")
+    ap.add_argument("--accuracy-fits", default="gel-incompressible",
+                    help="comma-separated bundled fits checked in part 2")
     ap.add_argument("--full", action="store_true", help="also run to convergence")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -146,10 +175,15 @@ def main() -> int:
     fit = {"N": 40, "dt_max": 0.05}
     out: dict = {"uptime_before": uptime(), "cpus": os.cpu_count()}
     print(out["uptime_before"])
+    moves = [m.strip() for m in args.moves.split(",") if m.strip()]
+    if args.skip_throughput:
+        return _later_parts(args, coarse, moves, out)
+    if args.accuracy_only:
+        args.tau_steps, args.full = 0, False
     print("== 1. throughput inside the sampler (32 walkers, "
           f"{args.steps} steps, same start and seed) ==")
     rows = []
-    for solver in (fit, coarse):
+    for solver in (fit, coarse) if not args.accuracy_only else ():
         for w in (1, args.workers):
             r = throughput(solver, w, args.steps)
             rows.append(r)
@@ -157,26 +191,52 @@ def main() -> int:
                   f"{r['evaluations_per_s']:7.1f} evaluations/s, {r['simulations_per_s']:7.1f}"
                   f" simulations/s ({r['evaluations']} evaluations, {r['wall_s']:.1f} s)",
                   flush=True)
-    for a, b in ((rows[0], rows[1]), (rows[2], rows[3])):
+    for a, b in ((rows[0], rows[1]), (rows[2], rows[3])) if rows else ():
         same = np.array_equal(np.array(a["chain_last"]), np.array(b["chain_last"]))
         print(f"  speed-up {b['evaluations_per_s'] / a['evaluations_per_s']:.2f}x on "
               f"{args.workers} workers; same chain as serial: {same}")
-    gain = rows[3]["evaluations_per_s"] / rows[1]["evaluations_per_s"]
-    print(f"  coarse vs fit settings: {gain:.2f}x")
+    if rows:
+        gain = rows[3]["evaluations_per_s"] / rows[1]["evaluations_per_s"]
+        print(f"  coarse vs fit settings: {gain:.2f}x")
     out["throughput"] = [{k: v for k, v in r.items() if k != "chain_last"} for r in rows]
     print("== 2. accuracy of the coarse settings against SolverOptions() ==")
-    for solver in (fit, coarse):
-        a = accuracy(solver)
-        print(f"  N={solver['N']} dt_max={solver['dt_max']}: max |R/R_default - 1| at the "
-              f"data times over {a['points']} points = {a['max_rel_diff_vs_default']:.2e}")
-        out.setdefault("accuracy", []).append(a)
+    for name in args.accuracy_fits.split(","):
+        for solver in (fit, coarse):
+            a = accuracy(solver, fit=name.strip())
+            print(f"  {a['fit']}: N={solver['N']} dt_max={solver['dt_max']}: max "
+                  f"|R/R_default - 1| at the data times over {a['successful_points']} "
+                  f"points = {a['max_rel_diff_vs_default']:.2e}", flush=True)
+            out.setdefault("accuracy", []).append(a)
+    return _later_parts(args, coarse, moves, out)
+
+
+def _later_parts(args, coarse, moves, out) -> int:
+    if args.tau_steps:
+        print(f"== 3. autocorrelation time per proposal ({args.walkers} walkers, "
+              f"{args.tau_steps} steps, N={coarse['N']} dt_max={coarse['dt_max']}, "
+              f"{args.workers} workers) ==")
+        for m in moves:
+            r = throughput(coarse, args.workers, args.tau_steps, walkers=args.walkers,
+                           moves=m)
+            tmax = max(r["tau"])
+            print(f"  {m:8s}: max tau {tmax:7.1f} (tau per parameter "
+                  f"{', '.join(f'{t:.0f}' for t in r['tau'])}), acceptance "
+                  f"{r['acceptance']:.2f}, needs >= {50 * tmax:.0f} steps = "
+                  f"{50 * tmax * args.walkers:.0f} evaluations; "
+                  f"{r['evaluations_per_s']:.0f} evaluations/s ({r['wall_s']:.0f} s) | "
+                  f"{uptime()}", flush=True)
+            out.setdefault("tau", []).append({k: v for k, v in r.items()
+                                              if k != "chain_last"})
     if args.full:
-        print(f"== 3. wall time to convergence, coarse settings, {args.workers} workers ==")
-        f = full(coarse, args.workers)
-        print(f"  converged={f['converged']} ({f['convergence']}); {f['wall_s']:.0f} s, "
-              f"{f['steps']} steps, {f['evaluations']} evaluations "
-              f"({f['evaluations_per_s']:.1f}/s), max tau {max(f['tau'].values()):.1f}")
-        out["full"] = f
+        for m in moves:
+            print(f"== 4. wall time to convergence, moves {m}, coarse settings, "
+                  f"{args.workers} workers ==")
+            f = full(coarse, args.workers, m)
+            print(f"  converged={f['converged']} ({f['convergence']}); {f['wall_s']:.0f} s, "
+                  f"{f['steps']} steps, {f['evaluations']} evaluations "
+                  f"({f['evaluations_per_s']:.1f}/s), max tau {max(f['tau'].values()):.1f} "
+                  f"| {uptime()}", flush=True)
+            out.setdefault("full", []).append(f)
     out["uptime_after"] = uptime()
     print(out["uptime_after"])
     if args.json:

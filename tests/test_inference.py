@@ -163,6 +163,19 @@ def test_settings_are_validated():
         inference_settings({"budget": {"steps": 10}})
 
 
+def test_moves_default_to_differential_evolution_and_keep_stretch():
+    from spheroid.inference.sampler import _moves
+
+    assert inference_settings({}).moves == "de"
+    assert inference_settings({"moves": "stretch"}).moves == "stretch"
+    with pytest.raises(ConfigError, match="moves must be one of"):
+        inference_settings({"moves": "snooker"})
+    de = _moves(emcee, "de")
+    assert [type(m).__name__ for m, _ in de] == ["DEMove", "DESnookerMove"]
+    assert [w for _, w in de] == [0.8, 0.2]
+    assert type(_moves(emcee, "stretch")).__name__ == "StretchMove"
+
+
 def test_missing_optional_dependency_says_how_to_install(monkeypatch):
     import sys
 
@@ -240,13 +253,14 @@ class _Gaussian:
         return -0.5 * np.sum(np.atleast_2d(U) ** 2, axis=1)
 
 
-def test_convergence_rule_on_an_analytic_posterior(tmp_path):
+@pytest.mark.parametrize("moves", ["de", "stretch"])
+def test_convergence_rule_on_an_analytic_posterior(tmp_path, moves):
     from spheroid.inference.sampler import run_emcee
 
     rng = np.random.default_rng(0)
     run = run_emcee(_Gaussian(), lambda: 0.1 * rng.standard_normal((16, 2)), walkers=16,
                     seed=0, checkpoint=tmp_path / "g.npz", meta={}, check_every=50,
-                    progress=False)
+                    progress=False, moves=moves)
     assert run.converged, run.reason
     n = run.chain.shape[0]
     tau = emcee.autocorr.integrated_time(run.chain, tol=0)

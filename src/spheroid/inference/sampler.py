@@ -20,6 +20,14 @@ than ``tau_rtol`` (2 %) since the previous check. A run whose budget (log-poster
 evaluations or wall time) runs out first ends with ``converged = False``. The posterior
 sample then drops a burn-in of 2 max τ steps and keeps every ⌈min τ / 2⌉-th step.
 
+Proposals (``moves``): ``"de"`` (default) mixes emcee's differential-evolution move
+(80 %: a walker jumps by γ times the difference of two other walkers, γ = 2.38/√(2 d))
+with its snooker variant (20 %), ter Braak & Vrugt (2008); ``"stretch"`` is emcee's
+affine-invariant stretch move (Goodman & Weare 2010). On the paper's fits, whose
+posteriors follow curved ridges, the DE mixture has the shorter autocorrelation time per
+step (measured in ``benchmarks/inference.py``); both leave the posterior invariant and
+are held to the same convergence rule.
+
 Checkpoint: after every ``check_every`` steps the chain, the acceptance counts and the
 random state are written (atomically) to an ``.npz`` file; re-running resumes from the last
 checkpoint and gives the same chain as an uninterrupted run (an interruption loses at
@@ -198,7 +206,7 @@ def _check(tau: np.ndarray, prev: np.ndarray | None, it: int, factor: float,
 
 
 def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoint: Path,
-              meta: dict[str, Any], moves: str = "stretch", check_every: int = 100,
+              meta: dict[str, Any], moves: str = "de", check_every: int = 100,
               tau_factor: float = 50.0, tau_rtol: float = 0.02,
               max_evaluations: int = 400_000, max_wall_s: float = math.inf,
               max_draws: int = 200, init_evaluations: int = 0,

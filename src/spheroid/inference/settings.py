@@ -8,6 +8,7 @@ and :data:`BUDGET_KEYS`, so the configuration reference can be generated from th
     noise = "gaussian"         # "laplace" | "student_t" | "error_bars"
     walkers = 32               # default: max(32, 4 x number of sampled parameters)
     seed = 0
+    moves = "de"               # differential evolution (default) | "stretch"
     budget = { evaluations = 400000, wall_s = 3600 }
     [inference.priors]
     k = { dist = "normal", mu = 2.5, sigma = 0.5 }
@@ -26,8 +27,10 @@ __all__ = ["INFERENCE_KEYS", "BUDGET_KEYS", "SAMPLERS", "MOVES", "INITS", "Infer
            "inference_settings"]
 
 SAMPLERS = ("emcee",)
-MOVES = {"stretch": "emcee's affine-invariant stretch move (Goodman & Weare 2010)",
-         "de": "differential-evolution moves: 80 % DEMove, 20 % DESnookerMove"}
+MOVES = {"de": "differential-evolution moves: 80 % DEMove, 20 % DESnookerMove (ter Braak "
+               "& Vrugt 2008); the default, measured to mix faster along the curved "
+               "ridges of the paper's fits (benchmarks/inference.py)",
+         "stretch": "emcee's affine-invariant stretch move (Goodman & Weare 2010)"}
 INITS = {"fit": "run the stage's configured search first and start the walkers in a small "
                 "ball around its best point",
          "prior": "start the walkers at draws from the prior"}
@@ -45,7 +48,7 @@ INFERENCE_KEYS: dict[str, tuple[str, str, Any, str]] = {
     "walkers": ("int", "", None, "ensemble size (default max(32, 4 x sampled parameters); "
                                  "at least 2 x sampled parameters + 2)"),
     "seed": ("int", "", 0, "seed of the initial ball and of the sampler"),
-    "moves": ("str", "", "stretch", "emcee proposal: " + "; ".join(
+    "moves": ("str", "", "de", "emcee proposal: " + "; ".join(
         f"{k} = {v}" for k, v in MOVES.items())),
     "init": ("str", "", "fit", "walker start: " + "; ".join(f"{k} = {v}"
                                                            for k, v in INITS.items())),
@@ -84,7 +87,7 @@ class InferenceSettings:
     inflation: float | str = 1.0
     walkers: int | None = None
     seed: int = 0
-    moves: str = "stretch"
+    moves: str = "de"
     init: str = "fit"
     check_every: int = 100
     tau_factor: float = 50.0
