@@ -89,8 +89,8 @@ def bench_case(case, settings, R_inf, repeats, quick):
             out[tol] = {"error": "tolerance not reached on the ladders of accuracy.py"}
             continue
         N, dt_max = s["N"], s["dt_max"]
-        compiled = hasattr(make_model(case.model, case.parameters(),
-                                      options_for(case, N, dt_max)), "integrate")
+        compiled = make_model(case.model, case.parameters(),
+                              options_for(case, N, dt_max)).loop_kernels().compiled
         run_case(case, N, dt_max, "numba")  # warm-up (compilation / cache load)
 
         def fast(N=N, dt_max=dt_max):
@@ -291,19 +291,18 @@ def bench_profile(N):
                        + [sol.R[-1:]])
     n = N + 1
     K = np.empty_like(y)
-    w = [np.empty(n) for _ in range(9)]
-    q = m.quad
+    w = [np.empty(n) for _ in range(11)]
 
-    xi, inv_xi, q3, wl, wr = m.xi, m.inv_xi, q.inv_xi3, q.w_left, q.w_right
     lo, di, up = m._lower, m._diag, m._upper
-    h, eta, k, beta, D, uptake = 1.0 / N, par.eta, par.k, par.beta, par.D, par.gamma_c
+    D, uptake = par.D, par.gamma_c
+    rhs = F._k_rhs  # the loop's rhs kernel (module default: the paper law)
+    ctx = m.kernel_context()
 
     @numba.njit
-    def loop_rhs(reps, y, xi, inv_xi, q3, wl, wr, h, eta, k, beta, K, a, b, c, d, e, f):
+    def loop_rhs(reps, ctx, y, K):
         s = 0.0
         for _ in range(reps):
-            s += F._rhs(y, y.size // 4, xi, inv_xi, q3, wl, wr, h, eta, k, beta, 0.0, K,
-                        a, b, c, d, e, f)
+            s += rhs(ctx, y, 0, 0.0, 0.0, K)[0]
         return s
 
     @numba.njit
@@ -329,7 +328,7 @@ def bench_profile(N):
 
     pieces = {
         "rhs (explicit F: stresses, growth, velocity, transport)":
-            (loop_rhs, (y, xi, inv_xi, q3, wl, wr, h, eta, k, beta, K, *w[:6]), 2),
+            (loop_rhs, (ctx, y, K), 2),
         "nutrient tridiagonal solve":
             (loop_solve, (y.copy(), lo, di, up, D, uptake, w[6], w[7]), 2),
         "nutrient operator apply": (loop_apply, (y, lo, di, up, D, uptake, w[8]), 1),
@@ -383,28 +382,28 @@ def bench_python_driven(N, n_steps=400):
     n = N + 1
     y = m.initial_state(75.0, sp.Free())
     q = m.quad
-    w = [np.empty(n) for _ in range(8)]
+    w = [np.empty(n) for _ in range(10)]
     K1, K2 = np.empty_like(y), np.empty_like(y)
     G2 = np.empty(n)
-    args = (m.xi, m.inv_xi, q.inv_xi3, q.w_left, q.w_right, m.h, par.eta, par.k, par.beta)
+    args = (m.xi, m.inv_xi, q.inv_xi3, q.w_left, q.w_right, m.h, m.tumour, m.theta)
     sol_args = (m._lower, m._diag, m._upper, par.D, par.gamma_c)
     dt = 0.02
 
     def steps(k):
         nonlocal y
         for _ in range(k):
-            F._rhs(y, n, *args, 0.0, K1, *w[:6])
+            F._rhs(y, n, *args, 0.0, K1, *w[:8])
             y2 = y + (_G * dt) * K1
             y2[0] = 1.0
             y2[2 * n - 1] = 1.0
-            F._nutrient_solve(y2, n, *sol_args, _G * dt, w[6], w[7])
-            F._rhs(y2, n, *args, 0.0, K2, *w[:6])
+            F._nutrient_solve(y2, n, *sol_args, _G * dt, w[8], w[9])
+            F._rhs(y2, n, *args, 0.0, K2, *w[:8])
             F._nutrient_apply(y2, n, *sol_args, G2)
             y3 = y + dt * (_DELTA * K1 + (1.0 - _DELTA) * K2)
             y3[n:2 * n] += ((1.0 - _G) * dt) * G2
             y3[0] = 1.0
             y3[2 * n - 1] = 1.0
-            F._nutrient_solve(y3, n, *sol_args, _G * dt, w[6], w[7])
+            F._nutrient_solve(y3, n, *sol_args, _G * dt, w[8], w[9])
             y = y3
 
     steps(2)

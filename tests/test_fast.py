@@ -110,3 +110,33 @@ def test_compiled_formulas_are_the_constitutive_ones():
         assert fast._gel_traction(100 * R[i], 0.32, 80.0) == pytest.approx(
             cm.gel_traction(100 * R[i], 0.32, 80.0), rel=1e-15)
     assert fast._rates.py_func.__code__ is paper_rates.__code__
+
+
+def test_one_loop_source_for_every_model_and_path():
+    """The compiled loops of both models and the reference loop are one function,
+    :func:`stepping.advance` (compiled with each model's kernels, or run by Python)."""
+    from spheroid.solvers import stepping
+    from spheroid.solvers.compressible import CompressibleModel
+    from spheroid.solvers.fast import FastIncompressibleModel
+    from spheroid.solvers.fast_compressible import FastCompressibleModel
+    from spheroid.solvers.incompressible import IncompressibleModel
+
+    T1c = sp.parameter_set("table1-compressible").parameters
+    models = [IncompressibleModel(T1.parameters, 16),
+              FastIncompressibleModel(T1.parameters, 16),
+              CompressibleModel(T1c, 16, sp.SolverOptions(N=16)),
+              FastCompressibleModel(T1c, 16, sp.SolverOptions(N=16))]
+    loops = [stepping.loop_for(m.loop_kernels()) for m in models]
+    assert [m.loop_kernels().compiled for m in models] == [False, True, False, True]
+    for fn in loops:
+        code = fn.py_func.__code__ if hasattr(fn, "py_func") else fn.__code__
+        assert code is stepping.advance.__code__
+    assert loops[1] is not loops[3]  # compiled with different kernels
+
+
+def test_every_status_has_one_label_and_message():
+    from spheroid.solution import STATUSES
+    from spheroid.solvers.stepping import Status
+
+    public = {s.label for s in Status if s is not Status.TRACE_FULL}
+    assert public <= set(STATUSES)

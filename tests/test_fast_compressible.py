@@ -62,16 +62,25 @@ def test_fast_compressible_stiff_fixed_step_refused_like_reference():
     _assert_agree(ref, fast)
 
 
-@pytest.mark.parametrize("P, scheme", [(15.0, "imex2"), (15.0, "euler"), (30.0, "imex2")])
-def test_fast_compressible_breakdown_like_reference(P, scheme):
-    """A pressure above K switched on at t = 1 crushes the tissue: J_e -> 0, breakdown
-    (velocity system, R or f_er <= 0 depending on the case) at the same step, same words."""
+@pytest.mark.parametrize("P, scheme", [(15.0, "imex2"), (30.0, "euler")])
+def test_pressure_above_K_collapses_the_tissue_on_both_paths(P, scheme):
+    """A pressure above K switched on at t = 1 crushes the tissue: J_e -> 0 and the growth
+    rate (with its -W/J_e term) -> -inf, so the tumour shrinks to nothing within a few
+    hundredths of a day. The step control follows the collapse (instead of stepping R
+    through zero, as the loop did before it): both paths report it as vanished at the
+    same time, with R > 0 and finite fields in every output. (Near J_e = 0 round-off is
+    amplified, so the paths agree to 1e-3 here, not to 1e-9.)"""
     load = sp.Protocol(((0.0, sp.Free()), (1.0, sp.Pressure(P))))
     with np.errstate(all="ignore"):
         ref, fast = _pair(T1.parameters, load, 75.0, 4.0, output_interval=1.0, N=20,
                           scheme=scheme)
-    assert ref.status == "breakdown", ref.message
-    _assert_agree(ref, fast)
+    for sol in (ref, fast):
+        assert sol.status == "vanished", sol.message
+        assert 1.0 < sol.stats["t_vanished"] < 1.1
+        assert np.all(sol.R > 0) and np.all(sol.trace_R > 0)
+        assert all(np.all(np.isfinite(f)) for f in sol.fields.values())
+    assert fast.stats["t_vanished"] == pytest.approx(ref.stats["t_vanished"], rel=1e-3)
+    np.testing.assert_allclose(fast.R[:-1], ref.R[:-1], rtol=1e-9)
 
 
 def test_fast_compressible_max_steps_like_reference():

@@ -109,7 +109,7 @@ def test_law_without_readable_source_has_no_cache_key():
 
     law = _exec_law()
     assert _jit._tree_digest(law.rates, {}) is None  # nothing to key a cache on
-    assert _jit._tree_digest(fast._run, {"_rates": law.rates}) is None
+    assert _jit._tree_digest(fast._k_rhs, {"_rates": law.rates}) is None
 
 
 @pytest.mark.slow
@@ -129,10 +129,10 @@ def test_cache_key_changes_with_the_law():
     from spheroid.growth.paper import paper_rates
     from spheroid.solvers import fast
 
-    k_paper = _jit._tree_digest(fast._run, {"_rates": paper_rates})
-    k_const = _jit._tree_digest(fast._run, {"_rates": constant_rates})
+    k_paper = _jit._tree_digest(fast._k_rhs, {"_rates": paper_rates})
+    k_const = _jit._tree_digest(fast._k_rhs, {"_rates": constant_rates})
     assert k_paper and k_const and k_paper != k_const
-    assert _jit._tree_digest(fast._run, {"_rates": paper_rates}) == k_paper
+    assert _jit._tree_digest(fast._k_rhs, {"_rates": paper_rates}) == k_paper
 
 
 def test_growth_arguments_are_validated():

@@ -146,7 +146,7 @@ def test_free_growth_beta0_keeps_growing_to_T100():
 # ------------------------------------------------------------ breakdown & inputs
 def test_fixed_step_violating_cfl_is_refused():
     s = sp.simulate(T1.parameters.replace(beta=0.5), sp.Free(), 75.0, 30.0,
-                    options=sp.SolverOptions(N=200, dt=2.0))
+                    options=sp.SolverOptions(N=200, dt=2.0, max_step_change=1.0))
     assert s.status == "cfl_violated" and not s.ok
     assert "Courant" in s.message and "dt <=" in s.message
 

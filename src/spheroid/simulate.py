@@ -153,10 +153,7 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     disc = make_model(model, parameters, options, growth=growth,
                       growth_parameters=growth_parameters)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
-    if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
-        res = disc.integrate(y0, protocol, t_out, options, float(R0), progress)
-    else:
-        res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+    res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
     sol = _build_solution(disc, res, model, parameters, load, options, float(R0))
     if raise_on_failure and not sol.ok:
         raise SolverError(f"{sol.status}: {sol.message}")
@@ -186,6 +183,7 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         diagnostics=diagnostics,
         growth=disc.law.name,
         growth_parameters=dict(zip(disc.law.parameter_names, disc.theta.tolist(), strict=True)),
-        stats={"n_steps": res.n_steps, "dt_min": res.dt_min, "dt_max": res.dt_max,
-               "wall_s": res.wall_s, "backend": res.backend},
+        stats={"n_steps": res.n_steps, "n_rejected": res.n_rejected, "dt_min": res.dt_min,
+               "dt_max": res.dt_max, "wall_s": res.wall_s, "backend": res.backend,
+               "t_vanished": res.t_vanished},
     )

@@ -83,8 +83,12 @@ from ..errors import ParameterError
 from ..growth import growth_law, tumour_array
 from ._compressible_coefficients import boundary_coefficients, bulk_coefficients, stress_gradients
 from .grid import d_xi, make_grid, upwind2
+from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change
 
 __all__ = ["CompressibleModel", "default_beta_tilde"]
+
+VELOCITY_FAILURE = ("the velocity system (damped force balance) is singular or not "
+                    "finite; J_e may be near 0, or reduce beta_tilde / dt")
 
 
 def default_beta_tilde(options, parameters) -> float:
@@ -198,6 +202,24 @@ class CompressibleModel:
     def radius(self, y: np.ndarray) -> float:
         return float(y[-1])
 
+    # ------------------------------------------------------ time-loop interface
+    def loop_kernels(self) -> LoopKernels:
+        """The kernels of the time loop: the readable NumPy methods of this class."""
+        return REFERENCE_KERNELS
+
+    def step_change(self, y_old: np.ndarray, y_new: np.ndarray) -> float:
+        """Largest relative change of R, f_er and f_eθ over a step (step control)."""
+        st = slice(self.slices["fe_r"].start, self.slices["fe_theta"].stop)
+        return max(relative_change(y_old[st], y_new[st]),
+                   relative_change(y_old[-1:], y_new[-1:]))
+
+    def describe_breakdown(self, y_bad, evaluation_failed: bool, index: int):
+        """(what, grid index) of a state that failed the breakdown screen."""
+        if evaluation_failed:
+            return VELOCITY_FAILURE, self.N
+        self._failure = None
+        return self.check(y_bad) or ("unknown failure", index)
+
     def constrain(self, y: np.ndarray) -> None:
         """Centre condition and c(1) = 1, in place."""
         i_r = self.slices["fe_r"].start
@@ -246,8 +268,7 @@ class CompressibleModel:
                 v = self._velocity_discrete(fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext,
                                             dF_ext)
         if not np.all(np.isfinite(v)):
-            self._failure = ("the velocity system (damped force balance) is singular or not "
-                             "finite; J_e may be near 0, or reduce beta_tilde / dt", self.N)
+            self._failure = (VELOCITY_FAILURE, self.N)
             v = np.full(self.N + 1, np.nan)
         dv = d_xi(v, h)
         dv[0] = (8.0 * v[1] - v[2]) / (6.0 * h)  # v odd about the centre

@@ -31,7 +31,6 @@ paid once per installation, not once per process.
 from __future__ import annotations
 
 import math
-import time as _time
 
 import numba
 import numpy as np
@@ -42,30 +41,12 @@ from ._jit import KERNEL_OPTIONS, specialise
 from ._jit import jit_formula as _jit_formula
 from .grid import _nutrient_stencil
 from .incompressible import IncompressibleModel, saved_fields
-from .stepping import (
-    _DELTA,
-    _G,
-    IntegrationResult,
-    _finish,
-    message_breakdown,
-    message_cfl,
-    message_max_steps,
-    message_success,
-    message_vanished,
-)
+from .stepping import LoopKernels
 
 __all__ = ["FastIncompressibleModel", "LOAD_FREE", "LOAD_PRESSURE", "LOAD_GEL"]
 
 #: load kind codes of the kernel
 LOAD_FREE, LOAD_PRESSURE, LOAD_GEL = 0, 1, 2
-_LOAD_CODES = {"free": LOAD_FREE, "pressure": LOAD_PRESSURE, "gel": LOAD_GEL}
-
-# kernel status codes
-_RUNNING, _SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL = range(7)
-_BREAKDOWN_WHAT = ("fe_theta is not finite", "c is not finite", "g_r is not finite",
-                   "g_theta is not finite", "fe_theta <= 0", "R is not finite")
-
-
 _fe_r = _jit_formula(cm.fe_r_incompressible)
 _sigma_tt = _jit_formula(cm.sigma_tt_incompressible)
 #: the growth law's rates; :func:`_law_kernels` rebinds it per law
@@ -74,6 +55,9 @@ _gel_traction = _jit_formula(cm.gel_traction)
 
 # IEEE arithmetic, division by zero gives inf/nan (see _jit.KERNEL_OPTIONS)
 _jit = numba.njit(cache=True, **KERNEL_OPTIONS)
+# the kernels of the time loop are inlined into it: they only unpack ``ctx`` and call the
+# compiled pieces, and inlining spares the reference counting of ctx's arrays per call
+_jit_kernel = numba.njit(cache=True, inline="always", **KERNEL_OPTIONS)
 
 
 @_jit
@@ -277,157 +261,83 @@ def _check(y, n):
     return -1, 0
 
 
-@_jit
-def _run(y, state, info, xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, upper,
-         tumour, theta, D, uptake, checkpoints, is_out, seg_load, out_load,
-         load_kind, load_a, load_b, euler, fixed_dt, dt_max, cfl, cfl_max, R_vanish,
-         max_steps, trace_t, trace_R, y_out, out_load_idx):
-    """The time loop of :func:`stepping.integrate`, compiled.
+# ---------------------------------------------- the kernels of the one time loop
+# ctx = (xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, upper, tumour, theta, D,
+#        uptake, wk); wk rows: fe_r, q, gamma, G_rr, G_tt, vt, p, v, cp, dp, A c
+_NW = 11
 
-    ``state`` = [t, checkpoint index, n_steps, n_trace, n_out, dt_min, dt_max] is read on
-    entry and written on exit, so that a run can resume after the trace buffer filled
-    (status ``_TRACE_FULL``). ``y`` is advanced in place. On failure ``info`` holds
-    [t, dt, R, courant, vmax, grid index, what].
-    """
+
+@_jit_kernel
+def _k_rhs(ctx, y, kind, a, b, dy):
+    """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, True)."""
+    xi = ctx[0]
+    wk = ctx[12]
     n = xi.size
-    h = 1.0 / (n - 1)
-    size = y.size
-    t = state[0]
-    kc = int(state[1])
-    n_steps = int(state[2])
-    n_trace = int(state[3])
-    n_out = int(state[4])
-    dt_lo = state[5]
-    dt_hi = state[6]
-    K1 = np.empty(size)
-    K2 = np.empty(size)
-    y2 = np.empty(size)
-    y3 = np.empty(size)
-    G2 = np.empty(n)
-    fe_r = np.empty(n)
-    g = np.empty(n)
-    gamma = np.empty(n)
-    G_rr = np.empty(n)
-    G_tt = np.empty(n)
-    vt = np.empty(n)
-    p = np.empty(n)
-    v = np.empty(n)
-    cp = np.empty(n)
-    dp = np.empty(n)
-    status = _SUCCESS
-    while kc < checkpoints.size:
-        t_next = checkpoints[kc]
-        li = seg_load[kc]
-        kind = load_kind[li]
-        la = load_a[li]
-        lb = load_b[li]
-        tol_t = 1e-12 * max(1.0, t_next)
-        while t < t_next - tol_t:
-            if n_steps >= max_steps:
-                status = _MAX_STEPS
-                break
-            if n_trace >= trace_t.size:
-                status = _TRACE_FULL
-                break
-            F1 = _traction(kind, la, lb, y[size - 1])
-            vmax = _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F1,
-                        K1, fe_r, g, gamma, G_rr, G_tt, vt, p, v)
-            dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
-            remaining = t_next - t
-            if fixed_dt > 0.0:
-                dt = min(fixed_dt, remaining)
-                courant = vmax * dt / h
-                if courant > cfl_max:
-                    imax = 0
-                    for i in range(n):
-                        if abs(vt[i]) == vmax:
-                            imax = i
-                            break
-                    info[0] = t
-                    info[1] = fixed_dt
-                    info[3] = courant
-                    info[4] = vmax
-                    info[5] = imax
-                    status = _CFL
-                    break
-                if remaining - dt < 1e-9 * fixed_dt:
-                    dt = remaining
-            else:
-                dt_allowed = min(dt_max, dt_cfl)
-                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
-                dt = remaining / n_sub
-            # --- one step (stepping.step)
-            if euler:
-                for j in range(size):
-                    y3[j] = y[j] + dt * K1[j]
-                y3[0] = 1.0
-                y3[2 * n - 1] = 1.0
-                _nutrient_solve(y3, n, lower, diag, upper, D, uptake, dt, cp, dp)
-            else:
-                gdt = _G * dt
-                for j in range(size):
-                    y2[j] = y[j] + gdt * K1[j]
-                y2[0] = 1.0
-                y2[2 * n - 1] = 1.0
-                _nutrient_solve(y2, n, lower, diag, upper, D, uptake, gdt, cp, dp)
-                F2 = _traction(kind, la, lb, y2[size - 1])
-                _rhs(y2, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F2,
-                     K2, fe_r, g, gamma, G_rr, G_tt, vt, p, v)
-                _nutrient_apply(y2, n, lower, diag, upper, D, uptake, G2)
-                for j in range(size):
-                    y3[j] = y[j] + dt * (_DELTA * K1[j] + (1.0 - _DELTA) * K2[j])
-                w = (1.0 - _G) * dt
-                for i in range(n):
-                    y3[n + i] += w * G2[i]
-                y3[0] = 1.0
-                y3[2 * n - 1] = 1.0
-                _nutrient_solve(y3, n, lower, diag, upper, D, uptake, gdt, cp, dp)
-            what, ibad = _check(y3, n) if _any_bad(y3, n) else (-1, 0)
-            if what >= 0:
-                info[0] = t + dt
-                info[1] = dt
-                info[2] = y[size - 1]
-                info[5] = ibad
-                info[6] = what
-                status = _BREAKDOWN
-                break
-            for j in range(size):
-                y[j] = y3[j]
-            if abs(t_next - (t + dt)) > tol_t:
-                t = t + dt
-            else:
-                t = t_next
-            n_steps += 1
-            dt_lo = min(dt_lo, dt)
-            dt_hi = max(dt_hi, dt)
-            trace_t[n_trace] = t
-            trace_R[n_trace] = y[size - 1]
-            n_trace += 1
-            if y[size - 1] < R_vanish:
-                for j in range(size):
-                    y_out[n_out, j] = y[j]
-                out_load_idx[n_out] = li
-                n_out += 1
-                info[0] = t
-                info[2] = y[size - 1]
-                status = _VANISHED
-                break
-        if status != _SUCCESS:
-            break
-        if is_out[kc]:
-            for j in range(size):
-                y_out[n_out, j] = y[j]
-            out_load_idx[n_out] = out_load[kc]
-            n_out += 1
-        kc += 1
-    state[0] = t
-    state[1] = kc
-    state[2] = n_steps
-    state[3] = n_trace
-    state[4] = n_out
-    state[5] = dt_lo
-    state[6] = dt_hi
-    return status
+    F_ext = _traction(kind, a, b, y[4 * n])
+    vmax = _rhs(y, n, xi, ctx[1], ctx[2], ctx[3], ctx[4], 1.0 / (n - 1), ctx[8], ctx[9],
+                F_ext, dy, wk[0], wk[1], wk[2], wk[3], wk[4], wk[5], wk[6], wk[7])
+    return vmax, True
+
+
+@_jit_kernel
+def _k_implicit_solve(ctx, y, theta_dt):
+    wk = ctx[12]
+    _nutrient_solve(y, ctx[0].size, ctx[5], ctx[6], ctx[7], ctx[10], ctx[11], theta_dt,
+                    wk[8], wk[9])
+
+
+@_jit_kernel
+def _k_implicit_add(ctx, y_stage, w, out):
+    n = ctx[0].size
+    Ac = ctx[12][10]
+    _nutrient_apply(y_stage, n, ctx[5], ctx[6], ctx[7], ctx[10], ctx[11], Ac)
+    for i in range(n):
+        out[n + i] += w * Ac[i]
+
+
+@_jit_kernel
+def _k_constrain(ctx, y):
+    n = ctx[0].size
+    y[0] = 1.0  # f_etheta(0) = 1
+    y[2 * n - 1] = 1.0  # c(1) = 1
+
+
+@_jit_kernel
+def _k_breakdown(ctx, y, failed):
+    """Breakdown screen: (code, index), code −1 if fine (codes ≥ 1: :func:`_check` + 1)."""
+    n = ctx[0].size
+    if not _any_bad(y, n):
+        return -1, 0
+    what, i = _check(y, n)
+    if what < 0:
+        return -1, 0
+    return what + 1, i
+
+
+@_jit_kernel
+def _k_step_bound(ctx, y):
+    return math.inf
+
+
+@_jit_kernel
+def _k_step_change(ctx, y_old, y_new):
+    """max relative change of f_eθ and R (as ``IncompressibleModel.step_change``)."""
+    n = ctx[0].size
+    m = 0.0
+    for i in range(n):
+        d = abs(y_new[i] - y_old[i]) / abs(y_old[i])
+        if not d <= m:
+            m = d if d == d else math.inf
+    k = 4 * n
+    d = abs(y_new[k] - y_old[k]) / abs(y_old[k])
+    if not d <= m:
+        m = d if d == d else math.inf
+    return m
+
+
+@_jit_kernel
+def _k_switch(ctx, y, kind, a, b):
+    return -1
 
 
 @_jit
@@ -448,105 +358,19 @@ _KERNELS: dict = {}
 
 
 def _law_kernels(law):
-    """(time loop, saved kinematics) compiled with ``_rates`` bound to ``law.rates``
+    """(loop kernels, saved kinematics) compiled with ``_rates`` bound to ``law.rates``
     (once per law and process; cached on disk where the law's source allows, see
     :mod:`._jit`)."""
     key = (law.name, id(law.rates))
     if key not in _KERNELS:
         b = {"_rates": law.rates}
-        _KERNELS[key] = (specialise(_run, b), specialise(_saved_kinematics, b))
+        kernels = LoopKernels(
+            rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
+            constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
+            step_change=_k_step_change, switch=_k_switch, compiled=True,
+            key=("incompressible",) + key, bindings=tuple(b.items()))
+        _KERNELS[key] = (kernels, specialise(_saved_kinematics, b))
     return _KERNELS[key]
-
-
-# ------------------------------------------- Python side shared by the compiled loops
-def _loop_inputs(protocol, t_out):
-    """Checkpoints (output and switch times) and the protocol's loads as arrays.
-
-    Returns ``(checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out)``:
-    per checkpoint k the load on [t_{k-1}, t_k) (``seg_load``), the load at t_k
-    (``out_load``) and whether t_k is an output time (``is_out``).
-    """
-    t_out = np.asarray(t_out, dtype=float)
-    t_end = float(t_out[-1])
-    switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
-    checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
-    out_set = set(t_out.tolist())
-    loads = [ld for _, ld in protocol.steps]  # one entry per protocol step
-    index = {id(ld): j for j, ld in enumerate(loads)}
-    kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
-    la = np.array([getattr(ld, "P_ext", getattr(ld, "c_H", 0.0)) for ld in loads])
-    lb = np.array([ld.R_ref if ld.kind == "gel" else 0.0 for ld in loads])
-    seg_load = np.zeros(checkpoints.size, dtype=np.int64)
-    out_load = np.zeros(checkpoints.size, dtype=np.int64)
-    is_out = np.zeros(checkpoints.size, dtype=np.bool_)
-    for kc, tk in enumerate(checkpoints):
-        if kc > 0:
-            seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
-        out_load[kc] = index[id(protocol.load_at(float(tk)))]
-        is_out[kc] = float(tk) in out_set
-    return checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out
-
-
-def _loop_buffers(y, is_out, out_load, t_end, dt_guess, n_checkpoints, max_steps):
-    """Output states, per-step trace (grown on demand) and the loop's resumable state."""
-    n_out_max = int(is_out[1:].sum()) + 2
-    y_out = np.empty((n_out_max, y.size))
-    y_out[0] = y
-    out_load_idx = np.zeros(n_out_max, dtype=np.int64)
-    out_load_idx[0] = out_load[0]
-    cap = min(int(1.2 * t_end / dt_guess) + n_checkpoints + 16, max_steps + 1)
-    trace_t = np.empty(cap + 1)
-    trace_R = np.empty(cap + 1)
-    trace_t[0] = 0.0
-    trace_R[0] = y[-1]
-    # [t, checkpoint index, n_steps, n_trace, n_out, dt_min, dt_max]
-    state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0])
-    return y_out, out_load_idx, trace_t, trace_R, state
-
-
-def _run_growing(run, trace_t, trace_R):
-    """Call ``run(trace_t, trace_R)`` until it stops for a reason other than a full
-    trace buffer, doubling the buffer each time; returns (status, trace_t, trace_R)."""
-    while True:
-        status = run(trace_t, trace_R)
-        if status != _TRACE_FULL:
-            return status, trace_t, trace_R
-        trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
-        trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
-
-
-def _collect(res, status, state, trace_t, trace_R, checkpoints, out_set, y_out,
-             out_load_idx, loads) -> float:
-    """Fill the IntegrationResult from the compiled loop's buffers; returns the end time."""
-    t = state[0]
-    n_trace, n_out = int(state[3]), int(state[4])
-    res.n_steps = int(state[2])
-    res.dt_min, res.dt_max = float(state[5]), float(state[6])
-    res.trace_t = trace_t[:n_trace].tolist()
-    res.trace_R = trace_R[:n_trace].tolist()
-    res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
-    if status == _VANISHED:  # the last saved state is the one at the vanishing time
-        res.t_out = res.t_out[:n_out - 1] + [float(t)]
-    else:
-        res.t_out = res.t_out[:n_out]
-    res.y_out = [y_out[j].copy() for j in range(n_out)]
-    res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
-    return t
-
-
-def _common_message(status, info, options, R0, t, n_steps, xi, h):
-    """(status, message) of the outcomes both compiled loops share, else None."""
-    if status == _SUCCESS:
-        return "success", message_success(float(t), n_steps)
-    if status == _VANISHED:
-        return "vanished", message_vanished(info[2], options.vanish_fraction * R0, info[0])
-    if status == _MAX_STEPS:
-        return "max_steps", message_max_steps(options.max_steps, t)
-    if status == _CFL:
-        vmax, courant = info[4], info[3]
-        return "cfl_violated", message_cfl(info[0], options.dt, courant, options.cfl_max,
-                                           vmax, xi[int(info[5])], options.cfl * h / vmax)
-    return None
 
 
 class FastIncompressibleModel(IncompressibleModel):
@@ -562,44 +386,17 @@ class FastIncompressibleModel(IncompressibleModel):
         super().__init__(parameters, N, law, theta)
         self._lower, self._diag, self._upper = _nutrient_stencil(self.xi, self.ones, self.h)
 
-    def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
-        """Advance ``y0`` through the output times ``t_out``; see :func:`stepping.integrate`.
+    def loop_kernels(self) -> LoopKernels:
+        """The compiled kernels (with this model's growth law) for the one time loop."""
+        return _law_kernels(self.law)[0]
 
-        ``progress`` (if given) is called once, at the end: the loop runs compiled.
-        """
-        res = IntegrationResult()
-        res.backend = "numba"
-        wall0 = _time.perf_counter()
-        t_end = float(np.asarray(t_out)[-1])
-        (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
-         is_out) = _loop_inputs(protocol, t_out)
-        y = np.array(y0, dtype=float)
-        self.constrain(y)
-        dt_guess = options.dt if options.dt is not None else options.dt_max
-        y_out, out_load_idx, trace_t, trace_R, state = _loop_buffers(
-            y, is_out, out_load, t_end, dt_guess, checkpoints.size, options.max_steps)
-        info = np.zeros(7)
+    def kernel_context(self) -> tuple:
+        """``ctx`` of the compiled kernels: grid, quadrature, stencil, parameters, work."""
         q = self.quad
-        par = self.p
-        run_kernel = _law_kernels(self.law)[0]
-
-        def run(trace_t, trace_R):
-            return run_kernel(
-                y, state, info, self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right,
-                self._lower, self._diag, self._upper, self.tumour, self.theta, par.D,
-                par.gamma_c, checkpoints, is_out, seg_load, out_load, kinds, la, lb,
-                options.scheme == "euler", options.dt if options.dt is not None else -1.0,
-                options.dt_max, options.cfl, options.cfl_max,
-                options.vanish_fraction * R0, options.max_steps, trace_t, trace_R, y_out,
-                out_load_idx)
-
-        status, trace_t, trace_R = _run_growing(run, trace_t, trace_R)
-        t = _collect(res, status, state, trace_t, trace_R, checkpoints, out_set, y_out,
-                     out_load_idx, loads)
-        res.status, res.message = self._message(status, info, options, R0, t, res.n_steps)
-        if progress is not None:
-            progress(t if status != _SUCCESS else t_end, t_end)
-        return _finish(res, wall0)
+        wk = np.empty((_NW, self.N + 1))
+        return (self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right, self._lower,
+                self._diag, self._upper, self.tumour, self.theta, float(self.p.D),
+                float(self.p.gamma_c), wk)
 
     def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
         """The saved fields of all saved states at once, shape (n_t, N+1) each.
@@ -619,12 +416,3 @@ class FastIncompressibleModel(IncompressibleModel):
                                   GAMMA, V)
         return saved_fields(Y[:, :n].copy(), Y[:, n:2 * n].copy(), Y[:, 2 * n:3 * n].copy(),
                             Y[:, 3 * n:4 * n].copy(), P, GAMMA, V)
-
-    def _message(self, status, info, options, R0, t, n_steps):
-        """Status and message exactly as :func:`stepping.integrate` words them."""
-        common = _common_message(status, info, options, R0, t, n_steps, self.xi, self.h)
-        if common is not None:
-            return common
-        return "breakdown", message_breakdown(info[0], _BREAKDOWN_WHAT[int(info[6])],
-                                              self.xi[int(info[5])], info[2], info[1],
-                                              self.N)

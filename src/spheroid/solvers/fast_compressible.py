@@ -31,40 +31,18 @@ checks that both paths agree to round-off.
 from __future__ import annotations
 
 import math
-import time as _time
 
 import numpy as np
 
 from .. import constitutive as cm
 from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
-from ._jit import specialise
 from .compressible import CompressibleModel
-from .fast import (
-    LOAD_GEL,
-    LOAD_PRESSURE,
-    _collect,
-    _common_message,
-    _jit,
-    _jit_formula,
-    _loop_buffers,
-    _loop_inputs,
-    _run_growing,
-)
-from .stepping import (
-    _DELTA,
-    _G,
-    IntegrationResult,
-    _finish,
-    message_breakdown,
-    message_stiff,
-)
-from .stepping import integrate as _reference_integrate
+from .fast import LOAD_GEL, LOAD_PRESSURE, _jit, _jit_formula, _jit_kernel
+from .stepping import LoopKernels
 
 __all__ = ["FastCompressibleModel"]
 
-# kernel status codes (as in fast.py, plus the stiffness bound of a fixed step)
-_RUNNING, _SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF = range(8)
 _FIELDS = ("fe_r", "fe_theta", "c", "g_r", "g_theta")
 
 _sigma_rr = _jit_formula(cm.sigma_rr_compressible)
@@ -465,159 +443,75 @@ def _check(y, n, failed):
     return -1, 0
 
 
-@_jit
-def _run(y, state, info, xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt,
-         paper_centre, pos, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
-         load_b, euler, fixed_dt, dt_max, cfl, cfl_max, R_vanish, max_steps, trace_t,
-         trace_R, y_out, out_load_idx, y_bad):
-    """The time loop of :func:`stepping.integrate` for the compressible model, compiled.
+# ---------------------------------------------- the kernels of the one time loop
+# ctx = (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos,
+#        wk, ab, bb, Ac)
 
-    ``state`` = [t, checkpoint index, n_steps, n_trace, n_out, dt_min, dt_max] is read on
-    entry and written on exit (resume after ``_TRACE_FULL``). On failure ``info`` holds
-    [t, dt, R, courant, vmax, grid index, what, dt_stiff]; ``y_bad`` the failed state.
-    """
+
+@_jit_kernel
+def _k_rhs(ctx, y, kind, a, b, dy):
+    """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, ok)."""
+    (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
+     bb, Ac) = ctx
     n = xi.size
-    h = 1.0 / (n - 1)
-    size = y.size
-    t = state[0]
-    kc = int(state[1])
-    n_steps = int(state[2])
-    n_trace = int(state[3])
-    n_out = int(state[4])
-    dt_lo = state[5]
-    dt_hi = state[6]
-    K1 = np.empty(size)
-    K2 = np.empty(size)
-    y2 = np.empty(size)
-    y3 = np.empty(size)
-    G2 = np.empty(n)
-    wk = np.empty((_NW, n))
-    ab = np.empty((7, n - 1))
-    bb = np.empty((n - 1, 2))
-    status = _SUCCESS
-    while kc < checkpoints.size:
-        t_next = checkpoints[kc]
-        li = seg_load[kc]
-        kind = load_kind[li]
-        la = load_a[li]
-        lb = load_b[li]
-        tol_t = 1e-12 * max(1.0, t_next)
-        while t < t_next - tol_t:
-            if n_steps >= max_steps:
-                status = _MAX_STEPS
-                break
-            if n_trace >= trace_t.size:
-                status = _TRACE_FULL
-                break
-            vmax, ok = _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind,
-                            la, lb, K1, wk, pos, ab, bb)
-            failed = not ok
-            dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
-            remaining = t_next - t
-            dt_stiff = _stiff_step(y, n, tumour[0], K, bt)
-            if fixed_dt > 0.0:
-                dt = min(fixed_dt, remaining)
-                courant = vmax * dt / h
-                if dt > 2.0 * dt_stiff:
-                    info[0] = t
-                    info[7] = dt_stiff
-                    status = _STIFF
-                    break
-                if courant > cfl_max:
-                    imax = 0
-                    vt = wk[_VT]
-                    for i in range(n):
-                        if abs(vt[i]) == vmax:
-                            imax = i
-                            break
-                    info[0] = t
-                    info[1] = fixed_dt
-                    info[3] = courant
-                    info[4] = vmax
-                    info[5] = imax
-                    status = _CFL
-                    break
-                if remaining - dt < 1e-9 * fixed_dt:
-                    dt = remaining
-            else:
-                dt_allowed = min(min(dt_max, dt_cfl), dt_stiff)
-                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
-                dt = remaining / n_sub
-            # --- one step (stepping.step)
-            if euler:
-                for j in range(size):
-                    y3[j] = y[j] + dt * K1[j]
-                _constrain(y3, n, paper_centre)
-                _nutrient_solve(y3, n, face2, volume, h, D, uptake, dt, wk)
-            else:
-                gdt = _G * dt
-                for j in range(size):
-                    y2[j] = y[j] + gdt * K1[j]
-                _constrain(y2, n, paper_centre)
-                _nutrient_solve(y2, n, face2, volume, h, D, uptake, gdt, wk)
-                _, ok2 = _rhs(y2, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind,
-                              la, lb, K2, wk, pos, ab, bb)
-                failed = not ok2
-                _nutrient_apply(y2, n, face2, volume, h, D, uptake, G2, wk)
-                for j in range(size):
-                    y3[j] = y[j] + dt * (_DELTA * K1[j] + (1.0 - _DELTA) * K2[j])
-                w = (1.0 - _G) * dt
-                for i in range(n):
-                    y3[2 * n + i] += w * G2[i]
-                _constrain(y3, n, paper_centre)
-                _nutrient_solve(y3, n, face2, volume, h, D, uptake, gdt, wk)
-            what, ibad = _check(y3, n, failed)
-            if what >= 0:
-                info[0] = t + dt
-                info[1] = dt
-                info[2] = y[size - 1]
-                info[5] = ibad
-                info[6] = what
-                for j in range(size):
-                    y_bad[j] = y3[j]
-                status = _BREAKDOWN
-                break
-            for j in range(size):
-                y[j] = y3[j]
-            if abs(t_next - (t + dt)) > tol_t:
-                t = t + dt
-            else:
-                t = t_next
-            n_steps += 1
-            dt_lo = min(dt_lo, dt)
-            dt_hi = max(dt_hi, dt)
-            trace_t[n_trace] = t
-            trace_R[n_trace] = y[size - 1]
-            n_trace += 1
-            if y[size - 1] < R_vanish:
-                for j in range(size):
-                    y_out[n_out, j] = y[j]
-                out_load_idx[n_out] = li
-                n_out += 1
-                info[0] = t
-                info[2] = y[size - 1]
-                status = _VANISHED
-                break
-        if status != _SUCCESS:
-            break
-        if is_out[kc]:
-            for j in range(size):
-                y_out[n_out, j] = y[j]
-            out_load_idx[n_out] = out_load[kc]
-            n_out += 1
-        kc += 1
-    state[0] = t
-    state[1] = kc
-    state[2] = n_steps
-    state[3] = n_trace
-    state[4] = n_out
-    state[5] = dt_lo
-    state[6] = dt_hi
-    return status
+    vmax, ok = _rhs(y, n, xi, inv_xi, 1.0 / (n - 1), tumour, theta, K, bt, paper_centre,
+                    kind, a, b, dy, wk, pos, ab, bb)
+    return vmax, ok
 
 
-_VELOCITY_FAILURE = ("the velocity system (damped force balance) is singular or not "
-                     "finite; J_e may be near 0, or reduce beta_tilde / dt")
+@_jit_kernel
+def _k_implicit_solve(ctx, y, theta_dt):
+    (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
+     bb, Ac) = ctx
+    n = xi.size
+    _nutrient_solve(y, n, face2, volume, 1.0 / (n - 1), D, uptake, theta_dt, wk)
+
+
+@_jit_kernel
+def _k_implicit_add(ctx, y_stage, w, out):
+    (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
+     bb, Ac) = ctx
+    n = xi.size
+    _nutrient_apply(y_stage, n, face2, volume, 1.0 / (n - 1), D, uptake, Ac, wk)
+    for i in range(n):
+        out[2 * n + i] += w * Ac[i]
+
+
+@_jit_kernel
+def _k_constrain(ctx, y):
+    _constrain(y, ctx[0].size, ctx[10])
+
+
+@_jit_kernel
+def _k_breakdown(ctx, y, failed):
+    """Breakdown screen (codes of :func:`_check`; 0: the evaluation failed)."""
+    return _check(y, ctx[0].size, failed)
+
+
+@_jit_kernel
+def _k_step_bound(ctx, y):
+    return _stiff_step(y, ctx[0].size, ctx[4][0], ctx[6], ctx[9])
+
+
+@_jit_kernel
+def _k_step_change(ctx, y_old, y_new):
+    """max relative change of f_er, f_eθ and R (as ``CompressibleModel.step_change``)."""
+    n = ctx[0].size
+    m = 0.0
+    for i in range(2 * n):
+        d = abs(y_new[i] - y_old[i]) / abs(y_old[i])
+        if not d <= m:
+            m = d if d == d else math.inf
+    k = 5 * n
+    d = abs(y_new[k] - y_old[k]) / abs(y_old[k])
+    if not d <= m:
+        m = d if d == d else math.inf
+    return m
+
+
+@_jit_kernel
+def _k_switch(ctx, y, kind, a, b):
+    return -1
 
 
 class FastCompressibleModel(CompressibleModel):
@@ -661,74 +555,35 @@ class FastCompressibleModel(CompressibleModel):
                   ab, bb)
         return v
 
-    def integrate(self, y0, protocol, t_out, options, R0, progress=None) -> IntegrationResult:
-        """Advance ``y0`` through the output times ``t_out``; see :func:`stepping.integrate`.
-
-        ``progress`` (if given) is called once, at the end: the loop runs compiled.
-        """
+    def loop_kernels(self) -> LoopKernels:
+        """The compiled kernels (with this model's growth law) for the one time loop;
+        ``velocity="paper"`` has none and runs the reference kernels."""
         if self.velocity != "discrete":
-            return _reference_integrate(self, y0, protocol, t_out, options, R0, progress)
-        res = IntegrationResult()
-        res.backend = "numba"
-        wall0 = _time.perf_counter()
-        t_end = float(np.asarray(t_out)[-1])
-        (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
-         is_out) = _loop_inputs(protocol, t_out)
-        y = np.array(y0, dtype=float)
-        self.constrain(y)
-        dt_guess = options.dt if options.dt is not None else min(
-            options.dt_max, self.max_time_step(y))
-        y_out, out_load_idx, trace_t, trace_R, state = _loop_buffers(
-            y, is_out, out_load, t_end, dt_guess, checkpoints.size, options.max_steps)
-        info = np.zeros(8)
-        y_bad = np.zeros(y.size)
-        pos = self._vt_positive.copy()
+            return super().loop_kernels()
+        return _law_kernels(self.law)
+
+    def kernel_context(self) -> tuple:
+        """``ctx`` of the compiled kernels. The upwind directions ``pos`` are this
+        model's own array, so the run carries them on."""
+        n = self.N + 1
         par = self.p
-        run_kernel = _law_kernels(self.law)
-
-        def run(trace_t, trace_R):
-            return run_kernel(
-                y, state, info, self.xi, self.inv_xi, self._face2, self._volume,
-                self.tumour, self.theta, par.K, par.D, par.gamma_c, self.beta_tilde,
-                self.centre == "paper", pos, checkpoints, is_out, seg_load, out_load,
-                kinds, la, lb, options.scheme == "euler",
-                options.dt if options.dt is not None else -1.0, options.dt_max,
-                options.cfl, options.cfl_max, options.vanish_fraction * R0,
-                options.max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad)
-
-        status, trace_t, trace_R = _run_growing(run, trace_t, trace_R)
-        self._vt_positive = pos
-        t = _collect(res, status, state, trace_t, trace_R, checkpoints, out_set, y_out,
-                     out_load_idx, loads)
-        res.status, res.message = self._message(status, info, options, R0, t, res.n_steps,
-                                                y_bad)
-        if progress is not None:
-            progress(t if status != _SUCCESS else t_end, t_end)
-        return _finish(res, wall0)
-
-    def _message(self, status, info, options, R0, t, n_steps, y_bad):
-        """Status and message exactly as :func:`stepping.integrate` words them."""
-        common = _common_message(status, info, options, R0, t, n_steps, self.xi, self.h)
-        if common is not None:
-            return common
-        if status == _STIFF:
-            return "cfl_violated", message_stiff(info[0], options.dt, info[7], self.name)
-        # breakdown: word it with the reference check on the failed state
-        self._failure = (_VELOCITY_FAILURE, self.N) if int(info[6]) == 0 else None
-        bad = self.check(y_bad)
-        self._failure = None
-        what, i = bad if bad is not None else ("unknown failure", int(info[5]))
-        return "breakdown", message_breakdown(info[0], what, self.xi[i], info[2], info[1],
-                                              self.N)
+        return (self.xi, self.inv_xi, self._face2, self._volume, self.tumour, self.theta,
+                float(par.K), float(par.D), float(par.gamma_c), float(self.beta_tilde),
+                self.centre == "paper", self._vt_positive, np.empty((_NW, n)),
+                np.empty((7, n - 1)), np.empty((n - 1, 2)), np.empty(n))
 
 
 _KERNELS: dict = {}
 
 
 def _law_kernels(law):
-    """The compiled time loop with ``_rates`` bound to ``law.rates`` (compiled once per
-    law and process; cached on disk where the law's source allows, see :mod:`._jit`)."""
+    """The loop kernels with ``_rates`` bound to ``law.rates`` (compiled once per law and
+    process; cached on disk where the law's source allows, see :mod:`._jit`)."""
     key = (law.name, id(law.rates))
     if key not in _KERNELS:
-        _KERNELS[key] = specialise(_run, {"_rates": law.rates})
+        _KERNELS[key] = LoopKernels(
+            rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
+            constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
+            step_change=_k_step_change, switch=_k_switch, compiled=True,
+            key=("compressible",) + key, bindings=(("_rates", law.rates),))
     return _KERNELS[key]

@@ -26,11 +26,14 @@ not needed. The centre condition :math:`f_{e\theta}(0) = 1` is imposed.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import constitutive as cm
 from ..growth import growth_law, tumour_array
 from .grid import SphereIntegrals, make_grid, upwind2
+from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change
 
 __all__ = ["IncompressibleModel"]
 
@@ -68,6 +71,26 @@ class IncompressibleModel:
         self.inv_xi = np.zeros(n)
         self.inv_xi[1:] = 1.0 / self.xi[1:]
         self.ones = np.ones(n)
+        self._failure = None  # (the incompressible evaluation cannot fail)
+
+    # ------------------------------------------------------ time-loop interface
+    def loop_kernels(self) -> LoopKernels:
+        """The kernels of the time loop: the readable NumPy methods of this class."""
+        return REFERENCE_KERNELS
+
+    def max_time_step(self, y: np.ndarray, e: dict | None = None) -> float:
+        """No stability bound of stiff explicit terms beyond the CFL bound [day]."""
+        return math.inf
+
+    def step_change(self, y_old: np.ndarray, y_new: np.ndarray) -> float:
+        """Largest relative change of R and f_eθ over a step (the step-control measure)."""
+        fe = self.slices["fe_theta"]
+        return max(relative_change(y_old[fe], y_new[fe]),
+                   relative_change(y_old[-1:], y_new[-1:]))
+
+    def describe_breakdown(self, y_bad, evaluation_failed: bool, index: int):
+        """(what, grid index) of a state that failed the breakdown screen."""
+        return self.check(y_bad) or ("unknown failure", index)
 
     # ------------------------------------------------------------------ state
     def initial_state(self, R0: float, load) -> np.ndarray:

@@ -43,6 +43,14 @@ class SolverOptions:
         The run ends with status ``vanished`` when R < vanish_fraction · R0.
     max_steps : int
         Step budget; the run ends with status ``max_steps`` when it runs out.
+    max_step_change : float
+        Step control: the largest relative change of R and of the elastic stretches that
+        one step may make, in (0, 1]. A larger automatic step is rejected and retried
+        with a smaller dt (so a fast but legitimate change, e.g. a tumour vanishing under
+        a huge pressure, is followed, and R never jumps through zero); when no step down
+        to 1e-12 day passes, the run ends with ``breakdown``. A fixed ``dt`` that exceeds
+        it ends the run with ``cfl_violated``. The default 0.1 never binds in ordinary
+        runs (their steps change R by well under 1 %).
     beta_tilde : float or None
         Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
         time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
@@ -79,6 +87,7 @@ class SolverOptions:
     scheme: str = "imex2"
     vanish_fraction: float = 1e-3
     max_steps: int = 10_000_000
+    max_step_change: float = 0.1
     beta_tilde: float | None = None
     centre: str = "symmetry"
     velocity: str = "discrete"
@@ -94,6 +103,7 @@ class SolverOptions:
         _positive("cfl", self.cfl, high=1.0)
         _positive("cfl_max", self.cfl_max, high=2.0)
         _positive("vanish_fraction", self.vanish_fraction, high=1.0)
+        _positive("max_step_change", self.max_step_change, high=1.0)
         _positive("beta_tilde", self.beta_tilde, allow_none=True)
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
                 or self.max_steps < 1:

@@ -1,36 +1,120 @@
-r"""Time stepping shared by both models.
+r"""The one time loop, shared by both models and by the compiled and the reference path.
 
-A model supplies the explicit right-hand side ``rhs(y, load)``, the coefficients of its
-implicit nutrient operator :math:`A c = \frac{D}{R^2}\frac{1}{\rho\xi^2}\partial_\xi(\xi^2
-\rho\,\partial_\xi c) - \gamma_c c`, constraints, checks and output fields. Two
-integrators advance the flat state vector:
+:func:`advance` is the step policy, written once as plain Python over *kernels* that a
+model supplies (:class:`LoopKernels`):
 
-``imex2``
-    ARS(2,2,2) (Ascher, Ruuth & Spiteri 1997): a two-stage IMEX Runge–Kutta scheme,
-    second order, explicit for the stretches, R and the nutrient's advection and
-    dilution (−ṽ ∂c − γc), L-stable implicit for diffusion and uptake.
-``euler``
-    The paper's first-order scheme: forward Euler for the explicit part, backward
-    Euler for the implicit part.
+``rhs(ctx, y, kind, a, b, dy) -> (vmax, ok)``
+    explicit right-hand side of state ``y`` under the load (kind, a, b) into ``dy``;
+    returns max|ṽ| and False if it could not be evaluated (e.g. a singular velocity
+    system);
+``implicit_solve(ctx, y, theta_dt)``
+    solve :math:`y - \theta\Delta t\,G(y) = y_{in}` for the implicit part G in place
+    (today: nutrient diffusion and uptake, a linear tridiagonal solve);
+``implicit_add(ctx, y_stage, w, out)``
+    ``out += w · G(y_stage)``;
+``constrain(ctx, y)``
+    impose the algebraic conditions (centre, c(1) = 1) in place;
+``breakdown(ctx, y, failed) -> (code, index)``
+    the breakdown screen (code −1: fine; 0: ``failed``, the evaluation itself failed);
+``step_bound(ctx, y) -> dt``
+    a stability bound of the explicit terms [day] (inf if there is none);
+``step_change(ctx, y_old, y_new) -> float``
+    the largest relative change of R and of the elastic stretches over a step;
+``switch(ctx, y, kind, a, b) -> code``
+    called at t = 0 and at every load switch before the first step under the new load
+    (−1: fine); the hook for an instantaneous elastic response (default: nothing).
 
-Steps land exactly on every output time and every load switch of the protocol.
+``ctx`` is opaque to the loop: a tuple of arrays for compiled kernels, an object for the
+NumPy ones. :func:`loop_for` gives the loop for a kernel bundle: compiled by Numba with
+the kernels bound into it (:func:`._jit.specialise`) when ``LoopKernels.compiled``, else
+the same function run by Python with the NumPy kernels bound into it — the *same source*
+either way, so the two paths agree to round-off. :func:`integrate` is the Python driver.
+
+Step policy (per step, from state y at time t):
+
+1. the step budget (``max_steps``);
+2. ``rhs`` at y (K₁) and the bounds: CFL ``cfl·Δξ/max|ṽ|``, ``step_bound``, ``dt_max``;
+3. a fixed ``dt`` is checked against ``2·step_bound`` (status ``cfl_violated``, stiff)
+   and ``cfl_max`` (``cfl_violated``); the automatic step is the largest step ≤ the
+   bounds that lands on the next output or switch time in equal parts;
+4. one ARS(2,2,2) step (Ascher, Ruuth & Spiteri 1997; γ = 1 − 1/√2, δ = 1 − 1/(2γ))
+
+   .. math::
+
+      y^{(2)} &= (I - \gamma\Delta t\,G)^{-1}(y^n + \gamma\Delta t K_1), \quad
+      K_2 = F(y^{(2)}),\\
+      y^{n+1} &= (I - \gamma\Delta t\,G)^{-1}\bigl(y^n + \Delta t(\delta K_1
+      + (1-\delta)K_2) + (1-\gamma)\Delta t\,G(y^{(2)})\bigr)
+
+   or the paper's Euler step :math:`y^{n+1} = (I - \Delta t G)^{-1}(y^n + \Delta t K_1)`;
+5. **step control**: the step is accepted only if the breakdown screen passes and
+   ``step_change`` ≤ ``max_step_change``. Otherwise an automatic step is rejected and
+   retried with a smaller one (×0.5, or ×0.8·bound/change, at least ×0.1); when no step
+   above ``1e-12·max(1, t_end)`` day passes, the run ends with ``breakdown``. A fixed step
+   that fails ends the run (``breakdown`` or ``cfl_violated``). After an accepted step
+   whose change was below half the bound the reduction is relaxed (×2, up to none).
+   So a step can never jump R through zero: R stays positive in every output;
+6. the trace (t, R) and, below ``vanish_fraction·R₀``, the status ``vanished`` with the
+   crossing time interpolated in log R within the last step.
 """
 
 from __future__ import annotations
 
 import math
 import time as _time
+import types
 from collections.abc import Callable
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Protocol
 
 import numpy as np
 from scipy.linalg import solve_banded
 
 from .grid import nutrient_matrix, nutrient_operator_apply
 
-__all__ = ["integrate", "IntegrationResult"]
+__all__ = ["integrate", "IntegrationResult", "LoopKernels", "Status", "advance", "loop_for",
+           "REFERENCE_KERNELS", "TimeSteppingModel", "relative_change"]
 
 _G = 1.0 - 1.0 / math.sqrt(2.0)  # ARS(2,2,2) gamma
 _DELTA = 1.0 - 1.0 / (2.0 * _G)
+
+
+class Status(IntEnum):
+    """Outcome of the time loop; :attr:`label` is the status string of a Solution."""
+
+    SUCCESS = 1
+    VANISHED = 2
+    BREAKDOWN = 3
+    CFL = 4
+    MAX_STEPS = 5
+    TRACE_FULL = 6  # internal: the trace buffer is full, the driver grows it and resumes
+    STIFF = 7
+    STEP_CHANGE = 8
+
+    @property
+    def label(self) -> str:
+        return _LABELS[self]
+
+
+_LABELS = {Status.SUCCESS: "success", Status.VANISHED: "vanished",
+           Status.BREAKDOWN: "breakdown", Status.CFL: "cfl_violated",
+           Status.MAX_STEPS: "max_steps", Status.TRACE_FULL: "running",
+           Status.STIFF: "cfl_violated", Status.STEP_CHANGE: "cfl_violated"}
+
+# plain integers for the loop (Numba and Python alike)
+_SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF, _STEP_CHANGE = (
+    int(s) for s in Status)
+#: breakdown codes the loop itself sets (a model's codes are >= 0)
+CODE_STEP_CHANGE = -2
+
+# info[] slots written by the loop on a stop
+(I_T, I_DT, I_R, I_COURANT, I_VMAX, I_INDEX, I_CODE, I_DT_STIFF, I_T_VANISH,
+ I_CHANGE) = range(10)
+_N_INFO = 10
+# state[] slots (read on entry, written on exit, so a run resumes after TRACE_FULL)
+(S_T, S_KC, S_STEPS, S_TRACE, S_OUT, S_DT_MIN, S_DT_MAX, S_SHRINK, S_REJECTED,
+ S_LOAD) = range(10)
 
 
 class IntegrationResult:
@@ -45,15 +129,15 @@ class IntegrationResult:
         self.status = "success"
         self.message = ""
         self.n_steps = 0
+        self.n_rejected = 0
+        self.t_vanished = math.nan
         self.dt_min = math.inf
         self.dt_max = 0.0
         self.wall_s = 0.0
-        self.backend = "numpy"  # which time loop ran: "numpy" (this one) or "numba"
+        self.backend = "numpy"  # which kernels ran: "numpy" (reference) or "numba"
 
 
 # ----------------------------------------------------------------- status messages
-# Worded once here; the compiled loops (fast.py, fast_compressible.py) use them too, so
-# every time loop reports a failure in the same words.
 def message_success(t_end: float, n_steps: int) -> str:
     return f"reached t_end = {t_end:g} day in {n_steps} steps"
 
@@ -78,159 +162,557 @@ def message_cfl(t: float, dt: float, courant: float, cfl_max: float, vmax: float
             "automatic step")
 
 
+def message_step_change(t: float, dt: float, change: float, bound: float) -> str:
+    return (f"at t = {t:.6g} day the fixed time step dt = {dt:g} changes R or an elastic "
+            f"stretch by {change:.3g} (relative) in one step, more than max_step_change = "
+            f"{bound:g}; use a smaller dt or leave dt unset for the automatic step, which "
+            "adapts to it")
+
+
 def message_breakdown(t: float, what: str, xi_at: float, R: float, dt: float, N: int) -> str:
     return (f"breakdown at t = {t:.6g} day: {what} at xi = {xi_at:.3g} (R = {R:.4g} um, "
             f"dt = {dt:.3g} day, N = {N}); reduce dt (or dt_max / cfl) or refine N")
 
 
+def message_no_step(t: float, what: str, xi_at: float, R: float, dt: float, N: int) -> str:
+    return (f"breakdown at t = {t:.6g} day: no time step down to dt = {dt:.3g} day keeps "
+            f"the solution admissible ({what} at xi = {xi_at:.3g}; R = {R:.4g} um, N = {N}); "
+            "the state cannot be continued: check the load and the parameters (units: "
+            "stresses in units of mu) or refine N")
+
+
 def message_vanished(R: float, R_vanish: float, t: float) -> str:
-    return (f"the tumour vanished: R = {R:.4g} um fell below vanish_fraction * R0 = "
-            f"{R_vanish:.4g} um at t = {t:.6g} day")
+    return (f"the tumour vanished: R fell below vanish_fraction * R0 = {R_vanish:.4g} um "
+            f"at t = {t:.6g} day (R = {R:.4g} um at the end of that step)")
 
 
-def _implicit_solve(model, y_stage: np.ndarray, theta_dt: float) -> None:
-    """Solve (I - θΔt A) c = y_stage[c] in place (A from the stage's R and ρ)."""
+# ----------------------------------------------------------------------- the loop
+def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
+            load_b, euler, fixed_dt, dt_max, cfl, cfl_max, max_change, h, R_vanish,
+            max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad):
+    """Advance ``y`` in place through ``checkpoints`` (see the module docstring).
+
+    The kernels ``_loop_rhs``, ``_loop_implicit_solve``, ``_loop_implicit_add``,
+    ``_loop_constrain``, ``_loop_breakdown``, ``_loop_step_bound``, ``_loop_step_change``
+    and ``_loop_switch`` are global names bound by :func:`loop_for`. Returns a
+    :class:`Status` code; ``info`` holds what the message needs, ``y_bad`` the state that
+    failed the screen.
+    """
+    size = y.size
+    t = state[S_T]
+    kc = int(state[S_KC])
+    n_steps = int(state[S_STEPS])
+    n_trace = int(state[S_TRACE])
+    n_out = int(state[S_OUT])
+    dt_lo = state[S_DT_MIN]
+    dt_hi = state[S_DT_MAX]
+    shrink = state[S_SHRINK]
+    n_rejected = int(state[S_REJECTED])
+    last_load = int(state[S_LOAD])
+    dt_floor = 1e-12 * max(1.0, checkpoints[checkpoints.size - 1])
+    K1 = np.empty(size)
+    K2 = np.empty(size)
+    y2 = np.empty(size)
+    y3 = np.empty(size)
+    status = _SUCCESS
+    while kc < checkpoints.size:
+        t_next = checkpoints[kc]
+        li = seg_load[kc]
+        kind = load_kind[li]
+        la = load_a[li]
+        lb = load_b[li]
+        tol_t = 1e-12 * max(1.0, t_next)
+        if li != last_load and t < t_next - tol_t:  # t = 0 or a load switch
+            code = _loop_switch(ctx, y, kind, la, lb)
+            if code >= 0:
+                info[I_T] = t
+                info[I_DT] = 0.0
+                info[I_R] = y[size - 1]
+                info[I_INDEX] = 0
+                info[I_CODE] = code
+                y_bad[:] = y
+                status = _BREAKDOWN
+                break
+            last_load = li
+        while t < t_next - tol_t:
+            if n_steps >= max_steps:
+                status = _MAX_STEPS
+                break
+            if n_trace >= trace_t.size:
+                status = _TRACE_FULL
+                break
+            vmax, ok = _loop_rhs(ctx, y, kind, la, lb, K1)
+            if not ok:  # the accepted state itself cannot be evaluated
+                info[I_T] = t
+                info[I_DT] = 0.0
+                info[I_R] = y[size - 1]
+                info[I_INDEX] = 0
+                info[I_CODE] = 0
+                y_bad[:] = y
+                status = _BREAKDOWN
+                break
+            dt_cfl = cfl * h / vmax if vmax > 0.0 else math.inf
+            remaining = t_next - t
+            dt_stiff = _loop_step_bound(ctx, y)
+            if fixed_dt > 0.0:
+                dt = min(fixed_dt, remaining)
+                if dt > 2.0 * dt_stiff:
+                    info[I_T] = t
+                    info[I_DT_STIFF] = dt_stiff
+                    status = _STIFF
+                    break
+                courant = vmax * dt / h
+                if courant > cfl_max:
+                    info[I_T] = t
+                    info[I_DT] = fixed_dt
+                    info[I_COURANT] = courant
+                    info[I_VMAX] = vmax
+                    status = _CFL
+                    break
+                if remaining - dt < 1e-9 * fixed_dt:
+                    dt = remaining
+            else:
+                dt_allowed = min(min(dt_max, dt_cfl), dt_stiff) * shrink
+                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
+                dt = remaining / n_sub
+            # --- one step
+            ok2 = True
+            if euler:
+                _axpy(y3, y, dt, K1)
+                _loop_constrain(ctx, y3)
+                _loop_implicit_solve(ctx, y3, dt)
+            else:
+                gdt = _G * dt
+                _axpy(y2, y, gdt, K1)
+                _loop_constrain(ctx, y2)
+                _loop_implicit_solve(ctx, y2, gdt)
+                _, ok2 = _loop_rhs(ctx, y2, kind, la, lb, K2)
+                _axpy2(y3, y, dt * _DELTA, K1, dt * (1.0 - _DELTA), K2)
+                _loop_implicit_add(ctx, y2, (1.0 - _G) * dt, y3)
+                _loop_constrain(ctx, y3)
+                _loop_implicit_solve(ctx, y3, gdt)
+            code, ibad = _loop_breakdown(ctx, y3, not ok2)
+            change = 0.0
+            if code < 0:
+                change = _loop_step_change(ctx, y, y3)
+                if not change <= max_change:  # also catches NaN
+                    code = CODE_STEP_CHANGE
+            if code != -1:
+                if fixed_dt > 0.0 or dt * 0.5 < dt_floor:
+                    info[I_T] = t + dt
+                    info[I_DT] = dt
+                    info[I_R] = y[size - 1]
+                    info[I_INDEX] = ibad
+                    info[I_CODE] = code
+                    info[I_CHANGE] = change
+                    y_bad[:] = y3
+                    if fixed_dt > 0.0 and code == CODE_STEP_CHANGE:
+                        status = _STEP_CHANGE
+                    else:
+                        status = _BREAKDOWN
+                    break
+                # automatic step: reject and retry with a smaller one
+                factor = 0.5
+                if code == CODE_STEP_CHANGE and change < math.inf:
+                    factor = max(0.1, min(0.5, 0.8 * max_change / change))
+                shrink *= factor
+                n_rejected += 1
+                continue
+            R_old = y[size - 1]
+            y[:] = y3
+            if abs(t_next - (t + dt)) > tol_t:
+                t_new = t + dt
+            else:
+                t_new = t_next
+            n_steps += 1
+            dt_lo = min(dt_lo, dt)
+            dt_hi = max(dt_hi, dt)
+            if change < 0.5 * max_change and shrink < 1.0:
+                shrink = min(1.0, 2.0 * shrink)
+            trace_t[n_trace] = t_new
+            trace_R[n_trace] = y[size - 1]
+            n_trace += 1
+            R_new = y[size - 1]
+            if R_new < R_vanish:
+                y_out[n_out, :] = y
+                out_load_idx[n_out] = li
+                n_out += 1
+                # crossing of R_vanish, interpolated in log R within the step
+                frac = 1.0
+                if R_new > 0.0 and R_old > R_new and R_old > R_vanish:
+                    frac = math.log(R_old / R_vanish) / math.log(R_old / R_new)
+                info[I_T] = t_new
+                info[I_R] = R_new
+                info[I_T_VANISH] = t + frac * (t_new - t)
+                t = t_new
+                status = _VANISHED
+                break
+            t = t_new
+        if status != _SUCCESS:
+            break
+        if is_out[kc]:
+            y_out[n_out, :] = y
+            out_load_idx[n_out] = out_load[kc]
+            n_out += 1
+        kc += 1
+    state[S_T] = t
+    state[S_KC] = kc
+    state[S_STEPS] = n_steps
+    state[S_TRACE] = n_trace
+    state[S_OUT] = n_out
+    state[S_DT_MIN] = dt_lo
+    state[S_DT_MAX] = dt_hi
+    state[S_SHRINK] = shrink
+    state[S_REJECTED] = n_rejected
+    state[S_LOAD] = last_load
+    return status
+
+
+# ------------------------------------------------ vector updates of the stages
+# The loop's only array arithmetic, y + a x (+ b z), in the same order of operations both
+# ways: NumPy ufuncs into the output array for the Python loop, element loops (bound by
+# :func:`loop_for`) for the compiled one, so that neither allocates per step.
+def _axpy_numpy(out, y, a, x):
+    """out = y + a·x"""
+    np.multiply(x, a, out)
+    np.add(y, out, out)
+
+
+def _axpy2_numpy(out, y, a, x, b, z):
+    """out = (y + a·x) + b·z (z is overwritten)."""
+    np.multiply(x, a, out)
+    np.add(y, out, out)
+    np.multiply(z, b, z)
+    np.add(out, z, out)
+
+
+def _axpy_loops(out, y, a, x):
+    for j in range(out.size):
+        out[j] = y[j] + a * x[j]
+
+
+def _axpy2_loops(out, y, a, x, b, z):
+    for j in range(out.size):
+        out[j] = (y[j] + a * x[j]) + b * z[j]
+
+
+_axpy = _axpy_numpy
+_axpy2 = _axpy2_numpy
+
+
+# -------------------------------------------------------------- kernel bundles
+_KERNEL_NAMES = ("rhs", "implicit_solve", "implicit_add", "constrain", "breakdown",
+                 "step_bound", "step_change", "switch")
+
+
+@dataclass(frozen=True, eq=False)
+class LoopKernels:
+    """A model's kernels for :func:`advance` (signatures in the module docstring).
+
+    ``compiled``: the kernels are Numba dispatchers and the loop is compiled with them;
+    ``bindings``: further global names rebound in the whole compiled call tree (e.g.
+    ``_rates``, the growth law's rates function); ``key``: identifies the bundle for the
+    cache of loops (same key, same kernels).
+    """
+
+    rhs: Callable
+    implicit_solve: Callable
+    implicit_add: Callable
+    constrain: Callable
+    breakdown: Callable
+    step_bound: Callable
+    step_change: Callable
+    switch: Callable
+    compiled: bool
+    key: tuple = ()
+    bindings: tuple = ()
+
+
+_LOOPS: dict = {}
+
+
+def loop_for(kernels: LoopKernels) -> Callable:
+    """:func:`advance` with the kernels bound: compiled if ``kernels.compiled``, else the
+    same function as Python."""
+    key = (kernels.compiled, kernels.key) if kernels.key else id(kernels)
+    if key in _LOOPS:
+        return _LOOPS[key]
+    names = {f"_loop_{n}": getattr(kernels, n) for n in _KERNEL_NAMES}
+    if kernels.compiled:
+        import numba
+
+        from ._jit import KERNEL_OPTIONS, specialise
+
+        base = numba.njit(cache=True, **KERNEL_OPTIONS)(advance)
+        vec = {"_axpy": numba.njit(inline="always", **KERNEL_OPTIONS)(_axpy_loops),
+               "_axpy2": numba.njit(inline="always", **KERNEL_OPTIONS)(_axpy2_loops)}
+        fn = specialise(base, {**names, **vec, **dict(kernels.bindings)})
+    else:
+        glb = dict(advance.__globals__)
+        glb.update(names)
+        fn = types.FunctionType(advance.__code__, glb, advance.__name__)
+    if kernels.key:
+        _LOOPS[key] = fn
+    return fn
+
+
+# ------------------------------------------------------------ reference kernels
+class ReferenceContext:
+    """``ctx`` of the NumPy kernels: the model and the loads by their codes."""
+
+    def __init__(self, model, loads):
+        self.model = model
+        self.loads = loads  # (kind, a, b) -> load object
+
+
+def _ref_rhs(ctx, y, kind, a, b, dy):
+    model = ctx.model
+    dy_, e = model.rhs(y, ctx.loads[(kind, a, b)])
+    dy[:] = dy_
+    vt = np.abs(e["v_tilde"])
+    ok = model._failure is None
+    if not np.all(np.isfinite(vt)):
+        return math.nan, ok
+    return float(np.max(vt)), ok
+
+
+def _ref_implicit_solve(ctx, y, theta_dt):
+    """Solve (I − θΔt A) c = y[c] in place (A from y's R and ρ)."""
+    model = ctx.model
     cs = model.c_slice
-    rho, D_R2, uptake = model.nutrient_coefficients(y_stage)
+    rho, D_R2, uptake = model.nutrient_coefficients(y)
     ab = nutrient_matrix(model.xi, rho, D_R2, uptake, theta_dt)
-    rhs = y_stage[cs].copy()
+    rhs = y[cs].copy()
     rhs[-1] = 1.0
-    y_stage[cs] = solve_banded((1, 1), ab, rhs, overwrite_ab=True, overwrite_b=True,
-                               check_finite=False)
+    y[cs] = solve_banded((1, 1), ab, rhs, overwrite_ab=True, overwrite_b=True,
+                         check_finite=False)
 
 
-def _implicit_apply(model, y_stage: np.ndarray) -> np.ndarray:
+def _ref_implicit_add(ctx, y_stage, w, out):
+    model = ctx.model
     rho, D_R2, uptake = model.nutrient_coefficients(y_stage)
-    return nutrient_operator_apply(model.xi, rho, D_R2, uptake, y_stage[model.c_slice])
+    out[model.c_slice] += w * nutrient_operator_apply(model.xi, rho, D_R2, uptake,
+                                                      y_stage[model.c_slice])
 
 
-def step(model, y: np.ndarray, load, dt: float, scheme: str,
-         K1: np.ndarray | None = None) -> np.ndarray:
-    """One time step of size ``dt``; ``K1`` is the explicit right-hand side at ``y`` if
-    already evaluated."""
-    if K1 is None:
-        K1, _ = model.rhs(y, load)
-    if scheme == "euler":
-        y1 = y + dt * K1
-        model.constrain(y1)
-        _implicit_solve(model, y1, dt)
-        return y1
-    # ARS(2,2,2)
-    y2 = y + (_G * dt) * K1
-    model.constrain(y2)
-    _implicit_solve(model, y2, _G * dt)
-    K2, _ = model.rhs(y2, load)
-    G2 = _implicit_apply(model, y2)
-    y3 = y + dt * (_DELTA * K1 + (1.0 - _DELTA) * K2)
-    y3[model.c_slice] += ((1.0 - _G) * dt) * G2
-    model.constrain(y3)
-    _implicit_solve(model, y3, _G * dt)
-    return y3
+def _ref_constrain(ctx, y):
+    ctx.model.constrain(y)
+
+
+def _ref_breakdown(ctx, y, failed):
+    if failed:
+        return 0, ctx.model.N
+    bad = ctx.model.check(y)
+    if bad is None:
+        return -1, 0
+    return 1, bad[1]
+
+
+def _ref_step_bound(ctx, y):
+    return ctx.model.max_time_step(y)
+
+
+def _ref_step_change(ctx, y_old, y_new):
+    return ctx.model.step_change(y_old, y_new)
+
+
+def _ref_switch(ctx, y, kind, a, b):
+    return -1
+
+
+#: the NumPy kernels: every model's readable methods (rhs, nutrient_coefficients,
+#: constrain, check, max_time_step, step_change) driven by the same loop
+REFERENCE_KERNELS = LoopKernels(
+    rhs=_ref_rhs, implicit_solve=_ref_implicit_solve, implicit_add=_ref_implicit_add,
+    constrain=_ref_constrain, breakdown=_ref_breakdown, step_bound=_ref_step_bound,
+    step_change=_ref_step_change, switch=_ref_switch, compiled=False, key=("reference",))
+
+
+def relative_change(old: np.ndarray, new: np.ndarray) -> float:
+    """max |new/old − 1| (inf for a non-finite value): the ``step_change`` measure."""
+    with np.errstate(all="ignore"):
+        d = np.abs(new - old) / np.abs(old)
+    m = float(np.max(d)) if d.size else 0.0
+    return m if math.isfinite(m) else math.inf
+
+
+class TimeSteppingModel(Protocol):
+    """What :func:`integrate` needs of a model (both models implement it).
+
+    ``loop_kernels()`` names the kernels the loop runs (``REFERENCE_KERNELS`` for the NumPy
+    models; a compiled bundle for the fast ones), ``kernel_context()`` their ``ctx`` (only
+    for a compiled bundle); the readable methods are used by the reference kernels and to
+    word a breakdown.
+    """
+
+    name: str
+    N: int
+    xi: np.ndarray
+    c_slice: slice
+
+    def loop_kernels(self) -> LoopKernels: ...
+    def kernel_context(self) -> tuple: ...
+    def rhs(self, y: np.ndarray, load) -> tuple[np.ndarray, dict]: ...
+    def nutrient_coefficients(self, y: np.ndarray) -> tuple: ...
+    def constrain(self, y: np.ndarray) -> None: ...
+    def check(self, y: np.ndarray) -> tuple[str, int] | None: ...
+    def max_time_step(self, y: np.ndarray) -> float: ...
+    def step_change(self, y_old: np.ndarray, y_new: np.ndarray) -> float: ...
+    def describe_breakdown(self, y_bad: np.ndarray, evaluation_failed: bool,
+                           index: int) -> tuple[str, int]: ...
+
+
+# ---------------------------------------------------------------- the driver
+_LOAD_CODES = {"free": 0, "pressure": 1, "gel": 2}
+
+
+def _loop_inputs(protocol, t_out):
+    """Checkpoints (output and switch times) and the protocol's loads as arrays.
+
+    Returns ``(checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out)``:
+    per checkpoint k the load on [t_{k-1}, t_k) (``seg_load``), the load at t_k
+    (``out_load``) and whether t_k is an output time (``is_out``).
+    """
+    t_out = np.asarray(t_out, dtype=float)
+    t_end = float(t_out[-1])
+    switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
+    checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
+    out_set = set(t_out.tolist())
+    loads = [ld for _, ld in protocol.steps]  # one entry per protocol step
+    index = {id(ld): j for j, ld in enumerate(loads)}
+    kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
+    la = np.array([float(getattr(ld, "P_ext", getattr(ld, "c_H", 0.0))) for ld in loads])
+    lb = np.array([float(ld.R_ref) if ld.kind == "gel" else 0.0 for ld in loads])
+    seg_load = np.zeros(checkpoints.size, dtype=np.int64)
+    out_load = np.zeros(checkpoints.size, dtype=np.int64)
+    is_out = np.zeros(checkpoints.size, dtype=np.bool_)
+    for kc, tk in enumerate(checkpoints):
+        if kc > 0:
+            seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
+        out_load[kc] = index[id(protocol.load_at(float(tk)))]
+        is_out[kc] = float(tk) in out_set
+    return checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out
 
 
 def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
               R0: float, progress: Callable[[float, float], None] | None = None
               ) -> IntegrationResult:
-    """Advance ``y0`` from t = 0 through the output times ``t_out`` (t_out[0] = 0).
+    """Advance ``y0`` from t = 0 through the output times ``t_out`` (t_out[0] = 0) with
+    the model's kernels (``model.loop_kernels()``) in :func:`advance`.
 
     Stops early, with a status and message, when the tumour vanishes, a field breaks
-    down, a fixed step violates the CFL bound, or the step budget runs out.
+    down, a fixed step violates a bound, or the step budget runs out. ``progress`` is
+    called at the end (the loop itself runs without returning to Python).
     """
     res = IntegrationResult()
     wall0 = _time.perf_counter()
-    t_end = float(t_out[-1])
-    switches = [ts for ts in protocol.switch_times if 0.0 < ts < t_end]
-    checkpoints = np.unique(np.concatenate([t_out, np.asarray(switches, dtype=float)]))
-    out_set = set(np.asarray(t_out, dtype=float).tolist())
-    h = 1.0 / model.N
-    R_vanish = options.vanish_fraction * R0
-    y = y0.copy()
+    kernels = model.loop_kernels()
+    res.backend = "numba" if kernels.compiled else "numpy"
+    t_end = float(np.asarray(t_out)[-1])
+    (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
+     is_out) = _loop_inputs(protocol, t_out)
+    if kernels.compiled:
+        ctx = model.kernel_context()
+    else:
+        ctx = ReferenceContext(model, {(int(k), float(a), float(b)): ld for k, a, b, ld
+                                       in zip(kinds, la, lb, loads, strict=True)})
+    y = np.array(y0, dtype=float)
     model.constrain(y)
-    t = 0.0
-    res.trace_t.append(0.0)
-    res.trace_R.append(model.radius(y))
-    res.t_out.append(0.0)
-    res.y_out.append(y.copy())
-    res.load_out.append(protocol.load_at(0.0))
-    fixed_dt = options.dt
-    next_report = 0.0
-
-    for t_next in checkpoints[1:]:
-        load = protocol.load_at(t)  # the load holds on [t, t_next)
-        while t < t_next - 1e-12 * max(1.0, t_next):
-            if res.n_steps >= options.max_steps:
-                res.status = "max_steps"
-                res.message = message_max_steps(options.max_steps, t)
-                return _finish(res, wall0)
-            # step size: CFL bound from the rescaled velocity at the current state
-            K1, e1 = model.rhs(y, load)
-            vt = e1["v_tilde"]
-            vmax = float(np.max(np.abs(vt)))
-            dt_cfl = options.cfl * h / vmax if vmax > 0 else math.inf
-            remaining = t_next - t
-            if fixed_dt is not None:
-                dt = min(fixed_dt, remaining)
-                courant = vmax * dt / h
-                if hasattr(model, "max_time_step"):
-                    dt_stiff = model.max_time_step(y, e1)
-                    if dt > 2.0 * dt_stiff:
-                        res.status = "cfl_violated"
-                        res.message = message_stiff(t, fixed_dt, dt_stiff, model.name)
-                        return _finish(res, wall0)
-                if courant > options.cfl_max:
-                    i = int(np.argmax(np.abs(vt)))
-                    res.status = "cfl_violated"
-                    res.message = message_cfl(t, fixed_dt, courant, options.cfl_max, vmax,
-                                              model.xi[i], options.cfl * h / vmax)
-                    return _finish(res, wall0)
-            else:
-                dt_allowed = min(options.dt_max, dt_cfl)
-                # optional stability bound of the model's stiff explicit terms
-                if hasattr(model, "max_time_step"):
-                    dt_allowed = min(dt_allowed, model.max_time_step(y, e1))
-                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
-                dt = remaining / n_sub
-            # fixed steps: avoid a sliver at the end of an interval
-            if fixed_dt is not None and remaining - dt < 1e-9 * fixed_dt:
-                dt = remaining
-            y_new = step(model, y, load, dt, options.scheme, K1)
-            bad = model.check(y_new)
-            if bad is not None:
-                what, i = bad
-                res.status = "breakdown"
-                res.message = message_breakdown(t + dt, what, model.xi[i], model.radius(y), dt,
-                                                model.N)
-                return _finish(res, wall0)
-            y = y_new
-            t = t + dt if abs(t_next - (t + dt)) > 1e-12 * max(1.0, t_next) else float(t_next)
-            res.n_steps += 1
-            res.dt_min = min(res.dt_min, dt)
-            res.dt_max = max(res.dt_max, dt)
-            R_now = model.radius(y)
-            res.trace_t.append(t)
-            res.trace_R.append(R_now)
-            if R_now < R_vanish:
-                res.status = "vanished"
-                res.message = message_vanished(R_now, R_vanish, t)
-                res.t_out.append(t)
-                res.y_out.append(y.copy())
-                res.load_out.append(load)
-                return _finish(res, wall0)
-            if progress is not None and t >= next_report:
-                progress(t, t_end)
-                next_report = t + t_end / 100.0
-        if float(t_next) in out_set:
-            res.t_out.append(float(t_next))
-            res.y_out.append(y.copy())
-            res.load_out.append(protocol.load_at(float(t_next)))
-    res.message = message_success(t_end, res.n_steps)
+    dt_guess = options.dt if options.dt is not None else min(options.dt_max,
+                                                             model.max_time_step(y))
+    n_out_max = int(is_out[1:].sum()) + 2
+    y_out = np.empty((n_out_max, y.size))
+    y_out[0] = y
+    out_load_idx = np.zeros(n_out_max, dtype=np.int64)
+    out_load_idx[0] = out_load[0]
+    cap = min(int(1.2 * t_end / dt_guess) + checkpoints.size + 16, options.max_steps + 1)
+    trace_t = np.empty(cap + 1)
+    trace_R = np.empty(cap + 1)
+    trace_t[0] = 0.0
+    trace_R[0] = y[-1]
+    state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0, 1.0, 0.0, -1.0])
+    info = np.zeros(_N_INFO)
+    y_bad = np.zeros(y.size)
+    run = loop_for(kernels)
+    fixed = options.dt if options.dt is not None else -1.0
+    while True:
+        status = run(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, kinds, la,
+                     lb, options.scheme == "euler", fixed, options.dt_max, options.cfl,
+                     options.cfl_max, options.max_step_change, 1.0 / model.N,
+                     options.vanish_fraction * R0, options.max_steps, trace_t, trace_R,
+                     y_out, out_load_idx, y_bad)
+        if status != _TRACE_FULL:
+            break
+        trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
+        trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+    status = Status(status)
+    t = float(state[S_T])
+    n_trace, n_out = int(state[S_TRACE]), int(state[S_OUT])
+    res.n_steps = int(state[S_STEPS])
+    res.n_rejected = int(state[S_REJECTED])
+    res.dt_min, res.dt_max = float(state[S_DT_MIN]), float(state[S_DT_MAX])
+    res.trace_t = trace_t[:n_trace].tolist()
+    res.trace_R = trace_R[:n_trace].tolist()
+    res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
+    if status == Status.VANISHED:  # the last saved state is the one at the vanishing step
+        res.t_out = res.t_out[:n_out - 1] + [t]
+        res.t_vanished = float(info[I_T_VANISH])
+    else:
+        res.t_out = res.t_out[:n_out]
+    res.y_out = [y_out[j].copy() for j in range(n_out)]
+    res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+    res.status = status.label
+    res.message = _message(status, info, model, options, R0, t, res.n_steps, y_bad, y,
+                           loads[seg_load[min(int(state[S_KC]), seg_load.size - 1)]])
     if progress is not None:
-        progress(t_end, t_end)
-    return _finish(res, wall0)
-
-
-def _finish(res: IntegrationResult, wall0: float) -> IntegrationResult:
+        progress(t if status != Status.SUCCESS else t_end, t_end)
     res.wall_s = _time.perf_counter() - wall0
     if res.dt_min == math.inf:
         res.dt_min = 0.0
     return res
+
+
+def _message(status: Status, info, model, options, R0, t, n_steps, y_bad, y_now,
+             load_now) -> str:
+    """The one message of each status."""
+    h = 1.0 / model.N
+    if status == Status.SUCCESS:
+        return message_success(float(t), n_steps)
+    if status == Status.VANISHED:
+        return message_vanished(info[I_R], options.vanish_fraction * R0, info[I_T_VANISH])
+    if status == Status.MAX_STEPS:
+        return message_max_steps(options.max_steps, t)
+    if status == Status.CFL:  # where: from the readable rhs at the state the step left
+        vmax = info[I_VMAX]
+        _, e = model.rhs(y_now, load_now)
+        i = int(np.argmax(np.abs(e["v_tilde"])))
+        return message_cfl(info[I_T], options.dt, info[I_COURANT], options.cfl_max, vmax,
+                           model.xi[i], options.cfl * h / vmax)
+    if status == Status.STIFF:
+        return message_stiff(info[I_T], options.dt, info[I_DT_STIFF], model.name)
+    if status == Status.STEP_CHANGE:
+        return message_step_change(info[I_T] - info[I_DT], info[I_DT], info[I_CHANGE],
+                                   options.max_step_change)
+    # breakdown: worded by the model's readable check on the failed state
+    code = int(info[I_CODE])
+    if code == CODE_STEP_CHANGE:
+        what, i = (f"R or an elastic stretch changes by {info[I_CHANGE]:.3g} (relative) in "
+                   f"one step, more than max_step_change = {options.max_step_change:g}",
+                   model.N)
+    else:
+        what, i = model.describe_breakdown(y_bad, code == 0, int(info[I_INDEX]))
+    if options.dt is None and info[I_DT] > 0.0:  # automatic steps down to the floor failed
+        return message_no_step(info[I_T], what, model.xi[i], info[I_R], info[I_DT], model.N)
+    return message_breakdown(info[I_T], what, model.xi[i], info[I_R], info[I_DT], model.N)
+
+
+# The unbound names of :func:`advance` are the reference kernels: ``advance`` itself is the
+# reference loop (``loop_for`` rebinds them for a compiled bundle).
+_loop_rhs = _ref_rhs
+_loop_implicit_solve = _ref_implicit_solve
+_loop_implicit_add = _ref_implicit_add
+_loop_constrain = _ref_constrain
+_loop_breakdown = _ref_breakdown
+_loop_step_bound = _ref_step_bound
+_loop_step_change = _ref_step_change
+_loop_switch = _ref_switch
