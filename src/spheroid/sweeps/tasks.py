@@ -150,12 +150,13 @@ class SimulationTask:
     @classmethod
     def from_config(cls, config: Any, *, names: tuple[str, ...] = (),
                     t_grid_end: float | None = None,
-                    profiles: tuple[str, ...] = (), growth: Any = "paper",
+                    profiles: tuple[str, ...] = (), growth: Any = None,
                     growth_parameters: dict[str, float] | None = None) -> SimulationTask:
         """From a :class:`~spheroid.config.RunConfig`, a TOML path or a parsed dict.
 
         ``names`` (the swept names) are checked against :data:`SWEEPABLE` and the
-        parameters of the growth law ``growth``.
+        parameters of the growth law ``growth`` (default: the configuration's ``[growth]``
+        table).
         """
         from ..config import RunConfig, load_config
         from ..growth import growth_law
@@ -163,6 +164,9 @@ class SimulationTask:
         if not isinstance(config, RunConfig):
             config = load_config(config if isinstance(config, dict) else Path(config),
                                  extra_sections=("sweep",))
+        if growth is None:  # the configuration's [growth] table (default: the paper's law)
+            growth = config.growth
+            growth_parameters = dict(config.growth_parameters)
         law = growth_law(growth)
         law.theta(growth_parameters)  # validated here, before any point runs
         check_names(names, law.parameter_names)
