@@ -38,9 +38,11 @@ theta       float64 array of the law's own parameters, in the order of
 =========== ==============================================================================
 
 Every argument but ``R``, ``tumour`` and ``theta`` is either a scalar or an array of the
-same shape; the result has that shape. The function must not branch on array values
-(use ``np.where``-free arithmetic, or branch only on scalars such as ``tumour`` and
-``theta`` entries) so that it works both ways.
+same shape; the result has that shape. ``tumour`` and ``theta`` are float64 arrays in the
+reference path and tuples of floats in the compiled one (so that the compiler keeps them
+in registers): index them (``tumour[0]``), do not use array operations on them. The
+function must not branch on array values (use ``np.where``-free arithmetic, or branch
+only on scalars such as ``tumour`` and ``theta`` entries) so that it works both ways.
 """
 
 from __future__ import annotations

@@ -395,7 +395,8 @@ class FastIncompressibleModel(IncompressibleModel):
         q = self.quad
         wk = np.empty((_NW, self.N + 1))
         return (self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right, self._lower,
-                self._diag, self._upper, self.tumour, self.theta, float(self.p.D),
+                self._diag, self._upper, tuple(self.tumour.tolist()),
+                tuple(self.theta.tolist()), float(self.p.D),
                 float(self.p.gamma_c), wk)
 
     def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
@@ -412,7 +413,8 @@ class FastIncompressibleModel(IncompressibleModel):
         P, GAMMA, V = (np.empty((Y.shape[0], n)) for _ in range(3))
         q = self.quad
         _law_kernels(self.law)[1](Y, n, self.xi, self.inv_xi, q.inv_xi3, q.w_left,
-                                  q.w_right, self.h, self.tumour, self.theta, F_ext, P,
+                                  q.w_right, self.h, tuple(self.tumour.tolist()),
+                                  tuple(self.theta.tolist()), F_ext, P,
                                   GAMMA, V)
         return saved_fields(Y[:, :n].copy(), Y[:, n:2 * n].copy(), Y[:, 2 * n:3 * n].copy(),
                             Y[:, 3 * n:4 * n].copy(), P, GAMMA, V)

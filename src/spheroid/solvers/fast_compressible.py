@@ -567,7 +567,8 @@ class FastCompressibleModel(CompressibleModel):
         model's own array, so the run carries them on."""
         n = self.N + 1
         par = self.p
-        return (self.xi, self.inv_xi, self._face2, self._volume, self.tumour, self.theta,
+        return (self.xi, self.inv_xi, self._face2, self._volume,
+                tuple(self.tumour.tolist()), tuple(self.theta.tolist()),
                 float(par.K), float(par.D), float(par.gamma_c), float(self.beta_tilde),
                 self.centre == "paper", self._vt_positive, np.empty((_NW, n)),
                 np.empty((7, n - 1)), np.empty((n - 1, 2)), np.empty(n))
