@@ -1,14 +1,14 @@
 r"""Compiled fast path of the incompressible model (``SolverOptions(backend="numba")``).
 
-The same semi-discretisation as :class:`~spheroid.solvers.incompressible.IncompressibleModel`
-and the same time stepping as :mod:`spheroid.solvers.stepping` (IMEX ARS(2,2,2) or the
-paper's Euler scheme; steps landing on output and load-switch times; CFL-based automatic
-step; statuses vanished / breakdown / cfl_violated / max_steps), but with the **whole time
-loop** compiled by Numba over flat arrays, so that Python is entered once per simulation
-instead of a few dozen times per step. The reference NumPy path stays the readable one;
+The same semi-discretisation as :class:`~spheroid.solvers.incompressible.IncompressibleModel`,
+as compiled **kernels** of the one time loop :func:`spheroid.solvers.stepping.advance`
+(explicit right-hand side, implicit nutrient solve and apply, constraints, breakdown
+screen, step bound and step-change measure; :meth:`FastIncompressibleModel.loop_kernels`).
+The loop is compiled with these kernels bound into it, so Python is entered once per
+simulation; the reference path runs the same loop as Python over the NumPy methods, and
 ``tests/test_fast.py`` checks that both agree to round-off.
 
-What is compiled, per step of size Δt (ARS(2,2,2), γ = 1 − 1/√2, δ = 1 − 1/(2γ)):
+Per step the loop evaluates (ARS(2,2,2), γ = 1 − 1/√2, δ = 1 − 1/(2γ)):
 
 .. math::
 
@@ -19,13 +19,13 @@ What is compiled, per step of size Δt (ARS(2,2,2), γ = 1 − 1/√2, δ = 1 �
              + (1-\gamma)\Delta t\,A y^{(2)}\bigr),
 
 with F the explicit right-hand side (stretches, growth stretches, R, nutrient advection and
-dilution) and A the nutrient diffusion–uptake operator (a tridiagonal matrix, solved by the
-Thomas algorithm; with ρ = 1 its stencil is constant and is assembled once).
+dilution) and A the nutrient diffusion–uptake operator (a tridiagonal matrix, solved by a
+twisted Thomas algorithm; with ρ = 1 its stencil is constant and is assembled once).
 
 The physics formulas are **not** re-written here: the kernels call the functions of
-:mod:`spheroid.constitutive` (growth rate, rearrangement rates, gel traction, f_er),
-compiled by :func:`_jit_formula`. Compilation is cached on disk (``cache=True``), so it is
-paid once per installation, not once per process.
+:mod:`spheroid.constitutive` and the growth law's ``rates`` (``_rates``, rebound per law),
+compiled by :func:`spheroid.solvers._jit.specialise`, which also keys the on-disk cache on
+their source, so that compilation is paid once per installation and law.
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@ The same semi-discretisation as :class:`~spheroid.solvers.compressible.Compressi
 error decay as :math:`\dot f = -\tilde\beta f`) and the same time stepping as
 :mod:`spheroid.solvers.stepping` (IMEX ARS(2,2,2) or Euler, steps landing on output and
 load-switch times, automatic step :math:`\min(\Delta t_{max}, \mathrm{CFL}, 1/\max(\lambda,
-\tilde\beta))`), with the **whole time loop** compiled by Numba, as in
-:mod:`spheroid.solvers.fast` (whose load encoding, statuses and trace buffers it reuses).
+\tilde\beta))`, step control): its kernels are compiled into the one time loop
+:func:`spheroid.solvers.stepping.advance`, as in :mod:`spheroid.solvers.fast`.
 
 What is compiled per right-hand side evaluation:
 
@@ -24,8 +24,8 @@ What is compiled per right-hand side evaluation:
   rebuilt from ρ = 1/J_e per solve) and its tridiagonal solve (Thomas algorithm; the
   matrix is strictly diagonally dominant).
 
-``velocity="paper"`` falls back to the NumPy reference loop. ``tests/test_fast_compressible.py``
-checks that both paths agree to round-off.
+``velocity="paper"`` has no compiled kernels and runs the reference kernels.
+``tests/test_fast_compressible.py`` checks that both paths agree to round-off.
 """
 
 from __future__ import annotations
