@@ -64,16 +64,22 @@ def test_fast_compressible_stiff_fixed_step_refused_like_reference():
 
 @pytest.mark.parametrize("P, scheme", [(15.0, "imex2"), (30.0, "euler")])
 def test_pressure_above_K_collapses_the_tissue_on_both_paths(P, scheme):
-    """A pressure above K switched on at t = 1 crushes the tissue: J_e -> 0 and the growth
-    rate (with its -W/J_e term) -> -inf, so the tumour shrinks to nothing within a few
-    hundredths of a day. The step control follows the collapse (instead of stepping R
-    through zero, as the loop did before it): both paths report it as vanished at the
-    same time, with R > 0 and finite fields in every output. (Near J_e = 0 round-off is
-    amplified, so the paths agree to 1e-3 here, not to 1e-9.)"""
+    """A pressure above K switched on at t = 1 crushes the tissue. With the instantaneous
+    elastic response (default) there is no elastic equilibrium of the new load: both paths
+    refuse it at the switch. With the damped response the tissue is driven towards J_e = 0
+    and the growth rate (its -W/J_e term) to -inf: the step control follows the collapse
+    (instead of stepping R through zero, as the loop did before it) and both paths report
+    it as vanished at the same time, with R > 0 and finite fields in every output. (Near
+    J_e = 0 round-off is amplified, so the paths agree to 1e-3 there, not to 1e-9.)"""
     load = sp.Protocol(((0.0, sp.Free()), (1.0, sp.Pressure(P))))
     with np.errstate(all="ignore"):
         ref, fast = _pair(T1.parameters, load, 75.0, 4.0, output_interval=1.0, N=20,
                           scheme=scheme)
+    assert ref.status == fast.status == "breakdown"
+    assert "no elastic equilibrium" in ref.message and fast.message == ref.message
+    with np.errstate(all="ignore"):
+        ref, fast = _pair(T1.parameters, load, 75.0, 4.0, output_interval=1.0, N=20,
+                          scheme=scheme, switch_response="damped")
     for sol in (ref, fast):
         assert sol.status == "vanished", sol.message
         assert 1.0 < sol.stats["t_vanished"] < 1.1

@@ -49,6 +49,10 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
     if model not in MODELS:
         raise ParameterError(f"unknown model {model!r}; allowed: {', '.join(MODELS)}")
     law, theta = resolve_growth(growth, growth_parameters, model)
+    if model != "compressible" and options.scheme == "ros2":
+        raise ParameterError("option scheme='ros2' (linearly implicit, for stiff tissue) "
+                             "is for the compressible model; use 'imex2' or 'euler' for "
+                             f"model {model!r}")
     if model == "incompressible":
         if parameters.K is not None:
             raise ParameterError(
@@ -153,7 +157,18 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     disc = make_model(model, parameters, options, growth=growth,
                       growth_parameters=growth_parameters)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
-    res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+
+    def run(y0, protocol, t_out, options, progress=progress):
+        return integrate(disc, y0, protocol, t_out, options, float(R0), progress)
+
+    if model == "compressible" and options.switch_response == "elastic" \
+            and any(0.0 < ts < t_out[-1] for ts in protocol.switch_times):
+        # quasi-static: jump to the new elastic equilibrium at every load switch
+        from .solvers.compressible_elastic import integrate_with_switches
+        res = integrate_with_switches(disc, y0, protocol, t_out, options, float(R0),
+                                      lambda *a: run(*a, progress=None), progress)
+    else:
+        res = run(y0, protocol, t_out, options)
     sol = _build_solution(disc, res, model, parameters, load, options, float(R0))
     if raise_on_failure and not sol.ok:
         raise SolverError(f"{sol.status}: {sol.message}")
@@ -177,7 +192,9 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
     return Solution(
         t=np.array(res.t_out), xi=disc.xi.copy(),
         R=np.array([disc.radius(y) for y in res.y_out]),
-        fields=fields, status=res.status, message=res.message, model=model,
+        fields=fields, status=res.status,
+        message=_explained(res, model, parameters, disc.law.name),
+        model=model,
         parameters=parameters, load=load, options=options, R0=R0,
         trace_t=np.array(res.trace_t), trace_R=np.array(res.trace_R),
         diagnostics=diagnostics,
@@ -185,5 +202,17 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         growth_parameters=dict(zip(disc.law.parameter_names, disc.theta.tolist(), strict=True)),
         stats={"n_steps": res.n_steps, "n_rejected": res.n_rejected, "dt_min": res.dt_min,
                "dt_max": res.dt_max, "wall_s": res.wall_s, "backend": res.backend,
-               "t_vanished": res.t_vanished},
+               "t_vanished": res.t_vanished,
+               "switches": list(getattr(res, "switches", []))},
     )
+
+
+def _explained(res, model: str, parameters: Parameters, law: str) -> str:
+    """The loop's message, plus the physical reason when a compressible run of the paper's
+    growth law collapses (k >= K, :func:`spheroid.equilibrium_compressible.collapse_message`)."""
+    if res.status != "breakdown" or model != "compressible" or law != "paper":
+        return res.message
+    from .equilibrium_compressible import collapse_message
+
+    why = collapse_message(parameters)
+    return res.message if why is None else f"{res.message}. {why}"

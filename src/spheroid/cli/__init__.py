@@ -25,6 +25,7 @@ SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli.sweep",
     "spheroid.cli.reproduce",
     "spheroid.cli.compare",
+    "spheroid.cli.compare_laws",
 ]
 
 
@@ -59,17 +60,18 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
     """Simulate ``config`` and write radius.csv, solution.nc, config.toml, summary.json and
     solution.png into ``out``. Files are written to a temporary folder first and moved into
     ``out`` at the end, so ``out`` never holds a half-written result. Returns the summary."""
+    if config.geometry is not None and config.geometry.get("kind") == "axisymmetric":
+        from ..axisym import run_config as run_axisymmetric
+        return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
     from ..simulate import simulate
 
     out = Path(out)
-    growth = {}  # the default law needs no arguments
-    if config.growth != "paper" or config.growth_parameters:
-        growth = {"growth": config.growth, "growth_parameters": config.growth_parameters}
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress), **growth)
+                   progress=_Progress("spheroid run", progress), growth=config.growth,
+                   growth_parameters=config.growth_parameters)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
@@ -85,6 +87,7 @@ def run_config(config: RunConfig, out: str | Path, *, progress: bool = True) -> 
             "R_final_um": float(sol.R[-1]),
             "n_steps": int(sol.stats["n_steps"]),
             "wall_s": float(sol.stats["wall_s"]),
+            "load_switches": sol.stats.get("switches", []),
             **growth_summary(config),
             "spheroid_version": __version__,
         }
@@ -111,12 +114,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = load_config(source)
     summary = run_config(config, args.out, progress=not args.quiet)
     print(f"{summary['status']}: {summary['message']}")
-    if summary["ignored_parameters"]:
+    if summary.get("ignored_parameters"):
         print(f"growth law {summary['growth_law']!r} does not use "
               f"{', '.join(summary['ignored_parameters'])} of [parameters] (no effect on R)")
+    files = summary.get("files", "radius.csv, solution.nc, solution.png, config.toml, "
+                                 "summary.json")
     print(f"R({summary['t_final_day']:g} day) = {summary['R_final_um']:.4g} um; "
-          f"wrote radius.csv, solution.nc, solution.png, config.toml, summary.json to "
-          f"{args.out}")
+          f"wrote {files} to {args.out}")
     return 0 if summary["status"] in ("success", "vanished") else 3
 
 

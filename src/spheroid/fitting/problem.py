@@ -252,6 +252,10 @@ class FitProblem:
                 if pname not in known:
                     raise ConfigError(f"curve {t.curve.name!r}: load parameter {pname!r} is "
                                       f"neither free nor fixed; known: {sorted(known)}")
+        try:
+            self.law.require_model(self.model)
+        except ParameterError as exc:
+            raise ConfigError(str(exc)) from None
         law_names = set(self.law_parameter_names)
         clash = law_names & set(TUMOUR_PARAMETERS)
         if clash:
@@ -268,6 +272,13 @@ class FitProblem:
         if (self.model == "compressible") != ("K" in tum):
             raise ConfigError("the compressible model needs 'K' (free or fixed) and the "
                               "incompressible model must not have it")
+
+    @property
+    def law(self):
+        """The growth law (:class:`~spheroid.growth.GrowthLaw`) of every simulation."""
+        from ..growth import growth_law
+
+        return growth_law(self.growth)
 
     @property
     def law_parameter_names(self) -> tuple[str, ...]:

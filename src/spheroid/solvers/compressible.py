@@ -49,7 +49,9 @@ volumetric perturbations that the central-difference force balance does not see
 (grid-scale, odd–even) relax at the rate :math:`\lambda = \eta K \max c\,\max J_e`.
 The explicit part is stable only for λΔt ≲ 2; :meth:`CompressibleModel.max_time_step`
 returns 1/max(λ, β̃), the automatic step honours it and a fixed step above twice that
-is refused (K = 10 needs Δt ≤ 0.14 day, K = 10⁴ needs Δt ≤ 1.4·10⁻⁴ day).
+is refused (K = 10 needs Δt ≤ 0.14 day, K = 10⁴ needs Δt ≤ 1.4·10⁻⁴ day). The
+linearly implicit ``scheme="ros2"`` (:mod:`.compressible_stiff`, second order) has no
+such bound: its step is set by accuracy.
 
 **β̃ default.** ``beta_tilde = max(1/dt_ref, ηK/2)`` with ``dt_ref`` the fixed
 step ``dt`` or ``dt_max``: the damping acts on the time scale of one step
@@ -68,11 +70,16 @@ load at t = 0 presses on it (F_ext(R0) ≠ 0, e.g. a constant pressure), the tis
 compressed elastically at once: the initial state is the exact uniform equilibrium
 :math:`f_{er} = f_{e\theta} = J^{1/3}`, :math:`R(0) = J^{1/3}R_0` with
 :math:`K(J - 1) = -F_{ext}(J^{1/3}R_0)` (for a pressure P: J = 1 − P/K), with
-:math:`F_g = I`. Load switches later in a protocol are relaxed by the damped traction
-equation (time scale 1/β̃).
+:math:`F_g = I`. At a load switch later in a protocol the tissue jumps to the elastic
+equilibrium of the new load with the growth tensor frozen (Newton on the discrete force
+balance, :mod:`.compressible_elastic`, called by :func:`spheroid.simulate`); option
+``switch_response="damped"`` relaxes it by the damped traction equation instead (time
+scale 1/β̃).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from scipy.linalg import solve_banded
@@ -137,7 +144,9 @@ class CompressibleModel:
         self.h = 1.0 / N
         self.centre = options.centre
         self.beta_tilde = default_beta_tilde(options, parameters)
-        if options.dt is not None and self.beta_tilde * options.dt > 2.0:
+        self.scheme = options.scheme
+        if options.dt is not None and self.beta_tilde * options.dt > 2.0 \
+                and options.scheme != "ros2":
             raise ParameterError(
                 f"option 'beta_tilde' = {self.beta_tilde:g} /day with the fixed step dt = "
                 f"{options.dt:g} day gives beta_tilde*dt = {self.beta_tilde * options.dt:.3g} "
@@ -192,7 +201,10 @@ class CompressibleModel:
 
     def max_time_step(self, y: np.ndarray, e: dict | None = None) -> float:
         r"""Stability bound of the explicit step [day]: 1/max(λ, β̃) with
-        :math:`\lambda = \eta K\max c\,\max J_e` (see the module docstring)."""
+        :math:`\lambda = \eta K\max c\,\max J_e` (see the module docstring); no bound
+        (inf) for the linearly implicit ``scheme="ros2"`` (:mod:`.compressible_stiff`)."""
+        if self.scheme == "ros2":
+            return math.inf
         s = self.slices
         J = cm.elastic_jacobian(y[s["fe_r"]], y[s["fe_theta"]])
         lam = self.p.eta * self.p.K * max(float(np.max(y[self.c_slice])), 1e-12) \

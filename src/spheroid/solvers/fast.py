@@ -41,7 +41,7 @@ from ._jit import KERNEL_OPTIONS, specialise
 from ._jit import jit_formula as _jit_formula
 from .grid import _nutrient_stencil
 from .incompressible import IncompressibleModel, saved_fields
-from .stepping import LoopKernels
+from .stepping import LoopKernels, no_own_step
 
 __all__ = ["FastIncompressibleModel", "LOAD_FREE", "LOAD_PRESSURE", "LOAD_GEL"]
 
@@ -340,6 +340,9 @@ def _k_switch(ctx, y, kind, a, b):
     return -1
 
 
+_k_no_step = _jit_kernel(no_own_step)
+
+
 @_jit
 def _saved_kinematics(Y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F_ext,
                       P, GAMMA, V):
@@ -367,7 +370,7 @@ def _law_kernels(law):
         kernels = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
             constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
-            step_change=_k_step_change, switch=_k_switch, compiled=True,
+            step_change=_k_step_change, switch=_k_switch, step=_k_no_step, compiled=True,
             key=("incompressible",) + key, bindings=tuple(b.items()))
         _KERNELS[key] = (kernels, specialise(_saved_kinematics, b))
     return _KERNELS[key]

@@ -39,7 +39,7 @@ from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from .compressible import CompressibleModel
 from .fast import LOAD_GEL, LOAD_PRESSURE, _jit, _jit_formula, _jit_kernel
-from .stepping import LoopKernels
+from .stepping import LoopKernels, no_own_step
 
 __all__ = ["FastCompressibleModel"]
 
@@ -514,6 +514,9 @@ def _k_switch(ctx, y, kind, a, b):
     return -1
 
 
+_k_no_step = _jit_kernel(no_own_step)
+
+
 class FastCompressibleModel(CompressibleModel):
     """The compressible model with a compiled time loop (``backend="numba"``).
 
@@ -557,8 +560,9 @@ class FastCompressibleModel(CompressibleModel):
 
     def loop_kernels(self) -> LoopKernels:
         """The compiled kernels (with this model's growth law) for the one time loop;
-        ``velocity="paper"`` has none and runs the reference kernels."""
-        if self.velocity != "discrete":
+        ``velocity="paper"`` and ``scheme="ros2"`` have none and run the reference
+        kernels."""
+        if self.velocity != "discrete" or self.scheme == "ros2":
             return super().loop_kernels()
         return _law_kernels(self.law)
 
@@ -585,6 +589,6 @@ def _law_kernels(law):
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
             constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
-            step_change=_k_step_change, switch=_k_switch, compiled=True,
+            step_change=_k_step_change, switch=_k_switch, step=_k_no_step, compiled=True,
             key=("compressible",) + key, bindings=(("_rates", law.rates),))
     return _KERNELS[key]

@@ -105,6 +105,9 @@ _LABELS = {Status.SUCCESS: "success", Status.VANISHED: "vanished",
 # plain integers for the loop (Numba and Python alike)
 _SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF, _STEP_CHANGE = (
     int(s) for s in Status)
+#: scheme codes of the loop: ARS(2,2,2), Euler, a whole step by the model (``step``)
+SCHEME_ARS, SCHEME_EULER, SCHEME_OWN = 0, 1, 2
+_SCHEME_CODES = {"imex2": SCHEME_ARS, "euler": SCHEME_EULER, "ros2": SCHEME_OWN}
 #: breakdown codes the loop itself sets (a model's codes are >= 0)
 CODE_STEP_CHANGE = -2
 
@@ -188,7 +191,7 @@ def message_vanished(R: float, R_vanish: float, t: float) -> str:
 
 # ----------------------------------------------------------------------- the loop
 def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
-            load_b, euler, fixed_dt, dt_max, cfl, cfl_max, max_change, h, R_vanish,
+            load_b, scheme, fixed_dt, dt_max, cfl, cfl_max, max_change, h, R_vanish,
             max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad):
     """Advance ``y`` in place through ``checkpoints`` (see the module docstring).
 
@@ -277,7 +280,9 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 dt = remaining / n_sub
             # --- one step
             ok2 = True
-            if euler:
+            if scheme == SCHEME_OWN:  # a whole step by the model (e.g. linearly implicit)
+                ok2 = _loop_step(ctx, y, kind, la, lb, dt, K1, y3)
+            elif scheme == SCHEME_EULER:
                 _axpy(y3, y, dt, K1)
                 _loop_constrain(ctx, y3)
                 _loop_implicit_solve(ctx, y3, dt)
@@ -402,7 +407,7 @@ _axpy2 = _axpy2_numpy
 
 # -------------------------------------------------------------- kernel bundles
 _KERNEL_NAMES = ("rhs", "implicit_solve", "implicit_add", "constrain", "breakdown",
-                 "step_bound", "step_change", "switch")
+                 "step_bound", "step_change", "switch", "step")
 
 
 @dataclass(frozen=True, eq=False)
@@ -423,6 +428,7 @@ class LoopKernels:
     step_bound: Callable
     step_change: Callable
     switch: Callable
+    step: Callable
     compiled: bool
     key: tuple = ()
     bindings: tuple = ()
@@ -520,12 +526,26 @@ def _ref_switch(ctx, y, kind, a, b):
     return -1
 
 
+def _ref_step(ctx, y, kind, a, b, dt, K1, out):
+    """A whole step by the model: ``scheme="ros2"`` (compressible, linearly implicit)."""
+    from .compressible_stiff import ros2_step
+
+    out[:] = ros2_step(ctx.model, y, ctx.loads[(kind, a, b)], dt, K1)
+    return True
+
+
+def no_own_step(ctx, y, kind, a, b, dt, K1, out):
+    """``step`` kernel of a bundle without a scheme of its own (never called)."""
+    return False
+
+
 #: the NumPy kernels: every model's readable methods (rhs, nutrient_coefficients,
 #: constrain, check, max_time_step, step_change) driven by the same loop
 REFERENCE_KERNELS = LoopKernels(
     rhs=_ref_rhs, implicit_solve=_ref_implicit_solve, implicit_add=_ref_implicit_add,
     constrain=_ref_constrain, breakdown=_ref_breakdown, step_bound=_ref_step_bound,
-    step_change=_ref_step_change, switch=_ref_switch, compiled=False, key=("reference",))
+    step_change=_ref_step_change, switch=_ref_switch, step=_ref_step, compiled=False,
+    key=("reference",))
 
 
 def relative_change(old: np.ndarray, new: np.ndarray) -> float:
@@ -637,7 +657,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     fixed = options.dt if options.dt is not None else -1.0
     while True:
         status = run(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, kinds, la,
-                     lb, options.scheme == "euler", fixed, options.dt_max, options.cfl,
+                     lb, _SCHEME_CODES[options.scheme], fixed, options.dt_max, options.cfl,
                      options.cfl_max, options.max_step_change, 1.0 / model.N,
                      options.vanish_fraction * R0, options.max_steps, trace_t, trace_R,
                      y_out, out_load_idx, y_bad)
@@ -666,6 +686,14 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
                            loads[seg_load[min(int(state[S_KC]), seg_load.size - 1)]])
     if progress is not None:
         progress(t if status != Status.SUCCESS else t_end, t_end)
+    res.wall_s = _time.perf_counter() - wall0
+    if res.dt_min == math.inf:
+        res.dt_min = 0.0
+    return res
+
+
+def _finish(res: IntegrationResult, wall0: float) -> IntegrationResult:
+    """Set the wall time (and dt_min = 0 if no step was taken) of a result."""
     res.wall_s = _time.perf_counter() - wall0
     if res.dt_min == math.inf:
         res.dt_min = 0.0
@@ -716,3 +744,4 @@ _loop_breakdown = _ref_breakdown
 _loop_step_bound = _ref_step_bound
 _loop_step_change = _ref_step_change
 _loop_switch = _ref_switch
+_loop_step = _ref_step
