@@ -381,8 +381,8 @@ class FastIncompressibleModel(IncompressibleModel):
 
     Same state vector, initial state, output fields and checks as
     :class:`~spheroid.solvers.incompressible.IncompressibleModel` (which it extends); only
-    :meth:`integrate` differs: it runs :func:`stepping.integrate`'s algorithm in one
-    compiled call.
+    :meth:`loop_kernels` differs: the one time loop runs compiled with this module's
+    kernels, in one call.
     """
 
     def __init__(self, parameters, N: int, law=None, theta=None):

@@ -522,9 +522,9 @@ class FastCompressibleModel(CompressibleModel):
 
     Same state vector, initial state (including the elastic pre-load), output fields,
     diagnostics and checks as :class:`~spheroid.solvers.compressible.CompressibleModel`
-    (which it extends); only :meth:`integrate` differs: for ``velocity="discrete"`` it
-    runs :func:`stepping.integrate`'s algorithm in one compiled call (``"paper"`` runs
-    the reference loop).
+    (which it extends); only :meth:`loop_kernels` differs: for ``velocity="discrete"``
+    the one time loop runs compiled with this module's kernels, in one call
+    (``velocity="paper"`` and ``scheme="ros2"`` run the reference kernels).
     """
 
     def __init__(self, parameters, N: int, options, law=None, theta=None):
