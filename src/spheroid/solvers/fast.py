@@ -263,7 +263,7 @@ def _check(y, n):
 
 # ---------------------------------------------- the kernels of the one time loop
 # ctx = (xi, inv_xi, inv_xi3, w_left, w_right, lower, diag, upper, tumour, theta, D,
-#        uptake, wk); wk rows: fe_r, q, gamma, G_rr, G_tt, vt, p, v, cp, dp, A c
+#        uptake, then 11 work arrays: fe_r, q, gamma, G_rr, G_tt, vt, p, v, cp, dp, A c)
 _NW = 11
 
 
@@ -271,25 +271,24 @@ _NW = 11
 def _k_rhs(ctx, y, kind, a, b, dy):
     """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, True)."""
     xi = ctx[0]
-    wk = ctx[12]
     n = xi.size
     F_ext = _traction(kind, a, b, y[4 * n])
     vmax = _rhs(y, n, xi, ctx[1], ctx[2], ctx[3], ctx[4], 1.0 / (n - 1), ctx[8], ctx[9],
-                F_ext, dy, wk[0], wk[1], wk[2], wk[3], wk[4], wk[5], wk[6], wk[7])
+                F_ext, dy, ctx[12], ctx[13], ctx[14], ctx[15], ctx[16], ctx[17], ctx[18],
+                ctx[19])
     return vmax, True
 
 
 @_jit_kernel
 def _k_implicit_solve(ctx, y, theta_dt):
-    wk = ctx[12]
     _nutrient_solve(y, ctx[0].size, ctx[5], ctx[6], ctx[7], ctx[10], ctx[11], theta_dt,
-                    wk[8], wk[9])
+                    ctx[20], ctx[21])
 
 
 @_jit_kernel
 def _k_implicit_add(ctx, y_stage, w, out):
     n = ctx[0].size
-    Ac = ctx[12][10]
+    Ac = ctx[22]
     _nutrient_apply(y_stage, n, ctx[5], ctx[6], ctx[7], ctx[10], ctx[11], Ac)
     for i in range(n):
         out[n + i] += w * Ac[i]
@@ -396,11 +395,11 @@ class FastIncompressibleModel(IncompressibleModel):
     def kernel_context(self) -> tuple:
         """``ctx`` of the compiled kernels: grid, quadrature, stencil, parameters, work."""
         q = self.quad
-        wk = np.empty((_NW, self.N + 1))
+        wk = tuple(np.empty(self.N + 1) for _ in range(_NW))  # separate arrays: no views
         return (self.xi, self.inv_xi, q.inv_xi3, q.w_left, q.w_right, self._lower,
                 self._diag, self._upper, tuple(self.tumour.tolist()),
                 tuple(self.theta.tolist()), float(self.p.D),
-                float(self.p.gamma_c), wk)
+                float(self.p.gamma_c)) + wk
 
     def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
         """The saved fields of all saved states at once, shape (n_t, N+1) each.
