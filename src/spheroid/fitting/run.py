@@ -307,7 +307,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
         "spheroid_version": __version__,
         **ident,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json) + "\n")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=json_default) + "\n")
     first = config.stages[0].targets[0]
     (out / "best_parameters.toml").write_text(
         _run_toml(config, summary["parameters"], first))
@@ -334,7 +334,8 @@ def _origin(config: FitConfig) -> str:
     return "experiment"
 
 
-def _json(o):
+def json_default(o):
+    """``json.dumps`` default for NumPy scalars and arrays (and anything else as text)."""
     if isinstance(o, (np.floating, np.integer)):
         return o.item()
     if isinstance(o, np.ndarray):

@@ -41,6 +41,7 @@ from .. import __version__
 from ..errors import ConfigError
 from ..fitting.config import FitConfig
 from ..fitting.objective import aicc
+from ..fitting.run import json_default
 from ..fitting.search import Evaluator
 from .likelihood import NoiseModel, half_widths
 from .outputs import corner_figure, inference_data, parameter_summary, predictive_figure
@@ -174,7 +175,7 @@ def _profile_hook(problem, out: Path, best_x, *, noise: str, workers: int,
                               workers=workers, cache_path=out / "profile_evaluations.jsonl",
                               progress=progress)
     d = prof.to_dict()
-    (out / "profile.json").write_text(json.dumps(_finite(d), indent=2, default=_json,
+    (out / "profile.json").write_text(json.dumps(_finite(d), indent=2, default=json_default,
                                                  allow_nan=False) + "\n")
     try:
         import matplotlib
@@ -404,13 +405,6 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     return summary
 
 
-def _json(o):
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
-
 
 def _finite(o):
     """The same structure with non-finite floats as None (JSON has no inf/NaN)."""
@@ -429,7 +423,7 @@ def _write(out: Path, idata, summary, problem, logpost, priors, U, R_dense, t_de
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
         idata.to_netcdf(str(tmpd / "posterior.nc"))
-        text = json.dumps(_finite(summary), indent=2, default=_json, allow_nan=False)
+        text = json.dumps(_finite(summary), indent=2, default=json_default, allow_nan=False)
         (tmpd / "summary.json").write_text(text + "\n")
         if figures:
             import matplotlib
