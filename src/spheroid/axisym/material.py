@@ -31,7 +31,8 @@ import numpy as np
 
 __all__ = ["COMPONENTS", "det", "inv", "elastic_part", "first_invariant", "strain_energy",
            "piola_elastic", "piola", "cauchy", "piola_derivative", "tangent",
-           "rearrangement_tensor", "growth_increment"]
+           "rearrangement_tensor", "principal_radial_state", "principal_frame_tensor",
+           "growth_increment"]
 
 #: order of the non-zero components of a block-diagonal axisymmetric tensor (row, col)
 COMPONENTS = ((0, 0), (0, 1), (1, 0), (1, 1), (2, 2))
@@ -162,6 +163,88 @@ def rearrangement_tensor(Fe, beta):
     out = beta * C
     for i in range(3):
         out[..., i, i] -= beta * I1 / 3.0
+    return out
+
+
+def principal_radial_state(Fe, mu, K):
+    r"""The radially symmetric state a growth law sees at a general axisymmetric point.
+
+    The growth-law interface (:mod:`spheroid.growth.base`) is written for radial
+    symmetry: a "radial" principal direction and a doubly repeated "hoop" one. In
+    axisymmetry :math:`e_\theta` is a principal direction of :math:`\mathbf C_e`,
+    :math:`\mathbf B_e` and σ, so the hoop values are exact:
+    :math:`f_{e\theta} = F_{e,\theta\theta}`, :math:`\sigma_{\theta\theta}`. Of the
+    two in-plane (r–z) principal values :math:`\lambda_{1,2}` of :math:`\mathbf C_e`
+    (= those of :math:`\mathbf B_e`), the one that differs more from the hoop value
+    :math:`\lambda_\theta = F_{e,\theta\theta}^2` plays the radial role: the other,
+    the closer one, is the one merged with the hoop value into the repeated pair, which
+    keeps the discarded anisotropy :math:`|\lambda_t - \lambda_\theta|` the smaller of
+    the two. In radial symmetry the in-plane values are :math:`f_{er}^2` (along the
+    position vector) and :math:`f_{e\theta}^2` (meridional tangent), so this returns the
+    radial state exactly; it is local, frame-free and needs no centre.
+
+    Parameters
+    ----------
+    Fe : ndarray (..., 3, 3)
+        Elastic deformation gradient (block form, basis (e_r, e_z, e_θ)).
+    mu, K : float or ndarray
+        Shear and bulk moduli [μ].
+
+    Returns
+    -------
+    fe_r, fe_theta : ndarray
+        :math:`\sqrt{\lambda_n}` (chosen in-plane principal elastic stretch) and the hoop
+        stretch :math:`F_{e,\theta\theta}`.
+    sigma_rr, sigma_tt : ndarray
+        Principal Cauchy stresses [μ] along the chosen in-plane direction and the hoop:
+        :math:`\mu J_e^{-5/3}(\lambda - I_1/3) + K(J_e - 1)` (σ is coaxial with
+        :math:`\mathbf B_e`), with the true :math:`J_e` and :math:`I_1`.
+    N : ndarray (2, ...)
+        Unit in-plane principal direction of :math:`\mathbf C_e` (the grown-state
+        frame, where :math:`\tilde{\boldsymbol\Gamma}` acts) belonging to
+        :math:`\lambda_n`.
+    """
+    C = _mm(np.swapaxes(Fe, -1, -2), Fe)
+    a = C[..., 0, 0]
+    d = C[..., 1, 1]
+    b = 0.5 * (C[..., 0, 1] + C[..., 1, 0])
+    m = 0.5 * (a + d)
+    delta = np.sqrt((0.5 * (a - d)) ** 2 + b * b)
+    lam1, lam2 = m + delta, m - delta
+    phi = 0.5 * np.arctan2(2.0 * b, a - d)          # direction of lam1
+    lam_h = Fe[..., 2, 2] ** 2
+    pick1 = np.abs(lam1 - lam_h) >= np.abs(lam2 - lam_h)
+    lam_n = np.where(pick1, lam1, lam2)
+    cs, sn = np.cos(phi), np.sin(phi)
+    N = np.stack([np.where(pick1, cs, -sn), np.where(pick1, sn, cs)])
+    J = det(Fe)
+    I1 = lam1 + lam2 + lam_h
+    amp = mu * J ** (-5.0 / 3.0)
+    iso = -amp * I1 / 3.0 + K * (J - 1.0)
+    return (np.sqrt(lam_n), np.abs(Fe[..., 2, 2]), amp * lam_n + iso, amp * lam_h + iso, N)
+
+
+def principal_frame_tensor(N, G_rr, G_tt):
+    r"""The growth-state rate :math:`\tilde{\boldsymbol\Gamma}_D = \Gamma_{D,rr}\,
+    \mathbf N\otimes\mathbf N + \Gamma_{D,\theta\theta}(\mathbf T\otimes\mathbf T
+    + \mathbf e_\theta\otimes\mathbf e_\theta)` of a law's radial components
+    [1/day], with N from :func:`principal_radial_state` and T ⊥ N in the (r, z) plane.
+
+    Its trace is :math:`\Gamma_{D,rr} + 2\Gamma_{D,\theta\theta}` (zero for a law
+    that obeys the interface); it is symmetric and coaxial with :math:`\mathbf C_e`, so
+    its push-forward :math:`\mathbf F_e\tilde{\boldsymbol\Gamma}_D\mathbf F_e^{-1}` is
+    the same combination of the principal directions of :math:`\mathbf B_e`.
+    """
+    G_rr = np.asarray(G_rr, dtype=float)
+    G_tt = np.asarray(G_tt, dtype=float)
+    shape = np.broadcast_shapes(N.shape[1:], G_rr.shape, G_tt.shape)
+    out = np.zeros(shape + (3, 3))
+    dG = G_rr - G_tt
+    out[..., 0, 0] = G_tt + dG * N[0] * N[0]
+    out[..., 1, 1] = G_tt + dG * N[1] * N[1]
+    out[..., 0, 1] = dG * N[0] * N[1]
+    out[..., 1, 0] = out[..., 0, 1]
+    out[..., 2, 2] = G_tt
     return out
 
 

@@ -53,16 +53,13 @@ def model_from_config(config):
         a = c = config.R0
     else:
         a, c = g["a"], g["c"]
-    growth = getattr(config, "growth", "paper")
-    if growth != "paper" or getattr(config, "growth_parameters", {}):
-        raise ConfigError(f"[growth] law = {growth!r}: the axisymmetric solver has the "
-                          "tensor form of the paper's law only; remove [growth] or use the "
-                          "radial solver")
     try:
         return AxisymmetricModel(config.parameters, config.load, a, c, h=g.get("h"),
                                  h_surface=g.get("h_surface"),
                                  gel_extent=g.get("gel_extent", 10.0),
-                                 gel_K=g.get("gel_K", 100.0), wall_z=g.get("wall_z"))
+                                 gel_K=g.get("gel_K", 100.0), wall_z=g.get("wall_z"),
+                                 growth=config.growth,
+                                 growth_parameters=config.growth_parameters)
     except ParameterError as exc:
         raise ConfigError(f"[geometry] {exc}") from None
 
@@ -85,9 +82,11 @@ def run_config(config, out, *, progress=None) -> dict:
             "message": res.message,
             "model": "compressible",
             "geometry": dict(config.geometry or {}),
-            "growth_law": "paper",
-            "growth_parameters": {},
-            "ignored_parameters": [],
+            "growth_law": model.law.name,
+            "growth_parameters": dict(zip(model.law.parameter_names,
+                                          model.theta.tolist(), strict=True)),
+            "growth_law_dissipative": bool(model.law.dissipative),
+            "ignored_parameters": list(model.law.ignored()),
             "R0_um": float(res.R[0]),
             "t_final_day": float(res.t[-1]),
             "R_final_um": float(res.R[-1]),

@@ -23,8 +23,11 @@ the body; axis and mirror plane are symmetry boundaries), compressible model:
 * **Growth** (paper Eqs. ``eq:Fg_evol``, ``eq:Gamma_decomp``, ``eq:gamma_D``):
   :math:`\dot{\mathbf F}_g = \tilde{\boldsymbol\Gamma}\mathbf F_g`,
   :math:`\tilde{\boldsymbol\Gamma} = \tfrac13\gamma\mathbf I
-  + \beta\,\mathrm{dev}(\mathbf F_e^T\mathbf F_e)`, γ from the growth-law interface
-  (:func:`spheroid.growth.growth_law`), updated by exact exponentials of the rate.
+  + \beta\,\mathrm{dev}(\mathbf F_e^T\mathbf F_e)` for the paper's law, γ from the
+  growth-law interface (:func:`spheroid.growth.growth_law`); any other registered law
+  gives γ and its (Γ_D,rr, Γ_D,θθ) at the principal radial state and is applied in that
+  principal frame (:meth:`AxisymmetricModel.growth_rates`); updated by exact
+  exponentials of the rate.
 
 One step (:meth:`AxisymmetricModel.step`): Heun predictor–corrector for F_g with BDF2
 for the nutrient (second order), or the first-order explicit update.
@@ -128,8 +131,12 @@ class AxisymmetricModel:
         values lock the quadratic triangles — see docs/axisymmetric.md).
     wall_z : float, optional
         Rigid frictionless plates at z = ±wall_z [µm] (penalty contact).
-    growth : str
-        Growth law name (only ``"paper"``: its rearrangement is written in tensor form).
+    growth : str or GrowthLaw
+        Growth law (:func:`spheroid.growth.growth_law`; default the paper's). Any law that
+        applies to the compressible model; see :meth:`growth_rates` for how its
+        radial-symmetry interface is evaluated at a general (r, z) state.
+    growth_parameters : mapping, optional
+        The law's own parameters (defaults for those omitted), as ``[growth]`` gives them.
     scheme : {"heun", "euler"}
         Time integration of growth and nutrient (see :meth:`step`).
     """
@@ -138,7 +145,8 @@ class AxisymmetricModel:
                  h: float | None = None, h_surface: float | None = None,
                  gel_extent: float = 10.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
-                 growth: str = "paper", scheme: str = "heun", newton_tol: float = 1e-7,
+                 growth="paper", growth_parameters=None, scheme: str = "heun",
+                 newton_tol: float = 1e-7,
                  max_newton: int = 25):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
@@ -155,13 +163,16 @@ class AxisymmetricModel:
         if isinstance(load, Gel) and load.R_ref is not None:
             raise ParameterError("axisymmetric solver: the gel is stress-free at t = 0; "
                                  f"R_ref = {load.R_ref} is not supported (leave it unset)")
+        from ..growth.paper import paper_rates
+
         law = growth_law(growth)
-        if law.name != "paper":
-            raise ParameterError(f"axisymmetric solver: growth law {growth!r} is not "
-                                 "supported; only 'paper' has a tensor form of Gamma_D here")
+        law.require_model("compressible")
         self.law = law
+        self.theta = law.theta(growth_parameters)
+        # the paper's own law keeps its tensor rearrangement beta dev(C_e); every other
+        # law is evaluated in the principal frame (material.principal_radial_state)
+        self._paper_tensor = law.rates is paper_rates
         self.tumour = tumour_array(parameters)
-        self.theta = np.zeros(0)
         self.p = parameters
         self.load = load
         self.semi_a, self.semi_c = float(a), float(c)
@@ -407,10 +418,23 @@ class AxisymmetricModel:
         return np.einsum("eqa,ae->eq", self.phi, self.c[self.cdofs])
 
     def growth_rates(self):
-        r"""(γ, Γ̃) at the tumour quadrature points from the current state."""
-        p = self.p
+        r"""(γ, Γ̃) at the tumour quadrature points from the current state.
+
+        The paper's law: γ from its rates at the equivalent radial state (same J_e and
+        I_1: exact, its γ depends on nothing else) and
+        :math:`\tilde\Gamma_D = \beta\,\mathrm{dev}\,\mathbf C_e`
+        (:func:`.material.rearrangement_tensor`). Any other law: its rates at the
+        principal radial state (:func:`.material.principal_radial_state`: hoop values
+        exact, the in-plane principal value differing most from the hoop one as the
+        radial one), with the true J_e, ρ = 1/J_e, p = I_1/3 − σ_N, ξ = |x|/R, R the
+        volume-equivalent radius; its (Γ_D,rr, Γ_D,θθ) applied in that principal frame
+        (:func:`.material.principal_frame_tensor`). Both are exact in radial symmetry.
+        """
         F, Fe, J, I1 = self.tumour_state()
         c = self.c_at_quadrature()
+        if not self._paper_tensor:
+            return self._plugin_rates(Fe, J, I1, c)
+        p = self.p
         fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
         K = p.K
         s_rr = sigma_rr_compressible(fe_r, fe_t, K)
@@ -423,6 +447,23 @@ class AxisymmetricModel:
                                      s_rr, s_tt, I1 / 3.0 - sN, 1.0 / J, xi, Req,
                                      self.tumour, self.theta)
         G = mat.rearrangement_tensor(Fe, p.beta)
+        for i in range(3):
+            G[..., i, i] += gamma / 3.0
+        return gamma, G
+
+    def _plugin_rates(self, Fe, J, I1, c):
+        te = self.tumour_el
+        fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te], self.Kb[te])
+        sN = self.Kb[te] * (J - 1.0)            # tr(sigma)/3: the deviatoric part is traceless
+        x = self.current_quadrature_points()[:, te]
+        Req = self.radius()
+        xi = np.hypot(x[0], x[1]) / Req
+        gamma, G_rr, G_tt = self.law.rates(c, J, mat.det(self.Fg[te]), fe_r, fe_t, s_rr,
+                                           s_tt, I1 / 3.0 - sN, 1.0 / J, xi, Req,
+                                           self.tumour, self.theta)
+        gamma = np.broadcast_to(np.asarray(gamma, dtype=float), J.shape).copy()
+        G = mat.principal_frame_tensor(N, np.broadcast_to(G_rr, J.shape),
+                                       np.broadcast_to(G_tt, J.shape))
         for i in range(3):
             G[..., i, i] += gamma / 3.0
         return gamma, G
@@ -590,7 +631,12 @@ class AxisymmetricModel:
         r"""Stability limit of the explicit growth update, :math:`2/(\eta K)` [day]: the
         growth law's volumetric feedback :math:`\partial\gamma/\partial J_e \approx
         \eta c K` (c ≤ 1) is integrated explicitly (Euler and Heun are stable for
-        :math:`\lambda\Delta t \le 2`)."""
+        :math:`\lambda\Delta t \le 2`). This is the paper's law's feedback rate; for a
+        law that does not read η (``"eta"`` not in its ``uses``) there is no a-priori
+        limit (``inf``), and a step that is too large shows up
+        as a reported breakdown (Newton failure, J_e ≤ 0)."""
+        if not self._paper_tensor and "eta" not in self.law.uses:
+            return math.inf
         return 2.0 / (self.p.eta * self.p.K)
 
     # ------------------------------------------------------------------ time loop
