@@ -94,14 +94,14 @@ def test_principal_state_at_a_general_state_is_exact_in_the_hoop_and_traceless()
                          - mat.rearrangement_tensor(Fe, 0.3))) > 1e-2
 
 
-def _radial(params, law, gp, t_end, load=Free()):
-    return simulate(params, load, 50.0, t_end, model="compressible",
+def _radial(params, law, gp, t_end):
+    return simulate(params, Free(), 50.0, t_end, model="compressible",
                     output_interval=t_end / 2, growth=law, growth_parameters=gp,
                     options=SolverOptions(backend="numpy"))
 
 
-def _axisym(params, law, gp, t_end, dt, load=Free(), h=10.0):
-    m = AxisymmetricModel(params, load, 50.0, 50.0, h=h, growth=law, growth_parameters=gp)
+def _axisym(params, law, gp, t_end, dt, h=10.0):
+    m = AxisymmetricModel(params, Free(), 50.0, 50.0, h=h, growth=law, growth_parameters=gp)
     res = m.run(t_end, dt=dt, output_interval=t_end / 2, keep_snapshots=False)
     assert res.status == "success", res.message
     return m, res
