@@ -184,6 +184,22 @@ def test_law_models_and_parameters_are_honoured():
         == pytest.approx(2.0 / (P1.eta * P1.K))
 
 
+def test_a_law_returning_nan_is_reported_as_a_breakdown_naming_the_law():
+    def nan_after_half_a_day(c, J_e, J_g, fe_r, fe_theta, sigma_rr, sigma_tt, p, rho, xi,
+                             R, tumour, theta):
+        gamma = 0.3 + 0.0 * c
+        with np.errstate(divide="ignore"):
+            gamma = gamma / (J_g < 1.1)                   # inf once J_g reaches 1.1
+        return gamma, 0.0 * c, 0.0 * c
+
+    law = GrowthLaw(name="blows-up", rates=nan_after_half_a_day, uses=())
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0, growth=law)
+    res = m.run(1.0, dt=0.1, output_interval=0.5, keep_snapshots=False)
+    assert res.status == "breakdown"
+    assert "'blows-up'" in res.message and "non-finite" in res.message
+    assert "t = 0.3" in res.message                   # J_g = e^{0.3 t} passes 1.1 there
+
+
 def test_spheroid_run_with_a_growth_table(tmp_path):
     cfg = {"model": "compressible", "parameter_set": "table1-compressible",
            "initial": {"R0": 50.0}, "load": {"kind": "free"},

@@ -226,6 +226,7 @@ class AxisymmetricModel:
         self._rows = rows.ravel()
         self._cols = np.swapaxes(rows, 1, 2).ravel()
         self.u = np.zeros(self.ndof)
+        self._t = 0.0
         self._u_prev = None
         self._dt_prev = None
         self._c_prev = None
@@ -462,8 +463,19 @@ class AxisymmetricModel:
                                            s_tt, I1 / 3.0 - sN, 1.0 / J, xi, Req,
                                            self.tumour, self.theta)
         gamma = np.broadcast_to(np.asarray(gamma, dtype=float), J.shape).copy()
-        G = mat.principal_frame_tensor(N, np.broadcast_to(G_rr, J.shape),
-                                       np.broadcast_to(G_tt, J.shape))
+        G_rr = np.broadcast_to(np.asarray(G_rr, dtype=float), J.shape)
+        G_tt = np.broadcast_to(np.asarray(G_tt, dtype=float), J.shape)
+        bad = ~(np.isfinite(gamma) & np.isfinite(G_rr) & np.isfinite(G_tt))
+        if np.any(bad):
+            i = np.unravel_index(np.argmax(bad), bad.shape)
+            raise SolverError(
+                f"axisymmetric solver: growth law {self.law.name!r} returned a non-finite "
+                f"rate at {int(bad.sum())} quadrature point(s) near t = {self._t:g} day, "
+                f"e.g. at (r, z) = ({x[0][i]:.4g}, {x[1][i]:.4g}) um with c = {c[i]:.4g}, "
+                f"J_e = {J[i]:.4g}, fe_r = {fe_r[i]:.4g}, fe_theta = {fe_t[i]:.4g}, "
+                f"sigma_rr = {s_rr[i]:.4g}, sigma_tt = {s_tt[i]:.4g}; check the law's "
+                "[growth] parameters or reduce [solver] dt")
+        G = mat.principal_frame_tensor(N, G_rr, G_tt)
         for i in range(3):
             G[..., i, i] += gamma / 3.0
         return gamma, G
@@ -526,6 +538,7 @@ class AxisymmetricModel:
         t_n, one growth update, equilibrium, backward-Euler nutrient.
         """
         te = self.tumour_el
+        self._t = t
         t0 = time.perf_counter()
         gamma, G = self.growth_rates()
         self.gamma = gamma
