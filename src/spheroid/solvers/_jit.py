@@ -25,9 +25,12 @@ import types
 from collections.abc import Callable, Mapping
 
 import numba
+from numba.core import cgutils
+from numba.core import types as nbtypes
 from numba.core.registry import CPUDispatcher
+from numba.extending import intrinsic
 
-__all__ = ["specialise", "jit_formula", "FORMULA_OPTIONS", "KERNEL_OPTIONS"]
+__all__ = ["specialise", "jit_formula", "borrowed", "FORMULA_OPTIONS", "KERNEL_OPTIONS"]
 
 #: options of a compiled formula: inlined into the caller
 FORMULA_OPTIONS = {"inline": "always", "error_model": "numpy"}
@@ -38,6 +41,29 @@ KERNEL_OPTIONS = {"fastmath": False, "nogil": True, "error_model": "numpy"}
 
 _COMPILED: dict[tuple[int, str], CPUDispatcher] = {}
 _SOURCE_DIGESTS: dict[int, str | None] = {}
+
+
+@intrinsic
+def borrowed(typingctx, arr):
+    """``arr`` without reference counting: the same array (data, shape, strides) with no
+    memory-info pointer, so that Numba's reference-count updates on it are no-ops.
+
+    Numba increments and decrements (atomically) the count of every array it takes out of
+    a tuple or passes on, per use; in a kernel called twice per time step with a dozen
+    arrays from ``ctx`` that is about 1 µs per step. The caller must hold the owner for
+    as long as the borrowed array is used — true of the kernels, which use the arrays of
+    ``ctx`` only while the loop that holds ``ctx`` runs, and never store them.
+    """
+    if not isinstance(arr, nbtypes.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(arr)(context, builder, value=args[0])
+        ary.meminfo = cgutils.get_null_value(ary.meminfo.type)
+        ary.parent = cgutils.get_null_value(ary.parent.type)
+        return ary._getvalue()
+
+    return arr(arr), codegen
 
 
 def _py_func(obj) -> types.FunctionType | None:

@@ -38,6 +38,7 @@ import numpy as np
 from .. import constitutive as cm
 from ..growth.paper import paper_rates
 from ._jit import KERNEL_OPTIONS, specialise
+from ._jit import borrowed as _b
 from ._jit import jit_formula as _jit_formula
 from .grid import _nutrient_stencil
 from .incompressible import IncompressibleModel, saved_fields
@@ -269,27 +270,29 @@ _NW = 11
 
 @_jit_kernel
 def _k_rhs(ctx, y, kind, a, b, dy):
-    """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, True)."""
-    xi = ctx[0]
+    """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, True). The arrays of ``ctx``
+    are :func:`~._jit.borrowed` (no reference counting per call)."""
+    xi = _b(ctx[0])
     n = xi.size
     F_ext = _traction(kind, a, b, y[4 * n])
-    vmax = _rhs(y, n, xi, ctx[1], ctx[2], ctx[3], ctx[4], 1.0 / (n - 1), ctx[8], ctx[9],
-                F_ext, dy, ctx[12], ctx[13], ctx[14], ctx[15], ctx[16], ctx[17], ctx[18],
-                ctx[19])
+    vmax = _rhs(_b(y), n, xi, _b(ctx[1]), _b(ctx[2]), _b(ctx[3]), _b(ctx[4]), 1.0 / (n - 1),
+                ctx[8], ctx[9], F_ext, _b(dy), _b(ctx[12]), _b(ctx[13]), _b(ctx[14]),
+                _b(ctx[15]), _b(ctx[16]), _b(ctx[17]), _b(ctx[18]), _b(ctx[19]))
     return vmax, True
 
 
 @_jit_kernel
 def _k_implicit_solve(ctx, y, theta_dt):
-    _nutrient_solve(y, ctx[0].size, ctx[5], ctx[6], ctx[7], ctx[10], ctx[11], theta_dt,
-                    ctx[20], ctx[21])
+    _nutrient_solve(_b(y), ctx[0].size, _b(ctx[5]), _b(ctx[6]), _b(ctx[7]), ctx[10],
+                    ctx[11], theta_dt, _b(ctx[20]), _b(ctx[21]))
 
 
 @_jit_kernel
 def _k_implicit_add(ctx, y_stage, w, out):
     n = ctx[0].size
-    Ac = ctx[22]
-    _nutrient_apply(y_stage, n, ctx[5], ctx[6], ctx[7], ctx[10], ctx[11], Ac)
+    Ac = _b(ctx[22])
+    _nutrient_apply(_b(y_stage), n, _b(ctx[5]), _b(ctx[6]), _b(ctx[7]), ctx[10], ctx[11],
+                    Ac)
     for i in range(n):
         out[n + i] += w * Ac[i]
 
