@@ -37,6 +37,7 @@ import numpy as np
 from .. import constitutive as cm
 from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
+from ._jit import borrowed as _b
 from .compressible import CompressibleModel
 from .fast import LOAD_GEL, LOAD_PRESSURE, _jit, _jit_formula, _jit_kernel
 from .stepping import LoopKernels, no_own_step
@@ -450,12 +451,13 @@ def _check(y, n, failed):
 
 @_jit_kernel
 def _k_rhs(ctx, y, kind, a, b, dy):
-    """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, ok)."""
+    """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, ok). The arrays are passed
+    :func:`~._jit.borrowed` (no reference counting per call)."""
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
      bb, Ac) = ctx
     n = xi.size
-    vmax, ok = _rhs(y, n, xi, inv_xi, 1.0 / (n - 1), tumour, theta, K, bt, paper_centre,
-                    kind, a, b, dy, wk, pos, ab, bb)
+    vmax, ok = _rhs(_b(y), n, _b(xi), _b(inv_xi), 1.0 / (n - 1), tumour, theta, K, bt,
+                    paper_centre, kind, a, b, _b(dy), _b(wk), _b(pos), _b(ab), _b(bb))
     return vmax, ok
 
 
@@ -464,7 +466,8 @@ def _k_implicit_solve(ctx, y, theta_dt):
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
      bb, Ac) = ctx
     n = xi.size
-    _nutrient_solve(y, n, face2, volume, 1.0 / (n - 1), D, uptake, theta_dt, wk)
+    _nutrient_solve(_b(y), n, _b(face2), _b(volume), 1.0 / (n - 1), D, uptake, theta_dt,
+                    _b(wk))
 
 
 @_jit_kernel
@@ -472,7 +475,9 @@ def _k_implicit_add(ctx, y_stage, w, out):
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
      bb, Ac) = ctx
     n = xi.size
-    _nutrient_apply(y_stage, n, face2, volume, 1.0 / (n - 1), D, uptake, Ac, wk)
+    Ac = _b(Ac)
+    _nutrient_apply(_b(y_stage), n, _b(face2), _b(volume), 1.0 / (n - 1), D, uptake, Ac,
+                    _b(wk))
     for i in range(n):
         out[2 * n + i] += w * Ac[i]
 
