@@ -140,3 +140,31 @@ def test_every_status_has_one_label_and_message():
 
     public = {s.label for s in Status if s is not Status.TRACE_FULL}
     assert public <= set(STATUSES)
+
+
+def test_borrowed_array_is_the_same_memory():
+    """``_jit.borrowed`` (how the kernels pass ctx's arrays on) returns the same data,
+    shape and strides: writes go to the owner, and row views of a borrowed 2-D array work,
+    so the kernels compute on the arrays of ctx themselves."""
+    import numba
+
+    from spheroid.solvers._jit import borrowed
+
+    @numba.njit
+    def fill(a, w):
+        b = borrowed(a)
+        for i in range(b.size):
+            b[i] = 2.0 * b[i] + 1.0
+        rows = borrowed(w)
+        r = rows[1]
+        for i in range(r.size):
+            r[i] = b[i]
+        return b.shape[0], rows.strides[0]
+
+    a = np.arange(5.0)
+    w = np.zeros((3, 5))
+    n, stride = fill(a, w)
+    assert n == 5 and stride == w.strides[0]
+    np.testing.assert_array_equal(a, 2.0 * np.arange(5.0) + 1.0)
+    np.testing.assert_array_equal(w[1], a)
+    np.testing.assert_array_equal(w[0], 0.0)
