@@ -397,3 +397,29 @@ def test_cli_says_when_the_budget_ran_out_before_convergence(tmp_path, capsys):
     assert "did not converge" in err
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["converged"] is False
+
+
+def test_a_growth_law_is_inferred_like_the_paper_law(tmp_path):
+    """[growth] in an infer config: the law's own parameter is sampled and recovered."""
+    from spheroid.inference import run_inference
+
+    times = np.array([0.0, 2.0, 4.0, 6.0])
+    g0 = 0.05
+    rng = np.random.default_rng(5)
+    R = 50.0 * np.exp(g0 * times) * (1 + 0.02 * rng.standard_normal(times.size))
+    R[0] = 50.0
+    _write_csv(tmp_path / "free.csv", Curve("free", "free", times, R,
+                                            R_lower=R * 0.98, R_upper=R * 1.02))
+    raw = {"model": "incompressible", "solver": {"N": 12, "dt_max": 0.25},
+           "fixed": {**FIXED, "k": 2.5},  # the law ignores k; a fit still states it
+           "growth": {"law": "garcia2017", "g_sigma": 0.0},
+           "stage": [{"name": "fit", "parameters": {"g0": {"low": 0.005, "high": 0.2}},
+                      "search": {"method": "de", "maxiter": 4, "popsize": 4},
+                      "curves": [{"file": str(tmp_path / "free.csv"), "condition": "free"}]}],
+           "inference": {"noise": "error_bars", "walkers": 8, "check_every": 20,
+                         "tau_factor": 10.0, "seed": 1}}
+    s = run_inference(load_fit_config(raw), tmp_path / "out", workers=1, progress=False,
+                      figures=False)
+    assert s["growth_law"] == "garcia2017" and s["converged"] is True
+    d = s["parameters"]["g0"]
+    assert d["q005"] < g0 < d["q995"] and d["q995"] - d["q005"] < 0.02
