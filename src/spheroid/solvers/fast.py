@@ -322,19 +322,26 @@ def _k_step_bound(ctx, y):
 
 
 @_jit_kernel
-def _k_step_change(ctx, y_old, y_new):
-    """max relative change of f_eθ and R (as ``IncompressibleModel.step_change``)."""
-    n = ctx[0].size
+def max_relative_change(y_old, y_new, n_stretch, i_R):
+    """Largest relative change |Δy|/|y| of the elastic stretches ``y[:n_stretch]`` and of
+    R = ``y[i_R]`` over one step (a NaN counts as ∞): the step-control measure of both
+    models' compiled kernels."""
     m = 0.0
-    for i in range(n):
+    for i in range(n_stretch):
         d = abs(y_new[i] - y_old[i]) / abs(y_old[i])
         if not d <= m:
             m = d if d == d else math.inf
-    k = 4 * n
-    d = abs(y_new[k] - y_old[k]) / abs(y_old[k])
+    d = abs(y_new[i_R] - y_old[i_R]) / abs(y_old[i_R])
     if not d <= m:
         m = d if d == d else math.inf
     return m
+
+
+@_jit_kernel
+def _k_step_change(ctx, y_old, y_new):
+    """max relative change of f_eθ and R (as ``IncompressibleModel.step_change``)."""
+    n = ctx[0].size
+    return max_relative_change(y_old, y_new, n, 4 * n)
 
 
 @_jit_kernel

@@ -39,7 +39,14 @@ from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from .compressible import CompressibleModel
-from .fast import LOAD_GEL, LOAD_PRESSURE, _jit, _jit_formula, _jit_kernel
+from .fast import (
+    LOAD_GEL,
+    LOAD_PRESSURE,
+    _jit,
+    _jit_formula,
+    _jit_kernel,
+    max_relative_change,
+)
 from .stepping import LoopKernels, no_own_step
 
 __all__ = ["FastCompressibleModel"]
@@ -502,16 +509,7 @@ def _k_step_bound(ctx, y):
 def _k_step_change(ctx, y_old, y_new):
     """max relative change of f_er, f_eθ and R (as ``CompressibleModel.step_change``)."""
     n = ctx[0].size
-    m = 0.0
-    for i in range(2 * n):
-        d = abs(y_new[i] - y_old[i]) / abs(y_old[i])
-        if not d <= m:
-            m = d if d == d else math.inf
-    k = 5 * n
-    d = abs(y_new[k] - y_old[k]) / abs(y_old[k])
-    if not d <= m:
-        m = d if d == d else math.inf
-    return m
+    return max_relative_change(y_old, y_new, 2 * n, 5 * n)
 
 
 @_jit_kernel
