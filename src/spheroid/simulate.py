@@ -159,8 +159,6 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
 
     def run(y0, protocol, t_out, options, progress=progress):
-        if hasattr(disc, "integrate"):  # a model with its own (compiled) time loop
-            return disc.integrate(y0, protocol, t_out, options, float(R0), progress)
         return integrate(disc, y0, protocol, t_out, options, float(R0), progress)
 
     if model == "compressible" and options.switch_response == "elastic" \
@@ -202,8 +200,9 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
         diagnostics=diagnostics,
         growth=disc.law.name,
         growth_parameters=dict(zip(disc.law.parameter_names, disc.theta.tolist(), strict=True)),
-        stats={"n_steps": res.n_steps, "dt_min": res.dt_min, "dt_max": res.dt_max,
-               "wall_s": res.wall_s, "backend": res.backend,
+        stats={"n_steps": res.n_steps, "n_rejected": res.n_rejected, "dt_min": res.dt_min,
+               "dt_max": res.dt_max, "wall_s": res.wall_s, "backend": res.backend,
+               "t_vanished": res.t_vanished,
                "switches": list(getattr(res, "switches", []))},
     )
 

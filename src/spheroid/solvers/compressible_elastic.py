@@ -311,6 +311,9 @@ def integrate_with_switches(model, y0, protocol, t_out, options, R0, run, progre
         total.y_out += [np.asarray(v) for v in res.y_out]
         total.load_out += list(res.load_out)
         total.n_steps += res.n_steps
+        total.n_rejected += res.n_rejected
+        if res.status == "vanished":
+            total.t_vanished = T0 + res.t_vanished
         total.dt_min = min(total.dt_min, res.dt_min if res.n_steps else math.inf)
         total.dt_max = max(total.dt_max, res.dt_max)
         total.backend = res.backend
