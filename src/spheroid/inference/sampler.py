@@ -23,9 +23,9 @@ sample then drops a burn-in of 2 max τ steps and keeps every ⌈min τ / 2⌉-t
 Proposals (``moves``): ``"de"`` (default) mixes emcee's differential-evolution move
 (80 %: a walker jumps by γ times the difference of two other walkers, γ = 2.38/√(2 d))
 with its snooker variant (20 %), ter Braak & Vrugt (2008); ``"stretch"`` is emcee's
-affine-invariant stretch move (Goodman & Weare 2010). On the paper's fits, whose
-posteriors follow curved ridges, the DE mixture has the shorter autocorrelation time per
-step (measured in ``benchmarks/inference.py``); both leave the posterior invariant and
+affine-invariant stretch move (Goodman & Weare 2010). On the paper's gel fit, whose
+posterior follows a curved ridge, the DE mixture has the shorter autocorrelation time per
+step (τ ≈ 145 vs ≈ 440 steps; ``benchmarks/README.md``); both leave the posterior invariant and
 are held to the same convergence rule.
 
 Checkpoint: after every ``check_every`` steps the chain, the acceptance counts and the

@@ -29,7 +29,7 @@ __all__ = ["INFERENCE_KEYS", "BUDGET_KEYS", "SAMPLERS", "MOVES", "INITS", "Infer
 SAMPLERS = ("emcee",)
 MOVES = {"de": "differential-evolution moves: 80 % DEMove, 20 % DESnookerMove (ter Braak "
                "& Vrugt 2008); the default, measured to mix faster along the curved "
-               "ridges of the paper's fits (benchmarks/inference.py)",
+               "ridge of the paper's gel posterior (benchmarks/inference.py)",
          "stretch": "emcee's affine-invariant stretch move (Goodman & Weare 2010)"}
 INITS = {"fit": "run the stage's configured search first and start the walkers in a small "
                 "ball around its best point",
