@@ -96,15 +96,21 @@ def piola(F, Fg, mu, K):
     return Jg[..., None, None] * _mm(piola_elastic(Fe, mu, K), np.swapaxes(inv(Fg), -1, -2))
 
 
+def _cauchy_coefficients(J, I1, mu, K):
+    r"""The neo-Hookean Cauchy stress as :math:`\boldsymbol\sigma = a\,\mathbf B_e + s\,\mathbf I`:
+    :math:`a = \mu J_e^{-5/3}`, :math:`s = -a I_1/3 + K(J_e - 1)` [μ]; its principal values
+    are :math:`a\lambda_i + s` for the principal values :math:`\lambda_i` of
+    :math:`\mathbf B_e`. Returns ``(a, s)``."""
+    a = mu * J ** (-5.0 / 3.0)
+    return a, -a * I1 / 3.0 + K * (J - 1.0)
+
+
 def cauchy(Fe, mu, K):
     r"""Cauchy stress :math:`\boldsymbol\sigma = J_e^{-1}\mathbf P_e\mathbf F_e^T` [μ]
     (paper Eq. ``stress``)."""
-    J = det(Fe)
-    I1 = first_invariant(Fe)
     B = _mm(Fe, np.swapaxes(Fe, -1, -2))
-    a = mu * J ** (-5.0 / 3.0)
+    a, iso = _cauchy_coefficients(det(Fe), first_invariant(Fe), mu, K)
     out = a[..., None, None] * B
-    iso = -a * I1 / 3.0 + K * (J - 1.0)
     for i in range(3):
         out[..., i, i] += iso
     return out
@@ -217,10 +223,7 @@ def principal_radial_state(Fe, mu, K):
     lam_n = np.where(pick1, lam1, lam2)
     cs, sn = np.cos(phi), np.sin(phi)
     N = np.stack([np.where(pick1, cs, -sn), np.where(pick1, sn, cs)])
-    J = det(Fe)
-    I1 = lam1 + lam2 + lam_h
-    amp = mu * J ** (-5.0 / 3.0)
-    iso = -amp * I1 / 3.0 + K * (J - 1.0)
+    amp, iso = _cauchy_coefficients(det(Fe), lam1 + lam2 + lam_h, mu, K)
     return (np.sqrt(lam_n), np.abs(Fe[..., 2, 2]), amp * lam_n + iso, amp * lam_h + iso, N)
 
 
