@@ -13,6 +13,7 @@ import math
 import sys
 
 from ..errors import ConfigError
+from .compare import add_compare_arguments
 
 __all__ = ["add_parser"]
 
@@ -55,14 +56,7 @@ def add_parser(subparsers) -> None:
                    "parameter (profile.json, profile.png; minutes per parameter)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
-    # the arguments of spheroid.inference.compare.add_compare_arguments, declared here so
-    # that building the parser imports no numerical module
-    p.add_argument("--compare", nargs="+", metavar="DIR", default=None,
-                   help="compare earlier runs (folders with summary.json of spheroid infer "
-                   "or fit, fitted to the same data): dAICc, Akaike weights, delta "
-                   "elpd_loo with its standard error, log-evidence differences")
-    p.add_argument("--table-out", metavar="FILE", default=None,
-                   help="also write the comparison table to FILE (.csv or .md)")
+    add_compare_arguments(p)
     p.set_defaults(func=_cmd_infer)
 
 

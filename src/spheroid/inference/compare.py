@@ -33,8 +33,7 @@ from typing import Any
 
 from ..errors import ConfigError, DataError
 
-__all__ = ["read_run", "compare_runs", "format_table", "add_compare_arguments",
-           "run_compare", "COLUMNS"]
+__all__ = ["read_run", "compare_runs", "format_table", "run_compare", "COLUMNS"]
 
 #: columns of the comparison table, in order
 COLUMNS = ("run", "model", "growth_law", "n_data", "n_params", "ERR_best", "AICc",
@@ -194,16 +193,6 @@ def format_table(rows: list[dict[str, Any]], fmt: str = "markdown") -> str:
         lines += ["  ".join(x.ljust(w[i]) for i, x in enumerate(c)) for c in cells]
         return "\n".join(lines) + "\n"
     raise ConfigError(f"table format must be one of markdown, csv, text, got {fmt!r}")
-
-
-def add_compare_arguments(parser, *, flag: str = "--compare") -> None:
-    """Add ``FLAG DIR1 DIR2 ...`` and ``--table-out FILE`` to an argparse parser."""
-    parser.add_argument(flag, nargs="+", metavar="DIR", default=None, dest="compare",
-                        help="compare earlier runs (folders with summary.json of spheroid "
-                        "infer or fit, fitted to the same data): dAICc, Akaike weights, "
-                        "delta elpd_loo with its standard error, log-evidence differences")
-    parser.add_argument("--table-out", metavar="FILE", default=None,
-                        help="also write the comparison table to FILE (.csv or .md)")
 
 
 def run_compare(args) -> int:
