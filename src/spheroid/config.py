@@ -53,6 +53,7 @@ from typing import Any
 from ._schema import REQUIRED, Key
 from .errors import ConfigError, ParameterError, SpheroidWarning
 from .parameters import Parameters, _unknown_message, parameter_set
+from .runner import varying_names
 from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from .solvers.options import SolverOptions
 
@@ -67,7 +68,7 @@ _LOAD_KEYS = {
     "pressure": ("kind", "P_ext", "release_time", "start_time"),
     "gel": ("kind", "c_H", "R_ref", "release_time", "start_time"),
 }
-_PARAM_KEYS = ("eta", "k", "gamma_c", "D", "L", "beta", "K")
+_PARAM_KEYS = varying_names()["parameters"]  # the fields of Parameters, and L = sqrt(D)
 _CONDITION_KEYS = ("condition", "release_time", "start_time")
 _INITIAL_KEYS = ("R0",)
 _TIME_KEYS = ("t_end", "output_interval")
