@@ -28,6 +28,8 @@ Usage::
     python benchmarks/inference.py --tau-steps 2000  # + part 3
     python benchmarks/inference.py --full --moves stretch,de   # + part 4 (~10-20 min each)
     python benchmarks/inference.py --steps 50 --workers 2 --coarse 25,0.2
+    python benchmarks/inference.py --accuracy-only --accuracy-fits gel-compressible \
+        --accuracy-solvers "25,0.2;25,0.1"     # part 2 for other fits and settings
 
 The machine load (``uptime``) is printed before and after: on a shared machine the
 figures are lower bounds of what 2 free cores do.
@@ -109,11 +111,17 @@ def throughput(solver, workers: int, steps: int, walkers: int = 32,
 def accuracy(solver, n: int = 64, fit: str = "gel-incompressible") -> dict:
     """Largest |R/R_default - 1| at the data times over ``n`` points of a ball (5 % of
     each prior range) around the fit's ``[paper]`` parameters (β moved off its bound)."""
+    return accuracy_many([solver], n, fit)[0]
+
+
+def accuracy_many(solvers, n: int = 64, fit: str = "gel-incompressible") -> list[dict]:
+    """:func:`accuracy` for several settings, simulating the reference once per point."""
     from dataclasses import replace
 
     config = load_fit_config(paper_fit_path(fit))
-    problem, _, priors = build_posterior(config, inference_settings({"solver": solver}))
+    problem, _, priors = build_posterior(config, inference_settings({"solver": solvers[0]}))
     ref = replace(problem, options=SolverOptions())
+    problems = [replace(problem, options=replace(problem.options, **s)) for s in solvers]
     m = len(priors) - 1                       # the last sampled parameter is sigma
     centre = dict(config.paper["parameters"])
     centre["beta"] = max(centre.get("beta", 0.01), 0.01)
@@ -121,19 +129,27 @@ def accuracy(solver, n: int = 64, fit: str = "gel-incompressible") -> dict:
     u0 = np.array([float(p.to_u(centre[p.name])) for p in priors[:m]])
     lo = np.array([p.u_bounds[0] for p in priors[:m]])
     hi = np.array([p.u_bounds[1] for p in priors[:m]])
-    worst, used = 0.0, 0
+    worst, used = [0.0] * len(solvers), [0] * len(solvers)
+    wall = [0.0] * len(solvers)
     for _ in range(n):
         u = np.clip(u0 + 0.05 * (hi - lo) * rng.standard_normal(m), lo, hi)
         x = [float(p.from_u(v)) for p, v in zip(priors[:m], u, strict=True)]
-        a, b = evaluate_point(problem, x), evaluate_point(ref, x)
-        if a["status"] != "success" or b["status"] != "success":
+        b = evaluate_point(ref, x)
+        if b["status"] != "success":
             continue
-        used += 1
-        Ra = np.concatenate([np.asarray(r) for r in a["R"]])
         Rb = np.concatenate([np.asarray(r) for r in b["R"]])
-        worst = max(worst, float(np.max(np.abs(Ra / Rb - 1))))
-    return {"fit": fit, "solver": solver, "points": n, "successful_points": used,
-            "max_rel_diff_vs_default": worst}
+        for i, pr in enumerate(problems):
+            t0 = time.perf_counter()
+            a = evaluate_point(pr, x)
+            wall[i] += time.perf_counter() - t0
+            if a["status"] != "success":
+                continue
+            used[i] += 1
+            Ra = np.concatenate([np.asarray(r) for r in a["R"]])
+            worst[i] = max(worst[i], float(np.max(np.abs(Ra / Rb - 1))))
+    return [{"fit": fit, "solver": s, "points": n, "successful_points": used[i],
+             "max_rel_diff_vs_default": worst[i], "wall_s_per_point": wall[i] / max(used[i], 1)}
+            for i, s in enumerate(solvers)]
 
 
 def full(solver, workers: int, moves: str) -> dict:
@@ -167,6 +183,11 @@ def main() -> int:
     ap.add_argument("--accuracy-only", action="store_true", help="only part 2")
     ap.add_argument("--accuracy-fits", default="gel-incompressible",
                     help="comma-separated bundled fits checked in part 2")
+    ap.add_argument("--accuracy-solvers", default=None,
+                    help="part 2: semicolon-separated N,dt_max settings to check "
+                         "(default: the fit's 40,0.05 and --coarse), e.g. '25,0.2;25,0.1'")
+    ap.add_argument("--accuracy-points", type=int, default=64,
+                    help="part 2: points of the ball around the paper's parameters")
     ap.add_argument("--full", action="store_true", help="also run to convergence")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -180,8 +201,9 @@ def main() -> int:
         return _later_parts(args, coarse, moves, out)
     if args.accuracy_only:
         args.tau_steps, args.full = 0, False
-    print("== 1. throughput inside the sampler (32 walkers, "
-          f"{args.steps} steps, same start and seed) ==")
+    if not args.accuracy_only:
+        print("== 1. throughput inside the sampler (32 walkers, "
+              f"{args.steps} steps, same start and seed) ==")
     rows = []
     for solver in (fit, coarse) if not args.accuracy_only else ():
         for w in (1, args.workers):
@@ -200,13 +222,19 @@ def main() -> int:
         print(f"  coarse vs fit settings: {gain:.2f}x")
     out["throughput"] = [{k: v for k, v in r.items() if k != "chain_last"} for r in rows]
     print("== 2. accuracy of the coarse settings against SolverOptions() ==")
+    solvers = [fit, coarse]
+    if args.accuracy_solvers:
+        solvers = [{"N": int(n), "dt_max": float(d)} for n, d in
+                   (s.split(",") for s in args.accuracy_solvers.split(";") if s.strip())]
     for name in args.accuracy_fits.split(","):
-        for solver in (fit, coarse):
-            a = accuracy(solver, fit=name.strip())
-            print(f"  {a['fit']}: N={solver['N']} dt_max={solver['dt_max']}: max "
+        t0 = time.perf_counter()
+        for a in accuracy_many(solvers, n=args.accuracy_points, fit=name.strip()):
+            print(f"  {a['fit']}: N={a['solver']['N']} dt_max={a['solver']['dt_max']}: max "
                   f"|R/R_default - 1| at the data times over {a['successful_points']} "
-                  f"points = {a['max_rel_diff_vs_default']:.2e}", flush=True)
+                  f"points = {a['max_rel_diff_vs_default']:.2e} "
+                  f"({1e3 * a['wall_s_per_point']:.0f} ms per point)", flush=True)
             out.setdefault("accuracy", []).append(a)
+        print(f"  ({time.perf_counter() - t0:.0f} s | {uptime()})", flush=True)
     return _later_parts(args, coarse, moves, out)
 
 
