@@ -82,7 +82,8 @@ def throughput(solver, workers: int, steps: int, walkers: int = 32,
                moves: str = "stretch") -> dict:
     _, (problem, noise, priors) = _setup(solver)
     mapper, n = _make_executor(workers, None)
-    ev = Evaluator(problem, None, workers=_batch_workers(n, walkers), executor=mapper)
+    ev = Evaluator(problem, None, workers=_batch_workers(n, walkers) if mapper else 1,
+                   executor=mapper)   # workers = 1: serial, in this process
     lp = LogPosterior(ev, noise, priors)
     rng = np.random.default_rng(0)
     u0 = np.array([float(p.to_u(v)) for p, v in zip(priors, PAPER + [SIGMA0], strict=True)])

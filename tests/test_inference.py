@@ -309,6 +309,21 @@ def test_interrupted_run_resumes_to_the_same_chain(tmp_path, monkeypatch):
         run_inference(other, tmp_path / "cut", workers=1, progress=False, figures=False)
 
 
+def test_one_worker_runs_serially_in_this_process(tmp_path, monkeypatch):
+    """workers = 1 starts no worker processes: the sampler's half-ensemble chunking must
+    not make the evaluator start a pool of its own."""
+    import spheroid.sweeps as sweeps
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError(f"a process pool was started: Mapper{args} {kwargs}")
+
+    monkeypatch.setattr(sweeps, "Mapper", no_pool)
+    inf = {"check_every": 5, "budget": {"evaluations": 12 * 6}}
+    cfg = load_fit_config(_config(tmp_path, inference=inf))
+    res = run_inference(cfg, tmp_path / "one", workers=1, progress=False, figures=False)
+    assert res["steps"] == 5 and res["evaluations"] >= 12 * 5
+
+
 def test_dask_run_is_identical_to_serial(tmp_path):
     pytest.importorskip("distributed")
     from spheroid.sweeps import Mapper

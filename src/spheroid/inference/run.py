@@ -270,8 +270,11 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
                 centre_x, centre_rec = res["x"], res["best"]
                 fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
             n_fit = ev_fit.n_evaluations
-        ev = Evaluator(problem, None, workers=_batch_workers(n_workers, walkers),
-                       executor=executor, progress=False)
+        # half-ensemble chunks on an executor; without one (workers = 1) serial in this
+        # process: an Evaluator given workers > 1 and no executor starts its own pool
+        ev = Evaluator(problem, None,
+                       workers=_batch_workers(n_workers, walkers) if executor is not None
+                       else 1, executor=executor, progress=False)
         logpost = LogPosterior(ev, noise, priors)
         meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
                 "settings": {k: v for k, v in settings.to_dict().items()
