@@ -34,8 +34,27 @@ The same formulas hold for the incompressible model with :math:`J_e = \rho = 1`,
 (trapezoidal quadrature in ξ of the nodal values) along the semi-discrete right-hand
 side (explicit part plus the implicit nutrient operator), evaluated by a central
 difference in the direction of dy/dt. The identity residual therefore measures the
-spatial discretisation error of the budget only (no time-step error) and converges
-to 0 under grid refinement.
+spatial discretisation error of the budget only (no time-step error: refining Δt alone
+leaves it unchanged) and converges to 0 at second order under grid refinement.
+
+**Influx.** :math:`\Phi_{in}` is the nutrient energy that the discrete boundary
+condition :math:`c_N = 1` supplies (:func:`boundary_influx`): the finite-volume flux
+through the last face plus the uptake and dilution of the boundary half-cell, whose c is
+held fixed. It agrees with the continuum :math:`4\pi R^2 D\rho\,\mathcal E_c'\partial_r c`
+to O(h²) where the nutrient is quasi-steady at the boundary and stays consistent with the
+discrete dE/dt where it is not: at t = 0 and right after a load switch the continuum
+rate Dc/Dt jumps at r = R (held at 0 on the boundary, the interior rate inside), and a
+one-sided :math:`\partial_\xi c` there left an O(h) residual (N = 100, Table 1
+compressible 1 % gel released at day 26: 1.9 % at t = 0, 1.2 % on the switch's T⁺ row;
+now 1e-10 and 1.5e-5).
+
+**At a load switch** (compressible model, :mod:`.solvers.compressible_elastic`) the
+solution has two rows at the switch time T: T⁻ is budgeted under the old load, T⁺ under
+the new one, and each row's dE/dt is the one-sided rate of its side. The jump between
+them is not a rate: its energy change ``dE`` = E(T⁺) − E(T⁻) = ``W_load`` − ``D_jump``
+(work of the new load minus the jump's dissipation, ≥ 0) is booked per switch in
+``Solution.stats["switches"]``, so that E(t₂) − E(t₁) = ∫ dE/dt dt + Σ dE over the
+switches in (t₁, t₂].
 
 All integrals are over the current tumour :math:`B_t`, :math:`dV = 4\pi r^2 dr =
 4\pi R^3\xi^2 d\xi`; energies in μ·µm³, rates in μ·µm³/day.
@@ -66,7 +85,7 @@ import math
 import numpy as np
 
 from . import constitutive as cm
-from .solvers.grid import d_xi, nutrient_operator_apply
+from .solvers.grid import d_xi, nutrient_boundary_flux, nutrient_operator_apply
 
 __all__ = [
     "sphere_integral",
@@ -135,11 +154,43 @@ def growth_coupling(xi, R, gamma, c, rho, sigma_N, W, J_e, k) -> float:
     return -sphere_integral(xi, R, gamma * (chem + sigma_N - W / J_e))
 
 
-def boundary_influx(xi, R, c, rho, k, D) -> float:
-    r""":math:`\Phi_{in} = 4\pi R^2 D\rho\,\mathcal E_c'(c)\,\partial_r c` at r = R
-    (one-sided second-order ∂ξc) [μ µm³/day]."""
-    dc = d_xi(c, xi[1] - xi[0])[-1] / R
-    return float(4.0 * math.pi * R * R * D * rho[-1] * cm.chemical_energy_derivative(c[-1], k) * dc)
+def boundary_influx(xi, R, c, rho, k, D, *, gamma_c, gamma) -> float:
+    r"""Energy influx of the nutrient through r = R [μ µm³/day]: the continuum
+    :math:`\Phi_{in} = 4\pi R^2 D\rho\,\mathcal E_c'(c)\,\partial_r c\,|_{r=R}` as the
+    discrete system has it,
+
+    .. math::
+
+       \Phi_{in}^h = 4\pi R^3\,\mathcal E_c'(c_N)\Bigl[\frac{D}{R^2}\,a_{N-1/2}
+           (c_N - c_{N-1}) + \frac h2\,\rho_N(\gamma_c + \gamma_N)\,c_N\Bigr],
+
+    the nutrient the Dirichlet condition :math:`c_N = 1` supplies: the finite-volume flux
+    through the last face :math:`\xi_{N-1/2}` (:func:`.solvers.grid.nutrient_boundary_flux`)
+    plus what the boundary half-cell (weight h/2 of the energy quadrature) takes up and
+    dilutes while c_N is held fixed. For a smooth c it differs from the continuum flux by
+    :math:`-4\pi R^3\tfrac h2\rho\,\mathcal E_c'\,Dc/Dt|_{\xi=1} + O(h^2)`, i.e. it is a
+    second-order approximation of :math:`\Phi_{in}` wherever the nutrient is quasi-steady
+    at the boundary (Dc/Dt = 0 there), and the one consistent with the discrete dE/dt
+    where it is not: at t = 0 (c = 1 everywhere) and right after a load switch, where the
+    continuum Dc/Dt jumps at r = R (0 on the boundary, the interior rate inside) and a
+    one-sided :math:`\partial_\xi c` would leave an O(h) residual in the identity.
+
+    Parameters
+    ----------
+    xi, c, rho : ndarray
+        Grid, nutrient and density (ρ = 1/J_e; 1 for the incompressible model).
+    R : float
+        Radius [µm].
+    k, D, gamma_c : float
+        Chemical-energy coefficient [μ], diffusivity [µm²/day], uptake rate [1/day].
+    gamma : float
+        Growth rate γ at ξ = 1 [1/day] (the dilution of the boundary half-cell).
+    """
+    h = xi[1] - xi[0]
+    flux = D / (R * R) * nutrient_boundary_flux(xi, rho, c)
+    half_cell = 0.5 * h * rho[-1] * (gamma_c + gamma) * c[-1]
+    return float(4.0 * math.pi * R**3 * cm.chemical_energy_derivative(c[-1], k)
+                 * (flux + half_cell))
 
 
 def energy_bracket(c, rho, sigma_N, W, J_e, k):
@@ -256,7 +307,8 @@ def energy_budget(model, y, load) -> dict[str, float]:
         "D_rearrangement": sphere_integral(xi, R, d_rearr),
         "D_uptake": uptake_dissipation(xi, R, c, rho, par.k, par.gamma_c),
         "D_diffusion": diffusion_dissipation(xi, R, c, rho, par.k, par.D),
-        "influx": boundary_influx(xi, R, c, rho, par.k, par.D),
+        "influx": boundary_influx(xi, R, c, rho, par.k, par.D, gamma_c=par.gamma_c,
+                                  gamma=float(f["gamma"][-1])),
         "external_work": external_work(R, load.traction(R), float(f["v"][-1])),
     }
     out["E"] = out["E_w"] + out["E_c"]

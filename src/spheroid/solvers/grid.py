@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["make_grid", "d_xi", "upwind2", "SphereIntegrals", "nutrient_matrix",
-           "nutrient_operator_apply"]
+           "nutrient_operator_apply", "nutrient_face_coefficients", "nutrient_boundary_flux"]
 
 
 def make_grid(N: int) -> np.ndarray:
@@ -143,7 +143,7 @@ def _nutrient_stencil(xi: np.ndarray, rho: np.ndarray, h: float):
     """
     n = xi.size
     face = xi[:-1] + 0.5 * h  # xi_{i+1/2}
-    flux = face**2 * 0.5 * (rho[:-1] + rho[1:]) / h  # coefficient of (c_{i+1} - c_i)
+    flux = nutrient_face_coefficients(xi, rho, h)  # coefficient of (c_{i+1} - c_i)
     lo_face = np.concatenate([[0.0], face])  # xi_{i-1/2}, 0 for the centre cell
     hi_face = np.concatenate([face, [1.0]])
     volume = (hi_face**3 - lo_face**3) / 3.0
@@ -155,6 +155,23 @@ def _nutrient_stencil(xi: np.ndarray, rho: np.ndarray, h: float):
     lower[1:-1] = flux[:-1] / denom[1:]
     diag[:-1] = -(lower[:-1] + upper[:-1])
     return lower, diag, upper
+
+
+def nutrient_face_coefficients(xi: np.ndarray, rho: np.ndarray, h: float) -> np.ndarray:
+    r"""Face coefficients :math:`a_{i+1/2} = \xi_{i+1/2}^2\,\tfrac12(\rho_i + \rho_{i+1})/h`
+    of the finite-volume diffusion stencil (:func:`nutrient_matrix`): the rescaled
+    diffusive flux through face :math:`\xi_{i+1/2}` is :math:`a_{i+1/2}(c_{i+1} - c_i)`."""
+    face = xi[:-1] + 0.5 * h
+    return face**2 * 0.5 * (rho[:-1] + rho[1:]) / h
+
+
+def nutrient_boundary_flux(xi: np.ndarray, rho: np.ndarray, c: np.ndarray) -> float:
+    r"""The scheme's rescaled diffusive flux into the interior through the last face,
+    :math:`a_{N-1/2}(c_N - c_{N-1}) \approx \xi^2\rho\,\partial_\xi c` at
+    :math:`\xi_{N-1/2} = 1 - h/2` (the stencil of :func:`nutrient_matrix`)."""
+    h = xi[1] - xi[0]
+    a = nutrient_face_coefficients(xi[-2:], rho[-2:], h)
+    return float(a[0] * (c[-1] - c[-2]))
 
 
 def nutrient_operator_apply(xi: np.ndarray, rho: np.ndarray, D_over_R2: float, uptake: float,
