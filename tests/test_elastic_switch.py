@@ -185,8 +185,9 @@ def test_failed_jump_is_reported_with_the_switch_time():
 
 def test_energy_identity_holds_again_right_after_the_jump():
     """At T⁺ the state is in force balance, so the energy-rate identity applies: its
-    residual is small and falls with N (first order, as at t = 0: the nutrient is not
-    quasi-steady there); with the damped relaxation it is O(1) at the switch."""
+    residual is as small as at T⁻ and falls with N (at second order, see
+    test_energy.py::test_energy_identity_at_t0_and_across_a_switch_converges_at_second_order);
+    with the damped relaxation it is O(1) at the switch (the identity assumes ∇·σ = 0)."""
     res = {}
     for N in (25, 50):
         sol = simulate(P, Protocol.release(Gel(0.87), 2.0), 50.0, 2.0 + 1e-3,
@@ -194,8 +195,8 @@ def test_energy_identity_holds_again_right_after_the_jump():
                        t_eval=[2.0], output_interval=None)
         i = np.flatnonzero(sol.t == 2.0)
         res[N] = sol.diagnostics["energy_residual_rel"][i]
-    assert abs(res[50][1]) < 0.05
-    assert abs(res[50][1]) < 0.6 * abs(res[25][1])
+    assert abs(res[50][1]) < 2.0 * abs(res[50][0]) + 1e-4
+    assert abs(res[50][1]) < 0.35 * abs(res[25][1])
     damped = simulate(P, Protocol.release(Gel(0.87), 2.0), 50.0, 2.0 + 1e-3,
                       options=SolverOptions(N=50, diagnostics=True, backend="numpy",
                                             switch_response="damped"),

@@ -236,24 +236,14 @@ def jump_energy(model, y_minus, y_plus, load_plus) -> dict[str, float]:
     r"""Energy bookkeeping of a jump: ``dE`` = E⁺ − E⁻, ``W_load`` = work of the new load
     :math:`-\int_{R^-}^{R^+}F_{ext}^+(s)4\pi s^2 ds`, ``D_jump`` = W_load − dE (≥ 0), in
     μ·µm³ (E = E_w + E_c of :mod:`spheroid.energy`)."""
-    E_m = _total_energy(model, y_minus)
-    E_p = _total_energy(model, y_plus)
+    from ..energy import total_energy
+
+    E_m = total_energy(model, y_minus)
+    E_p = total_energy(model, y_plus)
     Rm, Rp = float(y_minus[-1]), float(y_plus[-1])
     W, _ = quad(lambda s: -load_plus.traction(s) * 4.0 * math.pi * s * s, Rm, Rp,
                 epsabs=0.0, epsrel=1e-12)
     return {"dE": E_p - E_m, "W_load": W, "D_jump": W - (E_p - E_m)}
-
-
-def _total_energy(model, y) -> float:
-    from .. import constitutive as cm
-    from ..energy import chemical_energy, elastic_energy
-
-    s = model.slices
-    fe_r, fe_t, c, R = y[s["fe_r"]], y[s["fe_theta"]], y[s["c"]], float(y[-1])
-    J = cm.elastic_jacobian(fe_r, fe_t)
-    W = cm.strain_energy_compressible(fe_r, fe_t, model.p.K)
-    return elastic_energy(model.xi, R, W, J) + chemical_energy(model.xi, R, c, 1.0 / J,
-                                                               model.p.k)
 
 
 _T_IN_MESSAGE = re.compile(r"\bt = ([-+0-9.eE]+) day")
