@@ -90,7 +90,7 @@ from ..errors import ParameterError
 from ..growth import growth_law, tumour_array
 from ._compressible_coefficients import boundary_coefficients, bulk_coefficients, stress_gradients
 from .grid import d_xi, make_grid, upwind2
-from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change
+from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change, step_error
 
 __all__ = ["CompressibleModel", "default_beta_tilde"]
 
@@ -224,6 +224,11 @@ class CompressibleModel:
         st = slice(self.slices["fe_r"].start, self.slices["fe_theta"].stop)
         return max(relative_change(y_old[st], y_new[st]),
                    relative_change(y_old[-1:], y_new[-1:]))
+
+    def step_error(self, y_a: np.ndarray, y_b: np.ndarray) -> float:
+        """Error-control measure between two solutions of a step (option ``rtol``):
+        :func:`.stepping.step_error`."""
+        return step_error(self, y_a, y_b)
 
     def describe_breakdown(self, y_bad, evaluation_failed: bool, index: int):
         """(what, grid index) of a state that failed the breakdown screen."""
@@ -541,6 +546,47 @@ class CompressibleModel:
             "g_theta": g_t,
             "J_g": g_r * g_t * g_t,
         }
+
+    def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
+        """:meth:`output_fields` of all saved states at once, shape (n_t, N+1) each.
+
+        The pointwise formulas (stresses, J_e, W, the growth law's rates) run once on all
+        saved times together; the velocity is solved per saved time, in time order (the
+        upwind directions carry over, as they do in :meth:`output_fields`).
+        """
+        n = self.N + 1
+        T = len(y_out)
+        Y = np.array(y_out, dtype=float).reshape(T, self.size)
+        s = self.slices
+        fe_r, fe_t, c = Y[:, s["fe_r"]], Y[:, s["fe_theta"]], Y[:, s["c"]]
+        g_r, g_t, R = Y[:, s["g_r"]], Y[:, s["g_theta"]], Y[:, -1]
+        s_rr, s_tt = self.stresses(fe_r, fe_t)
+        sigma_N = cm.normal_stress_average(s_rr, s_tt)
+        J = cm.elastic_jacobian(fe_r, fe_t)
+        p = cm.first_invariant(fe_r, fe_t) / 3.0 - sigma_N
+        J_g = g_r * g_t * g_t
+        flat = (T * n,)
+        rates = self.law.rates(c.ravel(), J.ravel(), J_g.ravel(), fe_r.ravel(), fe_t.ravel(),
+                               s_rr.ravel(), s_tt.ravel(), p.ravel(), (1.0 / J).ravel(),
+                               np.tile(self.xi, T), np.repeat(R, n), self.tumour, self.theta)
+        gamma, G_rr, G_tt = (np.broadcast_to(np.asarray(r, dtype=float), flat).reshape(T, n)
+                             for r in rates)
+        V = np.empty((T, n))
+        for j, ld in enumerate(load_out):
+            Rj = float(R[j])
+            F_ext, dF_ext = ld.traction(Rj), ld.traction_derivative(Rj)
+            with np.errstate(all="ignore"):
+                if self.velocity == "paper":
+                    v = self._velocity_paper(fe_r[j], fe_t[j], gamma[j], Rj, F_ext, dF_ext)
+                else:
+                    v = self._velocity_discrete(fe_r[j], fe_t[j], gamma[j], G_rr[j],
+                                                G_tt[j], Rj, F_ext, dF_ext)
+            V[j] = v if np.all(np.isfinite(v)) else np.nan
+        return {"fe_r": fe_r.copy(), "fe_theta": fe_t.copy(), "J_e": J, "rho": 1.0 / J,
+                "sigma_rr": s_rr, "sigma_tt": s_tt, "sigma_N": sigma_N,
+                "p": cm.first_invariant(fe_r, fe_t) / 3.0 - sigma_N, "gamma": gamma.copy(),
+                "v": V, "c": c.copy(), "W": cm.strain_energy_compressible(fe_r, fe_t, self.p.K),
+                "g_r": g_r.copy(), "g_theta": g_t.copy(), "J_g": J_g}
 
     def output_diagnostics(self, y: np.ndarray, load) -> dict[str, float]:
         """Energy budget (:mod:`spheroid.energy`) and the force-balance errors:

@@ -345,6 +345,24 @@ def _k_step_change(ctx, y_old, y_new):
 
 
 @_jit_kernel
+def max_step_error(y_a, y_b, n_stretch, c0, n, i_R):
+    """``step_error`` of both models' compiled kernels (as :func:`.stepping.step_error`):
+    max of :func:`max_relative_change` and max |Δc| over ``y[c0:c0 + n]``."""
+    m = max_relative_change(y_a, y_b, n_stretch, i_R)
+    for i in range(c0, c0 + n):
+        d = abs(y_a[i] - y_b[i])
+        if not d <= m:
+            m = d if d == d else math.inf
+    return m
+
+
+@_jit_kernel
+def _k_step_error(ctx, y_a, y_b):
+    n = ctx[0].size
+    return max_step_error(y_a, y_b, n, n, n, 4 * n)
+
+
+@_jit_kernel
 def _k_switch(ctx, y, kind, a, b):
     return -1
 
@@ -379,7 +397,8 @@ def _law_kernels(law):
         kernels = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
             constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
-            step_change=_k_step_change, switch=_k_switch, step=_k_no_step, compiled=True,
+            step_change=_k_step_change, step_error=_k_step_error, switch=_k_switch,
+            step=_k_no_step, compiled=True,
             key=("incompressible",) + key, bindings=tuple(b.items()))
         _KERNELS[key] = (kernels, specialise(_saved_kinematics, b))
     return _KERNELS[key]

@@ -46,6 +46,7 @@ from .fast import (
     _jit_formula,
     _jit_kernel,
     max_relative_change,
+    max_step_error,
 )
 from .stepping import LoopKernels, no_own_step
 
@@ -513,6 +514,13 @@ def _k_step_change(ctx, y_old, y_new):
 
 
 @_jit_kernel
+def _k_step_error(ctx, y_a, y_b):
+    """``step_error``: relative f_er, f_eθ, R and absolute c (``stepping.step_error``)."""
+    n = ctx[0].size
+    return max_step_error(y_a, y_b, 2 * n, 2 * n, n, 5 * n)
+
+
+@_jit_kernel
 def _k_switch(ctx, y, kind, a, b):
     return -1
 
@@ -592,6 +600,7 @@ def _law_kernels(law):
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
             constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
-            step_change=_k_step_change, switch=_k_switch, step=_k_no_step, compiled=True,
+            step_change=_k_step_change, step_error=_k_step_error, switch=_k_switch,
+            step=_k_no_step, compiled=True,
             key=("compressible",) + key, bindings=(("_rates", law.rates),))
     return _KERNELS[key]

@@ -33,7 +33,7 @@ import numpy as np
 from .. import constitutive as cm
 from ..growth import growth_law, tumour_array
 from .grid import SphereIntegrals, make_grid, upwind2
-from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change
+from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change, step_error
 
 __all__ = ["IncompressibleModel"]
 
@@ -87,6 +87,11 @@ class IncompressibleModel:
         fe = self.slices["fe_theta"]
         return max(relative_change(y_old[fe], y_new[fe]),
                    relative_change(y_old[-1:], y_new[-1:]))
+
+    def step_error(self, y_a: np.ndarray, y_b: np.ndarray) -> float:
+        """Error-control measure between two solutions of a step (option ``rtol``):
+        :func:`.stepping.step_error`."""
+        return step_error(self, y_a, y_b)
 
     def describe_breakdown(self, y_bad, evaluation_failed: bool, index: int):
         """(what, grid index) of a state that failed the breakdown screen."""

@@ -54,6 +54,19 @@ class SolverOptions:
         to 1e-12 day passes, the run ends with ``breakdown``. A fixed ``dt`` that exceeds
         it ends the run with ``cfl_violated``. The default 0.1 never binds in ordinary
         runs (their steps change R by well under 1 %).
+    rtol : float or None
+        Error control of the automatic step (scheme ``"imex2"``), in (0, 0.1]. Each step
+        is also computed by the IMEX Euler scheme from the same stage (one more implicit
+        nutrient solve); the largest relative difference of R and of the elastic
+        stretches between the two — an estimate of Euler's local error, C·Δt² — must be
+        ≤ rtol, else the step is rejected and retried with
+        Δt·max(0.2, 0.9·(rtol/err)^{1/2}); after an accepted step the next is at most
+        Δt·min(2, 0.9·(rtol/err)^{1/2}). The ARS(2,2,2) solution is kept, so the global
+        error of R falls about linearly with rtol (Δt ∝ rtol^{1/2}, error ∝ Δt²). The
+        steps are then small where the solution changes fast (the nutrient transient
+        after t = 0 or a switch) and large elsewhere, still within ``dt_max``, the CFL
+        bound and the stiffness bound. ``None`` (default): no error control, the step is
+        the largest the bounds allow.
     beta_tilde : float or None
         Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
         time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
@@ -99,6 +112,7 @@ class SolverOptions:
     vanish_fraction: float = 1e-3
     max_steps: int = 10_000_000
     max_step_change: float = 0.1
+    rtol: float | None = None
     beta_tilde: float | None = None
     centre: str = "symmetry"
     velocity: str = "discrete"
@@ -117,6 +131,14 @@ class SolverOptions:
         _positive("vanish_fraction", self.vanish_fraction, high=1.0)
         _positive("max_step_change", self.max_step_change, high=1.0)
         _positive("beta_tilde", self.beta_tilde, allow_none=True)
+        _positive("rtol", self.rtol, high=0.1, allow_none=True)
+        if self.rtol is not None and self.dt is not None:
+            raise ParameterError(f"option 'rtol' = {self.rtol!r} controls the automatic "
+                                 f"step; it cannot be combined with a fixed dt = {self.dt!r} "
+                                 "(leave one of them unset)")
+        if self.rtol is not None and self.scheme != "imex2":
+            raise ParameterError(f"option 'rtol' = {self.rtol!r} is available with scheme "
+                                 f"'imex2' only, not {self.scheme!r}")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
                 or self.max_steps < 1:
             raise ParameterError(f"option 'max_steps' must be a positive integer, "

@@ -20,6 +20,10 @@ model supplies (:class:`LoopKernels`):
     a stability bound of the explicit terms [day] (inf if there is none);
 ``step_change(ctx, y_old, y_new) -> float``
     the largest relative change of R and of the elastic stretches over a step;
+``step_error(ctx, y_a, y_b) -> float``
+    the error-control measure between two solutions of one step (``rtol``): the largest
+    relative difference of R and of the elastic stretches, and the largest absolute
+    difference of the nutrient c (which is scaled to c(1) = 1);
 ``switch(ctx, y, kind, a, b) -> code``
     called at t = 0 and at every load switch before the first step under the new load
     (−1: fine); the hook for an instantaneous elastic response (default: nothing).
@@ -74,7 +78,7 @@ from scipy.linalg import solve_banded
 from .grid import nutrient_matrix, nutrient_operator_apply
 
 __all__ = ["integrate", "IntegrationResult", "LoopKernels", "Status", "advance", "loop_for",
-           "REFERENCE_KERNELS", "TimeSteppingModel", "relative_change"]
+           "REFERENCE_KERNELS", "TimeSteppingModel", "relative_change", "step_error"]
 
 _G = 1.0 - 1.0 / math.sqrt(2.0)  # ARS(2,2,2) gamma
 _DELTA = 1.0 - 1.0 / (2.0 * _G)
@@ -110,6 +114,10 @@ SCHEME_ARS, SCHEME_EULER, SCHEME_OWN = 0, 1, 2
 _SCHEME_CODES = {"imex2": SCHEME_ARS, "euler": SCHEME_EULER, "ros2": SCHEME_OWN}
 #: breakdown codes the loop itself sets (a model's codes are >= 0)
 CODE_STEP_CHANGE = -2
+CODE_LOCAL_ERROR = -3
+#: with error control (``rtol``) the automatic step may go up to 1.8x the stiffness bound
+#: 1/lambda, inside the stability interval 2/lambda of the explicit terms
+CONTROLLED_STIFF_FACTOR = 1.8
 
 # info[] slots written by the loop on a stop
 (I_T, I_DT, I_R, I_COURANT, I_VMAX, I_INDEX, I_CODE, I_DT_STIFF, I_T_VANISH,
@@ -117,7 +125,7 @@ CODE_STEP_CHANGE = -2
 _N_INFO = 10
 # state[] slots (read on entry, written on exit, so a run resumes after TRACE_FULL)
 (S_T, S_KC, S_STEPS, S_TRACE, S_OUT, S_DT_MIN, S_DT_MAX, S_SHRINK, S_REJECTED,
- S_LOAD) = range(10)
+ S_LOAD, S_DT_ACC) = range(11)
 
 
 class IntegrationResult:
@@ -191,7 +199,7 @@ def message_vanished(R: float, R_vanish: float, t: float) -> str:
 
 # ----------------------------------------------------------------------- the loop
 def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
-            load_b, scheme, fixed_dt, dt_max, cfl, cfl_max, max_change, h, R_vanish,
+            load_b, scheme, fixed_dt, dt_max, cfl, cfl_max, max_change, rtol, h, R_vanish,
             max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad):
     """Advance ``y`` in place through ``checkpoints`` (see the module docstring).
 
@@ -212,11 +220,14 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
     shrink = state[S_SHRINK]
     n_rejected = int(state[S_REJECTED])
     last_load = int(state[S_LOAD])
+    dt_acc = state[S_DT_ACC]
+    controlled = rtol > 0.0 and fixed_dt <= 0.0 and scheme == SCHEME_ARS
     dt_floor = 1e-12 * max(1.0, checkpoints[checkpoints.size - 1])
     K1 = np.empty(size)
     K2 = np.empty(size)
     y2 = np.empty(size)
     y3 = np.empty(size)
+    y4 = np.empty(size)
     status = _SUCCESS
     while kc < checkpoints.size:
         t_next = checkpoints[kc]
@@ -276,6 +287,9 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                     dt = remaining
             else:
                 dt_allowed = min(min(dt_max, dt_cfl), dt_stiff) * shrink
+                if controlled:  # the error control watches the stiff terms too
+                    dt_allowed = min(min(min(dt_max, dt_cfl),
+                                         CONTROLLED_STIFF_FACTOR * dt_stiff) * shrink, dt_acc)
                 n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
                 dt = remaining / n_sub
             # --- one step
@@ -302,6 +316,32 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 change = _loop_step_change(ctx, y, y3)
                 if not change <= max_change:  # also catches NaN
                     code = CODE_STEP_CHANGE
+            if code == -1 and controlled:
+                # error control: the IMEX-Euler solution of the same step (first order)
+                # against ARS(2,2,2); their relative difference estimates Euler's local
+                # error ~ C dt^2, kept <= rtol
+                _axpy(y4, y, dt, K1)
+                _loop_constrain(ctx, y4)
+                _loop_implicit_solve(ctx, y4, dt)
+                err = _loop_step_error(ctx, y4, y3) / rtol
+                if not err <= 1.0:  # reject (also NaN) and retry with the controller's step
+                    fac = 0.2
+                    if err < math.inf:
+                        fac = max(0.2, 0.9 / math.sqrt(err))
+                    dt_acc = dt * fac
+                    n_rejected += 1
+                    if dt_acc < dt_floor:
+                        info[I_T] = t + dt
+                        info[I_DT] = dt
+                        info[I_R] = y[size - 1]
+                        info[I_INDEX] = ibad
+                        info[I_CODE] = CODE_LOCAL_ERROR
+                        info[I_CHANGE] = err * rtol
+                        y_bad[:] = y3
+                        status = _BREAKDOWN
+                        break
+                    continue
+                dt_acc = dt * min(2.0, 0.9 / math.sqrt(err)) if err > 0.0 else 2.0 * dt
             if code != -1:
                 if fixed_dt > 0.0 or dt * 0.5 < dt_floor:
                     info[I_T] = t + dt
@@ -370,6 +410,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
     state[S_SHRINK] = shrink
     state[S_REJECTED] = n_rejected
     state[S_LOAD] = last_load
+    state[S_DT_ACC] = dt_acc
     return status
 
 
@@ -407,7 +448,7 @@ _axpy2 = _axpy2_numpy
 
 # -------------------------------------------------------------- kernel bundles
 _KERNEL_NAMES = ("rhs", "implicit_solve", "implicit_add", "constrain", "breakdown",
-                 "step_bound", "step_change", "switch", "step")
+                 "step_bound", "step_change", "step_error", "switch", "step")
 
 
 @dataclass(frozen=True, eq=False)
@@ -427,6 +468,7 @@ class LoopKernels:
     breakdown: Callable
     step_bound: Callable
     step_change: Callable
+    step_error: Callable
     switch: Callable
     step: Callable
     compiled: bool
@@ -522,6 +564,10 @@ def _ref_step_change(ctx, y_old, y_new):
     return ctx.model.step_change(y_old, y_new)
 
 
+def _ref_step_error(ctx, y_a, y_b):
+    return ctx.model.step_error(y_a, y_b)
+
+
 def _ref_switch(ctx, y, kind, a, b):
     return -1
 
@@ -544,8 +590,20 @@ def no_own_step(ctx, y, kind, a, b, dt, K1, out):
 REFERENCE_KERNELS = LoopKernels(
     rhs=_ref_rhs, implicit_solve=_ref_implicit_solve, implicit_add=_ref_implicit_add,
     constrain=_ref_constrain, breakdown=_ref_breakdown, step_bound=_ref_step_bound,
-    step_change=_ref_step_change, switch=_ref_switch, step=_ref_step, compiled=False,
+    step_change=_ref_step_change, step_error=_ref_step_error, switch=_ref_switch,
+    step=_ref_step, compiled=False,
     key=("reference",))
+
+
+def step_error(model, y_a: np.ndarray, y_b: np.ndarray) -> float:
+    """The ``step_error`` measure of a model with ``step_change`` and ``c_slice``:
+    max(relative difference of R and the stretches, max |c_a − c_b|) (inf for NaN)."""
+    cs = model.c_slice
+    with np.errstate(all="ignore"):
+        dc = np.abs(y_a[cs] - y_b[cs])
+    m = float(np.max(dc))
+    m = m if math.isfinite(m) else math.inf
+    return max(model.step_change(y_a, y_b), m)
 
 
 def relative_change(old: np.ndarray, new: np.ndarray) -> float:
@@ -578,6 +636,7 @@ class TimeSteppingModel(Protocol):
     def check(self, y: np.ndarray) -> tuple[str, int] | None: ...
     def max_time_step(self, y: np.ndarray) -> float: ...
     def step_change(self, y_old: np.ndarray, y_new: np.ndarray) -> float: ...
+    def step_error(self, y_a: np.ndarray, y_b: np.ndarray) -> float: ...
     def describe_breakdown(self, y_bad: np.ndarray, evaluation_failed: bool,
                            index: int) -> tuple[str, int]: ...
 
@@ -650,7 +709,8 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     trace_R = np.empty(cap + 1)
     trace_t[0] = 0.0
     trace_R[0] = y[-1]
-    state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0, 1.0, 0.0, -1.0])
+    state = np.array([0.0, 1.0, 0.0, 1.0, 1.0, math.inf, 0.0, 1.0, 0.0, -1.0,
+                      options.dt_max])
     info = np.zeros(_N_INFO)
     y_bad = np.zeros(y.size)
     run = loop_for(kernels)
@@ -658,7 +718,8 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     while True:
         status = run(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, kinds, la,
                      lb, _SCHEME_CODES[options.scheme], fixed, options.dt_max, options.cfl,
-                     options.cfl_max, options.max_step_change, 1.0 / model.N,
+                     options.cfl_max, options.max_step_change,
+                     options.rtol if options.rtol is not None else -1.0, 1.0 / model.N,
                      options.vanish_fraction * R0, options.max_steps, trace_t, trace_R,
                      y_out, out_load_idx, y_bad)
         if status != _TRACE_FULL:
@@ -723,7 +784,10 @@ def _message(status: Status, info, model, options, R0, t, n_steps, y_bad, y_now,
                                    options.max_step_change)
     # breakdown: worded by the model's readable check on the failed state
     code = int(info[I_CODE])
-    if code == CODE_STEP_CHANGE:
+    if code == CODE_LOCAL_ERROR:
+        what, i = (f"the local error estimate {info[I_CHANGE]:.3g} exceeds rtol = "
+                   f"{options.rtol:g} however small the step", model.N)
+    elif code == CODE_STEP_CHANGE:
         what, i = (f"R or an elastic stretch changes by {info[I_CHANGE]:.3g} (relative) in "
                    f"one step, more than max_step_change = {options.max_step_change:g}",
                    model.N)
@@ -743,5 +807,6 @@ _loop_constrain = _ref_constrain
 _loop_breakdown = _ref_breakdown
 _loop_step_bound = _ref_step_bound
 _loop_step_change = _ref_step_change
+_loop_step_error = _ref_step_error
 _loop_switch = _ref_switch
 _loop_step = _ref_step
