@@ -59,7 +59,7 @@ def test_error_control_same_on_both_backends(model):
 def test_rtol_refused_where_it_does_not_apply():
     with pytest.raises(ParameterError, match="'rtol'.*fixed dt"):
         SolverOptions(rtol=1e-3, dt=0.01)
-    with pytest.raises(ParameterError, match="'rtol'.*imex2"):
+    with pytest.raises(ParameterError, match="'rtol'.*euler"):
         SolverOptions(rtol=1e-3, scheme="euler")
     with pytest.raises(ParameterError, match="'rtol' must be a number in"):
         SolverOptions(rtol=0.5)

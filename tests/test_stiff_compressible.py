@@ -53,10 +53,37 @@ def test_ros2_is_refused_for_the_incompressible_model():
         simulate(P, Free(), 75.0, 1.0, options=SolverOptions(scheme="ros2"))
 
 
-def test_ros2_same_on_both_backends():
-    a = simulate(P4, Free(), 75.0, 0.2, options=SolverOptions(N=12, scheme="ros2",
-                                                             backend="numpy"))
-    b = simulate(P4, Free(), 75.0, 0.2, options=SolverOptions(N=12, scheme="ros2",
-                                                             backend="auto"))
-    assert b.stats["backend"] == "numpy"  # the compiled backend runs the reference loop
-    assert np.max(np.abs(a.R / b.R - 1.0)) < 1e-10  # (its velocity solve is compiled)
+def test_ros2_compiled_agrees_with_the_reference():
+    """The compiled ROS2 step (own LU) against the NumPy one (LAPACK), with the error
+    control and a gel release (so steps are rejected, retried and land on a switch).
+    Bound 1e-8: the forward-difference Jacobian turns the round-off difference of the
+    two right-hand sides (~1e-15) into ~1e-8 relative differences of W."""
+    from spheroid.scenarios import Gel, Protocol
+
+    load = Protocol.release(Gel(0.87), 0.3)
+    runs = [simulate(P4, load, 75.0, 0.6, options=SolverOptions(
+        N=12, scheme="ros2", dt_max=0.5, rtol=1e-3, backend=b)) for b in ("numpy", "numba")]
+    a, b = runs
+    assert (a.stats["backend"], b.stats["backend"]) == ("numpy", "numba")
+    assert a.ok and b.ok
+    assert a.stats["n_steps"] == b.stats["n_steps"]
+    assert a.stats["n_rejected"] == b.stats["n_rejected"]
+    np.testing.assert_allclose(a.trace_R, b.trace_R, rtol=1e-8)
+
+
+def test_ros2_error_control_at_K_1e4():
+    """With rtol the ROS2 steps follow the accuracy: the error against today's
+    small-step explicit run falls with rtol (about linearly), with far fewer steps than
+    at dt_max = 0.05."""
+    ref = _explicit_reference(20, 2.0)
+    err, steps = [], []
+    for rt in (1e-2, 1e-3, 1e-4):
+        sol = simulate(P4, Free(), 75.0, 2.0, output_interval=0.5, options=SolverOptions(
+            N=20, dt_max=0.5, scheme="ros2", rtol=rt))
+        assert sol.ok, sol.message
+        err.append(np.max(np.abs(sol.R / ref.R - 1.0)))
+        steps.append(sol.stats["n_steps"])
+    order = np.polyfit(np.log([1e-2, 1e-3, 1e-4]), np.log(err), 1)[0]
+    assert order > 0.7, (err, order)
+    assert err[-1] < 1e-4
+    assert steps[0] < steps[1] < steps[2] < 2.0 / 1.4e-4 / 50

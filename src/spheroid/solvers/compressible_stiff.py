@@ -26,11 +26,25 @@ a test at K = 10⁴), factorised densely (the velocity solve couples all nodes).
 constraints (centre condition, c(1) = 1) are applied to the stage and the new state; the
 Dirichlet row of the nutrient has F = 0, so c(1) stays 1.
 
-The time step is then set by accuracy (dt_max, the CFL bound), not by ηK: K = 10⁴ runs
-at dt_max = 0.05 day. Cost: N·5 + 6 right-hand-side evaluations and one dense LU of size
-5(N + 1) + 1 per step, on the NumPy reference path only (the compiled backend runs this
-scheme through the reference loop); worth it for stiff tissue (roughly K ≳ 10³ at N = 40),
-not for K ≈ 10.
+The time step is then set by accuracy (dt_max, the CFL bound, or the error control
+``rtol`` with the embedded first-order solution y_n + Δt·k₁), not by ηK: K = 10⁴ runs at
+dt_max = 0.05 day. A retry from the same state (after a rejected step) keeps W, which is
+still the exact Jacobian there, and only refactorises M. Cost per step: N·5 + 6
+right-hand-side evaluations and one LU of size 5(N + 1) + 1. The compiled backend
+(:mod:`.fast_compressible`, ``_k_ros2_step``) runs the same operations with its own LU
+(partial pivoting) — about 1.2 ms per step at N = 25 — and the NumPy reference path this
+module. Worth it for stiff tissue (roughly ηK ≳ 10³ /day), not for K ≈ 10.
+
+**Why not an IMEX split.** An eigen-analysis of the semi-discrete Jacobian (K = 10⁴,
+N = 25, free growth at t = 1 day) shows that the stiff directions are not local: with
+β̃ = 1/dt_max = 20 /day (instead of the default ηK/2) the damped force balance has
+*growing* modes (+29 /day), so β̃ must scale with ηK, and its N stiff eigenvalues −β̃ live
+in the velocity solve, which couples all nodes. W-matrices built from local pieces (the
+node-local growth Jacobian, the nutrient operator, the damping projection of the
+velocity solve, their sum or an approximate factorisation) leave ROS2 unstable at
+Δt = 0.05 (spectral radius 110–150 of the step's amplification matrix, against 1.02 with
+the full W), and a W frozen over 5 (20) steps raises the error at Δt = 0.05 from 1e-4 to
+1e-3 (2e-2). Hence the full finite-difference W every step.
 """
 
 from __future__ import annotations
@@ -72,14 +86,23 @@ def _jacobian(model, y, load, f0) -> np.ndarray:
     return J
 
 
-def ros2_step(model, y, load, dt, K1=None) -> np.ndarray:
-    """One ROS2 step of size ``dt`` (see the module docstring); ``K1`` = model.rhs(y)."""
+def ros2_step(model, y, load, dt, K1=None) -> tuple[np.ndarray, np.ndarray]:
+    """One ROS2 step of size ``dt`` (see the module docstring); ``K1`` = model.rhs(y).
+
+    Returns ``(y_new, y_low)``: the second-order solution and the embedded first-order
+    one, y_n + Δt·k₁ (constrained), whose difference estimates the local
+    error (option ``rtol``)."""
     f0 = full_rhs(model, y, load, K1)
     with np.errstate(all="ignore"):
-        J = _jacobian(model, y, load, f0)
+        cached = getattr(model, "_ros2_W", None)
+        if cached is not None and np.array_equal(cached[0], y):
+            J = cached[1]  # a retry from the same state (smaller dt): W is still exact
+        else:
+            J = _jacobian(model, y, load, f0)
+            model._ros2_W = (y.copy(), J)
         M = np.eye(y.size) - (ROS2_GAMMA * dt) * J
         if not np.all(np.isfinite(M)):
-            return np.full_like(y, np.nan)
+            return np.full_like(y, np.nan), np.full_like(y, np.nan)
         lu = lu_factor(M, check_finite=False)
         k1 = lu_solve(lu, f0, check_finite=False)
         y1 = y + dt * k1
@@ -88,4 +111,4 @@ def ros2_step(model, y, load, dt, K1=None) -> np.ndarray:
         k2 = lu_solve(lu, f1 - 2.0 * k1, check_finite=False)
         y_new = y + (1.5 * dt) * k1 + (0.5 * dt) * k2
     model.constrain(y_new)
-    return y_new
+    return y_new, y1

@@ -39,6 +39,7 @@ from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from .compressible import CompressibleModel
+from .compressible_stiff import ROS2_GAMMA
 from .fast import (
     LOAD_GEL,
     LOAD_PRESSURE,
@@ -454,7 +455,8 @@ def _check(y, n, failed):
 
 # ---------------------------------------------- the kernels of the one time loop
 # ctx = (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos,
-#        wk, ab, bb, Ac)
+#        wk, ab, bb, Ac, Jw, Rw); Jw, Rw: the matrix and vectors of the ROS2 step (empty
+#        unless scheme="ros2")
 
 
 @_jit_kernel
@@ -462,7 +464,7 @@ def _k_rhs(ctx, y, kind, a, b, dy):
     """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, ok). The arrays are passed
     :func:`~._jit.borrowed` (no reference counting per call)."""
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
-     bb, Ac) = ctx
+     bb, Ac, Jw, Rw) = ctx
     n = xi.size
     vmax, ok = _rhs(_b(y), n, _b(xi), _b(inv_xi), 1.0 / (n - 1), tumour, theta, K, bt,
                     paper_centre, kind, a, b, _b(dy), _b(wk), _b(pos), _b(ab), _b(bb))
@@ -472,7 +474,7 @@ def _k_rhs(ctx, y, kind, a, b, dy):
 @_jit_kernel
 def _k_implicit_solve(ctx, y, theta_dt):
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
-     bb, Ac) = ctx
+     bb, Ac, Jw, Rw) = ctx
     n = xi.size
     _nutrient_solve(_b(y), n, _b(face2), _b(volume), 1.0 / (n - 1), D, uptake, theta_dt,
                     _b(wk))
@@ -481,7 +483,7 @@ def _k_implicit_solve(ctx, y, theta_dt):
 @_jit_kernel
 def _k_implicit_add(ctx, y_stage, w, out):
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
-     bb, Ac) = ctx
+     bb, Ac, Jw, Rw) = ctx
     n = xi.size
     Ac = _b(Ac)
     _nutrient_apply(_b(y_stage), n, _b(face2), _b(volume), 1.0 / (n - 1), D, uptake, Ac,
@@ -520,6 +522,156 @@ def _k_step_error(ctx, y_a, y_b):
     return max_step_error(y_a, y_b, 2 * n, 2 * n, n, 5 * n)
 
 
+@_jit
+def _full_rhs(ctx, y, kind, a, b, dy):
+    """F(y) of the ROS2 step: the explicit right-hand side plus the nutrient operator
+    A c, 0 in the Dirichlet row (``compressible_stiff.full_rhs``); ok as ``_rhs``."""
+    (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
+     bb, Ac, Jw, Rw) = ctx
+    n = xi.size
+    h = 1.0 / (n - 1)
+    _, ok = _rhs(_b(y), n, _b(xi), _b(inv_xi), h, tumour, theta, K, bt, paper_centre, kind,
+                 a, b, _b(dy), _b(wk), _b(pos), _b(ab), _b(bb))
+    _add_nutrient(ctx, y, dy)
+    return ok
+
+
+@_jit
+def _add_nutrient(ctx, y, dy):
+    """dy[c] += A c (A of y's R and ρ), then 0 in the Dirichlet row."""
+    (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
+     bb, Ac, Jw, Rw) = ctx
+    n = xi.size
+    Ac = _b(Ac)
+    _nutrient_apply(_b(y), n, _b(face2), _b(volume), 1.0 / (n - 1), D, uptake, Ac, _b(wk))
+    for i in range(n):
+        dy[2 * n + i] += Ac[i]
+    dy[3 * n - 1] = 0.0
+
+
+@_jit
+def _lu_factor(A, piv):
+    """LU factorisation with partial pivoting of the square ``A`` in place (as LAPACK
+    ``getrf``: unit lower L below the diagonal, U on and above); False if singular."""
+    m = A.shape[0]
+    for k in range(m):
+        p = k
+        amax = abs(A[k, k])
+        for r in range(k + 1, m):
+            if abs(A[r, k]) > amax:
+                amax = abs(A[r, k])
+                p = r
+        piv[k] = p
+        if amax == 0.0 or not math.isfinite(amax):
+            return False
+        if p != k:
+            for j in range(m):
+                t = A[k, j]
+                A[k, j] = A[p, j]
+                A[p, j] = t
+        inv = 1.0 / A[k, k]
+        for r in range(k + 1, m):
+            lr = A[r, k] * inv
+            A[r, k] = lr
+            if lr != 0.0:
+                for j in range(k + 1, m):
+                    A[r, j] -= lr * A[k, j]
+    return True
+
+
+@_jit
+def _lu_solve(A, piv, b):
+    """Solve with the factors of :func:`_lu_factor`, ``b`` in place."""
+    m = A.shape[0]
+    for k in range(m):
+        p = piv[k]
+        if p != k:
+            t = b[k]
+            b[k] = b[p]
+            b[p] = t
+    for i in range(m):
+        s = b[i]
+        for j in range(i):
+            s -= A[i, j] * b[j]
+        b[i] = s
+    for i in range(m - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, m):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+
+
+@_jit_kernel
+def _k_ros2_step(ctx, y, kind, a, b, dt, K1, out, low):
+    """One ROS2 step (``compressible_stiff.ros2_step``, the same operations in the same
+    order): the forward-difference Jacobian W of F at y (kept only for a retry from the
+    same state), M = I − γΔt W factorised, two solves with M, the new state into ``out``
+    and the embedded first-order one into ``low``."""
+    Jw = ctx[16]
+    Rw = ctx[17]
+    n = ctx[0].size
+    m = y.size
+    W = Jw[0]
+    M = Jw[1]
+    f0 = Rw[0]
+    f1 = Rw[1]
+    k1 = Rw[2]
+    yy = Rw[3]
+    df = Rw[4]
+    yW = Rw[5]
+    meta = Rw[6]  # meta[0] > 0: W holds the Jacobian at yW
+    piv = Rw[7].view(np.int64)
+    for i in range(m):
+        f0[i] = K1[i]
+    _add_nutrient(ctx, y, f0)
+    same = meta[0] > 0.0
+    for i in range(m):
+        if yW[i] != y[i]:
+            same = False
+    if not same:
+        for j in range(m):
+            for i in range(m):
+                yy[i] = y[i]
+            e = 1e-7 * max(1.0, abs(y[j]))
+            yy[j] += e
+            _full_rhs(ctx, yy, kind, a, b, df)
+            for i in range(m):
+                W[i, j] = (df[i] - f0[i]) / e
+        for i in range(m):
+            yW[i] = y[i]
+        meta[0] = 1.0
+    gdt = ROS2_GAMMA * dt
+    for i in range(m):
+        for j in range(m):
+            M[i, j] = -gdt * W[i, j]
+        M[i, i] += 1.0
+    if not _lu_factor(M, piv):
+        for i in range(m):
+            out[i] = math.nan
+            low[i] = math.nan
+        return True
+    for i in range(m):
+        k1[i] = f0[i]
+    _lu_solve(M, piv, k1)
+    for i in range(m):
+        low[i] = y[i] + dt * k1[i]
+    _constrain(low, n, ctx[10])
+    _full_rhs(ctx, low, kind, a, b, f1)
+    for i in range(m):
+        f1[i] -= 2.0 * k1[i]
+    _lu_solve(M, piv, f1)
+    for i in range(m):
+        out[i] = y[i] + (1.5 * dt) * k1[i] + (0.5 * dt) * f1[i]
+    _constrain(out, n, ctx[10])
+    return True
+
+
+@_jit_kernel
+def _k_no_bound(ctx, y):
+    """``step_bound`` of the linearly implicit ROS2 step: none."""
+    return math.inf
+
+
 @_jit_kernel
 def _k_switch(ctx, y, kind, a, b):
     return -1
@@ -535,7 +687,8 @@ class FastCompressibleModel(CompressibleModel):
     diagnostics and checks as :class:`~spheroid.solvers.compressible.CompressibleModel`
     (which it extends); only :meth:`loop_kernels` differs: for ``velocity="discrete"``
     the one time loop runs compiled with this module's kernels, in one call
-    (``velocity="paper"`` and ``scheme="ros2"`` run the reference kernels).
+    (``velocity="paper"`` runs the reference kernels; ``scheme="ros2"`` runs the compiled
+    ROS2 step, ``_k_ros2_step``).
     """
 
     def __init__(self, parameters, N: int, options, law=None, theta=None):
@@ -571,36 +724,46 @@ class FastCompressibleModel(CompressibleModel):
 
     def loop_kernels(self) -> LoopKernels:
         """The compiled kernels (with this model's growth law) for the one time loop;
-        ``velocity="paper"`` and ``scheme="ros2"`` have none and run the reference
+        ``velocity="paper"`` has none and runs the reference
         kernels."""
-        if self.velocity != "discrete" or self.scheme == "ros2":
+        if self.velocity != "discrete":
             return super().loop_kernels()
-        return _law_kernels(self.law)
+        return _law_kernels(self.law, self.scheme == "ros2")
 
     def kernel_context(self) -> tuple:
         """``ctx`` of the compiled kernels. The upwind directions ``pos`` are this
         model's own array, so the run carries them on."""
         n = self.N + 1
+        m = self.size if self.scheme == "ros2" else 0
         par = self.p
         return (self.xi, self.inv_xi, self._face2, self._volume,
                 tuple(self.tumour.tolist()), tuple(self.theta.tolist()),
                 float(par.K), float(par.D), float(par.gamma_c), float(self.beta_tilde),
                 self.centre == "paper", self._vt_positive, np.empty((_NW, n)),
-                np.empty((7, n - 1)), np.empty((n - 1, 2)), np.empty(n))
+                np.empty((7, n - 1)), np.empty((n - 1, 2)), np.empty(n),
+                np.empty((2, m, m)), _ros2_work(m))
 
 
 _KERNELS: dict = {}
 
 
-def _law_kernels(law):
-    """The loop kernels with ``_rates`` bound to ``law.rates`` (compiled once per law and
-    process; cached on disk where the law's source allows, see :mod:`._jit`)."""
-    key = (law.name, id(law.rates))
+def _ros2_work(m: int) -> np.ndarray:
+    """Vectors of the compiled ROS2 step (rows: f0, f1, k1, y + e, F(y + e), the state
+    of W, meta (meta[0] > 0: W is valid; starts invalid), pivots)."""
+    return np.zeros((8, max(m, 1)))
+
+
+def _law_kernels(law, ros2=False):
+    """The loop kernels with ``_rates`` bound to ``law.rates`` (compiled once per law,
+    scheme and process; cached on disk where the law's source allows, see :mod:`._jit`);
+    ``ros2``: the whole step is the compiled ROS2 step, with no stiffness bound."""
+    key = (law.name, id(law.rates), ros2)
     if key not in _KERNELS:
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
-            constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
+            constrain=_k_constrain, breakdown=_k_breakdown,
+            step_bound=_k_no_bound if ros2 else _k_step_bound,
             step_change=_k_step_change, step_error=_k_step_error, switch=_k_switch,
-            step=_k_no_step, compiled=True,
+            step=_k_ros2_step if ros2 else _k_no_step, compiled=True,
             key=("compressible",) + key, bindings=(("_rates", law.rates),))
     return _KERNELS[key]

@@ -18,7 +18,7 @@ SCHEMES = {
     "Euler for nutrient diffusion and uptake",
     "ros2": "compressible model only: the second-order Rosenbrock W-method ROS2, linearly "
     "implicit in the whole system (finite-difference Jacobian every step), so that the step "
-    "is set by accuracy, not by the stiffness eta*K; NumPy reference loop",
+    "is set by accuracy, not by the stiffness eta*K; compiled and reference paths",
 }
 
 
@@ -55,18 +55,20 @@ class SolverOptions:
         it ends the run with ``cfl_violated``. The default 0.1 never binds in ordinary
         runs (their steps change R by well under 1 %).
     rtol : float or None
-        Error control of the automatic step (scheme ``"imex2"``), in (0, 0.1]. Each step
-        is also computed by the IMEX Euler scheme from the same stage (one more implicit
-        nutrient solve); the largest relative difference of R and of the elastic
-        stretches between the two — an estimate of Euler's local error, C·Δt² — must be
-        ≤ rtol, else the step is rejected and retried with
-        Δt·max(0.2, 0.9·(rtol/err)^{1/2}); after an accepted step the next is at most
-        Δt·min(2, 0.9·(rtol/err)^{1/2}). The ARS(2,2,2) solution is kept, so the global
-        error of R falls about linearly with rtol (Δt ∝ rtol^{1/2}, error ∝ Δt²). The
-        steps are then small where the solution changes fast (the nutrient transient
-        after t = 0 or a switch) and large elsewhere, still within ``dt_max``, the CFL
-        bound and the stiffness bound. ``None`` (default): no error control, the step is
-        the largest the bounds allow.
+        Error control of the automatic step (schemes ``"imex2"`` and ``"ros2"``), in
+        (0, 0.1]. Each step is also computed by a first-order scheme from the same first
+        stage (``"imex2"``: IMEX Euler, one more implicit nutrient solve; ``"ros2"``: its
+        embedded y_n + Δt·k₁). The largest relative difference of R and of the elastic
+        stretches, and the largest absolute difference of c, between the two — an
+        estimate of the first-order local error, C·Δt² — must be ≤ rtol, else the step is
+        rejected and retried with Δt·max(0.2, 0.9·(rtol/err)^{1/2}); after an accepted
+        step the next is at most Δt·min(2, 0.9·(rtol/err)^{1/2}). The second-order
+        solution is kept, so the global error of R falls about linearly with rtol
+        (Δt ∝ rtol^{1/2}, error ∝ Δt²). The steps are then small where the solution
+        changes fast (the nutrient transient after t = 0 or a switch) and large
+        elsewhere, within ``dt_max``, the CFL bound and 1.8× the stiffness bound (inside
+        the explicit stability interval; the error control watches the rest). ``None``
+        (default): no error control, the step is the largest the bounds allow.
     beta_tilde : float or None
         Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
         time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
@@ -136,9 +138,10 @@ class SolverOptions:
             raise ParameterError(f"option 'rtol' = {self.rtol!r} controls the automatic "
                                  f"step; it cannot be combined with a fixed dt = {self.dt!r} "
                                  "(leave one of them unset)")
-        if self.rtol is not None and self.scheme != "imex2":
-            raise ParameterError(f"option 'rtol' = {self.rtol!r} is available with scheme "
-                                 f"'imex2' only, not {self.scheme!r}")
+        if self.rtol is not None and self.scheme == "euler":
+            raise ParameterError(f"option 'rtol' = {self.rtol!r} needs a second-order "
+                                 "scheme with an embedded first-order one ('imex2' or "
+                                 "'ros2'), not 'euler'")
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
                 or self.max_steps < 1:
             raise ParameterError(f"option 'max_steps' must be a positive integer, "

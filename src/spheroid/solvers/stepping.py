@@ -24,6 +24,9 @@ model supplies (:class:`LoopKernels`):
     the error-control measure between two solutions of one step (``rtol``): the largest
     relative difference of R and of the elastic stretches, and the largest absolute
     difference of the nutrient c (which is scaled to c(1) = 1);
+``step(ctx, y, kind, a, b, dt, K1, out, low) -> ok``
+    a whole step of the model's own scheme (``scheme="ros2"``) from y into ``out``, and
+    its embedded first-order solution into ``low`` (for the error control);
 ``switch(ctx, y, kind, a, b) -> code``
     called at t = 0 and at every load switch before the first step under the new load
     (−1: fine); the hook for an instantaneous elastic response (default: nothing).
@@ -221,7 +224,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
     n_rejected = int(state[S_REJECTED])
     last_load = int(state[S_LOAD])
     dt_acc = state[S_DT_ACC]
-    controlled = rtol > 0.0 and fixed_dt <= 0.0 and scheme == SCHEME_ARS
+    controlled = rtol > 0.0 and fixed_dt <= 0.0 and scheme != SCHEME_EULER
     dt_floor = 1e-12 * max(1.0, checkpoints[checkpoints.size - 1])
     K1 = np.empty(size)
     K2 = np.empty(size)
@@ -295,7 +298,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
             # --- one step
             ok2 = True
             if scheme == SCHEME_OWN:  # a whole step by the model (e.g. linearly implicit)
-                ok2 = _loop_step(ctx, y, kind, la, lb, dt, K1, y3)
+                ok2 = _loop_step(ctx, y, kind, la, lb, dt, K1, y3, y4)
             elif scheme == SCHEME_EULER:
                 _axpy(y3, y, dt, K1)
                 _loop_constrain(ctx, y3)
@@ -317,12 +320,14 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 if not change <= max_change:  # also catches NaN
                     code = CODE_STEP_CHANGE
             if code == -1 and controlled:
-                # error control: the IMEX-Euler solution of the same step (first order)
-                # against ARS(2,2,2); their relative difference estimates Euler's local
-                # error ~ C dt^2, kept <= rtol
-                _axpy(y4, y, dt, K1)
-                _loop_constrain(ctx, y4)
-                _loop_implicit_solve(ctx, y4, dt)
+                # error control: a first-order solution of the same step (IMEX Euler from
+                # the first stage; a model's own scheme writes its embedded one into y4)
+                # against the second-order one; their relative difference estimates the
+                # first-order local error ~ C dt^2, kept <= rtol
+                if scheme == SCHEME_ARS:
+                    _axpy(y4, y, dt, K1)
+                    _loop_constrain(ctx, y4)
+                    _loop_implicit_solve(ctx, y4, dt)
                 err = _loop_step_error(ctx, y4, y3) / rtol
                 if not err <= 1.0:  # reject (also NaN) and retry with the controller's step
                     fac = 0.2
@@ -572,15 +577,16 @@ def _ref_switch(ctx, y, kind, a, b):
     return -1
 
 
-def _ref_step(ctx, y, kind, a, b, dt, K1, out):
-    """A whole step by the model: ``scheme="ros2"`` (compressible, linearly implicit)."""
+def _ref_step(ctx, y, kind, a, b, dt, K1, out, low):
+    """A whole step by the model: ``scheme="ros2"`` (compressible, linearly implicit);
+    ``low`` gets its embedded first-order solution (error control)."""
     from .compressible_stiff import ros2_step
 
-    out[:] = ros2_step(ctx.model, y, ctx.loads[(kind, a, b)], dt, K1)
+    out[:], low[:] = ros2_step(ctx.model, y, ctx.loads[(kind, a, b)], dt, K1)
     return True
 
 
-def no_own_step(ctx, y, kind, a, b, dt, K1, out):
+def no_own_step(ctx, y, kind, a, b, dt, K1, out, low):
     """``step`` kernel of a bundle without a scheme of its own (never called)."""
     return False
 
