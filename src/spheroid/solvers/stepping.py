@@ -60,7 +60,13 @@ Step policy (per step, from state y at time t):
    above ``1e-12·max(1, t_end)`` day passes, the run ends with ``breakdown``. A fixed step
    that fails ends the run (``breakdown`` or ``cfl_violated``). After an accepted step
    whose change was below half the bound the reduction is relaxed (×2, up to none).
-   So a step can never jump R through zero: R stays positive in every output;
+   So a step can never jump R through zero: R stays positive in every output.
+   **Error control** (``rtol``, automatic steps of ``imex2`` and ``ros2``): the step is
+   also computed by a first-order scheme from the same first stage (IMEX Euler; the
+   model's embedded solution for its own scheme) and ``step_error`` between the two
+   must be ≤ rtol; else it is retried with Δt·max(0.2, 0.9·(rtol/err)^½), and the next
+   automatic step is at most Δt·min(2, 0.9·(rtol/err)^½), within the bounds of item 2
+   (the stiffness bound relaxed to ``CONTROLLED_STIFF_FACTOR``/λ);
 6. the trace (t, R) and, below ``vanish_fraction·R₀``, the status ``vanished`` with the
    crossing time interpolated in log R within the last step.
 """
