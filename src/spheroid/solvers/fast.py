@@ -328,13 +328,16 @@ def max_relative_change(y_old, y_new, n_stretch, i_R):
     models' compiled kernels."""
     m = 0.0
     for i in range(n_stretch):
-        d = abs(y_new[i] - y_old[i]) / abs(y_old[i])
-        if not d <= m:
-            m = d if d == d else math.inf
-    d = abs(y_new[i_R] - y_old[i_R]) / abs(y_old[i_R])
-    if not d <= m:
-        m = d if d == d else math.inf
-    return m
+        m = _worse(m, abs(y_new[i] - y_old[i]) / abs(y_old[i]))
+    return _worse(m, abs(y_new[i_R] - y_old[i_R]) / abs(y_old[i_R]))
+
+
+@_jit
+def _worse(m, d):
+    """max(m, d) with a NaN d counted as ∞."""
+    if d <= m:
+        return m
+    return d if d == d else math.inf
 
 
 @_jit_kernel
@@ -350,9 +353,7 @@ def max_step_error(y_a, y_b, n_stretch, c0, n, i_R):
     max of :func:`max_relative_change` and max |Δc| over ``y[c0:c0 + n]``."""
     m = max_relative_change(y_a, y_b, n_stretch, i_R)
     for i in range(c0, c0 + n):
-        d = abs(y_a[i] - y_b[i])
-        if not d <= m:
-            m = d if d == d else math.inf
+        m = _worse(m, abs(y_a[i] - y_b[i]))
     return m
 
 
