@@ -233,3 +233,23 @@ def test_profile_figure_has_one_panel_per_parameter_with_threshold_and_truth():
         assert any(x in xs for x in ((20.0, 20.0), (3.0, 3.0)))
     # the same figure from the JSON form (summary.json)
     assert len(plot_profiles_likelihood(res.to_dict()).axes) == 2
+
+
+def test_a_profile_that_improves_on_the_fit_is_walked_again_from_the_better_point():
+    """Started from a poor 'best fit' that a short polish cannot mend, a profile finds a
+    better point; every profile is then walked again from it, so that each passes through
+    the new minimum and each interval contains the reported best value. (Without the
+    re-walk the profile of A stayed 9 above the minimum and its interval came out
+    inverted, [387, 308] around a best value of 298.)"""
+    t = np.linspace(0.0, 3.0, 12)
+    bounds = {"a": (10.0, 3000.0, "log"), "b": (0.01, 100.0, "log")}
+    prob, fn = _toy_problem(_saturating, {"a": 300.0, "b": 1.0}, bounds, t, 0.02, seed=3)
+    res = profile_likelihood(prob, points=9, refine=2, point_function=fn,
+                             best=[3000.0, 50.0], max_nfev=4)
+    assert res.improved
+    delta = chi2_threshold(0.95)
+    for nm in ("a", "b"):
+        pr = res[nm]
+        assert pr.lo <= pr.best <= pr.hi, (nm, pr.lo, pr.best, pr.hi)
+        assert np.nanmin(pr.profile) - res.best_statistic < 0.25 * delta
+        assert pr.lo < {"a": 300.0, "b": 1.0}[nm] < pr.hi

@@ -515,23 +515,33 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
         for nm in todo:
             raw[nm] = _walk(problem, names.index(nm), x_best, s_best, fitter, points,
                             delta, stop_factor, refine, progress)
+        # the reference minimum: the best over the fit and every profile. If a profile
+        # found a better point than the fit, every profile is walked again from that
+        # point, so that all intervals are measured from one minimum through which every
+        # profile passes (a profile walked around the old point need not come near it).
+        s_min, improved = s_best, False
+        for _ in range(2):
+            s_new = min([s_min] + [float(np.nanmin(r[1])) for r in raw.values()])
+            if not s_new < s_min - 1e-6 * max(1.0, abs(s_min)):
+                break
+            for nm, (g, v, oth, _ev) in raw.items():
+                i = int(np.nanargmin(v))
+                if v[i] <= s_new:
+                    j = names.index(nm)
+                    x_best = [oth[i][q] if q in oth[i] else g[i] for q in names]
+                    x_best[j] = float(g[i])
+                    break
+            print(f"[{problem.name}] a profile found a better point than the fit "
+                  f"(-2 log L {s_min:.6g} -> {s_new:.6g}); every profile is walked again "
+                  "from it", file=sys.stderr)
+            s_min, improved = s_new, True
+            for nm in todo:
+                raw[nm] = _walk(problem, names.index(nm), x_best, s_min, fitter, points,
+                                delta, stop_factor, refine, progress)
+        s_min = min([s_min] + [float(np.nanmin(r[1])) for r in raw.values()])
     finally:
         if own is not None:
             own.close()
-    # the reference minimum: the best over the fit and every profile
-    s_min = min([s_best] + [float(np.nanmin(r[1])) for r in raw.values()])
-    improved = s_min < s_best - 1e-6 * max(1.0, abs(s_best))
-    if improved:
-        for nm, (g, v, oth, _ev) in raw.items():
-            i = int(np.nanargmin(v))
-            if v[i] <= s_min:
-                j = names.index(nm)
-                x_best = [oth[i][q] if q in oth[i] else g[i] for q in names]
-                x_best[j] = float(g[i])
-                break
-        print(f"[{problem.name}] a profile found a better point than the fit "
-              f"(-2 log L {s_best:.6g} -> {s_min:.6g}); intervals refer to it",
-              file=sys.stderr)
     by_name = {q.name: q for q in problem.free}
     pinned = [q.name for q, x in zip(problem.free, x_best, strict=True)
               if q.at_bound(x) is not None]
@@ -629,8 +639,10 @@ def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol,
                   for x in g])
     ok = ~np.isnan(v)
     uu, vv = u[ok], v[ok]
-    ub = p.to_unit(best) if (p.scale == "linear" or best > 0) else p.unit_bounds[0]
-    ib = int(np.argmin(np.abs(uu - ub)))
+    # walk outwards from the profile's own minimum (the grid point of the best fit, or
+    # where a profile improved on it), so that an end is never inside the interval
+    fin_v = np.where(np.isfinite(vv), vv, np.inf)
+    ib = int(np.argmin(fin_v))
 
     oth_ok = [o for o, k in zip(oth, ok, strict=True) if k]
 
@@ -647,7 +659,7 @@ def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol,
                 lim = sorted(pinned(i) | pinned(i + step))
                 if not math.isfinite(b):
                     return p.from_unit(float(uu[i + step])), False, lim
-                f = (thr - a) / (b - a) if b > a else 1.0
+                f = min(1.0, max(0.0, (thr - a) / (b - a))) if b > a else 1.0
                 return p.from_unit(float(uu[i] + f * (uu[i + step] - uu[i]))), False, lim
             i += step
         return (p.low if step < 0 else p.high), True, []
