@@ -231,6 +231,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
     last_load = int(state[S_LOAD])
     dt_acc = state[S_DT_ACC]
     controlled = rtol > 0.0 and fixed_dt <= 0.0 and scheme != SCHEME_EULER
+    stiff_factor = CONTROLLED_STIFF_FACTOR if controlled else 1.0
     dt_floor = 1e-12 * max(1.0, checkpoints[checkpoints.size - 1])
     K1 = np.empty(size)
     K2 = np.empty(size)
@@ -295,10 +296,11 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 if remaining - dt < 1e-9 * fixed_dt:
                     dt = remaining
             else:
-                dt_allowed = min(min(dt_max, dt_cfl), dt_stiff) * shrink
-                if controlled:  # the error control watches the stiff terms too
-                    dt_allowed = min(min(min(dt_max, dt_cfl),
-                                         CONTROLLED_STIFF_FACTOR * dt_stiff) * shrink, dt_acc)
+                # (with error control the stiffness bound is relaxed: the control watches
+                # the stiff terms too)
+                dt_allowed = min(min(dt_max, dt_cfl), stiff_factor * dt_stiff) * shrink
+                if controlled:
+                    dt_allowed = min(dt_allowed, dt_acc)
                 n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
                 dt = remaining / n_sub
             # --- one step
