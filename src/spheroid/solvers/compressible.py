@@ -163,6 +163,9 @@ class CompressibleModel:
         self._failure: tuple[str, int] | None = None
         self.velocity = options.velocity
         self._vt_positive = np.zeros(n, dtype=bool)
+        #: (state, W) of the last ROS2 Jacobian (:mod:`.compressible_stiff`), kept for a
+        #: retry from the same state
+        self._ros2_W: tuple[np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ state
     def initial_state(self, R0: float, load) -> np.ndarray:

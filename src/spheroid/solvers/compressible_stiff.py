@@ -94,7 +94,7 @@ def ros2_step(model, y, load, dt, K1=None) -> tuple[np.ndarray, np.ndarray]:
     error (option ``rtol``)."""
     f0 = full_rhs(model, y, load, K1)
     with np.errstate(all="ignore"):
-        cached = getattr(model, "_ros2_W", None)
+        cached = model._ros2_W
         if cached is not None and np.array_equal(cached[0], y):
             J = cached[1]  # a retry from the same state (smaller dt): W is still exact
         else:
