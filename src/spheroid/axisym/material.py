@@ -96,13 +96,20 @@ def piola(F, Fg, mu, K):
     return Jg[..., None, None] * _mm(piola_elastic(Fe, mu, K), np.swapaxes(inv(Fg), -1, -2))
 
 
+def mean_stress(J, K):
+    r"""Mean normal stress :math:`\operatorname{tr}\boldsymbol\sigma/3 = K(J_e - 1)` [μ] of
+    the neo-Hookean material (its deviatoric part :math:`\mu J_e^{-5/3}(\mathbf B_e -
+    \tfrac{I_1}{3}\mathbf I)` is traceless): σ_N of the growth laws."""
+    return K * (J - 1.0)
+
+
 def _cauchy_coefficients(J, I1, mu, K):
     r"""The neo-Hookean Cauchy stress as :math:`\boldsymbol\sigma = a\,\mathbf B_e + s\,\mathbf I`:
     :math:`a = \mu J_e^{-5/3}`, :math:`s = -a I_1/3 + K(J_e - 1)` [μ]; its principal values
     are :math:`a\lambda_i + s` for the principal values :math:`\lambda_i` of
     :math:`\mathbf B_e`. Returns ``(a, s)``."""
     a = mu * J ** (-5.0 / 3.0)
-    return a, -a * I1 / 3.0 + K * (J - 1.0)
+    return a, -a * I1 / 3.0 + mean_stress(J, K)
 
 
 def cauchy(Fe, mu, K):

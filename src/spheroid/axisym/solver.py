@@ -455,7 +455,7 @@ class AxisymmetricModel:
     def _plugin_rates(self, Fe, J, I1, c):
         te = self.tumour_el
         fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te], self.Kb[te])
-        sN = self.Kb[te] * (J - 1.0)            # tr(sigma)/3: the deviatoric part is traceless
+        sN = mat.mean_stress(J, self.Kb[te])    # tr(sigma)/3 (all three principal values)
         x = self.current_quadrature_points()[:, te]
         Req = self.radius()
         xi = np.hypot(x[0], x[1]) / Req
