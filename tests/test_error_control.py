@@ -67,9 +67,12 @@ def test_rtol_refused_where_it_does_not_apply():
 
 @pytest.mark.parametrize("backend", ["numpy", "numba"])
 @pytest.mark.parametrize("load", [sp.Gel(0.32, R_ref=60.0), sp.Pressure(P_ext=0.5)])
-def test_batched_saved_fields_equal_the_per_time_ones(backend, load):
-    """``output_fields_batch`` (used by simulate) gives the fields of ``output_fields``
-    called per saved time."""
+def test_saved_fields_equal_the_models_own_kinematics(backend, load):
+    """The saved fields (``output_fields_batch``, all saved times at once) agree with what
+    the model computes for one state at a time: ``evaluate`` (γ and the velocity of the
+    damped force balance) and its stresses."""
+    import spheroid.constitutive as cm
+
     opts = SolverOptions(N=16, backend=backend)
     sol = sp.simulate(T1C, load, 60.0, 3.0, options=opts)
     m = CompressibleModel(T1C, 16, opts)
@@ -78,7 +81,12 @@ def test_batched_saved_fields_equal_the_per_time_ones(backend, load):
         for nm in ("fe_r", "fe_theta", "c", "g_r", "g_theta"):
             y[m.slices[nm]] = sol.fields[nm][j]
         y[-1] = sol.R[j]
-        one = m.output_fields(y, load)
-        for name, val in one.items():
+        e = m.evaluate(y, load)
+        s_rr, s_tt = m.stresses(e["fe_r"], e["fe_theta"])
+        J = cm.elastic_jacobian(e["fe_r"], e["fe_theta"])
+        expect = {"gamma": e["gamma"], "v": e["v"], "sigma_rr": s_rr, "sigma_tt": s_tt,
+                  "J_e": J, "rho": 1.0 / J,
+                  "W": cm.strain_energy_compressible(e["fe_r"], e["fe_theta"], T1C.K)}
+        for name, val in expect.items():
             np.testing.assert_allclose(sol.fields[name][j], val, rtol=1e-12, atol=1e-14,
                                        err_msg=name)

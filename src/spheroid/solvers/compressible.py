@@ -519,36 +519,13 @@ class CompressibleModel:
 
     # ---------------------------------------------------------------- output
     def output_fields(self, y: np.ndarray, load) -> dict[str, np.ndarray]:
-        """All saved fields of state ``y`` (same names as the incompressible model).
+        """All saved fields of state ``y`` (same names as the incompressible model): one
+        row of :meth:`output_fields_batch`.
 
         ``p`` is :math:`I_1/3 - \\sigma_N`, the quantity that plays the pressure's role in
         the incompressible model (paper, Remark of Sec. 2.5).
         """
-        e = self.evaluate(y, load)
-        s = self.slices
-        fe_r, fe_t = e["fe_r"].copy(), e["fe_theta"].copy()
-        s_rr, s_tt = self.stresses(fe_r, fe_t)
-        sigma_N = cm.normal_stress_average(s_rr, s_tt)
-        J = cm.elastic_jacobian(fe_r, fe_t)
-        g_r = y[s["g_r"]].copy()
-        g_t = y[s["g_theta"]].copy()
-        return {
-            "fe_r": fe_r,
-            "fe_theta": fe_t,
-            "J_e": J,
-            "rho": 1.0 / J,
-            "sigma_rr": s_rr,
-            "sigma_tt": s_tt,
-            "sigma_N": sigma_N,
-            "p": cm.first_invariant(fe_r, fe_t) / 3.0 - sigma_N,
-            "gamma": e["gamma"],
-            "v": e["v"],
-            "c": e["c"].copy(),
-            "W": cm.strain_energy_compressible(fe_r, fe_t, self.p.K),
-            "g_r": g_r,
-            "g_theta": g_t,
-            "J_g": g_r * g_t * g_t,
-        }
+        return {name: v[0] for name, v in self.output_fields_batch([y], [load]).items()}
 
     def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
         """:meth:`output_fields` of all saved states at once, shape (n_t, N+1) each.
