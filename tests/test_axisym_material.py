@@ -112,3 +112,43 @@ def test_growth_increment_is_the_matrix_exponential():
         np.testing.assert_allclose(E[i], expm(0.1 * G[i]), rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(mat.det(E), np.exp(0.1 * np.trace(G, axis1=1, axis2=2)),
                                rtol=1e-12)
+
+
+def test_component_piola_is_the_tensor_piola():
+    """The written-out 2x2-block Piola stress of the Newton residual equals
+    J_g P_e(F F_g^-1) F_g^-T computed with 3x3 tensors."""
+    rng = np.random.default_rng(3)
+    F, Fg = _block(rng, 50), _block(rng, 50, 0.1)
+    mu = 1.0 + rng.random(50)
+    P = mat.piola(F, Fg, mu, K)
+    Fgi = mat.inv(Fg)
+    P5 = mat.piola_components(mat.block_components(F), mat.block_components(Fgi),
+                              mat.det(Fg), mu, K)
+    np.testing.assert_allclose(P5, mat.block_components(P), rtol=1e-12, atol=1e-12)
+
+
+def test_sparsity_pattern_assembles_and_solves_like_scipy():
+    """Element matrices summed on the precomputed CSR structure equal SciPy's COO sum,
+    with excluded (negative) dofs dropped; the banded Cholesky solve equals spsolve."""
+    import scipy.sparse as sp
+
+    from spheroid.axisym.solver import SparsityPattern
+
+    rng = np.random.default_rng(4)
+    n, ne, nl = 30, 40, 4
+    dofs = np.stack([(np.arange(nl) * 7 + e) % n for e in range(ne)], axis=1)  # all used
+    X = rng.standard_normal((ne, nl, nl))
+    Ke = X @ X.transpose(0, 2, 1) + 0.1 * np.eye(nl)
+    rows = np.broadcast_to(dofs.T[:, :, None], Ke.shape).ravel()
+    cols = np.broadcast_to(dofs.T[:, None, :], Ke.shape).ravel()
+    ref = sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=(n, n)).toarray()
+    np.testing.assert_allclose(SparsityPattern(dofs, n).assemble(Ke).toarray(), ref,
+                               atol=1e-13)
+    index = np.full(n, -1)
+    keep = np.arange(0, n, 2)
+    index[keep] = np.arange(keep.size)
+    pat = SparsityPattern(index[dofs], keep.size).symmetric_band()
+    sub = ref[np.ix_(keep, keep)]
+    np.testing.assert_allclose(pat.assemble(Ke).toarray(), sub, atol=1e-13)
+    b = rng.standard_normal(keep.size)
+    np.testing.assert_allclose(pat.solve_spd(Ke, b), np.linalg.solve(sub, b), rtol=1e-9)

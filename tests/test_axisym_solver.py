@@ -60,7 +60,8 @@ def test_uniform_pressure_gives_the_homogeneous_elastic_solution(a, c):
     """Growth off: any ellipsoid under a follower pressure P is compressed uniformly,
     K(J - 1) = -P, with its shape (aspect ratio) unchanged."""
     P = 0.65
-    m = AxisymmetricModel(P1, Pressure(P), a, c, h=10.0)
+    # solved to round-off: the check is that the discrete space holds the exact solution
+    m = AxisymmetricModel(P1, Pressure(P), a, c, h=10.0, newton_tol=1e-13)
     m.solve_equilibrium()
     q = m.quadrature_fields()
     J = 1.0 - P / P1.K
@@ -220,3 +221,35 @@ def test_heun_is_more_than_first_order_after_the_nutrient_transient():
         orders[scheme] = [_observed_order(R[i:i + 3]) for i in range(2)]
     assert all(0.9 < o < 1.15 for o in orders["euler"]), orders
     assert all(o > 1.3 for o in orders["heun"]), orders
+
+
+def test_a_failed_step_is_retried_with_a_smaller_step():
+    """A step whose solve breaks down is undone and redone with half the step; a step
+    that cannot be taken at any size ends the run as a reported breakdown."""
+    ref = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0).run(1.0, dt=0.1,
+                                                                 keep_snapshots=False)
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+    step, calls = m.step, []
+
+    def flaky(dt, t):
+        calls.append(dt)
+        if len(calls) == 3:
+            raise SolverError("injected failure")
+        step(dt, t)
+
+    m.step = flaky
+    res = m.run(1.0, dt=0.1, keep_snapshots=False)
+    assert res.status == "success" and res.stats["retries"] == 1
+    assert calls[3] == pytest.approx(0.05)           # the retry used half the step
+    assert max(calls[-3:]) == pytest.approx(0.1)     # and the step grew back
+    assert res.R[-1] == pytest.approx(ref.R[-1], rel=1e-3)
+
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+
+    def broken(dt, t):
+        raise SolverError("injected failure")
+
+    m.step = broken
+    res = m.run(1.0, dt=0.1, keep_snapshots=False, max_halvings=3)
+    assert res.status == "breakdown" and "retried 3 times" in res.message
+    assert "injected failure" in res.message

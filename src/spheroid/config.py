@@ -150,7 +150,7 @@ _GEOMETRY_KEYS: dict[str, tuple[type, str, Any, str]] = {
     "h_surface": (float, "um", None, "mesh size at the surface, graded inward to h (default "
                   "h)"),
     "wall_z": (float, "um", None, "rigid frictionless plates at z = +-wall_z (optional)"),
-    "gel_extent": (float, "", 10.0, "outer boundary of the gel domain / tumour size (gel "
+    "gel_extent": (float, "", 30.0, "outer boundary of the gel domain / tumour size (gel "
                    "loads)"),
     "gel_K": (float, "", 100.0, "gel bulk modulus / gel shear modulus c_H (gel loads)"),
 }

@@ -30,7 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["COMPONENTS", "det", "inv", "elastic_part", "first_invariant", "strain_energy",
-           "piola_elastic", "piola", "cauchy", "piola_derivative", "tangent",
+           "piola_elastic", "piola", "block_components", "piola_components", "cauchy",
+           "piola_derivative", "tangent",
            "rearrangement_tensor", "principal_radial_state", "principal_frame_tensor",
            "growth_increment"]
 
@@ -94,6 +95,43 @@ def piola(F, Fg, mu, K):
     Fe = elastic_part(F, Fg)
     Jg = det(Fg)
     return Jg[..., None, None] * _mm(piola_elastic(Fe, mu, K), np.swapaxes(inv(Fg), -1, -2))
+
+
+def block_components(A):
+    """The five non-zero components of block tensors ``(..., 3, 3)`` as
+    ``(..., 5)`` in the order of :data:`COMPONENTS`."""
+    return np.stack([A[..., i, j] for i, j in COMPONENTS], axis=-1)
+
+
+def piola_components(F5, Fgi5, Jg, mu, K):
+    r"""First Piola stress :math:`\mathbf P = J_g\mathbf P_e\mathbf F_g^{-T}` (as
+    :func:`piola`) in components: ``F5``, ``Fgi5`` are F and :math:`\mathbf F_g^{-1}`
+    as ``(..., 5)`` (:data:`COMPONENTS`), ``Jg`` = det F_g; returns ``(..., 5)``.
+    The same formula written out for the 2×2 block and the hoop entry, without 3×3
+    products: the residual of the time loop evaluates it at every Newton iterate."""
+    f00, f01, f10, f11, f22 = (F5[..., i] for i in range(5))
+    g00, g01, g10, g11, g22 = (Fgi5[..., i] for i in range(5))
+    e00 = f00 * g00 + f01 * g10
+    e01 = f00 * g01 + f01 * g11
+    e10 = f10 * g00 + f11 * g10
+    e11 = f10 * g01 + f11 * g11
+    e22 = f22 * g22
+    d2 = e00 * e11 - e01 * e10
+    J = d2 * e22
+    I1 = e00 * e00 + e01 * e01 + e10 * e10 + e11 * e11 + e22 * e22
+    a = mu * J ** (-2.0 / 3.0)
+    b = -a * I1 / 3.0 + K * (J - 1.0) * J
+    bd = b / d2
+    # P_e = a F_e + b F_e^{-T};  F_e^{-T} block = [[e11, -e10], [-e01, e00]] / d2
+    p00 = a * e00 + bd * e11
+    p01 = a * e01 - bd * e10
+    p10 = a * e10 - bd * e01
+    p11 = a * e11 + bd * e00
+    p22 = a * e22 + b / e22
+    # P = J_g P_e F_g^{-T}:  (P_e F_g^{-T})_ij = sum_k P_e,ik (F_g^{-1})_jk
+    return np.stack([Jg * (p00 * g00 + p01 * g01), Jg * (p00 * g10 + p01 * g11),
+                     Jg * (p10 * g00 + p11 * g01), Jg * (p10 * g10 + p11 * g11),
+                     Jg * p22 * g22], axis=-1)
 
 
 def mean_stress(J, K):

@@ -56,7 +56,7 @@ def model_from_config(config):
     try:
         return AxisymmetricModel(config.parameters, config.load, a, c, h=g.get("h"),
                                  h_surface=g.get("h_surface"),
-                                 gel_extent=g.get("gel_extent", 10.0),
+                                 gel_extent=g.get("gel_extent", 30.0),
                                  gel_K=g.get("gel_K", 100.0), wall_z=g.get("wall_z"),
                                  growth=config.growth,
                                  growth_parameters=config.growth_parameters)

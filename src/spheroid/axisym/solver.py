@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import splu
 
 from ..constitutive import (
     normal_stress_average,
@@ -81,6 +81,71 @@ def equivalent_radial_stretches(J, I1, hoop_sq):
     s = np.where(hoop_sq >= I1 / 3.0, s_big, s_mid)
     fe_t = np.sqrt(s)
     return J / s, fe_t
+
+
+class SparsityPattern:
+    """The CSR structure of a matrix assembled from element matrices, computed once.
+
+    ``dofs`` (n_local, n_elements) are the global indices of each element's basis
+    functions; :meth:`assemble` sums element matrices ``(n_elements, n_local,
+    n_local)`` into a CSR matrix on that fixed structure (one ``bincount``; no COO
+    sorting per assembly). Several groups of elements (cells, boundary facets) can share
+    one pattern: pass their dof arrays side by side and their element matrices stacked
+    in the same order.
+    """
+
+    def __init__(self, dofs: np.ndarray, n: int):
+        nl, ne = dofs.shape
+        rows = np.broadcast_to(dofs.T[:, :, None], (ne, nl, nl)).ravel()
+        cols = np.broadcast_to(dofs.T[:, None, :], (ne, nl, nl)).ravel()
+        # entries of excluded dofs (index < 0, e.g. Dirichlet ones) are dropped
+        keep = (rows >= 0) & (cols >= 0)
+        self._keep = None if keep.all() else keep
+        key, self._slot = np.unique(rows[keep].astype(np.int64) * n + cols[keep],
+                                    return_inverse=True)
+        r = key // n
+        self.indices = (key % n).astype(np.int32)
+        self.indptr = np.searchsorted(r, np.arange(n + 1)).astype(np.int32)
+        self.n = n
+        self.nnz = key.size
+
+    def symmetric_band(self):
+        """Prepare :meth:`solve_spd`: a reverse Cuthill–McKee numbering of the pattern
+        and the place of each upper-triangle entry in LAPACK's banded storage."""
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+        S = sp.csr_matrix((np.ones(self.nnz), self.indices, self.indptr),
+                          shape=(self.n, self.n))
+        perm = reverse_cuthill_mckee(S, symmetric_mode=True)
+        where = np.empty(self.n, dtype=np.int64)
+        where[perm] = np.arange(self.n)
+        r = where[np.repeat(np.arange(self.n), np.diff(self.indptr))]
+        c = where[self.indices]
+        up = r <= c
+        self._band_u = int(np.max(c[up] - r[up]))
+        self._band_entries = np.nonzero(up)[0]
+        self._band_pos = ((self._band_u + r[up] - c[up]) * self.n + c[up])
+        self._perm = perm
+        return self
+
+    def solve_spd(self, Ke: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Solve A x = b for the assembled symmetric positive definite A by banded
+        Cholesky (LAPACK pbsv) in the numbering of :meth:`symmetric_band`."""
+        from scipy.linalg import solveh_banded
+
+        w = Ke.ravel() if self._keep is None else Ke.ravel()[self._keep]
+        data = np.bincount(self._slot, weights=w, minlength=self.nnz)
+        ab = np.zeros((self._band_u + 1) * self.n)
+        ab[self._band_pos] = data[self._band_entries]
+        x = np.empty(self.n)
+        x[self._perm] = solveh_banded(ab.reshape(self._band_u + 1, self.n), b[self._perm],
+                                      check_finite=False)
+        return x
+
+    def assemble(self, Ke: np.ndarray) -> sp.csr_matrix:
+        w = Ke.ravel() if self._keep is None else Ke.ravel()[self._keep]
+        data = np.bincount(self._slot, weights=w, minlength=self.nnz)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
 
 
 @dataclass
@@ -124,7 +189,11 @@ class AxisymmetricModel:
     h_surface : float, optional
         Mesh size at the surface [µm] (≤ h; default h), graded inward by 1.2 per ring.
     gel_extent : float
-        Outer boundary of the gel domain in units of the tumour size (default 10).
+        Outer boundary of the gel domain in units of the tumour size (default 30). The
+        radial model's gel is unbounded; a traction-free boundary at B softens the gel
+        by a relative amount ~ (λ³ − 1)(R0/B)³ (λ = R/R0), which grows as the tumour
+        grows: at B = 10 R0 the gel sphere drifted 2.3e-3 from the radial solver by
+        day 10, at B = 30 R0 6.5e-5 (docs/axisymmetric.md).
     gel_K : float
         Gel bulk modulus in units of its shear modulus c_H (default 100, Poisson ratio
         0.495: nearly incompressible like the analytic gel of the radial model; larger
@@ -139,15 +208,23 @@ class AxisymmetricModel:
         The law's own parameters (defaults for those omitted), as ``[growth]`` gives them.
     scheme : {"heun", "euler"}
         Time integration of growth and nutrient (see :meth:`step`).
+    newton_tol : float
+        Newton's method stops when the correction is below newton_tol × max(a, c) in
+        every component (default 1e-6).
+    max_newton : int
+        Iterations per equilibrium solve before the step is reported as failed.
+    refactor_ratio : float
+        The tangent's factorisation is reused across iterations and steps until an
+        iteration contracts the correction by less than this factor (default 0.25).
     """
 
     def __init__(self, parameters: Parameters, load, a: float, c: float, *,
                  h: float | None = None, h_surface: float | None = None,
-                 gel_extent: float = 10.0, gel_K: float = 100.0,
+                 gel_extent: float = 30.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
                  growth="paper", growth_parameters=None, scheme: str = "heun",
-                 newton_tol: float = 1e-7,
-                 max_newton: int = 25):
+                 newton_tol: float = 1e-6, max_newton: int = 25,
+                 refactor_ratio: float = 0.25):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
         from ..growth import growth_law, tumour_array
@@ -186,6 +263,7 @@ class AxisymmetricModel:
         self.mesh = mesh
         self.newton_tol = newton_tol
         self.max_newton = max_newton
+        self.refactor_ratio = float(refactor_ratio)
         self.L = L
 
         # --- mechanics
@@ -205,6 +283,14 @@ class AxisymmetricModel:
             B[:, :, 3, i] = f.grad[1, 1]
             B[:, :, 4, i] = np.asarray(f)[0] / self.Xr
         self.B = B
+        # the same operator as one sparse matrix: u -> the five components of grad u
+        # (and u_r/R) at every quadrature point, rows (element, point, component)
+        rows = np.arange(nel * nq * 5).reshape(nel, nq, 5)
+        self._Bop = sp.csr_matrix(
+            (B.ravel(), (np.broadcast_to(rows[..., None], B.shape).ravel(),
+                         np.broadcast_to(bu.element_dofs.T[:, None, None, :], B.shape).ravel())),
+            shape=(nel * nq * 5, bu.N))
+        self._BopT = self._Bop.T.tocsr()
         self._Bt = np.ascontiguousarray(B.transpose(0, 3, 1, 2).reshape(nel, nb, nq * 5))
         self.w = bu.dx * self.Xr
         self.edofs = bu.element_dofs
@@ -222,9 +308,6 @@ class AxisymmetricModel:
         fixed = [bu.get_dofs("axis").all("u^1"), bu.get_dofs("equator").all("u^2")]
         self.fixed = np.unique(np.concatenate(fixed))
         self.free = np.setdiff1d(np.arange(self.ndof), self.fixed)
-        rows = np.repeat(self.edofs.T[:, :, None], nb, axis=2)
-        self._rows = rows.ravel()
-        self._cols = np.swapaxes(rows, 1, 2).ravel()
         self.u = np.zeros(self.ndof)
         self._t = 0.0
         self._u_prev = None
@@ -239,6 +322,10 @@ class AxisymmetricModel:
         self.fb = None
         if self.P_ext != 0.0 or wall_z is not None:
             self.fb = FacetBasis(mesh, self.ev, facets=mesh.boundaries["surface"], intorder=4)
+        # one CSR structure for the cells and the loaded surface facets
+        dofs = self.edofs if self.fb is None else np.hstack([self.edofs,
+                                                             self.fb.element_dofs])
+        self._pattern = SparsityPattern(dofs, self.ndof)
         self.wall_z = None if wall_z is None else float(wall_z)
         self.wall_k = wall_penalty * (parameters.K + 1.0) / self.h
         if self.wall_z is not None and self.wall_z <= 0:
@@ -258,51 +345,64 @@ class AxisymmetricModel:
         surf = bc.get_dofs("surface").all()
         self.c_free = np.setdiff1d(used, surf)
         self.c = np.ones(bc.N)
-        rows = np.repeat(self.cdofs.T[:, :, None], nbc, axis=2)
-        self._crows = rows.ravel()
-        self._ccols = np.swapaxes(rows, 1, 2).ravel()
+        # the system for the free nutrient dofs only (c = 1 on the surface moves to the
+        # right-hand side)
+        index = np.full(bc.N, -1)
+        index[self.c_free] = np.arange(self.c_free.size)
+        self._c_index = index[self.cdofs]                      # (nb, ne)
+        self._c_fixed = (self._c_index < 0).T.astype(float)    # (ne, nb)
+        self._cpattern = SparsityPattern(self._c_index, self.c_free.size).symmetric_band()
+        self._phiT = np.ascontiguousarray(self.phi.transpose(0, 2, 1))     # (ne, nb, nq)
+        ne_c, nq_c, _, _ = self.dphi.shape
+        self._dphi_flat = np.ascontiguousarray(self.dphi.reshape(ne_c, nq_c * 2, nbc))
         self.gamma = np.zeros(self.wc.shape)
-        self.stats = {"newton_iterations": 0, "t_mech": 0.0, "t_nutrient": 0.0,
-                      "t_growth": 0.0, "steps": 0}
+        self._lu = None
+        self._xq = None
+        self.stats = {"newton_iterations": 0, "factorizations": 0, "residuals": 0,
+                      "t_mech": 0.0, "t_residual": 0.0, "t_tangent": 0.0, "t_solve": 0.0,
+                      "t_nutrient": 0.0, "t_growth": 0.0, "steps": 0, "retries": 0}
 
     # ------------------------------------------------------------------ kinematics
     def deformation_gradient(self, u: np.ndarray | None = None) -> np.ndarray:
         """F at the quadrature points, shape (nel, nq, 3, 3)."""
-        u = self.u if u is None else u
-        H = np.matmul(self.B, u[self.edofs].T[:, None, :, None])[..., 0]
-        F = np.zeros(H.shape[:2] + (3, 3))
-        F[..., 0, 0] = 1.0 + H[..., 0]
-        F[..., 0, 1] = H[..., 1]
-        F[..., 1, 0] = H[..., 2]
-        F[..., 1, 1] = 1.0 + H[..., 3]
-        F[..., 2, 2] = 1.0 + H[..., 4]
+        F5 = self._F5(self.u if u is None else u)
+        F = np.zeros(F5.shape[:2] + (3, 3))
+        for k, (i, j) in enumerate(mat.COMPONENTS):
+            F[..., i, j] = F5[..., k]
         return F
 
-    def _scatter(self, fe: np.ndarray) -> np.ndarray:
-        return np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=self.ndof)
+    _EYE5 = np.array([1.0, 0.0, 0.0, 1.0, 1.0])
 
-    def residual(self, u: np.ndarray, with_tangent: bool = True):
+    def _F5(self, u: np.ndarray) -> np.ndarray:
+        """The components (:data:`.material.COMPONENTS`) of F, shape (nel, nq, 5)."""
+        return (self._Bop @ u).reshape(self.w.shape + (5,)) + self._EYE5
+
+    def _piola5(self, F5: np.ndarray) -> np.ndarray:
+        Fg5 = mat.block_components(self.Fg)
+        d2 = Fg5[..., 0] * Fg5[..., 3] - Fg5[..., 1] * Fg5[..., 2]
+        Fgi5 = np.stack([Fg5[..., 3] / d2, -Fg5[..., 1] / d2, -Fg5[..., 2] / d2,
+                         Fg5[..., 0] / d2, 1.0 / Fg5[..., 4]], axis=-1)
+        return mat.piola_components(F5, Fgi5, d2 * Fg5[..., 4], self.mu, self.Kb)
+
+    def residual(self, u: np.ndarray, with_tangent: bool = True, F5=None):
         """Residual (internal minus external virtual work) and, optionally, its
-        Jacobian (CSR) at displacement ``u``."""
-        F = self.deformation_gradient(u)
-        P = mat.piola(F, self.Fg, self.mu, self.Kb)
-        Pk = np.stack([P[..., i, j] for i, j in mat.COMPONENTS], axis=-1)
-        ne, nq, _, nb = self.B.shape
-        fe = np.matmul(self._Bt, (Pk * self.w[..., None]).reshape(ne, nq * 5, 1))[..., 0].T
-        res = self._scatter(fe)
+        Jacobian (CSR) at displacement ``u`` (``F5``: :meth:`_F5` of u if known)."""
+        F5 = self._F5(u) if F5 is None else F5
+        Pk = self._piola5(F5)
+        res = self._BopT @ (Pk * self.w[..., None]).ravel()
         Kmat = None
         if with_tangent:
-            A = mat.tangent(F, self.Fg, self.mu, self.Kb)
+            A = mat.tangent(self.deformation_gradient(u), self.Fg, self.mu, self.Kb)
             ne, nq, _, nb = self.B.shape
             AB = np.matmul(A * self.w[..., None, None], self.B).reshape(ne, nq * 5, nb)
             Ke = np.matmul(self._Bt, AB)
-            Kmat = sp.coo_matrix((Ke.ravel(), (self._rows, self._cols)),
-                                 shape=(self.ndof, self.ndof)).tocsr()
         if self.fb is not None:
             r2, K2 = self._surface_terms(u, with_tangent)
             res = res + r2
             if with_tangent:
-                Kmat = Kmat + K2
+                Ke = np.concatenate([Ke, K2])
+        if with_tangent:
+            Kmat = self._pattern.assemble(Ke)
         return res, Kmat
 
     def _surface_terms(self, u, with_tangent):
@@ -345,12 +445,7 @@ class AxisymmetricModel:
                 Ke += self.wall_k * np.einsum("afq,bfq,fq->fab", val[:, 1], val[:, 1],
                                               np.where(act, 1.0, 0.0) * X[0] * dx)
         res = np.bincount(fb.element_dofs.ravel(), weights=fe.ravel(), minlength=self.ndof)
-        K2 = None
-        if with_tangent:
-            rows = np.repeat(fb.element_dofs.T[:, :, None], nb, axis=2)
-            K2 = sp.coo_matrix((Ke.ravel(), (rows.ravel(), np.swapaxes(rows, 1, 2).ravel())),
-                               shape=(self.ndof, self.ndof)).tocsr()
-        return res, K2
+        return res, (Ke if with_tangent else None)
 
     def wall_force(self) -> float:
         """Total force of the plate z = wall_z on the body (≥ 0, pushing down) [μ µm²]."""
@@ -365,48 +460,114 @@ class AxisymmetricModel:
         gap = X[1] + U[1] - self.wall_z
         return float(2 * math.pi * np.sum(self.wall_k * np.maximum(gap, 0) * X[0] * fb.dx))
 
-    def solve_equilibrium(self, t: float = 0.0, guess: np.ndarray | None = None) -> int:
-        """Newton's method for u with the current F_g; returns the iteration count."""
+    def _factorize(self, u: np.ndarray) -> None:
+        """LU factorisation of the tangent's free block at ``u`` (kept and reused by
+        :meth:`solve_equilibrium` while Newton's iterations contract fast)."""
         t0 = time.perf_counter()
-        u = self.u.copy()
-        if guess is not None:
-            u = guess.copy()
+        res, Kmat = self.residual(u)
+        t1 = time.perf_counter()
+        Kff = Kmat[self.free][:, self.free].tocsc()
+        self._lu = splu(Kff)
+        self.stats["t_tangent"] += t1 - t0
+        self.stats["t_solve"] += time.perf_counter() - t1
+        self.stats["factorizations"] += 1
+
+    def _free_residual(self, u: np.ndarray) -> np.ndarray | None:
+        """The residual's free components at ``u``, or None where an element is
+        inverted (det F ≤ 0 at a quadrature point)."""
+        t0 = time.perf_counter()
+        F5 = self._F5(u)
+        res = None
+        if np.all((F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4] > 0):
+            res = self.residual(u, with_tangent=False, F5=F5)[0][self.free]
+        self.stats["t_residual"] += time.perf_counter() - t0
+        self.stats["residuals"] += 1
+        return res
+
+    def solve_equilibrium(self, t: float = 0.0, guess: np.ndarray | None = None) -> int:
+        r"""Newton's method for u with the current F_g; returns the iteration count.
+
+        Each iteration solves with the LU factorisation of the consistent tangent
+        (:meth:`residual`) taken at an earlier iterate, possibly of an earlier step
+        (a chord / modified Newton step); the factorisation is renewed whenever an
+        iteration contracts the correction by less than ``refactor_ratio`` or fails
+        the line search. The line search halves the step until every element keeps
+        det F > 0 and the residual norm decreases (Armijo, 1e-4); if it fails with a
+        fresh factorisation, or after ``max_newton`` iterations, a
+        :class:`~spheroid.errors.SolverError` says when and what to change (the time
+        loop of :meth:`run` then retries the step with a smaller Δt). Converged when
+        the correction is below ``newton_tol`` × L in every component.
+        """
+        t0 = time.perf_counter()
+        u = (self.u if guess is None else guess).copy()
         free = self.free
-        scale = self.L
-        it = 0
-        for it in range(1, self.max_newton + 1):  # noqa: B007 - `it` is reported below
-            res, Kmat = self.residual(u)
-            if not np.all(np.isfinite(res)):
-                raise SolverError(f"axisymmetric solver: non-finite residual at t = {t:g} "
-                                  "day (an element inverted?); reduce the time step "
-                                  "[solver] dt or refine the mesh [geometry] h")
-            Kff = Kmat[free][:, free]
-            du = spsolve(Kff.tocsc(), -res[free])
-            # damped step: halve until every element keeps det F > 0
-            alpha = 1.0
-            for _ in range(12):
+        tol = self.newton_tol * self.L
+        res = self._free_residual(u)
+        if guess is not None and (res is None or not np.all(np.isfinite(res))):
+            u = self.u.copy()            # the extrapolated guess is unusable
+            res = self._free_residual(u)
+        if res is None or not np.all(np.isfinite(res)):
+            self._breakdown("an element is inverted or the residual is not finite "
+                            "at the first Newton iterate", t)
+        fresh = False
+        prev = math.inf                  # the previous correction (none yet)
+        it = nonmonotone = 0
+        du_max = math.inf
+        while True:
+            if self._lu is None:
+                self._factorize(u)
+                fresh = True
+            ts = time.perf_counter()
+            du = self._lu.solve(-res)
+            self.stats["t_solve"] += time.perf_counter() - ts
+            it += 1
+            norm0 = np.linalg.norm(res)
+            du_max = float(np.max(np.abs(du)))
+            alpha, accepted, admissible = 1.0, False, None
+            for _ in range(10):
                 trial = u.copy()
                 trial[free] += alpha * du
-                if np.all(mat.det(self.deformation_gradient(trial)) > 0):
-                    break
+                r_trial = self._free_residual(trial)
+                if r_trial is not None and np.all(np.isfinite(r_trial)):
+                    if np.linalg.norm(r_trial) <= (1.0 - 1e-4 * alpha) * norm0 \
+                            or alpha * du_max < tol:
+                        accepted = True
+                        break
+                    if admissible is None:
+                        admissible = (alpha, trial, r_trial)
                 alpha *= 0.5
+            if not accepted or (alpha < 1.0 and not fresh):
+                if not fresh:
+                    self._lu = None      # stale tangent: renew and redo this iteration
+                    continue
+                if admissible is None or nonmonotone >= 5:
+                    self._breakdown(f"the line search failed (Newton iteration {it}, "
+                                    f"|du| = {du_max:.3g} um)", t)
+                # the residual norm is not smooth where the plate contact changes: take
+                # the longest step that keeps every element valid (at most five times)
+                alpha, trial, r_trial = admissible
+                nonmonotone += 1
             u = trial
-            du = alpha * du
-            if np.max(np.abs(du)) < self.newton_tol * scale:
+            res = r_trial
+            step = alpha * du_max
+            rho = step / prev if it > 1 else math.inf   # contraction of the iteration
+            if step < tol or (rho < 0.5 and step * rho / (1.0 - rho) < 0.1 * tol):
                 break
-        else:
-            raise SolverError(f"axisymmetric solver: Newton did not converge in "
-                              f"{self.max_newton} iterations at t = {t:g} day (last "
-                              f"|du| = {np.max(np.abs(du)):.3g} um); reduce [solver] dt")
-        F = self.deformation_gradient(u)
-        Fe = mat.elastic_part(F, self.Fg)
-        if np.any(mat.det(Fe) <= 0):
-            raise SolverError(f"axisymmetric solver: J_e <= 0 at t = {t:g} day; reduce "
-                              "[solver] dt or refine [geometry] h")
+            if it >= self.max_newton:
+                self._breakdown(f"Newton did not converge in {self.max_newton} iterations "
+                                f"(last |du| = {step:.3g} um)", t)
+            if step > self.refactor_ratio * prev:
+                self._lu = None          # slow contraction: renew the tangent
+            fresh = False
+            prev = step
         self.u = u
         self.stats["newton_iterations"] += it
         self.stats["t_mech"] += time.perf_counter() - t0
         return it
+
+    def _breakdown(self, what: str, t: float):
+        raise SolverError(f"axisymmetric solver: {what} at t = {t:g} day; reduce [solver] "
+                          "dt or refine [geometry] h")
 
     # ------------------------------------------------------------------ local state
     def tumour_state(self):
@@ -482,9 +643,11 @@ class AxisymmetricModel:
 
     def current_quadrature_points(self) -> np.ndarray:
         """Current (r, z) of the quadrature points, shape (2, nel, nq)."""
-        val = np.stack([np.asarray(self.bu.basis[i][0]) for i in range(self.bu.Nbfun)])
-        U = np.einsum("aneq,ae->neq", val, self.u[self.edofs])
-        return self.bu.global_coordinates().view(np.ndarray) + U
+        if self._xq is None:
+            val = np.stack([np.asarray(self.bu.basis[i][0]) for i in range(self.bu.Nbfun)])
+            self._uval = val
+            self._xq = self.bu.global_coordinates().view(np.ndarray)
+        return self._xq + np.einsum("aneq,ae->neq", self._uval, self.u[self.edofs])
 
     # ------------------------------------------------------------------ nutrient
     def solve_nutrient(self, dt: float, c_prev: np.ndarray | None = None) -> None:
@@ -507,21 +670,23 @@ class AxisymmetricModel:
         wm = self.wc * Jg
         a0 = 1.0 if c_prev is None else 1.5
         mass_w = wm * (a0 / dt + p.gamma_c + self.gamma)
-        Me = np.einsum("eqa,eqb,eq->eab", self.phi, self.phi, mass_w)
-        Se = np.einsum("eqia,eqij,eqjb,eq->eab", self.dphi, Cinv, self.dphi, p.D * wm)
-        n = self.bc.N
-        A = sp.coo_matrix(((Me + Se).ravel(), (self._crows, self._ccols)),
-                          shape=(n, n)).tocsr()
+        ne, nq, nb = self.phi.shape
+        Me = np.matmul(self._phiT * mass_w[:, None, :], self.phi)
+        CdP = np.matmul((p.D * wm)[..., None, None] * Cinv, self.dphi)   # (ne, nq, 2, nb)
+        Se = np.matmul(self._dphi_flat.transpose(0, 2, 1), CdP.reshape(ne, nq * 2, nb))
+        Ae = Me + Se
         c_old_q = self.c_at_quadrature()
         if c_prev is not None:
             c_prev_q = np.einsum("eqa,ae->eq", self.phi, c_prev[self.cdofs])
             c_old_q = 2.0 * c_old_q - 0.5 * c_prev_q
-        rhs_e = np.einsum("eqa,eq->ae", self.phi, c_old_q * wm / dt)
-        rhs = np.bincount(self.cdofs.ravel(), weights=rhs_e.ravel(), minlength=n)
-        c_new = np.ones(n)
-        fr = self.c_free
-        rhs = rhs - A @ c_new
-        c_new[fr] += spsolve(A[fr][:, fr].tocsc(), rhs[fr])
+        # element right-hand sides, minus the columns of the surface dofs (c = 1)
+        rhs_e = (np.matmul(self._phiT, (c_old_q * wm / dt)[..., None])[..., 0]
+                 - np.matmul(Ae, self._c_fixed[..., None])[..., 0])          # (ne, nb)
+        idx = self._c_index.T
+        ok = idx >= 0
+        rhs = np.bincount(idx[ok], weights=rhs_e[ok], minlength=self.c_free.size)
+        c_new = np.ones(self.bc.N)
+        c_new[self.c_free] = self._cpattern.solve_spd(Ae, rhs)
         self.c = c_new
         self.stats["t_nutrient"] += time.perf_counter() - t0
 
@@ -568,14 +733,16 @@ class AxisymmetricModel:
         self.gamma, _ = self.growth_rates()          # γ at t_{n+1} (c from the predictor)
         self.stats["t_growth"] += time.perf_counter() - t0
         self.c = c_n
-        c_prev = self._c_prev if self._c_prev_dt == dt else None
+        c_prev = (self._c_prev if self._c_prev_dt is not None
+                  and abs(self._c_prev_dt - dt) <= 1e-12 * dt else None)
         self.solve_nutrient(dt, c_prev)
         self._c_prev, self._c_prev_dt = c_n, dt
         self.stats["steps"] += 1
 
     def volume(self) -> float:
         r"""Current tumour volume :math:`V = 2\cdot 2\pi\int J\,R\,dA` [µm³] (both halves)."""
-        J = mat.det(self.deformation_gradient()[self.tumour_el])
+        F5 = self._F5(self.u)[self.tumour_el]
+        J = (F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4]
         return float(4.0 * math.pi * np.sum(J * self.w[self.tumour_el]))
 
     def radius(self) -> float:
@@ -653,9 +820,27 @@ class AxisymmetricModel:
         return 2.0 / (self.p.eta * self.p.K)
 
     # ------------------------------------------------------------------ time loop
+    def _state(self):
+        return (self.Fg.copy(), self.u.copy(), self.c.copy(), self.gamma.copy(),
+                self._u_prev, self._dt_prev, self._c_prev, self._c_prev_dt,
+                self.stats["steps"])
+
+    def _restore(self, state) -> None:
+        (self.Fg, self.u, self.c, self.gamma, self._u_prev, self._dt_prev, self._c_prev,
+         self._c_prev_dt, self.stats["steps"]) = state
+        self._lu = None
+
     def run(self, t_end: float, *, dt: float = 0.05, output_interval: float | None = None,
-            progress=None, keep_snapshots: bool = True) -> AxisymmetricResult:
-        """Integrate to ``t_end`` [day] with steps ≤ ``dt`` that land on the save times."""
+            progress=None, keep_snapshots: bool = True,
+            max_halvings: int = 8) -> AxisymmetricResult:
+        """Integrate to ``t_end`` [day] with steps ≤ ``dt`` that land on the save times.
+
+        A step whose equilibrium or nutrient solve breaks down is undone and retried
+        with half the step (up to ``max_halvings`` times in a row); after four good
+        steps the step doubles again up to ``dt``. ``stats["retries"]`` counts the
+        retries. A run that cannot continue even at ``dt``·2^-max_halvings stops with
+        ``status = "breakdown"`` and the message of the last failure.
+        """
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise ParameterError(f"'dt' must be a number of days > 0, got {dt!r}")
         if self.stats["steps"] > 0:
@@ -688,17 +873,36 @@ class AxisymmetricModel:
 
         save()
         status, message = "success", f"reached t = {t_end:g} day"
+        h_try, good = dt, 0
+        h_min = dt * 0.5 ** max_halvings
         try:
             for k in range(n_out):
-                span = t_save[k + 1] - t_save[k]
-                n = max(1, math.ceil(span / dt - 1e-9))
-                h = span / n
-                for _ in range(n):
-                    self.step(h, t)
-                    t += h
+                t_next = float(t_save[k + 1])
+                n = 0
+                while t_next - t > 1e-9 * max(1.0, t_next):
+                    if n == 0:      # equal steps <= h_try that land on the save time
+                        n = max(1, math.ceil((t_next - t) / h_try - 1e-9))
+                        h = (t_next - t) / n
+                    state = self._state()
+                    try:
+                        self.step(h, t)
+                    except SolverError as exc:
+                        self._restore(state)
+                        self.stats["retries"] += 1
+                        h_try, good, n = 0.5 * h, 0, 0
+                        if h_try < h_min:
+                            raise SolverError(
+                                f"{exc} (the step was retried {max_halvings} times, down to "
+                                f"dt = {h:.3g} day)") from None
+                        continue
+                    t = t_next if n == 1 else t + h
+                    n -= 1
+                    good += 1
+                    if h_try < dt and good >= 4:      # recovered: grow the step back
+                        h_try, good, n = min(dt, 2.0 * h_try), 0, 0
                     if progress is not None:
                         progress(t, t_end)
-                t = float(t_save[k + 1])
+                t = t_next
                 save()
         except SolverError as exc:
             status, message = "breakdown", str(exc)
