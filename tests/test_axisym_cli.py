@@ -107,3 +107,61 @@ def test_bundled_sphere_configs_agree_with_the_radial_solver(tmp_path, name):
     R = np.array([float(r["R"]) for r in rows])
     sol = simulate(cfg.parameters, cfg.load, cfg.R0, cfg.t_end, model="compressible")
     np.testing.assert_allclose(R, sol.radius_at(t), rtol=1e-2)
+
+
+def _p2_volume_of_revolution(X, cells):
+    """4 pi * integral of r over quadratic triangles with nodes X (triangle6 order): the
+    volume of the body of revolution of both halves (degree-4 rule: exact here)."""
+    from skfem.quadrature import get_quadrature
+    from skfem.refdom import RefTri
+
+    q, w = get_quadrature(RefTri, 4)
+    xi, eta = q
+    l1, l2, l3 = 1 - xi - eta, xi, eta
+    N = np.stack([l1 * (2 * l1 - 1), l2 * (2 * l2 - 1), l3 * (2 * l3 - 1),
+                  4 * l1 * l2, 4 * l2 * l3, 4 * l3 * l1])
+    dxi = np.stack([-(4 * l1 - 1), 4 * l2 - 1, 0 * xi, 4 * (l1 - l2), 4 * l3, -4 * l3])
+    deta = np.stack([-(4 * l1 - 1), 0 * xi, 4 * l3 - 1, -4 * l2, 4 * l2, 4 * (l1 - l3)])
+    x = X[cells][..., :2]                                     # (ne, 6, 2)
+    r = np.einsum("aq,ea->eq", N, x[..., 0])
+    jac = (np.einsum("aq,ea->eq", dxi, x[..., 0]) * np.einsum("aq,ea->eq", deta, x[..., 1])
+           - np.einsum("aq,ea->eq", deta, x[..., 0]) * np.einsum("aq,ea->eq", dxi, x[..., 1]))
+    return 4 * np.pi * float(np.sum(r * np.abs(jac) * w))
+
+
+@pytest.mark.parametrize("load", [{"kind": "free"}, {"kind": "gel", "c_H": 0.87}])
+def test_the_xdmf_time_series_reads_back_and_gives_radius_csv(tmp_path, load):
+    """As a user would: open fields/fields.xdmf with meshio, move the reference
+    quadratic section by u at each time, and recompute the volume-equivalent radius of
+    the tumour cells: it is radius.csv; the times are those of radius.csv."""
+    import meshio
+
+    from spheroid.config import to_toml
+    path = tmp_path / "c.toml"
+    path.write_text(to_toml(dict(_cfg(h=12.0), load=load)))
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    rows = list(csv.DictReader((out / "radius.csv").open()))
+    shape = list(csv.DictReader((out / "shape.csv").open()))
+    with meshio.xdmf.TimeSeriesReader(out / "fields" / "fields.xdmf") as reader:
+        points, cells = reader.read_points_cells()
+        assert [c.type for c in cells] == ["triangle6"]
+        assert reader.num_steps == len(rows) == 3
+        for k in range(reader.num_steps):
+            t, point_data, cell_data = reader.read_data(k)
+            assert t == pytest.approx(float(rows[k]["t"]))
+            assert set(point_data) >= {"u", "J_e", "sigma_N", "gamma", "c"}
+            tumour = cells[0].data[cell_data["region"][0] == 1]
+            current = points + point_data["u"]
+            R = (3 * _p2_volume_of_revolution(current, tumour) / (4 * np.pi)) ** (1 / 3)
+            assert R == pytest.approx(float(rows[k]["R"]), rel=1e-9)
+            surf = np.unique(tumour)
+            assert current[surf, 0].max() == pytest.approx(float(shape[k]["extent_r"]),
+                                                           rel=1e-9)
+            if k == 0:    # the points are the reference section: u = 0 at t = 0
+                assert np.abs(point_data["u"]).max() == 0.0
+                assert R == pytest.approx(50.0, rel=1e-4)
+            assert np.isnan(point_data["c"]).any() == (load["kind"] == "gel")
+    vtu = meshio.read(sorted((out / "fields").glob("section_*.vtu"))[-1])
+    np.testing.assert_array_equal(vtu.points, points)
+    np.testing.assert_array_equal(vtu.point_data["u"], point_data["u"])

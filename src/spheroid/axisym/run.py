@@ -5,9 +5,12 @@ Writes into the output folder (through a temporary folder, moved in at the end):
 ``radius.csv``     t [day], R [µm] = (3V/4π)^{1/3} (volume-equivalent radius)
 ``shape.csv``      t [day], extent_r, extent_z [µm] (the surface's largest r and z:
                    the semi-axes of an ellipsoid), aspect_ratio = extent_z/extent_r
-``fields/``        ``section_NNNN.vtu`` per saved time (current (r, z) section, point
-                   data u, J_e, sigma_rr, sigma_tt, sigma_N, gamma, c) and
-                   ``fields.pvd`` (the time series, for ParaView)
+``fields/``        ``fields.xdmf`` (one XDMF time series: the reference (r, z) section
+                   as quadratic triangles, point data u, J_e, sigma_rr, sigma_tt,
+                   sigma_N, gamma, c at every saved time, cell data region = 1 tumour,
+                   2 gel; the current shape is the reference points + u, "Warp By
+                   Vector" u in ParaView), and the same per time as
+                   ``section_NNNN.vtu`` + ``fields.pvd``
 ``shape.png``      section outline over time and R(t), aspect ratio(t)
 ``fields.png``     J_e, σ_N, γ, c on the section at the last saved time
 ``config.toml``, ``summary.json``
@@ -127,27 +130,53 @@ def write_outputs(model, res, folder: Path) -> list[str]:
             fh.write(f"{t:.10g},{er:.10g},{ez:.10g},{ar:.10g}\n")
     fdir = folder / "fields"
     fdir.mkdir()
-    tri = model.mesh.t.T
+    nodes = model.p2_nodes()
+    X = np.zeros((nodes["X"].shape[0], 3))
+    X[:, :2] = nodes["X"]
+    cells = [("triangle6", nodes["cells"])]
+    region = np.where(np.isin(np.arange(model.mesh.t.shape[1]), model.tumour_el), 1, 2)
     entries = []
-    for i, (t, snap) in enumerate(zip(res.t, res.snapshots, strict=True)):
-        pts = np.zeros((snap["points"].shape[0], 3))
-        pts[:, :2] = snap["points"]
-        u3 = np.zeros_like(pts)
-        u3[:, :2] = snap["u"]
-        data = {"u": u3, **{k: snap[k] for k in FIELDS}}
-        name = f"section_{i:04d}.vtu"
-        meshio.write(fdir / name, meshio.Mesh(pts, [("triangle", tri)], point_data=data))
-        entries.append(f'    <DataSet timestep="{t:.10g}" part="0" file="{name}"/>')
+    with meshio.xdmf.TimeSeriesWriter(fdir / "fields.xdmf", data_format="XML") as writer:
+        writer.write_points_cells(X, cells)
+        for i, (t, snap) in enumerate(zip(res.t, res.snapshots, strict=True)):
+            data = node_fields(model, snap)
+            writer.write_data(float(t), point_data=data, cell_data={"region": [region]})
+            name = f"section_{i:04d}.vtu"
+            meshio.write(fdir / name, meshio.Mesh(X, cells, point_data=data,
+                                                  cell_data={"region": [region]}))
+            entries.append(f'    <DataSet timestep="{t:.10g}" part="0" file="{name}"/>')
     (fdir / "fields.pvd").write_text(
         '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
         + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n")
-    files = ["radius.csv", "shape.csv", "fields/ (VTU series, fields.pvd)"]
+    files = ["radius.csv", "shape.csv", "fields/ (fields.xdmf time series; VTU series, "
+             "fields.pvd)"]
     if res.snapshots:
         plot_shape(model, res).savefig(folder / "shape.png", dpi=110)
         plot_fields(model, res.snapshots[-1], res.t[-1]).savefig(folder / "fields.png",
                                                                   dpi=110)
         files += ["shape.png", "fields.png"]
     return files
+
+
+def node_fields(model, snap) -> dict:
+    """The saved fields of one snapshot at the P2 nodes of :meth:`~spheroid.axisym.
+    AxisymmetricModel.p2_nodes`: ``u`` (3 components: u_r, u_z, 0) and ``c`` exact
+    (they are quadratic), the others (lumped projections to the vertices) interpolated
+    linearly along each edge; tumour-only fields are NaN in the gel."""
+    nodes = model.p2_nodes()
+    n = nodes["X"].shape[0]
+    u3 = np.zeros((n, 3))
+    u3[:, :2] = snap["u_nodes"]
+    data = {"u": u3, "c": snap["c_nodes"]}
+    ends = model.mesh.facets
+    for name in FIELDS:
+        if name == "c":
+            continue
+        v = np.empty(n)
+        v[nodes["vertex"]] = snap[name]
+        v[nodes["edge"]] = 0.5 * (snap[name][ends[0]] + snap[name][ends[1]])
+        data[name] = v
+    return data
 
 
 def _outline(model, snap):

@@ -358,6 +358,7 @@ class AxisymmetricModel:
         self.gamma = np.zeros(self.wc.shape)
         self._lu = None
         self._xq = None
+        self._fg_fixed = None
         self.stats = {"newton_iterations": 0, "factorizations": 0, "residuals": 0,
                       "t_mech": 0.0, "t_residual": 0.0, "t_tangent": 0.0, "t_solve": 0.0,
                       "t_nutrient": 0.0, "t_growth": 0.0, "steps": 0, "retries": 0}
@@ -377,12 +378,20 @@ class AxisymmetricModel:
         """The components (:data:`.material.COMPONENTS`) of F, shape (nel, nq, 5)."""
         return (self._Bop @ u).reshape(self.w.shape + (5,)) + self._EYE5
 
-    def _piola5(self, F5: np.ndarray) -> np.ndarray:
-        Fg5 = mat.block_components(self.Fg)
+    @staticmethod
+    def _fg_inverse(Fg):
+        """Components of F_g^{-1} and det F_g."""
+        Fg5 = mat.block_components(Fg)
         d2 = Fg5[..., 0] * Fg5[..., 3] - Fg5[..., 1] * Fg5[..., 2]
         Fgi5 = np.stack([Fg5[..., 3] / d2, -Fg5[..., 1] / d2, -Fg5[..., 2] / d2,
                          Fg5[..., 0] / d2, 1.0 / Fg5[..., 4]], axis=-1)
-        return mat.piola_components(F5, Fgi5, d2 * Fg5[..., 4], self.mu, self.Kb)
+        return Fgi5, d2 * Fg5[..., 4]
+
+    def _piola5(self, F5: np.ndarray) -> np.ndarray:
+        # F_g is fixed during one equilibrium solve: its inverse is computed once there
+        Fgi5, Jg = self._fg_fixed if self._fg_fixed is not None else \
+            self._fg_inverse(self.Fg)
+        return mat.piola_components(F5, Fgi5, Jg, self.mu, self.Kb)
 
     def residual(self, u: np.ndarray, with_tangent: bool = True, F5=None):
         """Residual (internal minus external virtual work) and, optionally, its
@@ -499,6 +508,13 @@ class AxisymmetricModel:
         the correction is below ``newton_tol`` × L in every component.
         """
         t0 = time.perf_counter()
+        self._fg_fixed = self._fg_inverse(self.Fg)
+        try:
+            return self._newton(t, guess, t0)
+        finally:
+            self._fg_fixed = None
+
+    def _newton(self, t, guess, t0):
         u = (self.u if guess is None else guess).copy()
         free = self.free
         tol = self.newton_tol * self.L
@@ -572,9 +588,20 @@ class AxisymmetricModel:
     # ------------------------------------------------------------------ local state
     def tumour_state(self):
         """F, F_e, J_e, I1 at the tumour quadrature points (ne, nq, ...)."""
-        F = self.deformation_gradient()[self.tumour_el]
-        Fe = mat.elastic_part(F, self.Fg[self.tumour_el])
-        return F, Fe, mat.det(Fe), mat.first_invariant(Fe)
+        te = self.tumour_el
+        F5 = self._F5(self.u)[te]
+        Fgi5, _ = self._fg_inverse(self.Fg[te])
+        f00, f01, f10, f11, f22 = (F5[..., i] for i in range(5))
+        g00, g01, g10, g11, g22 = (Fgi5[..., i] for i in range(5))
+        Fe5 = np.stack([f00 * g00 + f01 * g10, f00 * g01 + f01 * g11,
+                        f10 * g00 + f11 * g10, f10 * g01 + f11 * g11, f22 * g22], axis=-1)
+        F = np.zeros(F5.shape[:2] + (3, 3))
+        Fe = np.zeros_like(F)
+        for k, (i, j) in enumerate(mat.COMPONENTS):
+            F[..., i, j] = F5[..., k]
+            Fe[..., i, j] = Fe5[..., k]
+        J = (Fe5[..., 0] * Fe5[..., 3] - Fe5[..., 1] * Fe5[..., 2]) * Fe5[..., 4]
+        return F, Fe, J, np.sum(Fe5 * Fe5, axis=-1)
 
     def c_at_quadrature(self) -> np.ndarray:
         return np.einsum("eqa,ae->eq", self.phi, self.c[self.cdofs])
@@ -805,7 +832,37 @@ class AxisymmetricModel:
         # the nutrient is a P2 field: its vertex values are exact nodal values
         out["c"] = np.where(den > 0, self.c[bc.nodal_dofs[0]], np.nan)
         out["points"] = self.current_points().T.copy()
+        # the quadratic fields at every P2 node (vertices and edge nodes)
+        nodes = self.p2_nodes()
+        out["u_nodes"] = self.u[nodes["u_dofs"]]
+        c2 = np.full(nodes["X"].shape[0], np.nan)
+        used = np.unique(self.cdofs)
+        c2[used] = self.c[used]
+        out["c_nodes"] = c2
         return out
+
+    def p2_nodes(self) -> dict:
+        """The quadratic (P2) nodes of the whole section, for output.
+
+        ``X`` (N, 2) reference coordinates [µm] (the edge nodes of the curved
+        boundaries lie on the ellipses); ``cells`` (n_elements, 6) the nodes of each
+        triangle in VTK/meshio ``triangle6`` order (three vertices, then the edge nodes
+        of 0–1, 1–2, 2–0: scikit-fem's order, checked in the tests); ``u_dofs`` (N, 2)
+        the displacement dofs (u_r, u_z) of each node; ``vertex`` (n_vertices,) the node
+        of each mesh vertex and ``edge`` (n_edges,) that of each edge, whose end
+        vertices are ``mesh.facets``.
+        """
+        if getattr(self, "_p2", None) is None:
+            from skfem import Basis, ElementTriP2
+
+            b = Basis(self.mesh, ElementTriP2(), intorder=1)
+            u_dofs = np.empty((b.N, 2), dtype=np.int64)
+            u_dofs[b.nodal_dofs[0]] = self.bu.nodal_dofs.T
+            u_dofs[b.facet_dofs[0]] = self.bu.facet_dofs.T
+            self._p2 = {"X": b.doflocs.T.copy(), "cells": b.element_dofs.T.copy(),
+                        "u_dofs": u_dofs, "vertex": b.nodal_dofs[0].copy(),
+                        "edge": b.facet_dofs[0].copy()}
+        return self._p2
 
     def max_time_step(self) -> float:
         r"""Stability limit of the explicit growth update, :math:`2/(\eta K)` [day]: the
