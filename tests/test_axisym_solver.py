@@ -11,6 +11,7 @@ pytest.importorskip("skfem")
 
 from spheroid import constitutive as cm  # noqa: E402
 from spheroid import simulate  # noqa: E402
+from spheroid.axisym import material as mat  # noqa: E402
 from spheroid.axisym.mesh import section_mesh  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
 from spheroid.errors import ParameterError, SolverError  # noqa: E402
@@ -157,7 +158,8 @@ def test_time_convergence_order_and_the_stability_limit():
     for scheme in R:
         for dt in (0.2, 0.1, 0.05):
             m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0, scheme=scheme)
-            R[scheme].append(m.run(2.0, dt=dt, keep_snapshots=False).R[-1])
+            R[scheme].append(m.run(2.0, dt=dt, keep_snapshots=False,
+                                   start_halvings=0).R[-1])   # uniform steps
     order = _observed_order(R["euler"])
     assert 0.8 < order < 1.3, (R, order)
     assert 0.8 < _observed_order(R["heun"]) < 2.2
@@ -226,8 +228,8 @@ def test_heun_is_more_than_first_order_after_the_nutrient_transient():
 def test_a_failed_step_is_retried_with_a_smaller_step():
     """A step whose solve breaks down is undone and redone with half the step; a step
     that cannot be taken at any size ends the run as a reported breakdown."""
-    ref = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0).run(1.0, dt=0.1,
-                                                                 keep_snapshots=False)
+    ref = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0).run(
+        1.0, dt=0.1, keep_snapshots=False, start_halvings=0)
     m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
     step, calls = m.step, []
 
@@ -238,7 +240,7 @@ def test_a_failed_step_is_retried_with_a_smaller_step():
         step(dt, t)
 
     m.step = flaky
-    res = m.run(1.0, dt=0.1, keep_snapshots=False)
+    res = m.run(1.0, dt=0.1, keep_snapshots=False, start_halvings=0)
     assert res.status == "success" and res.stats["retries"] == 1
     assert calls[3] == pytest.approx(0.05)           # the retry used half the step
     assert max(calls[-3:]) == pytest.approx(0.1)     # and the step grew back
@@ -253,3 +255,37 @@ def test_a_failed_step_is_retried_with_a_smaller_step():
     res = m.run(1.0, dt=0.1, keep_snapshots=False, max_halvings=3)
     assert res.status == "breakdown" and "retried 3 times" in res.message
     assert "injected failure" in res.message
+
+
+def test_batched_assembly_equals_scikit_fem_forms():
+    """The residual and tangent of the time loop are assembled by batched element
+    products on a fixed CSR pattern (100x faster than scikit-fem's BilinearForm here,
+    benchmarks/axisym.py); for the same stress and tangent they equal scikit-fem's
+    LinearForm / BilinearForm assembly of int P:grad(v) 2 pi R and int grad(v):A:grad(u)."""
+    from skfem import BilinearForm, LinearForm, asm
+
+    m = AxisymmetricModel(P1, Gel(0.8), 50.0, 45.0, h=12.0)    # volume terms only
+    rng = np.random.default_rng(2)
+    m.Fg[m.tumour_el] += 0.05 * rng.random(m.Fg[m.tumour_el].shape) * np.eye(3)
+    u = np.zeros(m.ndof)
+    u[m.free] = 0.3 * rng.standard_normal(m.free.size)
+    F = m.deformation_gradient(u)
+    P = np.moveaxis(mat.block_components(mat.piola(F, m.Fg, m.mu, m.Kb)), -1, 0)
+    A = np.moveaxis(mat.tangent(F, m.Fg, m.mu, m.Kb), (-2, -1), (0, 1))
+
+    def comps(w, x):
+        g = w.grad
+        return np.stack((g[0, 0], g[0, 1], g[1, 0], g[1, 1], w[0] / x[0]))
+
+    @LinearForm
+    def internal(v, w):
+        return np.einsum("keq,keq->eq", w.P, comps(v, w.x)) * w.x[0]
+
+    @BilinearForm
+    def stiffness(du, v, w):
+        return np.einsum("kleq,leq,keq->eq", w.A, comps(du, w.x), comps(v, w.x)) * w.x[0]
+
+    res, K = m.residual(u)
+    np.testing.assert_allclose(res, asm(internal, m.bu, P=P), atol=1e-10 * np.abs(res).max())
+    Kf = asm(stiffness, m.bu, A=A).tocsr()
+    assert abs(K - Kf).max() < 1e-10 * abs(Kf).max()

@@ -485,10 +485,11 @@ class AxisymmetricModel:
         """The residual's free components at ``u``, or None where an element is
         inverted (det F ≤ 0 at a quadrature point)."""
         t0 = time.perf_counter()
-        F5 = self._F5(u)
         res = None
-        if np.all((F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4] > 0):
-            res = self.residual(u, with_tangent=False, F5=F5)[0][self.free]
+        with np.errstate(all="ignore"):      # a non-finite result is handled by the caller
+            F5 = self._F5(u)
+            if np.all((F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4] > 0):
+                res = self.residual(u, with_tangent=False, F5=F5)[0][self.free]
         self.stats["t_residual"] += time.perf_counter() - t0
         self.stats["residuals"] += 1
         return res
@@ -713,7 +714,13 @@ class AxisymmetricModel:
         ok = idx >= 0
         rhs = np.bincount(idx[ok], weights=rhs_e[ok], minlength=self.c_free.size)
         c_new = np.ones(self.bc.N)
-        c_new[self.c_free] = self._cpattern.solve_spd(Ae, rhs)
+        try:
+            c_new[self.c_free] = self._cpattern.solve_spd(Ae, rhs)
+        except np.linalg.LinAlgError:
+            c_new[:] = np.nan
+        if not np.all(np.isfinite(c_new)):
+            self._breakdown("the nutrient system is not positive definite (distorted "
+                            "elements?)", self._t)
         self.c = c_new
         self.stats["t_nutrient"] += time.perf_counter() - t0
 
@@ -735,7 +742,7 @@ class AxisymmetricModel:
         gamma, G = self.growth_rates()
         self.gamma = gamma
         Fg_n = self.Fg[te].copy()
-        self.Fg[te] = np.matmul(mat.growth_increment(G, dt), Fg_n)
+        self._grow(G, dt, Fg_n)
         self.stats["t_growth"] += time.perf_counter() - t0
         # linear extrapolation of u from the last two steps as Newton's first guess
         guess = None
@@ -752,7 +759,7 @@ class AxisymmetricModel:
         self.solve_nutrient(dt)                      # predictor c*
         t0 = time.perf_counter()
         _, G_star = self.growth_rates()
-        self.Fg[te] = np.matmul(mat.growth_increment(0.5 * (G + G_star), dt), Fg_n)
+        self._grow(0.5 * (G + G_star), dt, Fg_n)
         self.stats["t_growth"] += time.perf_counter() - t0
         self.solve_equilibrium(t + dt)
         self._u_prev, self._dt_prev = u_old, dt
@@ -765,6 +772,15 @@ class AxisymmetricModel:
         self.solve_nutrient(dt, c_prev)
         self._c_prev, self._c_prev_dt = c_n, dt
         self.stats["steps"] += 1
+
+    def _grow(self, G, dt, Fg_n) -> None:
+        """F_g = exp(Δt Γ̃) F_g^n on the tumour (a SolverError if it is not finite)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            Fg = np.matmul(mat.growth_increment(G, dt), Fg_n)
+        if not np.all(np.isfinite(Fg)):
+            self._breakdown("the growth update is not finite (rates too large for the "
+                            "step)", self._t)
+        self.Fg[self.tumour_el] = Fg
 
     def volume(self) -> float:
         r"""Current tumour volume :math:`V = 2\cdot 2\pi\int J\,R\,dA` [µm³] (both halves)."""
@@ -888,10 +904,13 @@ class AxisymmetricModel:
         self._lu = None
 
     def run(self, t_end: float, *, dt: float = 0.05, output_interval: float | None = None,
-            progress=None, keep_snapshots: bool = True,
+            progress=None, keep_snapshots: bool = True, start_halvings: int = 5,
             max_halvings: int = 8) -> AxisymmetricResult:
         """Integrate to ``t_end`` [day] with steps ≤ ``dt`` that land on the save times.
 
+        The first step is ``dt``·2^-start_halvings and the step doubles every step up
+        to ``dt`` (the nutrient's initial transient is fast: with dt = 0.1 day this
+        ramp of five extra steps takes the error of R at day 1 from 1.5e-3 to 5e-4).
         A step whose equilibrium or nutrient solve breaks down is undone and retried
         with half the step (up to ``max_halvings`` times in a row); after four good
         steps the step doubles again up to ``dt``. ``stats["retries"]`` counts the
@@ -930,7 +949,10 @@ class AxisymmetricModel:
 
         save()
         status, message = "success", f"reached t = {t_end:g} day"
-        h_try, good = dt, 0
+        # the first step is dt / 2^start_halvings and doubles every step up to dt: the
+        # nutrient starts at c = 1 and relaxes at the rate gamma_c + pi^2 D/R0^2 (~30 /day
+        # for Table 1), far faster than growth
+        h_try, good, ramp = dt * 0.5 ** start_halvings, 0, start_halvings > 0
         h_min = dt * 0.5 ** max_halvings
         try:
             for k in range(n_out):
@@ -946,7 +968,7 @@ class AxisymmetricModel:
                     except SolverError as exc:
                         self._restore(state)
                         self.stats["retries"] += 1
-                        h_try, good, n = 0.5 * h, 0, 0
+                        h_try, good, n, ramp = 0.5 * h, 0, 0, False
                         if h_try < h_min:
                             raise SolverError(
                                 f"{exc} (the step was retried {max_halvings} times, down to "
@@ -955,8 +977,9 @@ class AxisymmetricModel:
                     t = t_next if n == 1 else t + h
                     n -= 1
                     good += 1
-                    if h_try < dt and good >= 4:      # recovered: grow the step back
+                    if h_try < dt and (good >= 4 or ramp):   # grow the step (back)
                         h_try, good, n = min(dt, 2.0 * h_try), 0, 0
+                        ramp = ramp and h_try < dt
                     if progress is not None:
                         progress(t, t_end)
                 t = t_next
