@@ -18,9 +18,9 @@ step, where the (wall) time goes (residuals, tangents, LU factorisations and sol
 nutrient, growth update), Newton iterations, residual evaluations and factorisations
 per step, step retries, the largest relative error of R(t) against the radial solver
 (N = 200) over the daily outputs (all, and up to day 20) and |aspect ratio - 1| at the
-end. The free sphere is shape-unstable at R >> L (docs/axisymmetric.md): the seed the
-mesh gives grows and, after day ~20, makes R(t) depart from the radially symmetric
-solution.
+end. Imposed shape perturbations of the free sphere grow (docs/axisymmetric.md): the
+seed the mesh gives grows and, after day ~20, makes R(t) depart from the radially
+symmetric solution.
 """
 
 from __future__ import annotations

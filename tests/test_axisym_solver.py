@@ -289,3 +289,61 @@ def test_batched_assembly_equals_scikit_fem_forms():
     np.testing.assert_allclose(res, asm(internal, m.bu, P=P), atol=1e-10 * np.abs(res).max())
     Kf = asm(stiffness, m.bu, A=A).tocsr()
     assert abs(K - Kf).max() < 1e-10 * abs(Kf).max()
+
+
+def test_an_imposed_legendre_mode_is_measured_back():
+    for l in (2, 4, 6):
+        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0, mode=(l, 0.01))
+        a = m.surface_modes()
+        assert a[l] == pytest.approx(0.01, rel=1e-4)
+        assert max(abs(v) for k, v in a.items() if k != l) < 1e-12
+    unperturbed = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0).surface_modes()
+    assert max(abs(v) for v in unperturbed.values()) < 1e-12
+    for bad in ((3, 0.01), (2, 0.3)):
+        with pytest.raises(ParameterError, match="mode"):
+            section_mesh(50.0, 50.0, 10.0, mode=bad)
+
+
+@pytest.mark.slow
+def test_imposed_modes_grow_at_mesh_independent_rates_faster_for_larger_l():
+    """Free sphere, 1 % P_2 or P_4 perturbation: the amplitude grows, at a rate over
+    days 4-10 that two meshes agree on (measured 0.128/0.129 and 0.228/0.232 /day for
+    h = 10/6.25 um), and P_4 grows faster than P_2 (tools/axisym_modes.py)."""
+    rates = {}
+    for h in (10.0, 6.25):
+        for l in (2, 4):
+            m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h, mode=(l, 0.01))
+            m.solve_equilibrium(0.0)
+            a = {}
+            for k in range(100):
+                m.step(0.1, 0.1 * k)
+                if k + 1 in (40, 100):
+                    a[k + 1] = m.surface_modes()[l]
+            rates[h, l] = math.log(a[100] / a[40]) / 6.0
+    for l in (2, 4):
+        assert rates[10.0, l] > 0.05
+        assert rates[10.0, l] == pytest.approx(rates[6.25, l], rel=0.05), rates
+    assert rates[6.25, 4] > 1.5 * rates[6.25, 2], rates
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("load", [Gel(0.87), Pressure(0.65)])
+def test_thirty_days_within_1e3_of_the_radial_solver(load):
+    """Gel and pressure: the sphere stays within 1e-3 of the radial solver to day 30 at
+    the default mesh (the free sphere does not: its shape instability, below)."""
+    m = AxisymmetricModel(P1, load, 50.0, 50.0)
+    res = m.run(30.0, dt=0.1, output_interval=1.0, keep_snapshots=False)
+    assert res.status == "success", res.message
+    sol = simulate(P1, load, 50.0, 30.0, model="compressible", output_interval=1.0)
+    np.testing.assert_allclose(res.R, sol.radius_at(res.t), rtol=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("h, wall", [(5.0, None), (5.0, 60.0)])
+def test_the_finest_mesh_reaches_thirty_days(h, wall):
+    """No breakdown on refinement: h = 5 um, dt = 0.1 stopped at day 28.6 before the
+    line search and the step retries; free and between plates."""
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h, wall_z=wall)
+    res = m.run(30.0, dt=0.1, output_interval=5.0, keep_snapshots=False)
+    assert res.status == "success", res.message
+    assert res.t[-1] == 30.0

@@ -26,7 +26,7 @@ from scipy.spatial import Delaunay
 
 from ..errors import ParameterError
 
-__all__ = ["SectionMesh", "section_mesh"]
+__all__ = ["SectionMesh", "legendre", "section_mesh"]
 
 
 @dataclass
@@ -63,9 +63,19 @@ def _ring(rho: float, n_arc: int) -> np.ndarray:
     return np.stack([rho * np.cos(phi), rho * np.sin(phi)])
 
 
+def legendre(l: int, x):
+    """The Legendre polynomial P_l(x)."""
+    from numpy.polynomial import legendre as npleg
+
+    coef = np.zeros(l + 1)
+    coef[l] = 1.0
+    return npleg.legval(x, coef)
+
+
 def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None,
                  grading: float = 1.2, gel_extent: float | None = None,
-                 gel_growth: float = 1.25) -> SectionMesh:
+                 gel_growth: float = 1.25, mode: tuple[int, float] | None = None
+                 ) -> SectionMesh:
     r"""Mesh the quarter section of an ellipsoid (a along r, c along z) with size ≈ h.
 
     Parameters
@@ -84,6 +94,12 @@ def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None
         ellipse with semi-axes ``gel_extent·a``, ``gel_extent·c``).
     gel_growth : float
         Ratio of successive ring spacings in the gel (≥ 1).
+    mode : (l, eps), optional
+        Impose a Legendre mode on the shape: every node X moves to
+        X·(1 + eps (|X|/L)^l P_l(cos θ)) (θ the polar angle from the z axis, L =
+        max(a, c)), so the surface of a sphere becomes r = a(1 + eps P_l(cos θ)) and
+        the map is smooth at the centre (|X|^l P_l is a polynomial). The mirror plane
+        z = 0 admits only even l; eps·(l + 1) < 0.5 keeps the map one-to-one.
     """
     from skfem import MeshTri, MeshTri2
 
@@ -183,6 +199,17 @@ def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None
         rho = np.hypot(x[0] / a, x[1] / c)
         rho_target = np.where(np.abs(rho - 1.0) < 0.2, 1.0, gel_extent or 1.0)
         doflocs[:, D] = x * (rho_target / rho)
+    if mode is not None:
+        l, eps = mode
+        if not (isinstance(l, (int, np.integer)) and l >= 2 and l % 2 == 0):
+            raise ParameterError(f"mesh: the mode's degree l must be an even integer >= 2 "
+                                 f"(the mirror plane z = 0 admits only even modes), got {l!r}")
+        if not (isinstance(eps, (int, float)) and abs(eps) * (l + 1) < 0.5):
+            raise ParameterError(f"mesh: the mode's amplitude eps must satisfy |eps|(l + 1) "
+                                 f"< 0.5, got {eps!r} for l = {l}")
+        rho = np.hypot(doflocs[0], doflocs[1])
+        cos_t = np.divide(doflocs[1], rho, out=np.zeros_like(rho), where=rho > 0)
+        doflocs = doflocs * (1.0 + eps * (rho / L) ** l * legendre(l, cos_t))
     mesh = replace(m2, doflocs=doflocs, _boundaries=boundaries, _subdomains=subdomains)
     del n_tumour_rings
     return SectionMesh(mesh=mesh, a=float(a), c=float(c), h=float(h))

@@ -216,6 +216,9 @@ class AxisymmetricModel:
     refactor_ratio : float
         The tangent's factorisation is reused across iterations and steps until an
         iteration contracts the correction by less than this factor (default 0.25).
+    mode : (l, eps), optional
+        An imposed Legendre mode of the initial shape (even l; see
+        :func:`~spheroid.axisym.mesh.section_mesh`); :meth:`surface_modes` measures it.
     """
 
     def __init__(self, parameters: Parameters, load, a: float, c: float, *,
@@ -224,7 +227,7 @@ class AxisymmetricModel:
                  wall_z: float | None = None, wall_penalty: float = 100.0,
                  growth="paper", growth_parameters=None, scheme: str = "heun",
                  newton_tol: float = 1e-6, max_newton: int = 25,
-                 refactor_ratio: float = 0.25):
+                 refactor_ratio: float = 0.25, mode: tuple[int, float] | None = None):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
         from ..growth import growth_law, tumour_array
@@ -258,7 +261,8 @@ class AxisymmetricModel:
         self.gel = isinstance(load, Gel)
         self.sm: SectionMesh = section_mesh(self.semi_a, self.semi_c, self.h,
                                             h_surface=h_surface,
-                                            gel_extent=gel_extent if self.gel else None)
+                                            gel_extent=gel_extent if self.gel else None,
+                                            mode=mode)
         mesh = self.sm.mesh
         self.mesh = mesh
         self.newton_tol = newton_tol
@@ -799,6 +803,20 @@ class AxisymmetricModel:
         p = self.bu.doflocs[:, self.bu.nodal_dofs[0, nodes]]
         order = np.argsort(np.arctan2(p[1] / self.semi_c, p[0] / self.semi_a))
         return nodes[order]
+
+    def surface_modes(self, l_max: int = 8) -> dict:
+        r"""Legendre amplitudes of the current surface: the least-squares fit of
+        :math:`r_s(	heta)/R - 1 = \sum_l a_l P_l(\cos	heta)` over the surface vertices
+        (θ from the z axis, R the volume-equivalent radius, even l ≤ ``l_max``: the
+        mirror plane admits no odd ones). Returns {l: a_l} for l = 2, 4, …"""
+        from .mesh import legendre
+
+        x = self.current_points()[:, self.surface_nodes()]
+        rho = np.hypot(x[0], x[1])
+        ls = list(range(0, l_max + 1, 2))
+        A = np.stack([legendre(ll, x[1] / rho) for ll in ls], axis=1)
+        coef = np.linalg.lstsq(A, rho / self.radius() - 1.0, rcond=None)[0]
+        return {ll: float(a) for ll, a in zip(ls[1:], coef[1:], strict=True)}
 
     def current_points(self) -> np.ndarray:
         """Current vertex coordinates (2, n_vertices) [µm]."""
