@@ -83,6 +83,7 @@ def test_spheroid_run_on_an_ellipsoid_writes_shape_fields_and_figures(tmp_path, 
         assert (out / f).is_file()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "success" and summary["mesh"]["dofs"] > 0
+    assert summary["step_retries"] == 0 and summary["factorizations"] >= 1
 
 
 def test_bundled_axisymmetric_configs_load():

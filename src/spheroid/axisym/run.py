@@ -99,8 +99,11 @@ def run_config(config, out, *, progress=None) -> dict:
             "mesh": {"h_um": model.h, "elements": res.stats["n_elements"],
                      "tumour_elements": res.stats["n_tumour_elements"],
                      "dofs": res.stats["n_dofs"]},
-            "time_s": {k: float(res.stats[k]) for k in ("t_mech", "t_nutrient", "t_growth")},
+            "time_s": {k: float(res.stats[k]) for k in ("t_mech", "t_residual", "t_tangent",
+                                                         "t_solve", "t_nutrient", "t_growth")},
             "newton_iterations": int(res.stats["newton_iterations"]),
+            "factorizations": int(res.stats["factorizations"]),
+            "step_retries": int(res.stats["retries"]),
             "spheroid_version": __version__,
             "files": ", ".join(files + ["config.toml", "summary.json"]),
         }

@@ -363,6 +363,11 @@ class AxisymmetricModel:
         self._lu = None
         self._xq = None
         self._fg_fixed = None
+        # the solver's state (u, F_g) changes only in solve_equilibrium, the growth
+        # update and a retry's restore, which bump this counter; the local state derived
+        # from it is computed once per state (tumour_state, the paper law's stresses)
+        self._version = 0
+        self._cache = {}
         self.stats = {"newton_iterations": 0, "factorizations": 0, "residuals": 0,
                       "t_mech": 0.0, "t_residual": 0.0, "t_tangent": 0.0, "t_solve": 0.0,
                       "t_nutrient": 0.0, "t_growth": 0.0, "steps": 0, "retries": 0}
@@ -582,6 +587,7 @@ class AxisymmetricModel:
             fresh = False
             prev = step
         self.u = u
+        self._version += 1
         self.stats["newton_iterations"] += it
         self.stats["t_mech"] += time.perf_counter() - t0
         return it
@@ -591,8 +597,20 @@ class AxisymmetricModel:
                           "dt or refine [geometry] h")
 
     # ------------------------------------------------------------------ local state
+    def _cached(self, key, compute):
+        hit = self._cache.get(key)
+        if hit is not None and hit[0] == self._version:
+            return hit[1]
+        value = compute()
+        self._cache[key] = (self._version, value)
+        return value
+
     def tumour_state(self):
-        """F, F_e, J_e, I1 at the tumour quadrature points (ne, nq, ...)."""
+        """F, F_e, J_e, I1 at the tumour quadrature points (ne, nq, ...), computed once
+        per solver state (the arrays are shared: do not modify them)."""
+        return self._cached("tumour_state", self._tumour_state)
+
+    def _tumour_state(self):
         te = self.tumour_el
         F5 = self._F5(self.u)[te]
         Fgi5, _ = self._fg_inverse(self.Fg[te])
@@ -628,22 +646,27 @@ class AxisymmetricModel:
         c = self.c_at_quadrature()
         if not self._paper_tensor:
             return self._plugin_rates(Fe, J, I1, c)
-        p = self.p
+        fe_r, fe_t, s_rr, s_tt, sN, Jg, xi, Req, G_D = self._cached(
+            "paper_state", lambda: self._paper_state(Fe, J, I1))
+        gamma, _, _ = self.law.rates(c, J, Jg, fe_r, fe_t, s_rr, s_tt, I1 / 3.0 - sN,
+                                     1.0 / J, xi, Req, self.tumour, self.theta)
+        G = G_D.copy()
+        for i in range(3):
+            G[..., i, i] += gamma / 3.0
+        return gamma, G
+
+    def _paper_state(self, Fe, J, I1):
+        """The c-independent inputs of the paper's law and its Γ̃_D = β dev C_e."""
+        K = self.p.K
         fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
-        K = p.K
         s_rr = sigma_rr_compressible(fe_r, fe_t, K)
         s_tt = sigma_tt_compressible(fe_r, fe_t, K)
         sN = normal_stress_average(s_rr, s_tt)
         x = self.current_quadrature_points()[:, self.tumour_el]
         Req = self.radius()
         xi = np.hypot(x[0], x[1]) / Req
-        gamma, _, _ = self.law.rates(c, J, mat.det(self.Fg[self.tumour_el]), fe_r, fe_t,
-                                     s_rr, s_tt, I1 / 3.0 - sN, 1.0 / J, xi, Req,
-                                     self.tumour, self.theta)
-        G = mat.rearrangement_tensor(Fe, p.beta)
-        for i in range(3):
-            G[..., i, i] += gamma / 3.0
-        return gamma, G
+        return (fe_r, fe_t, s_rr, s_tt, sN, mat.det(self.Fg[self.tumour_el]), xi, Req,
+                mat.rearrangement_tensor(Fe, self.p.beta))
 
     def _plugin_rates(self, Fe, J, I1, c):
         te = self.tumour_el
@@ -785,6 +808,7 @@ class AxisymmetricModel:
             self._breakdown("the growth update is not finite (rates too large for the "
                             "step)", self._t)
         self.Fg[self.tumour_el] = Fg
+        self._version += 1
 
     def volume(self) -> float:
         r"""Current tumour volume :math:`V = 2\cdot 2\pi\int J\,R\,dA` [µm³] (both halves)."""
@@ -919,6 +943,7 @@ class AxisymmetricModel:
     def _restore(self, state) -> None:
         (self.Fg, self.u, self.c, self.gamma, self._u_prev, self._dt_prev, self._c_prev,
          self._c_prev_dt, self.stats["steps"]) = state
+        self._version += 1
         self._lu = None
 
     def run(self, t_end: float, *, dt: float = 0.05, output_interval: float | None = None,
