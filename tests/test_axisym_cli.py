@@ -47,8 +47,9 @@ def test_geometry_table_is_validated_and_declared():
 def test_axisymmetric_run_refuses_what_it_cannot_do(tmp_path):
     from spheroid.axisym.run import model_from_config
 
-    raw = dict(_cfg(), model="incompressible", parameter_set="table1-incompressible")
-    with pytest.raises(ConfigError, match="compressible"):
+    raw = dict(_cfg(), model="incompressible", parameter_set="table1-incompressible",
+               growth={"law": "garcia2017"})
+    with pytest.raises(ConfigError, match="paper's growth law only"):
         model_from_config(load_config(raw))
     raw = dict(_cfg(), load={"kind": "free", "release_time": 1.0})
     with pytest.raises(ConfigError, match="protocol"):
@@ -166,3 +167,20 @@ def test_the_xdmf_time_series_reads_back_and_gives_radius_csv(tmp_path, load):
     vtu = meshio.read(sorted((out / "fields").glob("section_*.vtu"))[-1])
     np.testing.assert_array_equal(vtu.points, points)
     np.testing.assert_array_equal(vtu.point_data["u"], point_data["u"])
+
+
+def test_spheroid_run_of_the_incompressible_model(tmp_path):
+    from spheroid.config import to_toml
+    raw = dict(_cfg(h=12.0), model="incompressible", parameter_set="table1-incompressible")
+    path = tmp_path / "inc.toml"
+    path.write_text(to_toml(raw))
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "success" and summary["model"] == "incompressible"
+    cfg = load_config(raw)
+    rows = list(csv.DictReader((out / "radius.csv").open()))
+    t = np.array([float(r["t"]) for r in rows])
+    R = np.array([float(r["R"]) for r in rows])
+    sol = simulate(cfg.parameters, cfg.load, cfg.R0, cfg.t_end, model="incompressible")
+    np.testing.assert_allclose(R, sol.radius_at(t), rtol=2e-3)

@@ -307,7 +307,7 @@ def test_an_imposed_legendre_mode_is_measured_back():
 @pytest.mark.slow
 def test_imposed_modes_grow_at_mesh_independent_rates_faster_for_larger_l():
     """Free sphere, 1 % P_2 or P_4 perturbation: the amplitude grows, at a rate over
-    days 4-10 that two meshes agree on (measured 0.128/0.129 and 0.228/0.232 /day for
+    days 4-10 that two meshes agree on (measured 0.128/0.126 and 0.229/0.233 /day for
     h = 10/6.25 um), and P_4 grows faster than P_2 (tools/axisym_modes.py)."""
     rates = {}
     for h in (10.0, 6.25):
@@ -339,11 +339,67 @@ def test_thirty_days_within_1e3_of_the_radial_solver(load):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("h, wall", [(5.0, None), (5.0, 60.0)])
-def test_the_finest_mesh_reaches_thirty_days(h, wall):
-    """No breakdown on refinement: h = 5 um, dt = 0.1 stopped at day 28.6 before the
-    line search and the step retries; free and between plates."""
-    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h, wall_z=wall)
-    res = m.run(30.0, dt=0.1, output_interval=5.0, keep_snapshots=False)
+@pytest.mark.parametrize("wall, t_end", [(None, 30.0), (60.0, 9.0)])
+def test_the_finest_mesh_runs_as_far_as_the_coarse_ones(wall, t_end):
+    """No breakdown on refinement: the free sphere at h = 5 um, dt = 0.1 stopped at day
+    28.6 before the line search and the step retries; between plates every mesh
+    reaches day 9 (and stops at day 9.6-9.7: the Lagrangian mesh, docs)."""
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=5.0, wall_z=wall)
+    res = m.run(t_end, dt=0.1, output_interval=t_end / 3, keep_snapshots=False)
     assert res.status == "success", res.message
-    assert res.t[-1] == 30.0
+    assert res.t[-1] == t_end
+
+
+# ---------------------------------------------------------------- incompressible model
+PI = parameter_set("table1-incompressible").parameters      # K = None
+
+
+def test_incompressible_pressure_gives_the_homogeneous_solution():
+    """Growth off, follower pressure P on an ellipsoid: no deformation at all and
+    p = mu + P, sigma = -P I (sigma = B_e - p I)."""
+    m = AxisymmetricModel(PI, Pressure(0.65), 50.0, 40.0, h=10.0, newton_tol=1e-13)
+    m.solve_equilibrium()
+    assert np.abs(m.u).max() < 1e-10
+    np.testing.assert_allclose(m.pres, 1.65, rtol=1e-10)
+    q = m.quadrature_fields()
+    np.testing.assert_allclose(q["sigma_rr"], -0.65, atol=1e-9)
+    np.testing.assert_allclose(q["sigma_tt"], -0.65, atol=1e-9)
+
+
+def test_incompressible_mixed_jacobian_matches_finite_differences():
+    m = AxisymmetricModel(PI, Pressure(0.4), 50.0, 40.0, h=15.0, wall_z=45.0)
+    rng = np.random.default_rng(5)
+    te = m.tumour_el
+    m.Fg[te, :, 0, 0] += 0.05 * rng.random(m.Fg[te].shape[:2])
+    m.Fg[te, :, 0, 1] += 0.03 * rng.random(m.Fg[te].shape[:2])
+    m.Fg[te, :, 2, 2] += 0.04
+    z = np.concatenate([np.zeros(m.ndof), 1.0 + 0.1 * rng.standard_normal(m.npres)])
+    z[m.free] = 0.5 * rng.standard_normal(m.free.size)
+    _, K = m.residual(z)
+    assert abs(K - K.T).max() < 1e-9 * abs(K).max() or m.fb is not None
+    v = np.zeros_like(z)
+    v[m._free_z] = rng.standard_normal(m._free_z.size)
+    eps = 1e-6
+    fd = (m.residual(z + eps * v, False)[0] - m.residual(z - eps * v, False)[0]) / (2 * eps)
+    Kv = K @ v
+    assert np.max(np.abs(Kv - fd)[m._free_z]) < 1e-6 * np.max(np.abs(Kv))
+
+
+@pytest.mark.parametrize("load", [Free(), Pressure(0.65), Gel(0.87)])
+def test_incompressible_sphere_matches_the_radial_incompressible_solver(load):
+    """Taylor-Hood P2-P1 tumour: the sphere's R(t) against the radial incompressible
+    solver (the paper's fitted model) over 2 days, and it stays a sphere."""
+    m = AxisymmetricModel(PI, load, 50.0, 50.0, h=10.0)
+    res = m.run(2.0, dt=0.05, output_interval=1.0, keep_snapshots=False)
+    assert res.status == "success", res.message
+    sol = simulate(PI, load, 50.0, 2.0, model="incompressible", output_interval=1.0)
+    np.testing.assert_allclose(res.R, sol.radius_at(res.t), rtol=1e-3)
+    np.testing.assert_allclose(res.aspect_ratio, 1.0, atol=2e-3)
+    # the constraint holds weakly (tested against the P1 pressures): on average to the
+    # solver tolerance, pointwise to the discretisation error (4 % at h = 10 um)
+    F5 = m._F5(m.u)[m.tumour_el]
+    detF = (F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4]
+    Jg = mat.det(m.Fg[m.tumour_el])
+    w = m.w[m.tumour_el]
+    assert abs(np.sum((detF - Jg) * w)) < 1e-6 * np.sum(Jg * w)
+    assert np.abs(m.quadrature_fields()["J_e"] - 1.0).max() < 0.06

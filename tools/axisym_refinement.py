@@ -1,9 +1,10 @@
-"""Refinement study of the axisymmetric solver: a sphere (Table 1 compressible, R0 = 50 um)
+"""Refinement study of the axisymmetric solver: a sphere (Table 1, R0 = 50 um)
 to 30 days on three meshes, free, in a gel (c_H = 0.87), under a pressure (P = 0.65)
 and between plates (z = +-60 um), against the radial solver where it applies.
 
     nice python tools/axisym_refinement.py                      # h = 10, 6.25, 5 um
     nice python tools/axisym_refinement.py --h 10 7 --t-end 20 --loads free gel
+    nice python tools/axisym_refinement.py --model incompressible --loads free gel pressure
 
 Prints one row per (load, mesh): status, the time reached, step retries, max |dR/R|
 against the radial solver (N = 200) over the daily outputs up to days 10, 20 and the
@@ -37,8 +38,9 @@ LOADS = {"free": (Free(), None), "gel": (Gel(0.87), None), "pressure": (Pressure
          "plates": (Free(), 60.0)}
 
 
-def run_case(load_name: str, h: float, t_end: float, dt: float) -> dict:
-    p = parameter_set("table1-compressible").parameters
+def run_case(load_name: str, h: float, t_end: float, dt: float,
+             model: str = "compressible") -> dict:
+    p = parameter_set(f"table1-{model}").parameters
     load, wall_z = LOADS[load_name]
     t0 = time.perf_counter()
     m = AxisymmetricModel(p, load, 50.0, 50.0, h=h, wall_z=wall_z)
@@ -60,21 +62,24 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=30.0)
     ap.add_argument("--dt", type=float, default=0.1)
     ap.add_argument("--loads", nargs="*", default=list(LOADS))
+    ap.add_argument("--model", default="compressible",
+                    choices=("compressible", "incompressible"))
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    p = parameter_set("table1-compressible").parameters
+    p = parameter_set(f"table1-{args.model}").parameters
     T = args.t_end
     days = np.arange(0.0, T + 1e-9, 1.0)
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()}; dt = {args.dt}")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()}; dt = {args.dt}; "
+          f"model = {args.model} (Table 1)")
     print(f"{'load':>8} {'h_um':>5} {'status':>9} {'t_end':>5} {'retry':>5} "
           f"{'dR/R<=10d':>9} {'<=20d':>9} {'<=end':>9} {'|AR-1|10d':>9} {'20d':>9} "
           f"{'end':>9} {'wall_s':>6}")
     rows = []
     for name in args.loads:
         load, wall_z = LOADS[name]
-        runs = [run_case(name, h, T, args.dt) for h in args.h]
+        runs = [run_case(name, h, T, args.dt, args.model) for h in args.h]
         if wall_z is None:
-            sol = simulate(p, load, 50.0, T, model="compressible",
+            sol = simulate(p, load, 50.0, T, model=args.model,
                            options=SolverOptions(N=200), output_interval=1.0)
             ref_R = sol.radius_at(days)
         else:

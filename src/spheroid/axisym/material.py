@@ -30,7 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["COMPONENTS", "det", "inv", "elastic_part", "first_invariant", "strain_energy",
-           "piola_elastic", "piola", "block_components", "piola_components", "cauchy",
+           "piola_elastic", "piola", "block_components", "piola_components",
+           "cofactor_components", "piola_incompressible", "cauchy",
            "piola_derivative", "tangent",
            "rearrangement_tensor", "principal_radial_state", "principal_frame_tensor",
            "growth_increment"]
@@ -132,6 +133,62 @@ def piola_components(F5, Fgi5, Jg, mu, K):
     return np.stack([Jg * (p00 * g00 + p01 * g01), Jg * (p00 * g10 + p01 * g11),
                      Jg * (p10 * g00 + p11 * g01), Jg * (p10 * g10 + p11 * g11),
                      Jg * p22 * g22], axis=-1)
+
+
+def cofactor_components(F5):
+    r"""Cofactor :math:`\operatorname{cof}\mathbf F = \det\mathbf F\,\mathbf F^{-T} =
+    \partial\det\mathbf F/\partial\mathbf F` of block tensors in components
+    ``(..., 5)`` and its derivative ``(..., 5, 5)`` (row: component of cof F, column:
+    component of F)."""
+    f00, f01, f10, f11, f22 = (F5[..., i] for i in range(5))
+    cof = np.stack([f22 * f11, -f22 * f10, -f22 * f01, f22 * f00,
+                    f00 * f11 - f01 * f10], axis=-1)
+    D = np.zeros(F5.shape + (5,))
+    D[..., 0, 3], D[..., 0, 4] = f22, f11
+    D[..., 1, 2], D[..., 1, 4] = -f22, -f10
+    D[..., 2, 1], D[..., 2, 4] = -f22, -f01
+    D[..., 3, 0], D[..., 3, 4] = f22, f00
+    D[..., 4, 0], D[..., 4, 3] = f11, f00
+    D[..., 4, 1], D[..., 4, 2] = -f10, -f01
+    return cof, D
+
+
+def piola_incompressible(F5, Fgi5, Jg, mu, p, with_tangent=False):
+    r"""First Piola stress of the incompressible neo-Hookean tissue with pressure p
+    (paper's incompressible model, :math:`\boldsymbol\sigma = \mu\mathbf B_e -
+    p\mathbf I` at J_e = 1), from the energy :math:`J_g[\tfrac12\mu(I_1 - 3) -
+    p(J_e - 1)]` per unit reference volume:
+
+    .. math:: \mathbf P = J_g(\mu\mathbf F_e - pJ_e\mathbf F_e^{-T})\mathbf F_g^{-T}
+              = \mu J_g\,\mathbf F\mathbf C_g^{-1} - p\operatorname{cof}\mathbf F,
+              \qquad \mathbf C_g^{-1} = \mathbf F_g^{-1}\mathbf F_g^{-T}.
+
+    Components ``(..., 5)`` as :func:`piola_components`; with ``with_tangent`` also
+    :math:`\partial P_k/\partial F_l` at fixed p ``(..., 5, 5)`` and
+    :math:`\operatorname{cof}\mathbf F` (= −∂P/∂p, and the derivative of the
+    constraint :math:`\det\mathbf F - J_g = 0`)."""
+    g00, g01, g10, g11, g22 = (Fgi5[..., i] for i in range(5))
+    # C_g^{-1} = F_g^{-1} F_g^{-T}: (i, j) = sum_k Fgi_ik Fgi_jk
+    c00 = g00 * g00 + g01 * g01
+    c01 = g00 * g10 + g01 * g11
+    c11 = g10 * g10 + g11 * g11
+    c22 = g22 * g22
+    f00, f01, f10, f11, f22 = (F5[..., i] for i in range(5))
+    a = mu * Jg
+    cof, D = cofactor_components(F5)
+    P = np.stack([a * (f00 * c00 + f01 * c01), a * (f00 * c01 + f01 * c11),
+                  a * (f10 * c00 + f11 * c01), a * (f10 * c01 + f11 * c11),
+                  a * f22 * c22], axis=-1) - p[..., None] * cof
+    if not with_tangent:
+        return P
+    A = -p[..., None, None] * D
+    # d(F C_g^-1)_ij / dF_ik = (C_g^-1)_kj
+    for row, (i, j) in enumerate(COMPONENTS[:4]):
+        for col, (k, m) in enumerate(COMPONENTS[:4]):
+            if k == i:
+                A[..., row, col] += a * (c00, c01, c01, c11)[2 * m + j]
+    A[..., 4, 4] += a * c22
+    return P, A, cof
 
 
 def mean_stress(J, K):

@@ -46,9 +46,9 @@ def model_from_config(config):
     from .solver import AxisymmetricModel
 
     g = config.geometry or {}
-    if config.model != "compressible":
-        raise ConfigError("[geometry] kind = 'axisymmetric' solves the compressible model; "
-                          "set model = \"compressible\" (and [parameters] K)")
+    if config.model not in ("compressible", "incompressible"):
+        raise ConfigError(f"[geometry] kind = 'axisymmetric' solves model = 'compressible' "
+                          f"or 'incompressible', not {config.model!r}")
     if not isinstance(config.load, (Free, Pressure, Gel)):
         raise ConfigError("[geometry] kind = 'axisymmetric' takes a single [load] (free, "
                           "pressure or gel), not a [[protocol]] or release/start times")
@@ -83,7 +83,7 @@ def run_config(config, out, *, progress=None) -> dict:
         summary = {
             "status": res.status,
             "message": res.message,
-            "model": "compressible",
+            "model": config.model,
             "geometry": dict(config.geometry or {}),
             "growth_law": model.law.name,
             "growth_parameters": dict(zip(model.law.parameter_names,

@@ -46,7 +46,9 @@ from scipy.sparse.linalg import splu
 from ..constitutive import (
     normal_stress_average,
     sigma_rr_compressible,
+    sigma_rr_incompressible,
     sigma_tt_compressible,
+    sigma_tt_incompressible,
 )
 from ..errors import ParameterError, SolverError
 from ..parameters import Parameters
@@ -234,9 +236,9 @@ class AxisymmetricModel:
 
         if not isinstance(parameters, Parameters):
             raise ParameterError("'parameters' must be a spheroid.Parameters")
-        if parameters.K is None:
-            raise ParameterError("the axisymmetric solver implements the compressible model: "
-                                 "give the bulk modulus 'K' (> 0, units of mu)")
+        # K given: the compressible model; K None: the incompressible one (mixed
+        # displacement-pressure, Taylor-Hood P2-P1 on the tumour)
+        self.incompressible = parameters.K is None
         if not isinstance(load, (Free, Pressure, Gel)):
             raise ParameterError(f"axisymmetric solver: load {load!r} is not supported; "
                                  "allowed: Free, Pressure, Gel (no load protocols)")
@@ -246,7 +248,11 @@ class AxisymmetricModel:
         from ..growth.paper import paper_rates
 
         law = growth_law(growth)
-        law.require_model("compressible")
+        law.require_model("incompressible" if self.incompressible else "compressible")
+        if self.incompressible and law.rates is not paper_rates:
+            raise ParameterError(f"axisymmetric solver: the incompressible model runs the "
+                                 f"paper's growth law only, not {law.name!r}; use "
+                                 "model = 'compressible' (and K) for other laws")
         self.law = law
         self.theta = law.theta(growth_parameters)
         # the paper's own law keeps its tensor rearrangement beta dev(C_e); every other
@@ -301,7 +307,7 @@ class AxisymmetricModel:
         self.ndof = bu.N
         self.tumour_el = np.sort(self.sm.tumour_elements)
         mu = np.ones(nel)
-        K = np.full(nel, float(parameters.K))
+        K = np.full(nel, 0.0 if self.incompressible else float(parameters.K))
         if self.gel:
             gel_el = self.sm.gel_elements
             mu[gel_el] = load.c_H
@@ -313,6 +319,21 @@ class AxisymmetricModel:
         self.fixed = np.unique(np.concatenate(fixed))
         self.free = np.setdiff1d(np.arange(self.ndof), self.fixed)
         self.u = np.zeros(self.ndof)
+        # incompressible tumour: pressure p (P1 on the tumour's vertices), sigma = B_e - pI
+        self.npres = 0
+        self.pres = np.zeros(0)
+        if self.incompressible:
+            from skfem import ElementTriP1
+
+            bp = Basis(mesh, ElementTriP1(), intorder=4, elements=self.tumour_el)
+            used, local = np.unique(bp.element_dofs, return_inverse=True)
+            self._pdofs = local.reshape(bp.element_dofs.shape)            # (3, ne_t)
+            self._phip = np.stack([np.asarray(bp.basis[i][0]) for i in range(3)],
+                                  axis=-1)                                  # (ne_t, nq, 3)
+            self._pvertices = used
+            self.npres = used.size
+            self.pres = np.ones(self.npres)      # p = mu at rest (sigma = B_e - p I = 0)
+        self._free_z = np.concatenate([self.free, self.ndof + np.arange(self.npres)])
         self._t = 0.0
         self._u_prev = None
         self._dt_prev = None
@@ -331,7 +352,9 @@ class AxisymmetricModel:
                                                              self.fb.element_dofs])
         self._pattern = SparsityPattern(dofs, self.ndof)
         self.wall_z = None if wall_z is None else float(wall_z)
-        self.wall_k = wall_penalty * (parameters.K + 1.0) / self.h
+        # penalty relative to the tissue's stiffness (incompressible: as for K = 10 mu)
+        K_ref = 10.0 if self.incompressible else parameters.K
+        self.wall_k = wall_penalty * (K_ref + 1.0) / self.h
         if self.wall_z is not None and self.wall_z <= 0:
             raise ParameterError(f"'wall_z' must be > 0 (um), got {wall_z!r}")
 
@@ -403,14 +426,39 @@ class AxisymmetricModel:
         return mat.piola_components(F5, Fgi5, Jg, self.mu, self.Kb)
 
     def residual(self, u: np.ndarray, with_tangent: bool = True, F5=None):
-        """Residual (internal minus external virtual work) and, optionally, its
-        Jacobian (CSR) at displacement ``u`` (``F5``: :meth:`_F5` of u if known)."""
+        r"""Residual (internal minus external virtual work) and, optionally, its
+        Jacobian (CSR) at ``u`` (``F5``: :meth:`_F5` of the displacement if known).
+
+        Incompressible model: ``u`` is the displacement followed by the pressure
+        (length ndof + npres) and the residual gains the constraint rows
+        :math:`-\int(\det\mathbf F - J_g)\,q\,R\,dA` (Taylor–Hood P2–P1; the
+        Jacobian is symmetric, with the blocks −∫ cof F : ∇δu q R dA)."""
+        z, u = u, u[:self.ndof]
         F5 = self._F5(u) if F5 is None else F5
         Pk = self._piola5(F5)
+        if self.incompressible:
+            te = self.tumour_el
+            pq = np.einsum("eqa,ae->eq", self._phip, z[self.ndof:][self._pdofs])
+            Fgi5, Jg = self._fg_fixed if self._fg_fixed is not None else \
+                self._fg_inverse(self.Fg)
+            out = mat.piola_incompressible(F5[te], Fgi5[te], Jg[te], self.mu[te], pq,
+                                           with_tangent)
+            if with_tangent:
+                Pk[te], A_inc, cof = out
+            else:
+                Pk[te] = out
+                cof = mat.cofactor_components(F5[te])[0]
+            wt = self.w[te]
+            detF = cof[..., 4] * F5[te][..., 4]       # cof_22 = det of the rz block
+            rp = -np.einsum("eqa,eq->ae", self._phip, (detF - Jg[te]) * wt)
+            res_p = np.bincount(self._pdofs.ravel(), weights=rp.ravel(),
+                                minlength=self.npres)
         res = self._BopT @ (Pk * self.w[..., None]).ravel()
         Kmat = None
         if with_tangent:
             A = mat.tangent(self.deformation_gradient(u), self.Fg, self.mu, self.Kb)
+            if self.incompressible:
+                A[te] = A_inc
             ne, nq, _, nb = self.B.shape
             AB = np.matmul(A * self.w[..., None, None], self.B).reshape(ne, nq * 5, nb)
             Ke = np.matmul(self._Bt, AB)
@@ -421,6 +469,16 @@ class AxisymmetricModel:
                 Ke = np.concatenate([Ke, K2])
         if with_tangent:
             Kmat = self._pattern.assemble(Ke)
+        if self.incompressible:
+            res = np.concatenate([res, res_p])
+            if with_tangent:
+                Kup_e = -np.einsum("eqk,eqka,eqb->eab", cof * wt[..., None], self.B[te],
+                                   self._phip)                  # (ne_t, nb_u, 3)
+                rows = np.broadcast_to(self.edofs[:, te].T[:, :, None], Kup_e.shape)
+                cols = np.broadcast_to(self._pdofs.T[:, None, :], Kup_e.shape)
+                Kup = sp.csr_matrix((Kup_e.ravel(), (rows.ravel(), cols.ravel())),
+                                    shape=(self.ndof, self.npres))
+                Kmat = sp.bmat([[Kmat, Kup], [Kup.T, None]], format="csr")
         return res, Kmat
 
     def _surface_terms(self, u, with_tangent):
@@ -484,7 +542,7 @@ class AxisymmetricModel:
         t0 = time.perf_counter()
         res, Kmat = self.residual(u)
         t1 = time.perf_counter()
-        Kff = Kmat[self.free][:, self.free].tocsc()
+        Kff = Kmat[self._free_z][:, self._free_z].tocsc()
         self._lu = splu(Kff)
         self.stats["t_tangent"] += t1 - t0
         self.stats["t_solve"] += time.perf_counter() - t1
@@ -496,9 +554,9 @@ class AxisymmetricModel:
         t0 = time.perf_counter()
         res = None
         with np.errstate(all="ignore"):      # a non-finite result is handled by the caller
-            F5 = self._F5(u)
+            F5 = self._F5(u[:self.ndof])
             if np.all((F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4] > 0):
-                res = self.residual(u, with_tangent=False, F5=F5)[0][self.free]
+                res = self.residual(u, with_tangent=False, F5=F5)[0][self._free_z]
         self.stats["t_residual"] += time.perf_counter() - t0
         self.stats["residuals"] += 1
         return res
@@ -525,12 +583,12 @@ class AxisymmetricModel:
             self._fg_fixed = None
 
     def _newton(self, t, guess, t0):
-        u = (self.u if guess is None else guess).copy()
-        free = self.free
+        u = np.concatenate([self.u if guess is None else guess, self.pres])
+        free = self._free_z
         tol = self.newton_tol * self.L
         res = self._free_residual(u)
         if guess is not None and (res is None or not np.all(np.isfinite(res))):
-            u = self.u.copy()            # the extrapolated guess is unusable
+            u = np.concatenate([self.u, self.pres])   # the extrapolated guess is unusable
             res = self._free_residual(u)
         if res is None or not np.all(np.isfinite(res)):
             self._breakdown("an element is inverted or the residual is not finite "
@@ -586,7 +644,7 @@ class AxisymmetricModel:
                 self._lu = None          # slow contraction: renew the tangent
             fresh = False
             prev = step
-        self.u = u
+        self.u, self.pres = u[:self.ndof], u[self.ndof:]
         self._version += 1
         self.stats["newton_iterations"] += it
         self.stats["t_mech"] += time.perf_counter() - t0
@@ -626,6 +684,10 @@ class AxisymmetricModel:
         J = (Fe5[..., 0] * Fe5[..., 3] - Fe5[..., 1] * Fe5[..., 2]) * Fe5[..., 4]
         return F, Fe, J, np.sum(Fe5 * Fe5, axis=-1)
 
+    def pressure_at_quadrature(self) -> np.ndarray:
+        """The incompressible tumour's pressure p at its quadrature points (ne_t, nq)."""
+        return np.einsum("eqa,ae->eq", self._phip, self.pres[self._pdofs])
+
     def c_at_quadrature(self) -> np.ndarray:
         return np.einsum("eqa,ae->eq", self.phi, self.c[self.cdofs])
 
@@ -657,10 +719,14 @@ class AxisymmetricModel:
 
     def _paper_state(self, Fe, J, I1):
         """The c-independent inputs of the paper's law and its Γ̃_D = β dev C_e."""
-        K = self.p.K
         fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
-        s_rr = sigma_rr_compressible(fe_r, fe_t, K)
-        s_tt = sigma_tt_compressible(fe_r, fe_t, K)
+        if self.incompressible:
+            pq = self.pressure_at_quadrature()
+            s_rr = sigma_rr_incompressible(fe_r, pq)
+            s_tt = sigma_tt_incompressible(fe_t, pq)
+        else:
+            s_rr = sigma_rr_compressible(fe_r, fe_t, self.p.K)
+            s_tt = sigma_tt_compressible(fe_r, fe_t, self.p.K)
         sN = normal_stress_average(s_rr, s_tt)
         x = self.current_quadrature_points()[:, self.tumour_el]
         Req = self.radius()
@@ -857,7 +923,13 @@ class AxisymmetricModel:
         centre), ``J_e``, ``sigma_rr`` (along the position vector), ``sigma_tt`` (hoop),
         ``sigma_N``, ``c``, ``gamma``."""
         F, Fe, J, I1 = self.tumour_state()
-        s = mat.cauchy(Fe, self.mu[self.tumour_el], self.Kb[self.tumour_el])
+        if self.incompressible:     # sigma = J_e^-1 P_e F_e^T = mu B_e / J_e - p I
+            s = (self.mu[self.tumour_el] / J)[..., None, None] * np.matmul(
+                Fe, np.swapaxes(Fe, -1, -2))
+            for i in range(3):
+                s[..., i, i] -= self.pressure_at_quadrature()
+        else:
+            s = mat.cauchy(Fe, self.mu[self.tumour_el], self.Kb[self.tumour_el])
         x = self.current_quadrature_points()[:, self.tumour_el]
         rho = np.hypot(x[0], x[1])
         er = x / rho
@@ -930,18 +1002,20 @@ class AxisymmetricModel:
         law that does not read η (``"eta"`` not in its ``uses``) there is no a-priori
         limit (``inf``), and a step that is too large shows up
         as a reported breakdown (Newton failure, J_e ≤ 0)."""
-        if not self._paper_tensor and "eta" not in self.law.uses:
+        if self.incompressible or (not self._paper_tensor and "eta" not in self.law.uses):
             return math.inf
         return 2.0 / (self.p.eta * self.p.K)
 
     # ------------------------------------------------------------------ time loop
     def _state(self):
-        return (self.Fg.copy(), self.u.copy(), self.c.copy(), self.gamma.copy(),
+        return (self.Fg.copy(), self.u.copy(), self.pres.copy(), self.c.copy(),
+                self.gamma.copy(),
                 self._u_prev, self._dt_prev, self._c_prev, self._c_prev_dt,
                 self.stats["steps"])
 
     def _restore(self, state) -> None:
-        (self.Fg, self.u, self.c, self.gamma, self._u_prev, self._dt_prev, self._c_prev,
+        (self.Fg, self.u, self.pres, self.c, self.gamma, self._u_prev, self._dt_prev,
+         self._c_prev,
          self._c_prev_dt, self.stats["steps"]) = state
         self._version += 1
         self._lu = None
