@@ -376,13 +376,19 @@ def test_incompressible_mixed_jacobian_matches_finite_differences():
     z = np.concatenate([np.zeros(m.ndof), 1.0 + 0.1 * rng.standard_normal(m.npres)])
     z[m.free] = 0.5 * rng.standard_normal(m.free.size)
     _, K = m.residual(z)
-    assert abs(K - K.T).max() < 1e-9 * abs(K).max() or m.fb is not None
     v = np.zeros_like(z)
     v[m._free_z] = rng.standard_normal(m._free_z.size)
     eps = 1e-6
     fd = (m.residual(z + eps * v, False)[0] - m.residual(z - eps * v, False)[0]) / (2 * eps)
     Kv = K @ v
     assert np.max(np.abs(Kv - fd)[m._free_z]) < 1e-6 * np.max(np.abs(Kv))
+    # without the follower pressure the saddle-point Jacobian is symmetric (an energy)
+    g = AxisymmetricModel(PI, Gel(0.8), 50.0, 40.0, h=15.0)
+    g.Fg[g.tumour_el, :, 0, 1] += 0.03 * rng.random(g.Fg[g.tumour_el].shape[:2])
+    zg = np.concatenate([np.zeros(g.ndof), 1.0 + 0.1 * rng.standard_normal(g.npres)])
+    zg[g.free] = 0.3 * rng.standard_normal(g.free.size)
+    _, Kg = g.residual(zg)
+    assert abs(Kg - Kg.T).max() < 1e-10 * abs(Kg).max()
 
 
 @pytest.mark.parametrize("load", [Free(), Pressure(0.65), Gel(0.87)])
