@@ -409,3 +409,15 @@ def test_incompressible_sphere_matches_the_radial_incompressible_solver(load):
     w = m.w[m.tumour_el]
     assert abs(np.sum((detF - Jg) * w)) < 1e-6 * np.sum(Jg * w)
     assert np.abs(m.quadrature_fields()["J_e"] - 1.0).max() < 0.06
+
+
+def test_incompressible_constraint_stays_tight_over_a_week():
+    """Without the kappa stabilisation J_e drifted inside elements (|J_e - 1| = 0.9 at
+    day 5, h = 10 um) and the run broke down at day 5-6; with it J_e stays within 1 %
+    and R within 1e-3 of the radial incompressible solver."""
+    m = AxisymmetricModel(PI, Free(), 50.0, 50.0, h=10.0)
+    res = m.run(7.0, dt=0.1, output_interval=7.0, keep_snapshots=False)
+    assert res.status == "success", res.message
+    assert np.abs(m.quadrature_fields()["J_e"] - 1.0).max() < 0.01
+    sol = simulate(PI, Free(), 50.0, 7.0, model="incompressible", output_interval=7.0)
+    assert res.R[-1] == pytest.approx(sol.R[-1], rel=1e-3)

@@ -221,6 +221,15 @@ class AxisymmetricModel:
     mode : (l, eps), optional
         An imposed Legendre mode of the initial shape (even l; see
         :func:`~spheroid.axisym.mesh.section_mesh`); :meth:`surface_modes` measures it.
+    kappa : float
+        Incompressible model only: stabilisation of the mixed formulation [μ]. The
+        constraint det F = J_g holds only against the P1 pressures, so J_e may vary
+        inside elements, and with growth evaluated pointwise that variation grows
+        (|J_e − 1| reached 0.9 by day 5 at h = 10 µm, then a breakdown). The stress
+        and the growth law see the pressure p − κ(J_e − 1) (a bulk term κ/2 (J_e − 1)²
+        on top of the exact constraint of the P1 averages): it vanishes as J_e → 1,
+        and gives the local feedback of the compressible model (γ rises where the
+        tissue is dilated) at the rate ηcκ. Default 10.
     """
 
     def __init__(self, parameters: Parameters, load, a: float, c: float, *,
@@ -229,7 +238,8 @@ class AxisymmetricModel:
                  wall_z: float | None = None, wall_penalty: float = 100.0,
                  growth="paper", growth_parameters=None, scheme: str = "heun",
                  newton_tol: float = 1e-6, max_newton: int = 25,
-                 refactor_ratio: float = 0.25, mode: tuple[int, float] | None = None):
+                 refactor_ratio: float = 0.25, mode: tuple[int, float] | None = None,
+                 kappa: float = 10.0):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
         from ..growth import growth_law, tumour_array
@@ -272,6 +282,7 @@ class AxisymmetricModel:
         mesh = self.sm.mesh
         self.mesh = mesh
         self.newton_tol = newton_tol
+        self.kappa = float(kappa)
         self.max_newton = max_newton
         self.refactor_ratio = float(refactor_ratio)
         self.L = L
@@ -441,15 +452,20 @@ class AxisymmetricModel:
             pq = np.einsum("eqa,ae->eq", self._phip, z[self.ndof:][self._pdofs])
             Fgi5, Jg = self._fg_fixed if self._fg_fixed is not None else \
                 self._fg_inverse(self.Fg)
-            out = mat.piola_incompressible(F5[te], Fgi5[te], Jg[te], self.mu[te], pq,
+            Ft = F5[te]
+            detF = (Ft[..., 0] * Ft[..., 3] - Ft[..., 1] * Ft[..., 2]) * Ft[..., 4]
+            # stabilisation: the stress sees p - kappa (J_e - 1) (see ``kappa``)
+            p_eff = pq - self.kappa * (detF / Jg[te] - 1.0)
+            out = mat.piola_incompressible(Ft, Fgi5[te], Jg[te], self.mu[te], p_eff,
                                            with_tangent)
             if with_tangent:
                 Pk[te], A_inc, cof = out
+                A_inc = A_inc + (self.kappa / Jg[te])[..., None, None] * (
+                    cof[..., :, None] * cof[..., None, :])
             else:
                 Pk[te] = out
-                cof = mat.cofactor_components(F5[te])[0]
+                cof = mat.cofactor_components(Ft)[0]
             wt = self.w[te]
-            detF = cof[..., 4] * F5[te][..., 4]       # cof_22 = det of the rz block
             rp = -np.einsum("eqa,eq->ae", self._phip, (detF - Jg[te]) * wt)
             res_p = np.bincount(self._pdofs.ravel(), weights=rp.ravel(),
                                 minlength=self.npres)
@@ -685,8 +701,11 @@ class AxisymmetricModel:
         return F, Fe, J, np.sum(Fe5 * Fe5, axis=-1)
 
     def pressure_at_quadrature(self) -> np.ndarray:
-        """The incompressible tumour's pressure p at its quadrature points (ne_t, nq)."""
-        return np.einsum("eqa,ae->eq", self._phip, self.pres[self._pdofs])
+        """The incompressible tumour's pressure at its quadrature points (ne_t, nq):
+        the P1 field p minus the stabilisation κ(J_e − 1) (see ``kappa``)."""
+        F, Fe, J, I1 = self.tumour_state()
+        return (np.einsum("eqa,ae->eq", self._phip, self.pres[self._pdofs])
+                - self.kappa * (J - 1.0))
 
     def c_at_quadrature(self) -> np.ndarray:
         return np.einsum("eqa,ae->eq", self.phi, self.c[self.cdofs])
@@ -708,6 +727,13 @@ class AxisymmetricModel:
         c = self.c_at_quadrature()
         if not self._paper_tensor:
             return self._plugin_rates(Fe, J, I1, c)
+        if self.incompressible:
+            # the model's J_e = 1: the law sees the isochoric part J_e^{-1/3} F_e (the
+            # discrete constraint holds only weakly; a pointwise J_e != 1 fed into
+            # I_1 would lower gamma where the tissue is dilated, a positive feedback)
+            Fe = Fe * (J ** (-1.0 / 3.0))[..., None, None]
+            I1 = I1 * J ** (-2.0 / 3.0)
+            J = np.ones_like(J)
         fe_r, fe_t, s_rr, s_tt, sN, Jg, xi, Req, G_D = self._cached(
             "paper_state", lambda: self._paper_state(Fe, J, I1))
         gamma, _, _ = self.law.rates(c, J, Jg, fe_r, fe_t, s_rr, s_tt, I1 / 3.0 - sN,
