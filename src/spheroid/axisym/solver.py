@@ -1028,9 +1028,11 @@ class AxisymmetricModel:
         law that does not read η (``"eta"`` not in its ``uses``) there is no a-priori
         limit (``inf``), and a step that is too large shows up
         as a reported breakdown (Newton failure, J_e ≤ 0)."""
-        if self.incompressible or (not self._paper_tensor and "eta" not in self.law.uses):
+        if not self._paper_tensor and "eta" not in self.law.uses:
             return math.inf
-        return 2.0 / (self.p.eta * self.p.K)
+        # incompressible: the stabilisation's feedback rate eta c kappa (see ``kappa``)
+        stiff = self.kappa if self.incompressible else self.p.K
+        return math.inf if stiff <= 0 else 2.0 / (self.p.eta * stiff)
 
     # ------------------------------------------------------------------ time loop
     def _state(self):
@@ -1069,8 +1071,10 @@ class AxisymmetricModel:
         if dt > dt_stable:
             raise ParameterError(
                 f"'dt' = {dt:g} day is above the stability limit {dt_stable:.3g} day of the "
-                f"explicit growth update (2/(eta K) = 2/({self.p.eta:g}*{self.p.K:g}): the "
-                "growth law feeds back on the volumetric stress at the rate eta c K); use "
+                f"explicit growth update (2/(eta K) with K = "
+                f"{self.kappa if self.incompressible else self.p.K:g}"
+                f"{' (the stabilisation kappa)' if self.incompressible else ''}: the growth "
+                "law feeds back on the volumetric stress at the rate eta c K); use "
                 f"[solver] dt <= {dt_stable:.3g}")
         if output_interval is None:
             output_interval = t_end
