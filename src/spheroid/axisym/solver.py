@@ -406,6 +406,12 @@ class AxisymmetricModel:
                       "t_mech": 0.0, "t_residual": 0.0, "t_tangent": 0.0, "t_solve": 0.0,
                       "t_nutrient": 0.0, "t_growth": 0.0, "steps": 0, "retries": 0}
 
+    def __getstate__(self):
+        # the LU factorisation (SuperLU) cannot be copied or pickled: a copy refactorises
+        state = self.__dict__.copy()
+        state["_lu"] = None
+        return state
+
     # ------------------------------------------------------------------ kinematics
     def deformation_gradient(self, u: np.ndarray | None = None) -> np.ndarray:
         """F at the quadrature points, shape (nel, nq, 3, 3)."""
