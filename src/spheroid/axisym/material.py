@@ -30,7 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["COMPONENTS", "det", "inv", "elastic_part", "first_invariant", "strain_energy",
-           "piola_elastic", "piola", "block_components", "piola_components",
+           "piola_elastic", "piola", "block_components", "piola_point",
+           "piola_components",
            "cofactor_components", "piola_incompressible", "cauchy",
            "piola_derivative", "tangent",
            "rearrangement_tensor", "principal_radial_state", "principal_frame_tensor",
@@ -104,14 +105,12 @@ def block_components(A):
     return np.stack([A[..., i, j] for i, j in COMPONENTS], axis=-1)
 
 
-def piola_components(F5, Fgi5, Jg, mu, K):
+def piola_point(f00, f01, f10, f11, f22, g00, g01, g10, g11, g22, Jg, mu, K):
     r"""First Piola stress :math:`\mathbf P = J_g\mathbf P_e\mathbf F_g^{-T}` (as
-    :func:`piola`) in components: ``F5``, ``Fgi5`` are F and :math:`\mathbf F_g^{-1}`
-    as ``(..., 5)`` (:data:`COMPONENTS`), ``Jg`` = det F_g; returns ``(..., 5)``.
-    The same formula written out for the 2×2 block and the hoop entry, without 3×3
-    products: the residual of the time loop evaluates it at every Newton iterate."""
-    f00, f01, f10, f11, f22 = (F5[..., i] for i in range(5))
-    g00, g01, g10, g11, g22 = (Fgi5[..., i] for i in range(5))
+    :func:`piola`) written out for the 2×2 block and the hoop entry: the components
+    (:data:`COMPONENTS`) of F and of :math:`\mathbf F_g^{-1}`, det F_g, μ and K in;
+    the five components of P out. Plain arithmetic: it runs on scalars or arrays
+    (:func:`piola_components`)."""
     e00 = f00 * g00 + f01 * g10
     e01 = f00 * g01 + f01 * g11
     e10 = f10 * g00 + f11 * g10
@@ -130,9 +129,16 @@ def piola_components(F5, Fgi5, Jg, mu, K):
     p11 = a * e11 + bd * e00
     p22 = a * e22 + b / e22
     # P = J_g P_e F_g^{-T}:  (P_e F_g^{-T})_ij = sum_k P_e,ik (F_g^{-1})_jk
-    return np.stack([Jg * (p00 * g00 + p01 * g01), Jg * (p00 * g10 + p01 * g11),
-                     Jg * (p10 * g00 + p11 * g01), Jg * (p10 * g10 + p11 * g11),
-                     Jg * p22 * g22], axis=-1)
+    return (Jg * (p00 * g00 + p01 * g01), Jg * (p00 * g10 + p01 * g11),
+            Jg * (p10 * g00 + p11 * g01), Jg * (p10 * g10 + p11 * g11), Jg * p22 * g22)
+
+
+def piola_components(F5, Fgi5, Jg, mu, K):
+    r"""First Piola stress (:func:`piola`) in components: ``F5``, ``Fgi5`` are F and
+    :math:`\mathbf F_g^{-1}` as ``(..., 5)`` (:data:`COMPONENTS`), ``Jg`` = det F_g;
+    returns ``(..., 5)``. NumPy evaluation of :func:`piola_point`."""
+    return np.stack(piola_point(*(F5[..., i] for i in range(5)),
+                                *(Fgi5[..., i] for i in range(5)), Jg, mu, K), axis=-1)
 
 
 def cofactor_components(F5):
