@@ -157,7 +157,8 @@ def test_time_convergence_order_and_the_stability_limit():
     R = {"euler": [], "heun": []}
     for scheme in R:
         for dt in (0.2, 0.1, 0.05):
-            m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0, scheme=scheme)
+            m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0, scheme=scheme,
+                                  newton_tol=1e-8)   # differences of R: solve tightly
             R[scheme].append(m.run(2.0, dt=dt, keep_snapshots=False,
                                    start_halvings=0).R[-1])   # uniform steps
     order = _observed_order(R["euler"])
@@ -176,7 +177,7 @@ def test_time_convergence_order_and_the_stability_limit():
 def test_mesh_convergence_of_the_radius():
     R = []
     for h in (20.0, 10.0, 5.0):
-        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h)
+        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h, newton_tol=1e-8)
         R.append(m.run(2.0, dt=0.05, keep_snapshots=False).R[-1])
     order = _observed_order(R)
     print(f"mesh convergence: R(2 days) = {R} for h = 20, 10, 5 um: order {order:.2f}")
@@ -190,7 +191,7 @@ def test_plate_contact_penalty_converges():
     force = []
     for penalty in (30.0, 300.0, 3000.0):
         m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=10.0, wall_z=52.0,
-                              wall_penalty=penalty)
+                              wall_penalty=penalty, newton_tol=1e-9)
         m.Fg[m.tumour_el] = 1.2 ** (1 / 3) * np.eye(3)
         m.solve_equilibrium()
         assert m.extents()[1] < 52.0 + 0.05
@@ -208,7 +209,7 @@ def test_heun_is_more_than_first_order_after_the_nutrient_transient():
     pi^2 D/R^2 ~ 12 /day still makes dt = 0.2 stiff)."""
     import copy
 
-    base = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+    base = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0, newton_tol=1e-8)
     base.run(1.0, dt=0.01, keep_snapshots=False)
     orders = {}
     for scheme in ("heun", "euler"):
@@ -407,7 +408,7 @@ def test_incompressible_sphere_matches_the_radial_incompressible_solver(load):
     detF = (F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4]
     Jg = mat.det(m.Fg[m.tumour_el])
     w = m.w[m.tumour_el]
-    assert abs(np.sum((detF - Jg) * w)) < 1e-6 * np.sum(Jg * w)
+    assert abs(np.sum((detF - Jg) * w)) < 1e-5 * np.sum(Jg * w)     # newton_tol
     assert np.abs(m.quadrature_fields()["J_e"] - 1.0).max() < 0.06
 
 

@@ -212,7 +212,8 @@ class AxisymmetricModel:
         Time integration of growth and nutrient (see :meth:`step`).
     newton_tol : float
         Newton's method stops when the correction is below newton_tol × max(a, c) in
-        every component (default 1e-6).
+        every component (default 1e-5: R changes by 6e-7 against 1e-6, 20 % fewer
+        residual evaluations).
     max_newton : int
         Iterations per equilibrium solve before the step is reported as failed.
     refactor_ratio : float
@@ -237,7 +238,7 @@ class AxisymmetricModel:
                  gel_extent: float = 30.0, gel_K: float = 100.0,
                  wall_z: float | None = None, wall_penalty: float = 100.0,
                  growth="paper", growth_parameters=None, scheme: str = "heun",
-                 newton_tol: float = 1e-6, max_newton: int = 25,
+                 newton_tol: float = 1e-5, max_newton: int = 25,
                  refactor_ratio: float = 0.25, mode: tuple[int, float] | None = None,
                  kappa: float = 10.0):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
