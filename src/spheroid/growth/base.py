@@ -274,6 +274,30 @@ def _as_law(obj: Any, where: str) -> GrowthLaw:
                          "spheroid.growth.GrowthLaw (or a function returning one)")
 
 
+def _import_object(path: str, what: str = "growth law") -> Any:
+    """The object named by an import path ``"package.module:NAME"`` (``NAME`` may be
+    dotted). The one resolver of ``module:NAME`` plug-ins (growth laws, observables);
+    ``what`` names the kind in error messages."""
+    import importlib
+
+    module, _, attr = str(path).partition(":")
+    if not module or not attr:
+        raise ParameterError(f"{what} {path!r}: an import path must look like "
+                             "'package.module:NAME'")
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        raise ParameterError(f"{what} {path!r}: cannot import module {module!r} "
+                             f"({exc}); is it installed or on PYTHONPATH?") from None
+    obj = mod
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ParameterError(f"{what} {path!r}: module {module!r} has no "
+                                 f"attribute {attr!r}")
+        obj = getattr(obj, part)
+    return obj
+
+
 def import_growth_law(path: str) -> GrowthLaw:
     """Import a law from ``"package.module:NAME"`` and register it under its own name.
 
@@ -281,24 +305,7 @@ def import_growth_law(path: str) -> GrowthLaw:
     is how a configuration uses a law that is not shipped (``[growth] law =
     "mypkg.laws:MY_LAW"``) without editing the package or installing an entry point.
     """
-    import importlib
-
-    module, _, attr = str(path).partition(":")
-    if not module or not attr:
-        raise ParameterError(f"growth law {path!r}: an import path must look like "
-                             "'package.module:NAME'")
-    try:
-        mod = importlib.import_module(module)
-    except ImportError as exc:
-        raise ParameterError(f"growth law {path!r}: cannot import module {module!r} "
-                             f"({exc}); is it installed or on PYTHONPATH?") from None
-    obj = mod
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise ParameterError(f"growth law {path!r}: module {module!r} has no "
-                                 f"attribute {attr!r}")
-        obj = getattr(obj, part)
-    law = _as_law(obj, path)
+    law = _as_law(_import_object(path, "growth law"), path)
     return register_growth_law(law, replace=True)
 
 
