@@ -71,4 +71,4 @@ def test_refusal_through_the_cli_is_exit_2_without_traceback(tmp_path, capsys):
 def test_budday2015_is_accepted_for_the_compressible_model(tmp_path):
     cfg = load_config(_cfg(tmp_path, '[growth]\nlaw = "budday2015"\nG_w = 0.5\n',
                            model="compressible"))
-    assert cfg.growth_parameters == {"G_w": 0.5}
+    assert cfg.growth_parameters == {"G_w": 0.5, "J_crit": 1.0, "one_sided": 0.0}

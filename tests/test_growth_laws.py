@@ -245,3 +245,26 @@ def test_installed_entry_points_register_laws_and_a_broken_one_is_skipped(monkey
         names = growth_laws()
     assert "ep-law" in names and "broken" not in names
     assert growth_law("ep-law").name == "ep-law"
+
+
+def test_yan2021_defaults_to_michaelis_menten_as_the_paper_describes_it():
+    law = growth_law("yan2021")
+    assert law.defaults()["n_hill"] == 1.0
+    base = {k: np.array([v]) if k != "R" else v for k, v in
+            dict(c=0.8, J_e=1.0, J_g=1.0, fe_r=1.0, fe_theta=1.0, sigma_rr=-0.8,
+                 sigma_tt=-0.8, p=0.0, rho=1.0, xi=0.5, R=1.0).items()}
+    g = float(_call(law, base, TUMOUR_INC, lambda_p=1.5, lambda_A=0.2, s0=0.4)[0][0])
+    assert g == pytest.approx(1.5 * 0.8 / 3 - 0.2, abs=1e-15)   # 1/(1 + s/s0), s/s0 = 2
+
+
+def test_budday2015_critical_stretch_variant():
+    law = growth_law("budday2015")
+    assert law.defaults() == {"G_w": 1.0, "J_crit": 1.0, "one_sided": 0.0}
+    st = _state()
+    J = st["J_e"]
+    sym = _call(law, st, TUMOUR_COMP, G_w=2.0)[0]
+    np.testing.assert_allclose(sym, 2.0 * (J - 1.0) / st["J_g"], rtol=0, atol=1e-15)
+    thr = _call(law, st, TUMOUR_COMP, G_w=2.0, J_crit=1.05, one_sided=1.0)[0]
+    np.testing.assert_allclose(thr, 2.0 * np.maximum(J - 1.05, 0.0) / st["J_g"], rtol=0,
+                               atol=1e-15)
+    assert (J < 1.05).any() and (J > 1.05).any()   # both sides are exercised

@@ -91,6 +91,9 @@ class PointSpec:
     growth_parameters: Mapping[str, float] = field(default_factory=dict)
     profile_times: tuple[float, ...] = ()
     fields: tuple[str, ...] = ()
+    #: keep the whole :class:`~spheroid.Solution` in :attr:`PointResult.solution` (its
+    #: saved times are ``times`` and ``profile_times``), e.g. to evaluate observables
+    keep_solution: bool = False
 
     @property
     def t_end(self) -> float:
@@ -130,6 +133,8 @@ class PointResult:
     t_final: float = math.nan
     trace_t: np.ndarray = field(default_factory=lambda: np.empty(0))
     trace_R: np.ndarray = field(default_factory=lambda: np.empty(0))
+    #: the Solution, when ``PointSpec.keep_solution`` (else None)
+    solution: object = None
 
     @property
     def ok(self) -> bool:
@@ -153,6 +158,17 @@ def _check_times(name: str, values) -> np.ndarray:
         raise ParameterError(f"'{name}' must be a sequence of finite times >= 0 [day], "
                              f"got {values!r}")
     return t
+
+
+def _saved_index(saved: np.ndarray, times: np.ndarray, tol: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Per requested time the index of the last saved time within ``tol`` of it (a
+    switch time saved twice, before and after the jump, gives the later row: T+), and
+    whether there is one. ``saved`` is non-decreasing."""
+    if saved.size == 0:
+        return np.zeros(times.shape, dtype=int), np.zeros(times.shape, dtype=bool)
+    i = np.clip(np.searchsorted(saved, times + tol, side="right") - 1, 0, saved.size - 1)
+    return i, np.abs(saved[i] - times) <= tol
 
 
 def run_point(spec: PointSpec) -> PointResult:
@@ -190,24 +206,21 @@ def run_point(spec: PointSpec) -> PointResult:
         return PointResult("error", f"{type(exc).__name__}: {exc}", times, R, profiles, 0,
                            time.perf_counter() - wall0)
     tol = 1e-9 * max(1.0, t_end)
-    for j, tj in enumerate(times):
-        i = np.flatnonzero(np.abs(sol.t - tj) <= tol)
-        if i.size:  # a switch time is saved twice (before/after the jump): take R(T+)
-            R[j] = sol.R[i[-1]]
+    i, found = _saved_index(np.asarray(sol.t, dtype=float), times, tol)
+    R[found] = np.asarray(sol.R)[i[found]]
     t_final = float(sol.t[-1]) if sol.t.size else 0.0
     if sol.status == "vanished":
         R[times > t_final + tol] = 0.0
-    for j, tp in enumerate(spec.profile_times):
-        i = np.flatnonzero(np.abs(sol.t - tp) <= tol)
-        if i.size == 0:
-            continue
+    if spec.fields:
+        i, found = _saved_index(np.asarray(sol.t, dtype=float), ptimes, tol)
         for f in spec.fields:
             if f in sol.fields:
-                profiles[f][j] = sol.fields[f][i[-1]]
+                profiles[f][found] = np.asarray(sol.fields[f])[i[found]]
     return PointResult(sol.status, sol.message, times, R, profiles,
                        int(sol.stats.get("n_steps", 0)), time.perf_counter() - wall0,
                        t_final=t_final, trace_t=np.asarray(sol.trace_t),
-                       trace_R=np.asarray(sol.trace_R))
+                       trace_R=np.asarray(sol.trace_R),
+                       solution=sol if spec.keep_solution else None)
 
 
 def varying_names(growth: str | GrowthLaw | None = None) -> dict[str, tuple[str, ...]]:

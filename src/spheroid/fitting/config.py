@@ -75,7 +75,10 @@ _TOP = ("name", "description", "model", "objective", "parameter_set", "release_o
         "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
-          "name")
+          "name", "observable", "observation", "format", "t_start", "min_day", "t_min",
+          "t_max")
+#: ``format`` of a curve file: a growth curve (t, value[, errors]) or structure data
+FILE_FORMATS = ("curve", "long", "browning")
 _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
            "de": ("method", "maxiter", "popsize", "seed", "tol", "polish", "polish_maxfev",
                   "init"),
@@ -204,6 +207,28 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                            allowed=">= 0"),
         "load": Key("table or string", "the curve's load: {kind, ...} with numbers or "
                     "names of fitted/fixed parameters (below)", default='{ kind = "free" }'),
+        "observable": Key("string", "what the data measure (spheroid.observables): the "
+                          "radius, the inhibited or necrotic radius or fraction, a profile "
+                          "value; structure data (format long/browning, structure "
+                          "datasets) hold several", default="radius",
+                          allowed='"radius" | "inhibited_fraction" | "necrotic_fraction" | '
+                          '... | "package.module:NAME"'),
+        "observation": Key("table", "the observable's parameters: NAME = number or the name "
+                           "of a fitted/fixed parameter (default: a parameter of the same "
+                           "name if any, else the declared default)",
+                           allowed='e.g. { c_n = "c_N" } (the greenspan law\'s threshold)'),
+        "format": Key("string", "file only: a growth curve, long-format observations "
+                      "(time, observable, value[, error, condition, replicate, unit]) or "
+                      "the Browning et al. format (CellLine, InitialCondition, Day, R[, ϕ, "
+                      "η])", default="curve", allowed='"curve" | "long" | "browning"'),
+        "t_start": Key("float", "day the simulation starts, R(t_start) = R0; curves with "
+                       "the same t_start, load and R0 share one simulation",
+                       unit="day", default="first data time", allowed=">= 0"),
+        "min_day": Key("float", "structure data: rows before this day are dropped as forming "
+                       "aggregates (counted and reported)", unit="day",
+                       default="2 (browning), 0 (long)"),
+        "t_min": Key("float", "structure data: use values at t >= t_min only", unit="day"),
+        "t_max": Key("float", "structure data: use values at t <= t_max only", unit="day"),
     },
     "stage.curves.load": {
         "kind": Key("string", "the load", default="free",
@@ -244,6 +269,8 @@ class FitConfig:
     growth: str = "paper"
     #: the ``[inference]`` table, validated by ``spheroid.inference.settings``
     inference: dict[str, Any] = field(default_factory=dict)
+    #: structure data read: per source the values used and the rows dropped, with reasons
+    data_report: tuple[dict[str, Any], ...] = ()
 
     @property
     def law(self):
@@ -261,6 +288,17 @@ def __getattr__(name: str):
 
         return INFERENCE_KEYS
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def print_data_report(config: FitConfig, file=None) -> None:
+    """One line per dropped-row reason of the structure data of ``config`` (stderr)."""
+    import sys
+
+    file = sys.stderr if file is None else file
+    for d in config.data_report:
+        for r in d["rows_dropped"]:
+            print(f"[data] {d['source']}: {r['count']} row(s) dropped: {r['reason']}",
+                  file=file, flush=True)
 
 
 def paper_fit_names() -> list[str]:
@@ -321,12 +359,81 @@ def _free(name: str, table: dict, where: str) -> FreeParameter:
                                                               for g in grid))
 
 
-def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
+def _structure_data(table: dict, where: str, base: Path | None, loaded: dict):
+    """The structure dataset of a curve (bundled or file), read once per source."""
+    from ..data.structure import load_browning, load_long_csv, load_structure_dataset
+
+    fmt = table.get("format", "curve")
+    min_day = table.get("min_day")
+    if min_day is not None:
+        min_day = _num(min_day, f"{where} min_day")
+    if "dataset" in table:
+        name = table["dataset"]
+        key = ("dataset", name, min_day)
+        if key not in loaded:
+            kw = {} if min_day is None else {"min_day": min_day}
+            loaded[key] = load_structure_dataset(name, **kw)
+        return loaded[key]
+    path = Path(table["file"])
+    if not path.is_absolute() and base is not None:
+        path = base / path
+    key = (fmt, str(path), min_day)
+    if key not in loaded:
+        if fmt == "browning":
+            loaded[key] = load_browning(path, **({} if min_day is None
+                                                 else {"min_day": min_day}))
+        else:
+            loaded[key] = load_long_csv(path, min_day=0.0 if min_day is None else min_day)
+    return loaded[key]
+
+
+def _is_structure(table: dict) -> bool:
+    from ..data.structure import list_structure_datasets
+
+    if "dataset" in table:
+        return table["dataset"] in list_structure_datasets()
+    return table.get("format", "curve") in ("long", "browning")
+
+
+def _curve(table: dict, where: str, base: Path | None, origin: str,
+           loaded: dict | None = None) -> Target:
     _only(table, _CURVE, where)
+    loaded = {} if loaded is None else loaded
     if ("dataset" in table) == ("file" in table):
         raise ConfigError(f"{where} needs exactly one of 'dataset' (bundled) or 'file' (CSV)")
+    fmt = table.get("format", "curve")
+    if fmt not in FILE_FORMATS:
+        raise ConfigError(f"{where} format must be one of {', '.join(FILE_FORMATS)}, got "
+                          f"{fmt!r}")
+    observable = table.get("observable", "radius")
+    if not isinstance(observable, str):
+        raise ConfigError(f"{where} observable must be a name, got {observable!r}")
+    structure = _is_structure(table)
+    if not structure:
+        for key in ("min_day", "t_min", "t_max"):
+            if key in table:
+                raise ConfigError(f"{where} '{key}' applies to structure data only (format "
+                                  "= \"long\" or \"browning\", or a structure dataset)")
+        if observable != "radius":
+            raise ConfigError(f"{where}: a growth-curve file or dataset holds radii; "
+                              f"observable {observable!r} needs structure data (format = "
+                              "\"long\" or \"browning\", or a structure dataset)")
     try:
-        if "dataset" in table:
+        if structure:
+            for key in ("kind", "error_order"):
+                if key in table:
+                    raise ConfigError(f"{where} '{key}' applies to growth-curve files only")
+            if "condition" not in table:
+                raise ConfigError(f"{where} needs 'condition' (a condition of the data)")
+            ds = _structure_data(table, where, base, loaded)
+            curve = ds.get(str(table["condition"]), observable)
+            if "t_min" in table or "t_max" in table:
+                curve = curve.between(
+                    None if "t_min" not in table else _num(table["t_min"], f"{where} t_min"),
+                    None if "t_max" not in table else _num(table["t_max"], f"{where} t_max"))
+        elif "dataset" in table:
+            if fmt != "curve":
+                raise ConfigError(f"{where} 'format' applies to 'file' curves only")
             for key in ("kind", "error_order"):
                 if key in table:
                     raise ConfigError(f"{where} '{key}' applies to 'file' curves only")
@@ -356,8 +463,21 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
             raise ConfigError(f"{where} load '{k}' must be a number or a parameter name")
     spec = LoadSpec(load["kind"], values)
     R0 = table.get("R0")
-    return Target(curve, spec, None if R0 is None else _num(R0, f"{where} R0"),
-                  release_origin=origin)
+    if R0 is not None and not isinstance(R0, str):
+        R0 = _num(R0, f"{where} R0")
+        if R0 <= 0:
+            raise ConfigError(f"{where} R0 must be > 0 [um] or a parameter name, got {R0}")
+    observation = table.get("observation", {})
+    if not isinstance(observation, dict):
+        raise ConfigError(f"{where} observation must be a table NAME = number or name")
+    t_start = table.get("t_start")
+    if t_start is not None:
+        t_start = _num(t_start, f"{where} t_start")
+    try:
+        return Target(curve, spec, R0, release_origin=origin, observable=observable,
+                      observation=dict(observation), t_start=t_start)
+    except DataError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
 
 
 def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any]:
@@ -479,6 +599,7 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     if not isinstance(stages_raw, list) or not stages_raw:
         raise ConfigError("at least one [[stage]] with [[stage.curves]] is required")
     stages = []
+    loaded: dict = {}
     for i, st in enumerate(stages_raw):
         sw = f"[[stage]] {i + 1}"
         _only(st, _STAGE, sw)
@@ -499,7 +620,7 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         curves = st.get("curves")
         if not isinstance(curves, list) or not curves:
             raise ConfigError(f"{sw} needs at least one [[stage.curves]]")
-        targets = tuple(_curve(c, f"{sw} curve {j + 1}", base, origin)
+        targets = tuple(_curve(c, f"{sw} curve {j + 1}", base, origin, loaded)
                         for j, c in enumerate(curves))
         stages.append(StageConfig(name, targets, tuple(free), sfixed,
                                   _search(st.get("search", {}), f"{sw} [stage.search]",
@@ -514,7 +635,10 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),
                      source=where, growth=growth,
-                     inference=raw.get("inference", {}))
+                     inference=raw.get("inference", {}),
+                     data_report=tuple({"source": ds.name, "values_kept": ds.n,
+                                        "rows_dropped": ds.dropped_report()}
+                                       for ds in loaded.values()))
 
 
 def _growth_law_name(table: dict, model: str) -> str:

@@ -8,6 +8,18 @@ r"""Goodness-of-fit measures and the information criterion of the paper (Sec 5.1
   n ln(ERR/n + 2mn/(n − m − 1)), which does not reproduce the paper's own Table 3.
 
 A failed simulation (NaN or infinite radii) gives an infinite error: it is infinitely bad.
+
+Several observables (:mod:`spheroid.observables`): a length (radius, inhibited or
+necrotic radius) keeps the relative residual (R(tᵢ) − Rᵢ)/Rᵢ, a fraction or profile value
+the absolute one (yᵢ(model) − yᵢ), as each observable declares (``residual``); ERR is
+then Σᵢ |rᵢ| over all of them. The objective ``"profiled"`` is the scale-free choice for
+several observables: −log L of independent Gaussian residuals with one unknown σ per
+observable, maximised over each σ,
+
+.. math:: \tfrac12\sum_g n_g\left(\log\frac{2\pi\,\mathrm{RSS}_g}{n_g} + 1\right),
+   \qquad \mathrm{RSS}_g = \sum_{i\in g} r_i^2,
+
+so that no weighting between the radius and the fractions has to be chosen.
 """
 
 from __future__ import annotations
@@ -19,10 +31,11 @@ import numpy as np
 from ..errors import ConfigError, DataError, ParameterError
 
 __all__ = ["relative_error", "sum_of_squares", "relative_sum_of_squares", "aicc",
-           "aicc_paper_printed", "OBJECTIVES", "objective_value"]
+           "aicc_paper_printed", "OBJECTIVES", "objective_value", "residuals",
+           "profiled_gaussian"]
 
 #: objective names accepted by the fitting engine
-OBJECTIVES = ("relative", "least_squares")
+OBJECTIVES = ("relative", "least_squares", "profiled")
 
 
 def _pair(model, data) -> tuple[np.ndarray, np.ndarray]:
@@ -68,12 +81,51 @@ def relative_sum_of_squares(R_model, R_data) -> float:
     return float(np.sum(((m - d) / d) ** 2))
 
 
-def objective_value(name: str, R_model, R_data) -> float:
-    """The objective ``name`` (one of :data:`OBJECTIVES`)."""
+def residuals(model, data, relative=None) -> np.ndarray:
+    """rᵢ = (mᵢ − dᵢ)/dᵢ where ``relative`` (default: everywhere), else mᵢ − dᵢ."""
+    m, d = _pair(model, data)
+    if relative is None:
+        return (m - d) / d
+    rel = np.asarray(relative, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(rel, (m - d) / np.where(rel, d, 1.0), m - d)
+
+
+def profiled_gaussian(r, groups) -> float:
+    r"""−2 log L of Gaussian residuals ``r`` with one σ per group, maximised over each σ:
+    :math:`\sum_g n_g(\log(2\pi\,\mathrm{RSS}_g/n_g) + 1)` (``inf`` for non-finite
+    residuals, ``-inf`` for an exact fit of a group)."""
+    r = np.asarray(r, dtype=float)
+    if not np.all(np.isfinite(r)):
+        return math.inf
+    _, codes = np.unique(np.asarray(groups), return_inverse=True)
+    total = 0.0
+    for g in range(int(codes.max()) + 1 if codes.size else 0):
+        rg = r[codes == g]
+        rss = float(np.sum(rg ** 2))
+        if rss <= 0.0:
+            return -math.inf
+        total += rg.size * (math.log(2.0 * math.pi * rss / rg.size) + 1.0)
+    return total
+
+
+def objective_value(name: str, R_model, R_data, *, relative=None, groups=None) -> float:
+    """The objective ``name`` (one of :data:`OBJECTIVES`).
+
+    ``relative`` (per point, default all True) selects relative or absolute residuals;
+    ``groups`` (per point, e.g. the observable) the σ groups of ``"profiled"``.
+    """
     if name == "relative":
-        return relative_error(R_model, R_data)
+        if relative is None:
+            return relative_error(R_model, R_data)
+        r = residuals(R_model, R_data, relative)
+        return float(np.sum(np.abs(r))) if np.all(np.isfinite(r)) else math.inf
     if name == "least_squares":
         return sum_of_squares(R_model, R_data)
+    if name == "profiled":
+        r = residuals(R_model, R_data, relative)
+        g = np.zeros(r.size, dtype=int) if groups is None else groups
+        return 0.5 * profiled_gaussian(r, g)
     raise ConfigError(f"unknown objective {name!r}; allowed: {', '.join(OBJECTIVES)}")
 
 

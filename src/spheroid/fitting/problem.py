@@ -13,6 +13,7 @@ t_sim = T − t₀) or since the first point (``release_origin="first_point"``, 
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -31,8 +32,8 @@ from ..solvers.options import SolverOptions
 from .objective import (
     OBJECTIVES,
     objective_value,
-    relative_error,
-    relative_sum_of_squares,
+    profiled_gaussian,
+    residuals,
     sum_of_squares,
 )
 
@@ -151,21 +152,56 @@ class LoadSpec:
 
 @dataclass(frozen=True, eq=False)
 class Target:
-    """One curve to fit: data, load, initial radius.
+    """One curve to fit: data, load, initial radius, observable.
 
-    ``R0`` defaults to the first measured radius; ``release_origin`` sets the time axis
-    of a release time (see module docstring).
+    ``R0`` defaults to the first measured radius; it may be a number [µm] or the name of
+    a fitted/fixed parameter (an unknown initial radius, e.g. one per seeding condition,
+    shared by the curves that name it). ``release_origin`` sets the time axis of a
+    release time (see module docstring). ``observable`` names what the data measure
+    (:mod:`spheroid.observables`, default ``"radius"``); ``observation`` maps the
+    observable's parameters to numbers or parameter names (default: the parameter of the
+    same name if the problem has one, else the declared default). ``t_start`` is the day
+    the simulation starts (R(t_start) = R0; default the first data time): curves that
+    share it, the load and R0 are computed from one simulation.
     """
 
     curve: Curve
     load: LoadSpec
-    R0: float | None = None
+    R0: float | str | None = None
     release_origin: str = "experiment"
+    observable: str = "radius"
+    observation: dict[str, float | str] = field(default_factory=dict)
+    t_start: float | None = None
 
     def __post_init__(self) -> None:
         if self.release_origin not in RELEASE_ORIGINS:
             raise ConfigError(f"release_origin must be one of {', '.join(RELEASE_ORIGINS)},"
                               f" got {self.release_origin!r}")
+        obs = self.observable_object
+        declared = set(obs.parameter_names)
+        for k, v in self.observation.items():
+            if k not in declared:
+                raise ConfigError(f"curve {self.curve.name!r}: observable {obs.name!r} has no "
+                                  f"parameter {k!r}; its parameters: "
+                                  f"{', '.join(declared) or 'none'}")
+            if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+                raise ConfigError(f"curve {self.curve.name!r}: observation {k!r} must be a "
+                                  f"number or a parameter name, got {v!r}")
+        data_obs = getattr(self.curve, "observable", "radius")
+        if data_obs != self.observable:
+            raise ConfigError(f"curve {self.curve.name!r} holds {data_obs!r} data but is "
+                              f"fitted as observable {self.observable!r}")
+        if self.R0 is None and self.observable != "radius":
+            raise ConfigError(f"curve {self.curve.name!r} observes {self.observable!r}: give "
+                              "its initial radius R0 (a number or a parameter name, shared "
+                              "with the radius curve of the same condition)")
+        if self.t_start is not None and not (math.isfinite(self.t_start)
+                                             and self.t_start >= 0):
+            raise ConfigError(f"curve {self.curve.name!r}: t_start must be a day >= 0, got "
+                              f"{self.t_start!r}")
+        if (self.t_sim < -1e-12).any():
+            raise DataError(f"curve {self.curve.name!r}: data at day {self.curve.t0:g} come "
+                            f"before the simulation start t_start = {self.t_start:g}")
         span = float(self.t_sim[-1]) if len(self.t_sim) else 0.0
         if not span > 0:
             raise DataError(
@@ -174,13 +210,76 @@ class Target:
                 "is nothing to fit; a curve needs data at two or more times")
 
     @property
-    def initial_radius(self) -> float:
-        return float(self.R0) if self.R0 is not None else self.curve.R0
+    def observable_object(self):
+        """The :class:`~spheroid.observables.Observable` of the curve."""
+        from ..observables import get_observable
+
+        try:
+            return get_observable(self.observable)
+        except ParameterError as exc:
+            raise ConfigError(f"curve {self.curve.name!r}: {exc}") from None
+
+    @property
+    def t_origin(self) -> float:
+        """Day of the experiment at which the simulation starts."""
+        return float(self.t_start) if self.t_start is not None else self.curve.t0
+
+    @property
+    def initial_radius(self) -> float | str:
+        """The stated R0 (number or parameter name), else the first measured radius."""
+        return self.R0 if self.R0 is not None else self.curve.R0
+
+    def initial_radius_value(self, values: dict[str, float]) -> float:
+        """R0 [µm] at the parameter values ``values``."""
+        r = self.initial_radius
+        return float(values[r]) if isinstance(r, str) else float(r)
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """Names of parameters the curve refers to (load, R0, observation)."""
+        names = list(self.load.parameter_names)
+        if isinstance(self.R0, str):
+            names.append(self.R0)
+        names += [v for v in self.observation.values() if isinstance(v, str)]
+        return names
+
+    def observation_values(self, values: dict[str, float]) -> dict[str, float]:
+        """The observable's parameters at ``values`` (mapped names, same-name parameters,
+        declared defaults), plus both thresholds c_i, c_n when ``values`` has them (so
+        that c_n < c_i is enforced)."""
+        out = {}
+        for p in self.observable_object.parameters:
+            spec = self.observation.get(p.name, p.name)
+            if isinstance(spec, str):
+                if spec in values:
+                    out[p.name] = float(values[spec])
+            else:
+                out[p.name] = float(spec)
+        for k in ("c_i", "c_n"):
+            if k in values and k not in out:
+                out[k] = float(values[k])
+        return out
 
     @property
     def t_sim(self) -> np.ndarray:
-        """Data times on the simulation axis, t − t₀ [day]."""
-        return self.curve.t - self.curve.t0
+        """Data times on the simulation axis, t − t_start [day] (replicates repeated)."""
+        return self.curve.t - self.t_origin
+
+    @functools.cached_property
+    def t_sim_unique(self) -> np.ndarray:
+        """The distinct data times on the simulation axis (one model value each)."""
+        return np.asarray(getattr(self.curve, "t_unique", self.curve.t)) - self.t_origin
+
+    @functools.cached_property
+    def inverse(self) -> np.ndarray:
+        """Index into :attr:`t_sim_unique` of every data point."""
+        inv = getattr(self.curve, "inverse", None)
+        return np.arange(self.curve.n) if inv is None else np.asarray(inv)
+
+    @property
+    def residual(self) -> str:
+        """``"relative"`` or ``"absolute"``: how the observable's residuals are measured."""
+        return self.observable_object.residual
 
     def dense_times(self, n: int = 81) -> np.ndarray:
         """Times [day, simulation axis] of the smooth curves used for bands and plots."""
@@ -196,12 +295,18 @@ class Target:
         if k == "gel":
             return Gel(c_H=c_H)
         T = self.load.value("T", values)
-        T_sim = T - self.curve.t0 if self.release_origin == "experiment" else T
+        T_sim = T - self.t_origin if self.release_origin == "experiment" else T
         if T_sim <= 0:
             return Free()
         if T_sim >= self.t_sim[-1]:
             return Gel(c_H=c_H)
         return Protocol.release(Gel(c_H=c_H), T_sim)
+
+    def simulation_key(self, values: dict[str, float]) -> tuple:
+        """Curves with equal keys are computed from one simulation."""
+        return (self.load.kind, tuple(sorted((k, self.load.value(k, values))
+                                             for k in self.load.values)),
+                self.initial_radius_value(values), self.t_origin, self.release_origin)
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,10 +359,11 @@ class FitProblem:
             raise ConfigError(f"parameters both free and fixed: {sorted(both)}")
         known = set(names) | set(self.fixed)
         for t in self.targets:
-            for pname in t.load.parameter_names:
+            for pname in t.parameter_names:
                 if pname not in known:
-                    raise ConfigError(f"curve {t.curve.name!r}: load parameter {pname!r} is "
-                                      f"neither free nor fixed; known: {sorted(known)}")
+                    raise ConfigError(f"curve {t.curve.name!r}: parameter {pname!r} is "
+                                      "neither free nor fixed (the curve's load, R0 or "
+                                      f"observation names it); known: {sorted(known)}")
         try:
             self.law.require_model(self.model)
         except ParameterError as exc:
@@ -324,6 +430,42 @@ class FitProblem:
             kw["D"] = values["L"] ** 2
         return Parameters(**kw)
 
+    @functools.cached_property
+    def data_values(self) -> np.ndarray:
+        """Measured values of every data point, curves concatenated."""
+        return np.concatenate([np.asarray(t.curve.R, dtype=float) for t in self.targets])
+
+    @functools.cached_property
+    def point_observables(self) -> np.ndarray:
+        """The observable of every data point."""
+        return np.concatenate([[t.observable] * t.curve.n for t in self.targets]).astype(str)
+
+    @functools.cached_property
+    def point_groups(self) -> np.ndarray:
+        """Integer code of every point's observable (index in :attr:`observables`)."""
+        names = self.observables
+        return np.concatenate([np.full(t.curve.n, names.index(t.observable))
+                               for t in self.targets])
+
+    @functools.cached_property
+    def point_relative(self) -> np.ndarray:
+        """True where a point's residual is relative (lengths), False where absolute."""
+        return np.concatenate([np.full(t.curve.n, t.residual == "relative")
+                               for t in self.targets])
+
+    @functools.cached_property
+    def observables(self) -> list[str]:
+        """The observables of the curves, in order of first appearance."""
+        return list(dict.fromkeys(t.observable for t in self.targets))
+
+    def model_values(self, rec: dict[str, Any] | None) -> np.ndarray | None:
+        """Simulated values at every data point (replicates expanded) of a record of
+        :func:`evaluate_point`; ``None`` for a failed point."""
+        if rec is None or rec.get("status") != "success" or rec.get("R") is None:
+            return None
+        return np.concatenate([np.asarray(r, dtype=float)[t.inverse]
+                               for t, r in zip(self.targets, rec["R"], strict=True)])
+
     def fingerprint(self) -> str:
         """Hash of everything that determines the result of a point (for the cache):
         package version, model, objective, parameters, solver options and data."""
@@ -335,7 +477,10 @@ class FitProblem:
             "fixed": self.fixed,
             "free": [p.name for p in self.free], "options": self.options.to_dict(),
             "targets": [{"curve": t.curve.to_dict(), "load": [t.load.kind, t.load.values],
-                         "R0": t.initial_radius, "origin": t.release_origin}
+                         "R0": t.initial_radius, "origin": t.release_origin,
+                         **({"observable": t.observable, "observation": t.observation,
+                             "t_start": t.t_origin} if t.observable != "radius"
+                            or t.t_start is not None else {})}
                         for t in self.targets],
         }
         blob = json.dumps(desc, sort_keys=True, default=str).encode()
@@ -347,56 +492,105 @@ def point_key(x) -> str:
     return ",".join(f"{float(v):.12g}" for v in x)
 
 
+def _simulate_group(problem: FitProblem, targets, values, params, law_values):
+    """One simulation shared by ``targets`` (same load, R0, start); per target the model
+    values at its distinct data times and on its dense times, or a failure (status,
+    message)."""
+    first = targets[0]
+    structure = any(t.observable != "radius" for t in targets)
+    data_t = np.unique(np.concatenate([t.t_sim_unique for t in targets]))
+    dense_t = np.unique(np.concatenate([t.dense_times() for t in targets])) if structure \
+        else np.zeros(0)
+    res = run_point(PointSpec(parameters=params, load=first.make_load(values),
+                              R0=first.initial_radius_value(values),
+                              times=tuple(data_t.tolist()), model=problem.model,
+                              options=problem.options, growth=problem.growth,
+                              growth_parameters=law_values,
+                              profile_times=tuple(dense_t.tolist()),
+                              keep_solution=structure))
+    if res.status != "success":  # vanished or failed: infinitely bad
+        return res.status, f"{first.curve.name}: {res.message}", None
+    out = []
+    for t in targets:
+        if t.observable == "radius":
+            at, dense = res.radius_at(t.t_sim_unique), res.radius_at(t.dense_times())
+        else:
+            obs, p = t.observable_object, t.observation_values(values)
+            at = obs.evaluate(res.solution, t.t_sim_unique, p)
+            dense = obs.evaluate(res.solution, t.dense_times(), p)
+        out.append((at, dense))
+    return "success", "", out
+
+
 def evaluate_point(problem: FitProblem, x) -> dict[str, Any]:
     """Simulate all curves of ``problem`` at point ``x``.
+
+    Curves with the same load, initial radius and start (e.g. the radius, inhibited and
+    necrotic fraction of one seeding condition) are computed from one simulation.
 
     Returns
     -------
     dict
-        ``x`` (list), ``key``, ``objective`` (the problem's objective), ``ERR``, ``RSS``
-        [µm²], ``RSS_rel``, ``status`` (``"success"`` or the first failure: a solver
-        status, ``"vanished"``, ``"invalid"`` for parameters out of range, ``"error"``),
-        ``message``, ``R`` (per curve, radii at the data times) and ``R_dense`` (per curve,
-        at :meth:`Target.dense_times`), ``wall_s``. A failure has ERR = RSS = inf: it is
+        ``x`` (list), ``key``, ``objective`` (the problem's objective), ``ERR`` (Σ|rᵢ|
+        with the residual each observable declares: relative for lengths, absolute for
+        fractions), ``RSS`` (Σ(yᵢ(model) − yᵢ)², µm² for radii), ``RSS_rel`` (Σrᵢ²),
+        ``m2ll`` (−2 log L of Gaussian residuals with one σ per observable, maximised
+        over each σ), ``status`` (``"success"`` or the first failure: a solver status,
+        ``"vanished"``, ``"invalid"`` for parameters out of range, ``"error"``),
+        ``message``, ``R`` (per curve, model values at its distinct data times: for a
+        curve with replicates one value per time; :meth:`FitProblem.model_values`
+        expands them to every point) and ``R_dense`` (per curve, at
+        :meth:`Target.dense_times`), ``wall_s``. A failure has ERR = RSS = inf: it is
         infinitely bad and never raises.
     """
+    from ..observables import check_thresholds
+
     t_start = time.perf_counter()
     x = [float(v) for v in x]
     out: dict[str, Any] = {"x": x, "key": point_key(x), "status": "success", "message": ""}
-    R_all: list[list[float]] = []
-    R_dense: list[list[float]] = []
+    R_all: list[list[float]] = [[] for _ in problem.targets]
+    R_dense: list[list[float]] = [[] for _ in problem.targets]
     try:
         values = problem.values(x)
+        check_thresholds(values)
         params = problem.tumour_parameters(values)
         law_values = problem.growth_parameters(values)
-        for t in problem.targets:
-            res = run_point(PointSpec(parameters=params, load=t.make_load(values),
-                                      R0=t.initial_radius, times=tuple(t.t_sim.tolist()),
-                                      model=problem.model, options=problem.options,
-                                      growth=problem.growth, growth_parameters=law_values))
-            if res.status != "success":  # vanished or failed: infinitely bad
-                out["status"] = res.status
-                out["message"] = f"{t.curve.name}: {res.message}"
+        groups: dict[tuple, list[int]] = {}
+        for i, t in enumerate(problem.targets):
+            groups.setdefault(t.simulation_key(values), []).append(i)
+        for idx in groups.values():
+            status, message, got = _simulate_group(
+                problem, [problem.targets[i] for i in idx], values, params, law_values)
+            if status != "success":
+                out["status"], out["message"] = status, message
                 break
-            R_all.append(res.radius_at(t.t_sim).tolist())
-            R_dense.append(np.round(res.radius_at(t.dense_times()), 4).tolist())
+            for i, (at, dense) in zip(idx, got, strict=True):
+                R_all[i] = np.asarray(at, dtype=float).tolist()
+                R_dense[i] = np.round(np.asarray(dense, dtype=float), 6).tolist()
     except ParameterError as exc:
         out["status"], out["message"] = "invalid", str(exc)
     except Exception as exc:  # noqa: BLE001 -- a failed point is an outcome, not a crash
         out["status"], out["message"] = "error", f"{type(exc).__name__}: {exc}"
     if out["status"] == "success":
-        Rm = np.concatenate([np.asarray(r) for r in R_all])
-        Rd = np.concatenate([t.curve.R for t in problem.targets])
-        out["ERR"] = relative_error(Rm, Rd)
-        out["RSS"] = sum_of_squares(Rm, Rd)
-        out["RSS_rel"] = relative_sum_of_squares(Rm, Rd)
-        out["objective"] = objective_value(problem.objective, Rm, Rd)
         out["R"] = R_all
+        Rm = problem.model_values(out)
+        Rd = problem.data_values
+        rel = problem.point_relative
+        groups_pt = problem.point_groups
+        r = residuals(Rm, Rd, rel)
+        ok = bool(np.all(np.isfinite(r)))
+        out["ERR"] = float(np.sum(np.abs(r))) if ok else math.inf
+        out["RSS"] = sum_of_squares(Rm, Rd)
+        out["RSS_rel"] = float(np.sum(r ** 2)) if ok else math.inf
+        out["m2ll"] = profiled_gaussian(r, groups_pt)
+        out["objective"] = (0.5 * out["m2ll"] if problem.objective == "profiled" else
+                            objective_value(problem.objective, Rm, Rd, relative=rel,
+                                            groups=groups_pt))
         out["R_dense"] = R_dense
-        if not math.isfinite(out["objective"]):
-            out["status"], out["message"] = "nonfinite", "non-finite radius at a data time"
+        if not math.isfinite(out["objective"]) or not ok:
+            out["status"], out["message"] = "nonfinite", "non-finite model value at a data time"
     if out["status"] != "success":
-        out.update(ERR=math.inf, RSS=math.inf, RSS_rel=math.inf, objective=math.inf,
-                   R=None, R_dense=None)
+        out.update(ERR=math.inf, RSS=math.inf, RSS_rel=math.inf, m2ll=math.inf,
+                   objective=math.inf, R=None, R_dense=None)
     out["wall_s"] = time.perf_counter() - t_start
     return out

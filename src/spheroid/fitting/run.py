@@ -88,7 +88,8 @@ def stage_problem(config: FitConfig, stage: StageConfig,
             fixed.pop("L" if name == "D" else "D", None)
     if config.model == "incompressible":
         fixed.pop("K", None)
-    needed = {n for t in stage.targets for n in t.load.parameter_names}
+    needed = {n for t in stage.targets for n in t.parameter_names}
+    needed |= {p.name for t in stage.targets for p in t.observable_object.parameters}
     keep = set(TUMOUR_PARAMETERS) | needed | set(config.law.parameter_names)
     fixed = {k: v for k, v in fixed.items() if k in keep}
     return FitProblem(config.model, stage.targets, stage.free, fixed,
@@ -151,12 +152,19 @@ def _run_search(ev: Evaluator, search: dict[str, Any]):
 
 
 def _curve_errors(problem: FitProblem, rec: dict) -> list[dict[str, Any]]:
+    from .objective import residuals
+
     out = []
     for t, R in zip(problem.targets, rec["R"], strict=True):
         R = np.asarray(R)
-        out.append({"curve": t.curve.name, "condition": t.curve.condition, "n": t.curve.n,
-                    "ERR": float(np.sum(np.abs(R - t.curve.R) / t.curve.R)),
-                    "R_fit": [round(float(v), 4) for v in R]})
+        r = residuals(R[t.inverse], t.curve.R, np.full(t.curve.n, t.residual == "relative"))
+        d = {"curve": t.curve.name, "condition": t.curve.condition, "n": t.curve.n,
+             "ERR": float(np.sum(np.abs(r))), "R_fit": [round(float(v), 6) for v in R]}
+        if t.observable != "radius" or t.curve.n != R.size:
+            d.update(observable=t.observable, residual=t.residual,
+                     rms_residual=float(np.sqrt(np.mean(r ** 2))),
+                     t_fit=[float(v) for v in t.t_sim_unique + t.t_origin])
+        out.append(d)
     return out
 
 
@@ -178,7 +186,7 @@ def _run_toml(config: FitConfig, values: dict[str, float], target: Target) -> st
     params["D"] = values["L"] ** 2 if "L" in values else values["D"]
     load = target.make_load(values)
     d: dict[str, Any] = {"model": config.model, "parameters": params,
-                         "initial": {"R0": target.initial_radius}}
+                         "initial": {"R0": target.initial_radius_value(values)}}
     ld = load.to_dict()
     if ld.get("kind") == "protocol":
         d["protocol"] = [{k: v for k, v in st.items() if k != "R_ref"} for st in ld["steps"]]
@@ -190,8 +198,8 @@ def _run_toml(config: FitConfig, values: dict[str, float], target: Target) -> st
         d["growth"] = {"law": config.growth, **{n: float(values[n]) for n in
                                                  law.parameter_names if n in values}}
     header = (f"# Best fit of '{config.name}' ({config.model}) for {target.curve.name}.\n"
-              f"# Simulation time 0 = day {target.curve.t0:g} of the experiment (first data "
-              "point).\n# Fitted values: " +
+              f"# Simulation time 0 = day {target.t_origin:g} of the experiment.\n"
+              "# Fitted values: " +
               ", ".join(f"{k} = {v:.6g}" for k, v in sorted(values.items())) + "\n")
     return header + to_toml(d)
 
@@ -214,6 +222,10 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
     _check_model(config.model)
+    if progress:
+        from .config import print_data_report
+
+        print_data_report(config)
     cache = out / "evaluations.jsonl"
     t0 = time.perf_counter()
     carried: dict[str, float] = {}
@@ -298,12 +310,16 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
                           "stage; AICc = n ln(RSS/n) + 2m + 2m(m+1)/(n-m-1) with RSS = "
                           "sum_i (R(t_i) - R_i)^2 in um^2 (absolute residuals), m = number "
                           "of fitted parameters of the main stage"),
-        "time_origin": ("each curve is simulated from its first data point (t_sim = t - "
-                        "t_0, R(0) = first radius or stated R0); release times are on the "
+        "time_origin": ("each curve is simulated from its first data point or its stated "
+                        "t_start (t_sim = t - t_0, R(0) = first radius or stated R0; "
+                        "curves sharing load, R0 and t_start share one simulation); "
+                        "release times are on the "
                         f"{_ORIGIN_TEXT[_origin(config)]} axis"),
         "at_bound": main["at_bound"],
         "warnings": [w for s in stages_out for w in s["warnings"]],
         "paper": config.paper, "stages": stages_out, "source": config.source,
+        "observables": _observables(config),
+        "data_rows_dropped": list(config.data_report),
         "spheroid_version": __version__,
         **ident,
     }
@@ -322,6 +338,10 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
                         f"{s['AICc_paper_printed_formula']:.6g}",
                         s["evaluations"], f"{s['wall_s']:.1f}"])
     return summary
+
+
+def _observables(config: FitConfig) -> list[str]:
+    return list(dict.fromkeys(t.observable for s in config.stages for t in s.targets))
 
 
 _ORIGIN_TEXT = {"experiment": "day-of-experiment", "first_point": "time-since-first-point"}

@@ -393,12 +393,25 @@ def de_search(ev: Evaluator, *, maxiter: int = 30, popsize: int = 8, seed: int =
 
 
 def _residuals(problem: FitProblem, rec: dict[str, Any]) -> np.ndarray:
-    """Residual vector of a record: (R − Rᵢ)/Rᵢ (relative) or R − Rᵢ [µm]; failures large."""
-    Rd = np.concatenate([t.curve.R for t in problem.targets])
+    """Residual vector of a record: (R − Rᵢ)/Rᵢ (relative; absolute for observables
+    that declare it, e.g. fractions) or R − Rᵢ [µm] (least squares); failures large.
+    With ``"profiled"`` each observable's residuals are divided by their RMS at this
+    point, so that the sum of squares weighs the observables as the profiled σ do."""
+    from .objective import residuals
+
+    Rd = problem.data_values
     if rec.get("R") is None:
-        return np.full(Rd.size, 1e3 if problem.objective == "relative" else 1e6)
-    Rm = np.concatenate([np.asarray(r, dtype=float) for r in rec["R"]])
-    return (Rm - Rd) / Rd if problem.objective == "relative" else Rm - Rd
+        return np.full(Rd.size, 1e6 if problem.objective == "least_squares" else 1e3)
+    Rm = problem.model_values(rec)
+    if problem.objective == "least_squares":
+        return Rm - Rd
+    r = residuals(Rm, Rd, problem.point_relative)
+    if problem.objective == "profiled":
+        g = problem.point_observables
+        for name in np.unique(g):
+            m = g == name
+            r[m] = r[m] / max(float(np.sqrt(np.mean(r[m] ** 2))), 1e-12)
+    return r
 
 
 def multistart_search(ev: Evaluator, *, starts: int = 4, seed: int = 0, max_nfev: int = 30,

@@ -25,6 +25,19 @@ rearrangement — both give Maxwell viscoelasticity when linearised. The package
 therefore uses the paper's rearrangement :math:`\boldsymbol\Gamma_D` (Eq.
 ``eq:gamma_D``) at the rate β of ``[parameters]`` (0 switches it off).
 
+What the paper says, and the exponent
+-------------------------------------
+The paper's introduction describes its authors' earlier model (this one and Wei et al.
+2023) as nutrient-driven growth regulated by local compressive stress "through
+Michaelis–Menten kinetics", i.e. the exponent n = 1; its Discussion lists the same
+reference among "Hill-type forms" of mechanical regulation, which includes n = 1 (a
+Michaelis–Menten function is the Hill function of exponent 1). Nothing in the paper
+supports another exponent, so the **default is n = 1** (Michaelis–Menten). The source
+could not be checked, so the exponent stays a law parameter (``n_hill`` in [1, 8]; fit
+it, or set 2 for a steeper switch). Earlier versions of the package defaulted to n = 2
+without a reason; the bundled growth-law comparisons (``compare-*-yan2021``) state
+``n_hill = 2`` explicitly and keep their results.
+
 Reduction to a spheroid and closed forms
 ----------------------------------------
 γ is isotropic and local; with uniform nutrient (c = 1) and no stress it is the
@@ -78,7 +91,8 @@ YAN2021 = register_growth_law(GrowthLaw(
         LawParameter("s0", "mu", "compressive stress that halves proliferation", 0.5,
                      (1e-6, 100.0), "log"),
         LawParameter("n_hill", "1", "Hill exponent of the stress inhibition (1: "
-                     "Michaelis-Menten)", 2.0, (1.0, 8.0), "linear"),
+                     "Michaelis-Menten, as the paper describes the source)", 1.0, (1.0, 8.0),
+                     "linear"),
     ),
     citation=("Yan, Ramirez-Guerrero, Lowengrub & Wu (2021), Stress generation, relaxation "
               "and size control in confined tumor growth (paper ref. yan2021stress); the "
@@ -89,6 +103,8 @@ YAN2021 = register_growth_law(GrowthLaw(
     assumptions=("The source was not available. Assumed: gamma = lambda_p c / (1 + "
                  "(s/s0)^n) - lambda_A with s = max(-sigma_N, 0); the adaptive-reference-map "
                  "relaxation of the source replaced by the paper's rearrangement at rate "
-                 "beta (both linearise to Maxwell viscoelasticity)."),
+                 "beta (both linearise to Maxwell viscoelasticity). Exponent n = 1 "
+                 "(Michaelis-Menten) by default, as the paper's introduction describes the "
+                 "source; other exponents through the parameter n_hill."),
     description="nutrient-driven proliferation, Hill inhibition by compression, apoptosis",
 ))

@@ -41,6 +41,13 @@ same data can be compared (PSIS-LOO, evidence).
     (both ends equal the value: not digitised), gets the default Gaussian term with the
     sampled relative σ. If no point has a bar, this is refused (use the default).
 
+Several observables (:mod:`spheroid.observables`): each observable of the data gets its
+own scale, ``sigma`` for the radius and ``sigma_<observable>`` for the others (e.g.
+``sigma_inhibited_fraction``), with the same prior, and its own residual: relative for
+lengths as above, **absolute** for fractions and profile values,
+:math:`r_i = y(t_i) - y_i` and :math:`\ell_i = \log p_\varepsilon(r_i/\sigma_g) -
+\log\sigma_g` (a density of yᵢ in its own unit). Every replicate is one data point.
+
 A failed or vanished simulation has zero likelihood (log-likelihood −inf).
 """
 
@@ -95,6 +102,11 @@ class NoiseModel:
     half_width : array or None
         Half-widths (Rᵢ⁺ − Rᵢ⁻)/2 of the error bars [µm], NaN or 0 where a point has none
         (``error_bars`` only).
+    observables : array of str or None
+        The observable of each point (default: all ``"radius"``); one scale per
+        observable.
+    relative : array of bool or None
+        Per point: relative (True, default) or absolute residual.
     nu : float or "sampled"
         Degrees of freedom of ``student_t``.
     inflation : float or "sampled"
@@ -106,12 +118,23 @@ class NoiseModel:
     half_width: np.ndarray | None = None
     nu: float | str = 4.0
     inflation: float | str = 1.0
+    observables: np.ndarray | None = None
+    relative: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in NOISE_MODELS:
             raise ConfigError(f"[inference] noise must be one of {', '.join(NOISE_MODELS)}, "
                               f"got {self.kind!r}")
         object.__setattr__(self, "R_data", np.asarray(self.R_data, dtype=float))
+        n = self.R_data.shape
+        obs = (np.full(n, "radius") if self.observables is None
+               else np.asarray(self.observables, dtype=str))
+        rel = (np.ones(n, dtype=bool) if self.relative is None
+               else np.asarray(self.relative, dtype=bool))
+        if obs.shape != n or rel.shape != n:
+            raise ValueError("observables and relative must have the shape of R_data")
+        object.__setattr__(self, "observables", obs)
+        object.__setattr__(self, "relative", rel)
         for key, val in (("nu", self.nu), ("inflation", self.inflation)):
             if isinstance(val, str):
                 if val != "sampled":
@@ -139,50 +162,76 @@ class NoiseModel:
         return np.isfinite(hw) & (hw > 1e-12 * self.R_data)
 
     @property
+    def groups(self) -> list[str]:
+        """The observables of the data, in order of first appearance."""
+        return list(dict.fromkeys(self.observables.tolist()))
+
+    @staticmethod
+    def scale_name(observable: str) -> str:
+        """Name of the noise scale of ``observable``: ``sigma`` for the radius, else
+        ``sigma_<observable>``."""
+        return "sigma" if observable == "radius" else f"sigma_{observable}"
+
+    @property
     def parameter_names(self) -> list[str]:
         """Sampled noise parameters, in the order they follow the model parameters."""
         if self.kind == "error_bars":
-            names = ["sigma"] if not self.has_bar.all() else []
+            bar = self.has_bar
+            names = [self.scale_name(g) for g in self.groups
+                     if not bar[self.observables == g].all()]
             return names + (["inflation"] if self.inflation == "sampled" else [])
-        names = ["sigma"]
+        names = [self.scale_name(g) for g in self.groups]
         if self.kind == "student_t" and self.nu == "sampled":
             names.append("nu")
         return names
 
-    def pointwise(self, R_model, theta: Sequence[float]) -> np.ndarray:
-        """Pointwise log-likelihood ℓᵢ [log(1/µm)] at simulated radii ``R_model``.
+    def _scales(self, p: dict[str, float]) -> np.ndarray:
+        """σ of each point (NaN where its observable has no scale parameter)."""
+        out = np.full(self.R_data.shape, np.nan)
+        for g in self.groups:
+            name = self.scale_name(g)
+            if name in p:
+                out[self.observables == g] = p[name]
+        return out
 
-        ``theta`` holds the values of :attr:`parameter_names`. Non-finite simulated radii
-        give −inf.
+    def pointwise(self, R_model, theta: Sequence[float]) -> np.ndarray:
+        """Pointwise log-likelihood ℓᵢ [log(1/unit of yᵢ)] at simulated values
+        ``R_model``.
+
+        ``theta`` holds the values of :attr:`parameter_names`. Non-finite simulated
+        values give −inf.
         """
         Rm = np.asarray(R_model, dtype=float)
         Rd = self.R_data
         p = dict(zip(self.parameter_names, (float(v) for v in theta), strict=True))
         out = np.full(Rd.shape, -np.inf)
         ok = np.isfinite(Rm)
-        r = np.where(ok, (Rm - Rd) / Rd, 0.0)
-        logR = np.log(Rd)
+        rel = self.relative
+        den = np.where(rel, Rd, 1.0)
+        r = np.where(ok, (Rm - Rd) / den, 0.0)
+        logJ = np.where(rel, np.log(den), 0.0)   # the relative residual's Jacobian
+        sig = self._scales(p)
+        with np.errstate(invalid="ignore"):
+            z = r / sig
+            log_sig = np.log(sig)
         if self.kind == "error_bars":
             lam = p.get("inflation", self.inflation)
             bar = self.has_bar
             s = np.where(bar, lam * np.nan_to_num(self.half_width, nan=1.0), 1.0)
             ll = -0.5 * _LOG_2PI - np.log(s) - 0.5 * ((Rm - Rd) / s) ** 2
             if not bar.all():
-                sig = p["sigma"]
-                ll_rel = -0.5 * _LOG_2PI - math.log(sig) - 0.5 * (r / sig) ** 2 - logR
+                ll_rel = -0.5 * _LOG_2PI - log_sig - 0.5 * z ** 2 - logJ
                 ll = np.where(bar, ll, ll_rel)
         else:
-            sig = p["sigma"]
-            z = r / sig
             if self.kind == "gaussian":
-                ll = -0.5 * _LOG_2PI - math.log(sig) - 0.5 * z ** 2
+                ll = -0.5 * _LOG_2PI - log_sig - 0.5 * z ** 2
             elif self.kind == "laplace":
-                ll = -math.log(2.0 * sig) - np.abs(z)
+                ll = -math.log(2.0) - log_sig - np.abs(z)
             else:
                 nu = float(p.get("nu", self.nu))
                 ll = (gammaln(0.5 * (nu + 1)) - gammaln(0.5 * nu) - 0.5 * math.log(nu * math.pi)
-                      - math.log(sig) - 0.5 * (nu + 1) * np.log1p(z ** 2 / nu))
-            ll = ll - logR
+                      - log_sig - 0.5 * (nu + 1) * np.log1p(z ** 2 / nu))
+            ll = ll - logJ
         out[ok] = ll[ok]
         return out
 
@@ -195,25 +244,25 @@ class NoiseModel:
 
     def replicate(self, R_model, theta: Sequence[float], rng: np.random.Generator
                   ) -> np.ndarray:
-        """A draw of replicated data Rᵢʳᵉᵖ = R(tᵢ) + Rᵢ σ εᵢ (or + sᵢ εᵢ) [µm]."""
+        """A draw of replicated data: yᵢ(model) + yᵢ σ εᵢ (relative), + σ εᵢ (absolute),
+        or + sᵢ εᵢ (error bars)."""
         Rm = np.asarray(R_model, dtype=float)
         Rd = self.R_data
         p = dict(zip(self.parameter_names, (float(v) for v in theta), strict=True))
         n = Rd.shape
+        scale = np.nan_to_num(self._scales(p), nan=0.0) * np.where(self.relative, Rd, 1.0)
         if self.kind == "error_bars":
             lam = p.get("inflation", self.inflation)
             bar = self.has_bar
-            s = np.where(bar, lam * np.nan_to_num(self.half_width, nan=0.0),
-                         Rd * p.get("sigma", 0.0))
+            s = np.where(bar, lam * np.nan_to_num(self.half_width, nan=0.0), scale)
             return Rm + s * rng.standard_normal(n)
-        sig = p["sigma"]
         if self.kind == "gaussian":
             eps = rng.standard_normal(n)
         elif self.kind == "laplace":
             eps = rng.laplace(0.0, 1.0, n)
         else:
             eps = rng.standard_t(float(p.get("nu", self.nu)), n)
-        return Rm + Rd * sig * eps
+        return Rm + scale * eps
 
 
 def half_widths(curves) -> np.ndarray:

@@ -45,6 +45,7 @@ def inference_data(names, values, lp, ll_point, R_model, R_rep, R_dense, t_dense
 
     curves = [t.curve for t in problem.targets]
     cond = np.concatenate([[c.condition] * c.n for c in curves]).astype(str)
+    obs_of = np.concatenate([[t.observable] * t.curve.n for t in problem.targets]).astype(str)
     t_obs = np.concatenate([c.t for c in curves])
     R_obs = np.concatenate([c.R for c in curves])
     lower = np.concatenate([c.R_lower if c.has_error_bars else np.full(c.n, np.nan)
@@ -52,7 +53,9 @@ def inference_data(names, values, lp, ll_point, R_model, R_rep, R_dense, t_dense
     upper = np.concatenate([c.R_upper if c.has_error_bars else np.full(c.n, np.nan)
                             for c in curves])
     nobs = R_obs.size
-    coords = {"obs": np.arange(nobs), "curve": [c.condition for c in curves],
+    coords = {"obs": np.arange(nobs),
+              "curve": [t.curve.condition if t.observable == "radius"
+                        else f"{t.curve.condition}:{t.observable}" for t in problem.targets],
               "dense": np.arange(t_dense.shape[1])}
     dims = {"R": ["obs"], "R_model": ["obs"], "R_model_dense": ["curve", "dense"],
             "R_lower": ["obs"], "R_upper": ["obs"]}
@@ -67,15 +70,20 @@ def inference_data(names, values, lp, ll_point, R_model, R_rep, R_dense, t_dense
         getattr(idata, group).attrs.update(attrs)
     for group in ("log_likelihood", "posterior_predictive", "observed_data"):
         ds = getattr(idata, group)
-        ds = ds.assign_coords(condition=("obs", cond), t=("obs", t_obs))
+        ds = ds.assign_coords(condition=("obs", cond), t=("obs", t_obs),
+                              observable=("obs", obs_of))
         if "dense" in ds.dims:
-            ds = ds.assign_coords(t_dense=(("curve", "dense"), t_dense))
+            ds = ds.assign_coords(t_dense=(("curve", "dense"), t_dense),
+                                  curve_observable=("curve", [t.observable for t in
+                                                              problem.targets]))
         setattr(idata, group, ds)
     idata.posterior_predictive["R"].attrs.update(
         units="um", long_name="replicated data (model + noise)")
     idata.posterior_predictive["R_model"].attrs.update(units="um",
                                                        long_name="simulated radius")
-    idata.observed_data["R"].attrs.update(units="um", long_name="measured radius")
+    idata.observed_data["R"].attrs.update(
+        units="um", long_name="measured radius (for other observables, coordinate "
+        "'observable', the measured value in its own unit)")
     idata.log_likelihood["R"].attrs.update(units="log(1/um)",
                                            long_name="pointwise log-likelihood")
     return idata
@@ -115,40 +123,49 @@ def corner_figure(u_flat: np.ndarray, labels, truths=None):
 
 
 def predictive_figure(problem, R_dense, t_dense, R_rep, title: str = ""):
-    """Data with error bars against the posterior median curve and its 50 %/90 % bands,
-    one panel per curve; dashed ticks: 90 % posterior-predictive interval of the data
-    (model + noise) at the data times."""
+    """Data against the posterior median curve and its 50 %/90 % bands, one panel per
+    curve (a row per observable when the curves measure several); dashed ticks: 90 %
+    posterior-predictive interval of the data (model + noise) at the data times (one
+    per distinct time when a curve has replicates)."""
     import matplotlib.pyplot as plt
 
-    curves = [t.curve for t in problem.targets]
-    n = len(curves)
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.4), squeeze=False)
+    from ..plotting.fit import _data, _ylabel
+
+    targets = list(problem.targets)
+    obs = list(dict.fromkeys(t.observable for t in targets))
+    rows = [[i for i, t in enumerate(targets) if t.observable == o] for o in obs]
+    ncol = max(len(r) for r in rows)
+    fig, axes = plt.subplots(len(obs), ncol, figsize=(3.6 * ncol, 3.2 * len(obs)),
+                             squeeze=False)
     flat_dense = R_dense.reshape(-1, *R_dense.shape[2:])
     flat_rep = R_rep.reshape(-1, R_rep.shape[-1])
-    start = 0
-    for i, (ax, c) in enumerate(zip(axes[0], curves, strict=True)):
-        Rd = flat_dense[:, i, :]
-        q = np.nanquantile(Rd, [0.05, 0.25, 0.5, 0.75, 0.95], axis=0)
-        td = t_dense[i]
-        ax.fill_between(td, q[0], q[4], color="C0", alpha=0.2, lw=0, label="90 % band")
-        ax.fill_between(td, q[1], q[3], color="C0", alpha=0.4, lw=0, label="50 % band")
-        ax.plot(td, q[2], color="C0", lw=1.5, label="posterior median")
-        rep = flat_rep[:, start:start + c.n]
-        qr = np.nanquantile(rep, [0.05, 0.95], axis=0)
-        ax.vlines(c.t, qr[0], qr[1], color="C1", lw=1, linestyles="dashed",
-                  label="90 % predictive (with noise)")
-        if c.has_error_bars:
-            yerr = np.vstack([c.R - c.R_lower, c.R_upper - c.R])
-            ax.errorbar(c.t, c.R, yerr=yerr, fmt="o", color="k", ms=3, capsize=2,
-                        label="data")
-        else:
-            ax.plot(c.t, c.R, "o", color="k", ms=3, label="data")
-        ax.set_title(c.condition, fontsize=9)
-        ax.set_xlabel("t [day]")
-        if i == 0:
-            ax.set_ylabel("R [um]")
-            ax.legend(fontsize=6, loc="upper left")
-        start += c.n
+    starts = np.cumsum([0] + [t.curve.n for t in targets])
+    for r, idx in enumerate(rows):
+        for col in range(ncol):
+            ax = axes[r][col]
+            if col >= len(idx):
+                ax.set_visible(False)
+                continue
+            i = idx[col]
+            t, c = targets[i], targets[i].curve
+            Rd = flat_dense[:, i, :]
+            q = np.nanquantile(Rd, [0.05, 0.25, 0.5, 0.75, 0.95], axis=0)
+            td = t_dense[i]
+            ax.fill_between(td, q[0], q[4], color="C0", alpha=0.2, lw=0, label="90 % band")
+            ax.fill_between(td, q[1], q[3], color="C0", alpha=0.4, lw=0, label="50 % band")
+            ax.plot(td, q[2], color="C0", lw=1.5, label="posterior median")
+            rep = flat_rep[:, starts[i]:starts[i + 1]]
+            qr = np.nanquantile(rep, [0.05, 0.95], axis=0)
+            tu, first = np.unique(c.t, return_index=True)
+            ax.vlines(tu, qr[0][first], qr[1][first], color="C1", lw=1,
+                      linestyles="dashed", label="90 % predictive (with noise)")
+            _data(ax, t, c, "k", "data")
+            ax.set_title(f"{c.condition}: {t.observable}", fontsize=9)
+            ax.set_xlabel("t [day]")
+            if col == 0:
+                ax.set_ylabel(_ylabel(t.observable))
+            if r == 0 and col == 0:
+                ax.legend(fontsize=6, loc="upper left")
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()

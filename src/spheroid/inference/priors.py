@@ -210,7 +210,8 @@ def noise_prior(name: str, overrides: dict[str, Any]) -> Prior:
     :data:`~.likelihood.NOISE_PARAMETER_PRIORS`)."""
     from .likelihood import NOISE_PARAMETER_PRIORS
 
-    low, high = NOISE_PARAMETER_PRIORS[name]
+    # the scale of another observable (sigma_<observable>) has the prior of sigma
+    low, high = NOISE_PARAMETER_PRIORS["sigma" if name.startswith("sigma_") else name]
     if name in overrides:
         return _override(name, low, high, True, overrides[name])
     return Prior(name, "scale", low, high, True)

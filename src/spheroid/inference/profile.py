@@ -406,8 +406,14 @@ class _Fitter:
             recs = ev.records()
             self.evaluations += ev.n_evaluations
             self.simulated += ev.n_new
-        Rd = np.concatenate([t.curve.R for t in problem.targets])
-        vals = [statistic(r, problem.n, self.noise, problem.objective, Rd) for r in recs]
+        Rd = problem.data_values
+        if len(problem.observables) > 1 and self.noise == "gaussian":
+            # one sigma per observable, each maximised (relative points: density in 1/um)
+            const = 2.0 * float(np.sum(np.log(Rd[problem.point_relative])))
+            vals = [r.get("m2ll", math.inf) + const for r in recs]
+        else:
+            vals = [statistic(r, problem.n, self.noise, problem.objective, Rd)
+                    for r in recs]
         i = int(np.argmin(vals))
         return float(vals[i]), list(recs[i]["x"])
 

@@ -81,8 +81,10 @@ def build_posterior(config: FitConfig, settings: InferenceSettings):
             raise ConfigError(f"[inference.solver] {exc}") from None
         problem = replace(problem, options=options)
     curves = [t.curve for t in problem.targets]
-    noise = NoiseModel(settings.noise, np.concatenate([c.R for c in curves]),
-                       half_widths(curves), nu=settings.nu, inflation=settings.inflation)
+    noise = NoiseModel(settings.noise, problem.data_values, half_widths(curves),
+                       nu=settings.nu, inflation=settings.inflation,
+                       observables=problem.point_observables,
+                       relative=problem.point_relative)
     clash = set(noise.parameter_names) & set(problem.names)
     if clash:
         raise ConfigError(f"parameter name(s) {sorted(clash)} are reserved for the noise "
@@ -98,22 +100,24 @@ def build_posterior(config: FitConfig, settings: InferenceSettings):
 
 
 def _noise_start(noise: NoiseModel, Rm: np.ndarray) -> dict[str, float]:
-    """Noise parameters that fit the residuals of the initial point."""
-    r = (Rm - noise.R_data) / noise.R_data
+    """Noise parameters that fit the residuals of the initial point (one scale per
+    observable)."""
+    r = (Rm - noise.R_data) / np.where(noise.relative, noise.R_data, 1.0)
     out: dict[str, float] = {}
-    if noise.kind == "error_bars":
-        bar = noise.has_bar
-        if not bar.all():
-            out["sigma"] = float(np.sqrt(np.mean(r[~bar] ** 2)))
-        if noise.inflation == "sampled":
-            z = (Rm - noise.R_data)[bar] / noise.half_width[bar]
-            out["inflation"] = float(np.sqrt(np.mean(z ** 2)))
-    elif noise.kind == "laplace":
-        out["sigma"] = float(np.mean(np.abs(r)))
-    else:
-        out["sigma"] = float(np.sqrt(np.mean(r ** 2)))
-        if noise.kind == "student_t" and noise.nu == "sampled":
-            out["nu"] = 10.0
+    bar = noise.has_bar if noise.kind == "error_bars" else np.zeros(r.size, dtype=bool)
+    for g in noise.groups:
+        m = (noise.observables == g) & ~bar
+        if not m.any():
+            continue
+        rg = r[m]
+        val = float(np.mean(np.abs(rg))) if noise.kind == "laplace" else \
+            float(np.sqrt(np.mean(rg ** 2)))
+        out[noise.scale_name(g)] = max(val, 1e-6)
+    if noise.kind == "error_bars" and noise.inflation == "sampled":
+        z = (Rm - noise.R_data)[bar] / noise.half_width[bar]
+        out["inflation"] = float(np.sqrt(np.mean(z ** 2)))
+    if noise.kind == "student_t" and noise.nu == "sampled":
+        out["nu"] = 10.0
     return out
 
 
@@ -127,7 +131,7 @@ def _initial_ensemble(logpost: LogPosterior, settings: InferenceSettings, walker
     hi = np.array([p.u_bounds[1] for p in priors])
     span = hi - lo
     if centre_x is not None:
-        Rm = LogPosterior.model_radii(centre_rec)
+        Rm = logpost.model_radii(centre_rec)
         start = dict(zip(logpost.names[:logpost.m], centre_x, strict=True))
         start.update(_noise_start(logpost.noise, Rm))
         u0 = np.array([float(p.to_u(min(max(start[p.name], p.low), p.high)))
@@ -235,6 +239,10 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
 
     settings = inference_settings(config.inference, **overrides)
     problem, noise, priors = build_posterior(config, settings)
+    if progress:
+        from ..fitting.config import print_data_report
+
+        print_data_report(config)
     ndim = len(priors)
     walkers = settings.walkers or max(32, 4 * ndim)
     if walkers < 2 * ndim + 2:
@@ -316,7 +324,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     ll = np.full((len(uniq), nobs), -np.inf)
     errs, rss = [], []
     for i, rec in enumerate(recs):
-        Rm = LogPosterior.model_radii(rec)
+        Rm = logpost.model_radii(rec)
         if Rm is None:
             continue
         R_model[i] = Rm
@@ -332,7 +340,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     R_model_d = R_model[inv].reshape(*shape, nobs)
     ll_d = ll[inv].reshape(*shape, nobs)
     R_dense_d = R_dense[inv].reshape(*shape, n_curves, n_dense)
-    t_dense = np.stack([t.dense_times(n_dense) + t.curve.t0 for t in problem.targets])
+    t_dense = np.stack([t.dense_times(n_dense) + t.t_origin for t in problem.targets])
     lp = run.draws_log_prob()
     attrs = {"spheroid_version": __version__, "config": config.name, "model": config.model,
              "noise": noise.kind, "sampler": "emcee", "converged": int(run.converged),
@@ -399,6 +407,8 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "profile": None if identifiability is None else
         "profile likelihoods (profile.json, profile.png; spheroid.inference.profile)",
         "source": config.source, "spheroid_version": __version__,
+        "observables": _observables_summary(problem),
+        "data_rows_dropped": list(getattr(config, "data_report", ())),
     }
     if not run.converged:
         print(f"[infer] WARNING: not converged ({run.reason}); the posterior summaries are "
@@ -407,6 +417,20 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
            figures, config)
     return summary
 
+
+
+def _observables_summary(problem) -> list[dict[str, Any]]:
+    """Per observable: unit, residual, number of data points, curves."""
+    out = []
+    for o in problem.observables:
+        ts = [t for t in problem.targets if t.observable == o]
+        obj = ts[0].observable_object
+        out.append({"observable": o, "unit": obj.unit, "residual": obj.residual,
+                    "noise_scale": NoiseModel.scale_name(o), "n": sum(t.curve.n for t in ts),
+                    "curves": [t.curve.name for t in ts],
+                    "parameters": sorted({p.name for t in ts for p in
+                                          t.observable_object.parameters})})
+    return out
 
 
 def _finite(o):

@@ -121,11 +121,9 @@ class LogPosterior:
                 recs[i] = r
         return recs
 
-    @staticmethod
-    def model_radii(rec) -> np.ndarray | None:
-        if rec is None or rec.get("status") != "success" or rec.get("R") is None:
-            return None
-        return np.concatenate([np.asarray(r, dtype=float) for r in rec["R"]])
+    def model_radii(self, rec) -> np.ndarray | None:
+        """Model values at every data point (replicates expanded), None on failure."""
+        return self.evaluator.problem.model_values(rec)
 
     def __call__(self, U) -> np.ndarray:
         U = np.atleast_2d(np.asarray(U, dtype=float))

@@ -33,24 +33,44 @@ def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
     return plot_fit_stages([(problem, best, near)], title=title)
 
 
+def _ylabel(observable: str) -> str:
+    from ..observables import get_observable
+
+    if observable == "radius":
+        return "radius R [µm]"
+    o = get_observable(observable)
+    return f"{observable} [{o.unit}]" if o.unit not in ("", "1") else observable
+
+
+def _data(ax, t, cu, c, label):
+    """Data of a curve: error bars, or one dot per replicate (small, translucent)."""
+    if cu.has_error_bars:
+        yerr = np.vstack([cu.R - cu.R_lower, cu.R_upper - cu.R])
+        ax.errorbar(cu.t, cu.R, yerr=yerr, fmt="o", ms=4, color=c, capsize=2, label=label)
+    elif cu.n > len(np.unique(cu.t)):
+        ax.plot(cu.t, cu.R, ".", ms=2, color=c, alpha=0.35, label=label)
+    else:
+        ax.plot(cu.t, cu.R, "o", ms=4, color=c, label=label)
+
+
 def plot_fit_stages(stages, *, title: str = "") -> Figure:
-    """Like :func:`plot_fit` for several (problem, best, near) triples in one axes, e.g.
-    the fitting group and the test gels of paper Fig 2A."""
-    fig = Figure(figsize=(6.4, 4.4))
-    ax = fig.add_subplot()
-    i = 0
+    """Like :func:`plot_fit` for several (problem, best, near) triples, e.g. the fitting
+    group and the test gels of paper Fig 2A. Curves of several observables (radius,
+    inhibited fraction, ...) get one panel per observable."""
+    obs = list(dict.fromkeys(t.observable for problem, _, _ in stages
+                             for t in problem.targets))
+    fig = Figure(figsize=(6.4 if len(obs) == 1 else 4.2 * len(obs), 4.4))
+    axes = fig.subplots(1, len(obs), squeeze=False)[0]
+    colour: dict[str, str] = {}
     for problem, best, near in stages:
         for j, t in enumerate(problem.targets):
-            c = f"C{i % 10}"
-            i += 1
+            key = f"{problem.name}/{t.curve.condition}" if len(obs) > 1 else \
+                f"{problem.name}/{t.curve.condition}/{j}"
+            c = colour.setdefault(key, f"C{len(colour) % 10}")
+            ax = axes[obs.index(t.observable)]
             cu = t.curve
-            if cu.has_error_bars:
-                yerr = np.vstack([cu.R - cu.R_lower, cu.R_upper - cu.R])
-                ax.errorbar(cu.t, cu.R, yerr=yerr, fmt="o", ms=4, color=c, capsize=2,
-                            label=f"{cu.condition} (data)")
-            else:
-                ax.plot(cu.t, cu.R, "o", ms=4, color=c, label=f"{cu.condition} (data)")
-            td = t.dense_times() + cu.t0
+            _data(ax, t, cu, c, f"{cu.condition} (data)")
+            td = t.dense_times() + t.t_origin
             if best.get("R_dense"):
                 ax.plot(td, best["R_dense"][j], "-", color=c, lw=1.6)
             dense = [r["R_dense"][j] for r in (near or []) if r.get("R_dense")]
@@ -58,10 +78,14 @@ def plot_fit_stages(stages, *, title: str = "") -> Figure:
                 arr = np.array(dense)
                 ax.fill_between(td, arr.min(axis=0), arr.max(axis=0), color=c,
                                 alpha=0.2, lw=0)
-    ax.set_xlabel("time [day]")
-    ax.set_ylabel("radius R [µm]")
-    ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=7, ncol=2)
+    for ax, o in zip(axes, obs, strict=True):
+        ax.set_xlabel("time [day]")
+        ax.set_ylabel(_ylabel(o))
+        ax.legend(fontsize=7, ncol=2 if len(obs) == 1 else 1)
+    if len(obs) == 1:
+        axes[0].set_title(title, fontsize=10)
+    else:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
 
