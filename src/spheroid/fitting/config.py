@@ -408,6 +408,12 @@ def _curve(table: dict, where: str, base: Path | None, origin: str,
     observable = table.get("observable", "radius")
     if not isinstance(observable, str):
         raise ConfigError(f"{where} observable must be a name, got {observable!r}")
+    from ..observables import get_observable
+
+    try:
+        get_observable(observable)
+    except ParameterError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
     structure = _is_structure(table)
     if not structure:
         for key in ("min_day", "t_min", "t_max"):

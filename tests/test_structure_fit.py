@@ -1,0 +1,257 @@
+"""Fitting and inference on several observables: configuration, one simulation per
+condition, replicates, per-observable residuals and noise scales, outputs, and the
+information that structure data add (synthetic data from an independent discretisation)."""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+
+import numpy as np
+import pytest
+
+import spheroid as sp
+from spheroid.data.structure import Observations
+from spheroid.errors import ConfigError
+from spheroid.fitting import problem as problem_module
+from spheroid.fitting.config import load_fit_config
+from spheroid.fitting.problem import FitProblem, FreeParameter, LoadSpec, Target, evaluate_point
+from spheroid.fitting.run import run_fit, stage_problem
+from spheroid.inference.likelihood import NoiseModel
+from spheroid.observables import get_observable
+from spheroid.solvers.options import SolverOptions
+
+TRUTH = dict(eta=0.5, k=3.0, gamma_c=0.8, L=60.0, c_i=0.5, c_n=0.25)
+R0S = {"a": 100.0, "b": 180.0}
+
+
+@functools.lru_cache(maxsize=4)
+def _truth_solution(R0, times):
+    """The truth by an independent discretisation: the NumPy reference loop, N = 100,
+    dt_max = 0.01 (the fits use the compiled loop, N = 40, dt_max = 0.05)."""
+    p = sp.Parameters(eta=TRUTH["eta"], k=TRUTH["k"], gamma_c=TRUTH["gamma_c"],
+                      D=TRUTH["L"] ** 2)
+    return sp.simulate(p, sp.Free(), R0, float(max(times)),
+                       options=SolverOptions(N=100, dt_max=0.01, backend="numpy"),
+                       t_eval=np.unique(np.concatenate([[0.0], np.asarray(times)])))
+
+
+def _synthetic(seed=1, reps_R=3, reps_S=15, sd=0.03):
+    """Radius daily (3 spheroids a day, 3 % relative noise); inhibited and necrotic
+    fractions at 7 days (15 sections a day, absolute noise 0.03) — the design of the
+    983b confocal data."""
+    rng = np.random.default_rng(seed)
+    tR = np.arange(1.0, 16.0)
+    tS = np.array([3.0, 4, 5, 7, 10, 12, 14])
+    out = []
+    for cond, R0 in R0S.items():
+        sol = _truth_solution(R0, tuple(np.concatenate([tR, tS]).tolist()))
+        R = get_observable("radius").evaluate(sol, tR)
+        t = np.repeat(tR, reps_R)
+        out.append(Observations(f"{cond}/radius", cond, "radius", t,
+                                np.repeat(R, reps_R) * (1 + sd * rng.standard_normal(t.size))))
+        for name in ("inhibited_fraction", "necrotic_fraction"):
+            v = get_observable(name).evaluate(sol, tS, TRUTH)
+            t = np.repeat(tS, reps_S)
+            y = np.clip(np.repeat(v, reps_S) + sd * rng.standard_normal(t.size), 0.0, 1.0)
+            out.append(Observations(f"{cond}/{name}", cond, name, t, y))
+    return out
+
+
+def _problem(data, structure: bool) -> FitProblem:
+    names = ["eta", "k", "gamma_c", "L"] + (["c_i", "c_n"] if structure else [])
+    free = [FreeParameter(n, 0.01, 0.99, scale="linear") if n in ("c_i", "c_n")
+            else FreeParameter(n, TRUTH[n] / 10, TRUTH[n] * 10) for n in names]
+    targets = [Target(o, LoadSpec("free"), R0S[o.condition], observable=o.observable,
+                      t_start=0.0) for o in data if structure or o.observable == "radius"]
+    return FitProblem("incompressible", targets, free, {"beta": 0.0}, objective="profiled",
+                      options=SolverOptions(N=40, dt_max=0.05))
+
+
+def test_curves_of_one_condition_share_one_simulation(monkeypatch):
+    data = _synthetic()
+    pr = _problem(data, structure=True)
+    calls = []
+    real = problem_module.run_point
+
+    def counting(spec):
+        calls.append(spec.R0)
+        return real(spec)
+
+    monkeypatch.setattr(problem_module, "run_point", counting)
+    x = [TRUTH[n] for n in pr.names]
+    rec = evaluate_point(pr, x)
+    assert rec["status"] == "success"
+    assert sorted(calls) == [100.0, 180.0]          # six curves, two simulations
+    # one model value per distinct time, expanded to every replicate
+    assert [len(r) for r in rec["R"]] == [15, 7, 7, 15, 7, 7]
+    m = pr.model_values(rec)
+    assert m.shape == (pr.n,) and pr.n == 2 * (45 + 2 * 105)
+    # the values are those of the observable on a direct simulation (other saved times,
+    # hence other step sizes near them: agreement to the time-discretisation error)
+    sol = sp.simulate(pr.tumour_parameters(pr.values(x)), sp.Free(), 100.0, 15.0,
+                      options=pr.options, t_eval=np.arange(0.0, 16.0))
+    phi = get_observable("inhibited_fraction").evaluate(sol, [3.0, 4, 5, 7, 10, 12, 14],
+                                                        TRUTH)
+    np.testing.assert_allclose(rec["R"][1], phi, rtol=0, atol=2e-4)
+    # residuals: relative for R, absolute for the fractions; one sigma each in m2ll
+    r_phi = m[pr.point_observables == "inhibited_fraction"] - \
+        pr.data_values[pr.point_observables == "inhibited_fraction"]
+    assert np.isfinite(rec["m2ll"]) and rec["objective"] == pytest.approx(0.5 * rec["m2ll"])
+    assert rec["ERR"] > np.sum(np.abs(r_phi))
+
+
+def test_threshold_order_violation_is_an_invalid_point():
+    pr = _problem(_synthetic(), structure=True)
+    rec = evaluate_point(pr, [TRUTH[n] if n != "c_n" else 0.7 for n in pr.names])
+    assert rec["status"] == "invalid" and "c_n = 0.7 must be below" in rec["message"]
+    assert math.isinf(rec["objective"])
+
+
+def test_noise_model_has_one_scale_per_observable_and_absolute_fraction_residuals():
+    y = np.array([100.0, 110.0, 0.5, 0.0])
+    obs = np.array(["radius", "radius", "inhibited_fraction", "inhibited_fraction"])
+    rel = np.array([True, True, False, False])
+    nm = NoiseModel("gaussian", y, observables=obs, relative=rel)
+    assert nm.parameter_names == ["sigma", "sigma_inhibited_fraction"]
+    m = np.array([103.0, 110.0, 0.45, 0.1])
+    ll = nm.pointwise(m, [0.05, 0.1])
+    z = np.array([0.03 / 0.05, 0.0, -0.05 / 0.1, 0.1 / 0.1])
+    expect = -0.5 * math.log(2 * math.pi) - 0.5 * z ** 2 - np.log([0.05, 0.05, 0.1, 0.1])
+    expect[:2] -= np.log(y[:2])                     # density of R in 1/um
+    np.testing.assert_allclose(ll, expect, rtol=1e-13)
+    rep = nm.replicate(m, [0.05, 0.1], np.random.default_rng(0))
+    assert rep.shape == (4,)
+    # one observable only: exactly the radius model of before
+    old = NoiseModel("laplace", y[:2])
+    assert old.parameter_names == ["sigma"]
+
+
+def _fisher_width99(pr) -> dict[str, float]:
+    """99 % interval widths (on each parameter's search scale, log10 or linear) of the
+    linearised posterior at the truth: (JᵀJ)⁻¹ of the noise-scaled residuals."""
+    x0 = np.array([TRUTH[n] for n in pr.names])
+    u0 = np.array([f.to_unit(v) for f, v in zip(pr.free, x0, strict=True)])
+    rel = pr.point_relative
+
+    def resid(u):
+        x = [f.from_unit(v) for f, v in zip(pr.free, u, strict=True)]
+        m = pr.model_values(evaluate_point(pr, x))
+        d = pr.data_values
+        return np.where(rel, (m - d) / np.where(rel, d, 1.0), m - d) / 0.03
+
+    r0 = resid(u0)
+    h = 1e-4
+    J = np.column_stack([(resid(u0 + h * e) - r0) / h for e in np.eye(len(u0))])
+    sd = np.sqrt(np.diag(np.linalg.inv(J.T @ J)))
+    return dict(zip(pr.names, 2 * 2.5758 * sd, strict=True))
+
+
+def test_structure_narrows_the_diffusion_length_at_least_threefold():
+    """Synthetic data of the 983b design (made by the NumPy loop at N = 100): with the
+    fractions the 99 % interval of L shrinks >= 3x and every tumour parameter's >= 2x
+    (linearised posterior at the truth; the sampled posterior is in the slow test)."""
+    data = _synthetic()
+    w_R = _fisher_width99(_problem(data, structure=False))
+    w_S = _fisher_width99(_problem(data, structure=True))
+    ratio = {n: w_R[n] / w_S[n] for n in w_R}
+    assert ratio["L"] >= 3.0, ratio
+    assert all(v >= 2.0 for v in ratio.values()), ratio
+    assert w_S["c_i"] < 0.1 and w_S["c_n"] < 0.1
+
+
+LONG_HEADER = "time,observable,value,condition,replicate\n"
+
+
+def _long_csv(tmp_path, data) -> str:
+    lines = [LONG_HEADER]
+    for o in data:
+        for k, (t, v) in enumerate(zip(o.t, o.values, strict=True)):
+            lines.append(f"{t:g},{o.observable},{v:.6g},{o.condition},s{k % 15}\n")
+    lines.append("0.5,radius,0,a,x\n")        # a row that must be dropped and reported
+    p = tmp_path / "synthetic.csv"
+    p.write_text("".join(lines))
+    return p.name
+
+
+def _config(tmp_path, data, *, structure=True, search=None) -> dict:
+    fname = _long_csv(tmp_path, data)
+    curves = []
+    for cond in R0S:
+        curves.append({"file": fname, "format": "long", "condition": cond,
+                       "R0": f"R0_{cond}", "t_start": 0.0})
+        if structure:
+            for obs in ("inhibited_fraction", "necrotic_fraction"):
+                curves.append({"file": fname, "format": "long", "condition": cond,
+                               "observable": obs, "R0": f"R0_{cond}", "t_start": 0.0})
+    params = {"eta": {"low": 0.05, "high": 5.0}, "k": {"low": 0.3, "high": 30.0},
+              "gamma_c": {"low": 0.08, "high": 8.0}, "L": {"low": 6.0, "high": 600.0}}
+    if structure:
+        params.update(c_i={"low": 0.2, "high": 0.9, "scale": "linear"},
+                      c_n={"low": 0.01, "high": 0.4, "scale": "linear"})
+    fixed = {"beta": 0.0, "R0_a": 100.0, "R0_b": 180.0}
+    return {"name": "synthetic", "model": "incompressible", "objective": "profiled",
+            "solver": {"N": 24, "dt_max": 0.1}, "fixed": fixed,
+            "stage": [{"name": "joint", "parameters": params, "curves": curves,
+                       "search": search or {"method": "grid", "points": 1}}]}
+
+
+def test_config_reads_long_format_structure_and_reports_dropped_rows(tmp_path):
+    raw = _config(tmp_path, _synthetic())
+    cfg = load_fit_config(_write_toml(tmp_path, raw))   # file paths relative to the TOML
+    pr = stage_problem(cfg, cfg.stages[0], {})
+    assert pr.observables == ["radius", "inhibited_fraction", "necrotic_fraction"]
+    assert "R0_a" in pr.fixed and "c_i" in pr.names
+    (rep,) = cfg.data_report
+    assert rep["rows_dropped"][0]["reason"] == "radius = 0 (no spheroid detected)"
+    assert rep["rows_dropped"][0]["count"] == 1
+
+
+def _write_toml(tmp_path, raw) -> str:
+    from spheroid.config import to_toml
+
+    p = tmp_path / "fit.toml"
+    p.write_text(to_toml(raw))
+    return str(p)
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"observable": "inhibited_fraction", "R0": None}, "give its initial radius R0"),
+    ({"observable": "necrotic_fraction", "observation": {"c_x": 0.1}},
+     "has no parameter 'c_x'"),
+    ({"observable": "necrotic_fractoin"}, "'necrotic_fractoin' is unknown.*did you mean"),
+])
+def test_config_errors_of_structure_curves(tmp_path, change, match):
+    raw = _config(tmp_path, _synthetic(reps_S=2))
+    curve = raw["stage"][0]["curves"][1]
+    for k, v in change.items():
+        if v is None:
+            curve.pop(k, None)
+        else:
+            curve[k] = v
+    with pytest.raises(ConfigError, match=match):
+        load_fit_config(_write_toml(tmp_path, raw))
+
+
+def test_observable_on_a_growth_curve_is_refused():
+    raw = {"model": "incompressible", "fixed": {"beta": 0.0, "k": 1.0, "gamma_c": 1.0,
+                                                 "L": 60.0},
+           "stage": [{"parameters": {"eta": {"low": 0.1, "high": 1.0}},
+                      "curves": [{"dataset": "helmlinger1997-fig1a", "condition": "free",
+                                  "observable": "inhibited_fraction"}]}]}
+    with pytest.raises(ConfigError, match="needs structure data"):
+        load_fit_config(raw)
+
+
+def test_fit_writes_every_observable(tmp_path):
+    cfg = load_fit_config(_write_toml(tmp_path, _config(tmp_path, _synthetic(reps_S=3))))
+    s = run_fit(cfg, tmp_path / "out", workers=1, progress=False,
+                check_default_solver=False)
+    assert s["observables"] == ["radius", "inhibited_fraction", "necrotic_fraction"]
+    assert s["data_rows_dropped"][0]["rows_dropped"][0]["count"] == 1
+    curves = s["stages"][0]["curves"]
+    assert {c.get("observable", "radius") for c in curves} == set(s["observables"])
+    saved = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert saved["observables"] == s["observables"]
+    assert (tmp_path / "out" / "fit_joint.png").stat().st_size > 10_000
