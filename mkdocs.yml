@@ -74,6 +74,7 @@ nav:
       - Calibration (spheroid fit): fitting.md
       - Posterior inference (spheroid infer): inference.md
       - Growth laws: growth-laws.md
+      - Structure (beyond the radius): structure.md
       - Sweeps at scale (spheroid sweep): sweeps.md
       - Equilibrium radii: equilibrium.md
       - Axisymmetric growth: axisymmetric.md

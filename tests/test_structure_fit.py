@@ -255,3 +255,30 @@ def test_fit_writes_every_observable(tmp_path):
     saved = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert saved["observables"] == s["observables"]
     assert (tmp_path / "out" / "fit_joint.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_synthetic_posterior_recovers_the_truth_and_structure_narrows_L(tmp_path):
+    """Sampled posteriors (emcee) of the synthetic 983b-design data, R only and
+    R + phi + eta: converged, the truth inside every 99 % interval, and the 99 % interval
+    of L (log10) >= 3x narrower with the structure."""
+    from spheroid.inference import run_inference
+
+    data = _synthetic()
+    widths = {}
+    for structure in (False, True):
+        raw = _config(tmp_path, data, structure=structure,
+                      search={"method": "multistart", "starts": 0,
+                              "init": [{n: v for n, v in TRUTH.items()}], "max_nfev": 20})
+        raw["inference"] = {"noise": "gaussian", "init": "fit", "seed": 1,
+                            "check_every": 100, "budget": {"wall_s": 3000}}
+        cfg = load_fit_config(_write_toml(tmp_path, raw))
+        s = run_inference(cfg, tmp_path / f"post{int(structure)}", workers=2,
+                          progress=False, figures=structure)
+        assert s["converged"], s["convergence"]
+        for name, p in s["parameters"].items():
+            if name in TRUTH:
+                assert p["q005"] <= TRUTH[name] <= p["q995"], (name, p)
+        L = s["parameters"]["L"]
+        widths[structure] = math.log10(L["q995"]) - math.log10(L["q005"])
+    assert widths[False] >= 3.0 * widths[True], widths
