@@ -213,6 +213,26 @@ def _info_overview() -> None:
     for name in list_datasets():
         info = dataset_info(name)
         print(f"  {name:28s} {info['citation']}, {info['figure']}")
+    from ..data.structure import list_structure_datasets, structure_dataset_info
+
+    print("\nstructure datasets (replicates; in fit configs: dataset = \"NAME\", "
+          "condition, observable):")
+    for name in list_structure_datasets():
+        info = structure_dataset_info(name)
+        print(f"  {name:28s} {info['description']}; {info['licence']}")
+    _info_observables()
+
+
+def _info_observables() -> None:
+    from ..observables import get_observable, observables
+
+    print("\nobservables (fit/infer curves: observable = NAME, its parameters fitted or "
+          "fixed by name):")
+    for name in observables():
+        o = get_observable(name)
+        pars = ", ".join(f"{p.name}={p.default:g}" for p in o.parameters)
+        print(f"  {name} [{o.unit}]: {o.description}" + (f"; parameters: {pars}" if pars
+                                                         else ""))
 
 
 def _info_growth_laws() -> None:
