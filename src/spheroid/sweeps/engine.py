@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError, SpheroidError
 from .design import Design, from_list
-from .executors import Executor, make_executor
+from .executors import ChunkPolicy, Executor, make_executor
 from .store import OK_STATUSES, PENDING, ResultsStore
 
 __all__ = ["run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
@@ -133,6 +133,21 @@ def _as_design(design: Design | Sequence[Mapping[str, float]]) -> Design:
     return from_list({n: [p[n] for p in points] for n in names})
 
 
+class _Points:
+    """``(index, point)`` of the given indices, made one at a time (a 10⁶-point sweep
+    never holds its point dicts in memory)."""
+
+    def __init__(self, design: Design, indices: Sequence[int] | np.ndarray):
+        self.design, self.indices = design, indices
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def __iter__(self):
+        for i in self.indices:
+            yield int(i), self.design.point(int(i))
+
+
 class _Progress:
     """Points done / failed, rate and time left: tqdm if installed, else plain lines."""
 
@@ -183,7 +198,8 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
               progress: bool | Callable[[int, int, int], None] = True,
               config: Any = None, retry_failed: bool = False,
               stop_after: int | None = None,
-              attrs: Mapping[str, str] | None = None) -> SweepSummary:
+              attrs: Mapping[str, str] | None = None,
+              chunk: int | ChunkPolicy | None = None) -> SweepSummary:
     """Run ``task`` on every pending point of ``design``, recording results in ``store``.
 
     Parameters
@@ -217,6 +233,11 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     attrs : mapping, optional
         Further attributes recorded in a new store (e.g. the TOML text); not compared
         on resume.
+    chunk : int or ChunkPolicy, optional
+        Points sent to a worker per task (default automatic: from the measured per-task
+        overhead of the executor and cost per point, see
+        :class:`~.executors.ChunkPolicy`). Results and the store are the same whatever
+        the chunking.
 
     Returns
     -------
@@ -245,8 +266,8 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     bar = _Progress(len(todo), progress)
     try:
         if len(todo):
-            items = [(int(i), design.point(int(i))) for i in todo]
-            for index, outcome, attempts in ex.map(task, items, retries):
+            for index, outcome, attempts in ex.map(task, _Points(design, todo), retries,
+                                                   chunk):
                 rs.write(index, outcome, attempts)
                 n_run += 1
                 bar.update(str(outcome.get("status")) in OK_STATUSES)
@@ -261,7 +282,8 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
 def evaluate(task: Callable[[dict[str, float]], Mapping[str, Any]],
              points: Design | Sequence[Mapping[str, float]], *,
              executor: str | Executor | None = "serial", workers: int | None = None,
-             scheduler: str | None = None, retries: int = 2) -> list[dict[str, Any]]:
+             scheduler: str | None = None, retries: int = 2,
+             chunk: int | ChunkPolicy | None = None) -> list[dict[str, Any]]:
     """Run ``task`` on ``points`` and return the outcomes in point order (no store).
 
     The in-memory counterpart of :func:`run_sweep` for iterative callers (e.g. a fit
@@ -270,8 +292,8 @@ def evaluate(task: Callable[[dict[str, float]], Mapping[str, Any]],
     design = _as_design(points)
     ex = make_executor(executor, workers=workers, scheduler=scheduler)
     out: list[dict[str, Any] | None] = [None] * len(design)
-    items = [(i, design.point(i)) for i in range(len(design))]
-    for index, outcome, attempts in ex.map(task, items, retries):
+    for index, outcome, attempts in ex.map(task, _Points(design, range(len(design))),
+                                           retries, chunk):
         outcome = dict(outcome)
         outcome["attempts"] = attempts
         out[index] = outcome
@@ -288,11 +310,21 @@ class _ValueTask:
         return {"value": self.fn(item)}
 
 
+class _ValueBatchTask(_ValueTask):
+    """:class:`_ValueTask` of a function with a batch entry ``fn.batch(items)`` (an
+    iterator of values, one per item): a chunk of items runs in one call."""
+
+    def batch(self, items: Sequence[Any]):
+        for value in self.fn.batch(items):
+            yield {"value": value}
+
+
 def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
                 executor: str | Executor | None = "process", workers: int | None = None,
                 scheduler: str | None = None, retries: int = 2,
                 progress: Callable[[int, int], None] | None = None,
-                on_error: str = "raise") -> list[Any]:
+                on_error: str = "raise",
+                chunk: int | ChunkPolicy | None = None) -> list[Any]:
     """``[fn(item) for item in items]`` on any executor, in input order.
 
     The drop-in for a ``pool.map`` in features that keep their own bookkeeping (a fit's
@@ -303,11 +335,15 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
     ----------
     fn : callable
         Picklable (top-level) unless the executor is serial; items must be picklable.
+        If ``fn`` has a ``batch(items)`` method (an iterator of ``fn(item)`` values, in
+        order), a chunk of items runs through it in one call on the worker.
     progress : callable(done, total), optional
     on_error : {"raise", "return"}
         When ``fn`` raises or its worker keeps dying: raise :class:`PointError` naming the
         item (after the other items finished), or put ``{"status": "error" | "crashed",
         "message": ...}`` in its place.
+    chunk : int or ChunkPolicy, optional
+        Items per task (default: the executor's policy, automatic).
     """
     if on_error not in ("raise", "return"):
         raise ConfigError(f"on_error = {on_error!r} is unknown; allowed: 'raise', 'return'")
@@ -316,7 +352,8 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
     out: list[Any] = [None] * len(items)
     bad: list[tuple[int, str, str]] = []
     done = 0
-    for index, outcome, _ in ex.map(_ValueTask(fn), list(enumerate(items)), retries):
+    wrapped = (_ValueBatchTask if callable(getattr(fn, "batch", None)) else _ValueTask)(fn)
+    for index, outcome, _ in ex.map(wrapped, list(enumerate(items)), retries, chunk):
         if "value" in outcome and outcome.get("status") == "success":
             out[index] = outcome["value"]
         else:
@@ -347,8 +384,9 @@ class Mapper:
 
     def __init__(self, executor: str | Executor | None = "process", *,
                  workers: int | None = None, scheduler: str | None = None,
-                 retries: int = 2):
-        self.executor = make_executor(executor, workers=workers, scheduler=scheduler)
+                 retries: int = 2, chunk: int | ChunkPolicy | None = None):
+        self.executor = make_executor(executor, workers=workers, scheduler=scheduler,
+                                      chunk=chunk)
         self.retries = retries
         if hasattr(self.executor, "open"):
             self.executor.open(retries)

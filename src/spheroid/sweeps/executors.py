@@ -3,26 +3,33 @@
 An executor runs a *task* — a picklable callable ``point dict -> result dict`` — on many
 points and yields each outcome as it finishes, in completion order. It knows nothing about
 the physics, the design or the results store; the engine (:mod:`.engine`) does not know
-where the task runs. Three executors:
+where the task runs. Points travel in **chunks** (:class:`ChunkPolicy`: automatic from the
+measured per-task overhead and per-point cost, or a fixed size), so a scheduler's round
+trip is paid once per chunk; a task with a ``batch(points)`` method runs a whole chunk in
+one call (:func:`call_chunk`), and a failed point still fails alone. Three executors:
 
 :class:`SerialExecutor`
     In the calling process, one point after another (debugging, reference results).
 :class:`ProcessExecutor`
-    A pool of local worker processes (default: one per core). Each worker runs one point
-    at a time, so the parent knows exactly which point a worker holds; a worker that dies
-    (killed, out of memory, segfault) costs only that point, which is retried on a fresh
-    worker up to ``retries`` times and then reported as ``crashed``.
+    A pool of local worker processes (default: one per core). Each worker holds one chunk
+    at a time and answers its points one by one, so the parent knows exactly which point
+    a worker is running; a worker that dies (killed, out of memory, segfault) costs only
+    that point, which is retried on a fresh worker up to ``retries`` times and then
+    reported as ``crashed`` (the points of its chunk it had not started are sent again,
+    uncharged).
 :class:`DaskExecutor`
-    A Dask distributed cluster given by its scheduler address, or a
-    :class:`~distributed.LocalCluster` started on demand. When a worker dies the
-    scheduler reschedules its tasks until ``distributed.scheduler.allowed-failures``
-    deaths (0 on the on-demand cluster, the scheduler's setting — default 3 — on an
-    external one) and then reports ``KilledWorker``; the point is then submitted again up
-    to ``retries`` times before it is reported as ``crashed``. The scheduler charges a
-    death to every task it had sent to the dead worker; the on-demand cluster sends one
-    task per worker thread at a time (``worker-saturation`` 1.0) so that only the running
-    point is charged — set the same on an external scheduler for the same guarantee.
-    Dask is an optional extra.
+    A Dask distributed cluster given by its scheduler address, a client (e.g. of a
+    dask-jobqueue SLURM/PBS cluster, :mod:`.cluster`), or a
+    :class:`~distributed.LocalCluster` started on demand; one task per chunk. When a
+    worker dies the scheduler reschedules its tasks until
+    ``distributed.scheduler.allowed-failures`` deaths (0 on the on-demand cluster, the
+    scheduler's setting — default 3 — on an external one) and then reports
+    ``KilledWorker``. A lost chunk of several points charges none of them and sends each
+    point again alone; a lost single point is submitted again up to ``retries`` times
+    before it is reported as ``crashed``. The scheduler charges a death to every task it
+    had sent to the dead worker; the on-demand cluster sends one task per worker thread at
+    a time (``worker-saturation`` 1.0) so that only the running chunk is charged — set the
+    same on an external scheduler for the same guarantee. Dask is an optional extra.
 
 Every outcome is a dict with at least ``status`` and ``message``; an exception raised by
 the task is caught in the worker and returned as status ``error`` with the exception's
@@ -31,20 +38,22 @@ type and text, so a bad point never stops a sweep.
 
 from __future__ import annotations
 
+import math
 import multiprocessing as mp
 import os
 import pickle
 import signal
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from multiprocessing.connection import wait
 from typing import Any
 
 from ..errors import ConfigError
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
-           "call_task", "EXECUTORS", "DASK_INSTALL_HINT"]
+           "call_task", "call_chunk", "run_chunk", "ChunkPolicy", "as_chunk_policy",
+           "EXECUTORS", "DASK_INSTALL_HINT"]
 
 EXECUTORS = ("serial", "process", "dask")
 DASK_INSTALL_HINT = ("the Dask executor needs the optional dependency dask[distributed]; "
@@ -53,6 +62,24 @@ DASK_INSTALL_HINT = ("the Dask executor needs the optional dependency dask[distr
 
 Task = Callable[[dict[str, float]], Mapping[str, Any]]
 Outcome = dict[str, Any]
+
+
+def _outcome(result: Any, t0: float) -> Outcome:
+    """A task's result as an outcome dict (status, message, wall_s since ``t0``)."""
+    if not isinstance(result, Mapping):
+        out = {"status": "error",
+               "message": f"task returned {type(result).__name__}, expected a dict"}
+    else:
+        out = dict(result)
+    out.setdefault("status", "success")
+    out.setdefault("message", "")
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def _error(exc: BaseException, t0: float) -> Outcome:
+    return {"status": "error", "message": f"{type(exc).__name__}: {exc}",
+            "wall_s": time.perf_counter() - t0}
 
 
 def call_task(task: Task, point: dict[str, float]) -> Outcome:
@@ -64,17 +91,56 @@ def call_task(task: Task, point: dict[str, float]) -> Outcome:
     t0 = time.perf_counter()
     try:
         result = task(point)
-        if not isinstance(result, Mapping):
-            out = {"status": "error",
-                   "message": f"task returned {type(result).__name__}, expected a dict"}
-        else:
-            out = dict(result)
     except Exception as exc:  # a failed point is a recorded outcome, not a crash
-        out = {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
-    out.setdefault("status", "success")
-    out.setdefault("message", "")
-    out["wall_s"] = time.perf_counter() - t0
-    return out
+        return _error(exc, t0)
+    return _outcome(result, t0)
+
+
+def call_chunk(task: Task, points: Sequence[dict[str, float]]) -> Iterator[Outcome]:
+    """Run ``task`` on every point of a chunk; yield one outcome per point, in order.
+
+    A task with a ``batch(points)`` method (an iterator of result dicts, one per point,
+    in order, computed lazily) runs the whole chunk in one call: its set-up is shared
+    by the chunk's points. Otherwise ``task(point)`` runs per point. Never raises (like
+    :func:`call_task`): if the batch raises at point *k*, point *k* is recorded as
+    ``error`` and the points after it run one by one, so a failed point fails alone.
+    ``wall_s`` of each outcome is the time its own result took.
+    """
+    points = list(points)
+    batch = getattr(task, "batch", None)
+    if not callable(batch):
+        for p in points:
+            yield call_task(task, p)
+        return
+    done = 0
+    t0 = time.perf_counter()
+    try:
+        it = iter(batch(points))
+    except Exception as exc:  # the batch could not even start: every point alone
+        it, broken = None, exc
+    else:
+        broken = None
+    while it is not None and done < len(points):
+        t0 = time.perf_counter()
+        try:
+            result = next(it)
+        except StopIteration:  # fewer results than points: the rest alone
+            break
+        except Exception as exc:
+            broken = exc
+            break
+        yield _outcome(result, t0)
+        done += 1
+    if broken is not None and it is not None and done < len(points):
+        yield _error(broken, t0)
+        done += 1
+    for p in points[done:]:
+        yield call_task(task, p)
+
+
+def run_chunk(task: Task, points: Sequence[dict[str, float]]) -> list[Outcome]:
+    """:func:`call_chunk` as a list (the unit of work sent to a Dask worker)."""
+    return list(call_chunk(task, points))
 
 
 def _crashed(attempts: int, why: str) -> Outcome:
@@ -84,27 +150,190 @@ def _crashed(attempts: int, why: str) -> Outcome:
                        "it again"}
 
 
+class ChunkPolicy:
+    """How many points an executor sends to a worker in one task.
+
+    With a fixed ``size`` every task carries that many points (1 = one point per task,
+    the engine's behaviour before chunking). Automatic (``size=None``): the first task of
+    each worker carries one point; then, from the measured mean cost of a point *c*
+    (in the worker) and the executor's measured per-task overhead *o* (a round trip of
+    an empty task), a chunk holds
+
+        n = ceil(o / (target · c))          (the overhead is at most ``target`` of the work)
+
+    points, but at most ``max_seconds / c`` (bounds the work a dead worker loses and the
+    latency of progress) and at most ``remaining / (per_worker · workers)`` (every worker
+    gets several chunks, so the last ones finish together).
+
+    Parameters
+    ----------
+    size : int, optional
+        Fixed points per task (overrides the automatic choice).
+    target : float
+        Largest share of a task's time spent on overhead (automatic mode), default 0.02.
+    max_seconds : float
+        Largest expected work of one chunk [s], default 2.
+    per_worker : int
+        Least number of chunks per worker over the remaining points, default 4.
+    """
+
+    def __init__(self, size: int | None = None, *, target: float = 0.02,
+                 max_seconds: float = 2.0, per_worker: int = 4):
+        if size is not None and (isinstance(size, bool) or not isinstance(size, int)
+                                 or size < 1):
+            raise ConfigError(f"chunk size must be a positive integer (points per task) or "
+                              f"None (automatic), got {size!r}")
+        if not 0 < target < 1:
+            raise ConfigError(f"chunk 'target' (overhead share) must be in (0, 1), got "
+                              f"{target!r}")
+        if not max_seconds > 0:
+            raise ConfigError(f"chunk 'max_seconds' must be > 0, got {max_seconds!r}")
+        self.fixed = size
+        self.target, self.max_seconds, self.per_worker = target, max_seconds, per_worker
+        self.cost: float | None = None      # mean seconds per point (in the worker)
+        self.overhead: float | None = None  # seconds per task (executor round trip)
+        self._n = 0
+
+    @property
+    def automatic(self) -> bool:
+        return self.fixed is None
+
+    def observe(self, wall_s: Any) -> None:
+        """Record the in-worker time of one finished point."""
+        try:
+            w = float(wall_s)
+        except (TypeError, ValueError):
+            return
+        if not math.isfinite(w) or w < 0:
+            return
+        self._n += 1
+        # running mean for the first points, then an exponential average (drifting costs)
+        a = max(1.0 / self._n, 0.01)
+        self.cost = w if self.cost is None else (1 - a) * self.cost + a * w
+
+    def size(self, remaining: int | None = None, workers: int = 1) -> int:
+        """Points of the next task."""
+        if self.fixed is not None:
+            return self.fixed
+        if self.cost is None:
+            return 1
+        c = max(self.cost, 1e-7)
+        n = math.ceil((self.overhead or 0.0) / (self.target * c))
+        n = min(n, max(1, int(self.max_seconds / c)))
+        if remaining is not None:
+            n = min(n, math.ceil(remaining / (self.per_worker * max(1, workers))))
+        return max(1, n)
+
+    def describe(self) -> str:
+        if self.fixed is not None:
+            return f"chunks of {self.fixed}"
+        parts = ["automatic chunks"]
+        if self.overhead is not None:
+            parts.append(f"overhead {1e3 * self.overhead:.2f} ms/task")
+        if self.cost is not None:
+            parts.append(f"{1e3 * self.cost:.2f} ms/point")
+        return ", ".join(parts)
+
+
+def as_chunk_policy(chunk: int | ChunkPolicy | None) -> ChunkPolicy:
+    """A :class:`ChunkPolicy` from ``None`` (automatic), a fixed size or a policy."""
+    return chunk if isinstance(chunk, ChunkPolicy) else ChunkPolicy(chunk)
+
+
+class _Source:
+    """The points still to start: points to start again first, then the (lazy) input."""
+
+    def __init__(self, items: Iterable[tuple[int, dict[str, float]]]):
+        self.total = len(items) if hasattr(items, "__len__") else None
+        self._it = iter(items)
+        self.again: deque[tuple[int, dict]] = deque()
+        self.taken = 0
+        self.exhausted = False
+
+    def take(self, n: int) -> list[tuple[int, dict]]:
+        out = []
+        while self.again and len(out) < n:
+            out.append(self.again.popleft())
+        while len(out) < n and not self.exhausted:
+            try:
+                out.append(next(self._it))
+                self.taken += 1
+            except StopIteration:
+                self.exhausted = True
+        return out
+
+    @property
+    def remaining(self) -> int | None:
+        if self.total is None:
+            return None
+        return max(0, self.total - self.taken) + len(self.again)
+
+    def __bool__(self) -> bool:
+        if self.again:
+            return True
+        if self.exhausted:
+            return False
+        try:
+            self.again.append(next(self._it))
+            self.taken += 1
+        except StopIteration:
+            self.exhausted = True
+            return False
+        return True
+
+
 class Executor:
-    """Interface: :meth:`map` yields ``(index, outcome, attempts)`` as points finish."""
+    """Interface: :meth:`map` yields ``(index, outcome, attempts)`` as points finish.
+
+    ``items`` may be a lazy iterable of ``(index, point)`` (a 10⁶-point sweep never holds
+    its points in memory); ``chunk`` is a :class:`ChunkPolicy`, a fixed size or ``None``
+    (the executor's own policy, automatic unless set). ``attempts`` counts the runs
+    charged to the point (see the executors for what a worker death charges).
+    """
 
     name = "executor"
+    chunk: ChunkPolicy
 
     def map(self, task: Task, items: Iterable[tuple[int, dict[str, float]]],
-            retries: int = 2) -> Iterator[tuple[int, Outcome, int]]:
+            retries: int = 2, chunk: int | ChunkPolicy | None = None
+            ) -> Iterator[tuple[int, Outcome, int]]:
         raise NotImplementedError
+
+    def _policy(self, chunk) -> ChunkPolicy:
+        if chunk is None:
+            if getattr(self, "chunk", None) is None:
+                self.chunk = ChunkPolicy()
+            return self.chunk
+        return as_chunk_policy(chunk)
 
     def describe(self) -> str:
         return self.name
 
 
 class SerialExecutor(Executor):
-    """Run every point in the calling process, in order."""
+    """Run every point in the calling process, in order.
+
+    A task with a batch entry gets chunks (of the fixed size, or 64 points: there is no
+    per-task overhead to amortise, only the batch's own set-up); results still come one
+    by one, so an interruption loses nothing finished.
+    """
 
     name = "serial"
 
-    def map(self, task, items, retries=2):
-        for index, point in items:
-            yield index, call_task(task, point), 1
+    def __init__(self, chunk: int | ChunkPolicy | None = None):
+        self.chunk = as_chunk_policy(chunk)
+
+    def map(self, task, items, retries=2, chunk=None):
+        policy = self._policy(chunk)
+        src = _Source(items)
+        n = policy.fixed or 64
+        while True:
+            part = src.take(n if callable(getattr(task, "batch", None)) else 1)
+            if not part:
+                return
+            for (index, _), out in zip(part, call_chunk(task, [p for _, p in part]),
+                                       strict=True):
+                yield index, out, 1
 
 
 # --------------------------------------------------------------------------- processes
@@ -112,11 +341,13 @@ class SerialExecutor(Executor):
 def _worker_main(conn) -> None:
     """Body of a worker process.
 
-    Messages: ``("task", task)`` sets the task of the current map; ``("run", index,
-    point)`` runs it and answers ``(index, outcome)``; ``None`` ends the worker. A task
-    that cannot be loaded here (e.g. a function defined in a notebook, which workers cannot
-    import) makes every point answer status ``error`` with the reason, instead of the
-    worker dying over and over.
+    Messages: ``("task", task)`` sets the task of the current map; ``("run", chunk)``
+    runs it on a chunk of ``(index, point)`` and answers ``(index, outcome)`` for each
+    point as soon as it is finished (so the parent always knows which point of the chunk
+    is running); ``("ping",)`` answers ``("pong",)`` (the overhead probe); ``None`` ends
+    the worker. A task that cannot be loaded here (e.g. a function defined in a notebook,
+    which workers cannot import) makes every point answer status ``error`` with the
+    reason, instead of the worker dying over and over.
     """
     # Ctrl-C goes to the whole process group; the parent decides what to do.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -140,20 +371,26 @@ def _worker_main(conn) -> None:
         if msg[0] == "task":
             task, task_error = msg[1], ""
             continue
-        _, index, point = msg
+        if msg[0] == "ping":
+            conn.send(("pong",))
+            continue
+        chunk = msg[1]
         if task is None:
-            conn.send((index, {"status": "error", "message": task_error or "no task"}))
-        else:
-            conn.send((index, call_task(task, point)))
+            for index, _ in chunk:
+                conn.send((index, {"status": "error", "message": task_error or "no task"}))
+            continue
+        for (index, _), out in zip(chunk, call_chunk(task, [p for _, p in chunk]),
+                                   strict=True):
+            conn.send((index, out))
 
 
 class _Worker:
-    __slots__ = ("process", "conn", "item")
+    __slots__ = ("process", "conn", "items")
 
     def __init__(self, process, conn):
         self.process = process
         self.conn = conn
-        self.item: tuple[int, dict] | None = None
+        self.items: deque[tuple[int, dict]] = deque()  # sent, not yet answered; [0] runs
 
     def send(self, msg) -> None:
         try:
@@ -196,8 +433,25 @@ def _exit_reason(exitcode: int | None) -> str:
     return f"the worker process exited with code {exitcode}"
 
 
+def _probe_pipe(w: _Worker, n: int = 6) -> float | None:
+    """Per-task overhead of a worker pipe: the fastest of ``n`` ping round trips after
+    the first (which waits for the worker to start)."""
+    times = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        w.send(("ping",))
+        try:
+            if not w.conn.poll(30.0):
+                return None
+            w.conn.recv()
+        except (EOFError, OSError):
+            return None
+        times.append(time.perf_counter() - t0)
+    return min(times[1:]) if len(times) > 1 else times[0]
+
+
 class ProcessExecutor(Executor):
-    """A pool of local worker processes, one point per worker at a time.
+    """A pool of local worker processes, one chunk per worker at a time.
 
     Parameters
     ----------
@@ -208,9 +462,16 @@ class ProcessExecutor(Executor):
         (workers fork from a server that has already imported spheroid, so replacing a
         dead worker is cheap), else ``"spawn"``. ``"fork"`` is avoided because the parent
         may hold threads (progress bar, Dask client).
+    chunk : int or ChunkPolicy, optional
+        Points per task (default automatic, :class:`ChunkPolicy`).
 
     Notes
     -----
+    A worker answers each point of its chunk as soon as it is finished, so the parent
+    knows which point is running: a worker that dies costs only that point (charged one
+    attempt; retried on a fresh worker up to ``retries`` times, then ``crashed``), and
+    the chunk's points it had not started go back to the queue uncharged.
+
     Workers are started for each :meth:`map` and stopped after it, unless the executor
     is opened (:meth:`open`, or ``with ProcessExecutor(...) as ex:``): then they live
     until :meth:`close`, which saves the start-up for callers that map many small batches
@@ -219,7 +480,8 @@ class ProcessExecutor(Executor):
 
     name = "process"
 
-    def __init__(self, workers: int | None = None, start_method: str | None = None):
+    def __init__(self, workers: int | None = None, start_method: str | None = None, *,
+                 chunk: int | ChunkPolicy | None = None):
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                     or workers < 1):
             raise ConfigError(f"'workers' must be a positive integer, got {workers!r}")
@@ -228,10 +490,11 @@ class ProcessExecutor(Executor):
         if self.start_method not in mp.get_all_start_methods():
             raise ConfigError(f"start_method {self.start_method!r} is not available here; "
                               f"allowed: {', '.join(mp.get_all_start_methods())}")
+        self.chunk = as_chunk_policy(chunk)
         self._pool: list[_Worker] | None = None
 
     def describe(self) -> str:
-        return f"process ({self.workers} workers)"
+        return f"process ({self.workers} workers, {self.chunk.describe()})"
 
     def open(self, retries: int = 2) -> ProcessExecutor:
         """Keep the worker processes alive between :meth:`map` calls."""
@@ -259,84 +522,96 @@ class ProcessExecutor(Executor):
         child_conn.close()
         return _Worker(proc, parent_conn)
 
-    def map(self, task, items, retries=2):
+    def map(self, task, items, retries=2, chunk=None):
         _check_picklable(task)
+        policy = self._policy(chunk)
         ctx = mp.get_context(self.start_method)
         if self.start_method == "forkserver":
             ctx.set_forkserver_preload(["__main__", "spheroid", "spheroid.sweeps",
                                         "spheroid.sweeps._warm"])
-        queue: deque[tuple[int, dict]] = deque(items)
+        src = _Source(items)
         attempts: dict[int, int] = {}
         persistent = self._pool is not None
         workers: list[_Worker] = []
+        spare: list[_Worker] = []
         if persistent:
             for w in self._pool:
                 if w.process.is_alive():
-                    workers.append(w)
+                    spare.append(w)
                 else:
                     w.conn.close()
-            self._pool[:] = workers
+            self._pool[:] = spare
 
-        def assign(w: _Worker) -> None:
-            if queue:
-                index, point = queue.popleft()
+        def dispatch(w: _Worker) -> bool:
+            part = src.take(policy.size(src.remaining, self.workers))
+            if not part:
+                return False
+            for index, _ in part:
                 attempts[index] = attempts.get(index, 0) + 1
-                w.item = (index, point)
-                w.send(("run", index, point))
+            w.items.extend(part)
+            w.send(("run", part))
+            return True
 
-        def new_worker() -> _Worker:
-            w = self._start(ctx)
+        def worker() -> _Worker:
+            w = spare.pop() if spare else self._start(ctx)
             w.send(("task", task))
             workers.append(w)
+            if policy.automatic and policy.overhead is None:
+                policy.overhead = _probe_pipe(w)
             return w
 
         clean = False
         try:
-            for w in workers:
-                w.send(("task", task))
-            while len(workers) < min(self.workers, len(queue)):
-                new_worker()
-            for w in workers:
-                assign(w)
+            while len(workers) < self.workers and src:
+                dispatch(worker())
             while True:
-                busy = [w for w in workers if w.item is not None]
+                busy = [w for w in workers if w.items]
                 if not busy:
                     break
                 ready = set(wait([w.conn for w in busy] + [w.process.sentinel for w in busy]))
                 for w in busy:
                     if w.conn not in ready and w.process.sentinel not in ready:
                         continue
-                    got = None
-                    try:
-                        if w.conn.poll():
-                            got = w.conn.recv()
+                    got, eof = [], False
+                    try:  # the results it sent before anything else (it may have died since)
+                        while w.items and w.conn.poll():
+                            got.append(w.conn.recv())
                     except (EOFError, OSError):
-                        got = None
-                    if got is not None:
-                        index, out = got
-                        w.item = None
-                        assign(w)
-                        yield index, out, attempts[index]
+                        eof = True
+                    for index, out in got:
+                        w.items.popleft()
+                        policy.observe(out.get("wall_s"))
+                        if not w.items:
+                            dispatch(w)
+                        yield index, out, attempts.pop(index)
+                    if not w.items or not (eof or not w.process.is_alive()):
                         continue
-                    # The worker died while holding its point: only that point is lost.
-                    index, point = w.item
+                    # The worker died while running w.items[0]: only that point is charged;
+                    # the chunk's points it had not started go back to the queue uncharged.
+                    (index, point), rest = w.items[0], list(w.items)[1:]
+                    w.items.clear()
                     w.process.join(timeout=5.0)
                     reason = _exit_reason(w.process.exitcode)
                     w.conn.close()
                     workers.remove(w)
-                    if attempts[index] <= retries:
-                        queue.appendleft((index, point))
-                    if queue:
-                        assign(new_worker())
-                    if attempts[index] > retries:
-                        yield index, _crashed(attempts[index], reason +
-                                              " while running this point"), attempts[index]
+                    for i, _ in rest:
+                        attempts[i] -= 1
+                    src.again.extendleft(reversed(rest))
+                    give_up = attempts[index] > retries
+                    if give_up:
+                        n = attempts.pop(index)
+                    else:
+                        src.again.appendleft((index, point))
+                    if src:
+                        dispatch(worker())
+                    if give_up:
+                        yield index, _crashed(n, reason + " while running this point"), n
             clean = True
         finally:
             keep = []
-            for w in workers:
+            for w in workers + spare:
                 # a worker still busy (the caller stopped early) would answer the next map
-                if persistent and clean and w.item is None and w.process.is_alive():
+                if persistent and clean and not w.items and w.process.is_alive():
                     keep.append(w)
                 else:
                     w.stop(timeout=2.0)
@@ -354,8 +629,12 @@ def _import_distributed():
     return distributed
 
 
+def _noop() -> None:
+    return None
+
+
 class DaskExecutor(Executor):
-    """Run points on a Dask distributed cluster.
+    """Run chunks of points on a Dask distributed cluster.
 
     Parameters
     ----------
@@ -368,16 +647,29 @@ class DaskExecutor(Executor):
         ``address``.
     client : distributed.Client, optional
         An existing client to use (then neither ``address`` nor ``workers`` apply and the
-        client is left open).
+        client is left open), e.g. one of a dask-jobqueue cluster
+        (:mod:`spheroid.sweeps.cluster`).
     window : int, optional
-        Points in flight at a time (default: 4 per worker thread, at least 16); bounds the
+        Chunks in flight at a time (default: 2 per worker thread, at least 8); bounds the
         scheduler's memory for very large sweeps.
+    chunk : int or ChunkPolicy, optional
+        Points per task (default automatic from the measured per-task overhead — a round
+        trip of an empty task through the scheduler — and per-point cost).
+
+    Notes
+    -----
+    One task is one chunk, so the scheduler's round trip (milliseconds) is paid once per
+    chunk, not per point. A chunk whose worker dies is lost as a whole and the engine
+    cannot tell which of its points was running: none is charged, and each of its points
+    is submitted again *alone*, so that the next death is charged to the point that
+    caused it (``attempts`` counts those charged runs).
     """
 
     name = "dask"
 
     def __init__(self, address: str | None = None, workers: int | None = None, *,
-                 client: Any = None, window: int | None = None):
+                 client: Any = None, window: int | None = None,
+                 chunk: int | ChunkPolicy | None = None):
         _import_distributed()
         if address is not None and (not isinstance(address, str) or "://" not in address):
             raise ConfigError(f"Dask scheduler address {address!r} must look like "
@@ -389,6 +681,7 @@ class DaskExecutor(Executor):
         self.workers = workers
         self.client = client
         self.window = window
+        self.chunk = as_chunk_policy(chunk)
         self._session: tuple[Any, list] | None = None
 
     def open(self, retries: int = 2) -> DaskExecutor:
@@ -416,10 +709,12 @@ class DaskExecutor(Executor):
 
     def describe(self) -> str:
         if self.client is not None:
-            return f"dask (client {self.client.scheduler.address})"
-        if self.address:
-            return f"dask (scheduler {self.address})"
-        return f"dask (local cluster, {self.workers or os.cpu_count()} workers)"
+            where = f"client {self.client.scheduler.address}"
+        elif self.address:
+            where = f"scheduler {self.address}"
+        else:
+            where = f"local cluster, {self.workers or os.cpu_count()} workers"
+        return f"dask ({where}, {self.chunk.describe()})"
 
     def _connect(self, retries: int):
         distributed = _import_distributed()
@@ -432,7 +727,7 @@ class DaskExecutor(Executor):
             return client, [client]
         # The scheduler counts a worker's death against every task it had sent to that
         # worker. worker-saturation 1.0 sends a single-threaded worker one task at a time,
-        # so a death is charged to the point that was running only; allowed-failures 0
+        # so a death is charged to the chunk that was running only; allowed-failures 0
         # surfaces the first death (KilledWorker) and the retries are counted here.
         with dask.config.set({"distributed.scheduler.allowed-failures": 0,
                               "distributed.scheduler.worker-saturation": 1.0}):
@@ -442,38 +737,69 @@ class DaskExecutor(Executor):
             client = distributed.Client(cluster)
         return client, [client, cluster]
 
-    def map(self, task, items, retries=2):
+    @staticmethod
+    def _probe(client, n: int = 6) -> float:
+        """Per-task overhead: the fastest of ``n`` round trips of an empty task (after the
+        first, which may wait for a worker to join)."""
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            client.submit(_noop, pure=False).result()
+            times.append(time.perf_counter() - t0)
+        return min(times[1:])
+
+    def map(self, task, items, retries=2, chunk=None):
         distributed = _import_distributed()
         KilledWorker = distributed.KilledWorker
+        policy = self._policy(chunk)
         if self._session is not None:
             client, to_close = self._session[0], []
         else:
             client, to_close = self._connect(retries)
-        pending: deque[tuple[int, dict]] = deque(items)
+        src = _Source(items)
         attempts: dict[int, int] = {}
-        running: dict[Any, tuple[int, dict]] = {}
+        running: dict[Any, list[tuple[int, dict]]] = {}
         try:
+            if policy.automatic and policy.overhead is None and src:
+                policy.overhead = self._probe(client)
             n_threads = sum(client.nthreads().values()) or 1
-            window = self.window or max(16, 4 * n_threads)
+            checked = time.monotonic()
 
-            def submit(index, point):
-                attempts[index] = attempts.get(index, 0) + 1
-                fut = client.submit(call_task, task, point, pure=False)
-                running[fut] = (index, point)
+            def submit(part):
+                for index, _ in part:
+                    attempts[index] = attempts.get(index, 0) + 1
+                fut = client.submit(run_chunk, task, [p for _, p in part], pure=False)
+                running[fut] = part
                 return fut
 
-            first = [submit(*pending.popleft()) for _ in range(min(window, len(pending)))]
+            def refill():
+                nonlocal n_threads, checked
+                if time.monotonic() - checked > 5.0:  # an adaptive cluster grows/shrinks
+                    n_threads = sum(client.nthreads().values()) or n_threads
+                    checked = time.monotonic()
+                window = self.window or max(8, 2 * n_threads)
+                new = []
+                while len(running) < window:
+                    part = src.take(policy.size(src.remaining, n_threads))
+                    if not part:
+                        break
+                    new.append(submit(part))
+                return new
+
             # with_results: results are gathered in batches in the background instead of
             # one blocking round trip per future
-            done_iter = distributed.as_completed(first, with_results=True, raise_errors=False)
+            done_iter = distributed.as_completed(refill(), with_results=True,
+                                                 raise_errors=False)
             for fut, res in done_iter:
-                index, point = running.pop(fut)
+                part = running.pop(fut)
                 status = fut.status
-                if status == "finished" and isinstance(res, Mapping):
+                if status == "finished" and isinstance(res, list) and len(res) == len(part):
                     fut.release()
-                    if pending:
-                        done_iter.add(submit(*pending.popleft()))
-                    yield index, res, attempts[index]
+                    for index_out in zip(part, res, strict=True):
+                        policy.observe(index_out[1].get("wall_s"))
+                    done_iter.update(refill())
+                    for (index, _), out in zip(part, res, strict=True):
+                        yield index, out, attempts.pop(index)
                     continue
                 exc = res if isinstance(res, BaseException) else None
                 if exc is None and status == "error":
@@ -482,15 +808,22 @@ class DaskExecutor(Executor):
                     except Exception as err:  # the exception itself could not be fetched
                         exc = err
                 fut.release()
+                if len(part) > 1:
+                    # which point was running is unknown: charge none, run each alone
+                    for index, _ in part:
+                        attempts[index] -= 1
+                    done_iter.update([submit([item]) for item in part])
+                    continue
+                index, point = part[0]
                 if attempts[index] > retries:
                     why = ("Dask workers died while running this point (KilledWorker)"
                            if isinstance(exc, KilledWorker) else
                            f"Dask task {status}: {type(exc).__name__}: {exc}")
-                    if pending:
-                        done_iter.add(submit(*pending.popleft()))
-                    yield index, _crashed(attempts[index], why), attempts[index]
+                    done_iter.update(refill())
+                    n = attempts.pop(index)
+                    yield index, _crashed(n, why), n
                 else:
-                    done_iter.add(submit(index, point))
+                    done_iter.add(submit(part))
         finally:
             if running:
                 client.cancel(list(running))
@@ -502,11 +835,12 @@ class DaskExecutor(Executor):
 
 
 def make_executor(executor: str | Executor | None = None, *, workers: int | None = None,
-                  scheduler: str | None = None) -> Executor:
+                  scheduler: str | None = None,
+                  chunk: int | ChunkPolicy | None = None) -> Executor:
     """An executor from a name (``"serial"``, ``"process"``, ``"dask"``) or instance.
 
     ``scheduler`` (a Dask scheduler address) implies ``"dask"``. The default is
-    ``"process"`` with all cores.
+    ``"process"`` with all cores. ``chunk``: points per task (``None``: automatic).
     """
     if isinstance(executor, Executor):
         return executor
@@ -518,9 +852,9 @@ def make_executor(executor: str | Executor | None = None, *, workers: int | None
         raise ConfigError(f"a Dask scheduler address was given but executor = {executor!r}; "
                           "drop --scheduler or use the dask executor")
     if executor == "serial":
-        return SerialExecutor()
+        return SerialExecutor(chunk)
     if executor == "process":
-        return ProcessExecutor(workers)
-    return DaskExecutor(scheduler, workers)
+        return ProcessExecutor(workers, chunk=chunk)
+    return DaskExecutor(scheduler, workers, chunk=chunk)
 
 
