@@ -27,7 +27,6 @@ Searches:
 
 from __future__ import annotations
 
-import functools
 import itertools
 import json
 import math
@@ -44,7 +43,7 @@ from ..errors import SolverError
 from .problem import FitProblem, evaluate_point, point_key
 
 __all__ = ["Evaluator", "EvaluationCache", "map_points", "grid_search", "de_search",
-           "multistart_search", "SearchResult", "default_workers"]
+           "multistart_search", "SearchResult", "default_workers", "ProblemPoints"]
 
 _PENALTY = 1e12  # finite stand-in for an infinitely bad point inside scipy's optimisers
 
@@ -78,6 +77,30 @@ class _Pool:
         if self._pool is not None:
             self._pool.close()
             self._pool = None
+
+
+class ProblemPoints:
+    """``x -> point_function(problem, x)`` with a batch entry, the unit of work of an
+    :class:`Evaluator` on the sweep engine.
+
+    :meth:`batch` runs a chunk of parameter vectors (a slice of an optimiser's
+    population, of emcee's half-ensemble, of a profile grid) in one call on a worker:
+    the problem (data, base run, settings) travels once per chunk instead of once per
+    point, and the worker's compiled solver serves the whole chunk. Each record is
+    yielded when it is finished; an exception at one vector is recorded for that vector
+    only (the engine runs the rest one by one).
+    """
+
+    def __init__(self, point_function: Callable, problem: FitProblem):
+        self.point_function = point_function
+        self.problem = problem
+
+    def __call__(self, x):
+        return self.point_function(self.problem, x)
+
+    def batch(self, xs):
+        for x in xs:
+            yield self.point_function(self.problem, x)
 
 
 def map_points(fn: Callable, items: Sequence, executor=None) -> list:
@@ -218,7 +241,7 @@ class Evaluator:
                 if k not in todo:
                     self.n_cached += 1
         if todo:
-            fn = functools.partial(self.point_function, self.problem)
+            fn = ProblemPoints(self.point_function, self.problem)
             items = list(todo.values())
             # batches keep the cache file current, so an interruption loses little
             step = max(1, 4 * self.workers)

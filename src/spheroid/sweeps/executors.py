@@ -162,8 +162,11 @@ class ChunkPolicy:
         n = ceil(o / (target · c))          (the overhead is at most ``target`` of the work)
 
     points, but at most ``max_seconds / c`` (bounds the work a dead worker loses and the
-    latency of progress) and at most ``remaining / (per_worker · workers)`` (every worker
-    gets several chunks, so the last ones finish together).
+    latency of progress) and at most the larger of ``s / per_worker`` and
+    ``sqrt(2 s o / c)``, where ``s`` = remaining points per worker: every worker gets
+    several chunks, so the last ones finish together — unless the batch is so small that
+    the overhead of more tasks would cost more than the uneven end (the square root
+    minimises the overhead ``(s / n) o`` plus half a chunk ``n c / 2``).
 
     Parameters
     ----------
@@ -221,7 +224,9 @@ class ChunkPolicy:
         n = math.ceil((self.overhead or 0.0) / (self.target * c))
         n = min(n, max(1, int(self.max_seconds / c)))
         if remaining is not None:
-            n = min(n, math.ceil(remaining / (self.per_worker * max(1, workers))))
+            share = remaining / max(1, workers)
+            n = min(n, max(math.ceil(share / self.per_worker),
+                           round(math.sqrt(2.0 * share * (self.overhead or 0.0) / c))))
         return max(1, n)
 
     def describe(self) -> str:

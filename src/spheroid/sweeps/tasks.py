@@ -256,13 +256,14 @@ class SimulationTask:
                 "t_grid_end": self.t_grid_end, "profiles": list(self.profiles)}
 
     # ------------------------------------------------------------------ one point
-    def inputs(self, point: dict[str, float]) -> dict[str, Any]:
+    def inputs(self, point: dict[str, float],
+               law_names: tuple[str, ...] | None = None) -> dict[str, Any]:
         """The simulate() arguments of ``point`` (validated; raises on bad values)."""
-        check_names(tuple(point), self.law_parameter_names)
+        law_names = self.law_parameter_names if law_names is None else law_names
+        check_names(tuple(point), law_names)
         pars = {k: float(v) for k, v in point.items() if k in PARAMETER_NAMES}
         law_pars = dict(self.growth_parameters)
-        law_pars.update({k: float(v) for k, v in point.items()
-                         if k in self.law_parameter_names})
+        law_pars.update({k: float(v) for k, v in point.items() if k in law_names})
         parameters = self.parameters.replace(**pars) if pars else self.parameters
         model = self.model
         if "K" in pars:
@@ -280,35 +281,64 @@ class SimulationTask:
         return growth_law(self.growth).parameter_names
 
     def __call__(self, point: dict[str, float]) -> dict[str, Any]:
-        args = self.inputs(point)
+        """One point: the batch entry on a batch of one (so both give the same bits)."""
+        return next(self._run([point], refused="raise"))
+
+    def batch(self, points: list[dict[str, float]]):
+        """Many points in one call: the executors' batch entry (one chunk per call).
+
+        The chunk shares its set-up — the common time grid, the growth law's parameter
+        names, the compiled time loop (loaded once per worker process) — and its results
+        are written into arrays preallocated for the whole chunk (R on (point, time),
+        the summaries, the profiles); each point's outcome is yielded as soon as it is
+        finished (a dict whose arrays are rows of those), so an executor can send it on
+        at once. A point whose inputs are refused yields status ``error`` with the
+        reason (as :func:`~.executors.call_task` records the exception of a single
+        call) and the next point runs: a failed point fails alone.
+        """
+        return self._run(points, refused="record")
+
+    def _run(self, points, refused: str):
+        points = list(points)
         grid = self.time
-        t_end = args["t_end"]
-        t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
-        res = run_point(PointSpec(
-            parameters=args["parameters"], load=args["load"], R0=args["R0"],
-            times=tuple(t_eval.tolist()), model=args["model"], options=self.options,
-            growth=self.growth, growth_parameters=args["growth_parameters"],
-            profile_times=tuple(t_eval.tolist()) if self.profiles else (),
-            fields=self.profiles))
-        R = np.full(grid.size, np.nan)
-        R[:t_eval.size] = res.R
-        reached = np.concatenate([res.R[t_eval <= res.t_final + 1e-9],
-                                  res.trace_R[-1:]])
-        reached = reached[np.isfinite(reached)]
-        out: dict[str, Any] = {
-            "status": res.status, "message": res.message, "R": R,
-            "R_final": float(res.trace_R[-1]) if res.trace_R.size else math.nan,
-            "R_max": float(reached.max()) if reached.size else math.nan,
-            "R_min": float(reached.min()) if reached.size else math.nan,
-            "t_final": res.t_final,
-            "n_steps": float(res.n_steps) if res.status not in ("invalid", "error")
-            else math.nan,
-        }
-        for p in self.profiles:
-            prof = np.full((grid.size, self.options.N + 1), np.nan)
-            prof[:t_eval.size] = res.profiles[p]
-            out[p] = prof
-        return out
+        law_names = self.law_parameter_names
+        n, m = len(points), grid.size
+        R = np.full((n, m), np.nan)
+        summaries = np.full((n, len(SUMMARIES)), np.nan)
+        profiles = {p: np.full((n, m, self.options.N + 1), np.nan) for p in self.profiles}
+        for j, point in enumerate(points):
+            try:
+                args = self.inputs(point, law_names)
+            except Exception as exc:  # bad point values: this point only
+                if refused == "raise":
+                    raise
+                yield {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
+                continue
+            t_end = args["t_end"]
+            t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
+            res = run_point(PointSpec(
+                parameters=args["parameters"], load=args["load"], R0=args["R0"],
+                times=tuple(t_eval.tolist()), model=args["model"], options=self.options,
+                growth=self.growth, growth_parameters=args["growth_parameters"],
+                profile_times=tuple(t_eval.tolist()) if self.profiles else (),
+                fields=self.profiles))
+            R[j, :t_eval.size] = res.R
+            reached = np.concatenate([res.R[t_eval <= res.t_final + 1e-9],
+                                      res.trace_R[-1:]])
+            reached = reached[np.isfinite(reached)]
+            row = summaries[j]
+            row[0] = float(res.trace_R[-1]) if res.trace_R.size else math.nan
+            row[1] = float(reached.max()) if reached.size else math.nan
+            row[2] = float(reached.min()) if reached.size else math.nan
+            row[3] = res.t_final
+            row[4] = float(res.n_steps) if res.status not in ("invalid", "error") \
+                else math.nan
+            out: dict[str, Any] = {"status": res.status, "message": res.message, "R": R[j]}
+            out.update((s, float(row[i])) for i, s in enumerate(SUMMARIES))
+            for p in self.profiles:
+                profiles[p][j, :t_eval.size] = res.profiles[p]
+                out[p] = profiles[p][j]
+            yield out
 
 
 def _cf_unit(unit: str) -> dict[str, str]:
