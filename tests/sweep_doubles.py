@@ -8,6 +8,7 @@ that worker and subprocess interpreters can unpickle it.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 import time
@@ -92,3 +93,20 @@ class SyntheticTask:
         if self._match(point, self.fail_where):
             out.update(status="breakdown", message=f"synthetic breakdown at {point}")
         return out
+
+
+class BatchCountingTask(SyntheticTask):
+    """:class:`SyntheticTask` with a batch entry: appends the size of every batch call to
+    ``log_file`` (the per-point call logs nothing); raises inside the batch at
+    ``raise_where`` (the engine then records that point and runs the rest one by one)."""
+
+    def __call__(self, point):
+        return SyntheticTask.__call__(dataclasses.replace(self, log_file=None), point)
+
+    def batch(self, points):
+        with open(self.log_file, "a") as fh:
+            fh.write(f"{len(points)}\n")
+        for p in points:
+            if self._match(p, self.raise_where):
+                raise ValueError(f"batch failure at {p}")
+            yield self(p)

@@ -168,3 +168,10 @@ def test_probe_catches_an_undocumented_key(monkeypatch):
 
     monkeypatch.setattr(config, "_INITIAL_KEYS", (*config._INITIAL_KEYS, "R_new"))
     assert _probe(_run, RUN, "initial") != {"R0"}
+
+
+def test_scheduler_table_documents_exactly_the_accepted_keys():
+    from spheroid.sweeps.cluster import scheduler_from_config
+
+    table = {"kind": "slurm", "memory": "4GB"}
+    assert _probe(scheduler_from_config, table) == _documented("scheduler", "scheduler")

@@ -14,9 +14,10 @@ import textwrap
 import numpy as np
 import pytest
 import xarray as xr
-from sweep_doubles import SyntheticTask
+from sweep_doubles import BatchCountingTask, SyntheticTask
 
 from spheroid import ConfigError, Free, Gel, Pressure, Protocol, simulate
+from spheroid.errors import SpheroidError
 from spheroid.sweeps import (
     DaskExecutor,
     ProcessExecutor,
@@ -148,7 +149,7 @@ _HARD_KILL_SCRIPT = """
 import sys
 import numpy as np
 from spheroid.sweeps import grid, run_sweep
-from sweep_doubles import SyntheticTask
+from sweep_doubles import BatchCountingTask, SyntheticTask
 run_sweep(SyntheticTask(sleep=0.05, log_file=sys.argv[2]), grid({"x": np.arange(40.0)}),
           sys.argv[1], executor="serial", progress=False)
 """
@@ -219,34 +220,39 @@ def test_failing_points_are_recorded_not_fatal(tmp_path):
 
 # ----------------------------------------------------------------------------- processes
 
-def test_process_executor_matches_serial(tmp_path):
+@pytest.mark.parametrize("chunk", [None, 1, 4])
+def test_process_executor_matches_serial(tmp_path, chunk):
     d = grid({"x": np.linspace(0.0, 1.0, 7), "z": [2.0, 3.0]})
     run_sweep(SyntheticTask(), d, tmp_path / "a.zarr", executor="serial", progress=False)
     run_sweep(SyntheticTask(), d, tmp_path / "b.zarr", executor=ProcessExecutor(2),
-              progress=False)
+              progress=False, chunk=chunk)
     a, b = xr.open_zarr(tmp_path / "a.zarr"), xr.open_zarr(tmp_path / "b.zarr")
     xr.testing.assert_equal(a[["curve", "y", "status"]], b[["curve", "y", "status"]])
 
 
-def test_worker_that_dies_costs_only_its_point(tmp_path):
+@pytest.mark.parametrize("chunk", [None, 3])
+def test_worker_that_dies_costs_only_its_point(tmp_path, chunk):
     store = tmp_path / "s.zarr"
     d = grid({"x": np.arange(8.0)})
-    # x == 3 kills its worker once (then succeeds); x == 5 kills its worker every time
+    # x == 3 kills its worker once (then succeeds); x == 5 kills its worker every time;
+    # with chunks of 3 the neighbours sharing a chunk with them are not charged
     task = SyntheticTask(kill_where=(("x", 3.0),), kill_once_file=str(tmp_path / "once"))
     always = SyntheticTask(kill_where=(("x", 5.0),))
-    s = run_sweep(task, d, store, executor=ProcessExecutor(2), retries=2, progress=False)
+    s = run_sweep(task, d, store, executor=ProcessExecutor(2, chunk=chunk), retries=2,
+                  progress=False)
     ds = xr.open_zarr(store)
     assert s.counts == {"success": 8}
     assert ds.attempts.values.tolist() == [1, 1, 1, 2, 1, 1, 1, 1]
     np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
-    s = run_sweep(always, d, tmp_path / "t.zarr", executor=ProcessExecutor(2), retries=1,
-                  progress=False)
+    s = run_sweep(always, d, tmp_path / "t.zarr", executor=ProcessExecutor(2, chunk=chunk),
+                  retries=1, progress=False)
     ds = xr.open_zarr(tmp_path / "t.zarr")
     assert s.counts == {"success": 7, "crashed": 1} and ds.status.values[5] == "crashed"
     assert ds.attempts.values[5] == 2 and "SIGKILL" in str(ds.message.values[5])
 
 
-def test_worker_killed_by_pid_mid_sweep_process(tmp_path):
+@pytest.mark.parametrize("chunk", [None, 4])
+def test_worker_killed_by_pid_mid_sweep_process(tmp_path, chunk):
     import multiprocessing as mp
 
     store = tmp_path / "s.zarr"
@@ -260,7 +266,7 @@ def test_worker_killed_by_pid_mid_sweep_process(tmp_path):
             os.kill(victim.pid, signal.SIGKILL)
 
     s = run_sweep(SyntheticTask(sleep=0.05, log_file=str(tmp_path / "log")), d, store,
-                  executor=ProcessExecutor(2), progress=kill_one)
+                  executor=ProcessExecutor(2, chunk=chunk), progress=kill_one)
     assert killed and s.counts == {"success": 24}
     ds = xr.open_zarr(store)
     np.testing.assert_allclose(ds.y.values, ds.x.values ** 2)
@@ -538,11 +544,15 @@ def test_unpicklable_task_is_refused_with_advice(tmp_path):
                   executor=ProcessExecutor(1), progress=False)
 
 
-def test_dask_on_demand_cluster_marks_a_point_that_keeps_killing_workers(tmp_path):
+@pytest.mark.parametrize("chunk", [None, 3])
+def test_dask_on_demand_cluster_marks_a_point_that_keeps_killing_workers(tmp_path, chunk):
     _dask_or_skip()
     d = grid({"x": np.arange(6.0)})
     task = SyntheticTask(kill_where=(("x", 2.0),), sleep=0.2)
-    s = run_sweep(task, d, tmp_path / "s.zarr", executor=DaskExecutor(workers=2),
+    # chunk 3: the chunk holding x = 2 dies, none of its points is charged, each runs
+    # alone, and then the deaths are charged to x = 2 only
+    s = run_sweep(task, d, tmp_path / "s.zarr", executor=DaskExecutor(workers=2,
+                                                                    chunk=chunk),
                   retries=2, progress=False)
     ds = xr.open_zarr(tmp_path / "s.zarr")
     assert s.complete and s.counts == {"success": 5, "crashed": 1}
@@ -576,3 +586,53 @@ def test_task_workers_cannot_import_is_recorded_as_error(tmp_path, monkeypatch):
     s = run_sweep(mod.f, grid({"x": [1.0, 2.0]}), tmp_path / "s.zarr",
                   executor=ProcessExecutor(1), progress=False)
     assert s.counts == {"error": 2} and "could not be loaded in the worker" in s.report()
+
+
+# ----------------------------------------------------------------------------- chunks
+
+def test_chunk_policy_sizes_from_overhead_and_cost():
+    from spheroid.sweeps.executors import ChunkPolicy
+
+    p = ChunkPolicy()
+    assert p.size(1000, 2) == 1          # nothing measured yet: one point per worker
+    p.overhead = 4e-3                    # a Dask round trip
+    for _ in range(10):
+        p.observe(3e-3)                  # 3 ms per simulation
+    # overhead <= 2 % of a chunk: ceil(4e-3 / (0.02 * 3e-3)) = 67
+    assert p.size(10**6, 2) == 67
+    # few points left: every worker still gets several chunks
+    assert p.size(100, 2) == 13 and p.size(8, 2) == 3
+    assert ChunkPolicy(5).size(10**6, 2) == 5
+    with pytest.raises(ConfigError, match="chunk size must be a positive integer"):
+        ChunkPolicy(0)
+
+
+def test_batch_entry_runs_a_chunk_in_one_call_and_a_failure_stays_alone(tmp_path):
+    log = tmp_path / "batches"
+    task = BatchCountingTask(raise_where=(("x", 3.0),), log_file=str(log))
+    d = grid({"x": np.arange(10.0)})
+    s = run_sweep(task, d, tmp_path / "s.zarr", executor=ProcessExecutor(2, chunk=5),
+                  progress=False)
+    ds = xr.open_zarr(tmp_path / "s.zarr")
+    assert s.counts == {"success": 9, "error": 1} and ds.status.values[3] == "error"
+    assert "batch failure" in str(ds.message.values[3])
+    np.testing.assert_allclose(np.delete(ds.y.values, 3), np.delete(ds.x.values, 3) ** 2)
+    # two chunks of 5 in one call each; after the failure at x = 3 the rest of its chunk
+    # ran one by one (the per-point entry, which does not log)
+    assert sorted(int(n) for n in log.read_text().split()) == [5, 5]
+
+
+def test_simulation_task_batch_is_bitwise_the_single_call_and_isolates_a_bad_point():
+    task = SimulationTask.from_config(BASE, names=("k", "c_H"))
+    points = [{"k": 1.5, "c_H": 0.1}, {"k": 2.5, "c_H": -1.0}, {"k": 3.5, "c_H": 0.82}]
+    batch = list(task.batch(points))
+    assert [b["status"] for b in batch] == ["success", "error", "success"]
+    assert "c_H" in batch[1]["message"]
+    for p, b in zip(points, batch, strict=True):
+        if b["status"] != "success":
+            with pytest.raises(SpheroidError, match="c_H"):
+                task(p)
+            continue
+        one = task(p)
+        np.testing.assert_array_equal(one["R"], b["R"])
+        assert all(one[k] == b[k] for k in ("R_final", "R_max", "n_steps"))

@@ -29,7 +29,7 @@ UNDOCUMENTED = "*undocumented*"
 class Table:
     """One TOML table of one reader: its heading, an introduction and its keys."""
 
-    reader: str          # "run", "fit", "equilibrium", "sweep"
+    reader: str          # "run", "fit", "equilibrium", "sweep", "scheduler"
     name: str            # TOML path, "" for the top level, e.g. "stage.curves"
     intro: str
     keys: dict[str, Key]
@@ -317,9 +317,20 @@ def _sweep_tables() -> list[Table]:
                   _keys(m, "sweep.parameters.NAME", m._AXIS_KEYS))]
 
 
+def _scheduler_tables() -> list[Table]:
+    from .sweeps import cluster as m
+
+    return [Table("scheduler", "scheduler", "Where `spheroid sweep`, `fit` and `infer` run "
+                  "with `--scheduler KIND` (or whenever the table has a `kind`): the "
+                  "optional `[scheduler]` table of their configuration. The command starts "
+                  "the cluster, scales it to `jobs` jobs and tears it down.",
+                  _keys(m, "scheduler", m._SCHEDULER_KEYS))]
+
+
 def reference_tables() -> list[Table]:
     """Every table of every TOML reader with its documented keys."""
-    return _run_tables() + _fit_tables() + _equilibrium_tables() + _sweep_tables()
+    return (_run_tables() + _fit_tables() + _equilibrium_tables() + _sweep_tables()
+            + _scheduler_tables())
 
 
 # ------------------------------------------------------------------ Markdown
@@ -329,6 +340,8 @@ _READERS = {
     "equilibrium": ("Equilibrium configuration (`spheroid equilibrium`)",
                     "spheroid.cli.equilibrium"),
     "sweep": ("Sweep configuration (`spheroid sweep`)", "spheroid.sweeps.design"),
+    "scheduler": ("Cluster (`[scheduler]` of sweep, fit and infer configurations)",
+                  "spheroid.sweeps.cluster"),
 }
 
 

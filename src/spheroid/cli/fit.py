@@ -9,6 +9,7 @@ import tomllib
 from pathlib import Path
 
 from ..errors import ConfigError
+from ._scheduler import add_scheduler_arguments, scheduler_session, scheduler_workers
 
 __all__ = ["add_parser"]
 
@@ -53,6 +54,7 @@ def add_parser(subparsers) -> None:
                    help="grid values per parameter of --profile (default: 11)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_scheduler_arguments(p)
     p.set_defaults(func=_cmd_fit)
 
 
@@ -108,8 +110,14 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     if args.profile and args.profile_points < 2:
         raise ConfigError(f"--profile-points must be >= 2, got {args.profile_points}")
     profile = {"points": args.profile_points} if args.profile else None
-    with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder:
-        summary = run_fit(config, folder.path, workers=args.workers,
+    with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder, \
+            scheduler_session(args, source, quiet=args.quiet) as dask_ex:
+        from ..sweeps import Mapper
+
+        mapper = Mapper(dask_ex) if dask_ex is not None else None
+        summary = run_fit(config, folder.path, executor=mapper,
+                          workers=scheduler_workers(dask_ex, args.workers)
+                          if dask_ex is not None else args.workers,
                           progress=not args.quiet, figures=not args.no_figures,
                           profile=profile)
     aic = summary["AICc"]

@@ -13,6 +13,7 @@ import math
 import sys
 
 from ..errors import ConfigError
+from ._scheduler import add_scheduler_arguments, scheduler_session, scheduler_workers
 from .compare import add_compare_arguments
 
 __all__ = ["add_parser"]
@@ -38,9 +39,6 @@ def add_parser(subparsers) -> None:
     p.add_argument("--out", default=None, help="output folder (default: ./infer-out)")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: all CPU cores; 1 = serial)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (needs pip "
-                   "install 'spheroid[dask]')")
     p.add_argument("--noise", default=None, help="override [inference] noise")
     p.add_argument("--seed", type=int, default=None, help="override [inference] seed")
     p.add_argument("--walkers", type=int, default=None, help="override [inference] walkers")
@@ -56,6 +54,7 @@ def add_parser(subparsers) -> None:
                    "parameter (profile.json, profile.png; minutes per parameter)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_scheduler_arguments(p)
     add_compare_arguments(p)
     p.set_defaults(func=_cmd_infer)
 
@@ -88,9 +87,15 @@ def _cmd_infer(args: argparse.Namespace) -> int:
     out = args.out or "infer-out"
     from ._output import prepare_output
 
-    with prepare_output(out, overwrite=args.overwrite, kind="infer") as folder:
-        s = run_inference(config, folder.path, workers=args.workers,
-                          scheduler=args.scheduler, overwrite=args.overwrite,
+    with prepare_output(out, overwrite=args.overwrite, kind="infer") as folder, \
+            scheduler_session(args, source, quiet=args.quiet) as dask_ex:
+        from ..sweeps import Mapper
+
+        mapper = Mapper(dask_ex) if dask_ex is not None else None
+        s = run_inference(config, folder.path, executor=mapper,
+                          workers=scheduler_workers(dask_ex, args.workers)
+                          if dask_ex is not None else args.workers,
+                          overwrite=args.overwrite,
                           progress=not args.quiet, figures=not args.no_figures,
                           profile=args.profile, noise=args.noise, seed=args.seed,
                           walkers=args.walkers, budget=budget or None)

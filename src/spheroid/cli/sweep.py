@@ -1,13 +1,15 @@
 """``spheroid sweep``: run a sweep of simulations from a TOML configuration.
 
-``spheroid sweep CONFIG --out STORE [--scheduler ADDR] [--workers N]`` where CONFIG is a
-``spheroid run`` configuration plus a ``[sweep]`` table::
+``spheroid sweep CONFIG --out STORE [--scheduler ADDR|KIND] [--workers N] [--chunk N]``
+where CONFIG is a ``spheroid run`` configuration plus a ``[sweep]`` table (and optionally
+a ``[scheduler]`` table, :mod:`spheroid.sweeps.cluster`)::
 
     [sweep]
     design = "grid"                     # "grid" | "list" | "lhs" | "sobol"
     samples = 256                       # lhs / sobol only
     seed = 0                            # lhs / sobol only (default 0)
     retries = 2                         # restarts of a point whose worker died
+    chunk = 50                          # simulations per task (default automatic)
     [sweep.parameters]
     k = [1.5, 2.5, 3.5]                 # grid / list: values; grid also {min, max, num, scale}
     c_H = [0.1, 0.32, 0.82]             # lhs / sobol: {min = 0.1, max = 1.0, scale = "log"}
@@ -25,6 +27,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
+from ._scheduler import add_scheduler_arguments, scheduler_session
 
 __all__ = ["add_parser", "cmd_sweep"]
 
@@ -48,9 +51,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--executor", choices=("serial", "process", "dask"), default=None,
                    help="where simulations run (default: process, or dask with "
                    "--scheduler)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (implies "
-                   "--executor dask; needs pip install 'spheroid[dask]')")
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores); for dask without "
                    "--scheduler, the size of the local cluster")
@@ -63,6 +63,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="comma-separated fields stored on (time, xi) per point, e.g. "
                    "sigma_rr,c")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_scheduler_arguments(p)
     p.set_defaults(func=cmd_sweep)
     return p
 
@@ -88,7 +89,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise ConfigError(f"--{name} must be >= {1 if name == 'workers' else 0}, got "
                               f"{value}")
     path = Path(args.config)
-    cfg = load_config(path, extra_sections=("sweep",))
+    cfg = load_config(path, extra_sections=("sweep", "scheduler"))
     table = cfg.extra.get("sweep")
     if table is None:
         raise ConfigError(f"{path}: no [sweep] table; add e.g.\n[sweep]\ndesign = \"grid\"\n"
@@ -108,14 +109,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     profiles = tuple(p.strip() for p in args.profiles.split(",") if p.strip())
     task = sweeps.SimulationTask.from_config(cfg, names=design.names, t_grid_end=t_grid_end,
                                              profiles=profiles)
+    chunk = args.chunk if args.chunk is not None else table.get("chunk")
     # the store is built atomically by run_sweep; the marker is added once it exists
     with prepare_output(args.out, overwrite=args.overwrite, kind="sweep",
-                        create=False) as folder:
+                        create=False) as folder, \
+            scheduler_session(args, path, quiet=args.quiet) as dask_ex:
+        if dask_ex is not None and args.executor not in (None, "dask"):
+            raise ConfigError(f"--executor {args.executor} contradicts --scheduler / "
+                              "[scheduler]; drop one of them")
         try:
             summary = sweeps.run_sweep(
-                task, design, args.out, executor=args.executor, workers=args.workers,
-                scheduler=args.scheduler, retries=retries, progress=not args.quiet,
-                retry_failed=args.retry_failed,
+                task, design, args.out, executor=dask_ex or args.executor,
+                workers=args.workers, retries=retries, progress=not args.quiet,
+                retry_failed=args.retry_failed, chunk=chunk,
                 attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
         except KeyboardInterrupt:
             if Path(args.out).is_dir():

@@ -72,7 +72,8 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
 
 _TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
-        "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference")
+        "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference",
+        "scheduler")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name")
@@ -145,6 +146,9 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                       default='law = "paper"'),
         "inference": Key("table", "settings of `spheroid infer` (sampler, noise model, "
                          "priors, budget); ignored by `spheroid fit`"),
+        "scheduler": Key("table", "where the simulations run with `--scheduler` (a "
+                         "SLURM / PBS / local Dask cluster); read by the command line, see "
+                         "the `[scheduler]` table below"),
     },
     "stage": {
         "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),

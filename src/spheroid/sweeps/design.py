@@ -37,7 +37,7 @@ __all__ = ["Design", "grid", "from_list", "latin_hypercube", "sobol", "design_fr
            "DESIGNS"]
 
 DESIGNS = ("grid", "list", "lhs", "sobol")
-_SWEEP_KEYS = ("design", "parameters", "samples", "seed", "retries")
+_SWEEP_KEYS = ("design", "parameters", "samples", "seed", "retries", "chunk")
 _AXIS_KEYS = ("min", "max", "num", "scale")
 
 # What each key of a [sweep] table means (the docs' configuration reference is generated
@@ -55,6 +55,9 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "seed": Key("int", "lhs, sobol: random seed", default=0, allowed=">= 0"),
         "retries": Key("int", "restarts of a point whose worker died (--retries overrides)",
                        default=2, allowed=">= 0"),
+        "chunk": Key("int", "simulations sent to a worker per task (--chunk overrides)",
+                     default="automatic (from the measured per-task overhead and cost "
+                     "per simulation)", allowed=">= 1"),
     },
     "sweep.parameters.NAME": {
         "min": Key("float", "lower bound", default=REQUIRED),
