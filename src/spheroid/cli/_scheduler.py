@@ -60,6 +60,9 @@ def scheduler_session(args: argparse.Namespace, config_path: str | Path | None =
                       *, quiet: bool = False) -> Iterator[Any]:
     """The Dask executor ``args.scheduler`` and ``[scheduler]`` ask for, or ``None``.
 
+    ``--executor serial`` or ``process`` (where the command has it) runs locally and
+    ignores the table.
+
     Raises :class:`~spheroid.ConfigError` for a bad option or table (naming the key, the
     value and what is allowed) before anything starts.
     """
@@ -68,9 +71,16 @@ def scheduler_session(args: argparse.Namespace, config_path: str | Path | None =
     chunk = getattr(args, "chunk", None)
     if chunk is not None and chunk < 1:
         raise ConfigError(f"--chunk must be >= 1 (simulations per task), got {chunk}")
+    option = getattr(args, "scheduler", None)
+    local = getattr(args, "executor", None) in ("serial", "process")
+    if local and option is not None:
+        raise ConfigError(f"--executor {args.executor} contradicts --scheduler {option}; "
+                          "drop one of them")
+    if local:  # an explicit local executor runs here whatever the [scheduler] table says
+        yield None
+        return
     try:
-        spec = resolve_scheduler(getattr(args, "scheduler", None),
-                                 scheduler_table(config_path))
+        spec = resolve_scheduler(option, scheduler_table(config_path))
     except ConfigError as exc:
         raise ConfigError(f"{config_path}: {exc}" if config_path else str(exc)) from None
     if spec is None:

@@ -114,9 +114,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with prepare_output(args.out, overwrite=args.overwrite, kind="sweep",
                         create=False) as folder, \
             scheduler_session(args, path, quiet=args.quiet) as dask_ex:
-        if dask_ex is not None and args.executor not in (None, "dask"):
-            raise ConfigError(f"--executor {args.executor} contradicts --scheduler / "
-                              "[scheduler]; drop one of them")
         try:
             summary = sweeps.run_sweep(
                 task, design, args.out, executor=dask_ex or args.executor,
