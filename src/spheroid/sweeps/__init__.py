@@ -7,7 +7,8 @@ simulations. They share this engine:
   and Sobol samples (:func:`grid`, :func:`from_list`, :func:`latin_hypercube`,
   :func:`sobol`, :func:`design_from_config`);
 - :mod:`.executors` — where points run: :class:`SerialExecutor`, local processes
-  (:class:`ProcessExecutor`, default) or a Dask cluster (:class:`DaskExecutor`);
+  (:class:`ProcessExecutor`, default) or a Dask cluster (:class:`DaskExecutor`), in
+  chunks of points (:class:`ChunkPolicy`);
 - :mod:`.store` — the Zarr results store that xarray opens as one Dataset indexed by
   ``point`` (:class:`ResultsStore`, :func:`open_results`);
 - :mod:`.engine` — :func:`run_sweep` (resumable, fault-tolerant, into a store),
@@ -16,7 +17,9 @@ simulations. They share this engine:
 - :mod:`.layers` — :func:`unstack` (a grid store on its axes), :func:`classify` and
   :func:`growth_diagram` (growing / steady / shrinking / vanished per point);
 - :mod:`.tasks` — :class:`SimulationTask` (a base run configuration + point overrides
-  -> :func:`spheroid.simulate`).
+  -> :func:`spheroid.simulate`, with a batch entry for chunks of points);
+- :mod:`.cluster` — the ``[scheduler]`` table: SLURM / PBS clusters through
+  dask-jobqueue, started, scaled and torn down around a command.
 
 Examples
 --------
@@ -32,6 +35,7 @@ from .engine import Mapper, PointError, SweepSummary, evaluate, map_ordered, run
 from .executors import (
     DASK_INSTALL_HINT,
     EXECUTORS,
+    ChunkPolicy,
     DaskExecutor,
     Executor,
     ProcessExecutor,
@@ -40,7 +44,7 @@ from .executors import (
 )
 from .layers import OUTCOMES, classify, growth_diagram, unstack
 from .store import OK_STATUSES, PENDING, ResultsStore, open_results
-from .tasks import SWEEPABLE, SimulationTask, null_task
+from .tasks import SWEEPABLE, SimulationTask, StandInTask, null_task
 
 __all__ = [
     "DESIGNS", "Design", "grid", "from_list", "latin_hypercube", "sobol",
@@ -48,8 +52,8 @@ __all__ = [
     "run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
     "sweep_status",
     "EXECUTORS", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
-    "make_executor", "DASK_INSTALL_HINT",
+    "make_executor", "DASK_INSTALL_HINT", "ChunkPolicy",
     "ResultsStore", "open_results", "PENDING", "OK_STATUSES",
-    "SimulationTask", "null_task", "SWEEPABLE",
+    "SimulationTask", "null_task", "StandInTask", "SWEEPABLE",
     "unstack", "classify", "growth_diagram", "OUTCOMES",
 ]

@@ -11,12 +11,12 @@ one call (:func:`call_chunk`), and a failed point still fails alone. Three execu
 :class:`SerialExecutor`
     In the calling process, one point after another (debugging, reference results).
 :class:`ProcessExecutor`
-    A pool of local worker processes (default: one per core). Each worker holds one chunk
-    at a time and answers its points one by one, so the parent knows exactly which point
-    a worker is running; a worker that dies (killed, out of memory, segfault) costs only
-    that point, which is retried on a fresh worker up to ``retries`` times and then
-    reported as ``crashed`` (the points of its chunk it had not started are sent again,
-    uncharged).
+    A pool of local worker processes (default: one per core). Each worker holds one
+    chunk at a time and marks the point it is running in shared memory, so the parent
+    knows exactly which point a worker was running; a worker that dies (killed, out of
+    memory, segfault) costs only that point, which is retried on a fresh worker up to
+    ``retries`` times and then reported as ``crashed`` (the points of its chunk it had
+    not started are sent again, uncharged).
 :class:`DaskExecutor`
     A Dask distributed cluster given by its scheduler address, a client (e.g. of a
     dask-jobqueue SLURM/PBS cluster, :mod:`.cluster`), or a
@@ -343,16 +343,22 @@ class SerialExecutor(Executor):
 
 # --------------------------------------------------------------------------- processes
 
-def _worker_main(conn) -> None:
+#: a worker sends its finished points at least this often [s] (and at the end of a chunk)
+_SEND_EVERY = 0.02
+
+
+def _worker_main(conn, running=None) -> None:
     """Body of a worker process.
 
     Messages: ``("task", task)`` sets the task of the current map; ``("run", chunk)``
-    runs it on a chunk of ``(index, point)`` and answers ``(index, outcome)`` for each
-    point as soon as it is finished (so the parent always knows which point of the chunk
-    is running); ``("ping",)`` answers ``("pong",)`` (the overhead probe); ``None`` ends
-    the worker. A task that cannot be loaded here (e.g. a function defined in a notebook,
-    which workers cannot import) makes every point answer status ``error`` with the
-    reason, instead of the worker dying over and over.
+    runs it on a chunk of ``(index, point)`` and answers lists of ``(index, outcome)`` —
+    the points finished so far, at least every ``_SEND_EVERY`` seconds and at the end of
+    the chunk; before each point it writes the point's position in the chunk to the
+    shared ``running`` value (no system call), so the parent knows which point was
+    running if the process dies; ``("ping",)`` answers ``("pong",)`` (the overhead
+    probe); ``None`` ends the worker. A task that cannot be loaded here (e.g. a function
+    defined in a notebook, which workers cannot import) makes every point answer status
+    ``error`` with the reason, instead of the worker dying over and over.
     """
     # Ctrl-C goes to the whole process group; the parent decides what to do.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -381,21 +387,31 @@ def _worker_main(conn) -> None:
             continue
         chunk = msg[1]
         if task is None:
-            for index, _ in chunk:
-                conn.send((index, {"status": "error", "message": task_error or "no task"}))
+            conn.send([(index, {"status": "error", "message": task_error or "no task"})
+                       for index, _ in chunk])
             continue
-        for (index, _), out in zip(chunk, call_chunk(task, [p for _, p in chunk]),
-                                   strict=True):
-            conn.send((index, out))
+        done: list[tuple[int, Outcome]] = []
+        last = time.perf_counter()
+        results = call_chunk(task, [p for _, p in chunk])
+        for k, (index, _) in enumerate(chunk):
+            if running is not None:
+                running.value = k
+            done.append((index, next(results)))
+            now = time.perf_counter()
+            if now - last >= _SEND_EVERY or k == len(chunk) - 1:
+                conn.send(done)
+                done, last = [], now
 
 
 class _Worker:
-    __slots__ = ("process", "conn", "items")
+    __slots__ = ("process", "conn", "items", "running", "answered")
 
-    def __init__(self, process, conn):
+    def __init__(self, process, conn, running=None):
         self.process = process
         self.conn = conn
-        self.items: deque[tuple[int, dict]] = deque()  # sent, not yet answered; [0] runs
+        self.running = running  # shared: position in the chunk of the running point
+        self.answered = 0       # points of the current chunk answered so far
+        self.items: deque[tuple[int, dict]] = deque()  # sent, not yet answered
 
     def send(self, msg) -> None:
         try:
@@ -472,10 +488,11 @@ class ProcessExecutor(Executor):
 
     Notes
     -----
-    A worker answers each point of its chunk as soon as it is finished, so the parent
-    knows which point is running: a worker that dies costs only that point (charged one
-    attempt; retried on a fresh worker up to ``retries`` times, then ``crashed``), and
-    the chunk's points it had not started go back to the queue uncharged.
+    A worker sends its finished points in small batches (every 20 ms, and at the end of
+    its chunk) and marks the point it is running in shared memory, so the parent knows
+    which point was running when a worker dies: only that point is charged (one
+    attempt; retried on a fresh worker up to ``retries`` times, then ``crashed``); the
+    chunk's other unanswered points go back to the queue uncharged.
 
     Workers are started for each :meth:`map` and stopped after it, unless the executor
     is opened (:meth:`open`, or ``with ProcessExecutor(...) as ex:``): then they live
@@ -521,11 +538,12 @@ class ProcessExecutor(Executor):
 
     def _start(self, ctx) -> _Worker:
         parent_conn, child_conn = ctx.Pipe(duplex=True)
-        proc = ctx.Process(target=_worker_main, args=(child_conn,), daemon=True,
+        running = ctx.RawValue("q", -1)
+        proc = ctx.Process(target=_worker_main, args=(child_conn, running), daemon=True,
                            name="spheroid-sweep-worker")
         proc.start()
         child_conn.close()
-        return _Worker(proc, parent_conn)
+        return _Worker(proc, parent_conn, running)
 
     def map(self, task, items, retries=2, chunk=None):
         _check_picklable(task)
@@ -554,6 +572,9 @@ class ProcessExecutor(Executor):
             for index, _ in part:
                 attempts[index] = attempts.get(index, 0) + 1
             w.items.extend(part)
+            w.answered = 0
+            if w.running is not None:
+                w.running.value = -1
             w.send(("run", part))
             return True
 
@@ -580,20 +601,26 @@ class ProcessExecutor(Executor):
                     got, eof = [], False
                     try:  # the results it sent before anything else (it may have died since)
                         while w.items and w.conn.poll():
-                            got.append(w.conn.recv())
+                            got.extend(w.conn.recv())
                     except (EOFError, OSError):
                         eof = True
                     for index, out in got:
                         w.items.popleft()
+                        w.answered += 1
                         policy.observe(out.get("wall_s"))
                         if not w.items:
                             dispatch(w)
                         yield index, out, attempts.pop(index)
                     if not w.items or not (eof or not w.process.is_alive()):
                         continue
-                    # The worker died while running w.items[0]: only that point is charged;
-                    # the chunk's points it had not started go back to the queue uncharged.
-                    (index, point), rest = w.items[0], list(w.items)[1:]
+                    # The worker died while running the point at position `running` of its
+                    # chunk: only that point is charged. The chunk's points it finished but
+                    # had not sent yet, and those it had not started, go back to the queue
+                    # uncharged.
+                    k = w.running.value - w.answered if w.running is not None else 0
+                    k = min(max(k, 0), len(w.items) - 1)
+                    items = list(w.items)
+                    (index, point), rest = items[k], items[:k] + items[k + 1:]
                     w.items.clear()
                     w.process.join(timeout=5.0)
                     reason = _exit_reason(w.process.exitcode)

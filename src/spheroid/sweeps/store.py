@@ -87,13 +87,19 @@ def fingerprint(design: Design, config: Any, task_name: str) -> dict[str, str]:
     """Hashes that identify a sweep: its design, its configuration and its task."""
     def h(x):
         return hashlib.sha256(json.dumps(_jsonable(x), sort_keys=True).encode()).hexdigest()
+    if design.values.size > 10_000:  # large: hash the values' bytes, not a JSON copy
+        values = np.ascontiguousarray(design.values, dtype="<f8")
+        d = hashlib.sha256(json.dumps(list(design.names)).encode() + values.tobytes())
+        return {"design": "bytes:" + d.hexdigest(), "config": h(config),
+                "task": h(task_name)}
     return {"design": h({"names": design.names, "values": design.values.tolist()}),
             "config": h(config), "task": h(task_name)}
 
 
 def _point_chunk(n_points: int, row_size: int) -> int:
-    # ~1 MiB chunks of float64; a single writer can afford read-modify-write of a chunk
-    return max(1, min(n_points, 256, (1 << 17) // max(1, row_size)))
+    # ~1 MiB chunks of float64, at most 4096 points (a 10⁶-point sweep: ~250 chunks per
+    # variable, not 4,000 files); the single writer can afford read-modify-write of a chunk
+    return max(1, min(n_points, 4096, (1 << 17) // max(1, row_size)))
 
 
 class ResultsStore:
@@ -187,9 +193,11 @@ class ResultsStore:
             "wall_s": ("point", np.full(n, np.nan)),
         }
         enc: dict[str, Any] = {}
-        for name, (dims, dtype) in outputs.items():
-            shape = tuple(len(coords[d]) for d in dims)
-            data_vars[name] = (("point",) + tuple(dims), _empty((n,) + shape, dtype))
+        # the outputs (R on (point, time), profiles, ...) are created after the dataset
+        # as empty Zarr arrays: no NaN-filled copy of the whole sweep is ever in memory
+        big = {name: (("point",) + tuple(dims),
+                      (n,) + tuple(len(coords[d]) for d in dims))
+               for name, (dims, _dtype) in outputs.items()}
         c: dict[str, Any] = {"point": np.arange(n)}
         for j, name in enumerate(design.names):
             c[name] = ("point", design.values[:, j].copy())
@@ -230,6 +238,11 @@ class ResultsStore:
         tmp = path.with_name(f".{path.name}.creating-{uuid.uuid4().hex[:8]}")
         try:
             _to_zarr(ds, tmp, mode="w", encoding=enc)
+            coord_names = " ".join(design.names)
+            for name, (dims, shape) in big.items():
+                va = {str(k): str(v) for k, v in (variable_attrs or {}).get(name, {}).items()}
+                _create_empty(tmp, name, dims, shape, coord_names, va)
+            _consolidate(tmp)
             if path.exists():
                 path.rmdir()  # an empty directory (checked by the caller)
             os.rename(tmp, path)
@@ -353,20 +366,15 @@ class ResultsStore:
         return self._array(name)
 
     def _add_variable(self, name: str, v: np.ndarray) -> None:
-        import xarray as xr
-
         dims: tuple[str, ...] = ("point",)
         shape: tuple[int, ...] = (self.n_points,)
         if v.ndim == 1:
             dim = f"{name}_index"
             dims += (dim,)
             shape += (v.size,)
-        dtype = np.float64 if v.dtype.kind in "biuf" else v.dtype
-        var = xr.Variable(dims, _empty(shape, dtype))
-        ds = xr.Dataset({name: var})
-        row = int(np.prod(shape[1:])) if len(shape) > 1 else 1
-        enc = {name: {"chunks": (_point_chunk(self.n_points, row),) + shape[1:]}}
-        _to_zarr(ds, self.path, mode="a", encoding=enc)
+        swept = " ".join(json.loads(self.group.attrs.get("swept", "[]")))
+        _create_empty(self.path, name, dims, shape, swept, {})
+        _consolidate(self.path)
         zarr = _require_zarr()
         self.group = zarr.open_group(str(self.path), mode="r+")
         self._arrays.clear()
@@ -389,11 +397,31 @@ def _to_zarr(ds, path, **kw) -> None:
         ds.to_zarr(str(path), consolidated=True, **kw)
 
 
-def _empty(shape, dtype) -> np.ndarray:
-    dtype = np.dtype(dtype)
-    if dtype.kind == "f":
-        return np.full(shape, np.nan, dtype=dtype)
-    return np.zeros(shape, dtype=np.float64) * np.nan
+def _create_empty(path, name: str, dims: tuple[str, ...], shape: tuple[int, ...],
+                  coordinates: str, attrs: Mapping[str, str]) -> None:
+    """An all-NaN float64 output array of the store, as xarray would write it, without
+    data: Zarr leaves chunks that were never written out and reads them as the fill
+    value, so creating R for 10⁶ points costs metadata only."""
+    zarr = _require_zarr()
+    group = zarr.open_group(str(path), mode="r+")
+    row = int(np.prod(shape[1:])) if len(shape) > 1 else 1
+    chunks = (_point_chunk(shape[0], row),) + tuple(shape[1:])
+    attributes = {**attrs, **({"coordinates": coordinates} if coordinates else {})}
+    if getattr(getattr(group, "metadata", None), "zarr_format", 2) >= 3:
+        group.create_array(name, shape=shape, chunks=chunks, dtype="float64",
+                           fill_value=np.nan, dimension_names=list(dims),
+                           attributes=attributes)
+    else:  # zarr-python 2 / format 2: xarray reads the dimensions from an attribute
+        arr = group.create_dataset(name, shape=shape, chunks=chunks, dtype="float64",
+                                   fill_value=np.nan)
+        arr.attrs.update({**attributes, "_ARRAY_DIMENSIONS": list(dims)})
+
+
+def _consolidate(path) -> None:
+    zarr = _require_zarr()
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Consolidated metadata")
+        zarr.consolidate_metadata(str(path))
 
 
 def _fit(value: Any, shape: tuple[int, ...]) -> np.ndarray | float:

@@ -27,7 +27,8 @@ from ..solution import FIELD_INFO
 from ..solvers.grid import make_grid
 from ..solvers.options import SolverOptions
 
-__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task"]
+__all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
+           "StandInTask"]
 
 _VARYING = varying_names()
 #: tumour parameters a point can set (the fields of Parameters, and L = sqrt(D))
@@ -370,3 +371,39 @@ def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = ()) -> None
 def null_task(point: dict[str, float]) -> dict[str, Any]:
     """Near-zero-cost task (measures the engine's scheduling overhead per point)."""
     return {"value": 0.0}
+
+
+@dataclass(frozen=True)
+class StandInTask:
+    """A near-zero-cost stand-in with the outputs of a simulation: measures the engine and
+    its store at scale (memory, per-point overhead) where the physics would take hours.
+
+    Returns ``R`` on ``n_time`` daily times, ``R(t) = 50 (1 + s t / 10)`` with ``s`` the
+    sum of the point's values, ``R_final`` and a ``status``/``message`` like a
+    simulation's; :meth:`batch` fills preallocated arrays as
+    :meth:`SimulationTask.batch` does.
+    """
+
+    n_time: int = 26
+
+    sweep_name = "spheroid.sweeps.stand-in"
+
+    @property
+    def output_coords(self) -> dict[str, np.ndarray]:
+        return {"time": np.arange(self.n_time, dtype=float)}
+
+    @property
+    def output_dims(self) -> dict[str, tuple[tuple[str, ...], Any]]:
+        return {"R": (("time",), np.float64), "R_final": ((), np.float64)}
+
+    def __call__(self, point: dict[str, float]) -> dict[str, Any]:
+        return next(self.batch([point]))
+
+    def batch(self, points):
+        points = list(points)
+        t = np.arange(self.n_time, dtype=float)
+        R = np.empty((len(points), self.n_time))
+        for j, p in enumerate(points):
+            R[j] = 50.0 * (1.0 + float(sum(p.values())) * t / 10.0)
+            yield {"status": "success", "message": "stand-in", "R": R[j],
+                   "R_final": float(R[j, -1])}
