@@ -1,26 +1,34 @@
-"""Throughput of the sweep engine: simulations per second with each executor.
+"""Throughput of the sweep engine against worker count, before and after chunking.
 
-Runs the same sweep of simulations (a grid over k and c_H, Table 1 incompressible,
-gel-confined growth from R0 = 50 µm: with the compiled backend the paper's 25-day gel
-experiment at the default N = 100, with the numpy fallback a short N = 16, 2-day run)
-with the serial, process and Dask (local cluster) executors into fresh Zarr stores, and a
-sweep of a near-zero-cost task (``null_task``) to measure the engine's scheduling overhead
-per point (executor round trip + store write).
+The sweep: a grid over k and c_H of Table 1 incompressible gel-confined growth (R0 =
+50 µm, 25 days) at the settings of 10⁻⁴ accuracy (``settings.json``, case t1-inc-gel0.7:
+made by ``accuracy.py``). Measured in one run:
 
-The serial executor is the baseline measured in the same run. The first use of the process
-executor in a Python process starts its fork server (~1 s: it imports spheroid and loads
-the compiled solver once for all workers); that one-off is printed on its own line.
-The mean time of one simulation *inside* its worker is printed too: when it exceeds the
-serial figure, the workers were competing for cores (other load on the machine), not
-waiting on the engine.
+* the single-simulation time *t₁* (median of timed calls in this process) — the
+  reference: the target is ≥ 1.8 / *t₁* simulations/s on 2 processes;
+* the serial engine (same points, into a store);
+* the process pool and a Dask local cluster with 1 and 2 workers, *before* (one point
+  per task, the engine's behaviour without chunks) and *after* (automatic chunks), and
+  both executors at the *same* fixed chunk size; every store bitwise equal to the serial
+  one;
+* the per-task overhead *o* of each executor (the probe: the fastest round trip of an
+  empty task) and the parent's cost per point *p* (a near-zero-cost task through the
+  engine and store);
+* a cost model fitted from those figures that predicts larger worker counts:
+
+      throughput(W, n) = min( W / (c + o / n),  1 / p )
+
+  with *c* the cost of a simulation inside a worker, *n* the chunk size: W workers each
+  pay o once per chunk, and the single parent (results, store) caps the rate at 1 / p.
 
 Usage::
 
-    python benchmarks/sweep_throughput.py            # 1,000 points, 2 workers
-    python benchmarks/sweep_throughput.py --quick    # 100 points
+    python benchmarks/sweep_throughput.py            # 1,000 points
+    python benchmarks/sweep_throughput.py --quick    # 200 points
     python benchmarks/sweep_throughput.py --json out.json
 
-Timings on a shared machine are unreliable; rerun on a quiet one.
+Timings on a machine shared with other work are not meaningful (the load average is
+printed at the start and end); rerun on a quiet one.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import sys
 import tempfile
 import time
@@ -36,143 +45,198 @@ from pathlib import Path
 
 import numpy as np
 
+_HERE = Path(__file__).resolve().parent
+_SRC = _HERE.parent / "src"
+if (_SRC / "spheroid").is_dir() and str(_SRC) not in sys.path:
+    sys.path.insert(0, str(_SRC))
 
-def _backend() -> str:
-    try:
-        import spheroid.solvers.fast  # noqa: F401
-        return "numba"
-    except ImportError:
-        return "numpy"
+_CASE = "t1-inc-gel0.7"
 
 
-def _task(n_grid: int, t_end: float, backend: str):
+def _settings(tol: str) -> dict:
+    s = json.loads((_HERE / "settings.json").read_text())[_CASE]["settings"][tol]
+    return {"N": int(s["N"]), "dt_max": float(s["dt_max"]), "rel_error": s["rel_error"]}
+
+
+def _task(N: int, dt_max: float):
     from spheroid.sweeps import SimulationTask
 
     base = {"model": "incompressible", "parameter_set": "table1-incompressible",
             "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
-            "time": {"t_end": t_end, "output_interval": 1.0},
-            "solver": {"N": n_grid, "backend": backend}}
+            "time": {"t_end": 25.0, "output_interval": 1.0},
+            "solver": {"N": N, "dt_max": dt_max}}
     return SimulationTask.from_config(base, names=("k", "c_H"))
 
 
 def _design(n_points: int):
     from spheroid.sweeps import grid
 
-    n_c = 25 if n_points >= 250 else 10
-    n_k = n_points // n_c
-    return grid({"k": {"min": 1.5, "max": 3.5, "num": n_k},
+    n_c = 20 if n_points >= 200 else 10
+    return grid({"k": {"min": 1.5, "max": 3.5, "num": max(1, n_points // n_c)},
                  "c_H": {"min": 0.1, "max": 0.82, "num": n_c}})
 
 
-def _executor(name: str, workers: int):
+def _executor(kind: str, workers: int, chunk):
     from spheroid.sweeps import DaskExecutor, ProcessExecutor, SerialExecutor
 
-    if name == "serial":
-        return SerialExecutor()
-    if name == "process":
-        return ProcessExecutor(workers)
-    return DaskExecutor(workers=workers)
+    if kind == "serial":
+        return SerialExecutor(chunk)
+    if kind == "process":
+        return ProcessExecutor(workers, chunk=chunk)
+    return DaskExecutor(workers=workers, chunk=chunk)
 
 
-def _run(task, design, executor, folder: Path, label: str) -> dict:
+def _sweep(task, design, ex, store: Path) -> dict:
+    """One sweep; the executor is opened first so that starting workers or a cluster is
+    timed apart from the sweep."""
     from spheroid.sweeps import open_results, run_sweep
 
-    store = folder / f"{label}.zarr"
     t0 = time.perf_counter()
-    s = run_sweep(task, design, store, executor=executor, progress=False)
-    wall = time.perf_counter() - t0
-    in_worker = float(np.nanmean(open_results(store).wall_s.values))
-    return {"points": s.n_run, "wall_s": wall, "per_s": s.n_run / wall,
-            "failed": s.n_failed, "in_worker_s": in_worker}
+    if hasattr(ex, "open"):
+        ex.open()
+        if ex.name == "process":  # start the workers now: a null map
+            from spheroid.sweeps import null_task
+
+            list(ex.map(null_task, [(i, {}) for i in range(ex.workers)], 0, 1))
+            ex.chunk.cost = None  # forget the null task's cost
+            ex.chunk.largest = 0
+    t1 = time.perf_counter()
+    s = run_sweep(task, design, store, executor=ex, progress=False)
+    wall = time.perf_counter() - t1
+    ds = open_results(store)
+    out = {"points": s.n_run, "wall_s": wall, "per_s": s.n_run / wall,
+           "failed": s.n_failed, "startup_s": t1 - t0,
+           "in_worker_ms": 1e3 * float(np.nanmean(ds.wall_s.values)),
+           "overhead_ms": 1e3 * ex.chunk.overhead if ex.chunk.overhead else None,
+           "largest_chunk": ex.chunk.largest, "executor": s.executor}
+    if hasattr(ex, "close"):
+        ex.close()
+    return out
 
 
-def _null_runs(executor_name, workers, design, folder, label, repeat):
-    """Fastest of ``repeat`` null sweeps (the least disturbed by other load)."""
-    from spheroid.sweeps import null_task
+def _same(a: Path, b: Path) -> bool:
+    from spheroid.sweeps import open_results
 
-    runs = [_run(null_task, design, _executor(executor_name, workers), folder,
-                 f"{label}-{r}") for r in range(repeat)]
-    return min(runs, key=lambda r: r["wall_s"])
+    x, y = open_results(a), open_results(b)
+    return all(np.array_equal(x[v].values, y[v].values, equal_nan=True)
+               for v in ("R", "R_final", "R_max", "n_steps")) and \
+        bool((x.status.values == y.status.values).all())
+
+
+def _single_time(task, design, repeats: int) -> float:
+    pts = [design.point(i) for i in np.linspace(0, len(design) - 1, repeats).astype(int)]
+    times = []
+    for p in pts:
+        t0 = time.perf_counter()
+        task(p)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _parent_cost(folder: Path, n: int) -> float:
+    """Seconds per point the parent spends (results, store) on a near-zero-cost task."""
+    from spheroid.sweeps import ProcessExecutor, StandInTask, grid, run_sweep
+
+    ex = ProcessExecutor(2)
+    d = grid({"a": np.arange(float(n))})
+    t0 = time.perf_counter()
+    run_sweep(StandInTask(), d, folder / "parent.zarr", executor=ex, progress=False)
+    return (time.perf_counter() - t0) / n
+
+
+def model(W: int, c: float, o: float, n: int, p: float) -> float:
+    """Predicted simulations/s of W workers (see the module docstring)."""
+    return min(W / (c + o / max(1, n)), 1.0 / p)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="100 points instead of 1,000")
+    ap.add_argument("--quick", action="store_true", help="200 points instead of 1,000")
     ap.add_argument("--points", type=int, default=None)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--N", type=int, default=None, help="grid intervals of each simulation "
-                    "(default 100 with the compiled backend, 16 with numpy)")
-    ap.add_argument("--t-end", type=float, default=None, help="days per simulation "
-                    "(default 25 with the compiled backend, 2 with numpy)")
-    ap.add_argument("--executors", default="serial,process,dask")
-    ap.add_argument("--repeat", type=int, default=2, help="null sweeps per size (fastest "
-                    "kept)")
+    ap.add_argument("--tol", default="1e-04", help="accuracy of settings.json (1e-03, "
+                    "1e-04)")
+    ap.add_argument("--executors", default="process,dask")
+    ap.add_argument("--same-chunk", type=int, default=32,
+                    help="fixed chunk size of the like-for-like comparison")
     ap.add_argument("--json", default=None, help="also write the figures to this file")
     args = ap.parse_args(argv)
-    n_points = args.points or (100 if args.quick else 1000)
+    n_points = args.points or (200 if args.quick else 1000)
+    st = _settings(args.tol)
+    task, design = _task(st["N"], st["dt_max"]), _design(n_points)
     executors = [e.strip() for e in args.executors.split(",") if e.strip()]
-    backend = _backend()
-    if args.N is None:
-        args.N = 100 if backend == "numba" else 16
-    if args.t_end is None:
-        args.t_end = 25.0 if backend == "numba" else 2.0
-    task = _task(args.N, args.t_end, backend)
-    design = _design(n_points)
-    from spheroid.sweeps import grid
-
-    null_design = grid({"x": np.arange(float(len(design)))})
-    n_small = max(2, len(design) // 20)
-    small_design = grid({"x": np.arange(float(n_small))})
-    results: dict = {"points": len(design), "workers": args.workers, "backend": backend,
-                     "N": args.N, "t_end": args.t_end, "cpu_count": os.cpu_count(),
-                     "python": platform.python_version(),
-                     "loadavg_start": os.getloadavg(), "executors": {}}
+    res: dict = {"points": len(design), "accuracy": args.tol, "settings": st,
+                 "case": _CASE, "cpu_count": os.cpu_count(),
+                 "python": platform.python_version(), "loadavg_start": os.getloadavg(),
+                 "runs": {}}
+    print(f"load average at start: {res['loadavg_start']} on {os.cpu_count()} cores",
+          flush=True)
     with tempfile.TemporaryDirectory(prefix="sweep-bench-") as tmp:
         folder = Path(tmp)
-        # warm up this process (imports of xarray/zarr, the solver's JIT) so that the
-        # serial baseline is not charged for them
-        task(design.point(0))
-        _run(task, grid({"k": [2.5], "c_H": [0.3]}), _executor("serial", 1), folder, "warm")
-        if "process" in executors:
-            from spheroid.sweeps import ProcessExecutor, null_task
-
-            t0 = time.perf_counter()
-            list(ProcessExecutor(1).map(null_task, [(0, {})]))
-            results["fork_server_start_s"] = time.perf_counter() - t0
-            print(f"process executor fork server start (once per Python process, not in "
-                  f"the figures below): {results['fork_server_start_s']:.2f} s", flush=True)
-        for name in executors:
-            sim = _run(task, design, _executor(name, args.workers), folder, f"sim-{name}")
-            null = _null_runs(name, args.workers, null_design, folder, f"null-{name}",
-                              args.repeat)
-            small = _null_runs(name, args.workers, small_design, folder, f"small-{name}",
-                               args.repeat)
-            # wall(n) = start-up + n * overhead: two null sweeps give both
-            overhead = (null["wall_s"] - small["wall_s"]) / (null["points"] - small["points"])
-            startup = max(0.0, small["wall_s"] - small["points"] * overhead)
-            steady = sim["points"] / max(1e-9, sim["wall_s"] - startup)
-            results["executors"][name] = {
-                "simulations": sim, "null": null, "null_small": small,
-                "overhead_ms_per_point": 1e3 * overhead, "startup_s": startup,
-                "sims_per_s_excluding_startup": steady}
-            print(f"{name:8s} {sim['points']} sims in {sim['wall_s']:7.2f} s = "
-                  f"{sim['per_s']:7.1f} sims/s end to end ({steady:7.1f} without the "
-                  f"{startup:.2f} s start-up; {sim['failed']} failed; "
-                  f"{1e3 * sim['in_worker_s']:.1f} ms per sim inside the worker); "
-                  f"scheduling overhead {1e3 * overhead:6.2f} ms/point", flush=True)
-    base = results["executors"].get("serial")
-    if base:
-        for r in results["executors"].values():
-            r["speedup_vs_serial"] = r["simulations"]["per_s"] / base["simulations"]["per_s"]
-        print("speed-up vs serial: " + ", ".join(
-            f"{n} {r['speedup_vs_serial']:.2f}x" for n, r in results["executors"].items()))
-    serial_cost = base["simulations"]["wall_s"] / base["simulations"]["points"] if base else 0
-    print(f"one simulation (serial): {1e3 * serial_cost:.1f} ms; backend {backend}, "
-          f"N = {args.N}, t_end = {args.t_end} d; load average at start "
-          f"{results['loadavg_start'][0]:.2f} on {os.cpu_count()} cores")
-    results["loadavg_end"] = os.getloadavg()
+        task(design.point(0))  # compiled solver loaded, imports done
+        t1 = _single_time(task, design, 60)
+        res["single_simulation_s"] = t1
+        print(f"one simulation ({_CASE}, accuracy {args.tol}: N = {st['N']}, dt_max = "
+              f"{st['dt_max']:.4f}): {1e3 * t1:.2f} ms -> reference 1/t1 = {1 / t1:.1f} "
+              f"sims/s", flush=True)
+        ref = folder / "serial.zarr"
+        r = _sweep(task, design, _executor("serial", 1, None), ref)
+        res["runs"]["serial"] = r
+        print(f"serial engine: {r['per_s']:7.1f} sims/s", flush=True)
+        plans = [(kind, w, chunk) for kind in executors for w in (1, 2)
+                 for chunk in (1, None)]
+        plans += [(kind, 2, args.same_chunk) for kind in executors]
+        for kind, w, chunk in plans:
+            label = f"{kind}-{w}-{'auto' if chunk is None else chunk}"
+            store = folder / f"{label}.zarr"
+            r = _sweep(task, design, _executor(kind, w, chunk), store)
+            r["bitwise_equal_serial"] = _same(ref, store)
+            res["runs"][label] = r
+            print(f"{kind:8s} {w} worker(s), chunk {'auto' if chunk is None else chunk:>4}: "
+                  f"{r['per_s']:7.1f} sims/s = {r['per_s'] * t1:5.2f} / t1 "
+                  f"({r['per_s'] / w:6.1f} per worker; in-worker "
+                  f"{r['in_worker_ms']:.2f} ms/sim; overhead "
+                  f"{r['overhead_ms'] if r['overhead_ms'] is not None else float('nan'):.2f}"
+                  f" ms/task, largest chunk {r['largest_chunk']}; start-up "
+                  f"{r['startup_s']:.1f} s; bitwise = serial: {r['bitwise_equal_serial']})",
+                  flush=True)
+        p = _parent_cost(folder, 20_000)
+        res["parent_cost_ms_per_point"] = 1e3 * p
+    runs = res["runs"]
+    print(f"parent (results + store) per point: {1e3 * p:.3f} ms -> cap "
+          f"{1 / p:,.0f} points/s")
+    verdict = {}
+    if "process-2-auto" in runs:
+        ratio = runs["process-2-auto"]["per_s"] * t1
+        verdict["process_2_vs_reference"] = ratio
+        print(f"process pool, 2 workers, automatic chunks: {ratio:.2f} x 1/t1 "
+              f"(target >= 1.8); before chunking (chunk 1): "
+              f"{runs['process-2-1']['per_s'] * t1:.2f} x")
+    if "dask-2-auto" in runs and "process-2-auto" in runs:
+        d = runs["dask-2-auto"]["per_s"] / runs["process-2-auto"]["per_s"]
+        same = (runs[f"dask-2-{args.same_chunk}"]["per_s"]
+                / runs[f"process-2-{args.same_chunk}"]["per_s"])
+        verdict.update(dask_vs_process_auto=d, dask_vs_process_same_chunk=same)
+        print(f"Dask local cluster / process pool, 2 workers: automatic chunks {d:.2f}, "
+              f"same chunk {args.same_chunk}: {same:.2f} (target >= 0.90); Dask before "
+              f"chunking (chunk 1): {runs['dask-2-1']['per_s'] * t1:.2f} x 1/t1")
+    # the cost model, from the 2-worker runs with automatic chunks
+    pred = {}
+    for kind in executors:
+        r = runs.get(f"{kind}-2-auto")
+        if not r or r["overhead_ms"] is None:
+            continue
+        c, o, n = 1e-3 * r["in_worker_ms"], 1e-3 * r["overhead_ms"], r["largest_chunk"]
+        pred[kind] = {W: model(W, c, o, n, p) for W in (1, 2, 4, 8, 16, 64, 256, 1024)}
+        measured = ", ".join(f"W={w}: {runs[f'{kind}-{w}-auto']['per_s']:.0f} measured / "
+                             f"{model(w, c, o, n, p):.0f} predicted" for w in (1, 2))
+        print(f"cost model {kind} (c = {1e3 * c:.2f} ms, o = {1e3 * o:.3f} ms, n = {n}, "
+              f"p = {1e3 * p:.3f} ms): {measured}; predicted " + ", ".join(
+                  f"W={W}: {v:,.0f}" for W, v in pred[kind].items() if W > 2) + " sims/s")
+    res["verdict"], res["model_predictions"] = verdict, pred
+    res["loadavg_end"] = os.getloadavg()
+    print(f"load average at end: {res['loadavg_end']}")
     if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=2))
+        Path(args.json).write_text(json.dumps(res, indent=2))
     return 0
 
 

@@ -195,6 +195,7 @@ class ChunkPolicy:
         self.target, self.max_seconds, self.per_worker = target, max_seconds, per_worker
         self.cost: float | None = None      # mean seconds per point (in the worker)
         self.overhead: float | None = None  # seconds per task (executor round trip)
+        self.largest = 0                    # largest chunk handed out so far
         self._n = 0
 
     @property
@@ -216,6 +217,11 @@ class ChunkPolicy:
 
     def size(self, remaining: int | None = None, workers: int = 1) -> int:
         """Points of the next task."""
+        n = self._size(remaining, workers)
+        self.largest = max(self.largest, n)
+        return n
+
+    def _size(self, remaining: int | None, workers: int) -> int:
         if self.fixed is not None:
             return self.fixed
         if self.cost is None:
