@@ -75,6 +75,7 @@ nav:
       - Posterior inference (spheroid infer): inference.md
       - Growth laws: growth-laws.md
       - Sweeps at scale (spheroid sweep): sweeps.md
+      - Running on a cluster (SLURM, PBS): cluster.md
       - Equilibrium radii: equilibrium.md
       - Axisymmetric growth: axisymmetric.md
       - The compressible model: compressible.md

@@ -31,7 +31,12 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
+# one core per process (as benchmarks/run.py): threaded BLAS would spin in workers
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+             "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 _SRC = Path(__file__).resolve().parent.parent / "src"
 if (_SRC / "spheroid").is_dir() and str(_SRC) not in sys.path:

@@ -43,7 +43,12 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+# one core per process (as benchmarks/run.py): threaded BLAS would spin in workers
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+             "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 _HERE = Path(__file__).resolve().parent
 _SRC = _HERE.parent / "src"
