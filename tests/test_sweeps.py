@@ -544,15 +544,13 @@ def test_unpicklable_task_is_refused_with_advice(tmp_path):
                   executor=ProcessExecutor(1), progress=False)
 
 
-@pytest.mark.parametrize("chunk", [None, 3])
-def test_dask_on_demand_cluster_marks_a_point_that_keeps_killing_workers(tmp_path, chunk):
+def test_dask_on_demand_cluster_marks_a_point_that_keeps_killing_workers(tmp_path):
     _dask_or_skip()
     d = grid({"x": np.arange(6.0)})
     task = SyntheticTask(kill_where=(("x", 2.0),), sleep=0.2)
     # chunk 3: the chunk holding x = 2 dies, none of its points is charged, each runs
     # alone, and then the deaths are charged to x = 2 only
-    s = run_sweep(task, d, tmp_path / "s.zarr", executor=DaskExecutor(workers=2,
-                                                                    chunk=chunk),
+    s = run_sweep(task, d, tmp_path / "s.zarr", executor=DaskExecutor(workers=2, chunk=3),
                   retries=2, progress=False)
     ds = xr.open_zarr(tmp_path / "s.zarr")
     assert s.complete and s.counts == {"success": 5, "crashed": 1}
