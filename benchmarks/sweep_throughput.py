@@ -8,7 +8,8 @@ made by ``accuracy.py``). Measured in one run:
   reference: the target is ≥ 1.8 / *t₁* simulations/s on 2 processes;
 * the serial engine (same points, into a store);
 * the process pool and a Dask local cluster with 1 and 2 workers, *before* (one point
-  per task, the engine's behaviour without chunks) and *after* (automatic chunks), and
+  per task and no prefetch: the engine's behaviour without chunks) and *after*
+  (automatic chunks, the next chunk sent while a worker runs its current one), and
   both executors at the *same* fixed chunk size; every store bitwise equal to the serial
   one;
 * the per-task overhead *o* of each executor (the probe: the fastest round trip of an
@@ -187,16 +188,22 @@ def main(argv: list[str] | None = None) -> int:
         r = _sweep(task, design, _executor("serial", 1, None), ref)
         res["runs"]["serial"] = r
         print(f"serial engine: {r['per_s']:7.1f} sims/s", flush=True)
+        from spheroid.sweeps import ChunkPolicy
+
+        # before: one point per task, a worker idle until the parent sends the next
+        # (the engine without chunks); after: automatic chunks
         plans = [(kind, w, chunk) for kind in executors for w in (1, 2)
-                 for chunk in (1, None)]
+                 for chunk in ("before", None)]
         plans += [(kind, 2, args.same_chunk) for kind in executors]
         for kind, w, chunk in plans:
             label = f"{kind}-{w}-{'auto' if chunk is None else chunk}"
+            if chunk == "before":
+                chunk = ChunkPolicy(1, prefetch=False)
             store = folder / f"{label}.zarr"
             r = _sweep(task, design, _executor(kind, w, chunk), store)
             r["bitwise_equal_serial"] = _same(ref, store)
             res["runs"][label] = r
-            print(f"{kind:8s} {w} worker(s), chunk {'auto' if chunk is None else chunk:>4}: "
+            print(f"{kind:8s} {w} worker(s), chunk {label.split('-', 2)[2]:>6}: "
                   f"{r['per_s']:7.1f} sims/s = {r['per_s'] * t1:5.2f} / t1 "
                   f"({r['per_s'] / w:6.1f} per worker; in-worker "
                   f"{r['in_worker_ms']:.2f} ms/sim; overhead "
@@ -214,8 +221,8 @@ def main(argv: list[str] | None = None) -> int:
         ratio = runs["process-2-auto"]["per_s"] * t1
         verdict["process_2_vs_reference"] = ratio
         print(f"process pool, 2 workers, automatic chunks: {ratio:.2f} x 1/t1 "
-              f"(target >= 1.8); before chunking (chunk 1): "
-              f"{runs['process-2-1']['per_s'] * t1:.2f} x")
+              f"(target >= 1.8); before chunking: "
+              f"{runs['process-2-before']['per_s'] * t1:.2f} x")
     if "dask-2-auto" in runs and "process-2-auto" in runs:
         d = runs["dask-2-auto"]["per_s"] / runs["process-2-auto"]["per_s"]
         same = (runs[f"dask-2-{args.same_chunk}"]["per_s"]
@@ -223,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         verdict.update(dask_vs_process_auto=d, dask_vs_process_same_chunk=same)
         print(f"Dask local cluster / process pool, 2 workers: automatic chunks {d:.2f}, "
               f"same chunk {args.same_chunk}: {same:.2f} (target >= 0.90); Dask before "
-              f"chunking (chunk 1): {runs['dask-2-1']['per_s'] * t1:.2f} x 1/t1")
+              f"chunking: {runs['dask-2-before']['per_s'] * t1:.2f} x 1/t1")
     # the cost model, from the 2-worker runs with automatic chunks
     pred = {}
     for kind in executors:

@@ -178,10 +178,14 @@ class ChunkPolicy:
         Largest expected work of one chunk [s], default 2.
     per_worker : int
         Least number of chunks per worker over the remaining points, default 4.
+    prefetch : bool
+        Process pool: send a worker its next chunk while it runs the current one (so it
+        never waits for the parent between chunks); default True. ``ChunkPolicy(1,
+        prefetch=False)`` is the engine without chunks: one point per worker at a time.
     """
 
     def __init__(self, size: int | None = None, *, target: float = 0.02,
-                 max_seconds: float = 2.0, per_worker: int = 4):
+                 max_seconds: float = 2.0, per_worker: int = 4, prefetch: bool = True):
         if size is not None and (isinstance(size, bool) or not isinstance(size, int)
                                  or size < 1):
             raise ConfigError(f"chunk size must be a positive integer (points per task) or "
@@ -193,6 +197,7 @@ class ChunkPolicy:
             raise ConfigError(f"chunk 'max_seconds' must be > 0, got {max_seconds!r}")
         self.fixed = size
         self.target, self.max_seconds, self.per_worker = target, max_seconds, per_worker
+        self.prefetch = prefetch
         self.cost: float | None = None      # mean seconds per point (in the worker)
         self.overhead: float | None = None  # seconds per task (executor round trip)
         self.largest = 0                    # largest chunk handed out so far
@@ -359,8 +364,8 @@ def _worker_main(conn, running=None) -> None:
     Messages: ``("task", task)`` sets the task of the current map; ``("run", chunk)``
     runs it on a chunk of ``(index, point)`` and answers lists of ``(index, outcome)`` —
     the points finished so far, at least every ``_SEND_EVERY`` seconds and at the end of
-    the chunk; before each point it writes the point's position in the chunk to the
-    shared ``running`` value (no system call), so the parent knows which point was
+    the chunk; before each point it writes the point's index to the shared ``running``
+    value (no system call), so the parent knows which point was
     running if the process dies; ``("ping",)`` answers ``("pong",)`` (the overhead
     probe); ``None`` ends the worker. A task that cannot be loaded here (e.g. a function
     defined in a notebook, which workers cannot import) makes every point answer status
@@ -401,7 +406,7 @@ def _worker_main(conn, running=None) -> None:
         results = call_chunk(task, [p for _, p in chunk])
         for k, (index, _) in enumerate(chunk):
             if running is not None:
-                running.value = k
+                running.value = index
             done.append((index, next(results)))
             now = time.perf_counter()
             if now - last >= _SEND_EVERY or k == len(chunk) - 1:
@@ -410,13 +415,13 @@ def _worker_main(conn, running=None) -> None:
 
 
 class _Worker:
-    __slots__ = ("process", "conn", "items", "running", "answered")
+    __slots__ = ("process", "conn", "items", "running", "last")
 
     def __init__(self, process, conn, running=None):
         self.process = process
         self.conn = conn
-        self.running = running  # shared: position in the chunk of the running point
-        self.answered = 0       # points of the current chunk answered so far
+        self.running = running  # shared: index of the point the worker runs
+        self.last = 0           # size of the last chunk sent
         self.items: deque[tuple[int, dict]] = deque()  # sent, not yet answered
 
     def send(self, msg) -> None:
@@ -494,11 +499,12 @@ class ProcessExecutor(Executor):
 
     Notes
     -----
-    A worker sends its finished points in small batches (every 20 ms, and at the end of
-    its chunk) and marks the point it is running in shared memory, so the parent knows
-    which point was running when a worker dies: only that point is charged (one
-    attempt; retried on a fresh worker up to ``retries`` times, then ``crashed``); the
-    chunk's other unanswered points go back to the queue uncharged.
+    A worker holds its current chunk and the next one (``ChunkPolicy.prefetch``), sends
+    its finished points in small batches (every 20 ms, and at the end of a chunk) and
+    marks the point it is running in shared memory, so the parent knows which point was
+    running when a worker dies: only that point is charged (one attempt; retried on a
+    fresh worker up to ``retries`` times, then ``crashed``); the worker's other
+    unanswered points go back to the queue uncharged.
 
     Workers are started for each :meth:`map` and stopped after it, unless the executor
     is opened (:meth:`open`, or ``with ProcessExecutor(...) as ex:``): then they live
@@ -578,11 +584,15 @@ class ProcessExecutor(Executor):
             for index, _ in part:
                 attempts[index] = attempts.get(index, 0) + 1
             w.items.extend(part)
-            w.answered = 0
-            if w.running is not None:
-                w.running.value = -1
+            w.last = len(part)
             w.send(("run", part))
             return True
+
+        def feed(w: _Worker) -> None:
+            # the next chunk is sent before the current one ends, so a worker never
+            # waits for the parent between chunks (unless the policy says not to)
+            while len(w.items) <= (w.last if policy.prefetch else 0) and dispatch(w):
+                pass
 
         def worker() -> _Worker:
             w = spare.pop() if spare else self._start(ctx)
@@ -595,7 +605,7 @@ class ProcessExecutor(Executor):
         clean = False
         try:
             while len(workers) < self.workers and src:
-                dispatch(worker())
+                feed(worker())
             while True:
                 busy = [w for w in workers if w.items]
                 if not busy:
@@ -612,20 +622,17 @@ class ProcessExecutor(Executor):
                         eof = True
                     for index, out in got:
                         w.items.popleft()
-                        w.answered += 1
                         policy.observe(out.get("wall_s"))
-                        if not w.items:
-                            dispatch(w)
+                        feed(w)
                         yield index, out, attempts.pop(index)
                     if not w.items or not (eof or not w.process.is_alive()):
                         continue
-                    # The worker died while running the point at position `running` of its
-                    # chunk: only that point is charged. The chunk's points it finished but
-                    # had not sent yet, and those it had not started, go back to the queue
-                    # uncharged.
-                    k = w.running.value - w.answered if w.running is not None else 0
-                    k = min(max(k, 0), len(w.items) - 1)
+                    # The worker died while running the point `running`: only that point
+                    # is charged. Its points finished but not sent yet, and those it had not
+                    # started, go back to the queue uncharged.
                     items = list(w.items)
+                    now = w.running.value if w.running is not None else None
+                    k = next((j for j, (i, _) in enumerate(items) if i == now), 0)
                     (index, point), rest = items[k], items[:k] + items[k + 1:]
                     w.items.clear()
                     w.process.join(timeout=5.0)
@@ -641,7 +648,7 @@ class ProcessExecutor(Executor):
                     else:
                         src.again.appendleft((index, point))
                     if src:
-                        dispatch(worker())
+                        feed(worker())
                     if give_up:
                         yield index, _crashed(n, reason + " while running this point"), n
             clean = True
