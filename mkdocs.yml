@@ -76,6 +76,7 @@ nav:
       - Growth laws: growth-laws.md
       - Structure (beyond the radius): structure.md
       - Sweeps at scale (spheroid sweep): sweeps.md
+      - Running on a cluster (SLURM, PBS): cluster.md
       - Equilibrium radii: equilibrium.md
       - Axisymmetric growth: axisymmetric.md
       - The compressible model: compressible.md
