@@ -26,7 +26,8 @@ def add_parser(subparsers) -> None:
     """Register the ``infer`` subcommand."""
     p = subparsers.add_parser(
         "infer", help="Bayesian calibration: posterior of the parameters of a fit "
-        "configuration (emcee), with convergence check, PSIS-LOO and figures",
+        "configuration (emcee, or dynesty nested sampling with the evidence), with "
+        "convergence check, PSIS-LOO and figures",
         description="Sample the posterior of the first stage of a fit configuration. "
         "Needs pip install 'spheroid[infer]'. Re-running with the same --out resumes "
         "from DIR/checkpoint.npz.")
@@ -96,9 +97,15 @@ def _cmd_infer(args: argparse.Namespace) -> int:
                           walkers=args.walkers, budget=budget or None)
     conv = "converged" if s["converged"] else "NOT CONVERGED"
     print(f"{s['name']} ({s['model']}, noise {s['noise']}): {conv} - {s['convergence']}")
-    print(f"{s['n_samples']} posterior draws from {s['walkers']} walkers x {s['steps']} "
-          f"steps (burn-in {s['burn_in']}, thin {s['thin']}), {s['evaluations']} "
-          f"evaluations, {s['wall_s']:.0f} s")
+    if s["sampler"] == "nested":
+        print(f"{s['n_samples']} equal-weight posterior draws from nested sampling "
+              f"({s['nlive']} live points, {s['iterations']} iterations), "
+              f"{s['evaluations']} evaluations, {s['wall_s']:.0f} s; log evidence = "
+              f"{s['log_evidence']:.3f} +- {s['log_evidence_err']:.3f}")
+    else:
+        print(f"{s['n_samples']} posterior draws from {s['walkers']} walkers x {s['steps']} "
+              f"steps (burn-in {s['burn_in']}, thin {s['thin']}), {s['evaluations']} "
+              f"evaluations, {s['wall_s']:.0f} s")
     print(f"{'parameter':>12} {'median':>10} {'90 % interval':>24} {'r_hat':>6} "
           f"{'ess':>6}  identifiability")
     for name, d in s["parameters"].items():

@@ -15,7 +15,12 @@ are filled). For the runs of one table:
   ``log_likelihood`` group (:func:`arviz.compare`); otherwise the unpaired
   :math:`\sqrt{\mathrm{se}_i^2 + \mathrm{se}_b^2}` (larger than the paired one; stated in
   the ``d_elpd_se_kind`` column);
-* :math:`\Delta\log Z_i = \log Z_i - \max_j \log Z_j` (log Bayes factor against the best).
+* :math:`\Delta\log Z_i = \log Z_i - \max_j \log Z_j` (log Bayes factor against the best)
+  with its error :math:`\sqrt{\epsilon_i^2 + \epsilon_b^2}` from the runs'
+  ``log_evidence_err`` (independent runs), and the Bayes factor
+  :math:`B_i = Z_i / Z_b = e^{\Delta\log Z_i}` (≤ 1; 1/B is the odds of the best model
+  against run i at equal prior model probabilities). The evidence is filled by
+  ``[inference] sampler = "nested"`` (:mod:`.nested`).
 
 A model with a larger elpd (smaller AICc, larger log Z) is favoured. The table refuses
 runs on different numbers of data points (their criteria are not comparable).
@@ -38,7 +43,8 @@ __all__ = ["read_run", "compare_runs", "format_table", "run_compare", "COLUMNS"]
 #: columns of the comparison table, in order
 COLUMNS = ("run", "model", "growth_law", "n_data", "n_params", "ERR_best", "AICc",
            "dAICc", "akaike_weight", "elpd_loo", "elpd_loo_se", "d_elpd", "d_elpd_se",
-           "d_elpd_se_kind", "log_evidence", "d_log_evidence", "converged")
+           "d_elpd_se_kind", "log_evidence", "log_evidence_err", "d_log_evidence",
+           "d_log_evidence_err", "bayes_factor", "converged")
 
 
 def _num(v) -> float | None:
@@ -84,6 +90,7 @@ def read_run(path: str | Path) -> dict[str, Any]:
         "elpd_loo": _num(s.get("elpd_loo")),
         "elpd_loo_se": _num(s.get("elpd_loo_se")),
         "log_evidence": _num(s.get("log_evidence")),
+        "log_evidence_err": _num(s.get("log_evidence_err")),
         "converged": s.get("converged"),
     }
 
@@ -155,9 +162,15 @@ def compare_runs(runs: Sequence[str | Path | dict]) -> list[dict[str, Any]]:
             r["d_elpd"] = r["d_elpd_se"] = r["d_elpd_se_kind"] = None
     lz = [r["log_evidence"] for r in rows]
     known = [v for v in lz if v is not None]
+    ib = max((i for i, v in enumerate(lz) if v is not None), key=lambda i: lz[i],
+             default=None)
     for r, v in zip(rows, lz, strict=True):
-        r["d_log_evidence"] = (v - max(known)) if (v is not None and len(known) > 1) \
-            else None
+        ok = v is not None and len(known) > 1
+        r["d_log_evidence"] = (v - max(known)) if ok else None
+        r["bayes_factor"] = math.exp(r["d_log_evidence"]) if ok else None
+        e, eb = r.get("log_evidence_err"), rows[ib].get("log_evidence_err") if ok else None
+        r["d_log_evidence_err"] = (0.0 if r is rows[ib] else math.hypot(e, eb)) \
+            if (ok and e is not None and eb is not None) else None
     return [{k: r.get(k) for k in COLUMNS} for r in rows]
 
 

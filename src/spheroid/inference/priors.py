@@ -153,6 +153,20 @@ class Prior:
         draws = self._trunc().rvs(size=n, random_state=rng)
         return self.to_u(draws if self.dist == "normal" else np.exp(draws))
 
+    def ppf_u(self, q):
+        """The sampling coordinate u at prior quantile ``q`` in [0, 1] (the inverse CDF;
+        the prior transform of nested sampling: uniform ``q`` gives prior draws)."""
+        q = np.asarray(q, dtype=float)
+        lo, hi = self.u_bounds
+        if self.dist == "scale":
+            return lo + q * (hi - lo)
+        if self.dist == "uniform":
+            return self.to_u(self.low + q * (self.high - self.low))
+        if self.dist == "loguniform":
+            return self.to_u(np.exp(math.log(self.low) + q * math.log(self.high / self.low)))
+        x = self._trunc().ppf(q)
+        return self.to_u(x if self.dist == "normal" else np.exp(x))
+
     def describe(self) -> str:
         if self.dist == "scale":
             kind = "log-uniform" if self.log else "uniform"

@@ -54,7 +54,8 @@ __all__ = ["run_inference", "build_posterior", "SUMMARY_KEYS"]
 #: keys of summary.json shared with the model-comparison table
 SUMMARY_KEYS = ("model", "growth_law", "n_data", "n_params", "ERR_best", "AICc", "elpd_loo",
                 "elpd_loo_se", "log_evidence", "converged")
-CHECKPOINT_FILES = ("checkpoint.npz", "checkpoint.json", "init_evaluations.jsonl")
+CHECKPOINT_FILES = ("checkpoint.npz", "checkpoint.json", "init_evaluations.jsonl",
+                    "nested.save", "nested.json")
 
 
 def build_posterior(config: FitConfig, settings: InferenceSettings):
@@ -199,6 +200,84 @@ def _batch_workers(workers: int, walkers: int) -> int:
     return max(workers, -(-walkers // 8))
 
 
+def _sample_emcee(problem, noise, priors, settings, out, executor, n_workers, walkers,
+                  config, progress):
+    """The initial fit and the emcee run: ``(run, evaluator, logpost, n_fit, fit_records)``."""
+    ndim = len(priors)
+    # the initial fit (its evaluations are cached in DIR: resumed on a rerun)
+    centre_x, centre_rec, fit_records = None, None, []
+    with Evaluator(problem, out / "init_evaluations.jsonl", workers=n_workers,
+                   executor=executor, progress=progress,
+                   label=f"{config.name}:initial fit") as ev_fit:
+        if settings.init == "fit":
+            from ..fitting.run import _run_search
+
+            res = _run_search(ev_fit, config.stages[0].search)
+            centre_x, centre_rec = res["x"], res["best"]
+            fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
+        n_fit = ev_fit.n_evaluations
+    # half-ensemble chunks on an executor; without one (workers = 1) serial in this
+    # process: an Evaluator given workers > 1 and no executor starts its own pool
+    ev = Evaluator(problem, None,
+                   workers=_batch_workers(n_workers, walkers) if executor is not None
+                   else 1, executor=executor, progress=False)
+    logpost = LogPosterior(ev, noise, priors)
+    meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
+            "settings": {k: v for k, v in settings.to_dict().items()
+                         if k not in ("budget", "max_draws", "tau_factor", "tau_rtol",
+                                      "nlive", "dlogz", "nested_sample")},
+            "names": logpost.names}
+    init_used = {"n": 0}
+
+    def init():
+        pos, used = _initial_ensemble(logpost, settings, walkers, centre_x, centre_rec)
+        init_used["n"] = used
+        return pos
+
+    if progress:
+        print(f"[infer] {config.name}: {ndim} sampled parameters "
+              f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
+              f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
+    run = run_emcee(logpost, init, walkers=walkers, seed=settings.seed,
+                    checkpoint=out / "checkpoint.npz", meta=meta, moves=settings.moves,
+                    check_every=settings.check_every, tau_factor=settings.tau_factor,
+                    tau_rtol=settings.tau_rtol,
+                    max_evaluations=settings.max_evaluations,
+                    max_wall_s=settings.max_wall_s, max_draws=settings.max_draws,
+                    init_evaluations=n_fit, progress=progress)
+    return run, ev, logpost, n_fit, fit_records
+
+
+def _sample_nested(problem, noise, priors, settings, out, executor, n_workers, config,
+                   progress):
+    """The dynesty run (:mod:`.nested`): ``(run, evaluator, logpost)``."""
+    from .nested import StageLogLikelihood, import_dynesty, run_nested_sampling
+
+    import_dynesty()
+    ev = Evaluator(problem, None,
+                   workers=_batch_workers(n_workers, 2 * n_workers) if executor is not None
+                   else 1, executor=executor, progress=False)
+    logpost = LogPosterior(ev, noise, priors)
+    meta = {"fingerprint": problem.fingerprint(), "sampler": "nested",
+            "settings": {k: v for k, v in settings.to_dict().items()
+                         if k not in ("budget", "max_draws", "check_every")},
+            "names": logpost.names}
+    if progress:
+        print(f"[infer] {config.name}: nested sampling of {len(priors)} parameters "
+              f"({', '.join(logpost.names)}), {settings.nlive} live points, noise "
+              f"{noise.kind}, stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
+    loglike = StageLogLikelihood(problem, noise, priors, problem.m)
+    nrun = run_nested_sampling(
+        loglike, priors, nlive=settings.nlive, dlogz=settings.dlogz,
+        sample=settings.nested_sample, seed=settings.seed,
+        checkpoint=out / "nested.save", meta=meta, pool=executor,
+        queue_size=n_workers if executor is not None else 1,
+        max_evaluations=settings.max_evaluations, max_wall_s=settings.max_wall_s,
+        check_every=settings.check_every, max_draws=5 * settings.max_draws,
+        progress=progress)
+    return nrun, ev, logpost
+
+
 def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = None,
                   scheduler: str | None = None, executor=None, overwrite: bool = False,
                   progress: bool = True, figures: bool = True,
@@ -230,10 +309,20 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     **overrides
         Entries of ``[inference]`` (e.g. ``seed=1``, ``budget={...}``).
     """
-    import_emcee()
-    import arviz as az
-
     settings = inference_settings(config.inference, **overrides)
+    if settings.sampler == "emcee":
+        import_emcee()
+    else:
+        from .nested import import_dynesty
+
+        import_dynesty()
+    try:
+        import arviz as az
+    except ImportError as exc:
+        from .sampler import EMCEE_INSTALL_HINT
+
+        raise ConfigError(f"{EMCEE_INSTALL_HINT} ({exc})") from None
+
     problem, noise, priors = build_posterior(config, settings)
     ndim = len(priors)
     walkers = settings.walkers or max(32, 4 * ndim)
@@ -258,46 +347,14 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     else:
         n_workers = workers or 4
     try:
-        # the initial fit (its evaluations are cached in DIR: resumed on a rerun)
-        centre_x, centre_rec, fit_records = None, None, []
-        with Evaluator(problem, out / "init_evaluations.jsonl", workers=n_workers,
-                       executor=executor, progress=progress,
-                       label=f"{config.name}:initial fit") as ev_fit:
-            if settings.init == "fit":
-                from ..fitting.run import _run_search
-
-                res = _run_search(ev_fit, config.stages[0].search)
-                centre_x, centre_rec = res["x"], res["best"]
-                fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
-            n_fit = ev_fit.n_evaluations
-        # half-ensemble chunks on an executor; without one (workers = 1) serial in this
-        # process: an Evaluator given workers > 1 and no executor starts its own pool
-        ev = Evaluator(problem, None,
-                       workers=_batch_workers(n_workers, walkers) if executor is not None
-                       else 1, executor=executor, progress=False)
-        logpost = LogPosterior(ev, noise, priors)
-        meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
-                "settings": {k: v for k, v in settings.to_dict().items()
-                             if k not in ("budget", "max_draws", "tau_factor", "tau_rtol")},
-                "names": logpost.names}
-        init_used = {"n": 0}
-
-        def init():
-            pos, used = _initial_ensemble(logpost, settings, walkers, centre_x, centre_rec)
-            init_used["n"] = used
-            return pos
-
-        if progress:
-            print(f"[infer] {config.name}: {ndim} sampled parameters "
-                  f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
-                  f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
-        run = run_emcee(logpost, init, walkers=walkers, seed=settings.seed,
-                        checkpoint=out / "checkpoint.npz", meta=meta, moves=settings.moves,
-                        check_every=settings.check_every, tau_factor=settings.tau_factor,
-                        tau_rtol=settings.tau_rtol,
-                        max_evaluations=settings.max_evaluations,
-                        max_wall_s=settings.max_wall_s, max_draws=settings.max_draws,
-                        init_evaluations=n_fit, progress=progress)
+        if settings.sampler == "nested":
+            run, ev, logpost = _sample_nested(problem, noise, priors, settings, out,
+                                              executor, n_workers, config, progress)
+            n_fit, fit_records = 0, []
+        else:
+            run, ev, logpost, n_fit, fit_records = _sample_emcee(
+                problem, noise, priors, settings, out, executor, n_workers, walkers,
+                config, progress)
         # posterior draws: re-simulated once for the predictive and pointwise likelihood
         U = run.draws()                                  # (chain, draw, ndim)
         W, D, _ = U.shape
@@ -334,8 +391,11 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     R_dense_d = R_dense[inv].reshape(*shape, n_curves, n_dense)
     t_dense = np.stack([t.dense_times(n_dense) + t.curve.t0 for t in problem.targets])
     lp = run.draws_log_prob()
+    if settings.sampler == "nested":     # log-likelihood + log-prior (unnormalised)
+        lp = lp + np.array([logpost.log_prior(u) for u in flat]).reshape(shape)
     attrs = {"spheroid_version": __version__, "config": config.name, "model": config.model,
-             "noise": noise.kind, "sampler": "emcee", "converged": int(run.converged),
+             "noise": noise.kind, "sampler": settings.sampler,
+             "converged": int(run.converged),
              "stage": config.stages[0].name,
              "sampling_coordinates": json.dumps({p.name: "log10" if p.log else "linear"
                                                  for p in priors})}
@@ -375,21 +435,12 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "elpd_loo": float(loo.elpd_loo), "elpd_loo_se": float(loo.se),
         "p_loo": float(loo.p_loo), "loo_pareto_k_above_0.7": int(np.sum(pareto_k > 0.7)),
         "loo_warnings": sorted({str(w.message).split("\n")[0] for w in caught}),
-        "log_evidence": None, "converged": bool(run.converged),
+        "log_evidence": None, "log_evidence_err": None, "converged": bool(run.converged),
         "convergence": run.reason,
-        "convergence_rule": (f"chain >= {settings.tau_factor:g} integrated autocorrelation "
-                             f"times and tau changed < {100 * settings.tau_rtol:g} % between "
-                             f"checks every {settings.check_every} steps"),
-        "parameters": params,
-        "sampler": "emcee", "moves": settings.moves, "walkers": walkers,
-        "steps": int(run.chain.shape[0]), "burn_in": run.discard, "thin": run.thin,
-        "n_samples": int(W * D), "tau": dict(zip(logpost.names, map(float, run.tau),
-                                                 strict=True)),
-        "acceptance_fraction": float(np.mean(run.acceptance)),
+        "parameters": params, "sampler": settings.sampler, "n_samples": int(W * D),
         "evaluations": int(run.evaluations), "initial_fit_evaluations": n_fit,
         "simulated_this_session": int(ev.n_new), "failed_this_session": logpost.n_failed,
         "sampler_wall_s": run.wall_s, "wall_s": time.perf_counter() - t0,
-        "resumed_from_step": run.resumed_from,
         "settings": settings.to_dict(),
         "error_measure": ("ERR_best = min over the initial fit and the posterior draws of "
                           "sum_i |R(t_i) - R_i| / R_i; AICc = n ln(RSS/n) + 2m + 2m(m+1)/"
@@ -400,6 +451,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "profile likelihoods (profile.json, profile.png; spheroid.inference.profile)",
         "source": config.source, "spheroid_version": __version__,
     }
+    summary.update(_sampler_summary(run, settings, logpost.names, walkers))
     if not run.converged:
         print(f"[infer] WARNING: not converged ({run.reason}); the posterior summaries are "
               "from an unconverged chain", file=sys.stderr, flush=True)
@@ -407,6 +459,31 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
            figures, config)
     return summary
 
+
+
+def _sampler_summary(run, settings: InferenceSettings, names, walkers) -> dict[str, Any]:
+    """The entries of summary.json that depend on the sampler."""
+    if settings.sampler == "nested":
+        return {"log_evidence": run.log_evidence, "log_evidence_err": run.log_evidence_err,
+                "information_nats": run.information, "nlive": run.nlive,
+                "iterations": run.niter, "remaining_dlogz": run.delta_logz,
+                "nested_sample": settings.nested_sample,
+                "resumed_from_iteration": run.resumed_from,
+                "convergence_rule": (f"nested sampling stops when the remaining prior "
+                                     f"volume changes log Z by < dlogz = {settings.dlogz:g}"),
+                "evidence_measure": ("log_evidence = log of the integral of the likelihood "
+                                     "(density of the radii in 1/um^n) over the "
+                                     "normalised priors; log_evidence_err: dynesty's "
+                                     "statistical error of log Z")}
+    return {"convergence_rule": (f"chain >= {settings.tau_factor:g} integrated "
+                                 f"autocorrelation times and tau changed < "
+                                 f"{100 * settings.tau_rtol:g} % between checks every "
+                                 f"{settings.check_every} steps"),
+            "moves": settings.moves, "walkers": walkers,
+            "steps": int(run.chain.shape[0]), "burn_in": run.discard, "thin": run.thin,
+            "tau": dict(zip(names, map(float, run.tau), strict=True)),
+            "acceptance_fraction": float(np.mean(run.acceptance)),
+            "resumed_from_step": run.resumed_from}
 
 
 def _finite(o):

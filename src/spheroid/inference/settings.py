@@ -4,7 +4,7 @@ Every key is declared in :data:`INFERENCE_KEYS` (key -> (type, unit, default, me
 and :data:`BUDGET_KEYS`, so the configuration reference can be generated from them::
 
     [inference]
-    sampler = "emcee"          # affine-invariant ensemble (the only sampler so far)
+    sampler = "emcee"          # affine-invariant ensemble; "nested": dynesty (evidence)
     noise = "gaussian"         # "laplace" | "student_t" | "error_bars"
     walkers = 32               # default: max(32, 4 x number of sampled parameters)
     seed = 0
@@ -26,7 +26,7 @@ from .likelihood import NOISE_MODELS
 __all__ = ["INFERENCE_KEYS", "BUDGET_KEYS", "SAMPLERS", "MOVES", "INITS", "InferenceSettings",
            "inference_settings"]
 
-SAMPLERS = ("emcee",)
+SAMPLERS = ("emcee", "nested")
 MOVES = {"de": "differential-evolution moves: 80 % DEMove, 20 % DESnookerMove (ter Braak "
                "& Vrugt 2008); the default, measured to mix faster along the curved "
                "ridge of the paper's gel posterior (benchmarks/inference.py)",
@@ -37,7 +37,9 @@ INITS = {"fit": "run the stage's configured search first and start the walkers i
 
 #: key of ``[inference]`` -> (type, unit, default, meaning)
 INFERENCE_KEYS: dict[str, tuple[str, str, Any, str]] = {
-    "sampler": ("str", "", "emcee", "posterior sampler: " + ", ".join(SAMPLERS)),
+    "sampler": ("str", "", "emcee", "posterior sampler: emcee (ensemble MCMC) or nested "
+                "(dynesty nested sampling: also the evidence log Z; "
+                "spheroid.inference.nested)"),
     "noise": ("str", "", "gaussian", "noise model: " + "; ".join(
         f"{k} = {v}" for k, v in NOISE_MODELS.items())),
     "nu": ("float or \"sampled\"", "", 4.0,
@@ -58,10 +60,16 @@ INFERENCE_KEYS: dict[str, tuple[str, str, Any, str]] = {
                                       "integrated autocorrelation times long ..."),
     "tau_rtol": ("float", "", 0.02, "... and tau changed by less than this (relative) "
                                     "since the previous check, for every parameter"),
+    "nlive": ("int", "", 250, "nested: live points"),
+    "dlogz": ("float", "", 0.1, "nested: stop when the remaining prior volume changes "
+                                "log Z by less than this"),
+    "nested_sample": ("str", "", "rwalk", "nested: dynesty's proposal (rwalk, rslice, "
+                                          "slice, unif)"),
     "budget": ("table", "", {}, "stop (converged = false) when a budget runs out; keys "
                                 "of BUDGET_KEYS"),
     "max_draws": ("int", "", 200, "posterior draws kept per walker (thinning is raised "
-                                  "above tau/2 if needed)"),
+                                  "above tau/2 if needed); nested: 5 x max_draws "
+                                  "equal-weight draws in all"),
     "solver": ("table", "", {}, "SolverOptions of the sampler's simulations replacing "
                                 "entries of the fit's [solver] (e.g. N = 25, dt_max = "
                                 "0.1: check them against the default with "
@@ -95,6 +103,9 @@ class InferenceSettings:
     max_evaluations: int = 400_000
     max_wall_s: float = math.inf
     max_draws: int = 200
+    nlive: int = 250
+    dlogz: float = 0.1
+    nested_sample: str = "rwalk"
     priors: dict[str, Any] = field(default_factory=dict)
     solver: dict[str, Any] = field(default_factory=dict)
 
@@ -106,7 +117,8 @@ class InferenceSettings:
                 "budget": {"evaluations": self.max_evaluations,
                            "wall_s": None if math.isinf(self.max_wall_s) else
                            self.max_wall_s},
-                "max_draws": self.max_draws, "priors": self.priors,
+                "max_draws": self.max_draws, "nlive": self.nlive, "dlogz": self.dlogz,
+                "nested_sample": self.nested_sample, "priors": self.priors,
                 "solver": self.solver}
 
 
@@ -164,6 +176,13 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
         kw["tau_rtol"] = _posnum(table["tau_rtol"], "tau_rtol")
     if "max_draws" in table:
         kw["max_draws"] = _posint(table["max_draws"], "max_draws", 1)
+    if "nlive" in table:
+        kw["nlive"] = _posint(table["nlive"], "nlive", 10)
+    if "dlogz" in table:
+        kw["dlogz"] = _posnum(table["dlogz"], "dlogz")
+    if "nested_sample" in table:
+        kw["nested_sample"] = _choice(table["nested_sample"],
+                                      ("rwalk", "rslice", "slice", "unif"), "nested_sample")
     budget = table.get("budget", {})
     if not isinstance(budget, dict):
         raise ConfigError("[inference] budget must be a table, e.g. budget = { evaluations "
