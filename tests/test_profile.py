@@ -253,3 +253,53 @@ def test_a_profile_that_improves_on_the_fit_is_walked_again_from_the_better_poin
         assert pr.lo <= pr.best <= pr.hi, (nm, pr.lo, pr.best, pr.hi)
         assert np.nanmin(pr.profile) - res.best_statistic < 0.25 * delta
         assert pr.lo < {"a": 300.0, "b": 1.0}[nm] < pr.hi
+
+
+def test_reduced_problems_keep_the_growth_law_of_the_problem():
+    """A profile re-optimises the problem under its own growth law: the reduced problem
+    at a parameter's best value reproduces the full problem's simulation there (a reduced
+    problem that fell back to the paper's law would simulate another model)."""
+    from spheroid.fitting.problem import evaluate_point
+    from spheroid.inference.profile import _reduced
+
+    fast = sp.SolverOptions(N=12, dt_max=0.25)
+    t = np.array([0.0, 3.0, 6.0])
+    curve = Curve("c", "free", t, np.array([50.0, 80.0, 120.0]))
+    law = sp.growth.growth_law("garcia2017")
+    prob = FitProblem("incompressible", [Target(curve, LoadSpec("free", {}))],
+                      [FreeParameter("g0", 0.05, 5.0), FreeParameter("L", 10.0, 300.0)],
+                      dict(eta=0.8, k=2.5, gamma_c=0.8, beta=0.0,
+                           g_sigma=law.parameters[1].default),
+                      options=fast, growth="garcia2017")
+    x = [0.7, 65.0]
+    full = evaluate_point(prob, x)
+    red = _reduced(prob, 0, x[0])
+    assert red.growth == prob.growth and red.fingerprint() != _reduced(
+        FitProblem(prob.model, prob.targets, prob.free, prob.fixed, options=fast), 0,
+        x[0]).fingerprint()
+    part = evaluate_point(red, x[1:])
+    assert full["status"] == part["status"] == "success"
+    assert np.allclose(part["R"][0], full["R"][0], rtol=1e-12)
+
+
+def test_a_wide_finite_interval_is_labelled_weakly_determined_with_its_decades():
+    """c_H(0.7 %) of the paper's gel fit: a finite interval [0.040, 2.14] is 1.73 decades
+    wide -- identifiable, but weakly determined; the table says both."""
+    from spheroid.inference.profile import ParameterProfile, table_from_dict
+
+    def prof(lo, hi, cls=IDENTIFIABLE, scale="log", low=0.01, high=5.0):
+        return ParameterProfile("p", scale, low, high, 0.3, np.array([lo, hi]),
+                                np.array([0.0, 0.0]), [{}, {}], 3.84, 3.84, lo, hi,
+                                False, False, cls, 4.0)
+
+    wide = prof(0.040, 2.14)
+    assert wide.width_decades == pytest.approx(math.log10(2.14 / 0.040))
+    assert wide.label == "identifiable, weakly determined"
+    assert prof(0.2, 0.35).label == "identifiable, well determined"
+    assert prof(0.1, 0.9).label == "identifiable, moderately determined"
+    assert prof(0.0, 0.04, scale="linear", low=0.0, high=0.5).label == \
+        "identifiable, well determined"            # 8 % of a linear range
+    assert prof(0.1, 5.0, PRACTICAL).label == "practically non identifiable"
+    d = {"level": 0.95, "parameters": {"c_H_07": wide.to_dict()}}
+    text = table_from_dict(d)
+    assert "1.73" in text and "identifiable, weakly determined" in text

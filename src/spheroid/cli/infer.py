@@ -111,7 +111,12 @@ def _cmd_infer(args: argparse.Namespace) -> int:
     for name, d in s["parameters"].items():
         r = d["r_hat"]
         ident = d.get("identifiability")
-        ident = ident.get("classification", "") if isinstance(ident, dict) else (ident or "-")
+        if isinstance(ident, dict):
+            w = ident.get("width_decades")
+            ident = ident.get("label", ident.get("classification", "")) + (
+                f" ({w:.2f} decades)" if w is not None else "")
+        else:
+            ident = ident or "-"
         print(f"{name:>12} {d['median']:10.4g} [{d['q05']:10.4g}, {d['q95']:10.4g}] "
               f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}  {ident}")
     print(f"elpd_loo = {s['elpd_loo']:.2f} +- {s['elpd_loo_se']:.2f}; ERR_best = "

@@ -51,6 +51,14 @@ between the grid points on either side of the threshold, after ``refine`` bisect
 * ``structurally_non_identifiable`` — the profile is flat: it varies by less than
   ``flat_tolerance`` (default 0.05·Δ) over the whole range.
 
+How well an identifiable parameter is determined (``determination``, from the width of
+its interval): on a log scale the width in decades w = log₁₀(hi/lo) (``width_decades``):
+``well determined`` (w ≤ 0.3, within a factor 2), ``moderately determined`` (w ≤ 1, a
+factor 10), ``weakly determined`` (w > 1: e.g. [0.04, 2.1] spans 1.7 decades); on a
+linear scale the fraction f of the search range it covers: ≤ 0.1, ≤ 0.33, > 0.33. The
+``label`` joins both ("identifiable, weakly determined"): a finite interval is not a
+narrow one.
+
 A finite range can only tell "flat" from "rising slowly" up to ``flat_tolerance``: a
 structurally non-identifiable direction with a noisy optimiser may show up as
 practically non-identifiable, never as identifiable.
@@ -76,13 +84,18 @@ from ..errors import ConfigError, SpheroidError
 from ..fitting.problem import FitProblem
 
 __all__ = ["profile_likelihood", "ProfileResult", "ParameterProfile", "statistic",
-           "chi2_threshold", "table_from_dict", "CLASSIFICATIONS", "NOISE_MODELS"]
+           "chi2_threshold", "table_from_dict", "CLASSIFICATIONS", "NOISE_MODELS",
+           "DETERMINATIONS"]
 
 IDENTIFIABLE = "identifiable"
 PRACTICAL = "practically_non_identifiable"
 STRUCTURAL = "structurally_non_identifiable"
 #: the classifications, in order of increasing trouble
 CLASSIFICATIONS = (IDENTIFIABLE, PRACTICAL, STRUCTURAL)
+#: determination of an identifiable parameter: (name, largest width in decades on a log
+#: scale, largest fraction of the search range on a linear scale)
+DETERMINATIONS = (("well determined", 0.3, 0.1), ("moderately determined", 1.0, 1 / 3),
+                  ("weakly determined", math.inf, math.inf))
 #: noise models of the statistic (see the module docstring)
 NOISE_MODELS = ("gaussian", "laplace")
 
@@ -202,12 +215,50 @@ class ParameterProfile:
     def interval(self) -> tuple[float, float]:
         return (self.lo, self.hi)
 
+    @property
+    def width_decades(self) -> float | None:
+        """log₁₀(hi/lo) of the interval (None when lo ≤ 0)."""
+        return math.log10(self.hi / self.lo) if self.lo > 0 and self.hi > 0 else None
+
+    @property
+    def range_fraction(self) -> float:
+        """Width of the interval as a fraction of the search range, on the parameter's
+        scale (log10 or linear)."""
+        lo_u, hi_u = (math.log10(self.low), math.log10(self.high)) if self.scale == "log" \
+            else (self.low, self.high)
+        a, b = ((math.log10(self.lo), math.log10(self.hi)) if self.scale == "log"
+                and self.lo > 0 else (self.lo, self.hi))
+        return float((b - a) / (hi_u - lo_u))
+
+    @property
+    def determination(self) -> str | None:
+        """How narrow the interval of an identifiable parameter is (module docstring);
+        None for a non-identifiable one."""
+        if self.classification != IDENTIFIABLE:
+            return None
+        w = self.width_decades
+        for name, max_dec, max_frac in DETERMINATIONS:
+            if (self.scale == "log" and w is not None and w <= max_dec) or (
+                    (self.scale != "log" or w is None) and self.range_fraction <= max_frac):
+                return name
+        return DETERMINATIONS[-1][0]
+
+    @property
+    def label(self) -> str:
+        """The class as a reader should read it, e.g. "identifiable, weakly determined"."""
+        base = self.classification.replace("_", " ")
+        return f"{base}, {self.determination}" if self.determination else base
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready entry (``identifiability`` of summary.json; non-finite as null)."""
         return {
             "classification": self.classification,
+            "label": self.label,
+            "determination": self.determination,
             "best": self.best,
             "interval": [self.lo, self.hi],
+            "width_decades": self.width_decades,
+            "range_fraction": self.range_fraction,
             "lo_open": self.lo_open,
             "hi_open": self.hi_open,
             "bounds": [self.low, self.high],
@@ -284,18 +335,22 @@ class ProfileResult:
 
 def table_from_dict(d: dict[str, Any], fmt: str = "text") -> str:
     """The identifiability table of a :meth:`ProfileResult.to_dict` (e.g. read back from
-    summary.json): parameter, best, interval (an open end marked ≤/≥ the bound), class,
+    summary.json): parameter, best, interval (an open end marked ≤/≥ the bound), its width
+    in decades, class with determination (``label``),
     and the other parameters on a bound where an end was found (``limited_by``)."""
-    head = ["parameter", "best", f"{100 * d['level']:g} % interval", "classification",
-            "end set by bound of"]
+    head = ["parameter", "best", f"{100 * d['level']:g} % interval", "decades",
+            "classification", "end set by bound of"]
     rows = []
     for name, p in d["parameters"].items():
         lo = ("≤ " if p["lo_open"] else "") + f"{p['interval'][0]:.4g}"
         hi = ("≥ " if p["hi_open"] else "") + f"{p['interval'][1]:.4g}"
         lim = sorted(set(p.get("limited_by", {}).get("lo", []))
                      | set(p.get("limited_by", {}).get("hi", [])))
+        w = p.get("width_decades")
         rows.append([name, f"{p['best']:.4g}", f"[{lo}, {hi}]",
-                     p["classification"].replace("_", " "), ", ".join(lim)])
+                     "" if w is None else f"{w:.2f}",
+                     p.get("label", p["classification"].replace("_", " ")),
+                     ", ".join(lim)])
     if fmt == "markdown":
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -340,14 +395,15 @@ def _as_problem(problem_or_config) -> tuple[FitProblem, list[list[float]]]:
 
 
 def _reduced(problem: FitProblem, j: int, value: float) -> FitProblem:
-    """The problem with free parameter ``j`` fixed at ``value``."""
+    """The problem with free parameter ``j`` fixed at ``value`` (same model, targets,
+    objective, solver options and growth law)."""
     p = problem.free[j]
     free = tuple(q for i, q in enumerate(problem.free) if i != j)
     fixed = dict(problem.fixed)
     fixed[p.name] = float(value)
     return FitProblem(problem.model, problem.targets, free, fixed,
                       objective=problem.objective, options=problem.options,
-                      name=f"{problem.name}|{p.name}={value:.6g}")
+                      name=f"{problem.name}|{p.name}={value:.6g}", growth=problem.growth)
 
 
 class _Fitter:
