@@ -46,6 +46,7 @@ SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli.infer",
     "spheroid.cli.compare",
     "spheroid.cli.compare_laws",
+    "spheroid.cli.sensitivity",
 ]
 
 

@@ -9,7 +9,8 @@ after its configuration has been read and before anything is computed:
 * a new or empty folder is created and marked with a small ``.spheroid`` file that
   records the command (``kind``) and the version that made it;
 * a folder holding results of the same command is resumed when the command is
-  resumable (``fit``, ``sweep``, ``infer``, ``reproduce``: finished work is reused) and
+  resumable (``fit``, ``sweep``, ``infer``, ``reproduce``, ``sensitivity``, ``design``:
+  finished work is reused) and
   refused otherwise, unless ``--overwrite`` is given, which first deletes those results;
 * a folder holding results of another command, or files spheroid did not write, is
   refused. ``--overwrite`` replaces results of another spheroid command, but never
@@ -42,7 +43,7 @@ __all__ = ["prepare_output", "OutputFolder", "MARKER", "RESUMABLE", "folder_kind
 #: name of the marker file in every output folder
 MARKER = ".spheroid"
 #: commands that resume into their own folder instead of refusing it
-RESUMABLE = frozenset({"fit", "sweep", "infer", "reproduce"})
+RESUMABLE = frozenset({"fit", "sweep", "infer", "reproduce", "sensitivity", "design"})
 
 
 @dataclass

@@ -72,7 +72,8 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
 
 _TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
-        "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference")
+        "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference",
+        "sensitivity", "design")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name")
@@ -145,6 +146,11 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                       default='law = "paper"'),
         "inference": Key("table", "settings of `spheroid infer` (sampler, noise model, "
                          "priors, budget); ignored by `spheroid fit`"),
+        "sensitivity": Key("table", "settings of `spheroid sensitivity` (method, samples, "
+                           "box); ignored by the other commands"),
+        "design": Key("table", "settings of `spheroid design` (current knowledge, "
+                      "parameters of interest, candidate experiments); ignored by the "
+                      "other commands"),
     },
     "stage": {
         "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),
@@ -244,6 +250,10 @@ class FitConfig:
     growth: str = "paper"
     #: the ``[inference]`` table, validated by ``spheroid.inference.settings``
     inference: dict[str, Any] = field(default_factory=dict)
+    #: the ``[sensitivity]`` table (``spheroid.sensitivity``)
+    sensitivity: dict[str, Any] = field(default_factory=dict)
+    #: the ``[design]`` table (``spheroid.design``)
+    design: dict[str, Any] = field(default_factory=dict)
 
     @property
     def law(self):
@@ -514,7 +524,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
                      options=options, fixed=fixed, stages=tuple(stages), near_optimal=near,
                      description=raw.get("description", ""), paper=raw.get("paper", {}),
                      source=where, growth=growth,
-                     inference=raw.get("inference", {}))
+                     inference=raw.get("inference", {}),
+                     sensitivity=raw.get("sensitivity", {}), design=raw.get("design", {}))
 
 
 def _growth_law_name(table: dict, model: str) -> str:

@@ -1,0 +1,82 @@
+"""Global sensitivity (``spheroid sensitivity``): Sobol indices of the Ishigami function
+against their analytic values, Morris screening, and the command on a fit config."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from spheroid.sensitivity import morris_screening, sobol_indices
+
+pytest.importorskip("SALib")
+
+A, B = 7.0, 0.1
+
+
+def _ishigami(X):
+    return (np.sin(X[:, 0]) + A * np.sin(X[:, 1]) ** 2
+            + B * X[:, 2] ** 4 * np.sin(X[:, 0]))
+
+
+def _ishigami_exact():
+    """Analytic first and total indices (Ishigami & Homma 1990; Sobol' & Levitan 1999)."""
+    pi = math.pi
+    v1 = 0.5 * (1 + B * pi ** 4 / 5) ** 2
+    v2 = A ** 2 / 8
+    v13 = B ** 2 * pi ** 8 * (1 / 18 - 1 / 50)
+    v = v1 + v2 + v13
+    return np.array([v1, v2, 0.0]) / v, np.array([v1 + v13, v2, v13]) / v
+
+
+def test_sobol_indices_of_the_ishigami_function():
+    names = ["x1", "x2", "x3"]
+    bounds = [(-math.pi, math.pi)] * 3
+    res = sobol_indices(_ishigami, names, bounds, samples=4096, resamples=100, seed=1)
+    s1, st = _ishigami_exact()
+    for key, exact in (("S1", s1), ("ST", st)):
+        est, hw = res[key][0], res[key + "_conf"][0]
+        # within the bootstrap interval (95 %: 1.96 sd) widened to 3 sd, plus 0.01
+        assert np.all(np.abs(est - exact) < 1.53 * hw + 0.01), (key, est, exact, hw)
+        assert np.all(hw < 0.05), (key, hw)
+    # a wrong estimator (e.g. ST taken as S1) would fail: x3 acts only through x1
+    assert res["ST"][0, 2] > 0.2 and abs(res["S1"][0, 2]) < 0.03
+
+
+def test_morris_ranks_the_ishigami_inputs():
+    res = morris_screening(_ishigami, ["x1", "x2", "x3"], [(-math.pi, math.pi)] * 3,
+                           trajectories=200, seed=2)
+    mu = res["mu_star"][0]
+    assert mu[1] > mu[0] > 0 and mu[2] > 0     # x2 strongest (alone), x3 via x1
+    assert res["sigma"][0, 2] > 0.5 * mu[2]    # x3 acts only in interaction
+
+
+def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
+    from test_inference import _config
+
+    from spheroid.cli import main
+    from spheroid.config import to_toml
+
+    cfg = _config(tmp_path, seed=3)
+    cfg["sensitivity"] = {"samples": 64, "resamples": 50}
+    (tmp_path / "s.toml").write_text(to_toml(cfg))
+    code = main(["sensitivity", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"),
+                 "--workers", "1", "--quiet"])
+    assert code == 0, capsys.readouterr()
+    s = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
+    assert s["runs"] == 64 * 4 and s["parameters"] == ["k", "c_H"]
+    rows = {(r["curve"], r["t"]): r for r in s["indices"]}
+    # the free curve does not depend on the gel stiffness; R(0) = R0 depends on nothing
+    late_free = rows[("free", 6.0)]
+    assert late_free["ST"]["c_H"] == pytest.approx(0.0, abs=1e-9)
+    assert late_free["ST"]["k"] > 0.9
+    assert rows[("gel", 6.0)]["ST"]["c_H"] > 0.2
+    assert rows[("free", 0.0)]["ST"]["k"] is None
+    assert (tmp_path / "o" / "sensitivity.png").stat().st_size > 1000
+    # resumed: same command again simulates nothing new and gives the same numbers
+    assert main(["sensitivity", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"),
+                 "--workers", "1", "--quiet", "--no-figures"]) == 0
+    s2 = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
+    assert s2["indices"] == s["indices"]
