@@ -47,6 +47,7 @@ SUBCOMMAND_MODULES: list[str] = [
     "spheroid.cli.compare",
     "spheroid.cli.compare_laws",
     "spheroid.cli.sensitivity",
+    "spheroid.cli.design",
 ]
 
 

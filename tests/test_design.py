@@ -1,0 +1,89 @@
+"""``spheroid design``: candidates from a [design] table, the ranking, outputs, resume
+and refused input (the EIG estimator itself: test_design_eig.py)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from spheroid import ConfigError
+from spheroid.design.run import candidates_from
+
+
+def _design_config(tmp_path, **design):
+    from test_inference import _config
+
+    cfg = _config(tmp_path, seed=3)
+    d = {"draws": 150, "noise": {"kind": "relative", "sigma": 0.03}, "batch": 2,
+         "candidate": [{"name": "gel", "load": {"kind": "gel", "c_H": [0.05, 5.0]}},
+                       {"name": "free", "load": {"kind": "free"}},
+                       {"name": "release", "load": {"kind": "gel", "c_H": "c_H",
+                                                    "release": 3.0},
+                        "replicates": 2}]}
+    d.update(design)
+    cfg["design"] = d
+    return cfg
+
+
+def test_design_command_ranks_writes_and_resumes(tmp_path, capsys):
+    import xarray as xr
+
+    from spheroid.cli import main
+    from spheroid.config import to_toml
+
+    (tmp_path / "d.toml").write_text(to_toml(_design_config(tmp_path)))
+    args = ["design", str(tmp_path / "d.toml"), "--out", str(tmp_path / "o"), "--workers",
+            "1", "--quiet"]
+    assert main(args) == 0, capsys.readouterr()
+    s = json.loads((tmp_path / "o" / "design.json").read_text())
+    assert len(s["candidates"]) == 4 and len(s["ranking"]) == 4
+    by = {c["candidate"]["name"]: c for c in s["candidates"]}
+    # a gel 100 x stiffer than the tumour stops growth: it tells little about k
+    assert by["gel: c_H = 5"]["eig_interest"] < by["free"]["eig_interest"]
+    assert s["ranking"][-1] == "gel: c_H = 5"
+    for c in s["candidates"]:
+        assert c["eig_se"] > 0 and c["eig"] <= c["log_M"] + 1e-9
+        assert set(c["width_ratio"]) == {"k", "c_H"}
+    assert len(s["batch"]["steps"]) == 2
+    assert s["batch"]["steps"][1]["eig_interest"] > by[s["ranking"][0]]["eig_interest"]
+    ds = xr.open_dataset(tmp_path / "o" / "design.nc")
+    assert ds.sizes["candidate"] == 4 and "predictive" in ds
+    for f in ("eig.png", "bands.png"):
+        assert (tmp_path / "o" / f).stat().st_size > 1000
+    # the same command again: the simulations are read from the store, same numbers
+    assert main(args + ["--no-figures"]) == 0
+    s2 = json.loads((tmp_path / "o" / "design.json").read_text())
+    assert [c["eig"] for c in s2["candidates"]] == [c["eig"] for c in s["candidates"]]
+
+
+def test_list_values_expand_and_bad_candidates_are_refused():
+    cands = candidates_from({"candidate": [{"load": {"kind": "pressure",
+                                                     "P_ext": [0.1, 0.2, 0.4]}}]},
+                            [0.0, 2.0, 4.0], 50.0)
+    assert len(cands) == 3 and cands[2].experiment.load_dict["P_ext"] == 0.4
+    with pytest.raises(ConfigError, match="load kind"):
+        candidates_from({"candidate": [{"load": {"kind": "capsule"}}]}, [0, 2], 50.0)
+    with pytest.raises(ConfigError, match="needs 'c_H'"):
+        candidates_from({"candidate": [{"load": {"kind": "gel"}}]}, [0, 2], 50.0)
+    with pytest.raises(ConfigError, match="unknown key 'day'"):
+        candidates_from({"candidate": [{"load": {"kind": "free"}, "day": [1]}]}, [0, 2],
+                        50.0)
+    with pytest.raises(ConfigError, match="replicates"):
+        candidates_from({"candidate": [{"load": {"kind": "free"}, "replicates": 0}]},
+                        [0, 2], 50.0)
+    with pytest.raises(ConfigError, match="sigma"):
+        candidates_from({"noise": {"sigma": -1}, "candidate": [{"load": {"kind": "free"}}]},
+                        [0, 2], 50.0)
+
+
+def test_a_prior_needs_a_stated_noise_level(tmp_path):
+    from spheroid.config import to_toml
+    from spheroid.design.run import run_design
+    from spheroid.fitting.config import load_fit_config
+
+    cfg = _design_config(tmp_path, noise={"kind": "relative", "sigma": "posterior"})
+    (tmp_path / "d.toml").write_text(to_toml(cfg))
+    with pytest.raises(ConfigError, match="give a number"):
+        run_design(load_fit_config(tmp_path / "d.toml"), tmp_path / "o", workers=1,
+                   progress=False)
