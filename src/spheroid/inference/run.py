@@ -32,6 +32,7 @@ import tempfile
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +57,8 @@ SUMMARY_KEYS = ("model", "growth_law", "n_data", "n_params", "ERR_best", "AICc",
                 "elpd_loo_se", "log_evidence", "converged")
 CHECKPOINT_FILES = ("checkpoint.npz", "checkpoint.json", "init_evaluations.jsonl",
                     "nested.save", "nested.json")
+#: checkpoints of the independent runs 2, 3, ... (``runs`` > 1)
+RUN_CHECKPOINT_GLOB = "checkpoint-run*"
 
 
 def build_posterior(config: FitConfig, settings: InferenceSettings):
@@ -238,14 +241,73 @@ def _sample_emcee(problem, noise, priors, settings, out, executor, n_workers, wa
         print(f"[infer] {config.name}: {ndim} sampled parameters "
               f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
               f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
-    run = run_emcee(logpost, init, walkers=walkers, seed=settings.seed,
-                    checkpoint=out / "checkpoint.npz", meta=meta, moves=settings.moves,
-                    check_every=settings.check_every, tau_factor=settings.tau_factor,
-                    tau_rtol=settings.tau_rtol,
-                    max_evaluations=settings.max_evaluations,
-                    max_wall_s=settings.max_wall_s, max_draws=settings.max_draws,
-                    init_evaluations=n_fit, progress=progress)
+    runs = []
+    for r in range(settings.runs):
+        if r:
+            # an independent run from dispersed starts: prior draws, its own seed
+            other = replace(settings, init="prior", seed=settings.seed + 1000 * r)
+
+            def init(other=other):
+                return _initial_ensemble(logpost, other, walkers, None, None)[0]
+
+            if progress:
+                print(f"[infer] independent run {r + 1}/{settings.runs} from prior draws "
+                      f"(seed {other.seed})", file=sys.stderr, flush=True)
+        runs.append(run_emcee(
+            logpost, init, walkers=walkers, seed=settings.seed + 1000 * r,
+            checkpoint=out / ("checkpoint.npz" if r == 0 else f"checkpoint-run{r + 1}.npz"),
+            meta=meta if r == 0 else dict(meta, run=r), moves=settings.moves,
+            check_every=settings.check_every,
+            tau_factor=settings.tau_factor, tau_rtol=settings.tau_rtol,
+            max_evaluations=settings.max_evaluations,
+            max_wall_s=settings.max_wall_s / settings.runs, max_draws=settings.max_draws,
+            init_evaluations=n_fit if r == 0 else 0, progress=progress))
+    run = runs[0] if len(runs) == 1 else _MultiRun(runs, settings.rhat_max, logpost.names)
     return run, ev, logpost, n_fit, fit_records
+
+
+class _MultiRun:
+    """Independent emcee runs as one posterior: every run's walkers are chains; converged
+    when every run converged and split-R̂ across the runs < ``rhat_max`` for every
+    parameter and every principal coordinate (of the pooled draws)."""
+
+    def __init__(self, runs, rhat_max: float, names):
+        from .sampler import principal_axes, split_rhat_across_runs
+
+        self.runs = runs
+        d = [r.draws() for r in runs]
+        n = min(x.shape[1] for x in d)
+        self._draws = np.concatenate([x[:, -n:] for x in d], axis=0)
+        self._lp = np.concatenate([r.draws_log_prob()[:, -n:] for r in runs], axis=0)
+        pooled = np.swapaxes(self._draws, 0, 1)                 # (draws, chains, ndim)
+        self.rhat = split_rhat_across_runs(d)
+        self.rhat_principal = split_rhat_across_runs(d, principal_axes(pooled))
+        worst = float(np.nanmax(np.concatenate([self.rhat, self.rhat_principal])))
+        each = all(r.converged for r in runs)
+        self.converged = bool(each and worst < rhat_max)
+        self.reason = (f"{len(runs)} independent runs: "
+                       + ("each converged by the tau rule" if each else
+                          "not every run converged by the tau rule (" + "; ".join(
+                              r.reason for r in runs if not r.converged) + ")")
+                       + f"; largest split-R-hat across runs {worst:.4f} "
+                       + ("<" if worst < rhat_max else ">=") + f" {rhat_max:g}")
+        self.chain = runs[0].chain
+        self.tau = np.nanmax(np.stack([r.tau for r in runs]), axis=0)
+        self.tau_principal = np.nanmax(np.stack([r.tau_principal for r in runs]), axis=0)
+        self.discard, self.thin = runs[0].discard, runs[0].thin
+        self.acceptance = np.concatenate([r.acceptance for r in runs])
+        self.evaluations = int(sum(r.evaluations for r in runs))
+        self.wall_s = float(sum(r.wall_s for r in runs))
+        self.resumed_from = runs[0].resumed_from
+        self.names = list(names)
+        self.medians = [dict(zip(self.names, np.median(r.draws().reshape(
+            -1, len(self.names)), axis=0).tolist(), strict=True)) for r in runs]
+
+    def draws(self) -> np.ndarray:
+        return self._draws
+
+    def draws_log_prob(self) -> np.ndarray:
+        return self._lp
 
 
 def _sample_nested(problem, noise, priors, settings, out, executor, n_workers, config,
@@ -339,6 +401,8 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     if overwrite:
         for name in CHECKPOINT_FILES:
             (out / name).unlink(missing_ok=True)
+        for f in out.glob(RUN_CHECKPOINT_GLOB):
+            f.unlink()
     t0 = time.perf_counter()
     own = None
     if executor is None:
@@ -475,15 +539,34 @@ def _sampler_summary(run, settings: InferenceSettings, names, walkers) -> dict[s
                                      "(density of the radii in 1/um^n) over the "
                                      "normalised priors; log_evidence_err: dynesty's "
                                      "statistical error of log Z")}
-    return {"convergence_rule": (f"chain >= {settings.tau_factor:g} integrated "
-                                 f"autocorrelation times and tau changed < "
-                                 f"{100 * settings.tau_rtol:g} % between checks every "
-                                 f"{settings.check_every} steps"),
+    rule = (f"chain >= {settings.tau_factor:g} integrated autocorrelation times of every "
+            f"parameter and every principal coordinate, and tau changed < "
+            f"{100 * settings.tau_rtol:g} % between checks every {settings.check_every} "
+            "steps")
+    if settings.runs > 1:
+        rule += (f"; {settings.runs} independent runs (the others from prior draws) each "
+                 f"so, and split-R-hat across them < {settings.rhat_max:g}")
+    return {"convergence_rule": rule,
             "moves": settings.moves, "walkers": walkers,
             "steps": int(run.chain.shape[0]), "burn_in": run.discard, "thin": run.thin,
             "tau": dict(zip(names, map(float, run.tau), strict=True)),
             "acceptance_fraction": float(np.mean(run.acceptance)),
-            "resumed_from_step": run.resumed_from}
+            "resumed_from_step": run.resumed_from,
+            "tau_principal": [float(v) for v in run.tau_principal]
+            if getattr(run, "tau_principal", None) is not None else None,
+            **_runs_summary(run, names)}
+
+
+def _runs_summary(run, names) -> dict[str, Any]:
+    """Entries of summary.json about independent runs (``runs`` > 1)."""
+    if not isinstance(run, _MultiRun):
+        return {"runs": 1}
+    return {"runs": len(run.runs),
+            "rhat_across_runs": dict(zip(names, map(float, run.rhat), strict=True)),
+            "rhat_across_runs_principal": [float(v) for v in run.rhat_principal],
+            "run_converged": [bool(r.converged) for r in run.runs],
+            "run_medians": run.medians, "run_steps": [int(r.chain.shape[0])
+                                                      for r in run.runs]}
 
 
 def _finite(o):

@@ -15,10 +15,16 @@ fixed seed whatever the executor.
 
 Convergence (checked every ``check_every`` steps, from the whole stored chain): the chain
 is at least ``tau_factor`` (50) integrated autocorrelation times τ long for every
-parameter (τ from :func:`emcee.autocorr.integrated_time`) **and** every τ changed by less
-than ``tau_rtol`` (2 %) since the previous check. A run whose budget (log-posterior
-evaluations or wall time) runs out first ends with ``converged = False``. The posterior
-sample then drops a burn-in of 2 max τ steps and keeps every ⌈min τ / 2⌉-th step.
+parameter **and for every principal coordinate** of the chain (its projections on the
+eigenvectors of its covariance: the long axis of a ridge such as η k = const mixes
+slowest, and a walker ensemble can decorrelate in η and k separately long before it has
+travelled along the ridge; τ from :func:`emcee.autocorr.integrated_time`), **and** every
+parameter's τ changed by less than ``tau_rtol`` (2 %) since the previous check. With
+``runs`` > 1 (:func:`spheroid.inference.run.run_inference`) independent runs from
+dispersed starts must in addition agree: split-R̂ across the runs below ``rhat_max``.
+A run whose budget (log-posterior evaluations or wall time) runs out first ends with
+``converged = False``. The posterior sample then drops a burn-in of 2 max τ steps
+(parameters and principal axes) and keeps every ⌈min τ / 2⌉-th step.
 
 Proposals (``moves``): ``"de"`` (default) mixes emcee's differential-evolution move
 (80 %: a walker jumps by γ times the difference of two other walkers, γ = 2.38/√(2 d))
@@ -51,7 +57,8 @@ from ..errors import ConfigError
 from .likelihood import NoiseModel
 from .priors import Prior
 
-__all__ = ["LogPosterior", "SamplerRun", "run_emcee", "EMCEE_INSTALL_HINT", "import_emcee"]
+__all__ = ["LogPosterior", "SamplerRun", "run_emcee", "EMCEE_INSTALL_HINT", "import_emcee",
+           "principal_axes", "split_rhat_across_runs"]
 
 EMCEE_INSTALL_HINT = ("spheroid infer needs the optional dependencies emcee, arviz and "
                       "corner; install them with  pip install 'spheroid[infer]'")
@@ -160,6 +167,7 @@ class SamplerRun:
     evaluations: int               # log-posterior evaluations (all sessions)
     wall_s: float                  # sampler wall time (all sessions)
     resumed_from: int = 0          # steps found in the checkpoint
+    tau_principal: np.ndarray | None = None   # (ndim,) τ on the principal axes
     extra: dict[str, Any] = field(default_factory=dict)
 
     def draws(self) -> np.ndarray:
@@ -198,11 +206,38 @@ def _tau(emcee, chain: np.ndarray) -> np.ndarray:
         return np.asarray(emcee.autocorr.integrated_time(chain, tol=0, quiet=True), dtype=float)
 
 
+def principal_axes(chain: np.ndarray) -> np.ndarray:
+    """Unit eigenvectors (ndim, ndim, columns) of the covariance of the second half of
+    ``chain`` (steps, walkers, ndim), in the sampling coordinates, scaled per parameter by
+    its spread: the first column is the long axis of the posterior (along a ridge such
+    as η k = const), the last its narrowest direction."""
+    half = chain[chain.shape[0] // 2:].reshape(-1, chain.shape[-1])
+    sd = np.std(half, axis=0)
+    sd = np.where(sd > 0, sd, 1.0)
+    c = np.atleast_2d(np.cov(half / sd, rowvar=False))
+    w, v = np.linalg.eigh(c)
+    return (v / sd[:, None])[:, np.argsort(w)[::-1]]
+
+
+def _tau_principal(emcee, chain: np.ndarray) -> np.ndarray:
+    """τ of the chain projected on its principal axes (:func:`principal_axes`)."""
+    if chain.shape[0] < 4:
+        return np.full(chain.shape[-1], np.nan)
+    return _tau(emcee, chain @ principal_axes(chain))
+
+
 def _check(tau: np.ndarray, prev: np.ndarray | None, it: int, factor: float,
-           rtol: float) -> bool:
+           rtol: float, tau_pc: np.ndarray | None = None) -> bool:
+    """The τ rule: chain ≥ factor × the largest τ (of the parameters and, if given, of
+    the principal coordinates) and every parameter's τ changed < rtol since ``prev``."""
     if prev is None or not np.all(np.isfinite(tau)):
         return False
-    return bool(it >= factor * np.max(tau) and np.all(np.abs(tau - prev) < rtol * tau))
+    longest = float(np.max(tau))
+    if tau_pc is not None:
+        if not np.all(np.isfinite(tau_pc)):
+            return False
+        longest = max(longest, float(np.max(tau_pc)))
+    return bool(it >= factor * longest and np.all(np.abs(tau - prev) < rtol * tau))
 
 
 def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoint: Path,
@@ -280,7 +315,8 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     converged, reason = False, ""
     if len(history) >= 2:
         converged = _check(np.array(history[-1][1]), np.array(history[-2][1]),
-                           history[-1][0], tau_factor, tau_rtol)
+                           history[-1][0], tau_factor, tau_rtol,
+                           _tau_principal(emcee, full[:history[-1][0]]))
         if converged and history[-1][0] == it:
             reason = "converged before the interruption"
     last_print = 0.0
@@ -303,13 +339,16 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
         save()
         it = backend.iteration
         if it % check_every == 0:
-            tau = _tau(emcee, backend.get_chain())
+            full = backend.get_chain()
+            tau = _tau(emcee, full)
+            tau_pc = _tau_principal(emcee, full)
             prev = np.array(history[-1][1]) if history else None
             history.append((it, tau.tolist()))
-            converged = _check(tau, prev, it, tau_factor, tau_rtol)
+            converged = _check(tau, prev, it, tau_factor, tau_rtol, tau_pc)
             if converged:
                 reason = (f"chain of {it} steps >= {tau_factor:g} x max tau "
-                          f"({np.max(tau):.1f}) and tau changed < {100 * tau_rtol:g} %")
+                          f"({max(np.max(tau), np.max(tau_pc)):.1f}, parameters and "
+                          f"principal axes) and tau changed < {100 * tau_rtol:g} %")
         if progress and (time.perf_counter() - last_print > 5 or converged):
             last_print = time.perf_counter()
             tau_s = (f"max tau {max(history[-1][1]):.1f} (need chain >= "
@@ -322,14 +361,34 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     it = chain.shape[0]
     tau = np.array(history[-1][1]) if history else _tau(emcee, chain)
     if np.all(np.isfinite(tau)) and it:
-        discard = min(int(math.ceil(2 * np.max(tau))), it // 2)
+        longest = np.nanmax(np.concatenate([tau, tau_pc]))
+        discard = min(int(math.ceil(2 * longest)), it // 2)
         thin = max(1, int(math.ceil(0.5 * np.min(tau))))
     else:
         discard, thin = it // 2, 1
     thin = max(thin, int(math.ceil((it - discard) / max_draws)))
-    return SamplerRun(chain=chain, log_prob=log_prob,
+    tau_pc = _tau_principal(emcee, chain) if it else np.full(ndim, np.nan)
+    return SamplerRun(chain=chain, log_prob=log_prob, tau_principal=tau_pc,
                       acceptance=np.asarray(backend.accepted, dtype=float) / max(it, 1),
                       converged=converged, reason=reason or "not converged", tau=tau,
                       tau_history=history, discard=discard, thin=thin,
                       evaluations=evaluations(), wall_s=wall_before + elapsed(),
                       resumed_from=resumed_from)
+
+
+def split_rhat_across_runs(draws: list[np.ndarray], axes: np.ndarray | None = None
+                           ) -> np.ndarray:
+    """Rank-normalised split-R̂ (Vehtari et al. 2021, :func:`arviz.rhat`) with each
+    independent run as one chain: ``draws`` is one (walkers, draws, ndim) array per run
+    (the same number of draws), flattened per run in step order; with ``axes`` the
+    draws are first projected on those columns (e.g. :func:`principal_axes`). Returns R̂
+    per coordinate: > 1.01 says the runs sample different distributions."""
+    import arviz as az
+
+    n = min(d.shape[1] for d in draws)
+    chains = []
+    for d in draws:
+        x = np.swapaxes(d[:, -n:], 0, 1).reshape(-1, d.shape[-1])   # step-major
+        chains.append(x if axes is None else x @ axes)
+    arr = np.stack(chains)                                          # (runs, draws, ndim)
+    return np.array([float(az.rhat(arr[:, :, j])) for j in range(arr.shape[-1])])

@@ -60,6 +60,12 @@ INFERENCE_KEYS: dict[str, tuple[str, str, Any, str]] = {
                                       "integrated autocorrelation times long ..."),
     "tau_rtol": ("float", "", 0.02, "... and tau changed by less than this (relative) "
                                     "since the previous check, for every parameter"),
+    "runs": ("int", "", 1, "emcee: independent runs (run 1 from init, the others from "
+                           "prior draws, seeds seed + 1000 i); converged needs every run "
+                           "converged and split-R-hat across the runs < rhat_max for "
+                           "every parameter and principal coordinate"),
+    "rhat_max": ("float", "", 1.01, "emcee with runs > 1: largest split-R-hat across "
+                                    "the runs"),
     "nlive": ("int", "", 250, "nested: live points"),
     "dlogz": ("float", "", 0.1, "nested: stop when the remaining prior volume changes "
                                 "log Z by less than this"),
@@ -103,6 +109,8 @@ class InferenceSettings:
     max_evaluations: int = 400_000
     max_wall_s: float = math.inf
     max_draws: int = 200
+    runs: int = 1
+    rhat_max: float = 1.01
     nlive: int = 250
     dlogz: float = 0.1
     nested_sample: str = "rwalk"
@@ -117,7 +125,8 @@ class InferenceSettings:
                 "budget": {"evaluations": self.max_evaluations,
                            "wall_s": None if math.isinf(self.max_wall_s) else
                            self.max_wall_s},
-                "max_draws": self.max_draws, "nlive": self.nlive, "dlogz": self.dlogz,
+                "max_draws": self.max_draws, "runs": self.runs,
+                "rhat_max": self.rhat_max, "nlive": self.nlive, "dlogz": self.dlogz,
                 "nested_sample": self.nested_sample, "priors": self.priors,
                 "solver": self.solver}
 
@@ -176,6 +185,12 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
         kw["tau_rtol"] = _posnum(table["tau_rtol"], "tau_rtol")
     if "max_draws" in table:
         kw["max_draws"] = _posint(table["max_draws"], "max_draws", 1)
+    if "runs" in table:
+        kw["runs"] = _posint(table["runs"], "runs", 1)
+    if "rhat_max" in table:
+        kw["rhat_max"] = _posnum(table["rhat_max"], "rhat_max")
+        if kw["rhat_max"] <= 1.0:
+            raise ConfigError(f"[inference] rhat_max must be > 1, got {kw['rhat_max']!r}")
     if "nlive" in table:
         kw["nlive"] = _posint(table["nlive"], "nlive", 10)
     if "dlogz" in table:
