@@ -27,7 +27,8 @@ def add_parser(subparsers) -> None:
     """Register the ``infer`` subcommand."""
     p = subparsers.add_parser(
         "infer", help="Bayesian calibration: posterior of the parameters of a fit "
-        "configuration (emcee), with convergence check, PSIS-LOO and figures",
+        "configuration (emcee, or dynesty nested sampling with the evidence), with "
+        "convergence check, PSIS-LOO and figures",
         description="Sample the posterior of the first stage of a fit configuration. "
         "Needs pip install 'spheroid[infer]'. Re-running with the same --out resumes "
         "from DIR/checkpoint.npz.")
@@ -101,15 +102,26 @@ def _cmd_infer(args: argparse.Namespace) -> int:
                           walkers=args.walkers, budget=budget or None)
     conv = "converged" if s["converged"] else "NOT CONVERGED"
     print(f"{s['name']} ({s['model']}, noise {s['noise']}): {conv} - {s['convergence']}")
-    print(f"{s['n_samples']} posterior draws from {s['walkers']} walkers x {s['steps']} "
-          f"steps (burn-in {s['burn_in']}, thin {s['thin']}), {s['evaluations']} "
-          f"evaluations, {s['wall_s']:.0f} s")
+    if s["sampler"] == "nested":
+        print(f"{s['n_samples']} equal-weight posterior draws from nested sampling "
+              f"({s['nlive']} live points, {s['iterations']} iterations), "
+              f"{s['evaluations']} evaluations, {s['wall_s']:.0f} s; log evidence = "
+              f"{s['log_evidence']:.3f} +- {s['log_evidence_err']:.3f}")
+    else:
+        print(f"{s['n_samples']} posterior draws from {s['walkers']} walkers x {s['steps']} "
+              f"steps (burn-in {s['burn_in']}, thin {s['thin']}), {s['evaluations']} "
+              f"evaluations, {s['wall_s']:.0f} s")
     print(f"{'parameter':>12} {'median':>10} {'90 % interval':>24} {'r_hat':>6} "
           f"{'ess':>6}  identifiability")
     for name, d in s["parameters"].items():
         r = d["r_hat"]
         ident = d.get("identifiability")
-        ident = ident.get("classification", "") if isinstance(ident, dict) else (ident or "-")
+        if isinstance(ident, dict):
+            w = ident.get("width_decades")
+            ident = ident.get("label", ident.get("classification", "")) + (
+                f" ({w:.2f} decades)" if w is not None else "")
+        else:
+            ident = ident or "-"
         print(f"{name:>12} {d['median']:10.4g} [{d['q05']:10.4g}, {d['q95']:10.4g}] "
               f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}  {ident}")
     print(f"elpd_loo = {s['elpd_loo']:.2f} +- {s['elpd_loo_se']:.2f}; ERR_best = "

@@ -73,7 +73,7 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
 
 _TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
         "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference",
-        "scheduler")
+        "scheduler", "sensitivity", "design")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name", "observable", "observation", "format", "t_start", "min_day", "t_min",
@@ -152,6 +152,11 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "scheduler": Key("table", "where the simulations run with `--scheduler` (a "
                          "SLURM / PBS / local Dask cluster); read by the command line, see "
                          "the `[scheduler]` table below"),
+        "sensitivity": Key("table", "settings of `spheroid sensitivity` (method, samples, "
+                           "box); ignored by the other commands"),
+        "design": Key("table", "settings of `spheroid design` (current knowledge, "
+                      "parameters of interest, candidate experiments); ignored by the "
+                      "other commands"),
     },
     "stage": {
         "name": Key("string", "stage name (unique)", default="stage1, stage2, ..."),
@@ -275,6 +280,10 @@ class FitConfig:
     inference: dict[str, Any] = field(default_factory=dict)
     #: structure data read: per source the values used and the rows dropped, with reasons
     data_report: tuple[dict[str, Any], ...] = ()
+    #: the ``[sensitivity]`` table (``spheroid.sensitivity``)
+    sensitivity: dict[str, Any] = field(default_factory=dict)
+    #: the ``[design]`` table (``spheroid.design``)
+    design: dict[str, Any] = field(default_factory=dict)
 
     @property
     def law(self):
@@ -648,7 +657,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
                      inference=raw.get("inference", {}),
                      data_report=tuple({"source": ds.name, "values_kept": ds.n,
                                         "rows_dropped": ds.dropped_report()}
-                                       for ds in loaded.values()))
+                                       for ds in loaded.values()),
+                     sensitivity=raw.get("sensitivity", {}), design=raw.get("design", {}))
 
 
 def _growth_law_name(table: dict, model: str) -> str:

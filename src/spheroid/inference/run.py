@@ -32,6 +32,7 @@ import tempfile
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,10 @@ __all__ = ["run_inference", "build_posterior", "SUMMARY_KEYS"]
 #: keys of summary.json shared with the model-comparison table
 SUMMARY_KEYS = ("model", "growth_law", "n_data", "n_params", "ERR_best", "AICc", "elpd_loo",
                 "elpd_loo_se", "log_evidence", "converged")
-CHECKPOINT_FILES = ("checkpoint.npz", "checkpoint.json", "init_evaluations.jsonl")
+CHECKPOINT_FILES = ("checkpoint.npz", "checkpoint.json", "init_evaluations.jsonl",
+                    "nested.save", "nested.json")
+#: checkpoints of the independent runs 2, 3, ... (``runs`` > 1)
+RUN_CHECKPOINT_GLOB = "checkpoint-run*"
 
 
 def build_posterior(config: FitConfig, settings: InferenceSettings):
@@ -203,6 +207,143 @@ def _batch_workers(workers: int, walkers: int) -> int:
     return max(workers, -(-walkers // 8))
 
 
+def _sample_emcee(problem, noise, priors, settings, out, executor, n_workers, walkers,
+                  config, progress):
+    """The initial fit and the emcee run: ``(run, evaluator, logpost, n_fit, fit_records)``."""
+    ndim = len(priors)
+    # the initial fit (its evaluations are cached in DIR: resumed on a rerun)
+    centre_x, centre_rec, fit_records = None, None, []
+    with Evaluator(problem, out / "init_evaluations.jsonl", workers=n_workers,
+                   executor=executor, progress=progress,
+                   label=f"{config.name}:initial fit") as ev_fit:
+        if settings.init == "fit":
+            from ..fitting.run import _run_search
+
+            res = _run_search(ev_fit, config.stages[0].search)
+            centre_x, centre_rec = res["x"], res["best"]
+            fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
+        n_fit = ev_fit.n_evaluations
+    # half-ensemble chunks on an executor; without one (workers = 1) serial in this
+    # process: an Evaluator given workers > 1 and no executor starts its own pool
+    ev = Evaluator(problem, None,
+                   workers=_batch_workers(n_workers, walkers) if executor is not None
+                   else 1, executor=executor, progress=False)
+    logpost = LogPosterior(ev, noise, priors)
+    meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
+            "settings": {k: v for k, v in settings.to_dict().items()
+                         if k not in ("budget", "max_draws", "tau_factor", "tau_rtol",
+                                      "nlive", "dlogz", "nested_sample")},
+            "names": logpost.names}
+    init_used = {"n": 0}
+
+    def init():
+        pos, used = _initial_ensemble(logpost, settings, walkers, centre_x, centre_rec)
+        init_used["n"] = used
+        return pos
+
+    if progress:
+        print(f"[infer] {config.name}: {ndim} sampled parameters "
+              f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
+              f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
+    runs = []
+    for r in range(settings.runs):
+        if r:
+            # an independent run from dispersed starts: prior draws, its own seed
+            other = replace(settings, init="prior", seed=settings.seed + 1000 * r)
+
+            def init(other=other):
+                return _initial_ensemble(logpost, other, walkers, None, None)[0]
+
+            if progress:
+                print(f"[infer] independent run {r + 1}/{settings.runs} from prior draws "
+                      f"(seed {other.seed})", file=sys.stderr, flush=True)
+        runs.append(run_emcee(
+            logpost, init, walkers=walkers, seed=settings.seed + 1000 * r,
+            checkpoint=out / ("checkpoint.npz" if r == 0 else f"checkpoint-run{r + 1}.npz"),
+            meta=meta if r == 0 else dict(meta, run=r), moves=settings.moves,
+            check_every=settings.check_every,
+            tau_factor=settings.tau_factor, tau_rtol=settings.tau_rtol,
+            max_evaluations=settings.max_evaluations,
+            max_wall_s=settings.max_wall_s / settings.runs, max_draws=settings.max_draws,
+            init_evaluations=n_fit if r == 0 else 0, progress=progress))
+    run = runs[0] if len(runs) == 1 else _MultiRun(runs, settings.rhat_max, logpost.names)
+    return run, ev, logpost, n_fit, fit_records
+
+
+class _MultiRun:
+    """Independent emcee runs as one posterior: every run's walkers are chains; converged
+    when every run converged and split-R̂ across the runs < ``rhat_max`` for every
+    parameter and every principal coordinate (of the pooled draws)."""
+
+    def __init__(self, runs, rhat_max: float, names):
+        from .sampler import principal_axes, split_rhat_across_runs
+
+        self.runs = runs
+        d = [r.draws() for r in runs]
+        n = min(x.shape[1] for x in d)
+        self._draws = np.concatenate([x[:, -n:] for x in d], axis=0)
+        self._lp = np.concatenate([r.draws_log_prob()[:, -n:] for r in runs], axis=0)
+        pooled = np.swapaxes(self._draws, 0, 1)                 # (draws, chains, ndim)
+        self.rhat = split_rhat_across_runs(d)
+        self.rhat_principal = split_rhat_across_runs(d, principal_axes(pooled))
+        worst = float(np.nanmax(np.concatenate([self.rhat, self.rhat_principal])))
+        each = all(r.converged for r in runs)
+        self.converged = bool(each and worst < rhat_max)
+        self.reason = (f"{len(runs)} independent runs: "
+                       + ("each converged by the tau rule" if each else
+                          "not every run converged by the tau rule (" + "; ".join(
+                              r.reason for r in runs if not r.converged) + ")")
+                       + f"; largest split-R-hat across runs {worst:.4f} "
+                       + ("<" if worst < rhat_max else ">=") + f" {rhat_max:g}")
+        self.chain = runs[0].chain
+        self.tau = np.nanmax(np.stack([r.tau for r in runs]), axis=0)
+        self.tau_principal = np.nanmax(np.stack([r.tau_principal for r in runs]), axis=0)
+        self.discard, self.thin = runs[0].discard, runs[0].thin
+        self.acceptance = np.concatenate([r.acceptance for r in runs])
+        self.evaluations = int(sum(r.evaluations for r in runs))
+        self.wall_s = float(sum(r.wall_s for r in runs))
+        self.resumed_from = runs[0].resumed_from
+        self.names = list(names)
+        self.medians = [dict(zip(self.names, np.median(r.draws().reshape(
+            -1, len(self.names)), axis=0).tolist(), strict=True)) for r in runs]
+
+    def draws(self) -> np.ndarray:
+        return self._draws
+
+    def draws_log_prob(self) -> np.ndarray:
+        return self._lp
+
+
+def _sample_nested(problem, noise, priors, settings, out, executor, n_workers, config,
+                   progress):
+    """The dynesty run (:mod:`.nested`): ``(run, evaluator, logpost)``."""
+    from .nested import StageLogLikelihood, import_dynesty, run_nested_sampling
+
+    import_dynesty()
+    ev = Evaluator(problem, None,
+                   workers=_batch_workers(n_workers, 2 * n_workers) if executor is not None
+                   else 1, executor=executor, progress=False)
+    logpost = LogPosterior(ev, noise, priors)
+    meta = {"fingerprint": problem.fingerprint(), "sampler": "nested",
+            "settings": {k: v for k, v in settings.to_dict().items()
+                         if k not in ("budget", "max_draws", "check_every")},
+            "names": logpost.names}
+    if progress:
+        print(f"[infer] {config.name}: nested sampling of {len(priors)} parameters "
+              f"({', '.join(logpost.names)}), {settings.nlive} live points, noise "
+              f"{noise.kind}, stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
+    loglike = StageLogLikelihood(problem, noise, priors, problem.m)
+    nrun = run_nested_sampling(
+        loglike, priors, nlive=settings.nlive, dlogz=settings.dlogz,
+        sample=settings.nested_sample, seed=settings.seed,
+        checkpoint=out / "nested.save", meta=meta, pool=executor,
+        queue_size=n_workers if executor is not None else 1,
+        max_evaluations=settings.max_evaluations, max_wall_s=settings.max_wall_s,
+        check_every=settings.check_every, max_draws=5 * settings.max_draws,
+        progress=progress)
+    return nrun, ev, logpost
+
+
 def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = None,
                   scheduler: str | None = None, executor=None, overwrite: bool = False,
                   progress: bool = True, figures: bool = True,
@@ -234,10 +375,20 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     **overrides
         Entries of ``[inference]`` (e.g. ``seed=1``, ``budget={...}``).
     """
-    import_emcee()
-    import arviz as az
-
     settings = inference_settings(config.inference, **overrides)
+    if settings.sampler == "emcee":
+        import_emcee()
+    else:
+        from .nested import import_dynesty
+
+        import_dynesty()
+    try:
+        import arviz as az
+    except ImportError as exc:
+        from .sampler import EMCEE_INSTALL_HINT
+
+        raise ConfigError(f"{EMCEE_INSTALL_HINT} ({exc})") from None
+
     problem, noise, priors = build_posterior(config, settings)
     if progress:
         from ..fitting.config import print_data_report
@@ -258,6 +409,8 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     if overwrite:
         for name in CHECKPOINT_FILES:
             (out / name).unlink(missing_ok=True)
+        for f in out.glob(RUN_CHECKPOINT_GLOB):
+            f.unlink()
     t0 = time.perf_counter()
     own = None
     if executor is None:
@@ -266,46 +419,14 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     else:
         n_workers = workers or 4
     try:
-        # the initial fit (its evaluations are cached in DIR: resumed on a rerun)
-        centre_x, centre_rec, fit_records = None, None, []
-        with Evaluator(problem, out / "init_evaluations.jsonl", workers=n_workers,
-                       executor=executor, progress=progress,
-                       label=f"{config.name}:initial fit") as ev_fit:
-            if settings.init == "fit":
-                from ..fitting.run import _run_search
-
-                res = _run_search(ev_fit, config.stages[0].search)
-                centre_x, centre_rec = res["x"], res["best"]
-                fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
-            n_fit = ev_fit.n_evaluations
-        # half-ensemble chunks on an executor; without one (workers = 1) serial in this
-        # process: an Evaluator given workers > 1 and no executor starts its own pool
-        ev = Evaluator(problem, None,
-                       workers=_batch_workers(n_workers, walkers) if executor is not None
-                       else 1, executor=executor, progress=False)
-        logpost = LogPosterior(ev, noise, priors)
-        meta = {"fingerprint": problem.fingerprint(), "walkers": walkers,
-                "settings": {k: v for k, v in settings.to_dict().items()
-                             if k not in ("budget", "max_draws", "tau_factor", "tau_rtol")},
-                "names": logpost.names}
-        init_used = {"n": 0}
-
-        def init():
-            pos, used = _initial_ensemble(logpost, settings, walkers, centre_x, centre_rec)
-            init_used["n"] = used
-            return pos
-
-        if progress:
-            print(f"[infer] {config.name}: {ndim} sampled parameters "
-                  f"({', '.join(logpost.names)}), {walkers} walkers, noise {noise.kind}, "
-                  f"stage {config.stages[0].name!r}", file=sys.stderr, flush=True)
-        run = run_emcee(logpost, init, walkers=walkers, seed=settings.seed,
-                        checkpoint=out / "checkpoint.npz", meta=meta, moves=settings.moves,
-                        check_every=settings.check_every, tau_factor=settings.tau_factor,
-                        tau_rtol=settings.tau_rtol,
-                        max_evaluations=settings.max_evaluations,
-                        max_wall_s=settings.max_wall_s, max_draws=settings.max_draws,
-                        init_evaluations=n_fit, progress=progress)
+        if settings.sampler == "nested":
+            run, ev, logpost = _sample_nested(problem, noise, priors, settings, out,
+                                              executor, n_workers, config, progress)
+            n_fit, fit_records = 0, []
+        else:
+            run, ev, logpost, n_fit, fit_records = _sample_emcee(
+                problem, noise, priors, settings, out, executor, n_workers, walkers,
+                config, progress)
         # posterior draws: re-simulated once for the predictive and pointwise likelihood
         U = run.draws()                                  # (chain, draw, ndim)
         W, D, _ = U.shape
@@ -342,8 +463,11 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
     R_dense_d = R_dense[inv].reshape(*shape, n_curves, n_dense)
     t_dense = np.stack([t.dense_times(n_dense) + t.t_origin for t in problem.targets])
     lp = run.draws_log_prob()
+    if settings.sampler == "nested":     # log-likelihood + log-prior (unnormalised)
+        lp = lp + np.array([logpost.log_prior(u) for u in flat]).reshape(shape)
     attrs = {"spheroid_version": __version__, "config": config.name, "model": config.model,
-             "noise": noise.kind, "sampler": "emcee", "converged": int(run.converged),
+             "noise": noise.kind, "sampler": settings.sampler,
+             "converged": int(run.converged),
              "stage": config.stages[0].name,
              "sampling_coordinates": json.dumps({p.name: "log10" if p.log else "linear"
                                                  for p in priors})}
@@ -383,21 +507,12 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "elpd_loo": float(loo.elpd_loo), "elpd_loo_se": float(loo.se),
         "p_loo": float(loo.p_loo), "loo_pareto_k_above_0.7": int(np.sum(pareto_k > 0.7)),
         "loo_warnings": sorted({str(w.message).split("\n")[0] for w in caught}),
-        "log_evidence": None, "converged": bool(run.converged),
+        "log_evidence": None, "log_evidence_err": None, "converged": bool(run.converged),
         "convergence": run.reason,
-        "convergence_rule": (f"chain >= {settings.tau_factor:g} integrated autocorrelation "
-                             f"times and tau changed < {100 * settings.tau_rtol:g} % between "
-                             f"checks every {settings.check_every} steps"),
-        "parameters": params,
-        "sampler": "emcee", "moves": settings.moves, "walkers": walkers,
-        "steps": int(run.chain.shape[0]), "burn_in": run.discard, "thin": run.thin,
-        "n_samples": int(W * D), "tau": dict(zip(logpost.names, map(float, run.tau),
-                                                 strict=True)),
-        "acceptance_fraction": float(np.mean(run.acceptance)),
+        "parameters": params, "sampler": settings.sampler, "n_samples": int(W * D),
         "evaluations": int(run.evaluations), "initial_fit_evaluations": n_fit,
         "simulated_this_session": int(ev.n_new), "failed_this_session": logpost.n_failed,
         "sampler_wall_s": run.wall_s, "wall_s": time.perf_counter() - t0,
-        "resumed_from_step": run.resumed_from,
         "settings": settings.to_dict(),
         "error_measure": ("ERR_best = min over the initial fit and the posterior draws of "
                           "sum_i |R(t_i) - R_i| / R_i; AICc = n ln(RSS/n) + 2m + 2m(m+1)/"
@@ -410,6 +525,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "observables": _observables_summary(problem),
         "data_rows_dropped": list(getattr(config, "data_report", ())),
     }
+    summary.update(_sampler_summary(run, settings, logpost.names, walkers))
     if not run.converged:
         print(f"[infer] WARNING: not converged ({run.reason}); the posterior summaries are "
               "from an unconverged chain", file=sys.stderr, flush=True)
@@ -431,6 +547,50 @@ def _observables_summary(problem) -> list[dict[str, Any]]:
                     "parameters": sorted({p.name for t in ts for p in
                                           t.observable_object.parameters})})
     return out
+
+
+def _sampler_summary(run, settings: InferenceSettings, names, walkers) -> dict[str, Any]:
+    """The entries of summary.json that depend on the sampler."""
+    if settings.sampler == "nested":
+        return {"log_evidence": run.log_evidence, "log_evidence_err": run.log_evidence_err,
+                "information_nats": run.information, "nlive": run.nlive,
+                "iterations": run.niter, "remaining_dlogz": run.delta_logz,
+                "nested_sample": settings.nested_sample,
+                "resumed_from_iteration": run.resumed_from,
+                "convergence_rule": (f"nested sampling stops when the remaining prior "
+                                     f"volume changes log Z by < dlogz = {settings.dlogz:g}"),
+                "evidence_measure": ("log_evidence = log of the integral of the likelihood "
+                                     "(density of the radii in 1/um^n) over the "
+                                     "normalised priors; log_evidence_err: dynesty's "
+                                     "statistical error of log Z")}
+    rule = (f"chain >= {settings.tau_factor:g} integrated autocorrelation times of every "
+            f"parameter and every principal coordinate, and tau changed < "
+            f"{100 * settings.tau_rtol:g} % between checks every {settings.check_every} "
+            "steps")
+    if settings.runs > 1:
+        rule += (f"; {settings.runs} independent runs (the others from prior draws) each "
+                 f"so, and split-R-hat across them < {settings.rhat_max:g}")
+    return {"convergence_rule": rule,
+            "moves": settings.moves, "walkers": walkers,
+            "steps": int(run.chain.shape[0]), "burn_in": run.discard, "thin": run.thin,
+            "tau": dict(zip(names, map(float, run.tau), strict=True)),
+            "acceptance_fraction": float(np.mean(run.acceptance)),
+            "resumed_from_step": run.resumed_from,
+            "tau_principal": [float(v) for v in run.tau_principal]
+            if getattr(run, "tau_principal", None) is not None else None,
+            **_runs_summary(run, names)}
+
+
+def _runs_summary(run, names) -> dict[str, Any]:
+    """Entries of summary.json about independent runs (``runs`` > 1)."""
+    if not isinstance(run, _MultiRun):
+        return {"runs": 1}
+    return {"runs": len(run.runs),
+            "rhat_across_runs": dict(zip(names, map(float, run.rhat), strict=True)),
+            "rhat_across_runs_principal": [float(v) for v in run.rhat_principal],
+            "run_converged": [bool(r.converged) for r in run.runs],
+            "run_medians": run.medians, "run_steps": [int(r.chain.shape[0])
+                                                      for r in run.runs]}
 
 
 def _finite(o):
