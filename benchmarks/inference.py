@@ -8,7 +8,7 @@ Three parts, all in one run so that the baseline shares the machine's load:
    and at the coarse inference settings (``--coarse``, default N = 25, dt_max = 0.2).
    Printed: log-posterior evaluations/s and simulations/s (3 curves per evaluation).
 2. **Accuracy of the coarse settings** against the package default ``SolverOptions()``
-   (N = 100, dt_max = 0.02 — the reference of every fit's ``ERR_default_solver``): the
+   (N = 100, dt_max = 0.05 — the reference of every fit's ``ERR_default_solver``): the
    largest relative difference of R at the data times over 64 points of a ball around
    the paper's parameters, next to the noise level σ the posterior finds (≈ 3-5 %).
 3. **Autocorrelation per proposal** (``--tau-steps S``): for each of ``--moves`` (default

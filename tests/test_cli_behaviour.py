@@ -218,15 +218,15 @@ def test_foreign_and_other_command_folders_are_refused(tmp_path, capsys):
 
 
 def test_resumable_commands_resume_their_own_folder(tmp_path):
-    first = prepare_output(tmp_path / "f", kind="fit")
-    assert first.fresh and not first.resumed
-    (first.path / "evaluations.jsonl").write_text("{}\n")
-    again = prepare_output(tmp_path / "f", kind="fit")
-    assert again.resumed and not again.fresh
+    with prepare_output(tmp_path / "f", kind="fit") as first:
+        assert first.fresh and not first.resumed
+        (first.path / "evaluations.jsonl").write_text("{}\n")
+    with prepare_output(tmp_path / "f", kind="fit") as again:
+        assert again.resumed and not again.fresh
     with pytest.raises(sp.ConfigError, match="spheroid fit`, not of `spheroid sweep"):
         prepare_output(tmp_path / "f", kind="sweep")
-    fresh = prepare_output(tmp_path / "f", kind="fit", overwrite=True)
-    assert fresh.fresh and not (fresh.path / "evaluations.jsonl").exists()
+    with prepare_output(tmp_path / "f", kind="fit", overwrite=True) as fresh:
+        assert fresh.fresh and not (fresh.path / "evaluations.jsonl").exists()
 
 
 def test_failed_command_leaves_nothing(tmp_path, capsys, monkeypatch):
@@ -586,7 +586,8 @@ def test_folders_written_before_markers_are_recognised(tmp_path):
     old_fit.mkdir()
     (old_fit / "evaluations.jsonl").write_text("{}\n")
     assert folder_kind(old_fit) == "fit"
-    assert prepare_output(old_fit, kind="fit").resumed
+    with prepare_output(old_fit, kind="fit") as folder:
+        assert folder.resumed
     old_run = tmp_path / "old-run"
     old_run.mkdir()
     (old_run / "solution.nc").write_text("x")

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .. import __version__
-from ..errors import SpheroidError
+from ..errors import SpheroidError, SpheroidWarning
 
 if TYPE_CHECKING:
     from ..config import RunConfig
@@ -50,7 +50,11 @@ SUBCOMMAND_MODULES: list[str] = [
 
 
 class _Progress:
-    """Progress on stderr: a live line on a terminal, a line per 10 % otherwise."""
+    """Progress on stderr: a live line on a terminal, a line per 10 % (and at least one
+    every :attr:`every` seconds of a long run) otherwise, with the time left at the
+    rate so far."""
+
+    every = 10.0
 
     def __init__(self, label: str, enabled: bool = True):
         self.label = label
@@ -58,17 +62,24 @@ class _Progress:
         self.tty = sys.stderr.isatty()
         self.last = -1
         self.t0 = time.perf_counter()
+        self.printed = self.t0
 
     def __call__(self, t: float, t_end: float) -> None:
         if not self.enabled:
             return
         pct = int(100 * t / t_end)
         step = 1 if self.tty else 10
-        if pct // step == self.last:
+        now = time.perf_counter()
+        if pct // step == self.last and (self.tty or now - self.printed < self.every):
             return
         self.last = pct // step
-        el = time.perf_counter() - self.t0
+        self.printed = now
+        el = now - self.t0
         msg = f"{self.label}: t = {t:7.2f} / {t_end:g} day ({pct:3d} %), {el:5.1f} s"
+        if 0 < t < t_end and el > 2.0:
+            left = el * (t_end - t) / t
+            msg += (f", about {left:.0f} s left" if left < 120 else
+                    f", about {left / 60:.0f} min left")
         if self.tty:
             sys.stderr.write("\r" + msg + ("\n" if pct >= 100 else ""))
         else:
@@ -96,8 +107,12 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
         return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
     from ..simulate import simulate
+    from ..solvers.cost import cost_warning
 
     out = Path(out)
+    costly = cost_warning(config.options, config.t_end)
+    if costly:
+        warnings.warn(costly, SpheroidWarning, stacklevel=2)
     sol = simulate(config.parameters, config.load, config.R0, config.t_end,
                    model=config.model, options=config.options,
                    output_interval=config.output_interval,
@@ -369,15 +384,27 @@ def _internal_error(command: str, exc: BaseException, debug: bool) -> int:
     return 1
 
 
+def _ignore_further_interrupts() -> None:
+    """After the first Ctrl-C, a second one (while the command cleans up) must not end
+    in a traceback."""
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except (ValueError, OSError):  # not the main thread
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``spheroid`` command line with ``argv`` (default ``sys.argv[1:]``); returns
     the exit code (see the module docstring)."""
     args_list = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in args_list
+    from ._guard import note_interrupt
+
+    note_interrupt("")  # (a note of an earlier call in this process does not carry over)
     command = "?"
     with warnings.catch_warnings():
-        from ..errors import SpheroidWarning
-
         warnings.simplefilter("default", SpheroidWarning)
         warnings.showwarning = _show_warning
         try:
@@ -389,7 +416,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"spheroid {command}: error: {_one_line(exc)}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
-            print(f"spheroid {command}: interrupted", file=sys.stderr)
+            from ._guard import interrupted
+
+            if argv is None:  # the process's own command line (not a call from Python)
+                _ignore_further_interrupts()
+            print(interrupted(command), file=sys.stderr)
             return 130
         except BrokenPipeError:  # e.g. `spheroid info | head`: the reader left, not an error
             import os

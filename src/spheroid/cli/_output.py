@@ -15,6 +15,13 @@ after its configuration has been read and before anything is computed:
   refused. ``--overwrite`` replaces results of another spheroid command, but never
   deletes a folder that has no ``.spheroid`` marker (it may hold the user's own files).
 
+One command at a time: the folder is locked (:mod:`._lock`) before it is looked at and
+until the command ends, so a second command given the same folder while the first runs
+is refused and touches nothing. A resumable command given a ``fingerprint`` (a
+description of its configuration, :mod:`._guard`) stores it in the marker and resumes
+only a folder made with the same one; for another configuration it refuses, naming what
+differs (``--overwrite`` replaces the results).
+
 Used as a context manager, the folder is removed again when the command fails in a
 folder it created (or cleared with ``--overwrite``), so a failed command leaves no
 partial results. A resumable command removes it only for a
@@ -35,14 +42,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, SpheroidError
+from ._lock import FolderLock
 
 __all__ = ["prepare_output", "OutputFolder", "MARKER", "RESUMABLE", "folder_kind",
-           "write_marker"]
+           "write_marker", "read_fingerprint"]
 
 #: name of the marker file in every output folder
 MARKER = ".spheroid"
 #: commands that resume into their own folder instead of refusing it
-RESUMABLE = frozenset({"fit", "sweep", "infer", "reproduce"})
+RESUMABLE = frozenset({"fit", "sweep", "infer", "reproduce", "compare-laws"})
 
 
 @dataclass
@@ -65,19 +73,37 @@ class OutputFolder:
     kind: str
     fresh: bool
     resumed: bool = False
+    lock: FolderLock | None = None
 
     def __enter__(self) -> OutputFolder:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-        if exc_type is None or not self.fresh:
+        try:
+            if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+                from ._guard import note_interrupt
+
+                if self.kind in RESUMABLE:
+                    note_interrupt(f"the finished work is kept in {str(self.path)!r}; run "
+                                   "the same command again to resume")
+                elif self.fresh:
+                    note_interrupt(f"nothing was written to {str(self.path)!r}")
+            if exc_type is None or not self.fresh:
+                return False
+            if self.kind in RESUMABLE and not issubclass(exc_type, SpheroidError):
+                # interrupted, a full disk, a bug: keep what was finished, the same command
+                # resumes; a refused input or a failed search leaves nothing
+                return False
+            self.discard()
             return False
-        if self.kind in RESUMABLE and not issubclass(exc_type, SpheroidError):
-            # interrupted, a full disk, a bug: keep what was finished, the same command
-            # resumes; a refused input or a failed search leaves nothing
-            return False
-        self.discard()
-        return False
+        finally:
+            self.release()
+
+    def release(self) -> None:
+        """Free the folder's lock (the end of the command)."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
 
     def discard(self) -> None:
         """Remove the folder (only one this command made fresh)."""
@@ -86,7 +112,8 @@ class OutputFolder:
 
 
 #: files by which a folder written before the marker existed is recognised
-_LEGACY = (("evaluations.jsonl", "fit"), ("index.json", "reproduce"),
+_LEGACY = (("comparison.md", "compare-laws"), ("evaluations.jsonl", "fit"),
+           ("index.json", "reproduce"),
            ("equilibrium.json", "equilibrium"), ("phase.nc", "equilibrium"),
            ("solution.nc", "run"))
 
@@ -117,12 +144,24 @@ def folder_kind(path: str | Path) -> str | None:
     return None
 
 
-def write_marker(path: str | Path, kind: str) -> None:
-    """Write the ``.spheroid`` marker of a ``kind`` folder."""
+def write_marker(path: str | Path, kind: str, fingerprint: dict | None = None) -> None:
+    """Write the ``.spheroid`` marker of a ``kind`` folder (with the configuration's
+    ``fingerprint`` when given)."""
     from .. import __version__
 
-    Path(path, MARKER).write_text(json.dumps({"kind": kind, "spheroid_version": __version__})
-                                  + "\n")
+    record = {"kind": kind, "spheroid_version": __version__}
+    if fingerprint is not None:
+        record["fingerprint"] = fingerprint
+    Path(path, MARKER).write_text(json.dumps(record, indent=1) + "\n")
+
+
+def read_fingerprint(path: str | Path) -> dict | None:
+    """The configuration fingerprint stored in a folder's marker (None if absent)."""
+    try:
+        fp = json.loads(Path(path, MARKER).read_text()).get("fingerprint")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return fp if isinstance(fp, dict) else None
 
 
 def _fail(path: Path, why: str) -> ConfigError:
@@ -138,7 +177,7 @@ def _clear(path: Path) -> None:
 
 
 def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
-                   create: bool = True) -> OutputFolder:
+                   create: bool = True, fingerprint: dict | None = None) -> OutputFolder:
     """Check (and create) the output folder of a ``kind`` command before it computes.
 
     Parameters
@@ -153,6 +192,9 @@ def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
         Create and mark a new folder now (default). ``False`` only checks that it can be
         created; the command creates it itself (a sweep store is built atomically) and
         calls :func:`write_marker`.
+    fingerprint : dict, optional
+        What decides the results of a resumable command (:mod:`._guard`): stored in the
+        marker; an existing folder is resumed only when its stored fingerprint is equal.
 
     Returns
     -------
@@ -162,10 +204,35 @@ def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
     ------
     ConfigError
         An existing file, an unwritable place, a folder of another command or with
-        files spheroid did not write, or earlier results without ``overwrite`` (for a
-        command that does not resume).
+        files spheroid did not write, earlier results without ``overwrite`` (for a
+        command that does not resume, or of another configuration), or a folder another
+        command is writing now.
     """
+    from ._lock import acquire
+
     path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise _fail(path, "is an existing file; give a folder (it is created if missing)")
+    if not path.exists():  # the nearest existing ancestor must be a writable folder
+        parent = path.parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir():
+            raise _fail(path, f"{str(parent)!r} is a file, so no folder can be made there")
+        if not os.access(parent, os.W_OK | os.X_OK) and not path.parent.is_dir():
+            raise _fail(path, f"cannot create it: {str(parent)!r} is not writable")
+    lock = acquire(path)
+    try:
+        folder = _prepare(path, overwrite, kind, create, fingerprint)
+    except BaseException:
+        lock.release()
+        raise
+    folder.lock = lock
+    return folder
+
+
+def _prepare(path: Path, overwrite: bool, kind: str, create: bool,
+             fingerprint: dict | None) -> OutputFolder:
     if path.exists() and not path.is_dir():
         raise _fail(path, "is an existing file; give a folder (it is created if missing)")
     if path.is_dir():
@@ -175,13 +242,15 @@ def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
             raise _fail(path, "the folder is not writable")
         if not entries and found in (None, kind):
             if create:
-                write_marker(path, kind)
+                write_marker(path, kind, fingerprint)
             return OutputFolder(path, kind, fresh=found is None)
         if found is None:
             raise _fail(path, "the folder is not empty and was not written by spheroid (no "
                         f"{MARKER} marker); give a new or empty folder (--overwrite never "
                         "deletes files spheroid did not write)")
         if found == kind and kind in RESUMABLE and not overwrite:
+            if fingerprint is not None:
+                _check_same_config(path, kind, fingerprint)
             return OutputFolder(path, kind, fresh=False, resumed=True)
         if not overwrite:
             if found == kind:
@@ -193,7 +262,7 @@ def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
         try:
             _clear(path)
             if create:
-                write_marker(path, kind)
+                write_marker(path, kind, fingerprint)
         except OSError as exc:
             raise _fail(path, f"cannot replace the earlier results: {exc.strerror or exc}"
                         ) from None
@@ -210,8 +279,25 @@ def prepare_output(path: str | Path, *, overwrite: bool = False, kind: str,
         return OutputFolder(path, kind, fresh=True)
     try:
         path.mkdir(parents=True)
-        write_marker(path, kind)
+        write_marker(path, kind, fingerprint)
     except OSError as exc:
         shutil.rmtree(path, ignore_errors=True) if path.is_dir() else None
         raise _fail(path, f"cannot create the folder: {exc.strerror or exc}") from None
     return OutputFolder(path, kind, fresh=True)
+
+
+def _check_same_config(path: Path, kind: str, fingerprint: dict) -> None:
+    """Refuse to resume ``path`` unless it was made with the same configuration."""
+    from ._guard import differences
+
+    old = read_fingerprint(path)
+    if old is None:
+        raise _fail(path, f"holds results of `spheroid {kind}` without a record of their "
+                    "configuration (an older spheroid), so resuming could mix two "
+                    "configurations; give --overwrite to replace them, or another --out "
+                    "folder")
+    if old != fingerprint:
+        raise _fail(path, f"holds the results of `spheroid {kind}` with another "
+                    f"configuration ({differences(old, fingerprint)}); a folder resumes "
+                    "only the same configuration: give --overwrite to replace them, or "
+                    "another --out folder")

@@ -86,6 +86,7 @@ def _read_params(path: str) -> dict[str, float]:
 def _cmd_fit(args: argparse.Namespace) -> int:
     from ..fitting.config import load_fit_config, paper_fit_path
     from ..fitting.run import run_fit
+    from ._guard import fit_fingerprint
     from ._output import prepare_output
 
     if (args.config is None) == (args.paper is None):
@@ -108,7 +109,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     if args.profile and args.profile_points < 2:
         raise ConfigError(f"--profile-points must be >= 2, got {args.profile_points}")
     profile = {"points": args.profile_points} if args.profile else None
-    with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder:
+    with prepare_output(out, overwrite=args.overwrite, kind="fit",
+                        fingerprint=fit_fingerprint(config)) as folder:
         summary = run_fit(config, folder.path, workers=args.workers,
                           progress=not args.quiet, figures=not args.no_figures,
                           profile=profile)

@@ -86,9 +86,14 @@ def _cmd_infer(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     out = args.out or "infer-out"
+    from ..inference.settings import inference_settings
+    from ._guard import infer_fingerprint
     from ._output import prepare_output
 
-    with prepare_output(out, overwrite=args.overwrite, kind="infer") as folder:
+    settings = inference_settings(config.inference, noise=args.noise, seed=args.seed,
+                                  walkers=args.walkers, budget=budget or None)
+    with prepare_output(out, overwrite=args.overwrite, kind="infer",
+                        fingerprint=infer_fingerprint(config, settings.to_dict())) as folder:
         s = run_inference(config, folder.path, workers=args.workers,
                           scheduler=args.scheduler, overwrite=args.overwrite,
                           progress=not args.quiet, figures=not args.no_figures,
@@ -107,12 +112,19 @@ def _cmd_infer(args: argparse.Namespace) -> int:
         ident = ident.get("classification", "") if isinstance(ident, dict) else (ident or "-")
         print(f"{name:>12} {d['median']:10.4g} [{d['q05']:10.4g}, {d['q95']:10.4g}] "
               f"{(r if r is not None else math.nan):6.3f} {d['ess_bulk']:6.0f}  {ident}")
+    aic = s["AICc"]
     print(f"elpd_loo = {s['elpd_loo']:.2f} +- {s['elpd_loo_se']:.2f}; ERR_best = "
-          f"{s['ERR_best']:.4f}; AICc = {s['AICc']}")
+          f"{s['ERR_best']:.4f}; AICc = {'-' if aic is None else format(aic, '.4f')} (at "
+          "the smallest RSS among the initial fit and the posterior draws)")
     if s["stages_not_inferred"]:
         print(f"sampled stage {s['stage']!r} only (the shared parameters); not sampled: "
               f"{', '.join(s['stages_not_inferred'])} (use spheroid fit for those)")
-    print(f"wrote posterior.nc, summary.json, corner.png, predictive.png to {out}")
+    written = ["posterior.nc", "summary.json"]
+    if not args.no_figures:
+        written += ["corner.png", "predictive.png"]
+    if args.profile:
+        written += ["profile.json", "profile.png"]
+    print(f"wrote {', '.join(written)} to {out}")
     if not s["converged"]:
         print("spheroid infer: warning: the chains did not converge within the budget "
               "(summary.json: converged = false); raise the budget and re-run into the same "

@@ -24,7 +24,8 @@ def _cmd(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     if args.dpi < 10:
         raise ConfigError(f"--dpi must be >= 10, got {args.dpi}")
-    with prepare_output(args.out, overwrite=args.overwrite, kind="reproduce") as folder:
+    with prepare_output(args.out, overwrite=args.overwrite, kind="reproduce",
+                        fingerprint={"quick": bool(args.quick)}) as folder:
         index = reproduce(folder.path, only=only, quick=args.quick, workers=args.workers,
                           progress=not args.quiet, dpi=args.dpi)
     missing = {k: v["missing"] for k, v in index["figures"].items() if "missing" in v}

@@ -21,7 +21,6 @@ STORE`` reports a store's progress and failures. No physics here: the command bu
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from ..errors import ConfigError
@@ -118,12 +117,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                 retry_failed=args.retry_failed,
                 attrs={"config_toml": path.read_text(), "config_path": str(path.resolve())})
         except KeyboardInterrupt:
+            from ._guard import note_interrupt
+
             if Path(args.out).is_dir():
                 write_marker(args.out, "sweep")
-            print(f"spheroid sweep: interrupted; finished points are saved in {args.out}. "
-                  "Run the same command again to resume.", file=sys.stderr)
-            print(sweeps.sweep_status(args.out), file=sys.stderr)
-            return 130
+                note_interrupt(f"finished points are saved in {args.out!r} "
+                               f"(`spheroid sweep --status {args.out}`); run the same "
+                               "command again to resume")
+            raise
         write_marker(folder.path, "sweep")
     print(summary.report())
     return 0 if summary.complete else 1

@@ -251,7 +251,8 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
                               name=problem.name, growth=problem.growth)
             chk = evaluate_point(fine, best["x"])
             st["ERR_default_solver"] = chk["ERR"]
-            st["default_solver"] = "SolverOptions() (N = 100, dt_max = 0.02)"
+            dflt = SolverOptions()
+            st["default_solver"] = f"SolverOptions() (N = {dflt.N}, dt_max = {dflt.dt_max:g})"
         ref = (config.paper or {}).get("parameters") or {}
         if stage is config.stages[0] and ref and all(nm in ref for nm in problem.names):
             at_paper = evaluate_point(problem, [float(ref[nm]) for nm in problem.names])
@@ -289,7 +290,8 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
         "name": config.name, "model": config.model, "objective": config.objective,
         "growth_law": config.growth, "growth_law_dissipative": config.law.dissipative,
         "ignored_parameters": list(config.law.ignored()),
-        "ERR": main["ERR"], "AICc": main["AICc"], "n": main["n"], "m": main["m"],
+        "ERR": main["ERR"], "AICc": main["AICc"], "AICc_at": "search-best",
+        "n": main["n"], "m": main["m"],
         "parameters": dict(main["parameters"], **carried),
         "evaluations": sum(s["evaluations"] for s in stages_out),
         "simulated": sum(s["simulated"] for s in stages_out),

@@ -19,6 +19,13 @@ are filled). For the runs of one table:
 
 A model with a larger elpd (smaller AICc, larger log Z) is favoured. The table refuses
 runs on different numbers of data points (their criteria are not comparable).
+
+*Where AICc is evaluated* (column ``AICc_at``): ``spheroid fit`` at the best point of its
+search (``search-best``: the smallest objective, by default the relative error ERR),
+``spheroid infer`` at the smallest RSS among its initial fit and its posterior draws
+(``min-RSS``). The two are different points of the same model, so a fit and an infer run
+of one model and data differ in AICc by how much smaller the RSS is there; when a table
+mixes them, :func:`run_compare` says so under the table.
 """
 
 from __future__ import annotations
@@ -37,7 +44,7 @@ __all__ = ["read_run", "compare_runs", "format_table", "run_compare", "COLUMNS"]
 
 #: columns of the comparison table, in order
 COLUMNS = ("run", "model", "growth_law", "n_data", "n_params", "ERR_best", "AICc",
-           "dAICc", "akaike_weight", "elpd_loo", "elpd_loo_se", "d_elpd", "d_elpd_se",
+           "AICc_at", "dAICc", "akaike_weight", "elpd_loo", "elpd_loo_se", "d_elpd", "d_elpd_se",
            "d_elpd_se_kind", "log_evidence", "d_log_evidence", "converged")
 
 
@@ -81,6 +88,7 @@ def read_run(path: str | Path) -> dict[str, Any]:
         "n_params": s.get("n_params", s.get("m")),
         "ERR_best": _num(s.get("ERR_best", s.get("ERR"))),
         "AICc": _num(s.get("AICc")),
+        "AICc_at": s.get("AICc_at") or ("min-RSS" if "n_data" in s else "search-best"),
         "elpd_loo": _num(s.get("elpd_loo")),
         "elpd_loo_se": _num(s.get("elpd_loo_se")),
         "log_evidence": _num(s.get("log_evidence")),
@@ -199,6 +207,12 @@ def run_compare(args) -> int:
     """Print the comparison of ``args.compare`` and write ``args.table_out`` if given."""
     rows = compare_runs(args.compare)
     print(format_table(rows, "text"), end="")
+    where = sorted({r["AICc_at"] for r in rows if r["AICc"] is not None})
+    if len(where) > 1:
+        print("note: AICc is evaluated at different points: spheroid fit at the best point "
+              "of its search (search-best), spheroid infer at the smallest RSS among its "
+              "initial fit and posterior draws (min-RSS); for one model and data the "
+              "difference is that of the points, not of models")
     out = getattr(args, "table_out", None)
     if out:
         path = Path(out)

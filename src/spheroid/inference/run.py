@@ -372,6 +372,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "noise": noise.kind, "noise_parameters": noise.parameter_names,
         "ERR_best": best_err,
         "AICc": aicc(best_rss, n, m) if n > m + 1 and math.isfinite(best_rss) else None,
+        "AICc_at": "min-RSS",
         "elpd_loo": float(loo.elpd_loo), "elpd_loo_se": float(loo.se),
         "p_loo": float(loo.p_loo), "loo_pareto_k_above_0.7": int(np.sum(pareto_k > 0.7)),
         "loo_warnings": sorted({str(w.message).split("\n")[0] for w in caught}),

@@ -28,10 +28,12 @@ posterior follows a curved ridge, the DE mixture has the shorter autocorrelation
 step (τ ≈ 145 vs ≈ 440 steps; ``benchmarks/README.md``); both leave the posterior invariant and
 are held to the same convergence rule.
 
-Checkpoint: after every ``check_every`` steps the chain, the acceptance counts and the
-random state are written (atomically) to an ``.npz`` file; re-running resumes from the last
-checkpoint and gives the same chain as an uninterrupted run (an interruption loses at
-most ``check_every`` steps). emcee's HDF5 backend was not used: it reopens the file
+Checkpoint: after every ``check_every`` steps, and at least every ``checkpoint_s``
+(30) seconds of sampling in between, the chain, the acceptance counts and the random
+state are written (atomically) to an ``.npz`` file; re-running resumes from the last
+checkpoint (saying "resumed from step N") and gives the same chain as an uninterrupted
+run (an interruption loses at most ``check_every`` steps or 30 s of sampling). emcee's
+HDF5 backend was not used: it reopens the file
 several times per step (≈ 50 ms per step on the loaded test machine).
 """
 
@@ -51,7 +53,11 @@ from ..errors import ConfigError
 from .likelihood import NoiseModel
 from .priors import Prior
 
-__all__ = ["LogPosterior", "SamplerRun", "run_emcee", "EMCEE_INSTALL_HINT", "import_emcee"]
+__all__ = ["LogPosterior", "SamplerRun", "run_emcee", "EMCEE_INSTALL_HINT", "import_emcee",
+           "CHECKPOINT_SECONDS"]
+
+#: wall time [s] of sampling after which the chain is saved even between checks
+CHECKPOINT_SECONDS = 30.0
 
 EMCEE_INSTALL_HINT = ("spheroid infer needs the optional dependencies emcee, arviz and "
                       "corner; install them with  pip install 'spheroid[infer]'")
@@ -210,7 +216,8 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
               tau_factor: float = 50.0, tau_rtol: float = 0.02,
               max_evaluations: int = 400_000, max_wall_s: float = math.inf,
               max_draws: int = 200, init_evaluations: int = 0,
-              progress: bool = True) -> SamplerRun:
+              progress: bool = True,
+              checkpoint_s: float = CHECKPOINT_SECONDS) -> SamplerRun:
     """Run (or resume) the ensemble until convergence or the budget; see module docstring.
 
     Parameters
@@ -224,6 +231,8 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
         Everything that determines the chain (problem fingerprint, settings).
     init_evaluations : int
         Evaluations spent before sampling (the initial fit), counted in ``evaluations``.
+    checkpoint_s : float
+        Save the chain at least this often [s of wall time], also between checks.
     """
     emcee = import_emcee()
     checkpoint = Path(checkpoint)
@@ -246,6 +255,10 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
         backend.reset(walkers, ndim)
     sampler = emcee.EnsembleSampler(walkers, ndim, logpost, vectorize=True,
                                     backend=backend, moves=_moves(emcee, moves))
+    # emcee's wrapper of the log-probability prints every exception that passes through
+    # it with a dump of the parameters (a Ctrl-C, a refused input): call ours directly,
+    # so that they reach the command line's one handler as they are
+    sampler.log_prob_fn = logpost
     t0 = time.perf_counter()
 
     def elapsed() -> float:
@@ -266,6 +279,9 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
                                          "iteration": int(it)}, indent=1))
 
     resumed_from = backend.iteration if resume else 0
+    if resume:
+        print(f"[infer] resumed from step {resumed_from} ({checkpoint})", file=sys.stderr,
+              flush=True)
     if resume:
         state = backend.get_last_sample()
     else:
@@ -298,7 +314,13 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
         if wall_before + elapsed() > max_wall_s:
             reason = f"wall-time budget of {max_wall_s:g} s ran out"
             break
-        state = sampler.run_mcmc(state, n, progress=False, skip_initial_state_check=resume)
+        last_save = time.perf_counter()
+        for reached in sampler.sample(state, iterations=n, progress=False,  # noqa: B007
+                                      skip_initial_state_check=resume):
+            if time.perf_counter() - last_save > checkpoint_s:
+                save()   # by wall time too: a slow chunk is not lost to an interruption
+                last_save = time.perf_counter()
+        state = reached
         resume = True
         save()
         it = backend.iteration

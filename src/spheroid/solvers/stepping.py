@@ -687,6 +687,13 @@ def _loop_inputs(protocol, t_out):
     return checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out
 
 
+#: steps of the first chunk of the loop between returns to Python, the wall time [s]
+#: later chunks aim at, and their largest size (see :func:`integrate`)
+_CHUNK_FIRST = 64
+_CHUNK_SECONDS = 0.2
+_CHUNK_MAX = 1 << 22
+
+
 def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
               R0: float, progress: Callable[[float, float], None] | None = None
               ) -> IntegrationResult:
@@ -694,8 +701,13 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     the model's kernels (``model.loop_kernels()``) in :func:`advance`.
 
     Stops early, with a status and message, when the tumour vanishes, a field breaks
-    down, a fixed step violates a bound, or the step budget runs out. ``progress`` is
-    called at the end (the loop itself runs without returning to Python).
+    down, a fixed step violates a bound, or the step budget runs out.
+
+    The loop returns to Python every few hundred milliseconds (it is given a trace
+    buffer that ends a chunk of steps later; :func:`advance` resumes exactly where it
+    stopped, so the result does not depend on the chunks): ``progress`` is called then,
+    and a Ctrl-C stops a long run within about a second. ``progress`` is also called at
+    the end.
     """
     res = IntegrationResult()
     wall0 = _time.perf_counter()
@@ -729,17 +741,27 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     y_bad = np.zeros(y.size)
     run = loop_for(kernels)
     fixed = options.dt if options.dt is not None else -1.0
+    chunk = _CHUNK_FIRST
     while True:
+        # a view of the trace that ends `chunk` steps on: the loop pauses there
+        limit = min(trace_t.size, int(state[S_TRACE]) + chunk)
+        tick = _time.perf_counter()
         status = run(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, kinds, la,
                      lb, _SCHEME_CODES[options.scheme], fixed, options.dt_max, options.cfl,
                      options.cfl_max, options.max_step_change,
                      options.rtol if options.rtol is not None else -1.0, 1.0 / model.N,
-                     options.vanish_fraction * R0, options.max_steps, trace_t, trace_R,
-                     y_out, out_load_idx, y_bad)
+                     options.vanish_fraction * R0, options.max_steps, trace_t[:limit],
+                     trace_R[:limit], y_out, out_load_idx, y_bad)
         if status != _TRACE_FULL:
             break
-        trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
-        trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+        took = _time.perf_counter() - tick
+        chunk = int(min(max(chunk * _CHUNK_SECONDS / max(took, 1e-6), 16), 4 * chunk,
+                        _CHUNK_MAX))
+        if progress is not None:
+            progress(float(state[S_T]), t_end)
+        if limit == trace_t.size:
+            trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
+            trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
     status = Status(status)
     t = float(state[S_T])
     n_trace, n_out = int(state[S_TRACE]), int(state[S_OUT])

@@ -1,0 +1,54 @@
+"""A rough wall-time estimate of one simulation, from its grid and its length, so that a
+command can warn before it starts something that takes hours.
+
+The step of the time loop is bounded by ``dt_max`` and by the advection CFL bound
+``cfl·Δξ/max|ṽ|`` with Δξ = 1/N; on the bundled parameter sets the CFL bound is about
+:data:`CFL_STEP_TIMES_N`/N day. Each step costs about ``PER_POINT_S·N`` seconds on the
+compiled path (measured: 1.2–1.3e-7 s per grid point and step for N = 1000–16000, the
+incompressible model, on a loaded 2-core machine), so for large N the cost grows like
+N²·t_end. The estimate is meant for orders of magnitude (the speed of the tumour sets
+the true CFL bound); the progress lines then report the measured rate.
+"""
+
+from __future__ import annotations
+
+__all__ = ["estimate_seconds", "cost_warning", "WARN_SECONDS"]
+
+#: dt·N of the CFL-bound step [day] observed on the bundled parameter sets (15-23 in
+#: the first days, larger later as the growth slows)
+CFL_STEP_TIMES_N = 50.0
+#: seconds per grid point and step (compiled loop); the NumPy loop adds a fixed cost
+PER_POINT_S = 1.5e-7
+PER_STEP_NUMPY_S = 1e-3
+#: estimated seconds above which :func:`cost_warning` warns
+WARN_SECONDS = 60.0
+
+
+def estimate_seconds(options, t_end: float, *, compiled: bool = True) -> float:
+    """Rough wall time [s] of a run of ``t_end`` days with ``options`` (see module)."""
+    N = int(options.N)
+    if options.dt is not None:
+        steps = t_end / options.dt
+    else:
+        steps = t_end / min(options.dt_max, CFL_STEP_TIMES_N / N)
+    per_step = PER_POINT_S * N + (0.0 if compiled else PER_STEP_NUMPY_S)
+    return steps * per_step
+
+
+def _duration(s: float) -> str:
+    if s < 120:
+        return f"{s:.0f} s"
+    if s < 7200:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def cost_warning(options, t_end: float) -> str | None:
+    """A warning text when :func:`estimate_seconds` exceeds :data:`WARN_SECONDS`."""
+    est = estimate_seconds(options, t_end, compiled=options.backend != "numpy")
+    if est < WARN_SECONDS:
+        return None
+    return (f"this run may take roughly {_duration(est)} (N = {options.N} grid intervals, "
+            f"t_end = {t_end:g} day: the step is bounded by the CFL limit ~ 1/N, so the cost "
+            f"grows like N^2; the default N = 100 needs well under a second per 30 days); "
+            "progress is shown as it runs, Ctrl-C stops it")
