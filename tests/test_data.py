@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import spheroid as sp
 from spheroid import DataError
 from spheroid.data import list_datasets, load_csv, load_dataset
 
@@ -91,21 +93,28 @@ def test_load_csv_diameter_header_comments_and_symmetric_error(tmp_path):
 
 
 def test_load_csv_two_columns_no_bars(tmp_path):
-    c = load_csv(_write(tmp_path, "1,10\n2,11\n"))
+    c = load_csv(_write(tmp_path, "t,R\n1,10\n2,11\n"))
     assert not c.has_error_bars and c.n == 2
 
 
 @pytest.mark.parametrize("text, line, what", [
-    ("t,R\n0,10\n1\n", 3, "expected 2 columns"),
+    ("t,R\n0,10\n1\n", 3, "has 1 columns but the header names 2"),
     ("t,R\n0,10\n1,abc\n", 3, "not a number"),
     ("t,R\n0,10\n1,-5\n", 3, ">= 0"),
     ("t,R\n0,10\n-1,5\n", 3, ">= 0"),
     ("t,R\n0,10\n2,12\n1,13\n", 4, "unsorted"),
     ("t,R\n0,10\n2,12\n2,13\n", 4, "duplicate"),
-    ("0,10,9,11\n1,12\n", 2, "started with 4"),
-    ("0,10,9,11\n1,12,13,14\n", 2, "does not enclose"),
-    ("0,10\n1,nan\n", 2, "finite"),
-    ("0,10\n1,0\n", 2, "> 0"),
+    ("t,R,lower,upper\n0,10,9,11\n1,12\n", 3, "header names 4"),
+    ("t,R,lower,upper\n0,10,9,11\n1,12,13,14\n", 3, "does not enclose"),
+    ("t,R\n0,10\n1,nan\n", 3, "finite"),
+    ("t,R\n0,10\n1,0\n", 3, "> 0"),
+    ("0,10\n1,11\n", 1, "no header line"),
+    ("t_dya,raduis_um\n0,10\n", 1, "unit 'dya' is not a time unit"),
+    ("t_day,raduis_um\n0,10\n", 1, "did you mean 'radius_um'"),
+    ("t,R,R_mm\n0,10,0.01\n", 1, "both give 'radius'"),
+    ("t,R,sd,lower\n0,10,1,9\n", 1, "do not fit together"),
+    ("t;R\n0;10\n", 1, "semicolons"),
+    ("time,err\n0,1\n", 1, "exactly one of radius, diameter or value"),
 ])
 def test_load_csv_errors_name_the_line(tmp_path, text, line, what):
     p = _write(tmp_path, text)
@@ -113,6 +122,48 @@ def test_load_csv_errors_name_the_line(tmp_path, text, line, what):
         load_csv(p)
     msg = str(exc.value)
     assert f"line {line}" in msg and what in msg and str(p) in msg
+
+
+@pytest.mark.parametrize("header, scale_t, scale_R", [
+    ("t,radius", 1.0, 1.0), ("Time (days),R [um]", 1.0, 1.0), ("day,r_µm", 1.0, 1.0),
+    ("t_h,radius_um", 1 / 24, 1.0), ("time/h,radius/mm", 1 / 24, 1000.0),
+    ("t_day,diameter_um", 1.0, 0.5), ("T,D (mm)", 1.0, 500.0), ("t,value", 1.0, 1.0),
+])
+def test_load_csv_reads_columns_by_name_with_units(tmp_path, header, scale_t, scale_R):
+    p = _write(tmp_path, f"{header},sd\n0,10,1\n24,12,2\n")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        c = load_csv(p)
+    np.testing.assert_allclose(c.t, np.array([0, 24]) * scale_t)
+    np.testing.assert_allclose(c.R, np.array([10, 12]) * scale_R)
+    err = np.array([1, 2]) * (0.5 if scale_R in (0.5, 500.0) else 1.0)
+    np.testing.assert_allclose(c.R_upper - c.R, err)
+    text = " ".join(str(w.message) for w in caught)
+    assert ("halved" in text) == (scale_R in (0.5, 500.0))
+    assert ("converted" in text) == (scale_t != 1.0 or scale_R in (1000.0, 500.0))
+
+
+def test_load_csv_columns_in_any_order_and_explicit_columns(tmp_path):
+    c = load_csv(_write(tmp_path, "upper,radius_um,t,lower\n11,10,0,9\n14,12,1,11\n"))
+    assert c.R.tolist() == [10, 12] and c.R_lower.tolist() == [9, 11]
+    assert c.R_upper.tolist() == [11, 14]
+    p = _write(tmp_path, "0,20\n1,24\n", "headless.csv")
+    with pytest.warns(sp.SpheroidWarning, match="halved"):
+        c = load_csv(p, columns=["t_day", "diameter_um"])
+    assert c.R.tolist() == [10, 12]
+    with pytest.raises(DataError, match="kind = 'radius'"):
+        load_csv(_write(tmp_path, "t,diameter\n0,20\n", "d.csv"), kind="radius")
+    assert load_csv(_write(tmp_path, "t,value\n0,20\n", "v.csv"), kind="diameter").R0 == 10
+
+
+def test_load_csv_binary_and_undecodable_files_name_file_and_line(tmp_path):
+    p = tmp_path / "random.csv"
+    p.write_bytes(b"t,R\n0,10\n\x00\xb7\xff" + bytes(range(256)) * 4)
+    with pytest.raises(DataError, match=r"random.csv, line 3: not a text file"):
+        load_csv(p)
+    p.write_bytes("t,R\n0,10\n1,12 µm\n".encode("latin-1"))
+    with pytest.raises(DataError, match=r"random.csv, line 3: not UTF-8 text \(byte 0xb5"):
+        load_csv(p)
 
 
 def test_load_csv_missing_file_and_bad_kind(tmp_path):

@@ -246,8 +246,8 @@ def test_fit_figures_are_written(tmp_path):
     times = np.array([0.0, 2.0, 4.0])
     s = sp.simulate(p, Free(), 40.0, 4.0, t_eval=times, options=FAST, output_interval=None)
     csv = tmp_path / "mine.csv"
-    csv.write_text("".join(f"{t},{2 * r}\n" for t, r in zip(times, s.radius_at(times),
-                                                             strict=True)))
+    csv.write_text("t,value\n" + "".join(f"{t},{2 * r}\n" for t, r in
+                                          zip(times, s.radius_at(times), strict=True)))
     summ = run_fit(load_fit_config(_user_config(tmp_path, csv)), tmp_path / "o", workers=1,
                    progress=False, check_default_solver=False)
     assert (tmp_path / "o" / "fit_fit.png").stat().st_size > 1000

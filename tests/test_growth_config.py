@@ -53,7 +53,7 @@ def test_paper_law_is_the_config_without_growth(tmp_path):
     ('[growth]\nlaw = "garcia2017"\ng0 = -1.0\n', "'g0' = -1.0 is not allowed"),
     ('[growth]\nlaw = 3\n', "'law' must be a string"),
     ('[growth]\nlaw = "budday2015"\n', "not to model = 'incompressible'.*J_e - 1"),
-    ('[growth]\nlaw = "nosuchmodule_abc:LAW"\n', "cannot import module"),
+    ('[growth]\nlaw = "nosuchmodule_abc:LAW"\n', "does not run code unless you allow"),
 ])
 def test_bad_growth_tables_are_refused_with_the_reason(tmp_path, growth, match):
     with pytest.raises(ConfigError, match=match):

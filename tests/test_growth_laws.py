@@ -204,11 +204,15 @@ def test_import_path_registers_a_user_law(tmp_path, monkeypatch):
         "def make():\n"
         "    return LAW\n")
     monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("SPHEROID_ALLOW_IMPORT", "my_laws_for_test")
     law = growth_law("my_laws_for_test:LAW")
     assert law.name == "const-user" and "const-user" in growth_laws()
     assert growth_law("my_laws_for_test:make") is law
     with pytest.raises(ParameterError, match="has no attribute 'NOPE'"):
         growth_law("my_laws_for_test:NOPE")
+    with pytest.raises(ParameterError, match="does not run code unless you allow it"):
+        growth_law("no_such_module_xyz:LAW")
+    monkeypatch.setenv("SPHEROID_ALLOW_IMPORT", "1")
     with pytest.raises(ParameterError, match="cannot import module"):
         growth_law("no_such_module_xyz:LAW")
     with pytest.raises(ParameterError, match="not a spheroid.growth.GrowthLaw"):

@@ -4,6 +4,7 @@ refusals, the energy budget along runs, and a user law through ``spheroid run``.
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -154,12 +155,12 @@ N = 30
 
 
 def _run_cli(tmp_path, growth, model="incompressible", load="free", load_key="", name="o",
-             solver=""):
+             solver="", extra=()):
     cfg = tmp_path / f"{name}.toml"
     cfg.write_text(CONFIG.format(model=model, load=load, load_key=load_key, growth=growth,
                                  solver=solver))
     out = tmp_path / name
-    code = main(["run", str(cfg), "--out", str(out), "--quiet"])
+    code = main(["run", str(cfg), "--out", str(out), "--quiet", *extra])
     return code, out
 
 
@@ -175,7 +176,7 @@ def test_spheroid_run_garcia_free_growth_is_exponential(tmp_path):
     np.testing.assert_allclose(R, 75.0 * np.exp(0.05 * t), rtol=1e-3)
 
 
-def test_user_law_runs_through_spheroid_run(tmp_path, monkeypatch):
+def test_user_law_runs_through_spheroid_run(tmp_path, monkeypatch, capsys):
     (tmp_path / "user_law_mod.py").write_text(
         "from spheroid.growth import GrowthLaw, LawParameter\n"
         "def rates(c, J_e, J_g, fe_r, fe_theta, srr, stt, p, rho, xi, R, tumour, theta):\n"
@@ -185,10 +186,18 @@ def test_user_law_runs_through_spheroid_run(tmp_path, monkeypatch):
         "                reads_nutrient=False,\n"
         "                parameters=(LawParameter('g', '1/day', 'rate', 0.1, (0.0, 1.0)),))\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    # the reference path: a throwaway law is not worth compiling in the default suite
+    monkeypatch.delenv("SPHEROID_ALLOW_IMPORT", raising=False)
+    # a configuration does not run code unless that is allowed: refused, nothing imported
     code, out = _run_cli(tmp_path, 'law = "user_law_mod:LAW"\ng = 0.09',
                          solver='backend = "numpy"')
+    err = capsys.readouterr().err
+    assert code == 2 and "--allow-import" in err and "Traceback" not in err
+    assert "user_law_mod" not in sys.modules and not out.exists()
+    # the reference path: a throwaway law is not worth compiling in the default suite
+    code, out = _run_cli(tmp_path, 'law = "user_law_mod:LAW"\ng = 0.09',
+                         solver='backend = "numpy"', extra=["--allow-import"])
     assert code == 0
+    assert "imported growth law 'LAW' from module 'user_law_mod'" in capsys.readouterr().err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["growth_law"] == "user_law_mod:LAW" and summary["status"] == "success"
     data = np.loadtxt(out / "radius.csv", delimiter=",", skiprows=1)

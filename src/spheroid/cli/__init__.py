@@ -319,6 +319,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"spheroid {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback of an internal error")
+    parser.add_argument("--allow-import", action="store_true",
+                        help="allow a configuration to import Python code it names as "
+                        "'module:NAME' (e.g. [growth] law = \"mylaws:LAW\"); accepted "
+                        "after any command too. Without it such an import is refused "
+                        "(see also SPHEROID_ALLOW_IMPORT)")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="simulate one configuration (TOML file or the NAME of a "
                        "bundled run config); no CONFIG runs the bundled default (Table 1 "
@@ -398,7 +403,29 @@ def _ignore_further_interrupts() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the ``spheroid`` command line with ``argv`` (default ``sys.argv[1:]``); returns
     the exit code (see the module docstring)."""
+    import os
+
     args_list = sys.argv[1:] if argv is None else list(argv)
+
+    from ..plugins import ENV_VAR
+
+    allow_before = os.environ.get(ENV_VAR)
+    if "--allow-import" in args_list:  # accepted anywhere on the line, for every command
+        from ..plugins import allow_imports
+
+        args_list = [a for a in args_list if a != "--allow-import"]
+        allow_imports("all")
+    try:
+        return _main(args_list, argv)
+    finally:
+        if argv is not None:  # a call from Python: leave its environment as it was
+            if allow_before is None:
+                os.environ.pop(ENV_VAR, None)
+            else:
+                os.environ[ENV_VAR] = allow_before
+
+
+def _main(args_list: list[str], argv: list[str] | None) -> int:
     debug = "--debug" in args_list
     from ._guard import note_interrupt
 

@@ -9,15 +9,16 @@ reading (``kind="diameter"``).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import DataError
+from .columns import Column, Quantity, accepted_text, resolve_columns
 
-__all__ = ["Curve", "Dataset", "load_csv", "KINDS", "ERROR_ORDERS"]
+__all__ = ["Curve", "Dataset", "load_csv", "KINDS", "ERROR_ORDERS", "CURVE_COLUMNS"]
 
 KINDS = ("radius", "diameter")
 ERROR_ORDERS = ("lower-upper", "upper-lower")
@@ -172,110 +173,239 @@ def _parse_float(text: str, path: Path, lineno: int, column: str) -> float:
     return value
 
 
-def load_csv(path: str | Path, *, kind: str = "radius", error_order: str = "lower-upper",
-             condition: str | None = None, name: str | None = None,
-             description: str = "", provenance: str | None = None) -> Curve:
-    """Read a user's growth curve from a CSV file.
+#: the columns of a growth-curve CSV (:func:`load_csv`), by name or alias
+CURVE_COLUMNS = (
+    Quantity("t", ("time", "day", "days"), "time", "time"),
+    Quantity("radius", ("r", "rad"), "length", "radius"),
+    Quantity("diameter", ("d", "diam"), "length", "diameter, halved to a radius"),
+    Quantity("value", (), "length", "radius or diameter, as 'kind' says"),
+    Quantity("err", ("error", "sd", "std", "sem", "se", "errbar", "err_bar"), "length",
+             "symmetric half-width of the error bar"),
+    Quantity("lower", ("low", "lo", "min", "r_lower", "lower_bar"), "length",
+             "lower end of the error bar"),
+    Quantity("upper", ("high", "hi", "max", "r_upper", "upper_bar"), "length",
+             "upper end of the error bar"),
+    Quantity("errbar_a", (), "length", "first error-bar end, in the order error_order"),
+    Quantity("errbar_b", (), "length", "second error-bar end, in the order error_order"),
+)
+_BARS = ({"err"}, {"lower", "upper"}, {"errbar_a", "errbar_b"})
 
-    Format: comma-separated, lines starting with ``#`` and blank lines ignored, an optional
-    header line (first non-comment line whose first field is not a number). Columns, in
-    order:
 
-    * ``t`` — time [day], ≥ 0, strictly increasing;
-    * ``value`` — radius (``kind="radius"``) or diameter (``kind="diameter"``) [µm], > 0;
-    * optional: one column ``err`` (symmetric half-width of the error bar) or two columns
-      with the ends of the error bar, in the order given by ``error_order``.
+def _read_text(path: Path) -> str:
+    """The file as text; a binary or undecodable file is refused naming the line."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise DataError(f"data file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise DataError(f"data file {str(path)!r} is a folder, not a CSV file") from None
+    except OSError as exc:
+        raise DataError(f"cannot read data file {str(path)!r}: {exc}") from None
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        line = data.count(b"\n", 0, nul) + 1
+        raise DataError(f"{path}, line {line}: not a text file "
+                        f"(a NUL byte at byte {nul}); give a CSV text file")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise DataError(f"{path}, line {line}: not UTF-8 text (byte 0x{data[exc.start]:02x} "
+                        f"at byte {exc.start} of the file); save the file as UTF-8 CSV") \
+            from None
 
-    Diameters and their error bars are halved, so the returned curve always holds radii.
+
+def _layout(cols: list[Column], kind: str | None, where: str) -> tuple[str, str]:
+    """``(kind, bars)`` of resolved columns: what the value column holds and which
+    error-bar columns there are ("", "err", "lower", "errbar_a")."""
+    names = [c.name for c in cols]
+    if "t" not in names:
+        raise DataError(f"{where}: no time column (t, time or day, e.g. 't_day')")
+    values = [c for c in cols if c.name in ("radius", "diameter", "value")]
+    if len(values) != 1:
+        got = ", ".join(repr(c.header) for c in values) or "none"
+        raise DataError(f"{where}: give exactly one of radius, diameter or value (got "
+                        f"{got})")
+    v = values[0].name
+    said = None if v == "value" else v
+    if said is not None and kind is not None and kind != said:
+        raise DataError(f"{where}: the header says {values[0].header!r} ({said}) but "
+                        f"kind = {kind!r}; drop 'kind' or correct the header")
+    bars = set(names) - {"t", "radius", "diameter", "value"}
+    if bars and bars not in _BARS:
+        raise DataError(f"{where}: error-bar columns {sorted(bars)} do not fit together; "
+                        "give either err (a symmetric half-width), or lower and upper (the "
+                        "ends of the bar), or errbar_a and errbar_b (ends in error_order)")
+    bar = "" if not bars else ("err" if "err" in bars else
+                               "lower" if "lower" in bars else "errbar_a")
+    return said or kind or "radius", bar
+
+
+def load_csv(path: str | Path, *, kind: str | None = None,
+             error_order: str = "lower-upper", condition: str | None = None,
+             name: str | None = None, description: str = "", provenance: str | None = None,
+             columns: Sequence[str] | None = None) -> Curve:
+    """Read a user's growth curve from a CSV file, by column name.
+
+    Format: comma-separated UTF-8 text; lines starting with ``#`` and blank lines are
+    ignored; the first other line is the **header**, naming the columns (any order,
+    case-insensitive; :data:`CURVE_COLUMNS` lists the names and aliases):
+
+    * time: ``t``, ``time`` or ``day`` [day];
+    * one of ``radius`` (``r``), ``diameter`` (``d``) or ``value`` (a radius, or a
+      diameter with ``kind="diameter"``) [µm];
+    * optional error bars: ``err`` (``sd``, ``sem``, ...: a symmetric half-width), or
+      ``lower`` and ``upper`` (the ends), or ``errbar_a`` and ``errbar_b`` (the ends in
+      the order ``error_order``).
+
+    A unit may follow the name: ``radius_um``, ``diameter (mm)``, ``t [h]``, ``time/h``;
+    lengths in µm (``um``, ``micron``), ``mm`` or ``cm``, times in days (``day``, ``d``)
+    or hours (``h``); without a unit µm and day are assumed. Values in other units are
+    converted, and diameters (with their bars) halved, each with a
+    :class:`~spheroid.SpheroidWarning` saying so. An unknown header is refused with the
+    closest accepted name and all of them. A file without a header line is read only
+    when ``columns`` names its columns.
 
     Parameters
     ----------
     path : str or Path
         The CSV file.
-    kind : {"radius", "diameter"}
-        What the value column holds.
+    kind : {"radius", "diameter"}, optional
+        What a ``value`` column holds (default radius); when the header says radius or
+        diameter, ``kind`` must agree with it.
     error_order : {"lower-upper", "upper-lower"}
-        Order of two error-bar columns.
+        Order of ``errbar_a`` / ``errbar_b``.
     condition, name : str, optional
         Condition label (default: the file stem) and curve name (default: the path).
     description, provenance : str, optional
         Free text stored with the curve.
+    columns : sequence of str, optional
+        The column names of a file without a header line (the same names as a header,
+        e.g. ``["t_day", "diameter_um", "sd_um"]``); they replace a header line the file
+        has, with a warning.
 
     Raises
     ------
     DataError
-        With the file and line number: missing or extra columns, non-numeric, non-finite
-        or negative values, unsorted or duplicate times, error bars not enclosing the value.
+        With the file and line number: an unknown, missing or conflicting header, no
+        header and no ``columns``, a binary or non-UTF-8 file, missing or extra columns,
+        non-numeric, non-finite or negative values, unsorted or duplicate times, error
+        bars not enclosing the value.
     """
     path = Path(path)
-    if kind not in KINDS:
+    if kind is not None and kind not in KINDS:
         raise DataError(f"'kind' must be one of {', '.join(KINDS)}, got {kind!r}")
     if error_order not in ERROR_ORDERS:
         raise DataError(f"'error_order' must be one of {', '.join(ERROR_ORDERS)}, "
                         f"got {error_order!r}")
+    text = _read_text(path)
+    lines = [(n, raw.strip()) for n, raw in enumerate(text.splitlines(), start=1)]
+    lines = [(n, ln) for n, ln in lines if ln and not ln.startswith("#")]
+    if not lines:
+        raise DataError(f"{path}: no data lines (expected a header such as 't_day,"
+                        "radius_um' and rows of numbers)")
+    head_no, head = lines[0]
+    cells = [f.strip() for f in head.split(",")]
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DataError(f"data file {str(path)!r} does not exist") from None
-    except OSError as exc:
-        raise DataError(f"cannot read data file {str(path)!r}: {exc}") from None
+        float(cells[0])
+        has_header = False
+    except ValueError:
+        has_header = True
+    if has_header and len(cells) == 1 and (";" in head or "\t" in head):
+        raise DataError(f"{path}, line {head_no}: the columns are separated by "
+                        f"{'semicolons' if ';' in head else 'tabs'}; use commas")
+    notes: list[str] = []
+    if columns is not None:
+        if isinstance(columns, str) or not all(isinstance(c, str) for c in columns):
+            raise DataError(f"'columns' must be a list of column names, got {columns!r}")
+        cols = resolve_columns(list(columns), CURVE_COLUMNS, where=f"{path}: columns")
+        where = f"{path}: columns = {list(columns)}"
+        if has_header:
+            import warnings
+
+            from ..errors import SpheroidWarning
+
+            warnings.warn(f"{path}, line {head_no}: the header {head!r} is replaced by "
+                          f"columns = {list(columns)}", SpheroidWarning, stacklevel=2)
+            lines = lines[1:]
+    elif has_header:
+        cols = resolve_columns(cells, CURVE_COLUMNS, where=f"{path}, line {head_no}")
+        where = f"{path}, line {head_no}"
+        lines = lines[1:]
+    else:
+        raise DataError(f"{path}, line {head_no}: no header line naming the columns; add "
+                        "one (e.g. 't_day,radius_um,err_um') or give columns = [...] in "
+                        "the configuration (columns= in load_csv); accepted names: "
+                        f"{accepted_text(CURVE_COLUMNS)}")
+    kind, bar = _layout(cols, kind, where)
+    ncol = len(cols)
+    by_name = {c.name: j for j, c in enumerate(cols)}
     rows: list[tuple[int, list[float]]] = []
-    ncol: int | None = None
-    first = True
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
+    for lineno, line in lines:
         fields_ = [f.strip() for f in line.split(",")]
-        if first:
-            first = False
-            try:
-                float(fields_[0])
-            except ValueError:
-                continue  # header line
-        if len(fields_) not in (2, 3, 4):
-            raise DataError(f"{path}, line {lineno}: expected 2 columns (t, {kind}), 3 "
-                            f"(t, {kind}, err) or 4 (t, {kind}, two error-bar ends); "
-                            f"got {len(fields_)}: {line!r}")
-        if ncol is None:
-            ncol = len(fields_)
-        elif len(fields_) != ncol:
+        if len(fields_) != ncol:
             raise DataError(f"{path}, line {lineno}: has {len(fields_)} columns but the "
-                            f"file started with {ncol}: {line!r}")
-        names = ["t", kind, "err", "err"] if len(fields_) == 3 else \
-            ["t", kind] + (error_order.split("-") if len(fields_) == 4 else [])
-        values = [_parse_float(f, path, lineno, n) for f, n in zip(fields_, names,
-                                                                   strict=False)]
-        for v, n in zip(values, names, strict=False):
+                            f"header names {ncol} ({', '.join(c.header for c in cols)}): "
+                            f"{line!r}")
+        values = [_parse_float(f, path, lineno, c.header) for f, c in zip(fields_, cols,
+                                                                           strict=True)]
+        for v, c in zip(values, cols, strict=True):
             if v < 0:
-                raise DataError(f"{path}, line {lineno}: column {n!r} must be >= 0, got {v}")
-        if values[1] <= 0:
-            raise DataError(f"{path}, line {lineno}: the {kind} must be > 0, got {values[1]}")
-        if rows and values[0] <= rows[-1][1][0]:
-            what = "duplicate" if values[0] == rows[-1][1][0] else "unsorted"
-            raise DataError(f"{path}, line {lineno}: {what} time {values[0]} (previous data "
-                            f"line {rows[-1][0]} has t = {rows[-1][1][0]}); times must "
-                            "increase strictly")
+                raise DataError(f"{path}, line {lineno}: column {c.header!r} must be >= 0, "
+                                f"got {v}")
         rows.append((lineno, values))
     if not rows:
-        raise DataError(f"{path}: no data lines (expected rows 't, {kind}[, errors]')")
+        raise DataError(f"{path}: no data lines after the header (expected rows 't, "
+                        f"{kind}[, errors]')")
     arr = np.array([v for _, v in rows])
-    scale = 0.5 if kind == "diameter" else 1.0
-    t, value = arr[:, 0], arr[:, 1] * scale
+    iv = next(j for j, c in enumerate(cols) if c.name in ("radius", "diameter", "value"))
+    half = 0.5 if kind == "diameter" else 1.0
+    it = by_name["t"]
+    t = arr[:, it] * cols[it].factor
+    value = arr[:, iv] * cols[iv].factor * half
+    for k, (lineno, vals) in enumerate(rows):
+        if value[k] <= 0:
+            raise DataError(f"{path}, line {lineno}: the {kind} must be > 0, got {vals[iv]}")
+        if k and t[k] <= t[k - 1]:
+            what = "duplicate" if t[k] == t[k - 1] else "unsorted"
+            raise DataError(f"{path}, line {lineno}: {what} time {vals[it]} (previous data "
+                            f"line {rows[k - 1][0]} has t = {rows[k - 1][1][it]}); times "
+                            "must increase strictly")
+
+    def col(nm: str) -> np.ndarray:
+        j = by_name[nm]
+        return arr[:, j] * cols[j].factor * half
+
     lower = upper = None
-    if arr.shape[1] == 3:
-        err = arr[:, 2] * scale
+    if bar == "err":
+        err = col("err")
         lower, upper = value - err, value + err
-    elif arr.shape[1] == 4:
-        a, b = arr[:, 2] * scale, arr[:, 3] * scale
-        lower, upper = (a, b) if error_order == "lower-upper" else (b, a)
+    elif bar:
+        a, b = (col("lower"), col("upper")) if bar == "lower" else \
+            (col("errbar_a"), col("errbar_b"))
+        lower, upper = (a, b) if bar == "lower" or error_order == "lower-upper" else (b, a)
         tol = 1e-9 * np.maximum(1.0, value)
         for (lineno, _), lo, v, up, eps in zip(rows, lower, value, upper, tol, strict=True):
             if lo > v + eps or up < v - eps:
-                raise DataError(f"{path}, line {lineno}: error bar [{lo}, {up}] does not "
-                                f"enclose the value {v} (error_order={error_order!r}; "
-                                "check the column order)")
-    conv = " Diameters halved to radii." if kind == "diameter" else ""
+                order = f" (error_order={error_order!r}; check the column order)" \
+                    if bar == "errbar_a" else ""
+                raise DataError(f"{path}, line {lineno}: error bar [{lo:g}, {up:g}] does "
+                                f"not enclose the value {v:g}{order}")
+    said_diameter = cols[iv].name == "diameter"
+    for c in cols:
+        if c.factor != 1.0:
+            notes.append(f"column {c.header!r} in {c.unit}: converted to "
+                         f"{'day' if c.name == 't' else 'um'} (x {c.factor:g})")
+    if said_diameter:
+        notes.append(f"column {cols[iv].header!r} holds diameters: halved to radii")
+    if notes:
+        import warnings
+
+        from ..errors import SpheroidWarning
+
+        warnings.warn(f"{path}: " + "; ".join(notes), SpheroidWarning, stacklevel=2)
+    conv = (" Diameters halved to radii." if kind == "diameter" else "") + \
+        "".join(f" {n[0].upper()}{n[1:]}." for n in notes if "converted" in n)
     return Curve(name=name or str(path), condition=condition or path.stem, t=t, R=value,
                  R_lower=lower, R_upper=upper, description=description,
                  provenance=(provenance if provenance is not None else f"file {path}") + conv)

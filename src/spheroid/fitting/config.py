@@ -32,9 +32,11 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     condition = "gel-0.7%"
     load = { kind = "gel", c_H = "c_H_07" }   # numbers or parameter names
     [[stage.curves]]
-    file = "my_spheroid.csv"            # a user's CSV (relative to the config file)
-    kind = "diameter"                   # "radius" (default) | "diameter"
-    error_order = "lower-upper"         # order of two error-bar columns
+    file = "my_spheroid.csv"            # a user's CSV (relative to the config file), read
+                                        # by its header, e.g. t_day,diameter_um,sd_um
+    # columns = ["t_day", "diameter_um"] # names of a file without a header line
+    # kind = "diameter"                 # what a 'value' column holds (default radius)
+    error_order = "lower-upper"         # order of errbar_a, errbar_b columns
     condition = "mine"
     R0 = 100.0                          # optional stated initial radius [um]
     start_index = 0                     # optional: drop the first points
@@ -75,7 +77,7 @@ _TOP = ("name", "description", "model", "objective", "parameter_set", "release_o
         "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
-          "name")
+          "name", "columns")
 _SEARCH = {"grid": ("method", "points", "levels", "refine_points"),
            "de": ("method", "maxiter", "popsize", "seed", "tol", "polish", "polish_maxfev",
                   "init"),
@@ -191,11 +193,18 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                        default="dataset or file required"),
         "condition": Key("string", "the dataset's condition (required with dataset); a "
                          "label for a file", allowed='e.g. "free", "gel-0.7%", "2000Pa"'),
-        "file": Key("string", "your CSV: t [day], value[, err] or t, value, bar_a, bar_b; "
-                    "relative to the config file", default="dataset or file required"),
-        "kind": Key("string", "file only: what the value column holds (diameters are "
-                    "halved)", default="radius", allowed='"radius" | "diameter"'),
-        "error_order": Key("string", "file only: order of two error-bar columns",
+        "file": Key("string", "your CSV, read by its header: t [day], radius or diameter "
+                    "[µm] and optional err or lower, upper (units in the names, e.g. "
+                    "t_day, diameter_um); relative to the config file",
+                    default="dataset or file required"),
+        "columns": Key("array of strings", "file only: the column names of a CSV without "
+                       "a header line (the names a header would have)",
+                       default="the file's header", allowed='e.g. ["t_day", "radius_um"]'),
+        "kind": Key("string", "file only: what a 'value' column holds (diameters are "
+                    "halved); must agree with a radius or diameter header",
+                    default="from the header (radius for 'value')",
+                    allowed='"radius" | "diameter"'),
+        "error_order": Key("string", "file only: order of errbar_a, errbar_b columns",
                            default="lower-upper", allowed='"lower-upper" | "upper-lower"'),
         "name": Key("string", "file only: the curve's name", default="file name"),
         "R0": Key("float", "stated initial radius (instead of the first data point)",
@@ -327,7 +336,7 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
         raise ConfigError(f"{where} needs exactly one of 'dataset' (bundled) or 'file' (CSV)")
     try:
         if "dataset" in table:
-            for key in ("kind", "error_order"):
+            for key in ("kind", "error_order", "columns"):
                 if key in table:
                     raise ConfigError(f"{where} '{key}' applies to 'file' curves only")
             if "condition" not in table:
@@ -337,9 +346,15 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
             path = Path(table["file"])
             if not path.is_absolute() and base is not None:
                 path = base / path
-            curve = load_csv(path, kind=table.get("kind", "radius"),
+            columns = table.get("columns")
+            if columns is not None and (not isinstance(columns, list) or not all(
+                    isinstance(c, str) for c in columns)):
+                raise ConfigError(f"{where} 'columns' must be a list of column names, e.g. "
+                                  f'["t_day", "radius_um"], got {columns!r}')
+            curve = load_csv(path, kind=table.get("kind"),
                              error_order=table.get("error_order", "lower-upper"),
-                             condition=table.get("condition"), name=table.get("name"))
+                             condition=table.get("condition"), name=table.get("name"),
+                             columns=columns)
         if "start_index" in table:
             curve = curve.from_index(table["start_index"])
     except DataError as exc:

@@ -274,30 +274,23 @@ def _as_law(obj: Any, where: str) -> GrowthLaw:
                          "spheroid.growth.GrowthLaw (or a function returning one)")
 
 
-def import_growth_law(path: str) -> GrowthLaw:
+def import_growth_law(path: str, *, allow_import: bool | None = None) -> GrowthLaw:
     """Import a law from ``"package.module:NAME"`` and register it under its own name.
 
     ``NAME`` is a :class:`GrowthLaw` or a function without arguments returning one. This
     is how a configuration uses a law that is not shipped (``[growth] law =
     "mypkg.laws:MY_LAW"``) without editing the package or installing an entry point.
+    The import goes through :func:`spheroid.plugins.import_plugin`: a module not yet
+    imported is imported only when allowed (``--allow-import``, ``SPHEROID_ALLOW_IMPORT``,
+    or ``allow_import=True`` from Python).
     """
-    import importlib
+    from ..errors import ConfigError
+    from ..plugins import import_plugin
 
-    module, _, attr = str(path).partition(":")
-    if not module or not attr:
-        raise ParameterError(f"growth law {path!r}: an import path must look like "
-                             "'package.module:NAME'")
     try:
-        mod = importlib.import_module(module)
-    except ImportError as exc:
-        raise ParameterError(f"growth law {path!r}: cannot import module {module!r} "
-                             f"({exc}); is it installed or on PYTHONPATH?") from None
-    obj = mod
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise ParameterError(f"growth law {path!r}: module {module!r} has no "
-                                 f"attribute {attr!r}")
-        obj = getattr(obj, part)
+        obj = import_plugin(path, kind="growth law", allow_import=allow_import)
+    except ConfigError as exc:
+        raise ParameterError(str(exc)) from None
     law = _as_law(obj, path)
     return register_growth_law(law, replace=True)
 

@@ -1,0 +1,143 @@
+"""Importing code named in a configuration: explicit, never by surprise.
+
+A configuration may name a plug-in that is not shipped by an import path
+``"package.module:NAME"`` (``[growth] law = "mylaws:LOGISTIC"``). A configuration is
+data: a file received from someone else must not run code just by being read. So
+:func:`import_plugin`, the one resolver of import paths for every plug-in kind (growth
+laws today; loads and observables use the same function), imports a module only when
+that is allowed:
+
+* ``spheroid ... --allow-import`` (any command that reads a configuration), or
+* the environment variable ``SPHEROID_ALLOW_IMPORT``: ``1`` (or ``all``) allows every
+  module, a comma-separated list of module names (``mylaws,lab.plugins``) allows those
+  and their submodules — a user-level allow list, e.g. in a shell profile; or
+* the module is already imported in this process (a script did ``import mylaws``: no new
+  code runs), or the Python caller passes ``allow_import=True``.
+
+Otherwise the import is refused with a :class:`~spheroid.ConfigError` that says how to
+allow it. Plug-ins installed as packages and registered through entry points
+(``spheroid.growth_laws``) need none of this: installing them was the explicit step.
+
+The current folder is never searched implicitly: ``python -m spheroid`` removes it from
+``sys.path`` (Python puts it first), so a ``.py`` file lying beside a configuration is
+not imported unless its folder is on ``PYTHONPATH``. Every import is said on stderr
+(``spheroid: imported growth law 'NAME' from module M (path)``).
+
+When an import is allowed, the module's name is added to ``SPHEROID_ALLOW_IMPORT`` of
+this process, so that worker processes started later (sweeps, parallel fits) may import
+it too.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+from typing import Any
+
+from .errors import ConfigError
+
+__all__ = ["import_plugin", "import_allowed", "allow_imports", "ENV_VAR",
+           "strip_current_folder"]
+
+#: the environment variable of the allow list
+ENV_VAR = "SPHEROID_ALLOW_IMPORT"
+_ALL = {"1", "all", "*", "yes", "true"}
+_SAID: set[str] = set()
+
+
+def _main_process() -> bool:
+    import multiprocessing
+
+    return multiprocessing.parent_process() is None
+
+
+def _allow_list() -> list[str]:
+    raw = os.environ.get(ENV_VAR, "")
+    return [s.strip() for s in raw.split(",") if s.strip()]
+
+
+def import_allowed(module: str) -> bool:
+    """Whether ``module`` may be imported (see the module docstring)."""
+    if module in sys.modules:
+        return True
+    allowed = _allow_list()
+    if any(a.lower() in _ALL for a in allowed):
+        return True
+    return any(module == a or module.startswith(a + ".") for a in allowed)
+
+
+def allow_imports(modules: str | list[str] = "all") -> None:
+    """Allow importing ``modules`` (default every module) in this process and in the
+    worker processes it starts afterwards (``spheroid --allow-import`` calls this)."""
+    names = [modules] if isinstance(modules, str) else list(modules)
+    current = _allow_list()
+    os.environ[ENV_VAR] = ",".join(dict.fromkeys(current + names))
+
+
+def strip_current_folder() -> None:
+    """Remove the current folder from ``sys.path`` (``python -m`` puts it first), unless
+    it was put on ``PYTHONPATH`` on purpose."""
+    cwd = os.path.realpath(os.getcwd())
+    explicit = {os.path.realpath(p) for p in os.environ.get("PYTHONPATH", "").split(
+        os.pathsep) if p}
+    sys.path[:] = [p for p in sys.path
+                   if not ((p == "" or os.path.realpath(p) == cwd) and cwd not in explicit)]
+
+
+def import_plugin(spec: str, *, kind: str, allow_import: bool | None = None) -> Any:
+    """The object ``NAME`` of an import path ``"package.module:NAME"`` (``NAME`` may be
+    dotted: ``module:Class.attr``).
+
+    Parameters
+    ----------
+    spec : str
+        The import path as written in the configuration.
+    kind : str
+        What is imported, for messages (``"growth law"``, ``"load"``, ``"observable"``).
+    allow_import : bool, optional
+        ``True`` allows the import (an explicit call from Python), ``False`` refuses any
+        module not yet imported; ``None`` (default) follows the policy of the module
+        docstring.
+
+    Raises
+    ------
+    ConfigError
+        A malformed path, a refused import (saying how to allow it), a module that
+        cannot be imported, a missing attribute.
+    """
+    module, _, attr = str(spec).partition(":")
+    module, attr = module.strip(), attr.strip()
+    if not module or not attr:
+        raise ConfigError(f"{kind} {spec!r}: an import path must look like "
+                          "'package.module:NAME'")
+    fresh = module not in sys.modules
+    if fresh:
+        ok = import_allowed(module) if allow_import is None else bool(allow_import)
+        if not ok:
+            raise ConfigError(
+                f"{kind} {spec!r} names Python code (module {module!r}); a configuration "
+                "does not run code unless you allow it: rerun with --allow-import, or set "
+                f"{ENV_VAR}={module.split('.')[0]} (a comma-separated allow list; 1 allows "
+                "every module), or install the plug-in as a package with an entry point")
+        try:
+            mod = importlib.import_module(module)
+        except ImportError as exc:
+            raise ConfigError(f"{kind} {spec!r}: cannot import module {module!r} ({exc}); "
+                              "is it installed or on PYTHONPATH? (the current folder is not "
+                              "searched)") from None
+    else:
+        mod = sys.modules[module]
+    obj: Any = mod
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ConfigError(f"{kind} {spec!r}: module {module!r} has no attribute "
+                              f"{attr!r}")
+        obj = getattr(obj, part)
+    allow_imports(module)  # worker processes started from here may import it too
+    if fresh and spec not in _SAID and _main_process():
+        _SAID.add(spec)
+        where = getattr(mod, "__file__", None) or "built-in"
+        sys.stderr.write(f"spheroid: imported {kind} {attr!r} from module {module!r} "
+                         f"({where})\n")
+    return obj
