@@ -52,7 +52,7 @@ markdown_extensions:
 
 extra_javascript:
   - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/mathjax/tex-mml-chtml.js   # MathJax 3.2.2, bundled: no CDN, works offline
 
 validation:
   omitted_files: warn

@@ -119,3 +119,23 @@ def test_mkdocs_strict_build(tmp_path):
                            "--site-dir", str(tmp_path / "site")], cwd=ROOT,
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+
+
+def test_the_site_loads_no_script_or_style_from_the_network():
+    """The docs work offline: every extra script and style sheet is a file of docs/
+    (MathJax is bundled, with the fonts its CHTML output loads beside it)."""
+    import yaml
+
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    _Loader.add_multi_constructor("", lambda loader, suffix, node: None)  # !!python tags
+    conf = yaml.load((ROOT / "mkdocs.yml").read_text(), Loader=_Loader)
+    assets = list(conf.get("extra_javascript", [])) + list(conf.get("extra_css", []))
+    assert assets
+    for a in assets:
+        a = a if isinstance(a, str) else a.get("path", "")
+        assert "://" not in a and (DOCS / a).is_file(), a
+    mathjax = DOCS / "javascripts" / "mathjax"
+    assert (mathjax / "tex-mml-chtml.js").stat().st_size > 500_000
+    assert len(list((mathjax / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))) > 10

@@ -309,6 +309,53 @@ def test_interrupted_run_resumes_to_the_same_chain(tmp_path, monkeypatch):
         run_inference(other, tmp_path / "cut", workers=1, progress=False, figures=False)
 
 
+def test_ctrl_c_in_the_likelihood_is_one_line_and_loses_at_most_a_step(tmp_path,
+                                                                      monkeypatch, capfd):
+    """A Ctrl-C inside the log-posterior: no emcee parameter dump, no traceback, one
+    line and exit 130 from the command line; with the wall-time checkpoint (here every
+    step) the chain is kept up to the interrupted step, and the rerun says where it
+    resumed and ends on the uninterrupted chain."""
+    import spheroid.inference.sampler as sampler_module
+    from spheroid.cli import main
+    from spheroid.config import to_toml
+
+    inf = {"check_every": 10, "budget": {"evaluations": 12 * 31}}
+    raw = _config(tmp_path, inference=inf)
+    cfg = load_fit_config(raw)
+    ref = run_inference(cfg, tmp_path / "ref", workers=1, progress=False, figures=False)
+    monkeypatch.setattr(sampler_module, "CHECKPOINT_SECONDS", 0.0)
+    calls = {"n": 0}
+    orig = LogPosterior.__call__
+
+    def interrupting(self, U):
+        calls["n"] += 1
+        if calls["n"] == 37:
+            raise KeyboardInterrupt
+        return orig(self, U)
+
+    monkeypatch.setattr(LogPosterior, "__call__", interrupting)
+    toml = tmp_path / "infer.toml"
+    toml.write_text(to_toml(raw))
+    capfd.readouterr()
+    rc = main(["infer", str(toml), "--out", str(tmp_path / "cut"), "--workers", "1",
+               "--quiet", "--no-figures"])
+    out, err = capfd.readouterr()
+    assert rc == 130 and "emcee" not in out + err and "Traceback" not in out + err
+    assert err.strip().splitlines() == [
+        f"spheroid infer: interrupted; the finished work is kept in "
+        f"{str(tmp_path / 'cut')!r}; run the same command again to resume"]
+    steps = _chain(tmp_path / "cut" / "checkpoint.npz").shape[0]
+    assert 10 < steps < 20   # saved by wall time, past the last check at step 10
+    monkeypatch.setattr(LogPosterior, "__call__", orig)
+    rc = main(["infer", str(toml), "--out", str(tmp_path / "cut"), "--workers", "1",
+               "--quiet", "--no-figures"])
+    out, err = capfd.readouterr()
+    assert rc in (0, 3) and f"resumed from step {steps}" in err
+    assert "corner.png" not in out and "posterior.nc, summary.json" in out
+    np.testing.assert_array_equal(_chain(tmp_path / "cut" / "checkpoint.npz"),
+                                  _chain(tmp_path / "ref" / "checkpoint.npz"))
+
+
 def test_one_worker_runs_serially_in_this_process(tmp_path, monkeypatch):
     """workers = 1 starts no worker processes: the sampler's half-ensemble chunking must
     not make the evaluator start a pool of its own."""

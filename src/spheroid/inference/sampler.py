@@ -217,7 +217,7 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
               max_evaluations: int = 400_000, max_wall_s: float = math.inf,
               max_draws: int = 200, init_evaluations: int = 0,
               progress: bool = True,
-              checkpoint_s: float = CHECKPOINT_SECONDS) -> SamplerRun:
+              checkpoint_s: float | None = None) -> SamplerRun:
     """Run (or resume) the ensemble until convergence or the budget; see module docstring.
 
     Parameters
@@ -231,9 +231,12 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
         Everything that determines the chain (problem fingerprint, settings).
     init_evaluations : int
         Evaluations spent before sampling (the initial fit), counted in ``evaluations``.
-    checkpoint_s : float
-        Save the chain at least this often [s of wall time], also between checks.
+    checkpoint_s : float, optional
+        Save the chain at least this often [s of wall time], also between checks
+        (default :data:`CHECKPOINT_SECONDS`).
     """
+    if checkpoint_s is None:
+        checkpoint_s = CHECKPOINT_SECONDS
     emcee = import_emcee()
     checkpoint = Path(checkpoint)
     info_path = checkpoint.with_suffix(".json")
