@@ -354,6 +354,8 @@ def test_ctrl_c_in_the_likelihood_is_one_line_and_loses_at_most_a_step(tmp_path,
     assert "corner.png" not in out and "posterior.nc, summary.json" in out
     np.testing.assert_array_equal(_chain(tmp_path / "cut" / "checkpoint.npz"),
                                   _chain(tmp_path / "ref" / "checkpoint.npz"))
+    got = json.loads((tmp_path / "cut" / "summary.json").read_text())
+    assert got["steps"] == ref["steps"] and got["resumed_from_step"] == steps
 
 
 def test_one_worker_runs_serially_in_this_process(tmp_path, monkeypatch):

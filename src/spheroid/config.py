@@ -161,7 +161,8 @@ GROWTH_KEYS: dict[str, tuple[type, str, str, str]] = {
     "law": (str, "", "paper", "the growth law: a shipped or registered name ('paper', "
             "'budday2015', 'garcia2017', 'araujo2004', 'yan2021', 'greenspan', or one "
             "registered by an installed package) or an import path 'package.module:NAME' "
-            "of a spheroid.growth.GrowthLaw"),
+            "of a spheroid.growth.GrowthLaw (imported only with --allow-import or "
+            "SPHEROID_ALLOW_IMPORT; never from the current folder)"),
 }
 
 

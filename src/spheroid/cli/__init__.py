@@ -70,7 +70,8 @@ class _Progress:
         pct = int(100 * t / t_end)
         step = 1 if self.tty else 10
         now = time.perf_counter()
-        if pct // step == self.last and (self.tty or now - self.printed < self.every):
+        if pct // step == self.last and now - self.printed < (1.0 if self.tty
+                                                               else self.every):
             return
         self.last = pct // step
         self.printed = now
