@@ -2,7 +2,10 @@
 configurations (dropped keys, wrong types, extreme and non-finite values, unknown keys)
 end with exit code 0 or 2, never a traceback, never a partial output folder; a
 successful run never writes a negative or NaN radius, a failed one never a negative one
-(NaN after the failure).
+(NaN after the failure). While another command holds an output folder, every command
+refuses it in one line and changes nothing in it; CSV headers in any accepted spelling,
+order and unit read the same curve, misspelt ones are refused naming file, line and the
+accepted names.
 
 The default suite runs a few examples on tiny problems (N = 12, t_end = 0.5 day);
 ``pytest -m slow`` runs many more.
@@ -15,6 +18,7 @@ import copy
 import io
 import json
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -256,3 +260,150 @@ def test_mutated_equilibrium_config_many(muts):
 @given(mutations)
 def test_mutated_sweep_config_many(muts):
     check_sweep(mutate(SWEEP_BASE, muts))
+
+
+# ------------------------------------------------------------------ concurrent writers
+def _snapshot(folder: Path) -> dict[str, str]:
+    import hashlib
+
+    if not folder.exists():
+        return {}
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _write(tmp: Path, name: str, table: dict) -> Path:
+    p = tmp / name
+    p.write_text(to_toml(table))
+    return p
+
+
+def _argv(kind: str, tmp: Path, out: Path) -> list[str]:
+    if kind == "run":
+        return ["run", str(_write(tmp, "run.toml", RUN_BASE)), "--out", str(out), "--quiet"]
+    if kind in ("fit", "infer"):
+        return [kind, str(_write(tmp, "fit.toml", FIT_BASE)), "--out", str(out), "--quiet",
+                "--workers", "1", "--no-figures"]
+    if kind == "sweep":
+        return ["sweep", str(_write(tmp, "sweep.toml", SWEEP_BASE)), "--out", str(out),
+                "--quiet", "--executor", "serial"]
+    if kind == "equilibrium":
+        return ["equilibrium", str(_write(tmp, "eq.toml", EQUILIBRIUM_BASE)), "--out",
+                str(out), "--quiet"]
+    if kind == "reproduce":
+        return ["reproduce", "--out", str(out), "--only", "fig5", "--quick", "--quiet"]
+    return ["compare-laws", "--out", str(out), "--groups", "gel", "--laws", "paper",
+            "--quiet", "--no-figures"]
+
+
+KINDS = ("run", "fit", "infer", "sweep", "equilibrium", "reproduce", "compare-laws")
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck))
+@given(kind=st.sampled_from(KINDS), earlier=st.sampled_from([None, "winner", "user"]),
+       overwrite=st.booleans())
+def test_a_second_writer_is_refused_and_the_first_keeps_everything(kind, earlier,
+                                                                   overwrite):
+    """While another command holds the folder, every command refuses it in one line
+    (naming the other's pid) and changes nothing in it, even with --overwrite."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        out = tmp / "same"
+        if earlier is not None:  # what the first writer has written so far
+            out.mkdir()
+            (out / ("summary.json" if earlier == "winner" else "notes.txt")).write_text("{}")
+            if earlier == "winner":
+                (out / ".spheroid").write_text(json.dumps({"kind": kind}))
+        before = _snapshot(out)
+        from spheroid.cli._lock import acquire, lock_path
+
+        with acquire(out):
+            rc, err = _call(_argv(kind, tmp, out) + (["--overwrite"] if overwrite and
+                                                     kind != "compare-laws" else []))
+        assert rc == 2, err
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert len(lines) == 1 and "being written by another spheroid command" in lines[0]
+        assert f"pid {os.getpid()}" in lines[0] and "Traceback" not in err
+        assert _snapshot(out) == before
+        assert not lock_path(out).exists()  # released by its owner
+
+
+# ------------------------------------------------------------------ column headers
+ALIASES = {"t": ["t", "time", "day", "Time", "T"],
+           "radius": ["radius", "r", "R", "Radius"],
+           "diameter": ["diameter", "d", "D", "Diameter"],
+           "err": ["err", "sd", "SEM", "std", "error"]}
+STYLES = ["{}", "{}_{}", "{} ({})", "{} [{}]", "{}/{}"]
+UNIT = {"um": 1.0, "µm": 1.0, "mm": 1000.0}
+TUNIT = {"day": 1.0, "d": 1.0, "h": 1 / 24}
+
+
+def _cell(name, style, unit):
+    return name if style == "{}" or unit is None else style.format(name, unit)
+
+
+@st.composite
+def headers(draw):
+    value = draw(st.sampled_from(["radius", "diameter"]))
+    tu = draw(st.sampled_from(list(TUNIT)))
+    lu = draw(st.sampled_from(list(UNIT)))
+    t_style, v_style, e_style = (draw(st.sampled_from(STYLES)) for _ in range(3))
+    cells = [_cell(draw(st.sampled_from(ALIASES["t"])), t_style, tu),
+             _cell(draw(st.sampled_from(ALIASES[value])), v_style, lu),
+             _cell(draw(st.sampled_from(ALIASES["err"])), e_style, lu)]
+    order = draw(st.permutations([0, 1, 2]))
+    t_scale = TUNIT[tu] if t_style != "{}" else 1.0
+    half = 0.5 if value == "diameter" else 1.0
+    l_scale = (UNIT[lu] if v_style != "{}" else 1.0) * half
+    e_scale = (UNIT[lu] if e_style != "{}" else 1.0) * half
+    typo = draw(st.sampled_from([None, None, "swap", "junk"]))
+    if typo == "swap":  # a misspelt header: two letters of one name swapped
+        j = draw(st.integers(0, 2))
+        w = cells[j]
+        if len(w) > 3:
+            cells[j] = w[0] + w[2] + w[1] + w[3:]
+    elif typo == "junk":
+        cells[draw(st.integers(0, 2))] = draw(st.text("xyzqk_", min_size=2, max_size=6))
+    return cells, list(order), (t_scale, l_scale, e_scale), typo
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
+@given(spec=headers())
+def test_column_headers_are_read_by_name_or_refused_listing_the_accepted_names(spec):
+    """Any accepted spelling, order and unit reads the same curve in µm and days; a
+    misspelt or unknown header is refused with the file, the line and the accepted
+    names - through load_csv and through `spheroid fit`, which writes nothing then."""
+    import tempfile
+    import warnings
+
+    from spheroid import DataError
+    from spheroid.data import load_csv
+
+    cells, order, (ts, ls, es), typo = spec
+    rows = np.array([[0.0, 100.0, 5.0], [2.0, 130.0, 6.0], [4.0, 170.0, 8.0]])
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        csv = tmp / "data.csv"
+        header = ",".join(cells[i] for i in order)
+        body = [",".join(f"{r[i]:g}" for i in order) for r in rows]
+        csv.write_text("# a user's file\n" + "\n".join([header] + body) + "\n")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                curve = load_csv(csv)
+        except DataError as exc:
+            msg = str(exc)
+            assert typo is not None, msg
+            assert f"{csv}, line 2" in msg and ("accepted" in msg or "unit" in msg), msg
+            cfg = copy.deepcopy(FIT_BASE)
+            cfg["stage"][0]["curves"] = [{"file": str(csv), "condition": "mine"}]
+            out = tmp / "out"
+            rc, err = _call(["fit", str(_write(tmp, "f.toml", cfg)), "--out", str(out)])
+            assert rc == 2 and "Traceback" not in err and "data.csv, line 2" in err, err
+            assert len(err.strip().splitlines()) == 1 and not out.exists()
+            return
+        np.testing.assert_allclose(curve.t, rows[:, 0] * ts)
+        np.testing.assert_allclose(curve.R, rows[:, 1] * ls)
+        np.testing.assert_allclose(curve.R_upper - curve.R, rows[:, 2] * es)

@@ -19,13 +19,9 @@ import signal
 import subprocess
 import sys
 import time
-import warnings
 from pathlib import Path
 
-import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 import spheroid as sp
 from spheroid.cli import main
@@ -89,38 +85,6 @@ def _argv(kind: str, tmp: Path, out: Path) -> list[str]:
         return ["reproduce", "--out", str(out), "--only", "fig5", "--quick", "--quiet"]
     return ["compare-laws", "--out", str(out), "--groups", "gel", "--laws", "paper",
             "--quiet", "--no-figures"]
-
-
-KINDS = ("run", "fit", "infer", "sweep", "equilibrium", "reproduce", "compare-laws")
-
-
-@settings(max_examples=10, deadline=None, suppress_health_check=list(HealthCheck))
-@given(kind=st.sampled_from(KINDS), earlier=st.sampled_from([None, "winner", "user"]),
-       overwrite=st.booleans())
-def test_a_second_writer_is_refused_and_the_first_keeps_everything(kind, earlier,
-                                                                   overwrite):
-    """While another command holds the folder, every command refuses it in one line
-    (naming the other's pid) and changes nothing in it, even with --overwrite."""
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as d:
-        tmp = Path(d)
-        out = tmp / "same"
-        if earlier is not None:  # what the first writer has written so far
-            out.mkdir()
-            (out / ("summary.json" if earlier == "winner" else "notes.txt")).write_text("{}")
-            if earlier == "winner":
-                (out / ".spheroid").write_text(json.dumps({"kind": kind}))
-        before = _snapshot(out)
-        with acquire(out):
-            rc, err = _call(_argv(kind, tmp, out) + (["--overwrite"] if overwrite and
-                                                     kind != "compare-laws" else []))
-        assert rc == 2, err
-        lines = [ln for ln in err.splitlines() if ln.strip()]
-        assert len(lines) == 1 and "being written by another spheroid command" in lines[0]
-        assert f"pid {os.getpid()}" in lines[0] and "Traceback" not in err
-        assert _snapshot(out) == before
-        assert not lock_path(out).exists()  # released by its owner
 
 
 def test_the_lock_is_never_stale_and_the_fallback_takes_over_a_dead_owner(tmp_path,
@@ -204,82 +168,6 @@ def test_another_configuration_is_not_resumed_into_a_fit_folder(tmp_path):
 
 
 # ------------------------------------------------------------------ column headers
-ALIASES = {"t": ["t", "time", "day", "Time", "T"],
-           "radius": ["radius", "r", "R", "Radius"],
-           "diameter": ["diameter", "d", "D", "Diameter"],
-           "err": ["err", "sd", "SEM", "std", "error"]}
-STYLES = ["{}", "{}_{}", "{} ({})", "{} [{}]", "{}/{}"]
-UNIT = {"um": 1.0, "µm": 1.0, "mm": 1000.0}
-TUNIT = {"day": 1.0, "d": 1.0, "h": 1 / 24}
-
-
-def _cell(name, style, unit):
-    return name if style == "{}" or unit is None else style.format(name, unit)
-
-
-@st.composite
-def headers(draw):
-    value = draw(st.sampled_from(["radius", "diameter"]))
-    tu = draw(st.sampled_from(list(TUNIT)))
-    lu = draw(st.sampled_from(list(UNIT)))
-    t_style, v_style, e_style = (draw(st.sampled_from(STYLES)) for _ in range(3))
-    cells = [_cell(draw(st.sampled_from(ALIASES["t"])), t_style, tu),
-             _cell(draw(st.sampled_from(ALIASES[value])), v_style, lu),
-             _cell(draw(st.sampled_from(ALIASES["err"])), e_style, lu)]
-    order = draw(st.permutations([0, 1, 2]))
-    t_scale = TUNIT[tu] if t_style != "{}" else 1.0
-    half = 0.5 if value == "diameter" else 1.0
-    l_scale = (UNIT[lu] if v_style != "{}" else 1.0) * half
-    e_scale = (UNIT[lu] if e_style != "{}" else 1.0) * half
-    typo = draw(st.sampled_from([None, None, "swap", "junk"]))
-    if typo == "swap":  # a misspelt header: two letters of one name swapped
-        j = draw(st.integers(0, 2))
-        w = cells[j]
-        if len(w) > 3:
-            cells[j] = w[0] + w[2] + w[1] + w[3:]
-    elif typo == "junk":
-        cells[draw(st.integers(0, 2))] = draw(st.text("xyzqk_", min_size=2, max_size=6))
-    return cells, list(order), (t_scale, l_scale, e_scale), typo
-
-
-@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
-@given(spec=headers())
-def test_column_headers_are_read_by_name_or_refused_listing_the_accepted_names(spec):
-    """Any accepted spelling, order and unit reads the same curve in µm and days; a
-    misspelt or unknown header is refused with the file, the line and the accepted
-    names - through load_csv and through `spheroid fit`, which writes nothing then."""
-    import tempfile
-
-    from spheroid.data import load_csv
-
-    cells, order, (ts, ls, es), typo = spec
-    rows = np.array([[0.0, 100.0, 5.0], [2.0, 130.0, 6.0], [4.0, 170.0, 8.0]])
-    with tempfile.TemporaryDirectory() as d:
-        tmp = Path(d)
-        csv = tmp / "data.csv"
-        header = ",".join(cells[i] for i in order)
-        body = [",".join(f"{r[i]:g}" for i in order) for r in rows]
-        csv.write_text("# a user's file\n" + "\n".join([header] + body) + "\n")
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                curve = load_csv(csv)
-        except sp.DataError as exc:
-            msg = str(exc)
-            assert typo is not None, msg
-            assert f"{csv}, line 2" in msg and ("accepted" in msg or "unit" in msg), msg
-            cfg = json.loads(json.dumps(FIT))
-            cfg["stage"][0]["curves"] = [{"file": str(csv), "condition": "mine"}]
-            out = tmp / "out"
-            rc, err = _call(["fit", str(_write(tmp, "f.toml", cfg)), "--out", str(out)])
-            assert rc == 2 and "Traceback" not in err and "data.csv, line 2" in err, err
-            assert len(err.strip().splitlines()) == 1 and not out.exists()
-            return
-        np.testing.assert_allclose(curve.t, rows[:, 0] * ts)
-        np.testing.assert_allclose(curve.R, rows[:, 1] * ls)
-        np.testing.assert_allclose(curve.R_upper - curve.R, rows[:, 2] * es)
-
-
 def test_a_fit_of_a_misnamed_or_headerless_file_is_refused_and_columns_reads_it(tmp_path):
     cfg = json.loads(json.dumps(FIT))
     csv = tmp_path / "mine.csv"
@@ -322,13 +210,13 @@ def _fit_result(folder: Path) -> dict:
 @pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow),
                                   pytest.param(2, marks=pytest.mark.slow)])
 def test_ctrl_c_at_a_random_moment_of_a_fit_then_rerun_is_identical(tmp_path, seed):
-    """SIGINT at a random moment after the first simulations are cached: one line, exit
-    130, no traceback; the rerun into the same folder resumes and its results are those
-    of an uninterrupted fit, bit for bit."""
+    """SIGINT at a random moment of the search: one line, exit 130, no traceback; the
+    rerun into the same folder resumes, and its results are those of an uninterrupted
+    fit, bit for bit."""
     cfg = json.loads(json.dumps(FIT))
-    cfg["solver"] = {"N": 60, "dt_max": 0.05}
+    cfg["solver"] = {"N": 200, "dt_max": 0.01}
     cfg["stage"][0]["search"] = {"method": "grid",
-                                 "grid": {"points": 8, "levels": 1, "refine_points": 3}}
+                                 "grid": {"points": 12, "levels": 1, "refine_points": 3}}
     _write(tmp_path, "f.toml", cfg)
     ref = tmp_path / "ref"
     t0 = time.perf_counter()
@@ -338,12 +226,11 @@ def test_ctrl_c_at_a_random_moment_of_a_fit_then_rerun_is_identical(tmp_path, se
     assert rc == 0, err
     args = ["fit", "f.toml", "--out", "cut", "--quiet", "--workers", "1", "--no-figures"]
     p = _spheroid(args, tmp_path)
-    cache = tmp_path / "cut" / "evaluations.jsonl"
+    lock = lock_path(tmp_path / "cut")   # taken just before the fit starts computing
     deadline = time.time() + 120
-    while not (cache.exists() and cache.stat().st_size) and time.time() < deadline \
-            and p.poll() is None:
-        time.sleep(0.02)
-    time.sleep(random.Random(seed).uniform(0.0, 0.6 * wall))
+    while not lock.exists() and time.time() < deadline and p.poll() is None:
+        time.sleep(0.01)
+    time.sleep(random.Random(seed).uniform(0.0, wall))
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert "Traceback" not in err and "emcee" not in err

@@ -419,7 +419,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(args_list, argv)
     finally:
-        if argv is not None:  # a call from Python: leave its environment as it was
+        if argv is None:
+            # the command has finished (its results are written or it was refused): a
+            # Ctrl-C while the interpreter exits must not end in a traceback
+            _ignore_further_interrupts()
+        else:  # a call from Python: leave its environment as it was
             if allow_before is None:
                 os.environ.pop(ENV_VAR, None)
             else:
@@ -447,7 +451,7 @@ def _main(args_list: list[str], argv: list[str] | None) -> int:
             from ._guard import interrupted
 
             if argv is None:  # the process's own command line (not a call from Python)
-                _ignore_further_interrupts()
+                _ignore_further_interrupts()  # (a second Ctrl-C while this line prints)
             print(interrupted(command), file=sys.stderr)
             return 130
         except BrokenPipeError:  # e.g. `spheroid info | head`: the reader left, not an error

@@ -22,7 +22,8 @@ def add_parser(subparsers) -> None:
         "fit", help="fit parameters to spheroid-radius data (a fit TOML or a bundled paper "
         "fit)", description="Fit model parameters to growth curves. Re-running with the "
         "same --out resumes: finished simulations are read from DIR/evaluations.jsonl. "
-        "A folder holding other results is refused.")
+        "A folder holding other results, or a fit of another configuration, is refused "
+        "(naming what differs).")
     p.add_argument("config", nargs="?", default=None, help="fit configuration (TOML)")
     p.add_argument("--paper", default=None, metavar="NAME",
                    help="run a bundled configuration reproducing the paper's fits "
