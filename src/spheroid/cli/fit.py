@@ -23,7 +23,8 @@ def add_parser(subparsers) -> None:
         "fit", help="fit parameters to spheroid-radius data (a fit TOML or a bundled paper "
         "fit)", description="Fit model parameters to growth curves. Re-running with the "
         "same --out resumes: finished simulations are read from DIR/evaluations.jsonl. "
-        "A folder holding other results is refused.")
+        "A folder holding other results, or a fit of another configuration, is refused "
+        "(naming what differs).")
     p.add_argument("config", nargs="?", default=None, help="fit configuration (TOML)")
     p.add_argument("--paper", default=None, metavar="NAME",
                    help="run a bundled configuration reproducing the paper's fits "
@@ -88,6 +89,7 @@ def _read_params(path: str) -> dict[str, float]:
 def _cmd_fit(args: argparse.Namespace) -> int:
     from ..fitting.config import load_fit_config, paper_fit_path
     from ..fitting.run import run_fit
+    from ._guard import fit_fingerprint
     from ._output import prepare_output
 
     if (args.config is None) == (args.paper is None):
@@ -110,7 +112,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     if args.profile and args.profile_points < 2:
         raise ConfigError(f"--profile-points must be >= 2, got {args.profile_points}")
     profile = {"points": args.profile_points} if args.profile else None
-    with prepare_output(out, overwrite=args.overwrite, kind="fit") as folder, \
+    with prepare_output(out, overwrite=args.overwrite, kind="fit",
+                        fingerprint=fit_fingerprint(config)) as folder, \
             scheduler_session(args, source, quiet=args.quiet) as dask_ex:
         from ..sweeps import Mapper
 

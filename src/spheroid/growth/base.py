@@ -274,38 +274,32 @@ def _as_law(obj: Any, where: str) -> GrowthLaw:
                          "spheroid.growth.GrowthLaw (or a function returning one)")
 
 
-def _import_object(path: str, what: str = "growth law") -> Any:
+def _import_object(path: str, what: str = "growth law", *,
+                   allow_import: bool | None = None) -> Any:
     """The object named by an import path ``"package.module:NAME"`` (``NAME`` may be
-    dotted). The one resolver of ``module:NAME`` plug-ins (growth laws, observables);
-    ``what`` names the kind in error messages."""
-    import importlib
+    dotted), for every ``module:NAME`` plug-in kind (growth laws, loads, observables):
+    :func:`spheroid.plugins.import_plugin` under the import policy, its
+    :class:`~spheroid.ConfigError` raised as a :class:`ParameterError` naming ``what``."""
+    from ..errors import ConfigError
+    from ..plugins import import_plugin
 
-    module, _, attr = str(path).partition(":")
-    if not module or not attr:
-        raise ParameterError(f"{what} {path!r}: an import path must look like "
-                             "'package.module:NAME'")
     try:
-        mod = importlib.import_module(module)
-    except ImportError as exc:
-        raise ParameterError(f"{what} {path!r}: cannot import module {module!r} "
-                             f"({exc}); is it installed or on PYTHONPATH?") from None
-    obj = mod
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise ParameterError(f"{what} {path!r}: module {module!r} has no "
-                                 f"attribute {attr!r}")
-        obj = getattr(obj, part)
-    return obj
+        return import_plugin(path, kind=what, allow_import=allow_import)
+    except ConfigError as exc:
+        raise ParameterError(str(exc)) from None
 
 
-def import_growth_law(path: str) -> GrowthLaw:
+def import_growth_law(path: str, *, allow_import: bool | None = None) -> GrowthLaw:
     """Import a law from ``"package.module:NAME"`` and register it under its own name.
 
     ``NAME`` is a :class:`GrowthLaw` or a function without arguments returning one. This
     is how a configuration uses a law that is not shipped (``[growth] law =
     "mypkg.laws:MY_LAW"``) without editing the package or installing an entry point.
+    The import goes through :func:`spheroid.plugins.import_plugin`: a module not yet
+    imported is imported only when allowed (``--allow-import``, ``SPHEROID_ALLOW_IMPORT``,
+    or ``allow_import=True`` from Python).
     """
-    law = _as_law(_import_object(path, "growth law"), path)
+    law = _as_law(_import_object(path, "growth law", allow_import=allow_import), path)
     return register_growth_law(law, replace=True)
 
 
