@@ -97,7 +97,8 @@ def test_bundled_axisymmetric_configs_load():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["axisym-sphere-free", "axisym-sphere-gel"])
+@pytest.mark.parametrize("name", ["axisym-sphere-free", "axisym-sphere-gel",
+                                  "axisym-sphere-gel-incompressible"])
 def test_bundled_sphere_configs_agree_with_the_radial_solver(tmp_path, name):
     """Run as a user would: the bundled sphere configs over 10 days, R(t) within 1 % of
     the radial solver."""
@@ -107,7 +108,7 @@ def test_bundled_sphere_configs_agree_with_the_radial_solver(tmp_path, name):
     rows = list(csv.DictReader(Path(out / "radius.csv").open()))
     t = np.array([float(r["t"]) for r in rows])
     R = np.array([float(r["R"]) for r in rows])
-    sol = simulate(cfg.parameters, cfg.load, cfg.R0, cfg.t_end, model="compressible")
+    sol = simulate(cfg.parameters, cfg.load, cfg.R0, cfg.t_end, model=cfg.model)
     np.testing.assert_allclose(R, sol.radius_at(t), rtol=1e-2)
 
 
