@@ -422,3 +422,39 @@ def test_incompressible_constraint_stays_tight_over_a_week():
     assert np.abs(m.quadrature_fields()["J_e"] - 1.0).max() < 0.01
     sol = simulate(PI, Free(), 50.0, 7.0, model="incompressible", output_interval=7.0)
     assert res.R[-1] == pytest.approx(sol.R[-1], rel=1e-3)
+
+
+def test_the_half_section_is_the_same_body_and_admits_odd_modes():
+    """half=True meshes -c <= z <= c (no mirror plane): a sphere has the quarter
+    section's volume and grows identically; an imposed P_3 is measured back."""
+    q = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0)
+    hm = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0, half=True)
+    assert hm.radius() == pytest.approx(q.radius(), rel=1e-12)
+    assert hm.extents() == pytest.approx(q.extents(), rel=1e-12)
+    rq = q.run(1.0, dt=0.1, keep_snapshots=False)
+    rh = hm.run(1.0, dt=0.1, keep_snapshots=False)
+    np.testing.assert_allclose(rh.R, rq.R, rtol=1e-7)
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0, half=True, mode=(3, 0.01))
+    a = m.surface_modes()
+    assert a[3] == pytest.approx(0.01, rel=1e-4)
+    assert max(abs(v) for k, v in a.items() if k != 3) < 1e-12
+    with pytest.raises(ParameterError, match="quarter"):
+        AxisymmetricModel(P1, Free(), 50.0, 50.0, h=12.0, half=True, wall_z=60.0)
+
+
+@pytest.mark.slow
+def test_an_odd_mode_grows_at_a_mesh_independent_rate():
+    """P_3 on the half section: its growth rate over days 4-10 agrees on two meshes
+    (tools/axisym_modes.py --half)."""
+    rates = []
+    for h in (10.0, 6.25):
+        m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h, half=True, mode=(3, 0.01))
+        m.solve_equilibrium(0.0)
+        a = {}
+        for k in range(100):
+            m.step(0.1, 0.1 * k)
+            if k + 1 in (40, 100):
+                a[k + 1] = m.surface_modes()[3]
+        rates.append(math.log(a[100] / a[40]) / 6.0)
+    assert rates[0] > 0.05
+    assert rates[0] == pytest.approx(rates[1], rel=0.05), rates

@@ -58,8 +58,13 @@ class SectionMesh:
         return self.mesh.subdomains.get("gel", np.zeros(0, dtype=np.int64))
 
 
-def _ring(rho: float, n_arc: int) -> np.ndarray:
-    phi = np.linspace(0.0, 0.5 * math.pi, n_arc + 1)
+def _ring(rho: float, n_arc: int, half: bool = False) -> np.ndarray:
+    """Points of one ring: the quarter φ ∈ [0, π/2] (n_arc arcs), or with ``half`` the
+    half φ ∈ [−π/2, π/2] (2 n_arc arcs)."""
+    if half:
+        phi = np.linspace(-0.5 * math.pi, 0.5 * math.pi, 2 * n_arc + 1)
+    else:
+        phi = np.linspace(0.0, 0.5 * math.pi, n_arc + 1)
     return np.stack([rho * np.cos(phi), rho * np.sin(phi)])
 
 
@@ -74,8 +79,8 @@ def legendre(l: int, x):
 
 def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None,
                  grading: float = 1.2, gel_extent: float | None = None,
-                 gel_growth: float = 1.25, mode: tuple[int, float] | None = None
-                 ) -> SectionMesh:
+                 gel_growth: float = 1.25, mode: tuple[int, float] | None = None,
+                 half: bool = False) -> SectionMesh:
     r"""Mesh the quarter section of an ellipsoid (a along r, c along z) with size ≈ h.
 
     Parameters
@@ -99,7 +104,11 @@ def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None
         X·(1 + eps (|X|/L)^l P_l(cos θ)) (θ the polar angle from the z axis, L =
         max(a, c)), so the surface of a sphere becomes r = a(1 + eps P_l(cos θ)) and
         the map is smooth at the centre (|X|^l P_l is a polynomial). The mirror plane
-        z = 0 admits only even l; eps·(l + 1) < 0.5 keeps the map one-to-one.
+        z = 0 of the quarter section admits only even l (odd l need ``half``);
+        eps·(l + 1) < 0.5 keeps the map one-to-one.
+    half : bool
+        Mesh the half section r ≥ 0, −c ≤ z ≤ c (no mirror plane: the boundary
+        ``equator`` is empty) instead of the quarter.
     """
     from skfem import MeshTri, MeshTri2
 
@@ -132,7 +141,7 @@ def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None
     spacing[:-1] = np.minimum(spacing[:-1], spacing[1:]) if len(spacing) > 1 else spacing[:-1]
     pts = [np.zeros((2, 1))]
     for rho, d in zip(radii, spacing, strict=True):
-        pts.append(_ring(rho, max(2, math.ceil(0.5 * math.pi * rho / d))))
+        pts.append(_ring(rho, max(2, math.ceil(0.5 * math.pi * rho / d)), half))
     d0 = d_out
     n_tumour_rings = len(radii)
     if gel_extent is not None:
@@ -144,7 +153,7 @@ def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None
             rho = min(rho + d, gel_extent)
             if gel_extent - rho < 0.3 * d:
                 rho = gel_extent
-            pts.append(_ring(rho, max(2, math.ceil(0.5 * math.pi * rho / d))))
+            pts.append(_ring(rho, max(2, math.ceil(0.5 * math.pi * rho / d)), half))
     unit = np.concatenate(pts, axis=1)
     unit[:, np.abs(unit[0]) < 1e-14] *= np.array([[0.0], [1.0]])
     unit[:, np.abs(unit[1]) < 1e-14] *= np.array([[1.0], [0.0]])
@@ -201,9 +210,10 @@ def section_mesh(a: float, c: float, h: float, *, h_surface: float | None = None
         doflocs[:, D] = x * (rho_target / rho)
     if mode is not None:
         l, eps = mode
-        if not (isinstance(l, (int, np.integer)) and l >= 2 and l % 2 == 0):
-            raise ParameterError(f"mesh: the mode's degree l must be an even integer >= 2 "
-                                 f"(the mirror plane z = 0 admits only even modes), got {l!r}")
+        if not (isinstance(l, (int, np.integer)) and l >= 2 and (half or l % 2 == 0)):
+            raise ParameterError(f"mesh: the mode's degree l must be an integer >= 2, even "
+                                 f"for the quarter section (its mirror plane z = 0 admits "
+                                 f"only even modes; use half=True), got {l!r}")
         if not (isinstance(eps, (int, float)) and abs(eps) * (l + 1) < 0.5):
             raise ParameterError(f"mesh: the mode's amplitude eps must satisfy |eps|(l + 1) "
                                  f"< 0.5, got {eps!r} for l = {l}")

@@ -220,8 +220,13 @@ class AxisymmetricModel:
         The tangent's factorisation is reused across iterations and steps until an
         iteration contracts the correction by less than this factor (default 0.25).
     mode : (l, eps), optional
-        An imposed Legendre mode of the initial shape (even l; see
-        :func:`~spheroid.axisym.mesh.section_mesh`); :meth:`surface_modes` measures it.
+        An imposed Legendre mode of the initial shape (see
+        :func:`~spheroid.axisym.mesh.section_mesh`; odd l need ``half``);
+        :meth:`surface_modes` measures it.
+    half : bool
+        Solve on the half section −c ≤ z ≤ c instead of the quarter (no mirror plane,
+        so odd modes are admitted; twice the elements). The rigid translation along z is
+        removed by holding the centre's u_z = 0. Not with plates.
     kappa : float
         Incompressible model only: stabilisation of the mixed formulation [μ]. The
         constraint det F = J_g holds only against the P1 pressures, so J_e may vary
@@ -240,7 +245,7 @@ class AxisymmetricModel:
                  growth="paper", growth_parameters=None, scheme: str = "heun",
                  newton_tol: float = 1e-5, max_newton: int = 25,
                  refactor_ratio: float = 0.25, mode: tuple[int, float] | None = None,
-                 kappa: float = 10.0):
+                 kappa: float = 10.0, half: bool = False):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
         from ..growth import growth_law, tumour_array
@@ -279,7 +284,7 @@ class AxisymmetricModel:
         self.sm: SectionMesh = section_mesh(self.semi_a, self.semi_c, self.h,
                                             h_surface=h_surface,
                                             gel_extent=gel_extent if self.gel else None,
-                                            mode=mode)
+                                            mode=mode, half=half)
         mesh = self.sm.mesh
         self.mesh = mesh
         self.newton_tol = newton_tol
@@ -327,7 +332,14 @@ class AxisymmetricModel:
         self.mu = np.repeat(mu[:, None], nq, axis=1)
         self.Kb = np.repeat(K[:, None], nq, axis=1)
         self.Fg = np.broadcast_to(np.eye(3), (nel, nq, 3, 3)).copy()
+        self.half = bool(half)
+        if self.half and wall_z is not None:
+            raise ParameterError("axisymmetric solver: plates (wall_z) need the quarter "
+                                 "section (half=False)")
         fixed = [bu.get_dofs("axis").all("u^1"), bu.get_dofs("equator").all("u^2")]
+        if self.half:      # no mirror plane: hold the centre against translation along z
+            centre = int(np.argmin(np.hypot(mesh.p[0], mesh.p[1])))
+            fixed.append(np.array([bu.nodal_dofs[1, centre]]))
         self.fixed = np.unique(np.concatenate(fixed))
         self.free = np.setdiff1d(np.arange(self.ndof), self.fixed)
         self.u = np.zeros(self.ndof)
@@ -913,7 +925,8 @@ class AxisymmetricModel:
         r"""Current tumour volume :math:`V = 2\cdot 2\pi\int J\,R\,dA` [µm³] (both halves)."""
         F5 = self._F5(self.u)[self.tumour_el]
         J = (F5[..., 0] * F5[..., 3] - F5[..., 1] * F5[..., 2]) * F5[..., 4]
-        return float(4.0 * math.pi * np.sum(J * self.w[self.tumour_el]))
+        # 2 pi R dA over the section; the quarter section is half the body
+        return float((2.0 if self.half else 4.0) * math.pi * np.sum(J * self.w[self.tumour_el]))
 
     def radius(self) -> float:
         """Volume-equivalent radius (3V/4π)^{1/3} [µm]."""
@@ -929,14 +942,15 @@ class AxisymmetricModel:
 
     def surface_modes(self, l_max: int = 8) -> dict:
         r"""Legendre amplitudes of the current surface: the least-squares fit of
-        :math:`r_s(	heta)/R - 1 = \sum_l a_l P_l(\cos	heta)` over the surface vertices
-        (θ from the z axis, R the volume-equivalent radius, even l ≤ ``l_max``: the
-        mirror plane admits no odd ones). Returns {l: a_l} for l = 2, 4, …"""
+        :math:`r_s(\theta)/R - 1 = \sum_l a_l P_l(\cos\theta)` over the surface vertices
+        (θ from the z axis, R the volume-equivalent radius, l ≤ ``l_max``; the quarter
+        section's mirror plane admits only even l). Returns {l: a_l} for l = 2, 4, …
+        (quarter) or l = 1, 2, 3, … (half section; a_1 is a shift along z)."""
         from .mesh import legendre
 
         x = self.current_points()[:, self.surface_nodes()]
         rho = np.hypot(x[0], x[1])
-        ls = list(range(0, l_max + 1, 2))
+        ls = list(range(0, l_max + 1, 1 if self.half else 2))
         A = np.stack([legendre(ll, x[1] / rho) for ll in ls], axis=1)
         coef = np.linalg.lstsq(A, rho / self.radius() - 1.0, rcond=None)[0]
         return {ll: float(a) for ll, a in zip(ls[1:], coef[1:], strict=True)}
@@ -947,9 +961,11 @@ class AxisymmetricModel:
         return self.bu.doflocs[:, nd[0]] + self.u[nd]
 
     def extents(self) -> tuple[float, float]:
-        """Largest current r and z of the tumour surface [µm]."""
+        """Largest current r and z of the tumour surface [µm] (half section: half the
+        z extent, max z − min z)."""
         x = self.current_points()[:, self.surface_nodes()]
-        return float(x[0].max()), float(x[1].max())
+        ez = 0.5 * (x[1].max() - x[1].min()) if self.half else x[1].max()
+        return float(x[0].max()), float(ez)
 
     def quadrature_fields(self) -> dict:
         """Fields at the tumour quadrature points: ``rho`` (current distance from the
