@@ -445,7 +445,7 @@ def test_the_half_section_is_the_same_body_and_admits_odd_modes():
 @pytest.mark.slow
 def test_an_odd_mode_grows_at_a_mesh_independent_rate():
     """P_3 on the half section: its growth rate over days 4-10 agrees on two meshes
-    (tools/axisym_modes.py --half)."""
+    (measured 0.193/0.192 /day for h = 10/6.25 um; tools/axisym_modes.py --half)."""
     rates = []
     for h in (10.0, 6.25):
         m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=h, half=True, mode=(3, 0.01))
