@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError, SpheroidError
 from .design import Design, from_list
-from .executors import ChunkPolicy, Executor, make_executor
+from .executors import ChunkPolicy, Executor, as_chunk_policy, make_executor
 from .store import OK_STATUSES, PENDING, ResultsStore
 
 __all__ = ["run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
@@ -236,8 +236,8 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     chunk : int or ChunkPolicy, optional
         Points sent to a worker per task (default automatic: from the measured per-task
         overhead of the executor and cost per point, see
-        :class:`~.executors.ChunkPolicy`). Results and the store are the same whatever
-        the chunking.
+        :class:`~.executors.ChunkPolicy`); replaces the executor's own policy. Results
+        and the store are the same whatever the chunking.
 
     Returns
     -------
@@ -262,12 +262,13 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     if stop_after is not None:
         todo = todo[:stop_after]
     ex = make_executor(executor, workers=workers, scheduler=scheduler)
+    if chunk is not None:  # the executor's own policy, so that its report names it
+        ex.chunk = as_chunk_policy(chunk)
     n_run = 0
     bar = _Progress(len(todo), progress)
     try:
         if len(todo):
-            for index, outcome, attempts in ex.map(task, _Points(design, todo), retries,
-                                                   chunk):
+            for index, outcome, attempts in ex.map(task, _Points(design, todo), retries):
                 rs.write(index, outcome, attempts)
                 n_run += 1
                 bar.update(str(outcome.get("status")) in OK_STATUSES)
