@@ -148,26 +148,40 @@ def test_interrupted_sweep_resumes_and_computes_only_missing_points(tmp_path):
 _HARD_KILL_SCRIPT = """
 import sys
 import numpy as np
-from spheroid.sweeps import grid, run_sweep
-from sweep_doubles import BatchCountingTask, SyntheticTask
-run_sweep(SyntheticTask(sleep=0.05, log_file=sys.argv[2]), grid({"x": np.arange(40.0)}),
-          sys.argv[1], executor="serial", progress=False)
+from spheroid.sweeps import ProcessExecutor, grid, run_sweep
+from sweep_doubles import SyntheticTask
+if __name__ == "__main__":
+    ex = "serial" if sys.argv[3] == "serial" else ProcessExecutor(2, chunk=4)
+    run_sweep(SyntheticTask(sleep=float(sys.argv[5]), log_file=sys.argv[2]),
+              grid({"x": np.arange(float(sys.argv[4]))}), sys.argv[1], executor=ex,
+              progress=False)
 """
 
 
-def test_sweep_killed_hard_resumes_computing_exactly_the_missing_points(tmp_path):
+@pytest.mark.parametrize("where, n, sleep", [("serial", 40, 0.08),
+                                              ("process-chunk-4", 60, 0.15)])
+def test_sweep_killed_hard_resumes_computing_exactly_the_missing_points(tmp_path, where, n,
+                                                                        sleep):
     import subprocess
     import time
 
+    import zarr
+
     store, log1, log2 = tmp_path / "s.zarr", tmp_path / "run1.log", tmp_path / "run2.log"
-    proc = subprocess.Popen([sys.executable, "-c", _HARD_KILL_SCRIPT, str(store), str(log1)],
-                            env=os.environ.copy())
+    script = tmp_path / "sweep_script.py"
+    script.write_text(_HARD_KILL_SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script), str(store), str(log1), where,
+                             str(n), str(sleep)], env=os.environ.copy())
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             time.sleep(0.2)
             if (store / "zarr.json").exists():
-                done = (xr.open_zarr(store).status.values != "pending").sum()
+                try:  # the status array alone: cheaper than opening the Dataset
+                    done = (zarr.open_group(str(store), mode="r")["status"][:]
+                            != "pending").sum()
+                except Exception:  # being written right now
+                    continue
                 if done >= 5:
                     break
         os.kill(proc.pid, signal.SIGKILL)  # no clean-up, no flush
@@ -175,10 +189,10 @@ def test_sweep_killed_hard_resumes_computing_exactly_the_missing_points(tmp_path
         proc.wait(timeout=30)
     before = xr.open_zarr(store).status.values
     missing = {float(i) for i in np.flatnonzero(before == "pending")}
-    assert 0 < len(missing) < 40
-    s = run_sweep(SyntheticTask(log_file=str(log2)), grid({"x": np.arange(40.0)}), store,
+    assert 0 < len(missing) < n
+    s = run_sweep(SyntheticTask(log_file=str(log2)), grid({"x": np.arange(float(n))}), store,
                   executor="serial", progress=False)
-    assert s.complete and s.n_run == len(missing) and s.counts == {"success": 40}
+    assert s.complete and s.n_run == len(missing) and s.counts == {"success": n}
     recomputed = [ln.split(" ", 1)[1] for ln in log2.read_text().splitlines()]
     assert sorted(recomputed) == sorted(str([("x", x)]) for x in missing)
     ds = xr.open_zarr(store)
