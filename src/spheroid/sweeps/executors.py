@@ -483,7 +483,7 @@ def _probe_pipe(w: _Worker, n: int = 6) -> float | None:
 
 
 class ProcessExecutor(Executor):
-    """A pool of local worker processes, one chunk per worker at a time.
+    """A pool of local worker processes, each fed chunks of points.
 
     Parameters
     ----------
@@ -583,6 +583,8 @@ class ProcessExecutor(Executor):
                 return False
             for index, _ in part:
                 attempts[index] = attempts.get(index, 0) + 1
+            if not w.items and w.running is not None:
+                w.running.value = -1  # not an index of this map (a kept worker's last)
             w.items.extend(part)
             w.last = len(part)
             w.send(("run", part))
