@@ -648,3 +648,20 @@ def test_simulation_task_batch_is_bitwise_the_single_call_and_isolates_a_bad_poi
         one = task(p)
         np.testing.assert_array_equal(one["R"], b["R"])
         assert all(one[k] == b[k] for k in ("R_final", "R_max", "n_steps"))
+
+
+def test_map_ordered_sends_a_function_with_a_batch_entry_in_chunks(tmp_path):
+    """The path of fits, emcee half-ensembles and profiles (``ProblemPoints.batch``)."""
+    from spheroid.fitting.search import ProblemPoints
+    from spheroid.sweeps import map_ordered
+
+    log = tmp_path / "batches"
+    fn = BatchCountingTask(log_file=str(log))
+    items = [{"x": float(i)} for i in range(12)]
+    out = map_ordered(fn, items, executor=ProcessExecutor(2, chunk=4))
+    assert [o["y"] for o in out] == [i * i for i in range(12)]
+    assert sorted(int(n) for n in log.read_text().split()) == [4, 4, 4]
+    # the fitting evaluator's unit of work has the batch entry
+    pp = ProblemPoints(lambda problem, x: {"x": x, "problem": problem}, "P")
+    assert list(pp.batch([1, 2])) == [pp(1), pp(2)] == [{"x": 1, "problem": "P"},
+                                                       {"x": 2, "problem": "P"}]
