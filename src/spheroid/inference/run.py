@@ -166,13 +166,16 @@ def _make_executor(workers: int | None, scheduler: str | None):
 
 
 def _profile_hook(problem, out: Path, best_x, *, noise: str, workers: int,
-                  progress: bool) -> dict[str, Any]:
-    """Profile likelihoods of every free parameter; their entries per parameter."""
+                  progress: bool, executor=None) -> dict[str, Any]:
+    """Profile likelihoods of every free parameter; their entries per parameter
+    (on ``executor`` if given — the caller's, e.g. a cluster — else ``workers``
+    local processes)."""
     from .profile import profile_likelihood
 
     prof = profile_likelihood(problem, best=best_x,
                               noise=noise if noise in ("gaussian", "laplace") else "gaussian",
-                              workers=workers, cache_path=out / "profile_evaluations.jsonl",
+                              workers=workers, executor=executor,
+                              cache_path=out / "profile_evaluations.jsonl",
                               progress=progress)
     d = prof.to_dict()
     (out / "profile.json").write_text(json.dumps(_finite(d), indent=2, default=json_default,
@@ -356,9 +359,13 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         ll_sum = ll.sum(axis=1)
         k_best = int(np.argmax(np.where(np.isfinite(ll_sum), ll_sum, -np.inf)))
         best_x = [float(v) for v in logpost.to_values(uniq[k_best])[:logpost.m]]
-        hook = _profile_hook if profile is True else profile
-        identifiability = hook(problem, out, best_x, noise=noise.kind, workers=n_workers,
-                               progress=progress)
+        if profile is True:  # on the caller's executor (a cluster) if one was given
+            identifiability = _profile_hook(problem, out, best_x, noise=noise.kind,
+                                            workers=n_workers, progress=progress,
+                                            executor=executor if own is None else None)
+        else:
+            identifiability = profile(problem, out, best_x, noise=noise.kind,
+                                      workers=n_workers, progress=progress)
         for name, cls in (identifiability or {}).items():
             if name in params:
                 params[name]["identifiability"] = cls
