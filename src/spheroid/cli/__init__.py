@@ -401,6 +401,20 @@ def _ignore_further_interrupts() -> None:
         pass
 
 
+def _exit_now(code: int) -> None:
+    """End the process after Ctrl-C without the interpreter's shutdown: the command's
+    ``finally`` blocks have run (workers stopped, temporary folders removed), and the
+    final garbage collection of a large run can take seconds the user asked not to wait."""
+    import os
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``spheroid`` command line with ``argv`` (default ``sys.argv[1:]``); returns
     the exit code (see the module docstring)."""
@@ -453,6 +467,8 @@ def _main(args_list: list[str], argv: list[str] | None) -> int:
             if argv is None:  # the process's own command line (not a call from Python)
                 _ignore_further_interrupts()  # (a second Ctrl-C while this line prints)
             print(interrupted(command), file=sys.stderr)
+            if argv is None:
+                _exit_now(130)
             return 130
         except BrokenPipeError:  # e.g. `spheroid info | head`: the reader left, not an error
             import os

@@ -83,10 +83,12 @@ class OutputFolder:
             if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
                 from ._guard import note_interrupt
 
-                if self.kind in RESUMABLE:
+                kept = self.path.is_dir() and any(p.name != MARKER
+                                                  for p in self.path.iterdir())
+                if self.kind in RESUMABLE and kept:
                     note_interrupt(f"the finished work is kept in {str(self.path)!r}; run "
                                    "the same command again to resume")
-                elif self.fresh:
+                elif self.fresh or not kept:
                     note_interrupt(f"nothing was written to {str(self.path)!r}")
             if exc_type is None or not self.fresh:
                 return False

@@ -342,6 +342,10 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
             acc = float(np.mean(backend.accepted / max(it, 1)))
             print(f"[infer] step {it}, {evaluations()} evaluations, acceptance {acc:.2f}, "
                   f"{tau_s}, {wall_before + elapsed():.0f} s", file=sys.stderr, flush=True)
+    if backend.iteration == 0:
+        raise ConfigError(f"the sampler took no step: {reason or 'no budget'}; raise the "
+                          "budget ([inference] budget.evaluations or "
+                          "--max-evaluations, budget.wall_s or --max-wall)")
     chain = backend.get_chain()
     log_prob = backend.get_log_prob()
     it = chain.shape[0]

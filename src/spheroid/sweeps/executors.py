@@ -242,8 +242,8 @@ class ProcessExecutor(Executor):
     def close(self) -> None:
         """Stop the workers kept by :meth:`open`."""
         pool, self._pool = self._pool, None
-        for w in pool or []:
-            w.stop(timeout=2.0)
+        for w in pool or []:  # one still busy (a map stopped by Ctrl-C) is killed
+            w.stop(timeout=2.0 if w.item is None else 0.05)
 
     def __enter__(self) -> ProcessExecutor:
         return self.open()
@@ -338,8 +338,8 @@ class ProcessExecutor(Executor):
                 # a worker still busy (the caller stopped early) would answer the next map
                 if persistent and clean and w.item is None and w.process.is_alive():
                     keep.append(w)
-                else:
-                    w.stop(timeout=2.0)
+                else:  # a busy one (Ctrl-C, an error) is killed: its point is lost anyway
+                    w.stop(timeout=2.0 if w.item is None else 0.05)
             if persistent and self._pool is not None:
                 self._pool[:] = keep
 
