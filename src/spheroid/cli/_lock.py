@@ -36,7 +36,7 @@ except ImportError:  # pragma: no cover - Windows
 
 def lock_path(folder: str | Path) -> Path:
     """The lock file of ``folder``: ``.NAME.lock`` beside it."""
-    folder = Path(os.path.abspath(folder))
+    folder = Path(os.path.realpath(folder))  # one lock whatever the spelling or symlink
     return folder.with_name(f".{folder.name}.lock")
 
 
