@@ -84,6 +84,17 @@ def _read_params(path: str) -> dict[str, float]:
     return out
 
 
+def _warn_cost(config) -> None:
+    import warnings
+
+    from ..errors import SpheroidWarning
+    from ..solvers.cost import fit_cost_warning
+
+    text = fit_cost_warning(config)
+    if text:
+        warnings.warn(text, SpheroidWarning, stacklevel=2)
+
+
 def _cmd_fit(args: argparse.Namespace) -> int:
     from ..fitting.config import load_fit_config, paper_fit_path
     from ..fitting.run import run_fit
@@ -107,6 +118,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         for st in stages:
             st.search["maxiter"] = int(args.maxiter)
     out = args.out or "fit-out"
+    _warn_cost(config)
     if args.profile and args.profile_points < 2:
         raise ConfigError(f"--profile-points must be >= 2, got {args.profile_points}")
     profile = {"points": args.profile_points} if args.profile else None

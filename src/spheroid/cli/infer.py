@@ -87,6 +87,9 @@ def _cmd_infer(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     out = args.out or "infer-out"
     from ..inference.settings import inference_settings
+    from .fit import _warn_cost
+
+    _warn_cost(config)
     from ._guard import infer_fingerprint
     from ._output import prepare_output
 

@@ -12,7 +12,7 @@ the true CFL bound); the progress lines then report the measured rate.
 
 from __future__ import annotations
 
-__all__ = ["estimate_seconds", "cost_warning", "WARN_SECONDS"]
+__all__ = ["estimate_seconds", "cost_warning", "fit_cost_warning", "WARN_SECONDS"]
 
 #: dt·N of the CFL-bound step [day] observed on the bundled parameter sets (15-23 in
 #: the first days, larger later as the growth slows)
@@ -52,3 +52,16 @@ def cost_warning(options, t_end: float) -> str | None:
             f"t_end = {t_end:g} day: the step is bounded by the CFL limit ~ 1/N, so the cost "
             f"grows like N^2; the default N = 100 needs well under a second per 30 days); "
             "progress is shown as it runs, Ctrl-C stops it")
+
+
+def fit_cost_warning(config) -> str | None:
+    """A warning when one simulation of a fit configuration (its longest curve) would
+    take longer than a few seconds: a search runs hundreds of them."""
+    t_end = max(float(t.t_sim[-1]) for st in config.stages for t in st.targets)
+    est = estimate_seconds(config.options, t_end, compiled=config.options.backend != "numpy")
+    if est < 5.0:
+        return None
+    return (f"each simulation of this fit may take roughly {_duration(est)} ([solver] N = "
+            f"{config.options.N}, curves up to {t_end:g} day; the cost grows like N^2), and "
+            "a search runs hundreds: consider a coarser [solver]; Ctrl-C stops it and a "
+            "rerun resumes")
