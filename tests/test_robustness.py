@@ -21,6 +21,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import spheroid as sp
@@ -286,3 +287,39 @@ def test_a_py_file_beside_a_configuration_is_never_run(tmp_path):
         assert p.returncode == 2 and "Traceback" not in err, err
         assert not (tmp_path / "RAN").exists() and not (tmp_path / "o").exists()
         assert ("--allow-import" in err) if not extra else ("current folder" in err), err
+
+
+# ------------------------------------------------------------------ the time loop's chunks
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_the_loop_returning_to_python_in_chunks_changes_nothing(backend, monkeypatch):
+    """The loop pauses every few steps (here every 16; normally ~0.2 s) for progress and
+    Ctrl-C; the solution is bit-identical to one uninterrupted call, and progress is
+    reported along the way."""
+    from spheroid.solvers import stepping
+
+    ps = sp.parameter_set("table1-incompressible")
+    opts = sp.SolverOptions(N=24, backend=backend)
+    seen = []
+    monkeypatch.setattr(stepping, "_CHUNK_FIRST", 16)
+    monkeypatch.setattr(stepping, "_CHUNK_SECONDS", 1e-6)
+    a = sp.simulate(ps.parameters, sp.Gel(c_H=0.3), 75.0, 6.0, options=opts,
+                    progress=lambda t, t_end: seen.append(t))
+    monkeypatch.setattr(stepping, "_CHUNK_FIRST", 1 << 30)
+    b = sp.simulate(ps.parameters, sp.Gel(c_H=0.3), 75.0, 6.0, options=opts)
+    assert a.status == b.status == "success"
+    np.testing.assert_array_equal(a.R, b.R)
+    np.testing.assert_array_equal(a.fields["c"], b.fields["c"])
+    assert a.stats["n_steps"] == b.stats["n_steps"]
+    assert len(seen) > 5 and seen == sorted(seen) and 0 < seen[0] < 6.0
+
+
+def test_a_cost_warning_only_for_runs_that_take_long():
+    from spheroid.solvers.cost import cost_warning, estimate_seconds
+
+    assert cost_warning(sp.SolverOptions(), 30.0) is None
+    assert estimate_seconds(sp.SolverOptions(), 30.0) < 0.1
+    text = cost_warning(sp.SolverOptions(N=100_000), 30.0)
+    assert text and "N = 100000" in text and "N^2" in text
+    # the N^2 growth of the CFL-bound regime
+    big, bigger = (estimate_seconds(sp.SolverOptions(N=n), 30.0) for n in (10_000, 20_000))
+    assert bigger / big == pytest.approx(4.0, rel=1e-6)
