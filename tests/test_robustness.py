@@ -10,7 +10,6 @@ terminal). The default suite keeps them to a few tiny problems; ``-m slow`` runs
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import io
 import json
 import os
@@ -23,11 +22,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_cli_properties import _snapshot, _write
 
 import spheroid as sp
 from spheroid.cli import main
 from spheroid.cli._lock import acquire, lock_path
-from spheroid.config import to_toml
 
 SRC = Path(sp.__file__).resolve().parents[1]
 
@@ -40,11 +39,6 @@ FIT = {"name": "lock", "model": "incompressible", "solver": {"N": 12, "dt_max": 
                   "search": {"method": "grid",
                              "grid": {"points": 2, "levels": 1, "refine_points": 2}},
                   "curves": [{"dataset": "helmlinger1997-fig1a", "condition": "free"}]}]}
-SWEEP = {**RUN, "sweep": {"design": "list", "retries": 0, "parameters": {"k": [2.0, 3.0]}}}
-EQUILIBRIUM = {"model": "incompressible",
-               "parameters": {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "D": 4225.0, "beta": 0.0},
-               "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
-               "equilibrium": {"N": 200, "R_max": 2000.0}}
 
 
 def _call(argv) -> tuple[int, str]:
@@ -52,40 +46,6 @@ def _call(argv) -> tuple[int, str]:
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         rc = main(argv)
     return rc, err.getvalue()
-
-
-def _snapshot(folder: Path) -> dict[str, str]:
-    if not folder.exists():
-        return {}
-    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
-
-
-def _write(tmp: Path, name: str, table: dict) -> Path:
-    p = tmp / name
-    p.write_text(to_toml(table))
-    return p
-
-
-def _argv(kind: str, tmp: Path, out: Path) -> list[str]:
-    if kind == "run":
-        return ["run", str(_write(tmp, "run.toml", RUN)), "--out", str(out), "--quiet"]
-    if kind == "fit":
-        return ["fit", str(_write(tmp, "fit.toml", FIT)), "--out", str(out), "--quiet",
-                "--workers", "1", "--no-figures"]
-    if kind == "infer":
-        return ["infer", str(_write(tmp, "fit.toml", FIT)), "--out", str(out), "--quiet",
-                "--workers", "1", "--no-figures"]
-    if kind == "sweep":
-        return ["sweep", str(_write(tmp, "sweep.toml", SWEEP)), "--out", str(out),
-                "--quiet", "--executor", "serial"]
-    if kind == "equilibrium":
-        return ["equilibrium", str(_write(tmp, "eq.toml", EQUILIBRIUM)), "--out", str(out),
-                "--quiet"]
-    if kind == "reproduce":
-        return ["reproduce", "--out", str(out), "--only", "fig5", "--quick", "--quiet"]
-    return ["compare-laws", "--out", str(out), "--groups", "gel", "--laws", "paper",
-            "--quiet", "--no-figures"]
 
 
 def test_the_lock_is_never_stale_and_the_fallback_takes_over_a_dead_owner(tmp_path,
