@@ -283,3 +283,26 @@ def test_a_cost_warning_only_for_runs_that_take_long():
     # the N^2 growth of the CFL-bound regime
     big, bigger = (estimate_seconds(sp.SolverOptions(N=n), 30.0) for n in (10_000, 20_000))
     assert bigger / big == pytest.approx(4.0, rel=1e-6)
+
+
+def test_a_folder_in_an_unwritable_place_is_locked_from_inside(tmp_path, monkeypatch):
+    """An existing folder whose parent cannot be written holds its own lock file, which
+    is not taken for a user's file and survives --overwrite."""
+    import spheroid.cli._lock as lock_module
+    from spheroid.cli._output import prepare_output
+
+    out = tmp_path / "o"
+    out.mkdir()
+    real = os.access
+    monkeypatch.setattr(lock_module.os, "access",
+                        lambda p, mode: False if Path(p) == tmp_path else real(p, mode))
+    assert lock_path(out) == out / lock_module.INSIDE
+    with prepare_output(out, kind="fit") as folder:
+        assert folder.fresh and (out / lock_module.INSIDE).exists()
+        with pytest.raises(sp.ConfigError, match="being written by another"):
+            prepare_output(out, kind="fit")
+        (out / "evaluations.jsonl").write_text("{}\n")
+    assert not (out / lock_module.INSIDE).exists()
+    with prepare_output(out, kind="fit", overwrite=True):
+        assert (out / lock_module.INSIDE).exists()
+        assert not (out / "evaluations.jsonl").exists()

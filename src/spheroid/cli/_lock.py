@@ -26,7 +26,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["FolderLock", "acquire", "lock_path"]
+__all__ = ["FolderLock", "acquire", "lock_path", "INSIDE"]
 
 try:  # POSIX
     import fcntl
@@ -34,9 +34,18 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None  # type: ignore[assignment]
 
 
+#: the lock file inside an existing folder whose parent is not writable
+INSIDE = ".spheroid.lock"
+
+
 def lock_path(folder: str | Path) -> Path:
-    """The lock file of ``folder``: ``.NAME.lock`` beside it."""
+    """The lock file of ``folder``: ``.NAME.lock`` beside it, or :data:`INSIDE` in it
+    when the folder exists and its parent cannot be written."""
     folder = Path(os.path.realpath(folder))  # one lock whatever the spelling or symlink
+    parent = folder.parent
+    if folder.is_dir() and parent.is_dir() and not os.access(parent, os.W_OK | os.X_OK) \
+            and os.access(folder, os.W_OK | os.X_OK):
+        return folder / INSIDE
     return folder.with_name(f".{folder.name}.lock")
 
 

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, SpheroidError
-from ._lock import FolderLock
+from ._lock import INSIDE, FolderLock
 
 __all__ = ["prepare_output", "OutputFolder", "MARKER", "RESUMABLE", "folder_kind",
            "write_marker", "read_fingerprint"]
@@ -83,7 +83,7 @@ class OutputFolder:
             if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
                 from ._guard import note_interrupt
 
-                kept = self.path.is_dir() and any(p.name != MARKER
+                kept = self.path.is_dir() and any(p.name not in (MARKER, INSIDE)
                                                   for p in self.path.iterdir())
                 if self.kind in RESUMABLE and kept:
                     note_interrupt(f"the finished work is kept in {str(self.path)!r}; run "
@@ -172,6 +172,8 @@ def _fail(path: Path, why: str) -> ConfigError:
 
 def _clear(path: Path) -> None:
     for child in path.iterdir():
+        if child.name == INSIDE:  # the lock this command holds
+            continue
         if child.is_dir() and not child.is_symlink():
             shutil.rmtree(child)
         else:
@@ -238,7 +240,7 @@ def _prepare(path: Path, overwrite: bool, kind: str, create: bool,
     if path.exists() and not path.is_dir():
         raise _fail(path, "is an existing file; give a folder (it is created if missing)")
     if path.is_dir():
-        entries = [p for p in path.iterdir() if p.name != MARKER]
+        entries = [p for p in path.iterdir() if p.name not in (MARKER, INSIDE)]
         found = folder_kind(path)
         if not os.access(path, os.W_OK | os.X_OK):
             raise _fail(path, "the folder is not writable")
