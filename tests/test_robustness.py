@@ -10,7 +10,6 @@ terminal). The default suite keeps them to a few tiny problems; ``-m slow`` runs
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import io
 import json
 import os
@@ -21,12 +20,13 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+from test_cli_properties import _snapshot, _write
 
 import spheroid as sp
 from spheroid.cli import main
 from spheroid.cli._lock import acquire, lock_path
-from spheroid.config import to_toml
 
 SRC = Path(sp.__file__).resolve().parents[1]
 
@@ -39,11 +39,6 @@ FIT = {"name": "lock", "model": "incompressible", "solver": {"N": 12, "dt_max": 
                   "search": {"method": "grid",
                              "grid": {"points": 2, "levels": 1, "refine_points": 2}},
                   "curves": [{"dataset": "helmlinger1997-fig1a", "condition": "free"}]}]}
-SWEEP = {**RUN, "sweep": {"design": "list", "retries": 0, "parameters": {"k": [2.0, 3.0]}}}
-EQUILIBRIUM = {"model": "incompressible",
-               "parameters": {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "D": 4225.0, "beta": 0.0},
-               "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
-               "equilibrium": {"N": 200, "R_max": 2000.0}}
 
 
 def _call(argv) -> tuple[int, str]:
@@ -51,40 +46,6 @@ def _call(argv) -> tuple[int, str]:
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         rc = main(argv)
     return rc, err.getvalue()
-
-
-def _snapshot(folder: Path) -> dict[str, str]:
-    if not folder.exists():
-        return {}
-    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
-
-
-def _write(tmp: Path, name: str, table: dict) -> Path:
-    p = tmp / name
-    p.write_text(to_toml(table))
-    return p
-
-
-def _argv(kind: str, tmp: Path, out: Path) -> list[str]:
-    if kind == "run":
-        return ["run", str(_write(tmp, "run.toml", RUN)), "--out", str(out), "--quiet"]
-    if kind == "fit":
-        return ["fit", str(_write(tmp, "fit.toml", FIT)), "--out", str(out), "--quiet",
-                "--workers", "1", "--no-figures"]
-    if kind == "infer":
-        return ["infer", str(_write(tmp, "fit.toml", FIT)), "--out", str(out), "--quiet",
-                "--workers", "1", "--no-figures"]
-    if kind == "sweep":
-        return ["sweep", str(_write(tmp, "sweep.toml", SWEEP)), "--out", str(out),
-                "--quiet", "--executor", "serial"]
-    if kind == "equilibrium":
-        return ["equilibrium", str(_write(tmp, "eq.toml", EQUILIBRIUM)), "--out", str(out),
-                "--quiet"]
-    if kind == "reproduce":
-        return ["reproduce", "--out", str(out), "--only", "fig5", "--quick", "--quiet"]
-    return ["compare-laws", "--out", str(out), "--groups", "gel", "--laws", "paper",
-            "--quiet", "--no-figures"]
 
 
 def test_the_lock_is_never_stale_and_the_fallback_takes_over_a_dead_owner(tmp_path,
@@ -286,3 +247,62 @@ def test_a_py_file_beside_a_configuration_is_never_run(tmp_path):
         assert p.returncode == 2 and "Traceback" not in err, err
         assert not (tmp_path / "RAN").exists() and not (tmp_path / "o").exists()
         assert ("--allow-import" in err) if not extra else ("current folder" in err), err
+
+
+# ------------------------------------------------------------------ the time loop's chunks
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_the_loop_returning_to_python_in_chunks_changes_nothing(backend, monkeypatch):
+    """The loop pauses every few steps (here every 16; normally ~0.2 s) for progress and
+    Ctrl-C; the solution is bit-identical to one uninterrupted call, and progress is
+    reported along the way."""
+    from spheroid.solvers import stepping
+
+    ps = sp.parameter_set("table1-incompressible")
+    opts = sp.SolverOptions(N=24, backend=backend)
+    seen = []
+    monkeypatch.setattr(stepping, "_CHUNK_FIRST", 16)
+    monkeypatch.setattr(stepping, "_CHUNK_SECONDS", 1e-6)
+    a = sp.simulate(ps.parameters, sp.Gel(c_H=0.3), 75.0, 6.0, options=opts,
+                    progress=lambda t, t_end: seen.append(t))
+    monkeypatch.setattr(stepping, "_CHUNK_FIRST", 1 << 30)
+    b = sp.simulate(ps.parameters, sp.Gel(c_H=0.3), 75.0, 6.0, options=opts)
+    assert a.status == b.status == "success"
+    np.testing.assert_array_equal(a.R, b.R)
+    np.testing.assert_array_equal(a.fields["c"], b.fields["c"])
+    assert a.stats["n_steps"] == b.stats["n_steps"]
+    assert len(seen) > 5 and seen == sorted(seen) and 0 < seen[0] < 6.0
+
+
+def test_a_cost_warning_only_for_runs_that_take_long():
+    from spheroid.solvers.cost import cost_warning, estimate_seconds
+
+    assert cost_warning(sp.SolverOptions(), 30.0) is None
+    assert estimate_seconds(sp.SolverOptions(), 30.0) < 0.1
+    text = cost_warning(sp.SolverOptions(N=100_000), 30.0)
+    assert text and "N = 100000" in text and "N^2" in text
+    # the N^2 growth of the CFL-bound regime
+    big, bigger = (estimate_seconds(sp.SolverOptions(N=n), 30.0) for n in (10_000, 20_000))
+    assert bigger / big == pytest.approx(4.0, rel=1e-6)
+
+
+def test_a_folder_in_an_unwritable_place_is_locked_from_inside(tmp_path, monkeypatch):
+    """An existing folder whose parent cannot be written holds its own lock file, which
+    is not taken for a user's file and survives --overwrite."""
+    import spheroid.cli._lock as lock_module
+    from spheroid.cli._output import prepare_output
+
+    out = tmp_path / "o"
+    out.mkdir()
+    real = os.access
+    monkeypatch.setattr(lock_module.os, "access",
+                        lambda p, mode: False if Path(p) == tmp_path else real(p, mode))
+    assert lock_path(out) == out / lock_module.INSIDE
+    with prepare_output(out, kind="fit") as folder:
+        assert folder.fresh and (out / lock_module.INSIDE).exists()
+        with pytest.raises(sp.ConfigError, match="being written by another"):
+            prepare_output(out, kind="fit")
+        (out / "evaluations.jsonl").write_text("{}\n")
+    assert not (out / lock_module.INSIDE).exists()
+    with prepare_output(out, kind="fit", overwrite=True):
+        assert (out / lock_module.INSIDE).exists()
+        assert not (out / "evaluations.jsonl").exists()
