@@ -295,7 +295,7 @@ def test_fixed_step_above_stiffness_bound_refused():
     """A fixed step above the stiffness bound 2/(ηK) stops with a status saying what to do."""
     s = sp.simulate(T1.parameters.replace(K=2000.0), Free(), 75.0, 2.0,
                     options=SolverOptions(N=30, dt=0.02, beta_tilde=10.0))
-    assert s.status == "cfl_violated"
+    assert s.status == "stiffness_violated"
     assert "t = 0 day" in s.message and "use dt <=" in s.message
 
 

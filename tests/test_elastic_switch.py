@@ -178,7 +178,7 @@ def test_failed_jump_is_reported_with_the_switch_time():
     """A pressure far beyond what the tissue bears (K(J-1) = -P with J <= 0)."""
     sol = simulate(P, Protocol.apply(Pressure(50.0), 1.0), 50.0, 2.0,
                    options=SolverOptions(N=20, backend="numpy"))
-    assert sol.status == "breakdown"
+    assert sol.status == "solve_failed"
     assert "load switch t = 1 day" in sol.message
     assert sol.t[-1] == 1.0
 

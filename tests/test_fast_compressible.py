@@ -58,7 +58,7 @@ def test_fast_compressible_fixed_step_matches_reference():
 
 def test_fast_compressible_stiff_fixed_step_refused_like_reference():
     ref, fast = _pair(T2.parameters, T2.load("5000Pa"), 100.0, 2.0, N=20, dt=0.06)
-    assert ref.status == "cfl_violated" and "stiff explicit terms" in ref.message
+    assert ref.status == "stiffness_violated" and "stiff explicit terms" in ref.message
     _assert_agree(ref, fast)
 
 
@@ -75,7 +75,7 @@ def test_pressure_above_K_collapses_the_tissue_on_both_paths(P, scheme):
     with np.errstate(all="ignore"):
         ref, fast = _pair(T1.parameters, load, 75.0, 4.0, output_interval=1.0, N=20,
                           scheme=scheme)
-    assert ref.status == fast.status == "breakdown"
+    assert ref.status == fast.status == "solve_failed"
     assert "no elastic equilibrium" in ref.message and fast.message == ref.message
     with np.errstate(all="ignore"):
         ref, fast = _pair(T1.parameters, load, 75.0, 4.0, output_interval=1.0, N=20,

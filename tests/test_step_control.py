@@ -72,7 +72,7 @@ def test_genuine_blow_up_is_a_failure():
 def test_fixed_step_exceeding_the_bound_is_refused():
     sol = sp.simulate(T2.parameters, sp.Pressure(20.0), 100.0, 1.0,
                       options=sp.SolverOptions(dt=0.05))
-    assert sol.status == "cfl_violated"
+    assert sol.status == "step_change_violated"
     assert "max_step_change" in sol.message and "dt" in sol.message
     _assert_clean(sol)
 

@@ -35,7 +35,7 @@ _LAZY: dict[str, str] = {
     "Protocol": "scenarios",
     "simulate": "simulate", "Solution": "solution", "SolverOptions": "solvers.options",
     "parameter_study": "studies", "run_sweep": "sweeps",
-    "load_scale_warnings": "units",
+    "load_scale_warnings": "units", "RunStatus": "status",
 }
 
 
@@ -92,6 +92,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs; not executed
     from .simulate import simulate
     from .solution import Solution
     from .solvers.options import SolverOptions
+    from .status import RunStatus
     from .studies import parameter_study
     from .sweeps import run_sweep
     from .units import load_scale_warnings
@@ -111,6 +112,7 @@ __all__ = [
     "SolverOptions",
     "simulate",
     "Solution",
+    "RunStatus",
     # configuration
     "RunConfig",
     "load_config",

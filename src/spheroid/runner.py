@@ -11,7 +11,7 @@ Convention for runs that end early (the one convention every consumer uses)
     The tumour shrank below ``vanish_fraction · R0``: a legitimate outcome.
     ``R`` is the simulated radius up to the vanishing time and **0.0 at every requested
     time after it**; profiles after it are NaN (there is no tissue).
-``breakdown``, ``cfl_violated``, ``max_steps``, ``invalid``, ``error``
+every other status of :class:`spheroid.RunStatus` (``breakdown``, ``solve_failed``, ...)
     A failure: ``R`` is **NaN at every requested time after the failure time** (for
     ``invalid`` and ``error``, at every time), and the message says why.
 
@@ -42,19 +42,13 @@ from .growth import GrowthLaw
 from .parameters import Parameters
 from .scenarios import LoadLike
 from .solvers.options import SolverOptions
+from .status import OK_STATUSES, RunStatus
 
 __all__ = ["PointSpec", "PointResult", "run_point", "POINT_STATUSES", "varying_names"]
 
 #: status -> meaning of a :class:`PointResult`
-POINT_STATUSES = {
-    "success": "reached the last requested time",
-    "vanished": "the tumour vanished (a legitimate outcome); R = 0 after the vanishing time",
-    "breakdown": "the solver broke down; R is NaN after the failure time",
-    "cfl_violated": "a fixed time step violated a stability bound; R is NaN after it",
-    "max_steps": "the step budget ran out; R is NaN after that time",
-    "invalid": "the inputs were refused (ParameterError/ConfigError); R is NaN",
-    "error": "an unexpected exception; R is NaN",
-}
+POINT_STATUSES = {s.value: s.meaning for s in RunStatus
+                  if s not in (RunStatus.PENDING, RunStatus.CRASHED)}
 
 
 @dataclass(frozen=True)
@@ -139,7 +133,7 @@ class PointResult:
     @property
     def ok(self) -> bool:
         """True for the legitimate outcomes ``success`` and ``vanished``."""
-        return self.status in ("success", "vanished")
+        return self.status in OK_STATUSES
 
     def radius_at(self, times) -> np.ndarray:
         """R at arbitrary times by linear interpolation of the per-step trace, with the

@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError
+from .status import OK_STATUSES
 
 __all__ = ["SENSITIVITY_KEYS", "sobol_indices", "morris_screening", "run_sensitivity",
            "SALIB_INSTALL_HINT"]
@@ -339,7 +340,7 @@ class _TargetTask:
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 return {"status": "error", "message": f"{type(exc).__name__}: {exc}",
                         "Y": Y}
-            if sol.status not in ("success", "vanished"):
+            if sol.status not in OK_STATUSES:
                 return {"status": sol.status, "message": sol.message, "Y": Y}
             Y[start:start + n] = _observe(sol, e.observable, e.times)
             start += n

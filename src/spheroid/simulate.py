@@ -210,7 +210,8 @@ def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution
 def _explained(res, model: str, parameters: Parameters, law: str) -> str:
     """The loop's message, plus the physical reason when a compressible run of the paper's
     growth law collapses (k >= K, :func:`spheroid.equilibrium_compressible.collapse_message`)."""
-    if res.status != "breakdown" or model != "compressible" or law != "paper":
+    if res.status not in ("breakdown", "solve_failed") or model != "compressible" \
+            or law != "paper":
         return res.message
     from .equilibrium_compressible import collapse_message
 

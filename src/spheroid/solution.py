@@ -16,17 +16,15 @@ from typing import Any
 
 import numpy as np
 
+from .status import OK_STATUSES, RunStatus
+
 __all__ = ["Solution", "FIELD_INFO", "DIAGNOSTIC_INFO", "STATUSES", "variable_attrs"]
 
-#: status → meaning. ``success`` and ``vanished`` are legitimate outcomes.
-STATUSES = {
-    "success": "reached the end time",
-    "vanished": "the tumour shrank to (numerically) zero radius: a legitimate outcome",
-    "breakdown": "a field became non-finite or a stretch non-positive",
-    "cfl_violated": "the fixed time step violates the advection (CFL) bound",
-    "max_steps": "the step budget ran out before the end time",
-    "velocity_solve_failed": "the linear system for the velocity was singular or ill-posed",
-}
+#: status → meaning of the statuses a simulation can end with (the solver's part of
+#: :class:`spheroid.RunStatus`). ``success`` and ``vanished`` are legitimate outcomes.
+STATUSES = {s.value: s.meaning for s in RunStatus
+            if s not in (RunStatus.INVALID, RunStatus.ERROR, RunStatus.CRASHED,
+                         RunStatus.PENDING)}
 
 #: CF-style units of a quantity in units of the shear modulus μ: the value is μ-scaled,
 #: i.e. dimensionless; every such variable also carries ``units_note`` (see
@@ -157,7 +155,7 @@ class Solution:
     @property
     def ok(self) -> bool:
         """True for the legitimate outcomes ``success`` and ``vanished``."""
-        return self.status in ("success", "vanished")
+        return self.status in OK_STATUSES
 
     @property
     def r(self) -> np.ndarray:

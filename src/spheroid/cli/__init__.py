@@ -180,7 +180,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     R_final = summary["R_final_um"]
     R_text = "undefined (failed)" if R_final is None else f"{R_final:.4g} um"
     print(f"R({summary['t_final_day']:g} day) = {R_text}; wrote {files} to {args.out}")
-    if summary["status"] in ("success", "vanished"):
+    from ..status import OK_STATUSES
+
+    if summary["status"] in OK_STATUSES:
         return 0
     print(f"spheroid run: error: the simulation failed ({summary['status']}); the files in "
           f"{args.out} describe the failure", file=sys.stderr)

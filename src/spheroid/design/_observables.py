@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
+from ..status import OK_STATUSES
 
 __all__ = ["OBSERVABLES", "Experiment", "ExperimentTask"]
 
@@ -199,7 +200,7 @@ class ExperimentTask:
         for e, n in zip(self.experiments, self.sizes, strict=True):
             try:
                 sol = self.simulate(values, e)
-                if sol.status not in ("success", "vanished"):
+                if sol.status not in OK_STATUSES:
                     status, message = sol.status, f"{e.describe()}: {sol.message}"
                     break
                 Y[start:start + n] = _observe(sol, e.observable, e.times)
@@ -238,7 +239,7 @@ def run_points(task: ExperimentTask, names: Sequence[str], X: np.ndarray, store,
     Y = np.asarray(ds["Y"].values, dtype=float) if "Y" in ds else np.full(
         (len(X), sum(task.sizes)), np.nan)
     st = np.array([str(v) for v in ds["status"].values], dtype=object)
-    ok = np.isin(st, ["success", "vanished"]) & np.all(np.isfinite(Y), axis=1)
+    ok = np.isin(st, list(OK_STATUSES)) & np.all(np.isfinite(Y), axis=1)
     return Y, ok
 
 

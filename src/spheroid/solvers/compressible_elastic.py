@@ -58,6 +58,7 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import SolverError
 from ..scenarios import as_protocol
+from ..status import RunStatus
 from .compressible import _solve_band_plus_column
 from .grid import d_xi
 from .stepping import IntegrationResult, _finish, message_success
@@ -276,7 +277,7 @@ def integrate_with_switches(model, y0, protocol, t_out, options, R0, run, progre
             try:
                 y, info = elastic_equilibrium(model, y_minus, load)
             except SolverError as exc:
-                total.status = "breakdown"
+                total.status = RunStatus.SOLVE_FAILED.value
                 total.message = f"at the load switch t = {T0:g} day: {exc}"
                 return _finish(total, wall0)
             rec = {"t": T0, "R_minus": float(y_minus[-1]), "R_plus": float(y[-1]),

@@ -52,7 +52,7 @@ class SolverOptions:
         with a smaller dt (so a fast but legitimate change, e.g. a tumour vanishing under
         a huge pressure, is followed, and R never jumps through zero); when no step down
         to 1e-12 day passes, the run ends with ``breakdown``. A fixed ``dt`` that exceeds
-        it ends the run with ``cfl_violated``. The default 0.1 never binds in ordinary
+        it ends the run with ``step_change_violated``. The default 0.1 never binds in ordinary
         runs (their steps change R by well under 1 %).
     rtol : float or None
         Error control of the automatic step (schemes ``"imex2"`` and ``"ros2"``), in

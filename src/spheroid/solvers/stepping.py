@@ -84,6 +84,7 @@ from typing import Protocol
 import numpy as np
 from scipy.linalg import solve_banded
 
+from ..status import RunStatus
 from .grid import nutrient_matrix, nutrient_operator_apply
 
 __all__ = ["integrate", "IntegrationResult", "LoopKernels", "Status", "advance", "loop_for",
@@ -110,10 +111,21 @@ class Status(IntEnum):
         return _LABELS[self]
 
 
-_LABELS = {Status.SUCCESS: "success", Status.VANISHED: "vanished",
-           Status.BREAKDOWN: "breakdown", Status.CFL: "cfl_violated",
-           Status.MAX_STEPS: "max_steps", Status.TRACE_FULL: "running",
-           Status.STIFF: "cfl_violated", Status.STEP_CHANGE: "cfl_violated"}
+_LABELS = {Status.SUCCESS: RunStatus.SUCCESS.value, Status.VANISHED: RunStatus.VANISHED.value,
+           Status.BREAKDOWN: RunStatus.BREAKDOWN.value,
+           Status.CFL: RunStatus.CFL_VIOLATED.value,
+           Status.MAX_STEPS: RunStatus.MAX_STEPS.value, Status.TRACE_FULL: "running",
+           Status.STIFF: RunStatus.STIFFNESS_VIOLATED.value,
+           Status.STEP_CHANGE: RunStatus.STEP_CHANGE_VIOLATED.value}
+
+
+def _label(status: Status, info) -> str:
+    """The public status (:class:`spheroid.RunStatus`) of a stop of the loop: a breakdown
+    whose failed state is an evaluation the model could not make (screen code 0: its
+    stage solve failed) is ``solve_failed``."""
+    if status == Status.BREAKDOWN and int(info[I_CODE]) == 0:
+        return RunStatus.SOLVE_FAILED.value
+    return status.label
 
 # plain integers for the loop (Numba and Python alike)
 _SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF, _STEP_CHANGE = (
@@ -778,7 +790,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
         res.t_out = res.t_out[:n_out]
     res.y_out = [y_out[j].copy() for j in range(n_out)]
     res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
-    res.status = status.label
+    res.status = _label(status, info)
     res.message = _message(status, info, model, options, R0, t, res.n_steps, y_bad, y,
                            loads[seg_load[min(int(state[S_KC]), seg_load.size - 1)]])
     if progress is not None:

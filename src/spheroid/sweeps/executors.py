@@ -50,6 +50,7 @@ from multiprocessing.connection import wait
 from typing import Any
 
 from ..errors import ConfigError
+from ..status import RunStatus
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
            "call_task", "call_chunk", "run_chunk", "ChunkPolicy", "as_chunk_policy",
@@ -144,7 +145,7 @@ def run_chunk(task: Task, points: Sequence[dict[str, float]]) -> list[Outcome]:
 
 
 def _crashed(attempts: int, why: str) -> Outcome:
-    return {"status": "crashed",
+    return {"status": RunStatus.CRASHED.value,
             "message": f"{why}; gave up after {attempts} attempt(s). The point may need more "
                        "memory or time than a worker has; rerun with --retry-failed to try "
                        "it again"}

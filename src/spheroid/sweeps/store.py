@@ -45,13 +45,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
+from ..status import OK_STATUSES as _OK
+from ..status import RunStatus
 from .design import Design
 
 __all__ = ["ResultsStore", "PENDING", "OK_STATUSES", "open_results", "STORE_FORMAT"]
 
-PENDING = "pending"
+PENDING = RunStatus.PENDING.value
 #: statuses that are legitimate outcomes (not failures)
-OK_STATUSES = frozenset({"success", "vanished"})
+OK_STATUSES = _OK
 STORE_FORMAT = "spheroid-sweep/1"
 _RESERVED = ("status", "message", "attempts", "wall_s")
 
@@ -209,7 +211,8 @@ class ResultsStore:
             enc[name] = {"chunks": (_point_chunk(n, row),) + tuple(var.shape[1:])}
         ds["status"].attrs["description"] = (
             "pending (not finished yet), success and vanished (legitimate outcomes), "
-            "solver failure statuses (breakdown, cfl_violated, max_steps, ...), error "
+            "solver failure statuses (breakdown, solve_failed, cfl_violated, ...; see "
+            "spheroid.RunStatus), error "
             "(the task raised), crashed (the worker process died repeatedly)")
         ds.attrs.update({
             "format": STORE_FORMAT,
