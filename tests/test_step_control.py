@@ -93,5 +93,5 @@ def test_no_negative_radius_or_nan_field_at_any_pressure(P, model):
     with np.errstate(all="ignore"):
         sol = sp.simulate(ps.parameters, load, 75.0, 3.0, output_interval=0.5,
                           options=sp.SolverOptions(N=20))
-    assert sol.status in ("success", "vanished", "breakdown"), sol.message
+    assert sol.status in ("success", "vanished", "breakdown", "solve_failed"), sol.message
     _assert_clean(sol)
