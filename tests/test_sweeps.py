@@ -473,8 +473,9 @@ def test_map_ordered_keeps_order_and_reports_errors(kind):
         with pytest.raises(PointError, match=r"item 1 \(3\).*ValueError: three"):
             map_ordered(_square, [2, 3], executor=ex)
         assert m.map(_square, [5, 4, 0]) == [25, 16, 0]
-        pids = set(m.map(_pid, range(6)))
-        assert set(m.map(_pid, range(6))) == pids
+        # the same processes serve every call (which of them takes a chunk varies)
+        pids = set().union(*(m.map(_pid, range(6)) for _ in range(4)))
+        assert len(pids) <= (1 if kind == "serial" else 2)
         assert (os.getpid() in pids) == (kind == "serial")
 
 

@@ -78,7 +78,7 @@ def free_growth_fate(config, values: dict[str, float], R0: float, t_long: float 
     """Run the fitted law under free growth to ``t_long`` days; classify its fate."""
     from ..scenarios import Free
     from ..simulate import simulate
-    from .run import stage_problem
+    from .stages import stage_problem
 
     problem = stage_problem(config, config.stages[0], {})
     params = problem.tumour_parameters(values)
@@ -201,7 +201,7 @@ def _figure(path: Path, group: str, fits) -> None:
     from matplotlib.figure import Figure
 
     from .problem import evaluate_point
-    from .run import stage_problem
+    from .stages import stage_problem
 
     n = len(fits)
     cols = 3

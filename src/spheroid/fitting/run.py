@@ -35,12 +35,12 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..errors import ConfigError
 from ..solvers.options import SolverOptions
-from .config import FitConfig, StageConfig
+from .config import FitConfig
 from .objective import aicc, aicc_paper_printed
-from .problem import TUMOUR_PARAMETERS, FitProblem, Target, evaluate_point
+from .problem import FitProblem, Target, evaluate_point
 from .search import Evaluator, de_search, grid_search, multistart_search
+from .stages import check_model, init_points, stage_problem
 
 __all__ = ["run_fit", "stage_problem", "near_optimal", "bands", "bound_warnings",
            "BOUND_TOLERANCE", "SEARCH_SPREAD_NOTE"]
@@ -72,31 +72,6 @@ def bound_warnings(problem: FitProblem, x, tol: float = BOUND_TOLERANCE
     return flags, msgs
 
 
-def stage_problem(config: FitConfig, stage: StageConfig,
-                  carried: dict[str, float]) -> FitProblem:
-    """The :class:`FitProblem` of ``stage``: config-fixed < earlier stages < stage-fixed."""
-    fixed = dict(config.fixed)
-    fixed.update(carried)
-    for k, v in stage.fixed.items():
-        if k == "D":
-            k, v = "L", v ** 0.5
-        fixed[k] = v
-    free_names = {p.name for p in stage.free}
-    for name in free_names:
-        fixed.pop(name, None)
-        if name in ("D", "L"):
-            fixed.pop("L" if name == "D" else "D", None)
-    if config.model == "incompressible":
-        fixed.pop("K", None)
-    needed = {n for t in stage.targets for n in t.parameter_names}
-    needed |= {p.name for t in stage.targets for p in t.observable_object.parameters}
-    keep = set(TUMOUR_PARAMETERS) | needed | set(config.law.parameter_names)
-    fixed = {k: v for k, v in fixed.items() if k in keep}
-    return FitProblem(config.model, stage.targets, stage.free, fixed,
-                      objective=config.objective, options=config.options, name=stage.name,
-                      growth=config.growth)
-
-
 def near_optimal(records: list[dict], best: float, margin: float) -> list[dict]:
     """Evaluated sets with objective ≤ (1 + margin) · best (the paper's "within 10 %")."""
     lim = best * (1.0 + margin)
@@ -112,38 +87,10 @@ def bands(records: list[dict], n_curves: int) -> list[tuple[np.ndarray, np.ndarr
     return out
 
 
-def _check_model(model: str) -> None:
-    if model == "compressible":
-        try:
-            from ..solvers import compressible  # noqa: F401
-        except ImportError:
-            raise ConfigError("model = 'compressible' is not available in this "
-                              "installation (spheroid.solvers.compressible is missing)") \
-                from None
-
-
-def _init_points(problem: FitProblem, init) -> list[list[float]]:
-    """Seed points given as tables {name: value}; missing names take the middle of the
-    bounds (in the search coordinate)."""
-    pts = []
-    for row in init:
-        if not isinstance(row, dict):
-            raise ConfigError("search 'init' must be a list of tables {parameter = value}")
-        x = []
-        for p in problem.free:
-            if p.name in row:
-                x.append(min(max(float(row[p.name]), p.low), p.high))
-            else:
-                lo, hi = p.unit_bounds
-                x.append(p.from_unit(0.5 * (lo + hi)))
-        pts.append(x)
-    return pts
-
-
 def _run_search(ev: Evaluator, search: dict[str, Any]):
     opts = {k: v for k, v in search.items() if k != "method"}
     if opts.get("init") is not None:
-        opts["init"] = _init_points(ev.problem, opts["init"])
+        opts["init"] = init_points(ev.problem, opts["init"])
     if search["method"] == "grid":
         return grid_search(ev, **opts)
     if search["method"] == "multistart":
@@ -221,7 +168,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
-    _check_model(config.model)
+    check_model(config.model)
     if progress:
         from .config import print_data_report
 

@@ -119,24 +119,37 @@ class EvaluationCache:
     """Append-only JSON-lines store of evaluated points, keyed by fingerprint and point.
 
     Lines of other problems (other fingerprints) in the same file are ignored.
+    ``records`` (from :meth:`read_all` of the same file) skips reading the file again,
+    for callers that evaluate many problems against one cache file (profile grids).
     """
 
-    def __init__(self, path: str | Path | None, fingerprint: str):
+    def __init__(self, path: str | Path | None, fingerprint: str,
+                 records: dict[str, dict[str, Any]] | None = None):
         self.path = Path(path) if path is not None else None
         self.fingerprint = fingerprint
-        self.records: dict[str, dict[str, Any]] = {}
-        if self.path is not None and self.path.exists():
-            with self.path.open(encoding="utf-8") as fh:
-                for line in fh:
-                    line = line.strip()
-                    if not line:
-                        continue
-                    try:
-                        rec = json.loads(line)
-                    except json.JSONDecodeError:
-                        continue  # a line cut by an interruption
-                    if rec.get("fingerprint") == fingerprint:
-                        self.records[rec["key"]] = _decode(rec)
+        if records is not None:
+            self.records = records
+        else:
+            self.records = self.read_all(self.path).get(fingerprint, {})
+
+    @staticmethod
+    def read_all(path: str | Path | None) -> dict[str, dict[str, dict[str, Any]]]:
+        """Every record of a cache file, as ``{fingerprint: {key: record}}`` (one parse)."""
+        out: dict[str, dict[str, dict[str, Any]]] = {}
+        if path is None or not Path(path).exists():
+            return out
+        with Path(path).open(encoding="utf-8") as fh:
+            for line in fh:
+                line = line.strip()
+                if not line:
+                    continue
+                try:
+                    rec = json.loads(line)
+                except json.JSONDecodeError:
+                    continue  # a line cut by an interruption
+                if isinstance(rec, dict) and "fingerprint" in rec and "key" in rec:
+                    out.setdefault(rec["fingerprint"], {})[rec["key"]] = _decode(rec)
+        return out
 
     def get(self, key: str) -> dict[str, Any] | None:
         return self.records.get(key)
@@ -186,14 +199,18 @@ class Evaluator:
         ``f(problem, x) -> record`` replacing :func:`evaluate_point` (same record keys),
         e.g. an algebraic test model run through the same searches; it must be picklable
         to run on worker processes.
+    cache_records : dict, optional
+        This problem's records of ``cache_path`` already read
+        (:meth:`EvaluationCache.read_all`), so that the file is not parsed again.
     """
 
     def __init__(self, problem: FitProblem, cache_path=None, *, workers: int | None = None,
                  executor=None, progress: bool = False, label: str | None = None,
-                 point_function: Callable | None = None):
+                 point_function: Callable | None = None,
+                 cache_records: dict[str, dict[str, Any]] | None = None):
         self.problem = problem
         self.point_function = evaluate_point if point_function is None else point_function
-        self.cache = EvaluationCache(cache_path, problem.fingerprint())
+        self.cache = EvaluationCache(cache_path, problem.fingerprint(), cache_records)
         self.workers = default_workers() if workers is None else max(1, int(workers))
         self._own_pool = executor is None
         self.executor = _Pool(self.workers) if executor is None else executor

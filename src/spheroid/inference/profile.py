@@ -69,13 +69,11 @@ reduced fit fails): it closes an interval like any value above the threshold.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -378,7 +376,7 @@ def _as_problem(problem_or_config) -> tuple[FitProblem, list[list[float]]]:
     if isinstance(problem_or_config, FitProblem):
         return problem_or_config, []
     from ..fitting.config import FitConfig, load_fit_config
-    from ..fitting.run import _init_points, stage_problem
+    from ..fitting.stages import init_points, stage_problem
 
     cfg = problem_or_config
     if not isinstance(cfg, FitConfig):
@@ -386,7 +384,7 @@ def _as_problem(problem_or_config) -> tuple[FitProblem, list[list[float]]]:
     stage = cfg.stages[0]
     problem = stage_problem(cfg, stage, {})
     init = stage.search.get("init")
-    pts = _init_points(problem, init) if init else []
+    pts = init_points(problem, init) if init else []
     ref = (cfg.paper or {}).get("parameters") or {}
     if ref and all(nm in ref for nm in problem.names):
         pts.append([min(max(float(ref[nm]), p.low), p.high)
@@ -426,30 +424,19 @@ class _Fitter:
     def _records(self, fingerprint: str) -> dict[str, dict]:
         """The cached records of one problem, from a single read of the cache file."""
         if self._store is None:
-            from ..fitting.search import _decode  # the cache's own record decoding
+            from ..fitting.search import EvaluationCache
 
-            self._store = {}
-            if self.cache_path is not None and Path(self.cache_path).exists():
-                with Path(self.cache_path).open(encoding="utf-8") as fh:
-                    for line in fh:
-                        try:
-                            rec = json.loads(line) if line.strip() else None
-                        except json.JSONDecodeError:
-                            rec = None  # a line cut by an interruption
-                        if rec and "fingerprint" in rec and "key" in rec:
-                            self._store.setdefault(rec["fingerprint"], {})[rec["key"]] = \
-                                _decode(rec)
+            self._store = EvaluationCache.read_all(self.cache_path)
         return self._store.setdefault(fingerprint, {})
 
     def __call__(self, problem: FitProblem, init: Sequence[Sequence[float]],
                  starts: int | None = None) -> tuple[float, list[float]]:
         from ..fitting.search import Evaluator, multistart_search
 
-        with Evaluator(problem, None, workers=1, executor=self.executor,
-                       progress=False, point_function=self.point_function) as ev:
-            # one parse of the cache file for all reduced problems (not one per grid point)
-            ev.cache.path = self.cache_path
-            ev.cache.records = self._records(ev.cache.fingerprint)
+        # one parse of the cache file for all reduced problems (not one per grid point)
+        with Evaluator(problem, self.cache_path, workers=1, executor=self.executor,
+                       progress=False, point_function=self.point_function,
+                       cache_records=self._records(problem.fingerprint())) as ev:
             if problem.m == 0:
                 ev.evaluate([[]])
             else:

@@ -64,9 +64,9 @@ RUN_CHECKPOINT_GLOB = "checkpoint-run*"
 def build_posterior(config: FitConfig, settings: InferenceSettings):
     """The first stage's problem, its noise model and the priors of every sampled
     parameter: ``(problem, noise, priors)``."""
-    from ..fitting.run import _check_model, stage_problem
+    from ..fitting.stages import check_model, stage_problem
 
-    _check_model(config.model)
+    check_model(config.model)
     problem = stage_problem(config, config.stages[0], {})
     if settings.solver:
         from dataclasses import fields, replace

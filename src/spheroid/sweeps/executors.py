@@ -541,7 +541,7 @@ class ProcessExecutor(Executor):
         """Stop the workers kept by :meth:`open`."""
         pool, self._pool = self._pool, None
         for w in pool or []:  # one still busy (a map stopped by Ctrl-C) is killed
-            w.stop(timeout=2.0 if w.item is None else 0.05)
+            w.stop(timeout=2.0 if not w.items else 0.05)
 
     def __enter__(self) -> ProcessExecutor:
         return self.open()
@@ -662,7 +662,7 @@ class ProcessExecutor(Executor):
                 if persistent and clean and not w.items and w.process.is_alive():
                     keep.append(w)
                 else:  # a busy one (Ctrl-C, an error) is killed: its point is lost anyway
-                    w.stop(timeout=2.0 if w.item is None else 0.05)
+                    w.stop(timeout=2.0 if not w.items else 0.05)
             if persistent and self._pool is not None:
                 self._pool[:] = keep
 
