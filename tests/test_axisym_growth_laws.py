@@ -178,7 +178,7 @@ def test_law_models_and_parameters_are_honoured():
                           growth_parameters={"g00": 0.1})
     m = AxisymmetricModel(P1, Gel(0.87), 50.0, 50.0, h=15.0, growth="budday2015",
                           growth_parameters={"G_w": 2.0})
-    assert m.theta.tolist() == [2.0]
+    assert m.theta.tolist() == [2.0, 1.0, 0.0]   # G_w; J_crit, one_sided at defaults
     assert m.max_time_step() == math.inf            # budday does not read eta
     assert AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0).max_time_step() \
         == pytest.approx(2.0 / (P1.eta * P1.K))

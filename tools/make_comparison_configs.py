@@ -39,7 +39,7 @@ LAWS = {
         "beta": (0.0, 0.5, "linear", None)}),
     "garcia2017": dict(model="incompressible", growth={}, free={
         "g0": (0.0, 1.0, "linear", 0.06), "g_sigma": (0.0, 10.0, "linear", 0.5)}),
-    "budday2015": dict(model="compressible", growth={}, free={
+    "budday2015": dict(model="compressible", growth={"J_crit": 1.0, "one_sided": 0.0}, free={
         "G_w": (0.0, 20.0, "linear", 1.0)}, fixed={"K": 10.0}),
     "araujo2004": dict(model="incompressible", growth={"a_eta": 0.25, "a_zeta": 0.25,
                                                        "sigma_ref": 0.2}, free={
