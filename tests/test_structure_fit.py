@@ -271,7 +271,7 @@ def test_synthetic_posterior_recovers_the_truth_and_structure_narrows_L(tmp_path
                       search={"method": "multistart", "starts": 0,
                               "init": [{n: v for n, v in TRUTH.items()}], "max_nfev": 20})
         raw["inference"] = {"noise": "gaussian", "init": "fit", "seed": 1,
-                            "check_every": 100, "budget": {"wall_s": 3000}}
+                            "check_every": 100, "budget": {"wall_s": 1500}}
         cfg = load_fit_config(_write_toml(tmp_path, raw))
         s = run_inference(cfg, tmp_path / f"post{int(structure)}", workers=2,
                           progress=False, figures=structure)

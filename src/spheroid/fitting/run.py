@@ -309,7 +309,11 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
         "error_measure": ("ERR = sum_i |R(t_i) - R_i| / R_i over all curves of the main "
                           "stage; AICc = n ln(RSS/n) + 2m + 2m(m+1)/(n-m-1) with RSS = "
                           "sum_i (R(t_i) - R_i)^2 in um^2 (absolute residuals), m = number "
-                          "of fitted parameters of the main stage"),
+                          "of fitted parameters of the main stage; with observables other "
+                          "than the radius, ERR sums each point's residual as its "
+                          "observable declares it (absolute for fractions), and the "
+                          "objective 'profiled' is -log L with one Gaussian sigma per "
+                          "observable at its maximum"),
         "time_origin": ("each curve is simulated from its first data point or its stated "
                         "t_start (t_sim = t - t_0, R(0) = first radius or stated R0; "
                         "curves sharing load, R0 and t_start share one simulation); "
