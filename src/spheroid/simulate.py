@@ -67,6 +67,9 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
         if parameters.K is None:
             raise ParameterError("the compressible model needs the bulk modulus 'K' (> 0, "
                                  "in units of mu); give K or choose model='incompressible'")
+        if options.mechanics == "quasistatic":  # compiled kernels only
+            from .solvers.quasistatic import QuasiStaticCompressibleModel
+            return QuasiStaticCompressibleModel(parameters, options.N, options, law, theta)
         if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
             from .solvers.fast_compressible import FastCompressibleModel
             return FastCompressibleModel(parameters, options.N, options, law, theta)
@@ -162,6 +165,7 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
         return integrate(disc, y0, protocol, t_out, options, float(R0), progress)
 
     if model == "compressible" and options.switch_response == "elastic" \
+            and not getattr(disc, "jumps", False) \
             and any(0.0 < ts < t_out[-1] for ts in protocol.switch_times):
         # quasi-static: jump to the new elastic equilibrium at every load switch
         from .solvers.compressible_elastic import integrate_with_switches

@@ -90,6 +90,16 @@ class SolverOptions:
         compressible model) into ``Solution.diagnostics``. Off by default in the API
         because it costs ~0.3 ms per saved time (more than the compiled simulation
         itself); ``spheroid run`` switches it on, so its ``solution.nc`` carries them.
+    mechanics : str
+        Compressible model, how the force balance is held: ``"damped"`` (default; the
+        paper's scheme, Sec. 4.2: the stretches are evolved and the damped
+        time-differentiated force balance d/dt(∇·σ) + β̃∇·σ = 0 gives the velocity,
+        :mod:`.compressible`) or ``"quasistatic"`` (the discrete force balance is solved
+        at every stage by Newton's method on a material grid, the growth stretches and
+        the nutrient are the only evolving state, no β̃, and K adds no stiffness:
+        :mod:`.quasistatic`; the response to the load at t = 0 and at every switch is
+        the elastic equilibrium, saved twice at a switch). ``beta_tilde``,
+        ``velocity``, ``centre`` and ``switch_response`` belong to the damped scheme.
     switch_response : str
         Compressible model, response to a load switch at t > 0: ``"elastic"``
         (default; the quasi-static model jumps at once to the elastic equilibrium of
@@ -120,6 +130,7 @@ class SolverOptions:
     velocity: str = "discrete"
     diagnostics: bool = False
     switch_response: str = "elastic"
+    mechanics: str = "damped"
     backend: str = "auto"
 
     def __post_init__(self) -> None:
@@ -161,6 +172,9 @@ class SolverOptions:
         if self.switch_response not in ("elastic", "damped"):
             raise ParameterError(f"option 'switch_response' = {self.switch_response!r} is "
                                  "unknown; allowed: 'elastic', 'damped'")
+        if self.mechanics not in ("damped", "quasistatic"):
+            raise ParameterError(f"option 'mechanics' = {self.mechanics!r} is unknown; "
+                                 "allowed: 'damped', 'quasistatic'")
         if self.backend not in ("auto", "numpy", "numba"):
             raise ParameterError(f"option 'backend' = {self.backend!r} is unknown; allowed: "
                                  "'auto', 'numpy', 'numba'")

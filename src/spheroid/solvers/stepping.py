@@ -209,8 +209,12 @@ def message_vanished(R: float, R_vanish: float, t: float) -> str:
 # ----------------------------------------------------------------------- the loop
 def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
             load_b, scheme, fixed_dt, dt_max, cfl, cfl_max, max_change, rtol, h, R_vanish,
-            max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad):
+            max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad, jumps):
     """Advance ``y`` in place through ``checkpoints`` (see the module docstring).
+
+    ``jumps``: the model's ``switch`` hook changes the state (an instantaneous response);
+    at every switch at t > 0 the states before and after it are saved as two rows at the
+    switch time (the old load's, then the new load's) and the trace gets the new R.
 
     The kernels ``_loop_rhs``, ``_loop_implicit_solve``, ``_loop_implicit_add``,
     ``_loop_constrain``, ``_loop_breakdown``, ``_loop_step_bound``, ``_loop_step_change``
@@ -247,6 +251,14 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
         lb = load_b[li]
         tol_t = 1e-12 * max(1.0, t_next)
         if li != last_load and t < t_next - tol_t:  # t = 0 or a load switch
+            save = jumps and last_load >= 0
+            if save and n_trace >= trace_t.size:
+                status = _TRACE_FULL
+                break
+            if save:
+                y_out[n_out, :] = y
+                out_load_idx[n_out] = last_load
+                n_out += 1
             code = _loop_switch(ctx, y, kind, la, lb)
             if code >= 0:
                 info[I_T] = t
@@ -258,6 +270,13 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 status = _BREAKDOWN
                 break
             last_load = li
+            if save:
+                y_out[n_out, :] = y
+                out_load_idx[n_out] = li
+                n_out += 1
+                trace_t[n_trace] = t
+                trace_R[n_trace] = y[size - 1]
+                n_trace += 1
         while t < t_next - tol_t:
             if n_steps >= max_steps:
                 status = _MAX_STEPS
@@ -713,7 +732,13 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     model.constrain(y)
     dt_guess = options.dt if options.dt is not None else min(options.dt_max,
                                                              model.max_time_step(y))
-    n_out_max = int(is_out[1:].sum()) + 2
+    jumps = bool(getattr(model, "jumps", False))
+    switch_set = set(float(ts) for ts in protocol.switch_times if 0.0 < ts < t_end)
+    if jumps:  # the loop saves both sides of a switch itself
+        for kc, tk in enumerate(checkpoints):
+            if float(tk) in switch_set:
+                is_out[kc] = False
+    n_out_max = int(is_out[1:].sum()) + 2 + 2 * len(switch_set)
     y_out = np.empty((n_out_max, y.size))
     y_out[0] = y
     out_load_idx = np.zeros(n_out_max, dtype=np.int64)
@@ -735,7 +760,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
                      options.cfl_max, options.max_step_change,
                      options.rtol if options.rtol is not None else -1.0, 1.0 / model.N,
                      options.vanish_fraction * R0, options.max_steps, trace_t, trace_R,
-                     y_out, out_load_idx, y_bad)
+                     y_out, out_load_idx, y_bad, jumps)
         if status != _TRACE_FULL:
             break
         trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
@@ -748,7 +773,11 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     res.dt_min, res.dt_max = float(state[S_DT_MIN]), float(state[S_DT_MAX])
     res.trace_t = trace_t[:n_trace].tolist()
     res.trace_R = trace_R[:n_trace].tolist()
-    res.t_out = [0.0] + [float(tk) for tk in checkpoints[1:] if float(tk) in out_set]
+    saved = [float(tk) for tk in checkpoints[1:] if float(tk) in out_set
+             or (jumps and float(tk) in switch_set)]
+    res.t_out = [0.0]
+    for tk in saved:
+        res.t_out += [tk, tk] if jumps and tk in switch_set else [tk]
     if status == Status.VANISHED:  # the last saved state is the one at the vanishing step
         res.t_out = res.t_out[:n_out - 1] + [t]
         res.t_vanished = float(info[I_T_VANISH])
@@ -756,6 +785,8 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
         res.t_out = res.t_out[:n_out]
     res.y_out = [y_out[j].copy() for j in range(n_out)]
     res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
+    if jumps:
+        res.switches = model.switch_records(res, ctx)
     res.status = status.label
     res.message = _message(status, info, model, options, R0, t, res.n_steps, y_bad, y,
                            loads[seg_load[min(int(state[S_KC]), seg_load.size - 1)]])
