@@ -269,6 +269,9 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 y_bad[:] = y
                 status = _BREAKDOWN
                 break
+            if jumps and last_load < 0 and n_out == 1:  # the response at t = 0 is row 0
+                y_out[0, :] = y
+                trace_R[0] = y[size - 1]
             last_load = li
             if save:
                 y_out[n_out, :] = y

@@ -1,0 +1,157 @@
+"""Quasi-static mechanics of the compressible model (``mechanics="quasistatic"``).
+
+Verification: the stage solve satisfies the discrete force balance to round-off and its
+Jacobian is the derivative of the residual; a uniform compression under a pressure is
+the exact discrete equilibrium (the closed form of the pre-load); the growth dynamics'
+Jacobian has a spectrum bounded independently of K; K -> infinity converges at first
+order in 1/K on a fixed grid, to the incompressible solution; R(t) converges at second
+order in N to the damped scheme's converged solution; across a load switch the jump is
+saved on both sides and dissipates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import spheroid as sp
+from spheroid import SolverOptions
+from spheroid.scenarios import Free, Gel, Pressure, Protocol
+from spheroid.solvers.quasistatic import QuasiStaticCompressibleModel, mechanics_jacobian
+
+T1 = sp.parameter_set("table1-compressible")
+P = T1.parameters
+QS = SolverOptions(mechanics="quasistatic")
+
+
+def _grown_state(K, N=40, R0=80.0):
+    """A smooth, non-uniformly grown state (growth stretches and nutrient) on the grid."""
+    m = QuasiStaticCompressibleModel(P.replace(K=K), N, QS.replace(N=N))
+    y = m.initial_state(R0, Free())
+    Xc = m.Xb
+    y[m.slices["g_r"]] = 1.0 + 0.3 * Xc**2
+    y[m.slices["g_theta"]] = 1.0 + 0.2 * Xc**2
+    y[m.slices["c"]] = 0.5 + 0.5 * m.X**2
+    return m, y
+
+
+@pytest.mark.parametrize("K", [10.0, 1e4])
+@pytest.mark.parametrize("load", [Free(), Pressure(0.5), Gel(0.6, 70.0)],
+                         ids=["free", "pressure", "gel"])
+def test_stage_solve_satisfies_the_discrete_force_balance_to_round_off(K, load):
+    m, y = _grown_state(K)
+    ye, it = m.equilibrate(y, load)
+    assert it >= 1
+    G = m.residual(ye, load)
+    # round-off of G: a position's round-off (eps, s ~ 1) times the Jacobian ~ (1 + K) N
+    eps = np.finfo(float).eps
+    assert np.max(np.abs(G)) < 20.0 * eps * (1.0 + K) * m.N, np.max(np.abs(G))
+    # the Newton Jacobian is the derivative of the residual (central differences)
+    _, H = m.residual(ye, load, jac=True)
+    s = m.slices["r"]
+    Hfd = np.empty_like(H)
+    for j in range(m.N):
+        d = 1e-6 * ye[-1]
+        yp, ym = ye.copy(), ye.copy()
+        yp[s.start + j] += d
+        ym[s.start + j] -= d
+        Hfd[:, j] = (m.residual(yp, load) - m.residual(ym, load)) / (2 * d / m.R0)
+    assert np.max(np.abs(H - Hfd)) < 1e-6 * np.max(np.abs(H))
+
+
+def test_uniform_compression_is_the_exact_preload():
+    """F_g = I under a pressure: J = 1 - P/K, R = J^(1/3) R0, as the damped model's
+    closed-form pre-load; and a simulation's first row is that state."""
+    K, Pext, R0 = 10.0, 0.4, 80.0
+    m = QuasiStaticCompressibleModel(P.replace(K=K), 30, QS.replace(N=30))
+    y = m.initial_state(R0, Pressure(Pext))
+    ye, _ = m.equilibrate(y, Pressure(Pext))
+    J = 1.0 - Pext / K
+    assert ye[-1] == pytest.approx(R0 * J ** (1 / 3), rel=1e-12)
+    assert np.allclose(m.cell_fields(ye, Pressure(Pext))["J_e"], J, rtol=1e-12, atol=0)
+    sol = sp.simulate(P.replace(K=K), Pressure(Pext), R0, 1.0, options=QS.replace(N=30))
+    assert sol.R[0] == pytest.approx(R0 * J ** (1 / 3), rel=1e-12)
+
+
+@pytest.mark.parametrize("K", [30.0, 1e3, 1e4])
+def test_mechanics_jacobian_spectrum_is_bounded_independently_of_K(K):
+    """The growth dynamics with the mechanics solved: eigenvalues within a K-independent
+    disc (a few /day), where the damped scheme's explicit part has eta*K."""
+    N = 16
+    sol = sp.simulate(P.replace(K=K), Free(), 75.0, 5.0, options=QS.replace(N=N),
+                      output_interval=None)
+    assert sol.ok
+    m = QuasiStaticCompressibleModel(P.replace(K=K), N, QS.replace(N=N))
+    m.initial_state(75.0, Free())
+    # the final state of the run (re-run to get the state vector)
+    from spheroid.solvers.stepping import integrate
+    y0 = m.initial_state(75.0, Free())
+    res = integrate(m, y0, sp.scenarios.as_protocol(Free()), np.array([0.0, 5.0]),
+                    QS.replace(N=N), 75.0)
+    lam = np.linalg.eigvals(mechanics_jacobian(m, res.y_out[-1], Free()))
+    assert np.max(np.abs(lam)) < 5.0, np.max(np.abs(lam))
+    assert np.max(lam.real) < 1.0
+
+
+def test_large_K_converges_at_first_order_in_one_over_K():
+    """On a fixed grid R_K(T) - R_inf ~ C/K: successive gaps shrink tenfold per decade of
+    K, and the limit agrees with the incompressible model within the discretisation
+    error of the two grids."""
+    N, T = 40, 6.0
+    R = [sp.simulate(P.replace(K=K), Free(), 75.0, T, options=QS.replace(N=N),
+                     output_interval=None).R[-1] for K in (1e2, 1e3, 1e4, 1e5)]
+    gaps = np.abs(np.diff(R))
+    ratios = gaps[:-1] / gaps[1:]
+    assert np.all((ratios > 8.0) & (ratios < 12.5)), (R, ratios)
+    R_inf = R[-1] + (R[-1] - R[-2]) / 9.0
+    inc = [sp.simulate(P.replace(K=None), Free(), 75.0, T, model="incompressible",
+                       options=SolverOptions(N=n), output_interval=None).R[-1]
+           for n in (100, 200)]
+    R_inc = inc[1] + (inc[1] - inc[0]) / 3.0
+    assert abs(R_inf / R_inc - 1.0) < 2e-3, (R_inf, R_inc)
+
+
+def test_converges_at_second_order_to_the_damped_solution():
+    T, t_eval = 10.0, [5.0, 10.0]
+    R = [sp.simulate(P, Gel(0.34), 50.0, T, options=QS.replace(N=N), t_eval=t_eval).R
+         for N in (20, 40, 80)]
+    d1 = np.max(np.abs(R[1] - R[0]))
+    d2 = np.max(np.abs(R[2] - R[1]))
+    assert 3.0 < d1 / d2 < 5.0, (d1, d2)
+    R_qs = R[2] + (R[2] - R[1]) / 3.0
+    ref = sp.simulate(P, Gel(0.34), 50.0, T, options=SolverOptions(N=160), t_eval=t_eval).R
+    assert np.max(np.abs(R_qs / ref - 1.0)) < 1e-4, (R_qs, ref)
+
+
+def test_release_jump_is_saved_on_both_sides_and_dissipates():
+    prot = Protocol.release(Gel(0.87), 3.0)
+    sol = sp.simulate(P, prot, 50.0, 5.0, t_eval=[3.0, 4.0], options=QS.replace(N=40))
+    assert sol.ok, sol.message
+    i = np.flatnonzero(sol.t == 3.0)
+    assert i.size == 2
+    Rm, Rp = sol.R[i]
+    assert Rp > 1.01 * Rm
+    rec = sol.stats["switches"][0]
+    assert (rec["t"], rec["R_minus"], rec["R_plus"]) == (3.0, Rm, Rp)
+    assert rec["newton_iterations"] >= 1 and rec["D_jump"] >= 0.0
+    j = np.flatnonzero(sol.trace_t == 3.0)
+    assert j.size == 2 and list(sol.trace_R[j]) == [Rm, Rp]
+    # the same jump as the damped model's elastic response at a fine grid
+    ref = sp.simulate(P, prot, 50.0, 5.0, t_eval=[3.0, 4.0], options=SolverOptions(N=80))
+    k = np.flatnonzero(ref.t == 3.0)
+    assert np.allclose(sol.R[i], ref.R[k], rtol=2e-3)
+    assert sol.R[-1] == pytest.approx(ref.R[-1], rel=2e-3)
+
+
+def test_stiff_tissue_costs_what_soft_tissue_costs():
+    """No stiffness bound: K = 1e4 takes the same automatic steps as K = 10."""
+    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30),
+                         output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
+    assert steps[0] == steps[1] == 200
+
+
+def test_options_of_the_damped_scheme_are_refused():
+    with pytest.raises(sp.ParameterError, match="ros2"):
+        sp.simulate(P, Free(), 75.0, 1.0, options=QS.replace(scheme="ros2"))
+    with pytest.raises(sp.ParameterError, match="mechanics"):
+        SolverOptions(mechanics="elastic")
