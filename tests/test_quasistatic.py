@@ -31,7 +31,7 @@ def _grown_state(K, N=40, R0=80.0):
     Xc = m.Xb
     y[m.slices["g_r"]] = 1.0 + 0.3 * Xc**2
     y[m.slices["g_theta"]] = 1.0 + 0.2 * Xc**2
-    y[m.slices["c"]] = 0.5 + 0.5 * m.X**2
+    y[m.slices["c"]] = 0.5 + 0.5 * m.Xb**2
     return m, y
 
 
@@ -42,16 +42,17 @@ def test_stage_solve_satisfies_the_discrete_force_balance_to_round_off(K, load):
     m, y = _grown_state(K)
     ye, it = m.equilibrate(y, load)
     assert it >= 1
-    G = m.residual(ye, load)
-    # round-off of G: a position's round-off (eps, s ~ 1) times the Jacobian ~ (1 + K) N
+    G, H = m.residual(ye, load, jac=True)
+    # round-off of G: the positions' round-off (eps s, s <= S) times the Jacobian
     eps = np.finfo(float).eps
-    assert np.max(np.abs(G)) < 20.0 * eps * (1.0 + K) * m.N, np.max(np.abs(G))
+    S = ye[-1] / m.R0
+    assert np.max(np.abs(G)) < 10.0 * eps * S * np.max(np.abs(H)), np.max(np.abs(G))
     # the Newton Jacobian is the derivative of the residual (central differences)
-    _, H = m.residual(ye, load, jac=True)
     s = m.slices["r"]
     Hfd = np.empty_like(H)
+    r = np.concatenate([[0.0], ye[s]])
     for j in range(m.N):
-        d = 1e-6 * ye[-1]
+        d = 1e-5 * np.min(np.diff(r)[max(0, j - 1):j + 2])
         yp, ym = ye.copy(), ye.copy()
         yp[s.start + j] += d
         ym[s.start + j] -= d
@@ -63,14 +64,17 @@ def test_uniform_compression_is_the_exact_preload():
     """F_g = I under a pressure: J = 1 - P/K, R = J^(1/3) R0, as the damped model's
     closed-form pre-load; and a simulation's first row is that state."""
     K, Pext, R0 = 10.0, 0.4, 80.0
-    m = QuasiStaticCompressibleModel(P.replace(K=K), 30, QS.replace(N=30))
+    m = QuasiStaticCompressibleModel(P.replace(K=K), 30, QS.replace(N=30), grading=1.0)
     y = m.initial_state(R0, Pressure(Pext))
     ye, _ = m.equilibrate(y, Pressure(Pext))
     J = 1.0 - Pext / K
     assert ye[-1] == pytest.approx(R0 * J ** (1 / 3), rel=1e-12)
     assert np.allclose(m.cell_fields(ye, Pressure(Pext))["J_e"], J, rtol=1e-12, atol=0)
+    # on the default graded labels: within O(h^2), and the run's first row is that state
     sol = sp.simulate(P.replace(K=K), Pressure(Pext), R0, 1.0, options=QS.replace(N=30))
-    assert sol.R[0] == pytest.approx(R0 * J ** (1 / 3), rel=1e-12)
+    assert sol.R[0] == pytest.approx(R0 * J ** (1 / 3), rel=1e-4)
+    m = QuasiStaticCompressibleModel(P.replace(K=K), 30, QS.replace(N=30))
+    assert sol.R[0] == m.equilibrate(m.initial_state(R0, Free()), Pressure(Pext))[0][-1]
 
 
 @pytest.mark.parametrize("K", [30.0, 1e3, 1e4])

@@ -29,11 +29,12 @@ s_e`, :math:`\bar s_e = (s_e + s_{e+1})/2`, :math:`\bar X_e` and :math:`\Delta X
 
    f_{er} = \frac{\Delta s_e}{\Delta X_e\,g_r}, \quad
    f_{e\theta} = \frac{\bar s_e}{\bar X_e\,g_\theta}, \quad
-   E_h = \sum_e W(f_{er}, f_{e\theta})\,J_g\,\bar X_e^2\Delta X_e,
+   E_h = \sum_e W(f_{er}, f_{e\theta})\,J_g\,\bar X_e^2\Delta X_e
 
-and the discrete force balance is :math:`G = \partial E_h/\partial s + \partial\Pi/
-\partial s = 0` at the nodes 1..N, i.e. with the cell forces
-:math:`A_e = \sigma_{rr}\bar s_e^2`, :math:`B_e = \sigma_{\theta\theta}\bar s_e\Delta s_e`
+(midpoint quadrature: :math:`J_eJ_g\bar X^2\Delta X = \bar s^2\Delta s`), and the
+discrete force balance is :math:`G = \partial(E_h + \Pi)/\partial s = 0` at the nodes
+1..N, i.e. with the cell forces :math:`A_e = \sigma_{rr}\bar s_e^2`,
+:math:`B_e = \sigma_{\theta\theta}\bar s_e\Delta s_e`
 
 .. math::
 
@@ -43,12 +44,21 @@ and the discrete force balance is :math:`G = \partial E_h/\partial s + \partial\
 the finite-volume form of :math:`-r^2(\partial_r\sigma_{rr} + 2(\sigma_{rr}-
 \sigma_{\theta\theta})/r)` and of the traction condition, where
 :math:`a_N = \bar s(\bar s + \Delta s)` of the last cell is the derivative of the
-discrete volume :math:`\sum_e\bar s_e^2\Delta s_e` with respect to :math:`s_N` (so a
-uniform compression under a pressure is an exact discrete equilibrium, as in the
-damped model's pre-load). The stresses are :mod:`spheroid.constitutive`'s, their
-gradients the generated :func:`._compressible_coefficients.stress_gradients`; the
-Jacobian :math:`\partial G/\partial s` is tridiagonal (the Hessian of :math:`E_h`, plus
-the load's row) and is solved by the Thomas algorithm.
+discrete volume :math:`\sum_e\bar s_e^2\Delta s_e` with respect to :math:`s_N`. (On
+uniform labels a uniform compression under a pressure is then the exact discrete
+equilibrium, J = 1 − P/K as in the damped model's pre-load; on graded labels it is
+within O(h²).) The stresses are :mod:`spheroid.constitutive`'s, their gradients the
+generated :func:`._compressible_coefficients.stress_gradients`; the Jacobian
+:math:`\partial G/\partial s` is tridiagonal (the Hessian of :math:`E_h`, plus the
+load's row) and is solved by the Thomas algorithm. (A variant with exact shell volumes,
+:math:`f_{e\theta} = \sqrt{Q_s/Q_X}/g_\theta` with the mean squares Q, makes the
+hydrostatic state exact on any grid but was 2–6× less accurate in R(t) on graded
+grids, so the midpoint form is kept.)
+
+**Grid.** The labels are graded towards the rim, :math:`X_i = 1 - (1 - i/N)^q` with
+q = :data:`GRADING`: the boundary layer of the nutrient and the growing rim are
+resolved by the cells that end up there (at N = 50, Table 1 compressible free growth
+over 30 days, the error of R falls from 7e-4 with uniform labels to 7e-5).
 
 **Time stepping.** The one loop :func:`.stepping.advance` (ARS(2,2,2) or Euler, step
 control, error control ``rtol``) runs the kernels of this module. ``constrain`` — the
@@ -57,7 +67,7 @@ from the stage's positions (which the explicit part predicts with the velocity);
 ``switch`` hook solves it for the new load at t = 0 and at every load switch, which is
 the instantaneous elastic response (growth and nutrient frozen at the material points);
 the post-switch state is saved as a second row at the switch time. The nutrient
-diffusion–uptake (finite volumes on the current mesh, masses :math:`J_g\bar X^2\Delta X`)
+diffusion–uptake (finite volumes on the current mesh, masses :math:`J_g Q_X\Delta X`)
 is implicit, the dilution :math:`-\bar\gamma c` explicit.
 
 **Stiffness.** :math:`\partial\gamma/\partial J_e \approx \eta c K` as before, but
@@ -96,9 +106,12 @@ _gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
 _rates = _jit_formula(paper_rates)
 
 LOAD_FREE, LOAD_PRESSURE, LOAD_GEL = 0, 1, 2
-#: Newton: iteration budget and the relative step size that ends it
+#: Newton: iteration budget and the relative step size that ends it (after a step of
+#: relative size d the error is O(d^2): 1e-10 leaves it at round-off)
 NEWTON_MAX_ITER = 50
-NEWTON_STEP_TOL = 1e-13
+NEWTON_STEP_TOL = 1e-10
+#: grading of the material grid towards the rim: X_i = 1 - (1 - i/N)^GRADING
+GRADING = 3.0
 
 # breakdown codes of this model's screen
 CODE_FAILED, CODE_NOT_FINITE, CODE_GROWTH, CODE_NEWTON, CODE_FOLD, CODE_RADIUS = range(6)
@@ -124,7 +137,7 @@ def _traction2(kind, a, b, R):
 
 
 # ---------------------------------------------------------------- layout
-# y = [g_r (N cells), g_theta (N cells), c (N+1 nodes), r_1..r_N (N nodes, um)]; R = y[-1]
+# y = [g_r, g_theta, c (N cells each), r_1..r_N (N nodes, um)]; R = y[-1]
 @_jit
 def _tridiag_solve(lo, di, up, rhs, x, cp, dp, m):
     """Solve the tridiagonal system (lo[i] x[i-1] + di[i] x[i] + up[i] x[i+1] = rhs[i],
@@ -224,7 +237,7 @@ def _equilibrium(y, dX, Xb, K, kind, la, lb, R0, wk):
     N = dX.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
-    r = y[3 * N + 1:4 * N + 1]
+    r = y[3 * N:4 * N]
     s = wk[0, :N]
     G = wk[1, :N]
     lo = wk[2, :N]
@@ -290,9 +303,9 @@ def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
     N = dX.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
-    c = y[2 * N:3 * N + 1]
+    c = y[2 * N:3 * N]
     s = wk[0, :N]
-    r = y[3 * N + 1:4 * N + 1]
+    r = y[3 * N:4 * N]
     for k in range(N):
         s[k] = r[k] / R0
     R = r[N - 1]
@@ -303,8 +316,7 @@ def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
         stt = _sigma_tt(fr, ft, K)
         J = _jacobian(fr, ft)
         p = _first_invariant(fr, ft) / 3.0 - _normal_stress_average(srr, stt)
-        cb = 0.5 * (c[e] + c[e + 1])
-        wk[9, e], wk[10, e], wk[11, e] = _rates(cb, J, g_r[e] * g_t[e] * g_t[e], fr, ft,
+        wk[9, e], wk[10, e], wk[11, e] = _rates(c[e], J, g_r[e] * g_t[e] * g_t[e], fr, ft,
                                                 srr, stt, p, 1.0 / J, sb / S, R, tumour,
                                                 theta)
         wk[12, e] = J
@@ -317,22 +329,15 @@ def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk):
     N = dX.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
-    c = y[2 * N:3 * N + 1]
+    c = y[2 * N:3 * N]
     _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk)
     gam = wk[9]
     for e in range(N):
         dy[e] = (gam[e] / 3.0 + wk[10, e]) * g_r[e]
         dy[N + e] = (gam[e] / 3.0 + wk[11, e]) * g_t[e]
-    # dilution -gamma_bar c at the nodes (mass-weighted cell average); c_N = 1 is held
-    for i in range(N):
-        m_r = g_r[i] * g_t[i] * g_t[i] * Vm[i]
-        if i == 0:
-            gb = gam[0]
-        else:
-            m_l = g_r[i - 1] * g_t[i - 1] * g_t[i - 1] * Vm[i - 1]
-            gb = (gam[i - 1] * m_l + gam[i] * m_r) / (m_l + m_r)
-        dy[2 * N + i] = -gb * c[i]
-    dy[3 * N] = 0.0
+    # dilution -gamma c of the cell-centred nutrient
+    for e in range(N):
+        dy[2 * N + e] = -gam[e] * c[e]
     # velocity: -dG/dg . gdot, then the tridiagonal solve with H = dG/ds
     s = wk[0, :N]
     G = wk[1, :N]
@@ -359,26 +364,32 @@ def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk):
     if ok:
         ok = _tridiag_solve(lo, di, up, rhs, vel, cp, dp, N)
     for k in range(N):
-        dy[3 * N + 1 + k] = R0 * vel[k] if ok else math.nan
+        dy[3 * N + k] = R0 * vel[k] if ok else math.nan
     return ok
 
 
 @_jit
 def _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up):
-    """Finite-volume diffusion–uptake operator A on the current mesh (rows 0..N−1; c_N
-    = 1 is Dirichlet): :math:`M_i\\,(Ac)_i = \\sum` face fluxes
-    :math:`D\\bar r^2\\rho\\,\\Delta c/\\Delta r` − γ_c M_i c_i, masses
-    :math:`M_i = \\tfrac12(m_{i-1} + m_i)`, :math:`m_e = J_g\\bar X^2\\Delta X R_0^3`."""
+    r"""Cell-centred finite-volume diffusion–uptake operator on the current mesh,
+    :math:`(Ac)_e = \frac{D}{R_0^2 m_e}\bigl(k_{e+1}(c_{e+1} - c_e) - k_e(c_e - c_{e-1})
+    \bigr) - \gamma_c c_e` with the masses :math:`m_e = J_g\bar X_e^2\Delta X_e`
+    (mass is material: it moves with the cell) and the face conductances
+    :math:`k = s_f^2\bar\rho/\Delta\bar s` (ρ = 1/J_e averaged over the two cells);
+    at the boundary face the flux :math:`s_N^2\rho_{N-1}\partial_s c` with the gradient
+    of the quadratic through the last two cell values and c(R) = 1 (second order).
+    Returns the coefficient of the boundary value (the source of row N−1)."""
     N = dX.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
-    r = y[3 * N + 1:4 * N + 1]
+    r = y[3 * N:4 * N]
     scale = D / (R0 * R0)
-    for i in range(N):
-        lo[i] = 0.0
-        up[i] = 0.0
-    prev_k = 0.0
+    prev_rho = 0.0
+    prev_sb = 0.0
     prev_m = 0.0
+    sr = 0.0
+    sb = 0.0
+    sb2 = 0.0
+    rho = 0.0
     for e in range(N):
         sl = r[e - 1] / R0 if e > 0 else 0.0
         sr = r[e] / R0
@@ -386,19 +397,34 @@ def _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up):
         sb = 0.5 * (sl + sr)
         m_e = g_r[e] * g_t[e] * g_t[e] * Vm[e]
         rho = m_e / (sb * sb * ds)  # 1/J_e: mass over the current volume
-        k_e = sb * sb * rho / ds
-        # node e gets prev (cell e-1) and this cell
-        M = 0.5 * (prev_m + m_e)
-        lo[e] = scale * prev_k / M
-        up[e] = scale * k_e / M
-        di[e] = -(lo[e] + up[e]) - gamma_c
-        prev_k = k_e
+        lo[e] = 0.0
+        up[e] = 0.0
+        if e > 0:  # the face at s_e between cells e - 1 and e
+            k = sl * sl * 0.5 * (prev_rho + rho) / (sb - prev_sb)
+            lo[e] = scale * k / m_e
+            up[e - 1] = scale * k / prev_m
+        sb2 = prev_sb
+        prev_rho = rho
+        prev_sb = sb
         prev_m = m_e
+    for e in range(N):
+        di[e] = -(lo[e] + up[e]) - gamma_c
+    # boundary face: the gradient at s_N of the quadratic through the last two cell
+    # values and c(R) = 1 (second order), coefficients a0 (of 1), a1 (c_{N-1}), a2
+    d1 = sr - sb
+    d2 = sr - sb2
+    k_b = scale * sr * sr * rho / prev_m
+    a0 = 1.0 / d1 + 1.0 / d2
+    a1 = -d2 / (d1 * (d2 - d1))
+    a2 = d1 / (d2 * (d2 - d1))
+    di[N - 1] += k_b * a1
+    lo[N - 1] += k_b * a2
+    return k_b * a0
 
 
 @_jit
 def _nutrient_solve(y, dX, Xb, Vm, D, gamma_c, R0, theta_dt, wk):
-    """(I − θΔt A) c = y[c] in place, c_N = 1."""
+    """(I − θΔt A) c = y[c] in place (A affine: the boundary value c(R) = 1)."""
     N = dX.size
     lo = wk[2, :N]
     di = wk[3, :N]
@@ -407,37 +433,39 @@ def _nutrient_solve(y, dX, Xb, Vm, D, gamma_c, R0, theta_dt, wk):
     cp = wk[6, :N]
     dp = wk[7, :N]
     rhs = wk[8, :N]
-    _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up)
+    src = _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up)
     c0 = 2 * N
     for i in range(N):
         lo[i] = -theta_dt * lo[i]
         up[i] = -theta_dt * up[i]
         di[i] = 1.0 - theta_dt * di[i]
         rhs[i] = y[c0 + i]
-    rhs[N - 1] -= up[N - 1] * 1.0
-    up[N - 1] = 0.0
+    rhs[N - 1] += theta_dt * src
     if _tridiag_solve(lo, di, up, rhs, x, cp, dp, N):
         for i in range(N):
             y[c0 + i] = x[i]
     else:
         for i in range(N):
             y[c0 + i] = math.nan
-    y[c0 + N] = 1.0
 
 
 @_jit
 def _nutrient_apply(y, dX, Xb, Vm, D, gamma_c, R0, out, w, wk):
-    """out[c] += w · A c (0 in the Dirichlet row)."""
+    """out[c] += w · A c (A affine, with the boundary source)."""
     N = dX.size
     lo = wk[2, :N]
     di = wk[3, :N]
     up = wk[4, :N]
-    _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up)
+    src = _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up)
     c0 = 2 * N
     for i in range(N):
-        v = di[i] * y[c0 + i] + up[i] * y[c0 + i + 1]
+        v = di[i] * y[c0 + i]
+        if i < N - 1:
+            v += up[i] * y[c0 + i + 1]
         if i > 0:
             v += lo[i] * y[c0 + i - 1]
+        if i == N - 1:
+            v += src
         out[c0 + i] += w * v
 
 
@@ -447,7 +475,7 @@ def _screen(y, dX, Xb, failed):
     N = dX.size
     if failed:
         return CODE_FAILED, N
-    for i in range(N + 1):
+    for i in range(N):
         if not math.isfinite(y[2 * N + i]):
             return CODE_NOT_FINITE, i
     for e in range(2 * N):
@@ -455,7 +483,7 @@ def _screen(y, dX, Xb, failed):
             return CODE_GROWTH, e % N
     prev = 0.0
     for k in range(N):
-        rk = y[3 * N + 1 + k]
+        rk = y[3 * N + k]
         if not math.isfinite(rk):
             return CODE_NEWTON, k + 1
         if not rk > prev:
@@ -470,10 +498,10 @@ def _change(y_old, y_new, N, with_c):
     m = 0.0
     for j in range(2 * N):
         m = _worse(m, abs(y_new[j] - y_old[j]) / abs(y_old[j]))
-    for j in range(3 * N + 1, 4 * N + 1):
+    for j in range(3 * N, 4 * N):
         m = _worse(m, abs(y_new[j] - y_old[j]) / abs(y_old[j]))
     if with_c:
-        for j in range(2 * N, 3 * N + 1):
+        for j in range(2 * N, 3 * N):
             m = _worse(m, abs(y_new[j] - y_old[j]))
     return m
 
@@ -509,8 +537,6 @@ def _k_implicit_add(ctx, y_stage, w, out):
 def _k_constrain(ctx, y):
     """The algebraic conditions of a stage: c_N = 1 and the force balance (Newton)."""
     dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
-    N = dX.size
-    y[3 * N] = 1.0
     _equilibrium(_b(y), _b(dX), _b(Xb), K, int(load[0]), load[1], load[2], R0, _b(wk))
 
 
@@ -583,13 +609,14 @@ class QuasiStaticCompressibleModel:
     :class:`~.compressible.CompressibleModel`; the saved fields are interpolated to the
     uniform ξ grid ``xi``.
 
-    The state ``y`` is ``[g_r, g_theta (N cells each), c (N+1 nodes), r_1..r_N (µm)]``.
+    The state ``y`` is ``[g_r, g_theta, c (N cells each), r_1..r_N (µm)]``.
     """
 
     name = "compressible"
     jumps = True  #: the switch hook changes the state: the loop saves both sides
 
-    def __init__(self, parameters, N: int, options, law=None, theta=None):
+    def __init__(self, parameters, N: int, options, law=None, theta=None,
+                 grading: float | None = None):
         if parameters.K is None:
             raise ParameterError("the compressible model needs the bulk modulus 'K'")
         if options.scheme == "ros2":
@@ -609,16 +636,16 @@ class QuasiStaticCompressibleModel:
         self.N = N
         self.h = 1.0 / N
         self.xi = make_grid(N)  # the output grid
-        X = np.linspace(0.0, 1.0, N + 1)
+        u = np.linspace(0.0, 1.0, N + 1)
+        X = 1.0 - (1.0 - u) ** (GRADING if grading is None else float(grading))
         self.X = X
         self.dX = np.diff(X)
         self.Xb = 0.5 * (X[1:] + X[:-1])
         self.Vm = self.Xb**2 * self.dX
-        n = N + 1
         self.slices = {"g_r": slice(0, N), "g_theta": slice(N, 2 * N),
-                       "c": slice(2 * N, 2 * N + n), "r": slice(2 * N + n, 3 * N + n)}
+                       "c": slice(2 * N, 3 * N), "r": slice(3 * N, 4 * N)}
         self.c_slice = self.slices["c"]
-        self.size = 4 * N + 1
+        self.size = 4 * N
         self.R0 = None
         self.last_context = None
 
@@ -632,7 +659,7 @@ class QuasiStaticCompressibleModel:
         return y
 
     def constrain(self, y: np.ndarray) -> None:
-        y[self.c_slice.stop - 1] = 1.0
+        """Nothing to impose before the loop (its switch hook solves the mechanics)."""
 
     def radius(self, y: np.ndarray) -> float:
         return float(y[-1])
@@ -720,10 +747,9 @@ class QuasiStaticCompressibleModel:
         J = cm.elastic_jacobian(fe_r, fe_t)
         sigma_N = cm.normal_stress_average(s_rr, s_tt)
         p = cm.first_invariant(fe_r, fe_t) / 3.0 - sigma_N
-        cb = 0.5 * (c[1:] + c[:-1])
         xi_c = sb * self.R0 / R
         J_g = g_r * g_t * g_t
-        rates = self.law.rates(cb, J, J_g, fe_r, fe_t, s_rr, s_tt, p, 1.0 / J, xi_c, R,
+        rates = self.law.rates(c, J, J_g, fe_r, fe_t, s_rr, s_tt, p, 1.0 / J, xi_c, R,
                                self.tumour, self.theta)
         gamma = np.broadcast_to(np.asarray(rates[0], dtype=float), (N,)).copy()
         return {"xi": xi_c, "fe_r": fe_r, "fe_theta": fe_t, "J_e": J, "rho": 1.0 / J,
@@ -733,8 +759,8 @@ class QuasiStaticCompressibleModel:
 
     def output_fields(self, y: np.ndarray, load) -> dict[str, np.ndarray]:
         """The saved fields on the uniform ξ grid: cell values interpolated linearly in
-        ξ (even extension at the centre, linear extrapolation to ξ = 1), nodal c and v
-        at their nodes' ξ."""
+        ξ (even extension at the centre, linear extrapolation to ξ = 1; c to its
+        boundary value 1), the nodal velocity v at its nodes' ξ."""
         cf = self.cell_fields(y, load)
         xc = cf.pop("xi")
         r = np.concatenate([[0.0], y[self.slices["r"]]])
@@ -751,7 +777,9 @@ class QuasiStaticCompressibleModel:
             ext[-1] = 1.0
             ve[-1] = v_end
             out[name] = np.interp(xi, ext, ve)
-        out["c"] = np.interp(xi, xn, y[self.c_slice])
+        c = y[self.c_slice]
+        out["c"] = np.interp(xi, np.concatenate([[-xc[0]], xc, [1.0]]),
+                             np.concatenate([[c[0]], c, [1.0]]))
         dy, ok = self.rhs(y, load)
         v = np.concatenate([[0.0], dy[self.slices["r"]]]) if ok else np.full(r.size, np.nan)
         out["v"] = np.interp(xi, xn, v)
