@@ -20,6 +20,11 @@ parameters; accuracy = max over the daily outputs of |R(t)/R∞(t) − 1|:
    before the compiled step; N = 25 only, ~13 s). *After*: the compiled ROS2 at
    dt_max = 0.05 and with ``rtol``.
 
+3. **Quasi-static mechanics** (``mechanics="quasistatic"``): the force balance solved at
+   every stage, K adds no stiffness. Against the same R∞ as cases 1 and 2, with
+   ``rtol``, and at the default settings against the incompressible model's default run
+   of the same case (the wall-time ratio is printed).
+
 Every process uses one core (thread counts set to 1 before NumPy is imported). The
 machine load (``uptime``) is printed before and after.
 """
@@ -127,6 +132,39 @@ def main(argv=None) -> int:
             sol, walls = _timed(P1E4, opts, r)
         rows.append(_row(label, sol, walls, R_inf4))
     out["K1e4"] = rows
+
+    print("\n3. Quasi-static mechanics (mechanics='quasistatic'), the same two cases")
+    qs = SolverOptions(mechanics="quasistatic")
+    _header()
+    rows = []
+    for label, P, R_ref, opts in [
+            ("K=10  N=35 dt_max=0.5 rtol=3e-4", P10, R_inf,
+             qs.replace(N=35, dt_max=0.5, rtol=3e-4)),
+            ("K=10  N=50 dt_max=0.5 rtol=3e-4", P10, R_inf,
+             qs.replace(N=50, dt_max=0.5, rtol=3e-4)),
+            ("K=1e4 N=35 dt_max=0.5 rtol=3e-4", P1E4, R_inf4,
+             qs.replace(N=35, dt_max=0.5, rtol=3e-4)),
+            ("K=1e4 N=50 dt_max=0.5 rtol=3e-4", P1E4, R_inf4,
+             qs.replace(N=50, dt_max=0.5, rtol=3e-4)),
+            ("K=1e4 defaults (N=100, dt_max=0.05)", P1E4, R_inf4, qs)]:
+        sol, walls = _timed(P, opts, reps)
+        rows.append(_row(label, sol, walls, R_ref))
+    # the incompressible model at its defaults, the same case (the 2x criterion)
+    inc = dataclasses.replace(P10, K=None)
+    sol_i = sp.simulate(inc, sp.Free(), 75.0, 30.0, model="incompressible")
+    walls = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        sol_i = sp.simulate(inc, sp.Free(), 75.0, 30.0, model="incompressible")
+        walls.append(time.perf_counter() - t0)
+    print(f"  {'incompressible, defaults':<44} {sol_i.stats['backend']:>6} "
+          f"{sol_i.stats['n_steps']:>8} {sol_i.stats['n_rejected']:>5} {'':>9} "
+          f"{1e3 * min(walls):>10.2f} {1e3 * float(np.median(walls)):>10.2f}")
+    rows.append({"label": "incompressible defaults", "wall_min_s": min(walls),
+                 "wall_median_s": float(np.median(walls))})
+    print(f"  wall ratio, quasi-static K=1e4 at defaults / incompressible at defaults: "
+          f"{rows[-2]['wall_min_s'] / min(walls):.2f} (min over repeats)")
+    out["quasistatic"] = rows
     print("\nuptime:", subprocess.run(["uptime"], capture_output=True,
                                       text=True).stdout.strip())
     if args.json:

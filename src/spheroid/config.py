@@ -550,11 +550,14 @@ def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> 
         kind = table.get("kind")
         if kind is None:
             raise ConfigError(f"{where} 'kind' is required: one of 'free', 'pressure', 'gel'")
-        if not isinstance(kind, str) or kind not in _LOAD_KEYS:
-            raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
-                              f"{', '.join(repr(k) for k in _LOAD_KEYS)}")
-        _only(table, _LOAD_KEYS[kind], f"{where} (kind = {kind!r})")
-        base = _single_load(kind, table, where)
+        if isinstance(kind, str) and kind not in _LOAD_KEYS:  # a plug-in load
+            base = _plugin_load(kind, table, where)
+        else:
+            if not isinstance(kind, str):
+                raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
+                                  f"{', '.join(repr(k) for k in _LOAD_KEYS)} or a plug-in")
+            _only(table, _LOAD_KEYS[kind], f"{where} (kind = {kind!r})")
+            base = _single_load(kind, table, where)
     release = table.get("release_time")
     start = table.get("start_time")
     if release is None and start is None:
@@ -571,6 +574,23 @@ def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> 
                               f"{t_start}")
         steps.append((t_rel, Free()))
     return Protocol(tuple(steps))
+
+
+def _plugin_load(kind: str, table: dict[str, Any], where: str):
+    """A plug-in load (:func:`spheroid.scenarios.load_plugin`: registered, entry point or
+    ``module:NAME``) with its declared parameters as the table's keys."""
+    from .scenarios import load_plugin
+
+    try:
+        plugin = load_plugin(kind)
+    except ParameterError as exc:
+        raise ConfigError(f"{where} {exc}") from None
+    _only(table, ("kind", "release_time", "start_time") + plugin.parameter_names,
+          f"{where} (kind = {kind!r})")
+    try:
+        return plugin(**{k: v for k, v in table.items() if k in plugin.parameter_names})
+    except ParameterError as exc:
+        raise ConfigError(f"{where} {exc}") from None
 
 
 def _single_load(kind: str, table: dict[str, Any], where: str):

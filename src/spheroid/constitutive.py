@@ -201,3 +201,34 @@ def gel_traction(R, c_H, R_ref):
 def gel_traction_derivative(R, c_H, R_ref):
     r""":math:`dF_{ext}/dR = \tfrac{c_H}{2}\,(4R_{ref}^4/R^5 + 4R_{ref}/R^2)` [μ/µm]."""
     return 0.5 * c_H * (4.0 * R_ref**4 / R**5 + 4.0 * R_ref / R**2)
+
+
+def capsule_traction(R, mu_c, R_c, h):
+    r"""Compressive traction [μ] of an elastic capsule on a spheroid of radius R [µm]: a
+    neo-Hookean (incompressible) spherical shell of shear modulus :math:`\mu_c` [μ],
+    stress-free inner radius :math:`R_c` and thickness h [µm], in contact once
+    :math:`R > R_c` and inflated to the inner radius R (Adkins & Rivlin 1952; the
+    capsules of Alessandri et al. 2013):
+
+    .. math:: F = \mu_c\,[f(\lambda_b) - f(\lambda_a)], \quad
+              f(\lambda) = \frac{2}{\lambda} + \frac{1}{2\lambda^4},\quad
+              \lambda_a = \frac{R}{R_c}, \quad \lambda_b = \frac{b}{R_c + h},\quad
+              b^3 = R^3 + (R_c + h)^3 - R_c^3,
+
+    0 for :math:`R \le R_c` (no contact)."""
+    if R <= R_c:
+        return 0.0
+    B = R_c + h
+    b = (R * R * R + B * B * B - R_c * R_c * R_c) ** (1.0 / 3.0)
+    la = R / R_c
+    lb = b / B
+    return mu_c * ((2.0 / lb + 0.5 / lb**4) - (2.0 / la + 0.5 / la**4))
+
+
+def capsule_traction_thin(R, mu_c, R_c, h):
+    r"""Thin-shell limit (h ≪ R_c) of :func:`capsule_traction`:
+    :math:`F = 2\mu_c\frac{h}{R_c}(\lambda^{-1} - \lambda^{-7})`, λ = R/R_c > 1."""
+    if R <= R_c:
+        return 0.0
+    lam = R / R_c
+    return 2.0 * mu_c * h / R_c * (1.0 / lam - 1.0 / lam**7)

@@ -10,17 +10,36 @@ convention :math:`\sigma_{rr}(R) = -F_{ext}` (a positive value pushes inwards).
   :math:`F_{ext}(R) = \tfrac{c_H}{2}\bigl(5 - R_{ref}(R_{ref}^3 + 4R^3)/R^4\bigr)`.
 * :class:`Protocol` — a sequence of loads switched at given times (e.g. a gel removed at
   time T, a pressure applied or released at T).
+
+**Plug-in loads.** Further loads are declared like growth laws, by a :class:`LoadPlugin`:
+its parameters (unit, meaning, default, bounds, scale: :class:`LoadParameter`), its
+traction :math:`F_{ext}(R, t; \theta)` as a plain-arithmetic function
+``traction(R, t, theta)`` and optionally its derivative and its potential (the work
+:math:`\int F_{ext}\,4\pi s^2 ds` it stores, for the energy budget). A plug-in is
+registered with :func:`register_load`, through the entry-point group ``spheroid.loads``,
+or named by an import path ``"package.module:NAME"`` (resolved by the growth laws' own
+resolver); configurations name it ``[load] kind = "NAME"`` with its parameters as keys.
+:func:`make_load` builds any load by kind; a plug-in load (:class:`PluginLoad`) has the
+same API as the built-in ones. Shipped plug-in: ``"capsule"``, an elastic shell
+(:func:`spheroid.constitutive.capsule_traction`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
-from .constitutive import gel_traction, gel_traction_derivative
+import numpy as np
+
+from .constitutive import capsule_traction, gel_traction, gel_traction_derivative
 from .errors import ParameterError
+from .growth.base import LawParameter, import_path_object
 
-__all__ = ["Free", "Pressure", "Gel", "Protocol", "Load", "LoadLike", "as_protocol"]
+__all__ = ["Free", "Pressure", "Gel", "Protocol", "Load", "LoadLike", "as_protocol",
+           "LoadParameter", "LoadPlugin", "PluginLoad", "register_load", "load_plugin",
+           "load_kinds", "make_load", "LOAD_ENTRY_POINT_GROUP", "BUILTIN_LOADS"]
 
 
 def _check(name: str, value: float, *, positive: bool = False, allow_none: bool = False):
@@ -41,11 +60,11 @@ class Free:
 
     kind = "free"
 
-    def traction(self, R: float) -> float:
-        """Compressive traction F_ext [μ] at radius R [µm]."""
+    def traction(self, R: float, t: float = 0.0) -> float:
+        """Compressive traction F_ext [μ] at radius R [µm] and time t [day]."""
         return 0.0
 
-    def traction_derivative(self, R: float) -> float:
+    def traction_derivative(self, R: float, t: float = 0.0) -> float:
         """dF_ext/dR [μ/µm]."""
         return 0.0
 
@@ -67,10 +86,10 @@ class Pressure:
     def __post_init__(self) -> None:
         object.__setattr__(self, "P_ext", _check("P_ext", self.P_ext))
 
-    def traction(self, R: float) -> float:
+    def traction(self, R: float, t: float = 0.0) -> float:
         return self.P_ext
 
-    def traction_derivative(self, R: float) -> float:
+    def traction_derivative(self, R: float, t: float = 0.0) -> float:
         return 0.0
 
     def resolve(self, R0: float) -> Pressure:
@@ -109,10 +128,10 @@ class Gel:
             raise ParameterError("Gel.R_ref is unset; call resolve(R0) or give R_ref")
         return self.R_ref
 
-    def traction(self, R: float) -> float:
+    def traction(self, R: float, t: float = 0.0) -> float:
         return gel_traction(R, self.c_H, self._R_ref())
 
-    def traction_derivative(self, R: float) -> float:
+    def traction_derivative(self, R: float, t: float = 0.0) -> float:
         return gel_traction_derivative(R, self.c_H, self._R_ref())
 
     def resolve(self, R0: float) -> Gel:
@@ -125,7 +144,252 @@ class Gel:
         return d
 
 
-Load = Free | Pressure | Gel
+# ---------------------------------------------------------------- plug-in loads
+#: entry-point group through which an installed package can register loads
+LOAD_ENTRY_POINT_GROUP = "spheroid.loads"
+#: the loads with classes of their own (and compiled codes)
+BUILTIN_LOADS = ("free", "pressure", "gel")
+
+
+class LoadParameter(LawParameter):
+    """One parameter of a plug-in load (as :class:`spheroid.growth.LawParameter`)."""
+
+    def check(self, value: Any, law: str) -> float:
+        lo, hi = self.bounds
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or not lo <= value <= hi:
+            raise ParameterError(f"load {law!r}: parameter {self.name!r} = {value!r} is not "
+                                 f"allowed; it must be a number in [{lo:g}, {hi:g}] "
+                                 f"({self.unit}; {self.meaning})")
+        return float(value)
+
+
+@dataclass(frozen=True, eq=False)
+class LoadPlugin:
+    r"""The declaration of a load: written once, used by every solver and by the configs.
+
+    Parameters
+    ----------
+    name
+        Registry key (``[load] kind = "NAME"``).
+    traction
+        ``traction(R, t, theta) -> F_ext`` [μ]: the compressive traction at radius R [µm]
+        and time t [day], θ the parameter values in the order of ``parameters``; plain
+        arithmetic on floats.
+    parameters
+        :class:`LoadParameter` declarations (unit, meaning, default, bounds, scale).
+    description
+        One line for listings.
+    traction_derivative
+        ``(R, t, theta) -> dF_ext/dR`` [μ/µm]; default a central difference.
+    energy
+        ``(R, t, theta) -> Π`` [μ·µm³], the potential of the load
+        (:math:`d\Pi/dR = 4\pi R^2 F_{ext}`); default the quadrature of
+        :math:`4\pi s^2 F_{ext}` from 0.
+    """
+
+    name: str
+    traction: Callable
+    parameters: tuple = ()
+    description: str = ""
+    traction_derivative: Callable | None = None
+    energy: Callable | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or ":" in self.name:
+            raise ParameterError(f"a load plug-in needs a name without ':', got {self.name!r}")
+        if self.name in BUILTIN_LOADS:
+            raise ParameterError(f"load name {self.name!r} is a built-in load")
+        if not callable(self.traction):
+            raise ParameterError(f"load {self.name!r}: 'traction' must be a function "
+                                 "traction(R, t, theta)")
+        object.__setattr__(self, "parameters", tuple(self.parameters))
+        for prm in self.parameters:
+            if not isinstance(prm, LawParameter):
+                raise ParameterError(f"load {self.name!r}: parameters must be "
+                                     f"LoadParameter declarations, got {prm!r}")
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    def __call__(self, **values: float) -> PluginLoad:
+        """The load with these parameter values (defaults for the omitted ones)."""
+        return PluginLoad(self, values)
+
+
+class PluginLoad:
+    """A load of a :class:`LoadPlugin` with its parameter values; the load API of
+    :class:`Free`, :class:`Pressure` and :class:`Gel` (``kind``, ``traction(R, t)``,
+    ``traction_derivative(R, t)``, ``resolve(R0)``, ``to_dict()``), plus ``energy`` and
+    the parameters as attributes."""
+
+    def __init__(self, plugin: LoadPlugin, values: Mapping[str, Any] | None = None):
+        values = dict(values or {})
+        unknown = set(values) - set(plugin.parameter_names)
+        if unknown:
+            raise ParameterError(f"load {plugin.name!r} has no parameter "
+                                 f"{sorted(unknown)[0]!r}; its parameters: "
+                                 f"{', '.join(plugin.parameter_names) or '(none)'}")
+        self.plugin = plugin
+        self.values = {p.name: p.check(values.get(p.name, p.default), plugin.name)
+                       for p in plugin.parameters}
+        self.theta = np.array([self.values[n] for n in plugin.parameter_names], dtype=float)
+
+    @property
+    def kind(self) -> str:
+        return _IMPORTED.get(self.plugin.name, self.plugin.name)
+
+    def __getattr__(self, name: str):
+        values = self.__dict__.get("values", {})
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, PluginLoad) and other.plugin is self.plugin \
+            and other.values == self.values
+
+    def __hash__(self) -> int:
+        return hash((self.plugin.name, tuple(self.values.items())))
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v:g}" for k, v in self.values.items())
+        return f"PluginLoad({self.plugin.name!r}, {args})"
+
+    def traction(self, R: float, t: float = 0.0) -> float:
+        """Compressive traction F_ext [μ] at radius R [µm] and time t [day]."""
+        return float(self.plugin.traction(float(R), float(t), self.theta))
+
+    def traction_derivative(self, R: float, t: float = 0.0) -> float:
+        """dF_ext/dR [μ/µm] (the plug-in's, else a central difference)."""
+        if self.plugin.traction_derivative is not None:
+            return float(self.plugin.traction_derivative(float(R), float(t), self.theta))
+        d = 1e-6 * max(abs(float(R)), 1.0)
+        return (self.traction(R + d, t) - self.traction(R - d, t)) / (2.0 * d)
+
+    def energy(self, R: float, t: float = 0.0) -> float:
+        """The load's potential Π(R) [μ·µm³] (dΠ/dR = 4πR² F_ext)."""
+        if self.plugin.energy is not None:
+            return float(self.plugin.energy(float(R), float(t), self.theta))
+        from scipy.integrate import quad
+
+        val, _ = quad(lambda s: 4.0 * math.pi * s * s * self.traction(s, t), 0.0, float(R),
+                      limit=200)
+        return float(val)
+
+    def resolve(self, R0: float) -> PluginLoad:
+        return self
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, **self.values}
+
+
+_LOAD_REGISTRY: dict[str, LoadPlugin] = {}
+_IMPORTED: dict[str, str] = {}  # plug-in name -> the import path it was named by
+_LOAD_ENTRY_POINTS_LOADED = False
+
+
+def register_load(plugin: LoadPlugin, *, replace: bool = False) -> LoadPlugin:
+    """Add a load plug-in to the registry (``replace=True`` to overwrite one)."""
+    if not isinstance(plugin, LoadPlugin):
+        raise ParameterError(f"register_load expects a LoadPlugin, got "
+                             f"{type(plugin).__name__}")
+    if plugin.name in _LOAD_REGISTRY and not replace \
+            and _LOAD_REGISTRY[plugin.name] is not plugin:
+        raise ParameterError(f"a load named {plugin.name!r} is already registered; pass "
+                             "replace=True to overwrite it")
+    _LOAD_REGISTRY[plugin.name] = plugin
+    return plugin
+
+
+def _as_plugin(obj: Any, where: str) -> LoadPlugin:
+    if isinstance(obj, LoadPlugin):
+        return obj
+    if callable(obj) and not isinstance(obj, type):
+        made = obj()
+        if isinstance(made, LoadPlugin):
+            return made
+    raise ParameterError(f"load {where!r} is a {type(obj).__name__}, not a "
+                         "spheroid.scenarios.LoadPlugin (or a function returning one)")
+
+
+def _load_entry_points() -> None:
+    global _LOAD_ENTRY_POINTS_LOADED
+    if _LOAD_ENTRY_POINTS_LOADED:
+        return
+    _LOAD_ENTRY_POINTS_LOADED = True
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=LOAD_ENTRY_POINT_GROUP):
+        try:
+            register_load(_as_plugin(ep.load(), f"entry point {ep.name}"), replace=True)
+        except Exception as exc:  # noqa: BLE001 -- a broken plug-in must not hide the rest
+            import warnings
+
+            warnings.warn(f"load entry point {ep.name!r} ({ep.value}) could not be loaded "
+                          f"and is skipped: {exc}", stacklevel=2)
+
+
+def load_kinds() -> list[str]:
+    """The load kinds: the built-in ones and the registered plug-ins."""
+    _load_entry_points()
+    return list(BUILTIN_LOADS) + sorted(_LOAD_REGISTRY)
+
+
+def load_plugin(name: str) -> LoadPlugin:
+    """The registered plug-in ``name``, or the one an import path
+    ``"package.module:NAME"`` names (registered under its own name)."""
+    if isinstance(name, LoadPlugin):
+        return name
+    if not isinstance(name, str):
+        raise ParameterError(f"a load kind must be a string, got {type(name).__name__}")
+    if ":" in name:
+        plugin = register_load(_as_plugin(import_path_object(name, "load"), name),
+                               replace=True)
+        _IMPORTED[plugin.name] = name
+        return plugin
+    _load_entry_points()
+    if name not in _LOAD_REGISTRY:
+        raise ParameterError(f"load kind {name!r} is unknown; allowed: "
+                             f"{', '.join(repr(k) for k in load_kinds())}, or an import path "
+                             "'package.module:NAME' of your own LoadPlugin")
+    return _LOAD_REGISTRY[name]
+
+
+def make_load(kind: str, **values: Any):
+    """The load of ``kind`` with its parameters: :class:`Free`, :class:`Pressure`,
+    :class:`Gel` for the built-in kinds, a :class:`PluginLoad` for a plug-in."""
+    if kind == "free":
+        if values:
+            raise ParameterError(f"load 'free' has no parameters, got {sorted(values)}")
+        return Free()
+    if kind == "pressure":
+        return Pressure(**values)
+    if kind == "gel":
+        return Gel(**values)
+    return load_plugin(kind)(**values)
+
+
+def _capsule_traction(R, t, theta):
+    return capsule_traction(R, theta[0], theta[1], theta[2])
+
+
+#: the shipped plug-in: an elastic (alginate) capsule
+CAPSULE = register_load(LoadPlugin(
+    name="capsule", traction=_capsule_traction,
+    description="elastic capsule: a neo-Hookean spherical shell, in contact once R > R_c",
+    parameters=(
+        LoadParameter("mu_c", "mu", "shear modulus of the shell, relative to the tumour's",
+                      10.0, (0.0, math.inf), "log"),
+        LoadParameter("R_c", "um", "stress-free inner radius of the shell", 100.0,
+                      (1e-3, math.inf), "log"),
+        LoadParameter("h", "um", "stress-free thickness of the shell", 10.0,
+                      (1e-6, math.inf), "log"))))
+
+
+Load = Free | Pressure | Gel | PluginLoad
+_LOAD_TYPES = (Free, Pressure, Gel, PluginLoad)
 
 
 @dataclass(frozen=True)
@@ -160,9 +424,9 @@ class Protocol:
                 raise ParameterError(
                     f"Protocol step times must increase strictly; got {t0} then {t1}")
         for _, load in steps:
-            if not isinstance(load, (Free, Pressure, Gel)):
-                raise ParameterError(f"Protocol step load must be Free, Pressure or Gel, "
-                                     f"got {load!r}")
+            if not isinstance(load, _LOAD_TYPES):
+                raise ParameterError(f"Protocol step load must be Free, Pressure, Gel or a "
+                                     f"plug-in load (make_load), got {load!r}")
         object.__setattr__(self, "steps", steps)
 
     @classmethod
@@ -196,13 +460,14 @@ class Protocol:
                 "steps": [dict(t=t, **load.to_dict()) for t, load in self.steps]}
 
 
-LoadLike = Free | Pressure | Gel | Protocol
+LoadLike = Free | Pressure | Gel | PluginLoad | Protocol
 
 
 def as_protocol(load: LoadLike) -> Protocol:
     """Wrap a single load as a one-step :class:`Protocol`."""
     if isinstance(load, Protocol):
         return load
-    if isinstance(load, (Free, Pressure, Gel)):
+    if isinstance(load, _LOAD_TYPES):
         return Protocol(((0.0, load),))
-    raise ParameterError(f"load must be Free, Pressure, Gel or Protocol, got {load!r}")
+    raise ParameterError(f"load must be Free, Pressure, Gel, a plug-in load (make_load) or "
+                         f"a Protocol, got {load!r}")

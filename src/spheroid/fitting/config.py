@@ -347,9 +347,9 @@ def _curve(table: dict, where: str, base: Path | None, origin: str) -> Target:
     load = table.get("load", {"kind": "free"})
     if isinstance(load, str):
         load = {"kind": load}
-    if not isinstance(load, dict) or load.get("kind") not in LOAD_KINDS:
+    if not isinstance(load, dict) or not isinstance(load.get("kind"), str):
         raise ConfigError(f"{where} 'load' must be a table with kind one of "
-                          f"{', '.join(LOAD_KINDS)}, got {load!r}")
+                          f"{', '.join(LOAD_KINDS)} or a plug-in load, got {load!r}")
     values = {k: v for k, v in load.items() if k != "kind"}
     for k, v in values.items():
         if isinstance(v, bool) or not isinstance(v, (int, float, str)):

@@ -131,9 +131,20 @@ class LoadSpec:
     _KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",), "release": ("c_H", "T")}
 
     def __post_init__(self) -> None:
-        if self.kind not in LOAD_KINDS:
-            raise ConfigError(f"load kind must be one of {', '.join(LOAD_KINDS)}, got "
-                              f"{self.kind!r}")
+        if self.kind not in LOAD_KINDS:  # a plug-in load: its declared parameters
+            from ..errors import ParameterError
+            from ..scenarios import load_plugin
+
+            try:
+                plugin = load_plugin(self.kind)
+            except ParameterError as exc:
+                raise ConfigError(f"load kind must be one of {', '.join(LOAD_KINDS)} or a "
+                                  f"plug-in load: {exc}") from None
+            extra = set(self.values) - set(plugin.parameter_names)
+            if extra:
+                raise ConfigError(f"load kind {self.kind!r} has the keys "
+                                  f"{list(plugin.parameter_names)}, got {sorted(extra)}")
+            return
         need = set(self._KEYS[self.kind])
         got = set(self.values)
         if got != need:
@@ -192,6 +203,11 @@ class Target:
             return Free()
         if k == "pressure":
             return Pressure(P_ext=self.load.value("P_ext", values))
+        if k not in LOAD_KINDS:  # a plug-in load (defaults for the keys not given)
+            from ..scenarios import load_plugin
+
+            return load_plugin(k)(**{key: self.load.value(key, values)
+                                     for key in self.load.values})
         c_H = self.load.value("c_H", values)
         if k == "gel":
             return Gel(c_H=c_H)

@@ -65,6 +65,7 @@ __all__ = [
     "growth_laws",
     "ENTRY_POINT_GROUP",
     "import_growth_law",
+    "import_path_object",
 ]
 
 #: order of the entries of the ``tumour`` array passed to :attr:`GrowthLaw.rates`
@@ -281,25 +282,32 @@ def import_growth_law(path: str) -> GrowthLaw:
     is how a configuration uses a law that is not shipped (``[growth] law =
     "mypkg.laws:MY_LAW"``) without editing the package or installing an entry point.
     """
+    law = _as_law(import_path_object(path, "growth law"), path)
+    return register_growth_law(law, replace=True)
+
+
+def import_path_object(path: str, what: str = "growth law"):
+    """The object named by the import path ``"package.module:NAME"`` — the one resolver
+    of every plug-in kind named in a configuration (growth laws; loads,
+    :func:`spheroid.scenarios.load_plugin`). ``what`` words the errors."""
     import importlib
 
     module, _, attr = str(path).partition(":")
     if not module or not attr:
-        raise ParameterError(f"growth law {path!r}: an import path must look like "
+        raise ParameterError(f"{what} {path!r}: an import path must look like "
                              "'package.module:NAME'")
     try:
         mod = importlib.import_module(module)
     except ImportError as exc:
-        raise ParameterError(f"growth law {path!r}: cannot import module {module!r} "
+        raise ParameterError(f"{what} {path!r}: cannot import module {module!r} "
                              f"({exc}); is it installed or on PYTHONPATH?") from None
     obj = mod
     for part in attr.split("."):
         if not hasattr(obj, part):
-            raise ParameterError(f"growth law {path!r}: module {module!r} has no "
+            raise ParameterError(f"{what} {path!r}: module {module!r} has no "
                                  f"attribute {attr!r}")
         obj = getattr(obj, part)
-    law = _as_law(obj, path)
-    return register_growth_law(law, replace=True)
+    return obj
 
 
 def growth_law(name: str | GrowthLaw) -> GrowthLaw:

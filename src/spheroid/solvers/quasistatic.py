@@ -596,6 +596,9 @@ def _law_kernels(law) -> LoopKernels:
 
 
 def _load_code(load) -> tuple[int, float, float]:
+    if load.kind not in ("free", "pressure", "gel"):
+        raise ParameterError(f"the plug-in load {load.kind!r} is not compiled into the "
+                             "quasi-static kernels; use mechanics='damped'")
     if load.kind == "pressure":
         return LOAD_PRESSURE, float(load.P_ext), 0.0
     if load.kind == "gel":
@@ -614,6 +617,7 @@ class QuasiStaticCompressibleModel:
 
     name = "compressible"
     jumps = True  #: the switch hook changes the state: the loop saves both sides
+    reference_kernels = False  #: compiled kernels only (built-in loads)
 
     def __init__(self, parameters, N: int, options, law=None, theta=None,
                  grading: float | None = None):

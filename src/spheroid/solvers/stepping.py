@@ -679,6 +679,8 @@ class TimeSteppingModel(Protocol):
 
 # ---------------------------------------------------------------- the driver
 _LOAD_CODES = {"free": 0, "pressure": 1, "gel": 2}
+#: code of the first plug-in load of a run (the compiled kernels know only the built-ins)
+PLUGIN_CODE = 100
 
 
 def _loop_inputs(protocol, t_out):
@@ -695,8 +697,12 @@ def _loop_inputs(protocol, t_out):
     out_set = set(t_out.tolist())
     loads = [ld for _, ld in protocol.steps]  # one entry per protocol step
     index = {id(ld): j for j, ld in enumerate(loads)}
-    kinds = np.array([_LOAD_CODES[ld.kind] for ld in loads], dtype=np.int64)
-    la = np.array([float(getattr(ld, "P_ext", getattr(ld, "c_H", 0.0))) for ld in loads])
+    # built-in loads by their codes (free, pressure P_ext, gel c_H and R_ref); a plug-in
+    # load (no code) by PLUGIN_CODE + its step index, for the reference kernels
+    kinds = np.array([_LOAD_CODES.get(ld.kind, PLUGIN_CODE + j) for j, ld in enumerate(loads)],
+                     dtype=np.int64)
+    la = np.array([float(ld.P_ext) if ld.kind == "pressure" else float(ld.c_H)
+                   if ld.kind == "gel" else 0.0 for ld in loads])
     lb = np.array([float(ld.R_ref) if ld.kind == "gel" else 0.0 for ld in loads])
     seg_load = np.zeros(checkpoints.size, dtype=np.int64)
     out_load = np.zeros(checkpoints.size, dtype=np.int64)
@@ -722,10 +728,19 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     res = IntegrationResult()
     wall0 = _time.perf_counter()
     kernels = model.loop_kernels()
-    res.backend = "numba" if kernels.compiled else "numpy"
     t_end = float(np.asarray(t_out)[-1])
     (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
      is_out) = _loop_inputs(protocol, t_out)
+    if kernels.compiled and int(kinds.max()) >= PLUGIN_CODE:
+        # a plug-in load: the readable kernels, which call its traction (same loop)
+        if not getattr(model, "reference_kernels", True):
+            from ..errors import ParameterError
+            raise ParameterError(
+                f"the plug-in load {next(ld.kind for ld in loads if ld.kind not in _LOAD_CODES)!r}"
+                f" is not compiled into the kernels of {type(model).__name__}; use "
+                "mechanics='damped' (the default) for the compressible model")
+        kernels = REFERENCE_KERNELS
+    res.backend = "numba" if kernels.compiled else "numpy"
     if kernels.compiled:
         ctx = model.kernel_context()
     else:
