@@ -110,6 +110,9 @@ LOAD_FREE, LOAD_PRESSURE, LOAD_GEL = 0, 1, 2
 #: relative size d the error is O(d^2): 1e-10 leaves it at round-off)
 NEWTON_MAX_ITER = 50
 NEWTON_STEP_TOL = 1e-10
+#: after a Newton step of relative size <= CHORD_START the next steps reuse its Jacobian
+#: (chord steps, residual only) while they contract at least tenfold
+CHORD_START = 1e-3
 #: grading of the material grid towards the rim: X_i = 1 - (1 - i/N)^GRADING
 GRADING = 3.0
 
@@ -171,10 +174,11 @@ def _cell_stretches(s, g_r, g_t, dX, Xb, e):
 
 
 @_jit
-def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, jac):
+def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, jac):
     """Discrete force balance G (nodes 1..N into G[0..N-1], units of μ) at positions s
-    and, if ``jac``, its tridiagonal Jacobian ∂G/∂s (lo, di, up). Returns False if a
-    stretch is <= 0 or a value is not finite."""
+    and, if ``jac``, its tridiagonal Jacobian ∂G/∂s (lo, di, up) and the cells' stress
+    gradients (rows of ``grad``). Returns False if a stretch is <= 0 or a value is not
+    finite."""
     N = g_r.size
     for k in range(N):
         G[k] = 0.0
@@ -197,6 +201,10 @@ def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, jac):
         G[e] += A + B
         if jac:
             a_rr, a_rt, a_tr, a_tt = _stress_gradients(fr, ft, K)
+            grad[0, e] = a_rr
+            grad[1, e] = a_rt
+            grad[2, e] = a_tr
+            grad[3, e] = a_tt
             dfr = 1.0 / (dX[e] * g_r[e])
             dft = 0.5 / (Xb[e] * g_t[e])
             # derivatives with respect to the right (R) and left (L) node
@@ -232,8 +240,9 @@ def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, jac):
 def _equilibrium(y, dX, Xb, K, kind, la, lb, R0, wk):
     """Solve the discrete force balance for the positions r_1..r_N of ``y`` (in place,
     warm start: the positions in ``y``), growth frozen. Newton with backtracking that
-    keeps every stretch positive. Returns the number of iterations, or −1 (then the
-    positions are NaN)."""
+    keeps every stretch positive; near the solution, chord steps with the last Jacobian
+    (:data:`CHORD_START`). Returns the number of iterations, or −1 (then the positions are
+    NaN). Leaves the last Jacobian and the stress gradients in ``wk`` (rows 2–4, 13–16)."""
     N = dX.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
@@ -247,13 +256,16 @@ def _equilibrium(y, dX, Xb, K, kind, la, lb, R0, wk):
     cp = wk[6, :N]
     dp = wk[7, :N]
     st = wk[8, :N]
+    grad = wk[13:17, :N]
     inv_R0 = 1.0 / R0
     for k in range(N):
         s[k] = r[k] * inv_R0
     it = 0
     converged = False
+    fresh = True  # a new Jacobian this pass (else the last one: a chord step)
+    last = math.inf
     while it < NEWTON_MAX_ITER:
-        ok = _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, True)
+        ok = _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, fresh)
         if not ok:
             break
         for k in range(N):
@@ -284,9 +296,13 @@ def _equilibrium(y, dX, Xb, K, kind, la, lb, R0, wk):
         for k in range(N):
             s[k] = st[k]
         it += 1
-        if step * dmax <= NEWTON_STEP_TOL * s[N - 1]:
+        d = step * dmax
+        if d <= NEWTON_STEP_TOL * s[N - 1]:
             converged = True
             break
+        # near the solution the Jacobian is kept while the steps contract tenfold
+        fresh = not (d <= CHORD_START * s[N - 1]) if fresh else not (d <= 0.1 * last)
+        last = d
     if not converged:
         for k in range(N):
             r[k] = math.nan
@@ -323,9 +339,13 @@ def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
 
 
 @_jit
-def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk):
+def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk, reuse):
     """Explicit right-hand side: growth of the stretches, dilution of c, and the
-    velocity of the equilibrium (H ṙ = −∂G/∂g ġ). False if the velocity solve fails."""
+    velocity of the equilibrium (H ṙ = −∂G/∂g ġ). False if the velocity solve fails.
+
+    ``reuse``: H and the stress gradients are the ones the last equilibrium solve left in
+    ``wk`` (at a nearby state: in the loop the velocity only predicts the next stage's
+    positions, which the stage's equilibrium solve then corrects)."""
     N = dX.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
@@ -348,12 +368,18 @@ def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk):
     cp = wk[6, :N]
     dp = wk[7, :N]
     rhs = wk[8, :N]
-    ok = _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, True)
+    grad = wk[13:17, :N]
+    ok = True
+    if not reuse:
+        ok = _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, True)
     for k in range(N):
         rhs[k] = 0.0
     for e in range(N):
         ds, sb, fr, ft = _cell_stretches(s, g_r, g_t, dX, Xb, e)
-        a_rr, a_rt, a_tr, a_tt = _stress_gradients(fr, ft, K)
+        a_rr = grad[0, e]
+        a_rt = grad[1, e]
+        a_tr = grad[2, e]
+        a_tt = grad[3, e]
         d_fr = -fr * dy[e] / g_r[e]
         d_ft = -ft * dy[N + e] / g_t[e]
         dA = (a_rr * d_fr + a_rt * d_ft) * sb * sb
@@ -426,13 +452,13 @@ def _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up):
 def _nutrient_solve(y, dX, Xb, Vm, D, gamma_c, R0, theta_dt, wk):
     """(I − θΔt A) c = y[c] in place (A affine: the boundary value c(R) = 1)."""
     N = dX.size
-    lo = wk[2, :N]
-    di = wk[3, :N]
-    up = wk[4, :N]
-    x = wk[5, :N]
-    cp = wk[6, :N]
-    dp = wk[7, :N]
-    rhs = wk[8, :N]
+    lo = wk[17, :N]
+    di = wk[18, :N]
+    up = wk[19, :N]
+    x = wk[20, :N]
+    cp = wk[21, :N]
+    dp = wk[22, :N]
+    rhs = wk[23, :N]
     src = _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up)
     c0 = 2 * N
     for i in range(N):
@@ -453,9 +479,9 @@ def _nutrient_solve(y, dX, Xb, Vm, D, gamma_c, R0, theta_dt, wk):
 def _nutrient_apply(y, dX, Xb, Vm, D, gamma_c, R0, out, w, wk):
     """out[c] += w · A c (A affine, with the boundary source)."""
     N = dX.size
-    lo = wk[2, :N]
-    di = wk[3, :N]
-    up = wk[4, :N]
+    lo = wk[17, :N]
+    di = wk[18, :N]
+    up = wk[19, :N]
     src = _nutrient_stencil(y, dX, Xb, Vm, D, gamma_c, R0, lo, di, up)
     c0 = 2 * N
     for i in range(N):
@@ -516,7 +542,7 @@ def _change(y_old, y_new, N, with_c):
 def _k_rhs(ctx, y, kind, a, b, dy):
     dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
     ok = _rhs(_b(y), _b(dX), _b(Xb), _b(Vm), K, tumour, theta, kind, a, b, R0, _b(dy),
-              _b(wk))
+              _b(wk), True)
     return 0.0, ok
 
 
@@ -579,6 +605,9 @@ def _k_switch(ctx, y, kind, a, b):
 
 _k_no_step = _jit_kernel(no_own_step)
 _KERNELS: dict = {}
+#: rows of the work array: s, G, H (lo, di, up), step, Thomas (2), trial / rhs, the
+#: cells' rates and J_e (9-12), stress gradients (13-16), the nutrient's solve (17-23)
+_NW = 24
 #: switches whose Newton iterations are recorded per run
 _MAX_SWITCHES = 256
 
@@ -679,7 +708,7 @@ class QuasiStaticCompressibleModel:
             raise ParameterError("call initial_state(R0, load) before the time loop")
         ctx = (self.dX, self.Xb, self.Vm, tuple(self.tumour.tolist()),
                tuple(self.theta.tolist()), float(self.p.K), float(self.p.D),
-               float(self.p.gamma_c), self.R0, np.zeros(3), np.zeros((13, self.N)),
+               float(self.p.gamma_c), self.R0, np.zeros(3), np.zeros((_NW, self.N)),
                np.zeros(2 + _MAX_SWITCHES))
         self.last_context = ctx
         return ctx
@@ -703,7 +732,7 @@ class QuasiStaticCompressibleModel:
         Newton iterations (−1: not converged)."""
         y = np.array(y, dtype=float)
         kind, a, b = _load_code(load)
-        wk = np.zeros((13, self.N))
+        wk = np.zeros((_NW, self.N))
         it = _equilibrium(y, self.dX, self.Xb, float(self.p.K), kind, a, b, self.R0, wk)
         return y, int(it)
 
@@ -716,7 +745,7 @@ class QuasiStaticCompressibleModel:
         G, lo, di, up = (np.zeros(N) for _ in range(4))
         _balance(s, np.ascontiguousarray(y[self.slices["g_r"]]),
                  np.ascontiguousarray(y[self.slices["g_theta"]]), self.dX, self.Xb,
-                 float(self.p.K), kind, a, b, self.R0, G, lo, di, up, jac)
+                 float(self.p.K), kind, a, b, self.R0, G, lo, di, up, np.zeros((4, N)), jac)
         if not jac:
             return G
         H = np.diag(di) + np.diag(lo[1:], -1) + np.diag(up[:-1], 1)
@@ -726,10 +755,10 @@ class QuasiStaticCompressibleModel:
         """Explicit right-hand side (growth, dilution, the equilibrium's velocity)."""
         kind, a, b = _load_code(load)
         dy = np.zeros(self.size)
-        wk = np.zeros((13, self.N))
+        wk = np.zeros((_NW, self.N))
         ok = _rhs(np.asarray(y, dtype=float), self.dX, self.Xb, self.Vm, float(self.p.K),
                   tuple(self.tumour.tolist()), tuple(self.theta.tolist()), kind, a, b,
-                  self.R0, dy, wk)
+                  self.R0, dy, wk, False)
         return dy, bool(ok)
 
     # ---------------------------------------------------------------- output
