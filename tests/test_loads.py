@@ -80,10 +80,22 @@ def test_bad_plugin_values_and_names_are_refused():
         load_plugin("no-such-load")
     with pytest.raises(ParameterError, match="built-in"):
         LoadPlugin("gel", traction=lambda R, t, th: 0.0)
-    with pytest.raises(ParameterError, match="not compiled"):
-        sp.simulate(sp.parameter_set("table1-compressible").parameters,
-                    make_load("capsule"), 80.0, 1.0,
-                    options=sp.SolverOptions(mechanics="quasistatic"))
+
+
+def test_capsule_is_compiled_into_the_quasi_static_kernels():
+    """The same plug-in definition, compiled: the quasi-static run agrees with the damped
+    scheme's readable kernels (to their discretisation difference) and the contact
+    equilibrium holds to round-off at the end."""
+    par = sp.parameter_set("table1-compressible").parameters
+    cap = make_load("capsule", mu_c=20.0, R_c=150.0, h=5.0)
+    qs = sp.simulate(par, cap, 100.0, 12.0, output_interval=4.0,
+                     options=sp.SolverOptions(N=40, mechanics="quasistatic",
+                                              diagnostics=True))
+    assert qs.ok and qs.stats["backend"] == "numba", qs.message
+    ref = sp.simulate(par, cap, 100.0, 12.0, output_interval=4.0,
+                      options=sp.SolverOptions(N=40))
+    assert np.allclose(qs.R, ref.R, rtol=3e-3), (qs.R, ref.R)
+    assert qs.R[-1] > 150.0 and qs.diagnostics["traction_error"][-1] < 1e-9
 
 
 def _spring(R, t, theta):

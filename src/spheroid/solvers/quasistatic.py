@@ -90,7 +90,7 @@ from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from .fast import _jit, _jit_formula, _jit_kernel, _worse
 from .grid import make_grid
-from .stepping import LoopKernels, no_own_step
+from .stepping import PLUGIN_CODE, LoopKernels, no_own_step
 
 __all__ = ["QuasiStaticCompressibleModel", "equilibrium_residual", "mechanics_jacobian"]
 
@@ -129,13 +129,34 @@ _WHAT = {
 }
 
 
+def _no_plugin(R, t, theta):
+    """Traction of a plug-in load when the run has none (never called)."""
+    return 0.0
+
+
+#: the plug-in load's traction(R, t, theta); rebound per plug-in (``_law_kernels``)
+_plugin_traction = _jit_formula(_no_plugin)
+#: slots of the load record ``load`` = [kind, a, b, theta_0, ...] of the kernels
+N_LOAD_SLOTS = 3 + 8
+
+
 @_jit
-def _traction2(kind, a, b, R):
-    """(F_ext(R), F_ext'(R)) of load ``kind`` (free / pressure a / gel c_H = a, R_ref = b)."""
+def _traction2(load, R):
+    """(F_ext(R), F_ext'(R)) of the load record ``load`` = [kind, a, b, θ...]: free,
+    pressure a, gel c_H = a and R_ref = b, or the plug-in's traction of θ (its derivative
+    by a central difference)."""
+    kind = int(load[0])
     if kind == LOAD_PRESSURE:
-        return a, 0.0
+        return load[1], 0.0
     if kind == LOAD_GEL:
-        return _gel_traction(R, a, b), _gel_traction_derivative(R, a, b)
+        return _gel_traction(R, load[1], load[2]), _gel_traction_derivative(R, load[1],
+                                                                            load[2])
+    if kind >= PLUGIN_CODE:
+        theta = load[3:]
+        d = 1e-6 * R
+        return (_plugin_traction(R, 0.0, theta),
+                (_plugin_traction(R + d, 0.0, theta) - _plugin_traction(R - d, 0.0, theta))
+                / (2.0 * d))
     return 0.0, 0.0
 
 
@@ -174,7 +195,7 @@ def _cell_stretches(s, g_r, g_t, dX, Xb, e):
 
 
 @_jit
-def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, jac):
+def _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, jac):
     """Discrete force balance G (nodes 1..N into G[0..N-1], units of μ) at positions s
     and, if ``jac``, its tridiagonal Jacobian ∂G/∂s (lo, di, up) and the cells' stress
     gradients (rows of ``grad``). Returns False if a stretch is <= 0 or a value is not
@@ -225,7 +246,7 @@ def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, jac)
     S = s[N - 1]
     a = s[N - 2]
     area = 0.25 * (3.0 * S * S + 2.0 * a * S - a * a)
-    F, dF = _traction2(kind, la, lb, R0 * S)
+    F, dF = _traction2(load, R0 * S)
     G[N - 1] += F * area
     if jac:
         di[N - 1] += dF * R0 * area + F * 0.5 * (3.0 * S + a)
@@ -237,7 +258,7 @@ def _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, jac)
 
 
 @_jit
-def _equilibrium(y, dX, Xb, K, kind, la, lb, R0, wk):
+def _equilibrium(y, dX, Xb, K, load, R0, wk):
     """Solve the discrete force balance for the positions r_1..r_N of ``y`` (in place,
     warm start: the positions in ``y``), growth frozen. Newton with backtracking that
     keeps every stretch positive; near the solution, chord steps with the last Jacobian
@@ -265,7 +286,7 @@ def _equilibrium(y, dX, Xb, K, kind, la, lb, R0, wk):
     fresh = True  # a new Jacobian this pass (else the last one: a chord step)
     last = math.inf
     while it < NEWTON_MAX_ITER:
-        ok = _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, fresh)
+        ok = _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, fresh)
         if not ok:
             break
         for k in range(N):
@@ -339,7 +360,7 @@ def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
 
 
 @_jit
-def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk, reuse):
+def _rhs(y, dX, Xb, Vm, K, tumour, theta, load, R0, dy, wk, reuse):
     """Explicit right-hand side: growth of the stretches, dilution of c, and the
     velocity of the equilibrium (H ṙ = −∂G/∂g ġ). False if the velocity solve fails.
 
@@ -371,7 +392,7 @@ def _rhs(y, dX, Xb, Vm, K, tumour, theta, kind, la, lb, R0, dy, wk, reuse):
     grad = wk[13:17, :N]
     ok = True
     if not reuse:
-        ok = _balance(s, g_r, g_t, dX, Xb, K, kind, la, lb, R0, G, lo, di, up, grad, True)
+        ok = _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, True)
     for k in range(N):
         rhs[k] = 0.0
     for e in range(N):
@@ -533,28 +554,29 @@ def _change(y_old, y_new, N, with_c):
 
 
 # ---------------------------------------------- the kernels of the one time loop
-# ctx = (dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta)
-#   load: [kind, a, b] of the load in force (set by the switch hook);
+# ctx = (dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins)
+#   load: [kind, a, b, theta...] of the load in force (set by the switch hook);
+#   plugins: per protocol step, the parameters of its plug-in load (row kind - PLUGIN_CODE);
 #   meta: [unused, number of switch solves, Newton iterations of each switch solve...]
 
 
 @_jit_kernel
 def _k_rhs(ctx, y, kind, a, b, dy):
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
-    ok = _rhs(_b(y), _b(dX), _b(Xb), _b(Vm), K, tumour, theta, kind, a, b, R0, _b(dy),
+    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
+    ok = _rhs(_b(y), _b(dX), _b(Xb), _b(Vm), K, tumour, theta, _b(load), R0, _b(dy),
               _b(wk), True)
     return 0.0, ok
 
 
 @_jit_kernel
 def _k_implicit_solve(ctx, y, theta_dt):
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
+    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
     _nutrient_solve(_b(y), _b(dX), _b(Xb), _b(Vm), D, gamma_c, R0, theta_dt, _b(wk))
 
 
 @_jit_kernel
 def _k_implicit_add(ctx, y_stage, w, out):
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
+    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
     _nutrient_apply(_b(y_stage), _b(dX), _b(Xb), _b(Vm), D, gamma_c, R0, _b(out), w,
                     _b(wk))
 
@@ -562,8 +584,8 @@ def _k_implicit_add(ctx, y_stage, w, out):
 @_jit_kernel
 def _k_constrain(ctx, y):
     """The algebraic conditions of a stage: c_N = 1 and the force balance (Newton)."""
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
-    _equilibrium(_b(y), _b(dX), _b(Xb), K, int(load[0]), load[1], load[2], R0, _b(wk))
+    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
+    _equilibrium(_b(y), _b(dX), _b(Xb), K, _b(load), R0, _b(wk))
 
 
 @_jit_kernel
@@ -591,11 +613,14 @@ def _k_step_error(ctx, y_a, y_b):
 def _k_switch(ctx, y, kind, a, b):
     """The instantaneous elastic response to the load (kind, a, b): the equilibrium of
     the new load with growth and nutrient frozen. −1 if it converged."""
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta = ctx
+    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
     load[0] = kind
     load[1] = a
     load[2] = b
-    it = _equilibrium(_b(y), _b(dX), _b(Xb), K, kind, a, b, R0, _b(wk))
+    if kind >= PLUGIN_CODE:  # the plug-in's parameters: its row of the run's table
+        for j in range(3, load.size):
+            load[j] = plugins[kind - PLUGIN_CODE, j - 3]
+    it = _equilibrium(_b(y), _b(dX), _b(Xb), K, _b(load), R0, _b(wk))
     j = int(meta[1])
     if 2 + j < meta.size:
         meta[2 + j] = it
@@ -612,27 +637,38 @@ _NW = 24
 _MAX_SWITCHES = 256
 
 
-def _law_kernels(law) -> LoopKernels:
-    key = (law.name, law.rates.__module__, law.rates.__qualname__)
+def _law_kernels(law, plugin=None) -> LoopKernels:
+    """The kernels with the growth law's rates and the plug-in load's traction bound
+    (compiled per law and plug-in; the on-disk cache is keyed on their sources)."""
+    traction = plugin.traction if plugin is not None else _no_plugin
+    key = (law.name, law.rates.__module__, law.rates.__qualname__, traction.__module__,
+           traction.__qualname__)
     if key not in _KERNELS:
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
             constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
             step_change=_k_step_change, step_error=_k_step_error, switch=_k_switch,
             step=_k_no_step, compiled=True, key=("quasistatic",) + key,
-            bindings=(("_rates", law.rates),))
+            bindings=(("_rates", law.rates), ("_plugin_traction", traction)))
     return _KERNELS[key]
 
 
-def _load_code(load) -> tuple[int, float, float]:
-    if load.kind not in ("free", "pressure", "gel"):
-        raise ParameterError(f"the plug-in load {load.kind!r} is not compiled into the "
-                             "quasi-static kernels; use mechanics='damped'")
+def _load_record(load, code: int | None = None) -> np.ndarray:
+    """The kernels' load record [kind, a, b, θ...] of a load object."""
+    rec = np.zeros(N_LOAD_SLOTS)
     if load.kind == "pressure":
-        return LOAD_PRESSURE, float(load.P_ext), 0.0
-    if load.kind == "gel":
-        return LOAD_GEL, float(load.c_H), float(load.R_ref)
-    return LOAD_FREE, 0.0, 0.0
+        rec[:2] = LOAD_PRESSURE, float(load.P_ext)
+    elif load.kind == "gel":
+        rec[:3] = LOAD_GEL, float(load.c_H), float(load.R_ref)
+    elif load.kind != "free":
+        theta = np.asarray(load.theta, dtype=float)
+        if theta.size > N_LOAD_SLOTS - 3:
+            raise ParameterError(f"the plug-in load {load.kind!r} has {theta.size} "
+                                 f"parameters; the compiled kernels take at most "
+                                 f"{N_LOAD_SLOTS - 3}")
+        rec[0] = PLUGIN_CODE if code is None else code
+        rec[3:3 + theta.size] = theta
+    return rec
 
 
 class QuasiStaticCompressibleModel:
@@ -646,7 +682,7 @@ class QuasiStaticCompressibleModel:
 
     name = "compressible"
     jumps = True  #: the switch hook changes the state: the loop saves both sides
-    reference_kernels = False  #: compiled kernels only (built-in loads)
+    reference_kernels = False  #: compiled kernels only (plug-in loads compiled in)
 
     def __init__(self, parameters, N: int, options, law=None, theta=None,
                  grading: float | None = None):
@@ -700,16 +736,33 @@ class QuasiStaticCompressibleModel:
     def max_time_step(self, y: np.ndarray) -> float:
         return math.inf
 
+    def bind_loads(self, loads) -> None:
+        """The protocol's loads (called by :func:`.stepping.integrate` before the loop): a
+        plug-in load is compiled into the kernels (one plug-in kind per run) and its
+        parameters go into the context."""
+        plugins = {ld.plugin for ld in loads if hasattr(ld, "plugin")}
+        if len(plugins) > 1:
+            raise ParameterError(
+                "a quasi-static run compiles one plug-in load kind into its kernels; this "
+                f"protocol has {len(plugins)}: {', '.join(sorted(p.name for p in plugins))}")
+        self._plugin = plugins.pop() if plugins else None
+        table = np.zeros((max(1, len(loads)), N_LOAD_SLOTS - 3))
+        for j, ld in enumerate(loads):
+            if hasattr(ld, "plugin"):
+                table[j] = _load_record(ld)[3:]
+        self._plugin_table = table
+
     def loop_kernels(self) -> LoopKernels:
-        return _law_kernels(self.law)
+        return _law_kernels(self.law, getattr(self, "_plugin", None))
 
     def kernel_context(self) -> tuple:
         if self.R0 is None:
             raise ParameterError("call initial_state(R0, load) before the time loop")
         ctx = (self.dX, self.Xb, self.Vm, tuple(self.tumour.tolist()),
                tuple(self.theta.tolist()), float(self.p.K), float(self.p.D),
-               float(self.p.gamma_c), self.R0, np.zeros(3), np.zeros((_NW, self.N)),
-               np.zeros(2 + _MAX_SWITCHES))
+               float(self.p.gamma_c), self.R0, np.zeros(N_LOAD_SLOTS),
+               np.zeros((_NW, self.N)), np.zeros(2 + _MAX_SWITCHES),
+               getattr(self, "_plugin_table", np.zeros((1, N_LOAD_SLOTS - 3))))
         self.last_context = ctx
         return ctx
 
@@ -722,6 +775,20 @@ class QuasiStaticCompressibleModel:
         return _WHAT[code], min(i, self.N)
 
     # ------------------------------------------------------- equilibrium tools
+    def _record(self, load) -> np.ndarray:
+        """The load record of ``load`` for a direct call of the compiled functions."""
+        return _load_record(load)
+
+    def _fn(self, func, load):
+        """``func`` compiled with the plug-in traction of ``load`` bound (as in the
+        kernels), or ``func`` itself for a built-in load."""
+        if not hasattr(load, "plugin"):
+            return func
+        from ._jit import specialise
+
+        return specialise(func, {"_plugin_traction": load.plugin.traction,
+                                 "_rates": self.law.rates})
+
     def _context_for(self, R0):
         if self.R0 is None:
             self.R0 = float(R0)
@@ -731,21 +798,21 @@ class QuasiStaticCompressibleModel:
         """The equilibrium of ``load`` for the growth state of ``y`` (a copy), and the
         Newton iterations (−1: not converged)."""
         y = np.array(y, dtype=float)
-        kind, a, b = _load_code(load)
         wk = np.zeros((_NW, self.N))
-        it = _equilibrium(y, self.dX, self.Xb, float(self.p.K), kind, a, b, self.R0, wk)
+        it = self._fn(_equilibrium, load)(y, self.dX, self.Xb, float(self.p.K),
+                                          self._record(load), self.R0, wk)
         return y, int(it)
 
     def residual(self, y: np.ndarray, load, jac: bool = False):
         """The discrete force balance G(s) (nodes 1..N, μ) of state ``y`` under ``load``,
         and with ``jac`` its tridiagonal Jacobian as a dense matrix."""
         N = self.N
-        kind, a, b = _load_code(load)
+        rec = self._record(load)
         s = np.asarray(y[self.slices["r"]], dtype=float) / self.R0
         G, lo, di, up = (np.zeros(N) for _ in range(4))
-        _balance(s, np.ascontiguousarray(y[self.slices["g_r"]]),
+        self._fn(_balance, load)(s, np.ascontiguousarray(y[self.slices["g_r"]]),
                  np.ascontiguousarray(y[self.slices["g_theta"]]), self.dX, self.Xb,
-                 float(self.p.K), kind, a, b, self.R0, G, lo, di, up, np.zeros((4, N)), jac)
+                 float(self.p.K), rec, self.R0, G, lo, di, up, np.zeros((4, N)), jac)
         if not jac:
             return G
         H = np.diag(di) + np.diag(lo[1:], -1) + np.diag(up[:-1], 1)
@@ -753,11 +820,12 @@ class QuasiStaticCompressibleModel:
 
     def rhs(self, y: np.ndarray, load) -> tuple[np.ndarray, bool]:
         """Explicit right-hand side (growth, dilution, the equilibrium's velocity)."""
-        kind, a, b = _load_code(load)
+        rec = self._record(load)
         dy = np.zeros(self.size)
         wk = np.zeros((_NW, self.N))
-        ok = _rhs(np.asarray(y, dtype=float), self.dX, self.Xb, self.Vm, float(self.p.K),
-                  tuple(self.tumour.tolist()), tuple(self.theta.tolist()), kind, a, b,
+        ok = self._fn(_rhs, load)(np.asarray(y, dtype=float), self.dX, self.Xb, self.Vm,
+                                  float(self.p.K),
+                  tuple(self.tumour.tolist()), tuple(self.theta.tolist()), rec,
                   self.R0, dy, wk, False)
         return dy, bool(ok)
 
@@ -840,7 +908,7 @@ class QuasiStaticCompressibleModel:
         """Per load switch at t > 0 (the two saved rows at its time): ``t``,
         ``R_minus``, ``R_plus``, ``newton_iterations`` and the energy bookkeeping
         ``dE``, ``W_load``, ``D_jump`` (:meth:`jump_energy`)."""
-        meta = ctx[-1]
+        meta = ctx[11]
         recs = []
         t = res.t_out
         j_switch = 1  # solve 0 is the one at t = 0

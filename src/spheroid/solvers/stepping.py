@@ -727,11 +727,14 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     """
     res = IntegrationResult()
     wall0 = _time.perf_counter()
-    kernels = model.loop_kernels()
     t_end = float(np.asarray(t_out)[-1])
     (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
      is_out) = _loop_inputs(protocol, t_out)
-    if kernels.compiled and int(kinds.max()) >= PLUGIN_CODE:
+    if hasattr(model, "bind_loads"):  # a model that compiles plug-in loads in
+        model.bind_loads(loads)
+    kernels = model.loop_kernels()
+    if kernels.compiled and int(kinds.max()) >= PLUGIN_CODE \
+            and not hasattr(model, "bind_loads"):
         # a plug-in load: the readable kernels, which call its traction (same loop)
         if not getattr(model, "reference_kernels", True):
             from ..errors import ParameterError
