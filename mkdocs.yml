@@ -78,6 +78,7 @@ nav:
       - Equilibrium radii: equilibrium.md
       - Axisymmetric growth: axisymmetric.md
       - The compressible model: compressible.md
+      - Loads and plug-in loads: loads.md
   - Theory: theory.md
   - Configuration reference: reference/configuration.md
   - Gallery (the paper's figures): gallery.md

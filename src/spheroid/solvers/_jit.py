@@ -30,7 +30,8 @@ from numba.core import types as nbtypes
 from numba.core.registry import CPUDispatcher
 from numba.extending import intrinsic
 
-__all__ = ["specialise", "jit_formula", "borrowed", "FORMULA_OPTIONS", "KERNEL_OPTIONS"]
+__all__ = ["specialise", "jit_formula", "borrowed", "content_key", "FORMULA_OPTIONS",
+           "KERNEL_OPTIONS"]
 
 #: options of a compiled formula: inlined into the caller
 FORMULA_OPTIONS = {"inline": "always", "error_model": "numpy"}
@@ -182,3 +183,11 @@ def jit_formula(func) -> CPUDispatcher:
     """Compile a plain-arithmetic formula (and the formulas it calls) with Numba, inlined
     into its callers (:data:`FORMULA_OPTIONS`)."""
     return specialise(func)
+
+
+def content_key(func) -> str:
+    """A key of ``func`` by its content: the digest of the sources of its call tree (a
+    changed or another function gets another key); ``id``-based only for a function
+    whose source cannot be read (then it is compiled anew per object anyway)."""
+    digest = _tree_digest(func, {})
+    return digest if digest is not None else f"id-{id(func)}"

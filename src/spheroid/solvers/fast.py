@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import constitutive as cm
 from ..growth.paper import paper_rates
-from ._jit import KERNEL_OPTIONS, specialise
+from ._jit import KERNEL_OPTIONS, content_key, specialise
 from ._jit import borrowed as _b
 from ._jit import jit_formula as _jit_formula
 from .grid import _nutrient_stencil
@@ -392,7 +392,7 @@ def _law_kernels(law):
     """(loop kernels, saved kinematics) compiled with ``_rates`` bound to ``law.rates``
     (once per law and process; cached on disk where the law's source allows, see
     :mod:`._jit`)."""
-    key = (law.name, id(law.rates))
+    key = (law.name, content_key(law.rates))
     if key not in _KERNELS:
         b = {"_rates": law.rates}
         kernels = LoopKernels(

@@ -38,6 +38,7 @@ from .. import constitutive as cm
 from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
+from ._jit import content_key
 from .compressible import CompressibleModel
 from .compressible_stiff import ROS2_GAMMA
 from .fast import (
@@ -757,7 +758,7 @@ def _law_kernels(law, ros2=False):
     """The loop kernels with ``_rates`` bound to ``law.rates`` (compiled once per law,
     scheme and process; cached on disk where the law's source allows, see :mod:`._jit`);
     ``ros2``: the whole step is the compiled ROS2 step, with no stiffness bound."""
-    key = (law.name, id(law.rates), ros2)
+    key = (law.name, content_key(law.rates), ros2)
     if key not in _KERNELS:
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,

@@ -88,6 +88,7 @@ from ..growth import growth_law, tumour_array
 from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
+from ._jit import content_key
 from .fast import _jit, _jit_formula, _jit_kernel, _worse
 from .grid import make_grid
 from .stepping import PLUGIN_CODE, LoopKernels, no_own_step
@@ -641,8 +642,7 @@ def _law_kernels(law, plugin=None) -> LoopKernels:
     """The kernels with the growth law's rates and the plug-in load's traction bound
     (compiled per law and plug-in; the on-disk cache is keyed on their sources)."""
     traction = plugin.traction if plugin is not None else _no_plugin
-    key = (law.name, law.rates.__module__, law.rates.__qualname__, traction.__module__,
-           traction.__qualname__)
+    key = (law.name, content_key(law.rates), content_key(traction))
     if key not in _KERNELS:
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
