@@ -79,6 +79,7 @@ K, so the step is set by accuracy.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -555,43 +556,54 @@ def _change(y_old, y_new, N, with_c):
 
 
 # ---------------------------------------------- the kernels of the one time loop
-# ctx = (dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins)
-#   load: [kind, a, b, theta...] of the load in force (set by the switch hook);
-#   plugins: per protocol step, the parameters of its plug-in load (row kind - PLUGIN_CODE);
-#   meta: [unused, number of switch solves, Newton iterations of each switch solve...]
+class Context(NamedTuple):
+    """``ctx`` of the kernels (a named tuple: Numba reads it by field)."""
+
+    dX: np.ndarray        #: label widths of the cells
+    Xb: np.ndarray        #: label midpoints of the cells
+    Vm: np.ndarray        #: reference volumes X̄²ΔX of the cells (over 4π R0³)
+    tumour: tuple         #: the tumour parameters (growth.TUMOUR_FIELDS)
+    theta: tuple          #: the growth law's parameters
+    K: float              #: bulk modulus [μ]
+    D: float              #: nutrient diffusivity [µm²/day]
+    gamma_c: float        #: nutrient uptake [1/day]
+    R0: float             #: radius of the stress-free initial sphere [µm]
+    load: np.ndarray      #: record [kind, a, b, θ...] of the load in force (switch hook)
+    wk: np.ndarray        #: work rows (_NW, N)
+    meta: np.ndarray      #: [unused, switch solves, Newton iterations of each...]
+    plugins: np.ndarray   #: per protocol step, its plug-in load's parameters
+
+
 
 
 @_jit_kernel
 def _k_rhs(ctx, y, kind, a, b, dy):
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
-    ok = _rhs(_b(y), _b(dX), _b(Xb), _b(Vm), K, tumour, theta, _b(load), R0, _b(dy),
-              _b(wk), True)
+    ok = _rhs(_b(y), _b(ctx.dX), _b(ctx.Xb), _b(ctx.Vm), ctx.K, ctx.tumour, ctx.theta,
+              _b(ctx.load), ctx.R0, _b(dy), _b(ctx.wk), True)
     return 0.0, ok
 
 
 @_jit_kernel
 def _k_implicit_solve(ctx, y, theta_dt):
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
-    _nutrient_solve(_b(y), _b(dX), _b(Xb), _b(Vm), D, gamma_c, R0, theta_dt, _b(wk))
+    _nutrient_solve(_b(y), _b(ctx.dX), _b(ctx.Xb), _b(ctx.Vm), ctx.D, ctx.gamma_c, ctx.R0,
+                    theta_dt, _b(ctx.wk))
 
 
 @_jit_kernel
 def _k_implicit_add(ctx, y_stage, w, out):
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
-    _nutrient_apply(_b(y_stage), _b(dX), _b(Xb), _b(Vm), D, gamma_c, R0, _b(out), w,
-                    _b(wk))
+    _nutrient_apply(_b(y_stage), _b(ctx.dX), _b(ctx.Xb), _b(ctx.Vm), ctx.D, ctx.gamma_c,
+                    ctx.R0, _b(out), w, _b(ctx.wk))
 
 
 @_jit_kernel
 def _k_constrain(ctx, y):
     """The algebraic conditions of a stage: c_N = 1 and the force balance (Newton)."""
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
-    _equilibrium(_b(y), _b(dX), _b(Xb), K, _b(load), R0, _b(wk))
+    _equilibrium(_b(y), _b(ctx.dX), _b(ctx.Xb), ctx.K, _b(ctx.load), ctx.R0, _b(ctx.wk))
 
 
 @_jit_kernel
 def _k_breakdown(ctx, y, failed):
-    return _screen(y, ctx[0], ctx[1], failed)
+    return _screen(y, ctx.dX, ctx.Xb, failed)
 
 
 @_jit_kernel
@@ -602,26 +614,27 @@ def _k_step_bound(ctx, y):
 
 @_jit_kernel
 def _k_step_change(ctx, y_old, y_new):
-    return _change(y_old, y_new, ctx[0].size, False)
+    return _change(y_old, y_new, ctx.dX.size, False)
 
 
 @_jit_kernel
 def _k_step_error(ctx, y_a, y_b):
-    return _change(y_a, y_b, ctx[0].size, True)
+    return _change(y_a, y_b, ctx.dX.size, True)
 
 
 @_jit_kernel
 def _k_switch(ctx, y, kind, a, b):
     """The instantaneous elastic response to the load (kind, a, b): the equilibrium of
     the new load with growth and nutrient frozen. −1 if it converged."""
-    dX, Xb, Vm, tumour, theta, K, D, gamma_c, R0, load, wk, meta, plugins = ctx
+    load = ctx.load
+    meta = ctx.meta
     load[0] = kind
     load[1] = a
     load[2] = b
     if kind >= PLUGIN_CODE:  # the plug-in's parameters: its row of the run's table
         for j in range(3, load.size):
-            load[j] = plugins[kind - PLUGIN_CODE, j - 3]
-    it = _equilibrium(_b(y), _b(dX), _b(Xb), K, _b(load), R0, _b(wk))
+            load[j] = ctx.plugins[kind - PLUGIN_CODE, j - 3]
+    it = _equilibrium(_b(y), _b(ctx.dX), _b(ctx.Xb), ctx.K, _b(load), ctx.R0, _b(ctx.wk))
     j = int(meta[1])
     if 2 + j < meta.size:
         meta[2 + j] = it
@@ -758,11 +771,11 @@ class QuasiStaticCompressibleModel:
     def kernel_context(self) -> tuple:
         if self.R0 is None:
             raise ParameterError("call initial_state(R0, load) before the time loop")
-        ctx = (self.dX, self.Xb, self.Vm, tuple(self.tumour.tolist()),
-               tuple(self.theta.tolist()), float(self.p.K), float(self.p.D),
-               float(self.p.gamma_c), self.R0, np.zeros(N_LOAD_SLOTS),
-               np.zeros((_NW, self.N)), np.zeros(2 + _MAX_SWITCHES),
-               getattr(self, "_plugin_table", np.zeros((1, N_LOAD_SLOTS - 3))))
+        ctx = Context(self.dX, self.Xb, self.Vm, tuple(self.tumour.tolist()),
+                      tuple(self.theta.tolist()), float(self.p.K), float(self.p.D),
+                      float(self.p.gamma_c), float(self.R0), np.zeros(N_LOAD_SLOTS),
+                      np.zeros((_NW, self.N)), np.zeros(2 + _MAX_SWITCHES),
+                      getattr(self, "_plugin_table", np.zeros((1, N_LOAD_SLOTS - 3))))
         self.last_context = ctx
         return ctx
 
@@ -908,7 +921,7 @@ class QuasiStaticCompressibleModel:
         """Per load switch at t > 0 (the two saved rows at its time): ``t``,
         ``R_minus``, ``R_plus``, ``newton_iterations`` and the energy bookkeeping
         ``dE``, ``W_load``, ``D_jump`` (:meth:`jump_energy`)."""
-        meta = ctx[11]
+        meta = ctx.meta
         recs = []
         t = res.t_out
         j_switch = 1  # solve 0 is the one at t = 0
