@@ -159,3 +159,8 @@ def test_options_of_the_damped_scheme_are_refused():
         sp.simulate(P, Free(), 75.0, 1.0, options=QS.replace(scheme="ros2"))
     with pytest.raises(sp.ParameterError, match="mechanics"):
         SolverOptions(mechanics="elastic")
+
+
+def test_pressure_above_the_bulk_modulus_is_refused():
+    with pytest.raises(sp.ParameterError, match="J_e <= 0"):
+        sp.simulate(P, Pressure(0.65 * P.K * 2), 100.0, 1.0, options=QS)

@@ -734,7 +734,12 @@ class QuasiStaticCompressibleModel:
     # ------------------------------------------------------------------ state
     def initial_state(self, R0: float, load) -> np.ndarray:
         """Stress-free sphere of radius R0, F_g = I, c = 1; the loop's switch hook then
-        applies the load at t = 0 (the pre-load)."""
+        applies the load at t = 0 (the pre-load). A load that would compress the tissue
+        to J_e <= 0 is refused as in the damped model (its uniform pre-load)."""
+        from .compressible import CompressibleModel
+
+        if not hasattr(load, "plugin"):
+            CompressibleModel.preload_jacobian(self, float(R0), load)
         self.R0 = float(R0)
         y = np.ones(self.size)
         y[self.slices["r"]] = R0 * self.X[1:]
