@@ -848,16 +848,23 @@ class QuasiStaticCompressibleModel:
         return dy, bool(ok)
 
     # ---------------------------------------------------------------- output
-    def cell_fields(self, y: np.ndarray, load) -> dict[str, np.ndarray]:
-        """Fields at the cell centres (with their ξ = r̄/R as ``xi``)."""
+    def cell_fields(self, y: np.ndarray, load=None) -> dict[str, np.ndarray]:
+        """Fields at the cell centres (with their ξ = r̄/R as ``xi``): one row of
+        :meth:`cell_fields_batch`."""
+        return {k: v[0] for k, v in self.cell_fields_batch([y]).items()}
+
+    def cell_fields_batch(self, y_out) -> dict[str, np.ndarray]:
+        """:meth:`cell_fields` of several states at once, shape (n_t, N) each: the
+        pointwise formulas and the growth law run once on all of them."""
         s = self.slices
         N = self.N
-        r = np.concatenate([[0.0], y[s["r"]]])
-        g_r, g_t = y[s["g_r"]], y[s["g_theta"]]
-        c = y[s["c"]]
-        R = float(r[-1])
-        ds = np.diff(r) / self.R0
-        sb = 0.5 * (r[1:] + r[:-1]) / self.R0
+        Y = np.asarray(y_out, dtype=float).reshape(-1, self.size)
+        T = Y.shape[0]
+        r = np.concatenate([np.zeros((T, 1)), Y[:, s["r"]]], axis=1)
+        g_r, g_t, c = Y[:, s["g_r"]], Y[:, s["g_theta"]], Y[:, s["c"]]
+        R = r[:, -1:]
+        ds = np.diff(r, axis=1) / self.R0
+        sb = 0.5 * (r[:, 1:] + r[:, :-1]) / self.R0
         fe_r = ds / (self.dX * g_r)
         fe_t = sb / (self.Xb * g_t)
         K = self.p.K
@@ -868,46 +875,48 @@ class QuasiStaticCompressibleModel:
         p = cm.first_invariant(fe_r, fe_t) / 3.0 - sigma_N
         xi_c = sb * self.R0 / R
         J_g = g_r * g_t * g_t
-        rates = self.law.rates(c, J, J_g, fe_r, fe_t, s_rr, s_tt, p, 1.0 / J, xi_c, R,
+        rates = self.law.rates(c.ravel(), J.ravel(), J_g.ravel(), fe_r.ravel(),
+                               fe_t.ravel(), s_rr.ravel(), s_tt.ravel(), p.ravel(),
+                               (1.0 / J).ravel(), xi_c.ravel(), np.repeat(R[:, 0], N),
                                self.tumour, self.theta)
-        gamma = np.broadcast_to(np.asarray(rates[0], dtype=float), (N,)).copy()
+        gamma = np.broadcast_to(np.asarray(rates[0], dtype=float),
+                                (T * N,)).reshape(T, N).copy()
         return {"xi": xi_c, "fe_r": fe_r, "fe_theta": fe_t, "J_e": J, "rho": 1.0 / J,
                 "sigma_rr": s_rr, "sigma_tt": s_tt, "sigma_N": sigma_N, "p": p,
                 "gamma": gamma, "W": cm.strain_energy_compressible(fe_r, fe_t, K),
                 "g_r": g_r.copy(), "g_theta": g_t.copy(), "J_g": J_g}
 
     def output_fields(self, y: np.ndarray, load) -> dict[str, np.ndarray]:
-        """The saved fields on the uniform ξ grid: cell values interpolated linearly in
-        ξ (even extension at the centre, linear extrapolation to ξ = 1; c to its
-        boundary value 1), the nodal velocity v at its nodes' ξ."""
-        cf = self.cell_fields(y, load)
-        xc = cf.pop("xi")
-        r = np.concatenate([[0.0], y[self.slices["r"]]])
-        R = float(r[-1])
-        xn = r / R
-        xi = self.xi
-        ext = np.concatenate([[-xc[0]], xc, [2.0 * xc[-1] - xc[-2]]])
-        out = {}
-        for name, val in cf.items():
-            ve = np.concatenate([[val[0]], val, [2.0 * val[-1] - val[-2]]])
-            # linear extrapolation from the last two cells to xi = 1
-            x_last, x_prev = xc[-1], xc[-2]
-            v_end = val[-1] + (val[-1] - val[-2]) * (1.0 - x_last) / (x_last - x_prev)
-            ext[-1] = 1.0
-            ve[-1] = v_end
-            out[name] = np.interp(xi, ext, ve)
-        c = y[self.c_slice]
-        out["c"] = np.interp(xi, np.concatenate([[-xc[0]], xc, [1.0]]),
-                             np.concatenate([[c[0]], c, [1.0]]))
-        dy, ok = self.rhs(y, load)
-        v = np.concatenate([[0.0], dy[self.slices["r"]]]) if ok else np.full(r.size, np.nan)
-        out["v"] = np.interp(xi, xn, v)
-        return out
+        """The saved fields on the uniform ξ grid: one row of :meth:`output_fields_batch`."""
+        return {k: v[0] for k, v in self.output_fields_batch([y], [load]).items()}
 
     def output_fields_batch(self, y_out, load_out) -> dict[str, np.ndarray]:
-        rows = [self.output_fields(np.asarray(y, dtype=float), ld)
-                for y, ld in zip(y_out, load_out, strict=True)]
-        return {k: np.array([row[k] for row in rows]) for k in rows[0]}
+        """The saved fields of all saved states on the uniform ξ grid, shape (n_t, N+1):
+        cell values interpolated linearly in ξ (even extension at the centre, linear
+        extrapolation to ξ = 1; c to its boundary value 1), the nodal velocity v at its
+        nodes' ξ (the equilibrium's velocity, solved per saved state)."""
+        cf = self.cell_fields_batch(y_out)
+        XC = cf.pop("xi")
+        xi = self.xi
+        T = XC.shape[0]
+        out = {name: np.empty((T, xi.size)) for name in list(cf) + ["c", "v"]}
+        for j, (y, ld) in enumerate(zip(y_out, load_out, strict=True)):
+            y = np.asarray(y, dtype=float)
+            xc = XC[j]
+            ext = np.concatenate([[-xc[0]], xc, [1.0]])
+            w_end = (1.0 - xc[-1]) / (xc[-1] - xc[-2])
+            for name, val in cf.items():
+                v = val[j]
+                out[name][j] = np.interp(xi, ext, np.concatenate(
+                    [[v[0]], v, [v[-1] + (v[-1] - v[-2]) * w_end]]))
+            c = y[self.c_slice]
+            out["c"][j] = np.interp(xi, ext, np.concatenate([[c[0]], c, [1.0]]))
+            r = np.concatenate([[0.0], y[self.slices["r"]]])
+            dy, ok = self.rhs(y, ld)
+            vel = np.concatenate([[0.0], dy[self.slices["r"]]]) if ok else \
+                np.full(r.size, np.nan)
+            out["v"][j] = np.interp(xi, r / r[-1], vel)
+        return out
 
     def output_diagnostics(self, y: np.ndarray, load) -> dict[str, float]:
         """Force-balance errors of the discrete equilibrium: ``force_residual`` = max over
@@ -955,15 +964,8 @@ class QuasiStaticCompressibleModel:
 
     def elastic_energy(self, y: np.ndarray) -> float:
         """E_w = Σ W J_g dV_ref [μ·µm³] of the discrete energy."""
-        cf = self.cell_fields(y, _FREE)
+        cf = self.cell_fields(y)
         return float(4.0 * math.pi * self.R0**3 * np.sum(cf["W"] * cf["J_g"] * self.Vm))
-
-
-class _Free:
-    kind = "free"
-
-
-_FREE = _Free()
 
 
 def equilibrium_residual(model, y, load):
