@@ -216,3 +216,25 @@ def test_user_load_runs_through_spheroid_fit(tmp_path, user_module):
     flat = {k: v for tbl in best.values() if isinstance(tbl, dict) for k, v in tbl.items()}
     flat.update({k: v for k, v in best.items() if not isinstance(v, dict)})
     assert flat["kappa"] == pytest.approx(0.8, rel=0.02)
+
+
+def test_entry_point_plugin_is_found(monkeypatch, user_module):
+    """A load registered by an installed package's entry point ``spheroid.loads``."""
+    import importlib.metadata as md
+
+    import spheroid.scenarios as sc
+
+    class EP:
+        name, value = "ring", user_module
+
+        def load(self):
+            return sc.import_path_object(user_module, "load")
+
+    def fake(group=None, **kw):
+        return [EP()] if group == sc.LOAD_ENTRY_POINT_GROUP else []
+
+    monkeypatch.setattr(md, "entry_points", fake)
+    monkeypatch.setattr(sc, "_LOAD_ENTRY_POINTS_LOADED", False)
+    monkeypatch.setattr(sc, "_LOAD_REGISTRY", dict(sc._LOAD_REGISTRY))
+    assert "user-ring" in load_kinds()
+    assert make_load("user-ring", kappa=1.0).traction(100.0) > 0.0
