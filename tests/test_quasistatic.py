@@ -164,3 +164,20 @@ def test_options_of_the_damped_scheme_are_refused():
 def test_pressure_above_the_bulk_modulus_is_refused():
     with pytest.raises(sp.ParameterError, match="J_e <= 0"):
         sp.simulate(P, Pressure(0.65 * P.K * 2), 100.0, 1.0, options=QS)
+
+
+def test_energy_identity_converges_away_from_t0():
+    """dE/dt of the material grid's discrete energy against the terms of the identity
+    from the saved fields: the residual falls at about second order in N after the
+    nutrient transient (at t = 0 it is O(h), the boundary influx of the start)."""
+    res = []
+    for N in (20, 40):
+        s = sp.simulate(P, Gel(0.34), 50.0, 10.0, output_interval=5.0,
+                        options=QS.replace(N=N, diagnostics=True))
+        res.append(np.abs(s.diagnostics["energy_residual_rel"][1:]))
+        E = s.diagnostics["E"]
+    assert np.all(res[0] / res[1] > 3.0), res
+    assert np.all(res[1] < 5e-4), res
+    ref = sp.simulate(P, Gel(0.34), 50.0, 10.0, output_interval=5.0,
+                      options=SolverOptions(N=40, diagnostics=True))
+    assert np.allclose(E, ref.diagnostics["E"], rtol=2e-3)

@@ -262,7 +262,10 @@ def _energy_densities(model, y):
 
 
 def total_energy(model, y) -> float:
-    """Discrete :math:`E = E_w + E_c` of state y."""
+    """Discrete :math:`E = E_w + E_c` of state y (a model with a grid of its own gives
+    it as ``discrete_energy``)."""
+    if hasattr(model, "discrete_energy"):
+        return model.discrete_energy(y)
     w, rho = _energy_densities(model, y)
     c = y[model.c_slice]
     R = float(y[-1])
@@ -271,6 +274,8 @@ def total_energy(model, y) -> float:
 
 def semi_discrete_rate(model, y, load) -> np.ndarray:
     """dy/dt of the semi-discretisation: explicit part plus the implicit nutrient operator."""
+    if hasattr(model, "semi_discrete_rate"):
+        return model.semi_discrete_rate(y, load)
     dy, _ = model.rhs(y, load)
     rho, D_R2, uptake = model.nutrient_coefficients(y)
     dy = dy.copy()

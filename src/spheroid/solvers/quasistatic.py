@@ -918,10 +918,34 @@ class QuasiStaticCompressibleModel:
             out["v"][j] = np.interp(xi, r / r[-1], vel)
         return out
 
+    def discrete_energy(self, y: np.ndarray) -> float:
+        """E = E_w + E_c [μ·µm³] of the material grid: Σ_e (W + ½kc²) J_g dV_ref (the
+        chemical energy of a cell: its mass J_g dV_ref times ½kc²)."""
+        cf = self.cell_fields(y)
+        c = y[self.c_slice]
+        dens = cf["W"] + 0.5 * self.p.k * c * c
+        return float(4.0 * math.pi * self.R0**3 * np.sum(dens * cf["J_g"] * self.Vm))
+
+    def semi_discrete_rate(self, y: np.ndarray, load) -> np.ndarray:
+        """dy/dt of the semi-discretisation: the explicit part (with the equilibrium's
+        velocity) plus the implicit nutrient operator."""
+        dy, _ = self.rhs(y, load)
+        _nutrient_apply(np.asarray(y, dtype=float), self.dX, self.Xb, self.Vm,
+                        float(self.p.D), float(self.p.gamma_c), self.R0, dy, 1.0,
+                        np.zeros((_NW, self.N)))
+        return dy
+
     def output_diagnostics(self, y: np.ndarray, load) -> dict[str, float]:
-        """Force-balance errors of the discrete equilibrium: ``force_residual`` = max over
+        """The energy budget (:func:`spheroid.energy.energy_budget`: dE/dt of this
+        grid's discrete energy along the semi-discrete rate; the terms of the identity
+        from the saved fields on the ξ grid, so the residual measures the discretisation
+        and interpolation error) and the force-balance errors of the discrete
+        equilibrium: ``force_residual`` = max over
         the interior nodes of |G_i|/(s_i² Δs)·S ≈ R|∇·σ| [μ], ``traction_error`` =
         |G_N|/a_N = |σ_rr(R) + F_ext| in the discrete sense [μ]."""
+        from ..energy import energy_budget
+
+        out = energy_budget(self, y, load)
         G = self.residual(y, load)
         s = np.concatenate([[0.0], y[self.slices["r"]] / self.R0])
         ds = 0.5 * (s[2:] - s[:-2])
@@ -929,7 +953,9 @@ class QuasiStaticCompressibleModel:
         force = float(np.max(np.abs(G[:-1]) / (s[1:-1] ** 2 * ds))) * S
         a = s[-2]
         area = 0.25 * (3.0 * S * S + 2.0 * a * S - a * a)
-        return {"force_residual": force, "traction_error": float(abs(G[-1]) / area)}
+        out["force_residual"] = force
+        out["traction_error"] = float(abs(G[-1]) / area)
+        return out
 
     def switch_records(self, res, ctx) -> list[dict]:
         """Per load switch at t > 0 (the two saved rows at its time): ``t``,
