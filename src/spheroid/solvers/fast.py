@@ -53,6 +53,7 @@ _sigma_tt = _jit_formula(cm.sigma_tt_incompressible)
 #: the growth law's rates; :func:`_law_kernels` rebinds it per law
 _rates = _jit_formula(paper_rates)
 _gel_traction = _jit_formula(cm.gel_traction)
+_gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
 
 # IEEE arithmetic, division by zero gives inf/nan (see _jit.KERNEL_OPTIONS)
 _jit = numba.njit(cache=True, **KERNEL_OPTIONS)
@@ -62,13 +63,22 @@ _jit_kernel = numba.njit(cache=True, inline="always", **KERNEL_OPTIONS)
 
 
 @_jit
-def _traction(kind, a, b, R):
-    """F_ext(R) of load ``kind`` (free / pressure P_ext = a / gel c_H = a, R_ref = b)."""
+def traction_by_code(kind, a, b, R):
+    """(F_ext(R), F_ext'(R)) of a built-in load by its kernel code (free / pressure
+    P_ext = a / gel c_H = a, R_ref = b): the one traction-by-code of the compiled
+    kernels (both models; the quasi-static ones add their plug-in branch)."""
     if kind == LOAD_PRESSURE:
-        return a
+        return a, 0.0
     if kind == LOAD_GEL:
-        return _gel_traction(R, a, b)
-    return 0.0
+        return _gel_traction(R, a, b), _gel_traction_derivative(R, a, b)
+    return 0.0, 0.0
+
+
+@_jit
+def _traction(kind, a, b, R):
+    """F_ext(R) of load ``kind`` (:func:`traction_by_code`)."""
+    F, _ = traction_by_code(kind, a, b, R)
+    return F
 
 
 @_jit

@@ -42,14 +42,14 @@ from ._jit import content_key
 from .compressible import CompressibleModel
 from .compressible_stiff import ROS2_GAMMA
 from .fast import (
-    LOAD_GEL,
-    LOAD_PRESSURE,
     _jit,
     _jit_formula,
     _jit_kernel,
+    _upwind2,
     max_relative_change,
     max_step_error,
 )
+from .fast import traction_by_code as _traction2
 from .stepping import LoopKernels, no_own_step
 
 __all__ = ["FastCompressibleModel"]
@@ -63,33 +63,16 @@ _normal_stress_average = _jit_formula(cm.normal_stress_average)
 #: the growth law's rates; :func:`_law_kernels` rebinds it per law
 _rates = _jit_formula(paper_rates)
 _jacobian = _jit_formula(cm.elastic_jacobian)
-_gel_traction = _jit_formula(cm.gel_traction)
-_gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
 _stress_gradients = _jit_formula(cc.stress_gradients)
 
 
 @_jit
-def _traction2(kind, a, b, R):
-    """(F_ext(R), F_ext'(R)) of load ``kind`` (free / pressure a / gel c_H = a, R_ref = b)."""
-    if kind == LOAD_PRESSURE:
-        return a, 0.0
-    if kind == LOAD_GEL:
-        return _gel_traction(R, a, b), _gel_traction_derivative(R, a, b)
-    return 0.0, 0.0
-
-
-@_jit
 def _upwind(f, vel, inv_h, i):
-    """Second-order upwind ∂_ξ f at node i (0 at the ends), as :func:`grid.upwind2`."""
-    n = f.size
-    if i == 0 or i == n - 1:
+    """Second-order upwind ∂_ξ f at node i, 0 at the ends (:func:`.fast._upwind2`
+    inside, as :func:`grid.upwind2`)."""
+    if i == 0 or i == f.size - 1:
         return 0.0
-    if vel > 0.0:
-        fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
-        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) * (0.5 * inv_h)
-    if i == n - 2:
-        return (f[n - 1] - f[n - 2]) * inv_h
-    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) * (0.5 * inv_h)
+    return _upwind2(f, vel, inv_h, i)
 
 
 @_jit

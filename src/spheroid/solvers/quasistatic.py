@@ -90,7 +90,15 @@ from ..growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from ._jit import content_key
-from .fast import _jit, _jit_formula, _jit_kernel, _worse
+from .fast import (
+    LOAD_GEL,
+    LOAD_PRESSURE,
+    _jit,
+    _jit_formula,
+    _jit_kernel,
+    _worse,
+    traction_by_code,
+)
 from .grid import make_grid
 from .stepping import PLUGIN_CODE, LoopKernels, no_own_step
 
@@ -102,12 +110,9 @@ _first_invariant = _jit_formula(cm.first_invariant)
 _normal_stress_average = _jit_formula(cm.normal_stress_average)
 _jacobian = _jit_formula(cm.elastic_jacobian)
 _stress_gradients = _jit_formula(cc.stress_gradients)
-_gel_traction = _jit_formula(cm.gel_traction)
-_gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
 #: the growth law's rates; rebound per law
 _rates = _jit_formula(paper_rates)
 
-LOAD_FREE, LOAD_PRESSURE, LOAD_GEL = 0, 1, 2
 #: Newton: iteration budget and the relative step size that ends it (after a step of
 #: relative size d the error is O(d^2): 1e-10 leaves it at round-off)
 NEWTON_MAX_ITER = 50
@@ -148,18 +153,13 @@ def _traction2(load, R):
     pressure a, gel c_H = a and R_ref = b, or the plug-in's traction of θ (its derivative
     by a central difference)."""
     kind = int(load[0])
-    if kind == LOAD_PRESSURE:
-        return load[1], 0.0
-    if kind == LOAD_GEL:
-        return _gel_traction(R, load[1], load[2]), _gel_traction_derivative(R, load[1],
-                                                                            load[2])
     if kind >= PLUGIN_CODE:
         theta = load[3:]
         d = 1e-6 * R
         return (_plugin_traction(R, 0.0, theta),
                 (_plugin_traction(R + d, 0.0, theta) - _plugin_traction(R - d, 0.0, theta))
                 / (2.0 * d))
-    return 0.0, 0.0
+    return traction_by_code(kind, load[1], load[2], R)
 
 
 # ---------------------------------------------------------------- layout
