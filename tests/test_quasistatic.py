@@ -181,3 +181,22 @@ def test_energy_identity_converges_away_from_t0():
     ref = sp.simulate(P, Gel(0.34), 50.0, 10.0, output_interval=5.0,
                       options=SolverOptions(N=40, diagnostics=True))
     assert np.allclose(E, ref.diagnostics["E"], rtol=2e-3)
+
+
+@pytest.mark.parametrize("load,T", [(Gel(0.87), 200.0), (Pressure(1.0), 600.0)],
+                         ids=["gel-1%", "P1.0"])
+def test_long_time_equilibria_agree_with_the_shooting(load, T):
+    """An independent check: R(T) Richardson-extrapolated in N (50, 100) against the
+    shooting equilibria of spheroid.equilibrium (N = 1000/2000, extrapolated)."""
+    from spheroid.equilibrium import equilibrium_radius
+
+    R = []
+    for N in (50, 100):
+        s = sp.simulate(P, load, 100.0, T, output_interval=T / 4,
+                        options=QS.replace(N=N, dt_max=0.5, rtol=1e-4))
+        assert s.ok and abs(s.R[-1] / s.R[-2] - 1.0) < 1e-9
+        R.append(s.R[-1])
+    R_sim = R[1] + (R[1] - R[0]) / 3.0
+    R1 = equilibrium_radius(P, load, 100.0, N=1000).R_eq
+    R2 = equilibrium_radius(P, load, 100.0, N=2000).R_eq
+    assert abs(R_sim / (R2 + (R2 - R1) / 3.0) - 1.0) < 1e-6
