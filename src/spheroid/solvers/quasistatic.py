@@ -918,13 +918,17 @@ class QuasiStaticCompressibleModel:
             out["v"][j] = np.interp(xi, r / r[-1], vel)
         return out
 
-    def discrete_energy(self, y: np.ndarray) -> float:
-        """E = E_w + E_c [μ·µm³] of the material grid: Σ_e (W + ½kc²) J_g dV_ref (the
-        chemical energy of a cell: its mass J_g dV_ref times ½kc²)."""
+    def discrete_energy_parts(self, y: np.ndarray) -> tuple[float, float]:
+        """(E_w, E_c) [μ·µm³] of the material grid: Σ_e W J_g dV_ref and Σ_e ½kc² J_g
+        dV_ref (the chemical energy of a cell: its mass J_g dV_ref times ½kc²)."""
         cf = self.cell_fields(y)
         c = y[self.c_slice]
-        dens = cf["W"] + 0.5 * self.p.k * c * c
-        return float(4.0 * math.pi * self.R0**3 * np.sum(dens * cf["J_g"] * self.Vm))
+        vol = 4.0 * math.pi * self.R0**3 * cf["J_g"] * self.Vm
+        return float(np.sum(cf["W"] * vol)), float(np.sum(0.5 * self.p.k * c * c * vol))
+
+    def discrete_energy(self, y: np.ndarray) -> float:
+        """E = E_w + E_c of :meth:`discrete_energy_parts`."""
+        return sum(self.discrete_energy_parts(y))
 
     def semi_discrete_rate(self, y: np.ndarray, load) -> np.ndarray:
         """dy/dt of the semi-discretisation: the explicit part (with the equilibrium's
@@ -946,6 +950,9 @@ class QuasiStaticCompressibleModel:
         from ..energy import energy_budget
 
         out = energy_budget(self, y, load)
+        # E of the discrete energy whose rate dE_dt is (not the saved fields' quadrature)
+        out["E_w"], out["E_c"] = self.discrete_energy_parts(y)
+        out["E"] = out["E_w"] + out["E_c"]
         G = self.residual(y, load)
         s = np.concatenate([[0.0], y[self.slices["r"]] / self.R0])
         ds = 0.5 * (s[2:] - s[:-2])
@@ -990,8 +997,7 @@ class QuasiStaticCompressibleModel:
 
     def elastic_energy(self, y: np.ndarray) -> float:
         """E_w = Σ W J_g dV_ref [μ·µm³] of the discrete energy."""
-        cf = self.cell_fields(y)
-        return float(4.0 * math.pi * self.R0**3 * np.sum(cf["W"] * cf["J_g"] * self.Vm))
+        return self.discrete_energy_parts(y)[0]
 
 
 def equilibrium_residual(model, y, load):
