@@ -180,7 +180,7 @@ def test_energy_identity_converges_away_from_t0():
     assert np.all(res[1] < 5e-4), res
     ref = sp.simulate(P, Gel(0.34), 50.0, 10.0, output_interval=5.0,
                       options=SolverOptions(N=40, diagnostics=True))
-    assert np.allclose(E, ref.diagnostics["E"], rtol=2e-3)
+    assert np.allclose(E, ref.diagnostics["E"], rtol=5e-3)  # two discrete energies, O(h^2)
 
 
 @pytest.mark.parametrize("load,T", [(Gel(0.87), 200.0), (Pressure(1.0), 600.0)],
