@@ -238,3 +238,9 @@ def test_entry_point_plugin_is_found(monkeypatch, user_module):
     monkeypatch.setattr(sc, "_LOAD_REGISTRY", dict(sc._LOAD_REGISTRY))
     assert "user-ring" in load_kinds()
     assert make_load("user-ring", kappa=1.0).traction(100.0) > 0.0
+
+
+def test_spheroid_info_lists_the_loads(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    assert "loads ([load] kind = NAME" in out and "capsule:" in out and "mu_c=10" in out

@@ -202,6 +202,7 @@ def _info_overview() -> None:
         conds = "; ".join(f"{c}: {_describe_load(ld)}" for c, ld in ps.loads.items())
         print(f"  {name} ({ps.model})\n    conditions: {conds}")
     _info_growth_laws()
+    _info_loads()
     configs = bundled_configs()
     for kind, usage in (("run", "spheroid run NAME --out DIR"),
                         ("equilibrium", "spheroid equilibrium NAME --out DIR"),
@@ -224,6 +225,20 @@ def _info_growth_laws() -> None:
         pars = ", ".join(f"{p.name}={p.default:g} [{p.unit}]" for p in law.parameters)
         print(f"  {name}: {law.description}; models: {', '.join(law.models)}"
               + (f"; parameters: {pars}" if pars else ""))
+
+
+def _info_loads() -> None:
+    from ..scenarios import BUILTIN_LOADS, load_kinds, load_plugin
+
+    print("\nloads ([load] kind = NAME with its parameters; or an import path "
+          "'module:NAME'):")
+    print(f"  built-in: {', '.join(BUILTIN_LOADS)}")
+    for name in load_kinds():
+        if name in BUILTIN_LOADS:
+            continue
+        plugin = load_plugin(name)
+        pars = ", ".join(f"{p.name}={p.default:g} [{p.unit}]" for p in plugin.parameters)
+        print(f"  {name}: {plugin.description}" + (f"; parameters: {pars}" if pars else ""))
 
 
 def _info_parameter_set(name: str) -> None:
