@@ -104,8 +104,10 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                   unit="µm", default=REQUIRED, allowed="> 0"),
     },
     "load": {
-        "kind": Key("string", "the load", default="required unless condition",
-                    allowed='"free" | "pressure" | "gel"'),
+        "kind": Key("string", "the load; a plug-in load (e.g. \"capsule\", or "
+                    "\"module:NAME\") takes its declared parameters as further keys "
+                    "(`spheroid info` lists them)", default="required unless condition",
+                    allowed='"free" | "pressure" | "gel" | a plug-in load'),
         "P_ext": Key("float", "applied compressive pressure, σ_rr(R) = −P_ext (kind = "
                      "\"pressure\"; the paper's 500/2000/5000 Pa are fitted values, see "
                      "Theory)", unit="μ", default="required for a pressure", allowed=">= 0"),
@@ -127,7 +129,8 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "t": Key("float", "time at which this step's load starts; the first step at t = 0",
                  unit="day", default=REQUIRED, allowed="increasing"),
         "kind": Key("string", "the step's load, with its keys P_ext / c_H / R_ref as in "
-                    "[load]; or condition", allowed='"free" | "pressure" | "gel"'),
+                    "[load]; or condition",
+                    allowed='"free" | "pressure" | "gel" | a plug-in load'),
     },
     "time": {
         "t_end": Key("float", "end time", unit="day", default=REQUIRED, allowed="> 0"),
