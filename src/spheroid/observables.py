@@ -414,9 +414,9 @@ def get_observable(name: str | Observable) -> Observable:
         raise ParameterError(f"observable must be a name (str) or an Observable, got "
                              f"{type(name).__name__}")
     if ":" in name:
-        from .growth.base import _import_object
+        from .growth.base import import_path_object
 
-        return register_observable(_as_observable(_import_object(name, "observable"), name),
+        return register_observable(_as_observable(import_path_object(name, "observable"), name),
                                    replace=True)
     _load_entry_points()
     if name not in _REGISTRY:

@@ -65,6 +65,7 @@ __all__ = [
     "growth_laws",
     "ENTRY_POINT_GROUP",
     "import_growth_law",
+    "import_path_object",
 ]
 
 #: order of the entries of the ``tumour`` array passed to :attr:`GrowthLaw.rates`
@@ -274,7 +275,7 @@ def _as_law(obj: Any, where: str) -> GrowthLaw:
                          "spheroid.growth.GrowthLaw (or a function returning one)")
 
 
-def _import_object(path: str, what: str = "growth law", *,
+def import_path_object(path: str, what: str = "growth law", *,
                    allow_import: bool | None = None) -> Any:
     """The object named by an import path ``"package.module:NAME"`` (``NAME`` may be
     dotted), for every ``module:NAME`` plug-in kind (growth laws, loads, observables):
@@ -299,7 +300,7 @@ def import_growth_law(path: str, *, allow_import: bool | None = None) -> GrowthL
     imported is imported only when allowed (``--allow-import``, ``SPHEROID_ALLOW_IMPORT``,
     or ``allow_import=True`` from Python).
     """
-    law = _as_law(_import_object(path, "growth law", allow_import=allow_import), path)
+    law = _as_law(import_path_object(path, "growth law", allow_import=allow_import), path)
     return register_growth_law(law, replace=True)
 
 
