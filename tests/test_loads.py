@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import textwrap
 
 import numpy as np
@@ -141,6 +142,10 @@ def user_module(tmp_path, monkeypatch):
     mod = tmp_path / "user_loads_mod.py"
     mod.write_text(USER_MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
+    # no import allowed yet in this process (the policy of spheroid.plugins); an allowed
+    # import extends the allow list of the process, restored after the test
+    monkeypatch.setenv("SPHEROID_ALLOW_IMPORT", "")
+    monkeypatch.delitem(sys.modules, "user_loads_mod", raising=False)
     return "user_loads_mod:RING"
 
 
@@ -164,7 +169,9 @@ def test_user_load_runs_through_spheroid_run(tmp_path, user_module):
         output_interval = 2.0
         """))
     out = tmp_path / "out"
-    assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 0
+    # a configuration names Python code: it runs only when that is allowed
+    assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 2
+    assert main(["run", str(cfg), "--out", str(out), "--quiet", "--allow-import"]) == 0
     rows = (out / "radius.csv").read_text().splitlines()[1:]
     R_end = float(rows[-1].split(",")[1])
     free = sp.simulate(P, sp.Free(), 75.0, 10.0, options=sp.SolverOptions())
@@ -177,6 +184,9 @@ def test_user_load_runs_through_spheroid_run(tmp_path, user_module):
 
 def test_user_load_runs_through_spheroid_fit(tmp_path, user_module):
     """A curve simulated under the user's load at kappa = 0.8; the fit of kappa finds it."""
+    import importlib
+
+    importlib.import_module("user_loads_mod")  # the user's script imports the module
     load = load_plugin(user_module)(kappa=0.8, R_s=90.0)
     t = np.arange(0.0, 11.0, 2.0)
     sol = sp.simulate(P, load, 75.0, 10.0, t_eval=t, options=sp.SolverOptions(N=40))
@@ -208,7 +218,8 @@ def test_user_load_runs_through_spheroid_fit(tmp_path, user_module):
         load = {{ kind = "{user_module}", kappa = "kappa", R_s = 90.0 }}
         """))
     out = tmp_path / "fout"
-    code = main(["fit", str(cfg), "--out", str(out), "--workers", "1", "--quiet"])
+    code = main(["fit", str(cfg), "--out", str(out), "--workers", "1", "--quiet",
+                 "--allow-import"])
     assert code == 0
     import tomllib
 
@@ -228,7 +239,8 @@ def test_entry_point_plugin_is_found(monkeypatch, user_module):
         name, value = "ring", user_module
 
         def load(self):
-            return sc.import_path_object(user_module, "load")
+            # an installed entry point is imported without the import-path policy
+            return sc.import_path_object(user_module, "load", allow_import=True)
 
     def fake(group=None, **kw):
         return [EP()] if group == sc.LOAD_ENTRY_POINT_GROUP else []
