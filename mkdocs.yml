@@ -73,6 +73,7 @@ nav:
   - User guide:
       - Calibration (spheroid fit): fitting.md
       - Posterior inference (spheroid infer): inference.md
+      - Which experiment next (spheroid design, sensitivity): design.md
       - Growth laws: growth-laws.md
       - Sweeps at scale (spheroid sweep): sweeps.md
       - Equilibrium radii: equilibrium.md
