@@ -73,6 +73,7 @@ nav:
   - User guide:
       - Calibration (spheroid fit): fitting.md
       - Posterior inference (spheroid infer): inference.md
+      - Which experiment next (spheroid design, sensitivity): design.md
       - Growth laws: growth-laws.md
       - Structure (beyond the radius): structure.md
       - Sweeps at scale (spheroid sweep): sweeps.md
