@@ -87,3 +87,31 @@ def test_a_prior_needs_a_stated_noise_level(tmp_path):
     with pytest.raises(ConfigError, match="give a number"):
         run_design(load_fit_config(tmp_path / "d.toml"), tmp_path / "o", workers=1,
                    progress=False)
+
+
+def test_a_candidate_may_measure_a_structure_observable():
+    """The design's observable helper is the observables' registry: a structure
+    observable with its threshold taken from the point's values, the radius from the
+    trace; an unknown name is refused with the registered ones."""
+    import numpy as np
+
+    import spheroid as sp
+    from spheroid.design._observables import _observe
+    from spheroid.observables import get_observable
+
+    (c,) = candidates_from({"candidate": [{"load": {"kind": "free"},
+                                           "observable": "necrotic_fraction",
+                                           "noise": {"kind": "absolute", "sigma": 0.05}}]},
+                           [2.0, 6.0], 150.0)
+    e = c.experiment
+    assert e.observable == "necrotic_fraction"
+    par = sp.parameter_set("table1-incompressible").parameters
+    sol = sp.simulate(par, sp.Free(), 150.0, 6.0, t_eval=list(e.times),
+                      output_interval=None)
+    got = _observe(sol, e.observable, e.times, {"c_n": 0.6, "eta": 1.0})
+    want = get_observable("necrotic_fraction").evaluate(sol, e.times, {"c_n": 0.6})
+    np.testing.assert_array_equal(got, want)
+    assert not np.array_equal(got, _observe(sol, e.observable, e.times, {}))  # c_n used
+    np.testing.assert_allclose(_observe(sol, "radius", e.times), sol.radius_at(e.times))
+    with pytest.raises(ConfigError, match="not available.*necrotic_fraction"):
+        _observe(sol, "necrosis", e.times)

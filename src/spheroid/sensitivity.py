@@ -241,7 +241,7 @@ def _box(config, problem, s, names) -> tuple[list[tuple[float, float]], list[boo
 
 
 def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
-                    scheduler: str | None = None, progress: bool = True,
+                    scheduler=None, progress: bool = True,
                     figures: bool = True, **overrides) -> dict[str, Any]:
     """Sobol indices (or Morris screening) of every data point's radius of ``config``'s
     first stage to its free parameters; writes ``out`` (see the module docstring)."""
@@ -342,7 +342,7 @@ class _TargetTask:
                         "Y": Y}
             if sol.status not in OK_STATUSES:
                 return {"status": sol.status, "message": sol.message, "Y": Y}
-            Y[start:start + n] = _observe(sol, e.observable, e.times)
+            Y[start:start + n] = _observe(sol, e.observable, e.times, values)
             start += n
         return {"status": "success", "message": "", "Y": Y}
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import ConfigError
+from ._scheduler import add_scheduler_arguments, scheduler_session
 
 __all__ = ["add_parser"]
 
@@ -28,8 +29,7 @@ def add_parser(subparsers) -> None:
                    help="comma-separated parameters of interest (overrides [design])")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: all CPU cores; 1 = serial)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address (tcp://host:port)")
+    add_scheduler_arguments(p, chunk=False)
     p.add_argument("--overwrite", action="store_true", help="replace earlier results")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -50,8 +50,9 @@ def _cmd(args: argparse.Namespace) -> int:
             "posterior": str(Path(args.posterior).resolve()) if args.posterior else None,
             "interest": [s.strip() for s in args.interest.split(",") if s.strip()]
             if args.interest else None}
-    with prepare_output(args.out, overwrite=args.overwrite, kind="design") as folder:
-        s = run_design(config, folder.path, workers=args.workers, scheduler=args.scheduler,
+    with prepare_output(args.out, overwrite=args.overwrite, kind="design") as folder, \
+            scheduler_session(args, args.config, quiet=args.quiet) as dask_ex:
+        s = run_design(config, folder.path, workers=args.workers, scheduler=dask_ex,
                        progress=not args.quiet, figures=not args.no_figures, **over)
     print(f"{s['name']}: {len(s['candidates'])} candidates, {s['draws_simulated']} draws "
           f"of the {s['knowledge']}; interest {', '.join(s['interest'])}; "

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import ConfigError
+from ._scheduler import add_scheduler_arguments, scheduler_session
 
 __all__ = ["add_parser"]
 
@@ -34,8 +35,7 @@ def add_parser(subparsers) -> None:
                    "prior box")
     p.add_argument("--workers", type=int, default=None,
                    help="processes (default: all CPU cores; 1 = serial)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="Dask scheduler address (tcp://host:port)")
+    add_scheduler_arguments(p, chunk=False)
     p.add_argument("--overwrite", action="store_true", help="replace earlier results")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -57,9 +57,10 @@ def _cmd(args: argparse.Namespace) -> int:
     over = {"method": args.method, "samples": args.samples}
     if args.posterior:
         over.update(over="posterior", posterior=str(Path(args.posterior).resolve()))
-    with prepare_output(args.out, overwrite=args.overwrite, kind="sensitivity") as folder:
+    with prepare_output(args.out, overwrite=args.overwrite, kind="sensitivity") as folder, \
+            scheduler_session(args, args.config, quiet=args.quiet) as dask_ex:
         s = run_sensitivity(config, folder.path, workers=args.workers,
-                            scheduler=args.scheduler, progress=not args.quiet,
+                            scheduler=dask_ex, progress=not args.quiet,
                             figures=not args.no_figures, **over)
     key = "mean_ST" if s["method"] == "sobol" else "mean_mu_star"
     print(f"{s['name']}: {s['method']} over {', '.join(s['parameters'])} ({s['box_kind']}); "

@@ -1,10 +1,11 @@
 """Observables of a simulated experiment, through one private helper.
 
-:func:`_observe` maps ``(solution, observable name, times) -> values``. It supports the
-radius today (``Solution.radius_at``); the observables of :mod:`spheroid.observables`
-(inhibited / necrotic radius, profile values, with their own units and parameters) are to
-be routed through this one function (``get_observable(name).evaluate``), so that
-``spheroid design`` and ``spheroid sensitivity`` gain them without other changes.
+:func:`_observe` maps ``(solution, observable name, times, values) -> values``: the
+radius from the per-step trace (``Solution.radius_at``), every other observable of
+:mod:`spheroid.observables` (inhibited / necrotic radius and fraction, profile values)
+through ``get_observable(name).evaluate`` with its observation parameters (e.g. the
+thresholds ``c_i``, ``c_n``) taken from the point's values (sampled or fixed) or their
+defaults. ``spheroid design`` and ``spheroid sensitivity`` both go through it.
 
 :class:`Experiment` is one simulated condition (a load or protocol, an initial radius,
 observation times, an observable) and :class:`ExperimentTask` the sweep-engine task that
@@ -25,19 +26,46 @@ from ..status import OK_STATUSES
 
 __all__ = ["OBSERVABLES", "Experiment", "ExperimentTask"]
 
-#: observable -> (unit, meaning); radius only until spheroid.observables is merged
-OBSERVABLES = {"radius": ("um", "tumour radius R(t)")}
+
+
+class _Observables:
+    """The registered observables (:func:`spheroid.observables.observables`), read when
+    asked so that plug-ins registered later are included."""
+
+    def _names(self) -> list[str]:
+        from ..observables import observables
+
+        return observables()
+
+    def __contains__(self, name) -> bool:
+        return name in self._names()
+
+    def __iter__(self):
+        return iter(self._names())
+
+
+#: the observables an experiment may name
+OBSERVABLES = _Observables()
 LOAD_KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",)}
 SWITCH_KEYS = ("release", "apply")
 
 
-def _observe(solution, name: str, times) -> np.ndarray:
+def _observe(solution, name: str, times, values: Mapping[str, float] | None = None
+             ) -> np.ndarray:
     """Values of observable ``name`` of ``solution`` at ``times`` [day] (NaN where the
-    run failed before; the radius is 0 after the tumour vanished)."""
+    run failed before; the radius is 0 after the tumour vanished); ``values`` holds the
+    observation parameters of a structure observable (defaults where absent)."""
     if name not in OBSERVABLES:
         raise ConfigError(f"observable {name!r} is not available; available: "
                           f"{', '.join(OBSERVABLES)}")
     times = np.asarray(times, dtype=float)
+    if name != "radius":
+        from ..observables import get_observable
+
+        obs = get_observable(name)
+        params = {p.name: float(values[p.name]) for p in obs.parameters
+                  if values is not None and p.name in values}
+        return np.asarray(obs.evaluate(solution, times, params), dtype=float)
     out = np.asarray(solution.radius_at(times), dtype=float)
     if solution.status == "vanished" and solution.t.size:
         out = np.where(times > float(solution.t[-1]) + 1e-9, 0.0, out)
@@ -203,7 +231,7 @@ class ExperimentTask:
                 if sol.status not in OK_STATUSES:
                     status, message = sol.status, f"{e.describe()}: {sol.message}"
                     break
-                Y[start:start + n] = _observe(sol, e.observable, e.times)
+                Y[start:start + n] = _observe(sol, e.observable, e.times, values)
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 status, message = "error", f"{e.describe()}: {type(exc).__name__}: {exc}"
                 break
@@ -214,16 +242,20 @@ class ExperimentTask:
 
 
 def run_points(task: ExperimentTask, names: Sequence[str], X: np.ndarray, store, *,
-               workers: int | None = None, scheduler: str | None = None,
+               workers: int | None = None, scheduler=None,
                progress: bool = True, attrs: Mapping[str, str] | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
     """``task`` at every row of ``X`` (columns ``names``) on the sweep engine, into the
-    resumable store ``store``; returns ``(Y (rows, outputs), ok (rows,))``."""
+    resumable store ``store``; returns ``(Y (rows, outputs), ok (rows,))``.
+    ``scheduler`` is a Dask scheduler address or an opened executor (the command line's
+    ``--scheduler``, e.g. a SLURM cluster it started)."""
     from ..sweeps import from_list, open_results, run_sweep
 
     X = np.asarray(X, dtype=float)
     design = from_list({n: X[:, j].tolist() for j, n in enumerate(names)})
-    if scheduler is not None:
+    if scheduler is not None and not isinstance(scheduler, str):
+        executor, n, scheduler = scheduler, workers, None
+    elif scheduler is not None:
         executor, n = "dask", workers
     else:
         from ..fitting.search import default_workers

@@ -213,7 +213,7 @@ def _knowledge(config, s, problem, priors):
 
 
 def run_design(config, out: str | Path, *, workers: int | None = None,
-               scheduler: str | None = None, progress: bool = True, figures: bool = True,
+               scheduler=None, progress: bool = True, figures: bool = True,
                **overrides) -> dict[str, Any]:
     """Rank the ``[design]`` candidates of ``config`` by expected information gain and
     write the results to ``out`` (module docstring). Returns the design.json content."""
