@@ -4,7 +4,7 @@ Data: a free and a 0.7 % gel curve at the Helmlinger times, simulated with
 eta = 0.8, k = 2.5, gamma_c = 0.8, L = 65, c_H = 0.32 (beta = 0) and 3 % relative noise.
 Five parameters are fitted and profiled. Run from the repository root:
 
-    python docs/inference/synthetic_profile.py docs/inference [SEED]
+    python tools/synthetic_profile.py docs/inference [SEED]
 
 (the page shows seed 2024, the default).
 """
