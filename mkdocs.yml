@@ -82,6 +82,7 @@ nav:
       - Axisymmetric growth: axisymmetric.md
       - The compressible model: compressible.md
       - Loads and plug-in loads: loads.md
+      - Extending spheroid: extending.md
   - Theory: theory.md
   - Configuration reference: reference/configuration.md
   - Gallery (the paper's figures): gallery.md
