@@ -95,3 +95,26 @@ def test_no_negative_radius_or_nan_field_at_any_pressure(P, model):
                           options=sp.SolverOptions(N=20))
     assert sol.status in ("success", "vanished", "breakdown", "solve_failed"), sol.message
     _assert_clean(sol)
+
+
+def test_a_step_bound_below_an_integer_number_of_sub_steps_ends_the_run():
+    """A point of the gel fit's prior box where the velocity blows up (max|v| ~ 1e18
+    um/day at t = 26.4 day): the CFL bound asks for ~4e19 sub-steps of the output
+    interval, more than an int64 holds. The compiled loop turned that count into 1 and
+    retried the whole interval for ever; it must end in a breakdown, as the same loop run
+    by Python does (run in a subprocess so that a regression fails instead of hanging)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import spheroid as sp\n"
+        "p = sp.Parameters(eta=5.745740609602635, k=20.981153932730116, "
+        "gamma_c=0.7550418598744795, D=70.98323588265929**2, beta=0.25595070832114775)\n"
+        "sol = sp.simulate(p, sp.Gel(c_H=0.03202276237053459), 50.0, 40.0, "
+        "options=sp.SolverOptions(N=25, dt_max=0.2))\n"
+        "print(sol.status, sol.t[-1])\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=180)
+    status, t_last = out.stdout.split()
+    assert status == "breakdown", out.stdout + out.stderr
+    assert 25.9 < float(t_last) < 26.4  # the last saved day before the failure at 26.36

@@ -335,8 +335,11 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 dt_allowed = min(min(dt_max, dt_cfl), stiff_factor * dt_stiff) * shrink
                 if controlled:
                     dt_allowed = min(dt_allowed, dt_acc)
-                n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
-                dt = remaining / n_sub
+                if dt_allowed * 1e12 >= remaining:
+                    n_sub = max(1, math.ceil(remaining / dt_allowed - 1e-9))
+                    dt = remaining / n_sub
+                else:  # (also 0 or NaN) more sub-steps than an integer holds: the bound
+                    dt = dt_allowed  # itself, below the floor, so the step ends the run
             # --- one step
             ok2 = True
             if scheme == SCHEME_OWN:  # a whole step by the model (e.g. linearly implicit)
@@ -377,7 +380,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                         fac = max(0.2, 0.9 / math.sqrt(err))
                     dt_acc = dt * fac
                     n_rejected += 1
-                    if dt_acc < dt_floor:
+                    if not dt_acc >= dt_floor:  # (also NaN)
                         info[I_T] = t + dt
                         info[I_DT] = dt
                         info[I_R] = y[size - 1]
@@ -390,7 +393,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                     continue
                 dt_acc = dt * min(2.0, 0.9 / math.sqrt(err)) if err > 0.0 else 2.0 * dt
             if code != -1:
-                if fixed_dt > 0.0 or dt * 0.5 < dt_floor:
+                if fixed_dt > 0.0 or not dt * 0.5 >= dt_floor:  # (also NaN)
                     info[I_T] = t + dt
                     info[I_DT] = dt
                     info[I_R] = y[size - 1]
