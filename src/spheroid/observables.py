@@ -373,18 +373,10 @@ def _load_entry_points() -> None:
     if _ENTRY_POINTS_LOADED:
         return
     _ENTRY_POINTS_LOADED = True
-    from importlib.metadata import entry_points
+    from .plugins import load_entry_points
 
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            obs = _as_observable(ep.load(), f"entry point {ep.name} = {ep.value}")
-        except Exception as exc:  # noqa: BLE001 -- a broken plug-in must not hide the rest
-            import warnings
-
-            warnings.warn(f"observable entry point {ep.name!r} ({ep.value}) could not be "
-                          f"loaded and is skipped: {exc}", stacklevel=2)
-            continue
-        register_observable(obs, replace=True)
+    load_entry_points(ENTRY_POINT_GROUP, "observable", lambda obj, where: register_observable(
+        _as_observable(obj, where), replace=True))
 
 
 def _as_observable(obj: Any, where: str) -> Observable:

@@ -33,12 +33,13 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+from collections.abc import Callable
 from typing import Any
 
 from .errors import ConfigError
 
 __all__ = ["import_plugin", "import_allowed", "allow_imports", "ENV_VAR",
-           "strip_current_folder"]
+           "strip_current_folder", "load_entry_points"]
 
 #: the environment variable of the allow list
 ENV_VAR = "SPHEROID_ALLOW_IMPORT"
@@ -141,3 +142,21 @@ def import_plugin(spec: str, *, kind: str, allow_import: bool | None = None) -> 
         sys.stderr.write(f"spheroid: imported {kind} {attr!r} from module {module!r} "
                          f"({where})\n")
     return obj
+
+
+def load_entry_points(group: str, kind: str, register: Callable[[Any, str], Any]) -> None:
+    """Hand every installed plug-in of the entry-point ``group`` to
+    ``register(obj, where)`` (``where`` names the entry point for messages). Installing a
+    package was the explicit step, so no import policy applies; a plug-in that cannot be
+    loaded or registered is skipped with a warning naming it, and does not hide the
+    others. The one loader of the entry points of every plug-in kind (growth laws, loads,
+    observables)."""
+    import warnings
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=group):
+        try:
+            register(ep.load(), f"entry point {ep.name} = {ep.value}")
+        except Exception as exc:  # noqa: BLE001 -- a broken plug-in must not hide the rest
+            warnings.warn(f"{kind} entry point {ep.name!r} ({ep.value}) could not be "
+                          f"loaded and is skipped: {exc}", stacklevel=3)

@@ -319,16 +319,10 @@ def _load_entry_points() -> None:
     if _LOAD_ENTRY_POINTS_LOADED:
         return
     _LOAD_ENTRY_POINTS_LOADED = True
-    from importlib.metadata import entry_points
+    from .plugins import load_entry_points
 
-    for ep in entry_points(group=LOAD_ENTRY_POINT_GROUP):
-        try:
-            register_load(_as_plugin(ep.load(), f"entry point {ep.name}"), replace=True)
-        except Exception as exc:  # noqa: BLE001 -- a broken plug-in must not hide the rest
-            import warnings
-
-            warnings.warn(f"load entry point {ep.name!r} ({ep.value}) could not be loaded "
-                          f"and is skipped: {exc}", stacklevel=2)
+    load_entry_points(LOAD_ENTRY_POINT_GROUP, "load", lambda obj, where: register_load(
+        _as_plugin(obj, where), replace=True))
 
 
 def load_kinds() -> list[str]:
