@@ -1,7 +1,7 @@
 """Figure long-time.png of the structure page: the best fits of the paper's law and of
 greenspan (docs/structure/best-fits.json, written from the summary.json of the bundled
 983b fits) run on to day 100 for the 10000-cell spheroids, against the medians of the
-data. Run from the repository root:  python docs/structure/long_time.py
+data. Run from the repository root:  python tools/structure_long_time.py
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import spheroid as sp  # noqa: E402
 from spheroid.data.structure import load_structure_dataset  # noqa: E402
 from spheroid.solvers.options import SolverOptions  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[1] / "docs" / "structure"
 LAW = {"paper": "paper", "greenspan": "greenspan"}
 
 
