@@ -243,8 +243,8 @@ def test_installed_entry_points_register_laws_and_a_broken_one_is_skipped(monkey
            EP("broken", "pkg:nope", ImportError("no module named pkg"))]
     monkeypatch.setattr(md, "entry_points",
                         lambda group=None: eps if group == base.ENTRY_POINT_GROUP else [])
-    monkeypatch.setattr(base, "_ENTRY_POINTS_LOADED", False)
-    monkeypatch.setattr(base, "_REGISTRY", dict(base._REGISTRY))
+    monkeypatch.setattr(base._LAWS, "loaded", False)
+    monkeypatch.setattr(base._LAWS, "entries", dict(base._LAWS.entries))
     with pytest.warns(UserWarning, match="'broken'.*skipped"):
         names = growth_laws()
     assert "ep-law" in names and "broken" not in names

@@ -234,20 +234,21 @@ def test_entry_point_plugin_is_found(monkeypatch, user_module):
     import importlib.metadata as md
 
     import spheroid.scenarios as sc
+    from spheroid.plugins import import_plugin
 
     class EP:
         name, value = "ring", user_module
 
         def load(self):
             # an installed entry point is imported without the import-path policy
-            return sc.import_path_object(user_module, "load", allow_import=True)
+            return import_plugin(user_module, kind="load", allow_import=True)
 
     def fake(group=None, **kw):
         return [EP()] if group == sc.LOAD_ENTRY_POINT_GROUP else []
 
     monkeypatch.setattr(md, "entry_points", fake)
-    monkeypatch.setattr(sc, "_LOAD_ENTRY_POINTS_LOADED", False)
-    monkeypatch.setattr(sc, "_LOAD_REGISTRY", dict(sc._LOAD_REGISTRY))
+    monkeypatch.setattr(sc._LOADS, "loaded", False)
+    monkeypatch.setattr(sc._LOADS, "entries", dict(sc._LOADS.entries))
     assert "user-ring" in load_kinds()
     assert make_load("user-ring", kappa=1.0).traction(100.0) > 0.0
 

@@ -81,6 +81,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .growth.base import LawParameter
+from .plugins import Registry
 
 __all__ = ["Observable", "ObservationParameter", "register_observable", "get_observable",
            "observables", "ENTRY_POINT_GROUP", "threshold_radius", "profile_value",
@@ -317,20 +318,12 @@ def _profile(name: str):
     return compute
 
 
-_REGISTRY: dict[str, Observable] = {}
-_ENTRY_POINTS_LOADED = False
+_OBSERVABLES = Registry("observable", Observable, ENTRY_POINT_GROUP)
 
 
 def register_observable(obs: Observable, *, replace: bool = False) -> Observable:
     """Add ``obs`` to the registry (``replace=True`` to overwrite one of that name)."""
-    if not isinstance(obs, Observable):
-        raise ParameterError(f"register_observable expects an Observable, got "
-                             f"{type(obs).__name__}")
-    if obs.name in _REGISTRY and not replace and _REGISTRY[obs.name] is not obs:
-        raise ParameterError(f"an observable named {obs.name!r} is already registered; "
-                             "pass replace=True to overwrite it")
-    _REGISTRY[obs.name] = obs
-    return obs
+    return _OBSERVABLES.register(obs, replace=replace)
 
 
 _BUILTINS = (
@@ -368,55 +361,12 @@ for _o in _BUILTINS:
     register_observable(_o)
 
 
-def _load_entry_points() -> None:
-    global _ENTRY_POINTS_LOADED
-    if _ENTRY_POINTS_LOADED:
-        return
-    _ENTRY_POINTS_LOADED = True
-    from .plugins import load_entry_points
-
-    load_entry_points(ENTRY_POINT_GROUP, "observable", lambda obj, where: register_observable(
-        _as_observable(obj, where), replace=True))
-
-
-def _as_observable(obj: Any, where: str) -> Observable:
-    if isinstance(obj, Observable):
-        return obj
-    if callable(obj):
-        made = obj()
-        if isinstance(made, Observable):
-            return made
-        obj = made
-    raise ParameterError(f"observable {where!r} is a {type(obj).__name__}, not a "
-                         "spheroid.observables.Observable (or a function returning one)")
-
-
 def observables() -> list[str]:
     """Names of the registered observables (built-in and plug-in)."""
-    _load_entry_points()
-    return sorted(_REGISTRY)
+    return _OBSERVABLES.names()
 
 
 def get_observable(name: str | Observable) -> Observable:
     """The registered observable ``name`` (an :class:`Observable` is returned as it is);
-    ``"package.module:NAME"`` imports it with the growth-law import resolver."""
-    if isinstance(name, Observable):
-        return name
-    if not isinstance(name, str):
-        raise ParameterError(f"observable must be a name (str) or an Observable, got "
-                             f"{type(name).__name__}")
-    if ":" in name:
-        from .growth.base import import_path_object
-
-        return register_observable(_as_observable(import_path_object(name, "observable"), name),
-                                   replace=True)
-    _load_entry_points()
-    if name not in _REGISTRY:
-        import difflib
-
-        close = difflib.get_close_matches(name, list(_REGISTRY), n=2)
-        hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
-        raise ParameterError(f"observable {name!r} is unknown; allowed: "
-                             f"{', '.join(sorted(_REGISTRY))}, or an import path "
-                             f"'package.module:NAME' of your own{hint}")
-    return _REGISTRY[name]
+    ``"package.module:NAME"`` imports it under the plug-in import policy."""
+    return _OBSERVABLES.get(name)

@@ -160,3 +160,120 @@ def load_entry_points(group: str, kind: str, register: Callable[[Any, str], Any]
         except Exception as exc:  # noqa: BLE001 -- a broken plug-in must not hide the rest
             warnings.warn(f"{kind} entry point {ep.name!r} ({ep.value}) could not be "
                           f"loaded and is skipped: {exc}", stacklevel=3)
+
+
+class Registry:
+    """The registry of one plug-in kind (growth laws, loads, observables): registration,
+    the installed entry points (loaded once, on first look-up), import paths under the
+    import policy, and one wording of every refusal.
+
+    Parameters
+    ----------
+    kind : str
+        What a plug-in is, for messages (``"growth law"``, ``"load"``, ``"observable"``).
+    cls : type
+        The class every plug-in is an instance of (a function without arguments returning
+        one is accepted where a plug-in object is expected).
+    group : str
+        The entry-point group of installed plug-ins.
+    builtin : tuple of str
+        Names served outside the registry (listed first in messages; the built-in loads).
+    """
+
+    def __init__(self, kind: str, cls: type, group: str, builtin: tuple[str, ...] = ()):
+        self.kind, self.cls, self.group, self.builtin = kind, cls, group, builtin
+        self.entries: dict[str, Any] = {}
+        self.imported: dict[str, str] = {}  # name -> the import path it was named by
+        self.loaded = False
+
+    def register(self, obj: Any, *, replace: bool = False) -> Any:
+        """Add ``obj`` under its ``name`` (``replace=True`` to overwrite another)."""
+        from .errors import ParameterError
+
+        if not isinstance(obj, self.cls):
+            raise ParameterError(f"the {self.kind} registry takes a {self.cls.__name__}, "
+                                 f"got {type(obj).__name__}")
+        if obj.name in self.entries and not replace and self.entries[obj.name] is not obj:
+            raise ParameterError(f"a {self.kind} named {obj.name!r} is already registered; "
+                                 "pass replace=True to overwrite it")
+        self.entries[obj.name] = obj
+        return obj
+
+    def coerce(self, obj: Any, where: str) -> Any:
+        """``obj`` if it is a plug-in, else ``obj()`` if that is one."""
+        from .errors import ParameterError
+
+        if isinstance(obj, self.cls):
+            return obj
+        if callable(obj) and not isinstance(obj, type):
+            made = obj()
+            if isinstance(made, self.cls):
+                return made
+            obj = made
+        raise ParameterError(f"{self.kind} {where!r} is a {type(obj).__name__}, not a "
+                             f"{_public_path(self.cls)} (or a function returning one)")
+
+    def load_installed(self) -> None:
+        """Register the installed entry points (once)."""
+        if self.loaded:
+            return
+        self.loaded = True
+        load_entry_points(self.group, self.kind, lambda obj, where: self.register(
+            self.coerce(obj, where), replace=True))
+
+    def names(self) -> list[str]:
+        """The built-in names, then the registered ones (sorted)."""
+        self.load_installed()
+        return list(self.builtin) + sorted(self.entries)
+
+    def import_path(self, path: str, *, allow_import: bool | None = None) -> Any:
+        """Import the plug-in an import path ``"package.module:NAME"`` names and register
+        it under its own name."""
+        from .errors import ParameterError
+
+        try:
+            obj = import_plugin(path, kind=self.kind, allow_import=allow_import)
+        except ConfigError as exc:
+            raise ParameterError(str(exc)) from None
+        plugin = self.register(self.coerce(obj, path), replace=True)
+        self.imported[plugin.name] = path
+        return plugin
+
+    def get(self, name: Any) -> Any:
+        """The plug-in ``name``: a plug-in object as it is, an import path imported, a name
+        looked up (unknown names refused with the allowed ones and the closest)."""
+        from .errors import ParameterError
+
+        if isinstance(name, self.cls):
+            return name
+        if not isinstance(name, str):
+            raise ParameterError(f"{self.kind} must be a name (str) or a "
+                                 f"{self.cls.__name__}, got {type(name).__name__}")
+        if ":" in name:
+            return self.import_path(name)
+        self.load_installed()
+        if name not in self.entries:
+            import difflib
+
+            close = difflib.get_close_matches(name, self.names(), n=2)
+            hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
+            raise ParameterError(f"{self.kind} {name!r} is unknown; allowed: "
+                                 f"{', '.join(map(repr, self.names()))}, or an import path "
+                                 f"'package.module:NAME' of your own {self.cls.__name__}"
+                                 f"{hint}")
+        return self.entries[name]
+
+
+def _public_path(cls: type) -> str:
+    """``spheroid.growth.GrowthLaw`` for ``spheroid.growth.base.GrowthLaw``: the package
+    that re-exports the class when it does, else its module."""
+    import importlib
+
+    module = cls.__module__
+    parent = module.rsplit(".", 1)[0]
+    try:
+        if getattr(importlib.import_module(parent), cls.__name__, None) is cls:
+            module = parent
+    except ImportError:
+        pass
+    return f"{module}.{cls.__name__}"

@@ -35,7 +35,8 @@ import numpy as np
 
 from .constitutive import capsule_traction, gel_traction, gel_traction_derivative
 from .errors import ParameterError
-from .growth.base import LawParameter, import_path_object
+from .growth.base import LawParameter
+from .plugins import Registry
 
 __all__ = ["Free", "Pressure", "Gel", "Protocol", "Load", "LoadLike", "as_protocol",
            "LoadParameter", "LoadPlugin", "PluginLoad", "register_load", "load_plugin",
@@ -238,7 +239,7 @@ class PluginLoad:
 
     @property
     def kind(self) -> str:
-        return _IMPORTED.get(self.plugin.name, self.plugin.name)
+        return _LOADS.imported.get(self.plugin.name, self.plugin.name)
 
     def __getattr__(self, name: str):
         values = self.__dict__.get("values", {})
@@ -285,70 +286,23 @@ class PluginLoad:
         return {"kind": self.kind, **self.values}
 
 
-_LOAD_REGISTRY: dict[str, LoadPlugin] = {}
-_IMPORTED: dict[str, str] = {}  # plug-in name -> the import path it was named by
-_LOAD_ENTRY_POINTS_LOADED = False
+_LOADS = Registry("load", LoadPlugin, LOAD_ENTRY_POINT_GROUP, BUILTIN_LOADS)
 
 
 def register_load(plugin: LoadPlugin, *, replace: bool = False) -> LoadPlugin:
     """Add a load plug-in to the registry (``replace=True`` to overwrite one)."""
-    if not isinstance(plugin, LoadPlugin):
-        raise ParameterError(f"register_load expects a LoadPlugin, got "
-                             f"{type(plugin).__name__}")
-    if plugin.name in _LOAD_REGISTRY and not replace \
-            and _LOAD_REGISTRY[plugin.name] is not plugin:
-        raise ParameterError(f"a load named {plugin.name!r} is already registered; pass "
-                             "replace=True to overwrite it")
-    _LOAD_REGISTRY[plugin.name] = plugin
-    return plugin
-
-
-def _as_plugin(obj: Any, where: str) -> LoadPlugin:
-    if isinstance(obj, LoadPlugin):
-        return obj
-    if callable(obj) and not isinstance(obj, type):
-        made = obj()
-        if isinstance(made, LoadPlugin):
-            return made
-    raise ParameterError(f"load {where!r} is a {type(obj).__name__}, not a "
-                         "spheroid.scenarios.LoadPlugin (or a function returning one)")
-
-
-def _load_entry_points() -> None:
-    global _LOAD_ENTRY_POINTS_LOADED
-    if _LOAD_ENTRY_POINTS_LOADED:
-        return
-    _LOAD_ENTRY_POINTS_LOADED = True
-    from .plugins import load_entry_points
-
-    load_entry_points(LOAD_ENTRY_POINT_GROUP, "load", lambda obj, where: register_load(
-        _as_plugin(obj, where), replace=True))
+    return _LOADS.register(plugin, replace=replace)
 
 
 def load_kinds() -> list[str]:
     """The load kinds: the built-in ones and the registered plug-ins."""
-    _load_entry_points()
-    return list(BUILTIN_LOADS) + sorted(_LOAD_REGISTRY)
+    return _LOADS.names()
 
 
 def load_plugin(name: str) -> LoadPlugin:
     """The registered plug-in ``name``, or the one an import path
     ``"package.module:NAME"`` names (registered under its own name)."""
-    if isinstance(name, LoadPlugin):
-        return name
-    if not isinstance(name, str):
-        raise ParameterError(f"a load kind must be a string, got {type(name).__name__}")
-    if ":" in name:
-        plugin = register_load(_as_plugin(import_path_object(name, "load"), name),
-                               replace=True)
-        _IMPORTED[plugin.name] = name
-        return plugin
-    _load_entry_points()
-    if name not in _LOAD_REGISTRY:
-        raise ParameterError(f"load kind {name!r} is unknown; allowed: "
-                             f"{', '.join(repr(k) for k in load_kinds())}, or an import path "
-                             "'package.module:NAME' of your own LoadPlugin")
-    return _LOAD_REGISTRY[name]
+    return _LOADS.get(name)
 
 
 def make_load(kind: str, **values: Any):

@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
+from ..plugins import Registry
 
 __all__ = [
     "TUMOUR_FIELDS",
@@ -65,7 +66,6 @@ __all__ = [
     "growth_laws",
     "ENTRY_POINT_GROUP",
     "import_growth_law",
-    "import_path_object",
 ]
 
 #: order of the entries of the ``tumour`` array passed to :attr:`GrowthLaw.rates`
@@ -221,65 +221,17 @@ def tumour_array(parameters) -> np.ndarray:
                      parameters.beta, K], dtype=float)
 
 
-_REGISTRY: dict[str, GrowthLaw] = {}
-_ENTRY_POINTS_LOADED = False
+_LAWS = Registry("growth law", GrowthLaw, ENTRY_POINT_GROUP)
 
 
 def register_growth_law(law: GrowthLaw, *, replace: bool = False) -> GrowthLaw:
     """Add ``law`` to the registry (``replace=True`` to overwrite a law of that name)."""
-    if not isinstance(law, GrowthLaw):
-        raise ParameterError(f"register_growth_law expects a GrowthLaw, got "
-                             f"{type(law).__name__}")
-    if law.name in _REGISTRY and not replace and _REGISTRY[law.name] is not law:
-        raise ParameterError(f"a growth law named {law.name!r} is already registered; "
-                             "pass replace=True to overwrite it")
-    _REGISTRY[law.name] = law
-    return law
-
-
-def _load_entry_points() -> None:
-    global _ENTRY_POINTS_LOADED
-    if _ENTRY_POINTS_LOADED:
-        return
-    _ENTRY_POINTS_LOADED = True
-    from ..plugins import load_entry_points
-
-    load_entry_points(ENTRY_POINT_GROUP, "growth-law", lambda obj, where: register_growth_law(
-        _as_law(obj, where), replace=True))
+    return _LAWS.register(law, replace=replace)
 
 
 def growth_laws() -> list[str]:
     """Names of the registered growth laws (shipped ones and user-registered ones)."""
-    _load_entry_points()
-    return sorted(_REGISTRY)
-
-
-def _as_law(obj: Any, where: str) -> GrowthLaw:
-    """``obj`` if it is a :class:`GrowthLaw`, else ``obj()`` if that is one."""
-    if isinstance(obj, GrowthLaw):
-        return obj
-    if callable(obj):
-        made = obj()
-        if isinstance(made, GrowthLaw):
-            return made
-        obj = made
-    raise ParameterError(f"growth law {where!r} is a {type(obj).__name__}, not a "
-                         "spheroid.growth.GrowthLaw (or a function returning one)")
-
-
-def import_path_object(path: str, what: str = "growth law", *,
-                   allow_import: bool | None = None) -> Any:
-    """The object named by an import path ``"package.module:NAME"`` (``NAME`` may be
-    dotted), for every ``module:NAME`` plug-in kind (growth laws, loads, observables):
-    :func:`spheroid.plugins.import_plugin` under the import policy, its
-    :class:`~spheroid.ConfigError` raised as a :class:`ParameterError` naming ``what``."""
-    from ..errors import ConfigError
-    from ..plugins import import_plugin
-
-    try:
-        return import_plugin(path, kind=what, allow_import=allow_import)
-    except ConfigError as exc:
-        raise ParameterError(str(exc)) from None
+    return _LAWS.names()
 
 
 def import_growth_law(path: str, *, allow_import: bool | None = None) -> GrowthLaw:
@@ -292,8 +244,7 @@ def import_growth_law(path: str, *, allow_import: bool | None = None) -> GrowthL
     imported is imported only when allowed (``--allow-import``, ``SPHEROID_ALLOW_IMPORT``,
     or ``allow_import=True`` from Python).
     """
-    law = _as_law(import_path_object(path, "growth law", allow_import=allow_import), path)
-    return register_growth_law(law, replace=True)
+    return _LAWS.import_path(path, allow_import=allow_import)
 
 
 def growth_law(name: str | GrowthLaw) -> GrowthLaw:
@@ -302,20 +253,4 @@ def growth_law(name: str | GrowthLaw) -> GrowthLaw:
     ``name`` may also be an import path ``"package.module:NAME"``
     (:func:`import_growth_law`).
     """
-    if isinstance(name, GrowthLaw):
-        return name
-    if not isinstance(name, str):
-        raise ParameterError(f"growth law must be a name (str) or a GrowthLaw, got "
-                             f"{type(name).__name__}")
-    if ":" in name:
-        return import_growth_law(name)
-    _load_entry_points()
-    if name not in _REGISTRY:
-        import difflib
-
-        close = difflib.get_close_matches(str(name), list(_REGISTRY), n=2)
-        hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
-        raise ParameterError(f"growth law {name!r} is unknown; allowed: "
-                             f"{', '.join(sorted(_REGISTRY))}, or an import path "
-                             f"'package.module:NAME' of your own law{hint}")
-    return _REGISTRY[name]
+    return _LAWS.get(name)
