@@ -282,3 +282,23 @@ def test_synthetic_posterior_recovers_the_truth_and_structure_narrows_L(tmp_path
         L = s["parameters"]["L"]
         widths[structure] = math.log10(L["q995"]) - math.log10(L["q005"])
     assert widths[False] >= 3.0 * widths[True], widths
+
+
+def test_nested_likelihood_expands_replicates_like_the_emcee_posterior():
+    """Nested sampling and emcee see one likelihood: the model values at every data point
+    (replicates expanded), so on replicated structure data their log-likelihoods at one
+    point agree (the nested one concatenated the distinct times only)."""
+    from spheroid.fitting.problem import evaluate_point
+    from spheroid.inference.nested import StageLogLikelihood
+    from spheroid.inference.priors import Prior
+
+    pr = _problem(_synthetic(reps_R=2, reps_S=3), structure=True)
+    noise = NoiseModel("gaussian", pr.data_values, observables=pr.point_observables,
+                       relative=pr.point_relative)
+    x = [TRUTH[n] for n in pr.names]
+    sig = [0.03] * len(noise.parameter_names)
+    priors = [Prior(n, "scale", 0.0, 100.0, False) for n in pr.names + noise.parameter_names]
+    ll = StageLogLikelihood(pr, noise, priors, pr.m)([*x, *sig])
+    Rm = pr.model_values(evaluate_point(pr, x))
+    assert Rm.size == pr.data_values.size > sum(len(r) for r in evaluate_point(pr, x)["R"])
+    assert ll == pytest.approx(noise.loglike(Rm, sig), rel=1e-12)

@@ -70,30 +70,26 @@ class StageLogLikelihood:
 
     Parameters
     ----------
-    problem : FitProblem or None
-        Its :func:`evaluate_point` gives the simulated radii of the first ``m`` values.
+    problem : FitProblem
+        Its :func:`evaluate_point` simulates the first ``m`` values; its
+        :meth:`~spheroid.fitting.problem.FitProblem.model_values` gives the model value
+        at every data point (replicates expanded), as for the emcee posterior.
     noise : NoiseModel
     priors : list of Prior
         The sampled parameters (model, then noise); only their coordinate maps are used.
-    point_function : callable, optional
-        Replaces ``evaluate_point`` (tests).
     """
 
-    def __init__(self, problem, noise: NoiseModel, priors: list[Prior], m: int,
-                 point_function=None):
+    def __init__(self, problem, noise: NoiseModel, priors: list[Prior], m: int):
         self.problem, self.noise, self.priors, self.m = problem, noise, list(priors), m
-        self.point_function = point_function
 
     def __call__(self, u) -> float:
         from ..fitting.problem import evaluate_point
 
         theta = np.array([p.from_u(x) for p, x in zip(self.priors, u, strict=True)],
                          dtype=float)
-        fn = self.point_function or evaluate_point
-        rec = fn(self.problem, list(theta[:self.m]))
-        if rec is None or rec.get("status") != "success" or rec.get("R") is None:
+        Rm = self.problem.model_values(evaluate_point(self.problem, list(theta[:self.m])))
+        if Rm is None:
             return _FAILED
-        Rm = np.concatenate([np.asarray(r, dtype=float) for r in rec["R"]])
         v = self.noise.loglike(Rm, theta[self.m:])
         return v if math.isfinite(v) else _FAILED
 
