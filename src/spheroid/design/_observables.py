@@ -21,31 +21,23 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ParameterError
 from ..status import OK_STATUSES
 
-__all__ = ["OBSERVABLES", "Experiment", "ExperimentTask"]
+__all__ = ["Experiment", "ExperimentTask"]
 
 
 
-class _Observables:
-    """The registered observables (:func:`spheroid.observables.observables`), read when
-    asked so that plug-ins registered later are included."""
 
-    def _names(self) -> list[str]:
-        from ..observables import observables
+def _observable(name: str, where: str = "experiment"):
+    """The registered observable ``name`` (:func:`spheroid.observables.get_observable`),
+    refused as a configuration error naming ``where``."""
+    from ..observables import get_observable
 
-        return observables()
-
-    def __contains__(self, name) -> bool:
-        return name in self._names()
-
-    def __iter__(self):
-        return iter(self._names())
-
-
-#: the observables an experiment may name
-OBSERVABLES = _Observables()
+    try:
+        return get_observable(name)
+    except ParameterError as exc:
+        raise ConfigError(f"{where}: observable {name!r} is not available ({exc})") from None
 LOAD_KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",)}
 SWITCH_KEYS = ("release", "apply")
 
@@ -55,14 +47,9 @@ def _observe(solution, name: str, times, values: Mapping[str, float] | None = No
     """Values of observable ``name`` of ``solution`` at ``times`` [day] (NaN where the
     run failed before; the radius is 0 after the tumour vanished); ``values`` holds the
     observation parameters of a structure observable (defaults where absent)."""
-    if name not in OBSERVABLES:
-        raise ConfigError(f"observable {name!r} is not available; available: "
-                          f"{', '.join(OBSERVABLES)}")
+    obs = _observable(name, "observable")
     times = np.asarray(times, dtype=float)
     if name != "radius":
-        from ..observables import get_observable
-
-        obs = get_observable(name)
         params = {p.name: float(values[p.name]) for p in obs.parameters
                   if values is not None and p.name in values}
         return np.asarray(obs.evaluate(solution, times, params), dtype=float)
@@ -88,7 +75,7 @@ class Experiment:
     times : tuple of float
         Observation days since the start (≥ 0).
     observable : str
-        One of :data:`OBSERVABLES`.
+        A registered observable (:func:`spheroid.observables.observables`).
     """
 
     load: tuple[tuple[str, Any], ...]
@@ -120,9 +107,7 @@ class Experiment:
         if not t or t[0] < 0 or t[-1] <= 0:
             raise ConfigError(f"{where}: observation days must be >= 0 with one > 0, "
                               f"got {list(times)}")
-        if observable not in OBSERVABLES:
-            raise ConfigError(f"{where}: observable {observable!r} is not available; "
-                              f"available: {', '.join(OBSERVABLES)}")
+        _observable(observable, where)
         if not (isinstance(R0, (int, float)) and R0 > 0):
             raise ConfigError(f"{where}: R0 must be a positive number [um], got {R0!r}")
         return cls(tuple(sorted(load.items())), float(R0), t, observable)

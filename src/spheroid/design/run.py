@@ -50,7 +50,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ._observables import OBSERVABLES, Experiment, ExperimentTask, run_points
+from ._observables import Experiment, ExperimentTask, run_points
 from .eig import NOISE_KINDS, information_gain, loglik_matrix, synthetic_data
 
 __all__ = ["DESIGN_KEYS", "CANDIDATE_KEYS", "Candidate", "run_design", "candidates_from"]
@@ -70,7 +70,8 @@ DESIGN_KEYS: dict[str, tuple[str, Any, str]] = {
                            "the fit's first curve)"),
     "R0": ("float", None, "default initial radius [um] (default: the first curve's)"),
     "replicates": ("int", 1, "default replicates per day"),
-    "observable": ("str", "radius", "default observable: " + ", ".join(OBSERVABLES)),
+    "observable": ("str", "radius", "default observable: radius, or any registered one "
+                   "(spheroid.observables)"),
     "batch": ("int", 2, "greedy batch size (0 or 1: no batch)"),
     "candidate": ("list", None, "[[design.candidate]] tables (keys CANDIDATE_KEYS)"),
 }
