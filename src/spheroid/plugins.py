@@ -178,10 +178,15 @@ class Registry:
         The entry-point group of installed plug-ins.
     builtin : tuple of str
         Names served outside the registry (listed first in messages; the built-in loads).
+    what_name : str, optional
+        What a name is called in the refusal of an unknown one (``"load kind"``; default
+        ``kind``).
     """
 
-    def __init__(self, kind: str, cls: type, group: str, builtin: tuple[str, ...] = ()):
+    def __init__(self, kind: str, cls: type, group: str, builtin: tuple[str, ...] = (),
+                 what_name: str | None = None):
         self.kind, self.cls, self.group, self.builtin = kind, cls, group, builtin
+        self.what_name = what_name or kind
         self.entries: dict[str, Any] = {}
         self.imported: dict[str, str] = {}  # name -> the import path it was named by
         self.loaded = False
@@ -257,7 +262,7 @@ class Registry:
 
             close = difflib.get_close_matches(name, self.names(), n=2)
             hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
-            raise ParameterError(f"{self.kind} {name!r} is unknown; allowed: "
+            raise ParameterError(f"{self.what_name} {name!r} is unknown; allowed: "
                                  f"{', '.join(map(repr, self.names()))}, or an import path "
                                  f"'package.module:NAME' of your own {self.cls.__name__}"
                                  f"{hint}")

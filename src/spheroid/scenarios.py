@@ -286,7 +286,8 @@ class PluginLoad:
         return {"kind": self.kind, **self.values}
 
 
-_LOADS = Registry("load", LoadPlugin, LOAD_ENTRY_POINT_GROUP, BUILTIN_LOADS)
+_LOADS = Registry("load", LoadPlugin, LOAD_ENTRY_POINT_GROUP, BUILTIN_LOADS,
+                  what_name="load kind")
 
 
 def register_load(plugin: LoadPlugin, *, replace: bool = False) -> LoadPlugin:
