@@ -82,6 +82,7 @@ nav:
       - Axisymmetric growth: axisymmetric.md
       - The compressible model: compressible.md
       - Loads and plug-in loads: loads.md
+      - One run, and paths into it: runs.md
       - Extending spheroid: extending.md
   - Theory: theory.md
   - Configuration reference: reference/configuration.md

@@ -80,13 +80,13 @@ def test_run_load_and_protocol_keys_are_documented():
     accepted |= _probe(_run, dict(RUN, load={"condition": "gel-1%"}), "load")
     assert accepted == documented
     steps = _documented("run", "protocol")
-    assert steps == (documented - {"release_time", "start_time"}) | {"t"}
+    assert steps == (documented - {"removed_at", "applied_at"}) | {"t"}
     # a protocol step accepts exactly those keys
     cfg = dict(RUN)
     del cfg["load"]
     for kind, extra in (("free", {}), ("pressure", {"P_ext": 0.1}), ("gel", {"c_H": 0.3})):
         cfg["protocol"] = [{"t": 0.0, "kind": kind, **extra}]
-        assert _probe(_run, cfg, "protocol", 0) - {"release_time", "start_time"} <= steps
+        assert _probe(_run, cfg, "protocol", 0) - {"removed_at", "applied_at"} <= steps
 
 
 def test_run_growth_tables_document_every_law_parameter():

@@ -73,14 +73,15 @@ def test_bad_input_is_a_status_never_an_exception(change, status):
 def test_consumers_share_the_convention():
     """Study and sweep points store 0 after vanishing; a fit point that vanishes is
     infinitely bad (objective = inf)."""
+    from spheroid.config import RunConfig
     from spheroid.data.curves import Curve
     from spheroid.fitting.problem import FitProblem, LoadSpec, Target, evaluate_point
-    from spheroid.studies import CaseSpec, _run_point
+    from spheroid.studies import _run_point
     from spheroid.sweeps.tasks import SimulationTask
 
     times = tuple(float(t) for t in range(0, 41, 4))
-    spec = CaseSpec(T1.parameters, sp.Pressure(2.0), 75.0, 40.0, "incompressible", OPTS,
-                    times, (), ())
+    spec = RunConfig("incompressible", T1.parameters, 75.0, sp.Pressure(2.0), 40.0, 4.0,
+                     OPTS, times=times)
     study = _run_point(spec)
     assert study["status"] == "vanished" and study["R"][-1] == 0.0
     task = SimulationTask(model="incompressible", parameters=T1.parameters, R0=75.0,

@@ -196,14 +196,14 @@ def _run_tables() -> list[Table]:
                    if k not in ("kind", "condition") else v.meaning,
                    v.unit, v.default, v.allowed) for k, v in load.items()}
     tables.append(Table("run", "load", "One load for the whole run, or applied at "
-                        "`start_time` and/or removed at `release_time`. Give `kind` and its "
+                        "`applied_at` and/or removed at `removed_at`. Give `kind` and its "
                         "keys, or `condition` (a load of the `parameter_set`).", load))
-    step_names = ["t"] + [k for k in load_names if k not in ("release_time", "start_time")]
+    step_names = ["t"] + [k for k in load_names if k not in ("removed_at", "applied_at")]
     step = _keys(m, "protocol", ["t", "kind"])
     step.update({k: v for k, v in load.items() if k not in step and k in step_names})
     tables.append(Table("run", "protocol", "Each step starts a load at time `t` (use "
                         "instead of `[load]`); a step's keys are those of `[load]` except "
-                        "`release_time`/`start_time`.", step, heading="[[protocol]]"))
+                        "`removed_at`/`applied_at`.", step, heading="[[protocol]]"))
     tables.append(Table("run", "time", "", _keys(m, "time", m._TIME_KEYS)))
     tables.append(Table("run", "solver", "`spheroid.SolverOptions` fields. `spheroid run` "
                         "switches `diagnostics` on (energy budget in `solution.nc`).",

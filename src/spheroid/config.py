@@ -17,8 +17,8 @@ the initial radius, the load or load protocol, the time span and the solver opti
     kind = "gel"                        # "free" | "pressure" | "gel"
     c_H = 0.32                          # gel only; R_ref defaults to R0
     # P_ext = 0.65                      # pressure only
-    # release_time = 26.0               # the load is removed at this time [day]
-    # start_time = 5.0                  # the load is applied at this time [day]
+    # removed_at = 26.0                 # the load is removed at this time [day]
+    # applied_at = 5.0                  # the load is applied at this time [day]
     # condition = "gel-0.7%"            # or: take the load from the parameter set
     [time]
     t_end = 25.0                        # days
@@ -43,9 +43,11 @@ Instead of ``[load]`` a multi-step protocol may be given as an array of tables::
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -54,24 +56,35 @@ from ._schema import REQUIRED, Key
 from .errors import ConfigError, ParameterError, SpheroidWarning
 from .parameters import Parameters, _unknown_message, parameter_set
 from .runner import varying_names
-from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
+from .scenarios import Free, Gel, LoadLike, LoadParameter, Pressure, Protocol
 from .solvers.options import SolverOptions
 
 __all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
            "example_config_paths", "bundled_configs", "resolve_config", "to_toml",
            "questionable_values", "growth_from_table", "GROWTH_KEYS"]
 
-_TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
-             "solver", "growth", "geometry")
-_LOAD_KEYS = {
-    "free": ("kind", "release_time", "start_time"),
-    "pressure": ("kind", "P_ext", "release_time", "start_time"),
-    "gel": ("kind", "c_H", "R_ref", "release_time", "start_time"),
+#: the declared parameters of the built-in loads (a plug-in declares its own: they are
+#: the keys a load table takes, read by :func:`read_load_table`)
+BUILTIN_LOAD_PARAMETERS = {
+    "free": (),
+    "pressure": (LoadParameter("P_ext", "mu", "applied compressive pressure, sigma_rr(R) = "
+                               "-P_ext (required)", 0.0, (0.0, math.inf)),),
+    "gel": (LoadParameter("c_H", "mu", "gel stiffness relative to the tumour's (required)",
+                          0.0, (0.0, math.inf)),
+            LoadParameter("R_ref", "um", "radius at which the gel is stress-free (default "
+                          "R0)", 1.0, (0.0, math.inf), "log")),
 }
+#: the keys of a [load] table per built-in kind, and with a condition (derived from the
+#: declarations; the configuration reference lists them)
+_TOP_KEYS = ("model", "parameter_set", "parameters", "initial", "load", "protocol", "time",
+             "output", "solver", "growth", "geometry")
+_LOAD_KEYS = {kind: ("kind", *(p.name for p in decl), "applied_at", "removed_at")
+              for kind, decl in BUILTIN_LOAD_PARAMETERS.items()}
+_CONDITION_KEYS = ("condition", "applied_at", "removed_at")
 _PARAM_KEYS = varying_names()["parameters"]  # the fields of Parameters, and L = sqrt(D)
-_CONDITION_KEYS = ("condition", "release_time", "start_time")
 _INITIAL_KEYS = ("R0",)
-_TIME_KEYS = ("t_end", "output_interval")
+_TIME_KEYS = ("t_end", "output_interval", "times")
+_OUTPUT_KEYS = ("profile_times", "fields")
 
 # What each key means (the documentation's configuration reference is generated from the
 # declarations above and these entries; [parameters] and [solver] are documented by the
@@ -91,6 +104,7 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "protocol": Key("array of tables", "loads switched on at given times (below); "
                         "instead of [load]"),
         "time": Key("table", "time span and output (below)", default=REQUIRED),
+        "output": Key("table", "profiles a sampled run keeps (below)", default="none"),
         "solver": Key("table", "discretisation and time stepping (below)",
                       default="SolverOptions defaults"),
         "growth": Key("table", "the growth law and its parameters (below)",
@@ -119,9 +133,11 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "condition": Key("string", "take the load from the parameter set instead of kind "
                          "(needs parameter_set)",
                          allowed='a condition of the set, e.g. "gel-1%", "2000Pa"'),
-        "release_time": Key("float", "the load is removed at this time (free growth after)",
-                            unit="day", allowed="> start_time"),
-        "start_time": Key("float", "the load is applied at this time (free growth before)",
+        "removed_at": Key("float", "the load is removed at this time (free growth after); "
+                          "formerly release_time (still read, deprecated)",
+                          unit="day", allowed="> applied_at"),
+        "applied_at": Key("float", "the load is applied at this time (free growth before); "
+                          "formerly start_time (still read, deprecated)",
                           unit="day", default="0 (from the start)",
                           allowed="> 0"),
     },
@@ -136,6 +152,16 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "t_end": Key("float", "end time", unit="day", default=REQUIRED, allowed="> 0"),
         "output_interval": Key("float", "interval between saved times", unit="day",
                                default=1.0, allowed="> 0"),
+        "times": Key("list of float", "explicit saved times instead of every "
+                     "output_interval", unit="day", default="every output_interval",
+                     allowed="increasing, in [0, t_end]"),
+    },
+    "output": {
+        "profile_times": Key("list of float", "times at which the fields are kept by a "
+                             "sampled run (RunConfig.sample)", unit="day", default="none",
+                             allowed="in [0, t_end]"),
+        "fields": Key("list of string", "profiles kept at profile_times",
+                      default="none", allowed="names of spheroid.solution.FIELD_INFO"),
     },
 }
 
@@ -171,7 +197,20 @@ GROWTH_KEYS: dict[str, tuple[type, str, str, str]] = {
 
 @dataclass(frozen=True)
 class RunConfig:
-    """A validated run configuration (see the module docstring for the TOML form)."""
+    """The one record of one simulation (see the module docstring for the TOML form).
+
+    Everything that determines a run: the model and its parameters, the growth law and
+    its parameters, the load (or load protocol), the initial radius, the output times and
+    the solver options. ``spheroid run``, sweep points, study points and each simulated
+    curve of a fit are RunConfigs; :meth:`run` simulates one, :meth:`sample` runs it as
+    the unit of work of sweeps, studies and fits (never raises), :meth:`with_values`
+    sets values by path (:func:`run_path`), :meth:`from_toml` / :meth:`to_toml` read and
+    write the TOML form.
+
+    ``times`` are explicit sample times [day] (the run ends at ``t_end``); without them
+    the saved times are every ``output_interval`` up to ``t_end``. ``profile_times`` and
+    ``fields`` say which profiles :meth:`sample` keeps.
+    """
 
     model: str
     parameters: Parameters
@@ -183,8 +222,17 @@ class RunConfig:
     parameter_set: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     geometry: dict[str, Any] | None = None
-    growth: str = "paper"
-    growth_parameters: dict[str, float] = field(default_factory=dict)
+    growth: Any = "paper"
+    growth_parameters: Mapping[str, float] = field(default_factory=dict)
+    times: tuple[float, ...] | None = None
+    profile_times: tuple[float, ...] = ()
+    fields: tuple[str, ...] = ()
+
+    @classmethod
+    def from_toml(cls, source: str | Path | dict[str, Any], *,
+                  extra_sections: tuple[str, ...] = ()) -> RunConfig:
+        """Read and validate a TOML file (or its parsed dict): :func:`load_config`."""
+        return load_config(source, extra_sections=extra_sections)
 
     @property
     def growth_law(self):
@@ -192,6 +240,53 @@ class RunConfig:
         from .growth import growth_law
 
         return growth_law(self.growth)
+
+    @property
+    def growth_name(self) -> str:
+        """The name of the growth law (a law object gives its ``name``)."""
+        return self.growth if isinstance(self.growth, str) else self.growth.name
+
+    @property
+    def sample_times(self) -> tuple[float, ...]:
+        """The saved times [day]: ``times``, else every ``output_interval`` to ``t_end``."""
+        if self.times is not None:
+            return tuple(float(t) for t in self.times)
+        from .simulate import _output_times
+
+        return tuple(_output_times(self.t_end, self.output_interval, None).tolist())
+
+    def replace(self, **changes: Any) -> RunConfig:
+        """A copy with fields replaced (:func:`dataclasses.replace`)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_values(self, values: Mapping[str, Any]) -> RunConfig:
+        """A copy with the values at the given paths set (grammar: :func:`run_path`).
+
+        Old bare names (``k``, ``c_H``, ``release_time``, ``R0``, ...) are accepted with a
+        :class:`DeprecationWarning` naming the path.
+        """
+        return _with_values(self, values)
+
+    def run(self, progress=None):
+        """Simulate: the :class:`~spheroid.Solution` saved at :attr:`sample_times` (what
+        ``spheroid run`` writes)."""
+        from .simulate import simulate
+
+        if self.times is None:
+            when = {"output_interval": self.output_interval}
+        else:
+            when = {"output_interval": None, "t_eval": self.sample_times}
+        return simulate(self.parameters, self.load, self.R0, self.t_end, model=self.model,
+                        options=self.options, progress=progress, growth=self.growth,
+                        growth_parameters=self.growth_parameters, **when)
+
+    def sample(self, *, keep_solution: bool = False):
+        """Run as one point of a sweep, study or fit: a
+        :class:`~spheroid.runner.PointResult` with R at :attr:`sample_times`; never
+        raises (:func:`spheroid.runner.run_point`)."""
+        from .runner import run_point
+
+        return run_point(self, keep_solution=keep_solution)
 
     def to_dict(self) -> dict[str, Any]:
         """A plain dict in the TOML layout (fully resolved: no set lookup needed)."""
@@ -206,16 +301,22 @@ class RunConfig:
         else:
             d["load"] = self.load.to_dict()
         d["time"] = {"t_end": self.t_end, "output_interval": self.output_interval}
+        if self.times is not None:
+            d["time"]["times"] = [float(t) for t in self.times]
+        if self.profile_times or self.fields:
+            d["output"] = {"profile_times": [float(t) for t in self.profile_times],
+                           "fields": list(self.fields)}
         d["solver"] = {k: v for k, v in self.options.to_dict().items() if v is not None}
         if self.geometry is not None:
             d["geometry"] = dict(self.geometry)
-        if self.growth != "paper" or self.growth_parameters:
-            d["growth"] = {"law": self.growth, **self.growth_parameters}
+        if self.growth_name != "paper" or self.growth_parameters:
+            d["growth"] = {"law": self.growth_name, **dict(self.growth_parameters)}
         d.update(self.extra)
         return d
 
     def to_toml(self) -> str:
-        """The resolved configuration as TOML (loadable by :func:`load_config`)."""
+        """The resolved configuration as TOML (read back by :meth:`from_toml` to an equal
+        RunConfig)."""
         return to_toml(self.to_dict())
 
 
@@ -306,7 +407,7 @@ def questionable_values(config: RunConfig) -> list[str]:
     """Valid but questionable settings of ``config``, one message each.
 
     Flags an output interval longer than the run (only t = 0 and t_end are saved), a load
-    switch (``release_time``, ``start_time`` or a ``[[protocol]]`` step) at or after
+    switch (``removed_at``, ``applied_at`` or a ``[[protocol]]`` step) at or after
     ``t_end`` (it never happens), and loads far outside the range of the paper's fits
     (:func:`spheroid.units.load_scale_warnings`: usually a value typed in Pa).
     """
@@ -320,7 +421,7 @@ def questionable_values(config: RunConfig) -> list[str]:
         late = [t for t, _ in config.load.steps[1:] if t >= config.t_end]
         if late:
             out.append(f"a load switch at t = {', '.join(f'{t:g}' for t in late)} day "
-                       f"(release_time, start_time or a [[protocol]] step) is at or after "
+                       f"(removed_at, applied_at or a [[protocol]] step) is at or after "
                        f"t_end = {config.t_end:g} day, so it never happens; raise [time] "
                        "t_end or move the switch")
     out.extend(load_scale_warnings(config.parameters, config.load))
@@ -416,6 +517,24 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     t_end = _number(ttable["t_end"], "[time] t_end", positive=True)
     output_interval = _number(ttable.get("output_interval", 1.0), "[time] output_interval",
                               positive=True)
+    times = None
+    if "times" in ttable:
+        times = _times_list(ttable["times"], "[time] times", t_end)
+    otable = _table(raw, "output", required=False)
+    _only(otable, _OUTPUT_KEYS, "[output]")
+    profile_times = _times_list(otable.get("profile_times", []), "[output] profile_times",
+                                t_end, empty=True)
+    out_fields = otable.get("fields", [])
+    if not isinstance(out_fields, list) or not all(isinstance(f, str) for f in out_fields):
+        raise ConfigError(f"[output] fields must be a list of field names, got "
+                          f"{out_fields!r}")
+    if out_fields:
+        from .solution import FIELD_INFO
+
+        for f in out_fields:
+            if f not in FIELD_INFO:
+                raise ConfigError(_unknown_message("field in [output] fields", f,
+                                                   list(FIELD_INFO)))
 
     # solver
     stable = _table(raw, "solver", required=False)
@@ -438,7 +557,21 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
     return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
                      output_interval=output_interval, options=options,
                      parameter_set=set_name, extra=extra, growth=growth,
-                     growth_parameters=growth_parameters, geometry=geometry)
+                     growth_parameters=growth_parameters, geometry=geometry, times=times,
+                     profile_times=profile_times, fields=tuple(out_fields))
+
+
+def _times_list(value: Any, where: str, t_end: float, empty: bool = False
+                ) -> tuple[float, ...]:
+    """A list of times in [0, t_end], increasing."""
+    if not isinstance(value, list) or (not value and not empty):
+        raise ConfigError(f"{where} must be a list of times [day] in [0, t_end], got "
+                          f"{value!r}")
+    out = tuple(_number(v, where) for v in value)
+    if any(t > t_end for t in out) or any(b <= a for a, b in zip(out, out[1:], strict=False)):
+        raise ConfigError(f"{where} = {list(out)} must increase strictly within [0, t_end = "
+                          f"{t_end:g}]")
+    return out
 
 
 def _geometry(raw: dict[str, Any]) -> dict[str, Any] | None:
@@ -536,63 +669,105 @@ def _check_cost(t_end: float, output_interval: float, options: SolverOptions) ->
                           "the run")
 
 
-def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:
-    """Build a load (or a release/apply protocol) from a ``[load]``-style table."""
+def load_declaration(kind: str) -> tuple:
+    """The :class:`~spheroid.scenarios.LoadParameter` declarations of load ``kind``: those
+    a plug-in declares, or those of the built-in loads (:data:`BUILTIN_LOAD_PARAMETERS`).
+    Unknown kinds are a :class:`ConfigError` listing the kinds."""
+    if kind in BUILTIN_LOAD_PARAMETERS:
+        return BUILTIN_LOAD_PARAMETERS[kind]
+    from .scenarios import load_plugin
+
+    try:
+        return load_plugin(kind).parameters
+    except ParameterError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def read_load_table(table: Mapping[str, Any], where: str = "[load]",
+                    what: str = "[load]") -> tuple[str | None, dict[str, Any], dict[str, Any]]:
+    """The one reader of a load table: ``(kind, parameter values, switch times)``.
+
+    Used by run configs (``[load]``, ``[[protocol]]`` steps), fit and infer curves
+    (``load = {...}``) and, by paths ``load.KEY``, sweeps. The keys a load takes are those
+    its declaration lists (:func:`load_declaration`), plus the switch times
+    :data:`SWITCH_KEYS` (``applied_at``: the load starts then, free growth before;
+    ``removed_at``: free growth after) and, in run configs, ``condition``. The old
+    spellings ``start_time`` / ``release_time`` are read with a
+    :class:`DeprecationWarning` naming the new one. Values are returned as given
+    (numbers, or parameter names in fits); the caller checks them.
+    """
+    table = dict(table)
+    for old, new in OLD_SWITCH_KEYS.items():
+        if old in table:
+            if new in table:
+                raise ConfigError(f"{where} gives both {old!r} and its new spelling {new!r}")
+            warnings.warn(f"{where} {old!r} is deprecated and will be refused in the next "
+                          f"release; write {new!r}", DeprecationWarning, stacklevel=4)
+            table[new] = table.pop(old)
+    switches = {k: table.pop(k) for k in SWITCH_KEYS if k in table}
     if "condition" in table:
+        return None, table, switches
+    kind = table.get("kind")
+    if kind is None:
+        raise ConfigError(f"{where} 'kind' is required: one of 'free', 'pressure', 'gel'")
+    if not isinstance(kind, str):
+        raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
+                          f"{', '.join(repr(k) for k in BUILTIN_LOAD_PARAMETERS)} or a plug-in")
+    names = tuple(p.name for p in load_declaration(kind))
+    _only(table, ("kind",) + names + SWITCH_KEYS, f"{where} (kind = {kind!r})")
+    return kind, {k: v for k, v in table.items() if k != "kind"}, switches
+
+
+def load_from_table(table: dict[str, Any], pset=None, where: str = "[load]") -> LoadLike:
+    """Build a load (or an apply/remove protocol) from a ``[load]``-style table
+    (:func:`read_load_table`)."""
+    kind, values, switches = read_load_table(table, where)
+    if kind is None:
         if pset is None:
             raise ConfigError(f"{where} 'condition' needs a top-level 'parameter_set'")
-        _only(table, _CONDITION_KEYS, where)
-        if not isinstance(table["condition"], str):
+        _only(values, ("condition",), where)
+        if not isinstance(values["condition"], str):
             raise ConfigError(f"{where} 'condition' must be a string (a condition of the "
                               f"parameter set: {', '.join(pset.loads)}), got "
-                              f"{table['condition']!r}")
+                              f"{values['condition']!r}")
         try:
-            base = pset.load(table["condition"])
+            base = pset.load(values["condition"])
         except ParameterError as exc:
             raise ConfigError(f"{where} {exc}") from None
+    elif kind in BUILTIN_LOAD_PARAMETERS:
+        base = _single_load(kind, values, where)
     else:
-        kind = table.get("kind")
-        if kind is None:
-            raise ConfigError(f"{where} 'kind' is required: one of 'free', 'pressure', 'gel'")
-        if isinstance(kind, str) and kind not in _LOAD_KEYS:  # a plug-in load
-            base = _plugin_load(kind, table, where)
-        else:
-            if not isinstance(kind, str):
-                raise ConfigError(f"{where} kind = {kind!r} is unknown; allowed: "
-                                  f"{', '.join(repr(k) for k in _LOAD_KEYS)} or a plug-in")
-            _only(table, _LOAD_KEYS[kind], f"{where} (kind = {kind!r})")
-            base = _single_load(kind, table, where)
-    release = table.get("release_time")
-    start = table.get("start_time")
+        base = _plugin_load(kind, values, where)
+    return switched_load(base, switches, where)
+
+
+def switched_load(base, switches: Mapping[str, Any], where: str = "[load]") -> LoadLike:
+    """``base`` applied at ``applied_at`` and/or removed at ``removed_at`` [day] (free
+    growth outside), as a :class:`Protocol`; ``base`` itself without switches."""
+    start, release = switches.get("applied_at"), switches.get("removed_at")
     if release is None and start is None:
         return base
-    t_start = 0.0 if start is None else _number(start, f"{where} start_time", positive=True)
+    t_start = 0.0 if start is None else _number(start, f"{where} applied_at", positive=True)
     steps: list[tuple[float, Any]] = []
     if t_start > 0:
         steps.append((0.0, Free()))
     steps.append((t_start, base))
     if release is not None:
-        t_rel = _number(release, f"{where} release_time", positive=True)
+        t_rel = _number(release, f"{where} removed_at", positive=True)
         if t_rel <= t_start:
-            raise ConfigError(f"{where} release_time = {t_rel} must be after start_time = "
+            raise ConfigError(f"{where} removed_at = {t_rel} must be after applied_at = "
                               f"{t_start}")
         steps.append((t_rel, Free()))
     return Protocol(tuple(steps))
 
 
-def _plugin_load(kind: str, table: dict[str, Any], where: str):
+def _plugin_load(kind: str, values: dict[str, Any], where: str):
     """A plug-in load (:func:`spheroid.scenarios.load_plugin`: registered, entry point or
     ``module:NAME``) with its declared parameters as the table's keys."""
     from .scenarios import load_plugin
 
     try:
-        plugin = load_plugin(kind)
-    except ParameterError as exc:
-        raise ConfigError(f"{where} {exc}") from None
-    _only(table, ("kind", "release_time", "start_time") + plugin.parameter_names,
-          f"{where} (kind = {kind!r})")
-    try:
-        return plugin(**{k: v for k, v in table.items() if k in plugin.parameter_names})
+        return load_plugin(kind)(**values)
     except ParameterError as exc:
         raise ConfigError(f"{where} {exc}") from None
 
@@ -627,9 +802,9 @@ def _protocol(steps_raw: Any, pset) -> Protocol:
             raise ConfigError(f"{where} needs 't' (start time, days)")
         t = _number(st["t"], f"{where} t")
         rest = {k: v for k, v in st.items() if k != "t"}
-        if "release_time" in rest or "start_time" in rest:
+        if set(rest) & (set(SWITCH_KEYS) | set(OLD_SWITCH_KEYS)):
             raise ConfigError(f"{where}: use further [[protocol]] steps instead of "
-                              "release_time/start_time")
+                              "removed_at/applied_at")
         steps.append((t, load_from_table(rest, pset, where)))
     try:
         return Protocol(tuple(steps))
@@ -738,3 +913,199 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, dict):
         return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
     raise ConfigError(f"cannot write {v!r} to TOML")
+
+
+# ------------------------------------------------------------------ paths into a run
+#: the tables a path can name, in the order of the TOML file
+PATH_TABLES = ("parameters", "load", "growth", "initial", "time")
+#: the switch keys of a load: applied at / removed at that time [day]
+SWITCH_KEYS = ("applied_at", "removed_at")
+#: old spellings of the switch keys (read for one release with a DeprecationWarning)
+OLD_SWITCH_KEYS = {"start_time": "applied_at", "release_time": "removed_at"}
+
+
+def run_path(name: str, law_names: tuple[str, ...] = (),
+             load_names: tuple[str, ...] = ()) -> tuple[str, str, bool]:
+    """``(table, key, old)`` of a path into a run configuration.
+
+    A path is the TOML table and key of the value, joined by a dot: ``parameters.k``,
+    ``parameters.L``, ``load.c_H``, ``load.P_ext``, ``load.removed_at``,
+    ``load.NAME`` (a parameter a plug-in load declares), ``growth.g0`` (a parameter of
+    the growth law), ``initial.R0``, ``time.t_end``. The same grammar names sweep axes,
+    study axes and what a fit varies. ``old`` is True for a bare name of the previous
+    spelling (``k``, ``c_H``, ``release_time``, ``R0``, ``t_end``, ``g0``), which
+    :func:`deprecated_names` reports. ``law_names`` are the parameters of the run's
+    growth law, ``load_names`` further load parameters (of plug-in loads). Raises
+    :class:`ConfigError` naming the path and what is allowed.
+    """
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"a path must be a string 'table.key', got {name!r}")
+    load_keys = _LOAD_PATH_KEYS + tuple(k for k in load_names if k not in _LOAD_PATH_KEYS)
+    allowed = {"parameters": _PARAM_KEYS, "load": load_keys + SWITCH_KEYS,
+               "growth": tuple(law_names), "initial": ("R0",), "time": ("t_end",)}
+    if "." in name:
+        table, _, key = name.partition(".")
+        if table not in allowed:
+            raise ConfigError(_unknown_message(f"table of the path {name!r}", table,
+                                               list(PATH_TABLES)))
+        if key in OLD_SWITCH_KEYS and table == "load":
+            return table, OLD_SWITCH_KEYS[key], True
+        if key not in allowed[table]:
+            raise ConfigError(_unknown_message(f"key of the path {name!r} in [{table}]", key,
+                                               list(allowed[table])))
+        return table, key, False
+    if name in OLD_SWITCH_KEYS:
+        return "load", OLD_SWITCH_KEYS[name], True
+    for table, keys in allowed.items():
+        if name in keys:
+            return table, name, True
+    raise ConfigError(f"cannot set {name!r}; a path is 'table.key' with table one of "
+                      f"{', '.join(PATH_TABLES)}: parameters.({', '.join(_PARAM_KEYS)}), "
+                      f"load.({', '.join(load_keys + SWITCH_KEYS)}), growth.("
+                      f"{', '.join(law_names) or 'the growth law parameters'}), initial.R0, "
+                      "time.t_end")
+
+
+def path_of(name: str, law_names: tuple[str, ...] = (),
+            load_names: tuple[str, ...] = ()) -> str:
+    """The path (``table.key``) ``name`` stands for (a path, or an old bare name)."""
+    table, key, _ = run_path(name, law_names, load_names)
+    return f"{table}.{key}"
+
+
+def deprecated_names(names, law_names: tuple[str, ...] = (),
+                     load_names: tuple[str, ...] = (), where: str = "") -> None:
+    """Warn (:class:`DeprecationWarning`) once for the old bare names among ``names``,
+    naming the path to write instead."""
+    old = [(n, path_of(n, law_names, load_names)) for n in names
+           if run_path(n, law_names, load_names)[2]]
+    if old:
+        pairs = ", ".join(f"{n!r} -> {p!r}" for n, p in old)
+        warnings.warn(f"{where + ': ' if where else ''}bare names are deprecated and will "
+                      f"be refused in the next release; write the path 'table.key': {pairs}",
+                      DeprecationWarning, stacklevel=3)
+
+
+def _with_values(config: RunConfig, values: Mapping[str, Any], warn: bool = True
+                 ) -> RunConfig:
+    law_names = config.growth_law.parameter_names
+    load_names = _plugin_parameter_names(config.load)
+    if warn:
+        deprecated_names(tuple(values), law_names, load_names)
+    by: dict[str, dict[str, Any]] = {t: {} for t in PATH_TABLES}
+    for name, value in values.items():
+        table, key, _ = run_path(name, law_names, load_names)
+        by[table][key] = value
+    changes: dict[str, Any] = {}
+    pars = {k: float(v) for k, v in by["parameters"].items()}
+    if "D" in pars and "L" in pars:
+        raise ConfigError("set either 'parameters.D' or 'parameters.L' (D = L^2), not both")
+    if pars:
+        changes["parameters"] = config.parameters.replace(**pars)
+        if "K" in pars:
+            changes["model"] = "compressible"
+    if by["growth"]:
+        law_pars = dict(config.growth_parameters)
+        law_pars.update({k: float(v) for k, v in by["growth"].items()})
+        changes["growth_parameters"] = law_pars
+    if by["load"]:
+        changes["load"] = set_load_values(config.load, by["load"])
+    if by["initial"]:
+        changes["R0"] = float(by["initial"]["R0"])
+    if by["time"]:
+        changes["t_end"] = float(by["time"]["t_end"])
+    return dataclasses.replace(config, **changes) if changes else config
+
+
+def _plugin_parameter_names(load: LoadLike) -> tuple[str, ...]:
+    steps = load.steps if isinstance(load, Protocol) else ((0.0, load),)
+    out: list[str] = []
+    for _, ld in steps:
+        plugin = getattr(ld, "plugin", None)
+        if plugin is not None:
+            out += [n for n in plugin.parameter_names if n not in out]
+    return tuple(out)
+
+
+#: parameters of the built-in loads a path can set (``load.KEY``)
+_LOAD_PATH_KEYS = ("c_H", "R_ref", "P_ext")
+
+
+def _set_single(load, ov: dict[str, float]):
+    """A single load with the load parameters ``ov`` set (a free load takes the kind the
+    keys belong to)."""
+    from .scenarios import PluginLoad
+
+    gel = {k: ov[k] for k in ("c_H", "R_ref") if k in ov}
+    plug = {k: v for k, v in ov.items() if k not in _LOAD_PATH_KEYS}
+    if isinstance(load, PluginLoad):
+        bad = sorted(set(ov) - set(load.plugin.parameter_names))
+        if bad:
+            raise ConfigError(f"load keys {bad} are not parameters of the load "
+                              f"{load.kind!r} ({', '.join(load.plugin.parameter_names)})")
+        return PluginLoad(load.plugin, {**load.values, **ov})
+    if plug:
+        raise ConfigError(f"load keys {sorted(plug)} need a plug-in load that declares "
+                          f"them, but the configuration's load is {load!r}")
+    if "P_ext" in ov and gel:
+        raise ConfigError("a run cannot set both the pressure 'P_ext' and the gel keys "
+                          f"{sorted(gel)}; set one kind of load")
+    if gel:
+        if isinstance(load, Gel):
+            return dataclasses.replace(load, **gel)
+        if isinstance(load, Free):
+            return Gel(gel.get("c_H", 0.0), gel.get("R_ref"))
+        raise ConfigError(f"load keys {sorted(gel)} need a gel (or free) load, but the "
+                          f"configuration's load is {load!r}")
+    if "P_ext" in ov:
+        if isinstance(load, (Pressure, Free)):
+            return Pressure(ov["P_ext"])
+        raise ConfigError(f"load key 'P_ext' needs a pressure (or free) load, but the "
+                          f"configuration's load is {load!r}")
+    return load
+
+
+def set_load_values(load: LoadLike, values: Mapping[str, Any]) -> LoadLike:
+    """``load`` with load keys set: its parameters (``c_H``, ``R_ref``, ``P_ext``, a
+    plug-in's declared ones) and the switch times ``removed_at`` / ``applied_at``.
+
+    For a protocol the parameters change the steps whose load has them; ``removed_at``
+    (and ``applied_at``) moves the second step of a two-step protocol; a single load
+    becomes ``Protocol.release(load, removed_at)`` (or ``Protocol.apply``).
+    """
+    keys = {OLD_SWITCH_KEYS.get(k, k): float(v) for k, v in values.items()}
+    if not keys:
+        return load
+    T_off = keys.pop("removed_at", None)
+    T_on = keys.pop("applied_at", None)
+    if T_off is not None and T_on is not None:
+        raise ConfigError("set one switch time per run ('load.removed_at' or "
+                          "'load.applied_at'); a protocol with more steps is [[protocol]]")
+    T = T_off if T_off is not None else T_on
+    if isinstance(load, Protocol):
+        from .scenarios import PluginLoad
+
+        kinds = {"c_H": Gel, "R_ref": Gel, "P_ext": Pressure}
+        steps, hit = [], set()
+        for t, ld in load.steps:
+            if isinstance(ld, PluginLoad):
+                mine = {k: v for k, v in keys.items() if k in ld.plugin.parameter_names}
+            else:
+                mine = {k: v for k, v in keys.items() if isinstance(ld, kinds.get(k, ()))}
+            hit |= set(mine)
+            steps.append((t, _set_single(ld, mine) if mine else ld))
+        missed = set(keys) - hit
+        if missed:
+            raise ConfigError(f"load key(s) {sorted(missed)} match no step of the "
+                              f"configuration's protocol {load!r}")
+        if T is not None:
+            if len(steps) != 2:
+                raise ConfigError("a switch time ('load.removed_at') needs a two-step "
+                                  f"protocol (load, then release); the configuration has "
+                                  f"{len(steps)} steps")
+            steps[1] = (T, steps[1][1])
+        return Protocol(tuple(steps))
+    single = _set_single(load, keys)
+    if T is None:
+        return single
+    return Protocol.release(single, T) if T_off is not None else Protocol.apply(single, T)

@@ -51,47 +51,26 @@ POINT_STATUSES = {s.value: s.meaning for s in RunStatus
                   if s not in (RunStatus.PENDING, RunStatus.CRASHED)}
 
 
-@dataclass(frozen=True)
-class PointSpec:
-    """What to simulate and what to keep.
+def PointSpec(parameters: Parameters, load: LoadLike, R0: float, times, model: str =
+              "incompressible", options: SolverOptions | None = None,
+              growth: str | GrowthLaw = "paper",
+              growth_parameters: Mapping[str, float] | None = None,
+              profile_times=(), fields=()):
+    """The :class:`~spheroid.config.RunConfig` of a run sampled at ``times`` [day] (it
+    ends at ``max(times)``), keeping the ``fields`` at ``profile_times``: the former
+    point record, kept as a constructor with its argument order."""
+    from .config import RunConfig
 
-    Parameters
-    ----------
-    parameters : Parameters
-    load : Free, Pressure, Gel or Protocol
-    R0 : float
-        Initial radius [µm].
-    times : tuple of float
-        Sample times [day] (≥ 0); the run ends at ``max(times)``.
-    model : {"incompressible", "compressible"}
-    options : SolverOptions
-    growth : str or GrowthLaw
-        Growth law (default the paper's).
-    growth_parameters : mapping
-        The law's parameters (defaults for the omitted ones).
-    profile_times : tuple of float
-        Times [day] at which the ``fields`` are kept (must lie in [0, max(times)]).
-    fields : tuple of str
-        Names of saved fields (:data:`spheroid.solution.FIELD_INFO`) to keep.
-    """
-
-    parameters: Parameters
-    load: LoadLike
-    R0: float
-    times: tuple[float, ...]
-    model: str = "incompressible"
-    options: SolverOptions = field(default_factory=SolverOptions)
-    growth: str | GrowthLaw = "paper"
-    growth_parameters: Mapping[str, float] = field(default_factory=dict)
-    profile_times: tuple[float, ...] = ()
-    fields: tuple[str, ...] = ()
-    #: keep the whole :class:`~spheroid.Solution` in :attr:`PointResult.solution` (its
-    #: saved times are ``times`` and ``profile_times``), e.g. to evaluate observables
-    keep_solution: bool = False
-
-    @property
-    def t_end(self) -> float:
-        return float(max(self.times))
+    try:
+        t_end = float(max(times))
+    except (TypeError, ValueError):
+        t_end = math.nan
+    return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
+                     output_interval=t_end, options=SolverOptions() if options is None
+                     else options, growth=growth,
+                     growth_parameters=dict(growth_parameters or {}),
+                     times=_as_tuple(times),
+                     profile_times=tuple(profile_times), fields=tuple(fields))
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +106,7 @@ class PointResult:
     t_final: float = math.nan
     trace_t: np.ndarray = field(default_factory=lambda: np.empty(0))
     trace_R: np.ndarray = field(default_factory=lambda: np.empty(0))
-    #: the Solution, when ``PointSpec.keep_solution`` (else None)
+    #: the Solution, when ``run_point(..., keep_solution=True)`` (else None)
     solution: object = None
 
     @property
@@ -144,6 +123,13 @@ class PointResult:
         out = np.interp(times, self.trace_t, self.trace_R)
         late = times > self.trace_t[-1] + 1e-12
         return np.where(late, 0.0 if self.status == "vanished" else np.nan, out)
+
+
+def _as_tuple(times):
+    try:
+        return tuple(float(t) for t in times)
+    except (TypeError, ValueError):
+        return times
 
 
 def _check_times(name: str, values) -> np.ndarray:
@@ -165,17 +151,20 @@ def _saved_index(saved: np.ndarray, times: np.ndarray, tol: float
     return i, np.abs(saved[i] - times) <= tol
 
 
-def run_point(spec: PointSpec) -> PointResult:
-    """Simulate ``spec`` and sample it on ``spec.times``; never raises.
+def run_point(spec, keep_solution: bool = False) -> PointResult:
+    """Simulate the :class:`~spheroid.config.RunConfig` ``spec`` and sample it on its
+    :attr:`~spheroid.config.RunConfig.sample_times`; never raises.
 
     See the module docstring for the convention after vanishing or a failure.
+    ``keep_solution`` keeps the whole Solution (its saved times are the sample and
+    profile times), e.g. to evaluate observables.
     """
     from .simulate import simulate
 
     wall0 = time.perf_counter()
     try:
-        times = _check_times("times", spec.times)
-    except ParameterError as exc:
+        times = _check_times("times", spec.sample_times)
+    except (ParameterError, TypeError, ValueError) as exc:
         return PointResult("invalid", str(exc), np.asarray([], dtype=float), np.empty(0), {},
                            0, time.perf_counter() - wall0)
     n_xi = spec.options.N + 1 if isinstance(spec.options, SolverOptions) else 0
@@ -185,7 +174,10 @@ def run_point(spec: PointSpec) -> PointResult:
         if times.size == 0 or times.max() <= 0:
             raise ParameterError(f"'times' must contain a time > 0 [day], got {spec.times!r}")
         ptimes = _check_times("profile_times", spec.profile_times)
-        t_end = float(times.max())
+        t_end = float(spec.t_end)
+        if times.max() > t_end * (1 + 1e-12):
+            raise ParameterError(f"sample times {times.tolist()} must lie in [0, t_end = "
+                                 f"{t_end:g}]")
         if (ptimes > t_end).any():
             raise ParameterError(f"profile times {ptimes.tolist()} must lie in "
                                  f"[0, max(times) = {t_end:g}]")
@@ -214,7 +206,7 @@ def run_point(spec: PointSpec) -> PointResult:
                        int(sol.stats.get("n_steps", 0)), time.perf_counter() - wall0,
                        t_final=t_final, trace_t=np.asarray(sol.trace_t),
                        trace_R=np.asarray(sol.trace_R),
-                       solution=sol if spec.keep_solution else None)
+                       solution=sol if keep_solution else None)
 
 
 def varying_names(growth: str | GrowthLaw | None = None) -> dict[str, tuple[str, ...]]:

@@ -35,7 +35,7 @@ from .scenarios import Gel, LoadLike, Pressure
 from .solution import FIELD_INFO
 from .solvers.options import SolverOptions
 
-__all__ = ["parameter_study", "paper_study", "case_study", "CaseSpec", "PAPER_CASES",
+__all__ = ["parameter_study", "paper_study", "case_study", "PAPER_CASES",
            "PAPER_SWEEPS", "STUDY_PARAMETERS", "LOAD_PARAMETERS", "paper_base",
            "compressible_available", "Plan", "DEFAULT_FIELDS", "quick_options", "full_options"]
 
@@ -108,33 +108,28 @@ def paper_base(case: str, model: str) -> tuple[Parameters, LoadLike, float]:
 # ----------------------------------------------------------------------------------------
 # points
 
-@dataclass(frozen=True)
-class CaseSpec:
-    """One simulation of a study: what to run and what to keep."""
-
-    parameters: Parameters
-    load: LoadLike
-    R0: float
-    t_end: float
-    model: str
-    options: SolverOptions
-    t_eval: tuple[float, ...]
-    profile_times: tuple[float, ...]
-    fields: tuple[str, ...]
-
-
-def _run_point(spec: CaseSpec) -> dict[str, Any]:
-    """Simulate one point with :func:`spheroid.runner.run_point`; return R on
-    ``spec.t_eval`` (0 after vanishing, NaN after a failure: the runner's convention) and
-    the profiles at ``spec.profile_times``. Never raises: a failure becomes its status."""
-    from .runner import PointSpec, run_point
-
-    res = run_point(PointSpec(parameters=spec.parameters, load=spec.load, R0=spec.R0,
-                              times=tuple(spec.t_eval), model=spec.model,
-                              options=spec.options, profile_times=tuple(spec.profile_times),
-                              fields=tuple(spec.fields)))
+def _run_point(spec) -> dict[str, Any]:
+    """Simulate one point (a :class:`~spheroid.config.RunConfig`) with
+    :meth:`~spheroid.config.RunConfig.sample`; return R on its sample times (0 after
+    vanishing, NaN after a failure: the runner's convention) and the profiles at its
+    ``profile_times``. Never raises: a failure becomes its status."""
+    res = spec.sample()
     return {"R": res.R, "profiles": res.profiles, "status": res.status,
             "message": res.message, "wall_s": res.wall_s}
+
+
+def _point(parameters: Parameters, load: LoadLike, R0: float, t_end: float, model: str,
+           options: SolverOptions, times, profile_times, fields, growth="paper",
+           growth_parameters=None):
+    """The :class:`~spheroid.config.RunConfig` of one study point."""
+    from .config import RunConfig
+
+    return RunConfig(model=model, parameters=parameters, R0=float(R0), load=load,
+                     t_end=float(t_end), output_interval=float(t_end), options=options,
+                     growth=growth, growth_parameters=dict(growth_parameters or {}),
+                     times=tuple(float(t) for t in times),
+                     profile_times=tuple(float(t) for t in profile_times),
+                     fields=tuple(fields))
 
 
 def default_workers() -> int:
@@ -142,15 +137,15 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _failed_point(spec: CaseSpec, status: str, message: str) -> dict[str, Any]:
-    n_t, n_xi = len(spec.t_eval), spec.options.N + 1
+def _failed_point(spec, status: str, message: str) -> dict[str, Any]:
+    n_t, n_xi = len(spec.times), spec.options.N + 1
     return {"R": np.full(n_t, np.nan),
             "profiles": {f: np.full((len(spec.profile_times), n_xi), np.nan)
                          for f in spec.fields},
             "status": status, "message": message, "wall_s": 0.0}
 
 
-def _map_points(specs: Sequence[CaseSpec], workers: int | None = None,
+def _map_points(specs: Sequence, workers: int | None = None,
                 progress: Callable[[int, int], None] | None = None,
                 executor: str | None = None) -> list[dict[str, Any]]:
     """Run every point on the sweep engine's executors (:func:`spheroid.sweeps.map_ordered`):
@@ -200,10 +195,10 @@ def _times(t_end: float, output_interval: float, profile_times) -> tuple[np.ndar
     return t, pts
 
 
-def _assemble(dim: str, coord, specs: Sequence[CaseSpec], results, attrs: dict,
+def _assemble(dim: str, coord, specs: Sequence, results, attrs: dict,
               coord_attrs: dict | None = None) -> xr.Dataset:
     s0 = specs[0]
-    t = np.asarray(s0.t_eval)
+    t = np.asarray(s0.times)
     xi = np.linspace(0.0, 1.0, s0.options.N + 1)
     data = {
         "R": ((dim, "time"), np.stack([r["R"] for r in results]),
@@ -229,20 +224,17 @@ def _assemble(dim: str, coord, specs: Sequence[CaseSpec], results, attrs: dict,
     return ds
 
 
-def _with_value(parameters: Parameters, load: LoadLike, name: str, value: float):
-    if name in STUDY_PARAMETERS:
-        return parameters.replace(**{name: float(value)}), load
-    if name in LOAD_PARAMETERS:
-        cls = LOAD_PARAMETERS[name]
-        if not isinstance(load, cls):
-            raise ParameterError(f"sweeping {name!r} needs a {cls.__name__} load, got "
-                                 f"{load!r}")
-        kw = load.to_dict()
-        kw.pop("kind", None)
-        kw[name] = float(value)
-        return parameters, cls(**kw)
-    raise ParameterError(f"cannot sweep {name!r}; allowed: "
-                         f"{', '.join(STUDY_PARAMETERS + tuple(LOAD_PARAMETERS))}")
+def _with_value(base, name: str, value: float):
+    """The study point ``base`` with the value at path ``name`` set (the grammar of
+    :func:`spheroid.config.run_path`; a bare name is a tumour or load parameter)."""
+    from .config import path_of
+    from .errors import ConfigError
+
+    try:
+        path = path_of(name, base.growth_law.parameter_names)
+        return base.with_values({path: float(value)})
+    except ConfigError as exc:
+        raise ParameterError(f"cannot sweep {name!r}: {exc}") from None
 
 
 def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
@@ -252,6 +244,7 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
                     fields: Sequence[str] = DEFAULT_FIELDS, output_interval: float = 1.0,
                     workers: int | None = None,
                     progress: Callable[[int, int], None] | None = None,
+                    growth: Any = "paper", growth_parameters: dict | None = None,
                     _plan_only: bool = False) -> xr.Dataset:
     """Sweep one parameter and collect R(t) and profiles.
 
@@ -260,8 +253,10 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
     parameters : Parameters
         Base parameters; ``K`` set for the compressible model.
     name : str
-        Parameter to sweep: a :class:`Parameters` field (``eta, k, gamma_c, D, L, beta, K``)
-        or a load parameter (``c_H`` for a gel, ``P_ext`` for a pressure load).
+        What to sweep: a path into the run (:func:`spheroid.config.run_path`:
+        ``parameters.k``, ``load.c_H``, ``growth.g0``, ``initial.R0``, ...), or a bare
+        tumour parameter (``eta, k, gamma_c, D, L, beta, K``) or load parameter (``c_H``
+        of a gel, ``P_ext`` of a pressure load).
     values : sequence of float
         The swept values.
     load : Free, Gel, Pressure or Protocol
@@ -284,6 +279,8 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
         Processes (default: all cores; 1 runs serially).
     progress : callable(done, total), optional
         Called after each point.
+    growth, growth_parameters : optional
+        The growth law of every point and its parameters (default the paper's law).
 
     Returns
     -------
@@ -300,13 +297,14 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
     model = model or parameters.model
     options = options or SolverOptions()
     t, pts = _times(float(t_end), float(output_interval), profile_times)
+    base = _point(parameters, load, R0, t_end, model, options, t.tolist(), pts, fields,
+                  growth, growth_parameters)
     specs = []
     for v in values:
-        par, ld = _with_value(parameters, load, name, v)
-        if model == "compressible" and par.K is None:
+        spec = _with_value(base, name, v)
+        if model == "compressible" and spec.parameters.K is None:
             raise ParameterError("the compressible model needs 'K' in the parameters")
-        specs.append(CaseSpec(par, ld, float(R0), float(t_end), model, options,
-                              tuple(t.tolist()), pts, tuple(fields)))
+        specs.append(spec)
     attrs = {"parameter": name, "model": model, "R0_um": float(R0),
              "t_end_day": float(t_end), "load": repr(load),
              "base_parameters": repr(parameters.to_dict()), "options": repr(options)}
@@ -322,15 +320,16 @@ def case_study(cases: dict[str, tuple[Parameters, LoadLike, float, str]], t_end:
                workers: int | None = None,
                progress: Callable[[int, int], None] | None = None,
                _plan_only: bool = False) -> xr.Dataset:
-    """Run named single cases ``{label: (parameters, load, R0, model)}``.
+    """Run named single cases ``{label: (parameters, load, R0, model)}`` (a case may
+    add its growth law and the law's parameters: ``(..., model, growth, parameters)``).
 
     Returns a Dataset like :func:`parameter_study` with the dim ``case`` (labels) instead
     of ``value``, and a ``model(case)`` variable.
     """
     options = options or SolverOptions()
     t, pts = _times(float(t_end), float(output_interval), profile_times)
-    specs = [CaseSpec(p, ld, float(R0), float(t_end), m, options, tuple(t.tolist()), pts,
-                      tuple(fields)) for p, ld, R0, m in cases.values()]
+    specs = [_point(c[0], c[1], c[2], t_end, c[3], options, t.tolist(), pts, fields,
+                    *c[4:]) for c in cases.values()]
 
     def assemble(results):
         ds = _assemble("case", list(cases), specs, results,

@@ -103,8 +103,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise ConfigError(f"{path}: [sweep] retries must be an integer >= 0, got {retries!r}")
     t_grid_end = None
-    if "t_end" in design.names:
-        t_grid_end = float(design.values[:, design.names.index("t_end")].max())
+    for col, name in enumerate(design.names):  # t_end swept: the grid runs to its largest
+        if name in ("t_end", "time.t_end"):
+            t_grid_end = float(design.values[:, col].max())
     profiles = tuple(p.strip() for p in args.profiles.split(",") if p.strip())
     task = sweeps.SimulationTask.from_config(cfg, names=design.names, t_grid_end=t_grid_end,
                                              profiles=profiles)

@@ -8,8 +8,8 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     model = "incompressible"            # or "compressible"
     objective = "relative"              # ERR = sum |R(t_i) - R_i| / R_i; or "least_squares"
     parameter_set = "table1-incompressible"   # optional: fixed tumour values
-    release_origin = "experiment"       # release time T on the day axis of the data
-                                        # ("first_point": T counted from the first point)
+    load_times = "experiment"           # applied_at/removed_at on the day axis of the data
+                                        # ("simulation": counted from the first point)
     [solver]                            # SolverOptions of the search (coarse by default)
     N = 40
     dt_max = 0.05
@@ -40,9 +40,11 @@ reported; later stages are e.g. the paper's test group (only c_H refitted per ge
     condition = "mine"
     R0 = 100.0                          # optional stated initial radius [um]
     start_index = 0                     # optional: drop the first points
-    load = { kind = "release", c_H = 0.5, T = "T_mine" }
+    load = { kind = "gel", c_H = 0.5, removed_at = "T_mine" }
 
-Loads: ``free``; ``gel`` (c_H); ``pressure`` (P_ext); ``release`` (c_H, T: gel until T).
+Loads: as in run configurations (``free``; ``gel``: c_H, R_ref; ``pressure``: P_ext; a
+plug-in's declared keys; ``applied_at`` / ``removed_at``), read by the same reader; the
+former ``kind = "release"`` with ``T`` is read as a gel with ``removed_at`` (deprecated).
 
 Growth law: a ``[growth]`` table as in run configurations (``law = "NAME"`` and fixed
 values of the law's parameters); the law's parameters are fitted like any other by
@@ -73,7 +75,8 @@ from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
 __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
 
-_TOP = ("name", "description", "model", "objective", "parameter_set", "release_origin",
+_TOP = ("name", "description", "model", "objective", "parameter_set", "load_times",
+        "release_origin",
         "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference",
         "scheduler", "sensitivity", "design")
 _STAGE = ("name", "parameters", "search", "curves", "description")
@@ -131,9 +134,13 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
                          allowed='"relative" | "least_squares"'),
         "parameter_set": Key("string", "a bundled parameter set whose values are fixed "
                              "unless a stage frees them", allowed="spheroid.parameter_sets()"),
-        "release_origin": Key("string", "time axis of a release time T: the day axis of the "
-                              "data, or counted from each curve's first point",
-                              default="experiment", allowed='"experiment" | "first_point"'),
+        "load_times": Key("string", "time axis of the curves' applied_at / removed_at: "
+                          "the day axis of the data, or counted from each curve's "
+                          "simulation start", default="experiment",
+                          allowed='"experiment" | "simulation"'),
+        "release_origin": Key("string", "deprecated spelling of load_times (\"first_point\" "
+                              "= \"simulation\")", default="experiment",
+                              allowed='"experiment" | "first_point"'),
         "solver": Key("table", "SolverOptions of the simulations (coarser than `spheroid "
                       "run`'s by default: N = 40, dt_max = 0.05)"),
         "fixed": Key("table", "parameter = number: values held fixed (any tumour parameter "
@@ -249,12 +256,19 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "t_max": Key("float", "structure data: use values at t <= t_max only", unit="day"),
     },
     "stage.curves.load": {
-        "kind": Key("string", "the load", default="free",
-                    allowed='"free" | "gel" | "pressure" | "release"'),
-        "c_H": Key("float or name", "gel stiffness (gel, release)", unit="μ"),
+        "kind": Key("string", "the load; the keys are those of a run's [load] (numbers or "
+                    "parameter names)", default="free",
+                    allowed='"free" | "gel" | "pressure" | a plug-in load | "release" '
+                    '(deprecated: gel with removed_at)'),
+        "c_H": Key("float or name", "gel stiffness (gel)", unit="μ"),
+        "R_ref": Key("float or name", "radius at which the gel is stress-free (gel)",
+                     unit="µm", default="R0"),
         "P_ext": Key("float or name", "applied pressure (pressure)", unit="μ"),
-        "T": Key("float or name", "release: time the gel is removed (see release_origin)",
-                 unit="day"),
+        "applied_at": Key("float or name", "the load is applied at this day (see "
+                          "load_times)", unit="day"),
+        "removed_at": Key("float or name", "the load is removed at this day (see "
+                          "load_times); formerly release's T", unit="day"),
+        "T": Key("float or name", "deprecated (kind = \"release\"): removed_at", unit="day"),
     },
 }
 
@@ -491,11 +505,7 @@ def _curve(table: dict, where: str, base: Path | None, origin: str,
     if not isinstance(load, dict) or not isinstance(load.get("kind"), str):
         raise ConfigError(f"{where} 'load' must be a table with kind one of "
                           f"{', '.join(LOAD_KINDS)} or a plug-in load, got {load!r}")
-    values = {k: v for k, v in load.items() if k != "kind"}
-    for k, v in values.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
-            raise ConfigError(f"{where} load '{k}' must be a number or a parameter name")
-    spec = LoadSpec(load["kind"], values)
+    spec = load_spec(load, f"{where} load")
     R0 = table.get("R0")
     if R0 is not None and not isinstance(R0, str):
         R0 = _num(R0, f"{where} R0")
@@ -512,6 +522,38 @@ def _curve(table: dict, where: str, base: Path | None, origin: str,
                       observation=dict(observation), t_start=t_start)
     except DataError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+
+
+def load_spec(table: dict, where: str) -> LoadSpec:
+    """A curve's load table read by the run configurations' one load reader
+    (:func:`spheroid.config.read_load_table`: the kinds' declared keys and the switch
+    times ``applied_at`` / ``removed_at``), values numbers or parameter names. The former
+    ``kind = "release"`` with ``c_H`` and ``T`` is read as ``kind = "gel"`` with
+    ``removed_at = T``, with a :class:`DeprecationWarning`."""
+    from ..config import read_load_table
+
+    table = dict(table)
+    if table.get("kind") == "release":
+        warnings.warn(f"{where}: kind = \"release\" with T is deprecated and will be refused "
+                      "in the next release; write kind = \"gel\" with removed_at = T",
+                      DeprecationWarning, stacklevel=4)
+        table["kind"] = "gel"
+        if "T" in table:
+            table["removed_at"] = table.pop("T")
+        if "removed_at" not in table:
+            raise ConfigError(f"{where}: a released gel needs 'removed_at' (formerly 'T')")
+    if "condition" in table:
+        raise ConfigError(f"{where}: 'condition' is for run configurations; give kind and "
+                          "its keys")
+    try:
+        kind, values, switches = read_load_table(table, where)
+    except ConfigError as exc:
+        raise ConfigError(f"{exc} (numbers or parameter names)") from None
+    values = {**values, **switches}
+    for k, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+            raise ConfigError(f"{where} '{k}' must be a number or a parameter name")
+    return LoadSpec(kind, values)
 
 
 def _search(table: dict, where: str, method: str | None = None) -> dict[str, Any]:
@@ -585,12 +627,35 @@ def load_fit_config(source: str | Path | dict, *,
                           f"number where another kind is expected): {exc}") from None
 
 
+#: a fit's ``load_times`` and the Target's ``release_origin`` they stand for
+LOAD_TIMES = {"experiment": "experiment", "simulation": "first_point"}
+
+
+def _load_times(raw: dict) -> str:
+    """The time axis of the curves' switch times (``load_times``; the former
+    ``release_origin`` with a :class:`DeprecationWarning`) as a Target release_origin."""
+    if "release_origin" in raw:
+        if "load_times" in raw:
+            raise ConfigError("give 'load_times' only (it replaces 'release_origin')")
+        old = raw["release_origin"]
+        new = {v: k for k, v in LOAD_TIMES.items()}.get(old, old)
+        warnings.warn(f"'release_origin' is deprecated and will be refused in the next "
+                      f"release; write load_times = {new!r}", DeprecationWarning,
+                      stacklevel=4)
+        return old
+    value = raw.get("load_times", "experiment")
+    if value not in LOAD_TIMES:
+        raise ConfigError(f"load_times = {value!r} is unknown; allowed: "
+                          f"{', '.join(map(repr, LOAD_TIMES))}")
+    return LOAD_TIMES[value]
+
+
 def _parse(raw: dict, base: Path | None, override: dict, where: str,
            method: str | None) -> FitConfig:
     _only(raw, _TOP, "the top level")
     model = raw.get("model", "incompressible")
     objective = raw.get("objective", "relative")
-    origin = raw.get("release_origin", "experiment")
+    origin = _load_times(raw)
     fixed: dict[str, float] = {}
 
     def put(k: str, v: float) -> None:  # keep diffusion as L = sqrt(D) only

@@ -8,7 +8,9 @@ Each curve is simulated from its first data point: t_sim = t − t₀ (t₀ = da
 point), R(0) = R₀ = the first measured radius (or a stated initial radius), and a gel is
 stress-free at R₀ (``Gel(c_H)`` with R_ref = R₀). A release time T is given on the day
 axis of the experiment (``release_origin="experiment"``, the gel is removed at
-t_sim = T − t₀) or since the first point (``release_origin="first_point"``, t_sim = T).
+t_sim = T − t₀) or since the first point (``release_origin="first_point"``, t_sim = T);
+the same holds for a load's ``applied_at`` and ``removed_at``. (Fit configurations write
+the axis as ``load_times = "experiment" | "simulation"``.)
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 from ..data.curves import Curve
 from ..errors import ConfigError, DataError, ParameterError
 from ..parameters import Parameters
-from ..runner import PointSpec, run_point, varying_names
+from ..runner import varying_names
 from ..scenarios import Free, Gel, Pressure, Protocol
 from ..solvers.options import SolverOptions
 from .objective import (
@@ -122,16 +124,24 @@ class FreeParameter:
 class LoadSpec:
     """The load of a curve, with numbers or names of fitted/fixed parameters.
 
-    ``kind`` "free"; "gel" with ``c_H``; "pressure" with ``P_ext``; "release" with
-    ``c_H`` and ``T`` (gel until T, then free). Values are floats or parameter names.
+    ``kind`` any load kind (``free``; ``gel`` with ``c_H`` and optionally ``R_ref``;
+    ``pressure`` with ``P_ext``; a plug-in load with its declared parameters), plus the
+    switch times ``applied_at`` / ``removed_at`` [day] (see the module docstring for
+    their time axis). The former ``kind = "release"`` with ``c_H`` and ``T`` (gel until
+    T) is the same as ``gel`` with ``removed_at = T`` and is still accepted. Values are
+    floats or parameter names.
     """
 
     kind: str
     values: dict[str, float | str] = field(default_factory=dict)
 
     _KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",), "release": ("c_H", "T")}
+    _OPTIONAL = {"gel": ("R_ref",)}
 
     def __post_init__(self) -> None:
+        from ..config import SWITCH_KEYS
+
+        switches = set(self.values) & set(SWITCH_KEYS)
         if self.kind not in LOAD_KINDS:  # a plug-in load: its declared parameters
             from ..errors import ParameterError
             from ..scenarios import load_plugin
@@ -141,14 +151,14 @@ class LoadSpec:
             except ParameterError as exc:
                 raise ConfigError(f"load kind must be one of {', '.join(LOAD_KINDS)} or a "
                                   f"plug-in load: {exc}") from None
-            extra = set(self.values) - set(plugin.parameter_names)
+            extra = set(self.values) - set(plugin.parameter_names) - switches
             if extra:
                 raise ConfigError(f"load kind {self.kind!r} has the keys "
                                   f"{list(plugin.parameter_names)}, got {sorted(extra)}")
             return
         need = set(self._KEYS[self.kind])
-        got = set(self.values)
-        if got != need:
+        got = set(self.values) - switches - set(self._OPTIONAL.get(self.kind, ()))
+        if got != need or (self.kind == "release" and switches):
             raise ConfigError(f"load kind {self.kind!r} needs exactly the keys "
                               f"{sorted(need) or 'none'}, got {sorted(got)}")
 
@@ -298,25 +308,48 @@ class Target:
 
     def make_load(self, values: dict[str, float]):
         k = self.load.kind
+        switches = {key: self.load.value(key, values) for key in ("applied_at", "removed_at")
+                    if key in self.load.values}
         if k == "free":
-            return Free()
-        if k == "pressure":
-            return Pressure(P_ext=self.load.value("P_ext", values))
-        if k not in LOAD_KINDS:  # a plug-in load (defaults for the keys not given)
+            base = Free()
+        elif k == "pressure":
+            base = Pressure(P_ext=self.load.value("P_ext", values))
+        elif k in ("gel", "release"):
+            R_ref = self.load.value("R_ref", values) if "R_ref" in self.load.values else None
+            base = Gel(c_H=self.load.value("c_H", values), R_ref=R_ref)
+            if k == "release":
+                switches = {"removed_at": self.load.value("T", values)}
+        else:  # a plug-in load (defaults for the keys not given)
             from ..scenarios import load_plugin
 
-            return load_plugin(k)(**{key: self.load.value(key, values)
-                                     for key in self.load.values})
-        c_H = self.load.value("c_H", values)
-        if k == "gel":
-            return Gel(c_H=c_H)
-        T = self.load.value("T", values)
-        T_sim = T - self.t_origin if self.release_origin == "experiment" else T
-        if T_sim <= 0:
+            base = load_plugin(k)(**{key: self.load.value(key, values)
+                                     for key in self.load.values if key not in switches})
+        if not switches:
+            return base
+        shift = self.t_origin if self.release_origin == "experiment" else 0.0
+        end = float(self.t_sim[-1])
+        on = switches.get("applied_at", 0.0) - (shift if "applied_at" in switches else 0.0)
+        off = switches["removed_at"] - shift if "removed_at" in switches else math.inf
+        if off <= 0 or on >= end or off <= on:  # never in force within the curve
             return Free()
-        if T_sim >= self.t_sim[-1]:
-            return Gel(c_H=c_H)
-        return Protocol.release(Gel(c_H=c_H), T_sim)
+        steps = [(0.0, base)] if on <= 0 else [(0.0, Free()), (on, base)]
+        if off < end:
+            steps.append((off, Free()))
+        return steps[0][1] if len(steps) == 1 else Protocol(tuple(steps))
+
+    def run_config(self, problem: FitProblem, values: dict[str, float], params: Parameters,
+                   law_values: dict[str, float], times, profile_times=()):
+        """The run of this curve at the parameter values ``values``: a
+        :class:`~spheroid.config.RunConfig` sampled at ``times`` [day, simulation axis]
+        (the curve is a run whose free parameters the fit sets)."""
+        from ..config import RunConfig
+
+        times = tuple(float(t) for t in times)
+        t_end = max(times) if times else math.nan
+        return RunConfig(model=problem.model, parameters=params, R0=self.initial_radius_value(
+            values), load=self.make_load(values), t_end=t_end, output_interval=t_end,
+            options=problem.options, growth=problem.growth, growth_parameters=law_values,
+            times=times, profile_times=tuple(float(t) for t in profile_times))
 
     def simulation_key(self, values: dict[str, float]) -> tuple:
         """Curves with equal keys are computed from one simulation."""
@@ -517,13 +550,8 @@ def _simulate_group(problem: FitProblem, targets, values, params, law_values):
     data_t = np.unique(np.concatenate([t.t_sim_unique for t in targets]))
     dense_t = np.unique(np.concatenate([t.dense_times() for t in targets])) if structure \
         else np.zeros(0)
-    res = run_point(PointSpec(parameters=params, load=first.make_load(values),
-                              R0=first.initial_radius_value(values),
-                              times=tuple(data_t.tolist()), model=problem.model,
-                              options=problem.options, growth=problem.growth,
-                              growth_parameters=law_values,
-                              profile_times=tuple(dense_t.tolist()),
-                              keep_solution=structure))
+    res = first.run_config(problem, values, params, law_values, data_t, dense_t).sample(
+        keep_solution=structure)
     if res.status != "success":  # vanished or failed: infinitely bad
         return res.status, f"{first.curve.name}: {res.message}", None
     out = []

@@ -46,9 +46,12 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
     "sweep": {
         "design": Key("string", "how the points are chosen", default="grid",
                       allowed='"grid" | "list" | "lhs" | "sobol"'),
-        "parameters": Key("table", "NAME = values (grid, list) or NAME = {min, max[, num], "
-                          "scale} (below); NAME is a parameter (eta, k, gamma_c, D, L, beta, "
-                          "K), a load key (c_H, P_ext, R_ref, release_time), R0 or t_end",
+        "parameters": Key("table", "PATH = values (grid, list) or PATH = {min, max[, num], "
+                          "scale} (below); PATH is a path into the run (docs: Paths): "
+                          "parameters.NAME (eta, k, gamma_c, D, L, beta, K), load.NAME "
+                          "(c_H, P_ext, R_ref, removed_at, a plug-in's parameters), "
+                          "growth.NAME, initial.R0 or time.t_end; the former bare names "
+                          "(k, c_H, release_time, R0, t_end) are deprecated",
                           default=REQUIRED),
         "samples": Key("int", "lhs, sobol: number of points", default="required for lhs/sobol",
                        allowed=">= 1"),
@@ -117,10 +120,23 @@ class Design:
                 and bool(np.allclose(self.values, other.values, rtol=1e-12, atol=0.0)))
 
 
+def flatten_paths(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"parameters": {"k": v}}`` (TOML dotted keys ``parameters.k = v``) as
+    ``{"parameters.k": v}``; a table of axis keys (min, max, num, scale) is a value."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value and not set(value) & set(_AXIS_KEYS):
+            out.update(flatten_paths(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
 def _check_name(name: Any) -> str:
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ConfigError(f"sweep parameter name {name!r} must be an identifier such as 'k' "
-                          "or 'c_H'")
+    if not isinstance(name, str) or not all(p.isidentifier() for p in name.split(".")):
+        raise ConfigError(f"sweep parameter name {name!r} must be a path such as "
+                          "'parameters.k' or 'load.c_H' (or a bare name such as 'k')")
     if name in ("point", "time", "status", "message", "attempts"):
         raise ConfigError(f"sweep parameter name {name!r} is reserved by the results store")
     return name
@@ -301,6 +317,8 @@ def _design_from_config(sweep: Mapping[str, Any]) -> Design:
         raise ConfigError(f"[sweep] design = {kind!r} is unknown; allowed: "
                           f"{', '.join(map(repr, DESIGNS))}")
     params = sweep.get("parameters")
+    if isinstance(params, Mapping):
+        params = flatten_paths(params)
     if not isinstance(params, Mapping) or not params:
         raise ConfigError("[sweep.parameters] is missing or empty; give e.g. "
                           "k = [1.5, 2.5, 3.5] (grid/list) or k = {min = 1, max = 5} "

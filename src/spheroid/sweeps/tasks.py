@@ -10,7 +10,6 @@ raise or kill their own process on purpose, live in ``tests/sweep_doubles.py``.)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,8 +19,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..parameters import Parameters
-from ..runner import PointSpec, run_point, varying_names
-from ..scenarios import Free, Gel, LoadLike, Pressure, Protocol
+from ..runner import varying_names
+from ..scenarios import LoadLike
 from ..simulate import _output_times
 from ..solution import FIELD_INFO
 from ..solvers.grid import make_grid
@@ -59,81 +58,39 @@ SWEEP_NAME_ATTRS: dict[str, dict[str, str]] = {
 }
 
 
-def _override_single(load, ov: dict[str, float]):
-    gel = {k: ov[k] for k in ("c_H", "R_ref") if k in ov}
-    if "P_ext" in ov and gel:
-        raise ConfigError("a sweep point cannot set both the pressure 'P_ext' and the gel "
-                          f"keys {sorted(gel)}; sweep one kind of load")
-    if gel:
-        if isinstance(load, Gel):
-            return dataclasses.replace(load, **gel)
-        if isinstance(load, Free):
-            return Gel(gel.get("c_H", 0.0), gel.get("R_ref"))
-        raise ConfigError(f"sweep keys {sorted(gel)} need a gel (or free) base load, but "
-                          f"the configuration's load is {load!r}")
-    if "P_ext" in ov:
-        if isinstance(load, Pressure):
-            return Pressure(ov["P_ext"])
-        if isinstance(load, Free):
-            return Pressure(ov["P_ext"])
-        raise ConfigError(f"sweep key 'P_ext' needs a pressure (or free) base load, but the "
-                          f"configuration's load is {load!r}")
-    return load
-
-
 def apply_load_overrides(load: LoadLike, ov: dict[str, float]) -> LoadLike:
-    """``load`` with the swept load keys of ``ov`` (c_H, R_ref, P_ext, release_time) set.
+    """``load`` with the load keys of ``ov`` set (c_H, R_ref, P_ext, removed_at or its
+    old spelling release_time): :func:`spheroid.config.set_load_values`."""
+    from ..config import OLD_SWITCH_KEYS, SWITCH_KEYS, set_load_values
 
-    For a protocol the gel keys change its gel steps and ``P_ext`` its pressure steps;
-    ``release_time`` moves the second step's start (a single load becomes
-    ``Protocol.release(load, release_time)``).
-    """
-    keys = {k: float(v) for k, v in ov.items() if k in LOAD_NAMES}
-    if not keys:
-        return load
-    T = keys.pop("release_time", None)
-    if isinstance(load, Protocol):
-        kinds = {"c_H": Gel, "R_ref": Gel, "P_ext": Pressure}
-        steps = []
-        hit = set()
-        for t, ld in load.steps:
-            mine = {k: v for k, v in keys.items() if isinstance(ld, kinds[k])}
-            hit |= set(mine)
-            steps.append((t, _override_single(ld, mine)))
-        missed = set(keys) - hit
-        if missed:
-            raise ConfigError(f"sweep key(s) {sorted(missed)} match no step of the "
-                              f"configuration's protocol {load!r}")
-        if T is not None:
-            if len(steps) != 2:
-                raise ConfigError("sweep key 'release_time' needs a two-step protocol (load, "
-                                  f"then release); the configuration has {len(steps)} steps")
-            steps[1] = (T, steps[1][1])
-        return Protocol(tuple(steps))
-    single = _override_single(load, keys)
-    return Protocol.release(single, T) if T is not None else single
+    keys = {k: v for k, v in ov.items()
+            if k in LOAD_NAMES or k in SWITCH_KEYS or k in OLD_SWITCH_KEYS}
+    return set_load_values(load, keys)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class SimulationTask:
-    """One :func:`spheroid.simulate` run per sweep point.
+    """One simulation per sweep point: a base :class:`~spheroid.config.RunConfig` and
+    the values a point sets in it.
 
-    A point overrides any of :data:`SWEEPABLE`: model parameters (eta, k, gamma_c, D or
-    L, beta, K), load keys (c_H, P_ext, R_ref, release_time) and R0, t_end. Everything
-    else is the shared base configuration.
+    A point sets values by path (:func:`spheroid.config.run_path`): ``parameters.k``,
+    ``load.c_H``, ``load.removed_at``, ``growth.g0``, ``initial.R0``, ``time.t_end``; the
+    old bare names (``k``, ``c_H``, ``release_time``, ``R0``, ...: :data:`SWEEPABLE`)
+    still work, with a deprecation message when the task is made from a configuration.
+    Everything else is the base run.
 
     Parameters
     ----------
-    model, parameters, R0, load, t_end, output_interval, options
-        The base run (as in :class:`spheroid.config.RunConfig`).
+    base : RunConfig
+        The base run. (The former fields ``model, parameters, R0, load, t_end,
+        output_interval, options, growth, growth_parameters`` are still accepted as
+        keywords and read as attributes; they are the base run's.)
     t_grid_end : float, optional
         End [day] of the common time grid when ``t_end`` is swept (the largest swept
         value). R is NaN after the time a point reached (its own end time, or where it
         vanished or broke down; ``t_final`` says which time that was).
     profiles : tuple of str
         Fields (e.g. ``"sigma_rr"``, ``"c"``) to store on (time, ξ) for every point.
-    growth, growth_parameters
-        Growth law and its parameters; a point may also set the law's parameters.
 
     Returns (per call)
     ------------------
@@ -143,25 +100,52 @@ class SimulationTask:
     times), ``t_final`` [day] (time reached), ``n_steps``, and the profiles.
     """
 
-    model: str
-    parameters: Parameters
-    R0: float
-    load: LoadLike
-    t_end: float
-    output_interval: float
-    options: SolverOptions
+    base: Any
     t_grid_end: float | None = None
     profiles: tuple[str, ...] = ()
-    growth: Any = "paper"
-    growth_parameters: tuple[tuple[str, float], ...] = ()
 
     sweep_name = "spheroid.simulate"
 
-    def __post_init__(self) -> None:
+    def __init__(self, model: str | None = None, parameters: Parameters | None = None,
+                 R0: float | None = None, load: LoadLike | None = None,
+                 t_end: float | None = None, output_interval: float | None = None,
+                 options: SolverOptions | None = None, t_grid_end: float | None = None,
+                 profiles: tuple[str, ...] = (), growth: Any = "paper",
+                 growth_parameters=(), *, base=None) -> None:
+        from ..config import RunConfig
+
+        if base is None:
+            missing = [n for n, v in (("model", model), ("parameters", parameters),
+                                      ("R0", R0), ("load", load), ("t_end", t_end),
+                                      ("output_interval", output_interval)) if v is None]
+            if missing:
+                raise ConfigError(f"SimulationTask needs a base run (base=RunConfig) or "
+                                  f"the fields {missing}")
+            base = RunConfig(model=model, parameters=parameters, R0=float(R0), load=load,
+                             t_end=float(t_end), output_interval=float(output_interval),
+                             options=SolverOptions() if options is None else options,
+                             growth=growth, growth_parameters=dict(growth_parameters))
+        elif not isinstance(base, RunConfig):
+            raise ConfigError(f"SimulationTask base must be a RunConfig, got {base!r}")
+        object.__setattr__(self, "base", base)
+        object.__setattr__(self, "t_grid_end", t_grid_end)
+        object.__setattr__(self, "profiles", tuple(profiles))
         unknown = [p for p in self.profiles if p not in FIELD_INFO]
         if unknown:
             raise ConfigError(f"profile field(s) {unknown} unknown; allowed: "
                               f"{', '.join(FIELD_INFO)}")
+
+    # the base run's fields, read as before
+    model = property(lambda self: self.base.model)
+    parameters = property(lambda self: self.base.parameters)
+    R0 = property(lambda self: self.base.R0)
+    load = property(lambda self: self.base.load)
+    t_end = property(lambda self: self.base.t_end)
+    output_interval = property(lambda self: self.base.output_interval)
+    options = property(lambda self: self.base.options)
+    growth = property(lambda self: self.base.growth)
+    growth_parameters = property(
+        lambda self: tuple(sorted(dict(self.base.growth_parameters).items())))
 
     @classmethod
     def from_config(cls, config: Any, *, names: tuple[str, ...] = (),
@@ -170,31 +154,33 @@ class SimulationTask:
                     growth_parameters: dict[str, float] | None = None) -> SimulationTask:
         """From a :class:`~spheroid.config.RunConfig`, a TOML path or a parsed dict.
 
-        ``names`` (the swept names) are checked against :data:`SWEEPABLE` and the
-        parameters of the growth law ``growth``. ``growth`` and ``growth_parameters``
-        default to the configuration's ``[growth]`` table (the paper's law without one).
+        ``names`` (the swept paths) are checked against the run's paths and the
+        parameters of the growth law ``growth``; bare names of the former spelling give
+        one :class:`DeprecationWarning` naming the paths. ``growth`` and
+        ``growth_parameters`` default to the configuration's ``[growth]`` table (the
+        paper's law without one).
         """
-        from ..config import RunConfig, load_config
+        from ..config import RunConfig, deprecated_names, load_config
         from ..growth import growth_law
 
         if not isinstance(config, RunConfig):
             config = load_config(config if isinstance(config, dict) else Path(config),
                                  extra_sections=("sweep",))
         if growth is None:  # the configuration's [growth] table (the paper's law if none)
-            growth = getattr(config, "growth", "paper")
+            growth = config.growth
             if growth_parameters is None:
-                growth_parameters = dict(getattr(config, "growth_parameters", {}))
+                growth_parameters = dict(config.growth_parameters)
         law = growth_law(growth)
         law.theta(growth_parameters)  # validated here, before any point runs
-        check_names(names, law.parameter_names)
+        check_names(names, law.parameter_names, _plugin_names(config.load))
+        deprecated_names(names, law.parameter_names, _plugin_names(config.load),
+                         where="sweep")
         # the store keeps R, summaries and profiles, not the per-output energy budget that
         # `spheroid run` configs switch on (it would cost more than the simulation)
-        options = config.options.replace(diagnostics=False)
-        return cls(model=config.model, parameters=config.parameters, R0=float(config.R0),
-                   load=config.load, t_end=float(config.t_end),
-                   output_interval=float(config.output_interval), options=options,
-                   t_grid_end=t_grid_end, profiles=tuple(profiles), growth=growth,
-                   growth_parameters=tuple(sorted((growth_parameters or {}).items())))
+        base = config.replace(options=config.options.replace(diagnostics=False),
+                              growth=growth, growth_parameters=dict(growth_parameters or {}),
+                              extra={}, times=None, profile_times=(), fields=())
+        return cls(base=base, t_grid_end=t_grid_end, profiles=tuple(profiles))
 
     # ------------------------------------------------------------------ store schema
     @property
@@ -223,9 +209,11 @@ class SimulationTask:
     def output_attrs(self) -> dict[str, dict[str, str]]:
         """CF-style ``long_name`` and ``units`` of every output, coordinate and sweepable
         name (recorded in the store; quantities in units of μ carry ``units_note``)."""
+        from ..config import path_of
         from ..solution import variable_attrs
 
         d = dict(SWEEP_NAME_ATTRS)
+        d.update({path_of(k): v for k, v in SWEEP_NAME_ATTRS.items()})
         d.update({
             "R": {"long_name": "tumour radius R at the sample times (NaN after a failure, "
                   "0 after vanishing)", "units": "um"},
@@ -243,8 +231,9 @@ class SimulationTask:
 
         law = growth_law(self.growth) if isinstance(self.growth, str) else self.growth
         for par in law.parameters:
-            d.setdefault(par.name, {"long_name": f"{law.name} growth-law parameter "
-                                    f"{par.name}: {par.meaning}", **_cf_unit(par.unit)})
+            for key in (par.name, f"growth.{par.name}"):
+                d.setdefault(key, {"long_name": f"{law.name} growth-law parameter "
+                                   f"{par.name}: {par.meaning}", **_cf_unit(par.unit)})
         return d
 
     def config_dict(self) -> dict[str, Any]:
@@ -257,22 +246,23 @@ class SimulationTask:
                 "t_grid_end": self.t_grid_end, "profiles": list(self.profiles)}
 
     # ------------------------------------------------------------------ one point
+    def point_config(self, point: dict[str, float],
+                     law_names: tuple[str, ...] | None = None):
+        """The :class:`~spheroid.config.RunConfig` of ``point`` (the base run with the
+        point's values set; validated, raises on bad values)."""
+        from ..config import _with_values
+
+        law_names = self.law_parameter_names if law_names is None else law_names
+        check_names(tuple(point), law_names, _plugin_names(self.base.load))
+        return _with_values(self.base, point, warn=False)
+
     def inputs(self, point: dict[str, float],
                law_names: tuple[str, ...] | None = None) -> dict[str, Any]:
         """The simulate() arguments of ``point`` (validated; raises on bad values)."""
-        law_names = self.law_parameter_names if law_names is None else law_names
-        check_names(tuple(point), law_names)
-        pars = {k: float(v) for k, v in point.items() if k in PARAMETER_NAMES}
-        law_pars = dict(self.growth_parameters)
-        law_pars.update({k: float(v) for k, v in point.items() if k in law_names})
-        parameters = self.parameters.replace(**pars) if pars else self.parameters
-        model = self.model
-        if "K" in pars:
-            model = "compressible"
-        return {"parameters": parameters, "model": model, "growth_parameters": law_pars,
-                "load": apply_load_overrides(self.load, point),
-                "R0": float(point.get("R0", self.R0)),
-                "t_end": float(point.get("t_end", self.t_end))}
+        c = self.point_config(point, law_names)
+        return {"parameters": c.parameters, "model": c.model,
+                "growth_parameters": dict(c.growth_parameters), "load": c.load,
+                "R0": c.R0, "t_end": c.t_end}
 
     @property
     def law_parameter_names(self) -> tuple[str, ...]:
@@ -309,20 +299,18 @@ class SimulationTask:
         profiles = {p: np.full((n, m, self.options.N + 1), np.nan) for p in self.profiles}
         for j, point in enumerate(points):
             try:
-                args = self.inputs(point, law_names)
+                config = self.point_config(point, law_names)
             except Exception as exc:  # bad point values: this point only
                 if refused == "raise":
                     raise
                 yield {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
                 continue
-            t_end = args["t_end"]
+            t_end = config.t_end
             t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
-            res = run_point(PointSpec(
-                parameters=args["parameters"], load=args["load"], R0=args["R0"],
-                times=tuple(t_eval.tolist()), model=args["model"], options=self.options,
-                growth=self.growth, growth_parameters=args["growth_parameters"],
+            res = config.replace(
+                times=tuple(t_eval.tolist()),
                 profile_times=tuple(t_eval.tolist()) if self.profiles else (),
-                fields=self.profiles))
+                fields=self.profiles).sample()
             R[j, :t_eval.size] = res.R
             reached = np.concatenate([res.R[t_eval <= res.t_final + 1e-9],
                                       res.trace_R[-1:]])
@@ -353,17 +341,33 @@ def _cf_unit(unit: str) -> dict[str, str]:
     return dict(table.get(unit, {"units": "1", "units_note": f"in units of {unit}"}))
 
 
-def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = ()) -> None:
-    """Raise :class:`ConfigError` for a swept name a simulation cannot vary
-    (``law_names``: the parameters of the growth law, which can be swept too)."""
-    bad = [n for n in names if n not in SWEEPABLE + tuple(law_names)]
-    if bad:
-        law = f", growth-law parameters ({', '.join(law_names)})" if law_names else ""
-        raise ConfigError(f"cannot sweep {bad[0]!r}; a simulation sweep varies parameters "
-                          f"({', '.join(PARAMETER_NAMES)}), load keys "
-                          f"({', '.join(LOAD_NAMES)}){law} or {', '.join(RUN_NAMES)}")
-    if "D" in names and "L" in names:
+def _plugin_names(load) -> tuple[str, ...]:
+    from ..config import _plugin_parameter_names
+
+    return _plugin_parameter_names(load)
+
+
+def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = (),
+                load_names: tuple[str, ...] = ()) -> None:
+    """Raise :class:`ConfigError` for a swept name that is no path into the run
+    (:func:`spheroid.config.run_path`; ``law_names``: the parameters of the growth law,
+    ``load_names``: those of a plug-in load)."""
+    from ..config import path_of
+
+    paths = []
+    for n in names:
+        try:
+            paths.append(path_of(n, tuple(law_names), tuple(load_names)))
+        except ConfigError as exc:
+            law = f", growth-law parameters ({', '.join(law_names)})" if law_names else ""
+            raise ConfigError(f"cannot sweep {n!r}; a simulation sweep varies parameters "
+                              f"({', '.join(PARAMETER_NAMES)}), load keys "
+                              f"({', '.join(LOAD_NAMES)}){law} or {', '.join(RUN_NAMES)}, "
+                              f"written as paths 'table.key' ({exc})") from None
+    if "parameters.D" in paths and "parameters.L" in paths:
         raise ConfigError("sweep either 'D' or 'L' (D = L^2), not both")
+    if len(set(paths)) < len(paths):
+        raise ConfigError(f"the swept names {list(names)} name one value twice")
 
 
 # --------------------------------------------------------------------------- synthetic
