@@ -200,3 +200,10 @@ def test_old_sweep_names_are_read_with_a_deprecation(tmp_path):
     assert old == new
     assert old.point_config({"c_H": 0.5, "g0": 0.02}) == \
         new.point_config({"load.c_H": 0.5, "growth.g0": 0.02})
+
+
+def test_fit_parameters_may_be_written_as_run_paths():
+    short = _fit('{ kind = "gel", c_H = 0.87, removed_at = "T" }', "[fixed]\nbeta = 0.0")
+    raw_paths = _fit('{ kind = "gel", c_H = 0.87, removed_at = "T" }',
+                     "[fixed]\nparameters.beta = 0.0")
+    assert short.fixed == raw_paths.fixed and raw_paths.fixed["beta"] == 0.0

@@ -627,6 +627,26 @@ def load_fit_config(source: str | Path | dict, *,
                           f"number where another kind is expected): {exc}") from None
 
 
+def _short_names(table: dict, where: str) -> dict:
+    """A fit's parameter table with the run paths ``parameters.NAME`` and ``growth.NAME``
+    (TOML dotted keys: nested tables) written as the names the fit uses (``NAME``);
+    other names (load parameters such as ``c_H_07``) are the fit's own."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table of NAME = number or {{low, high}}")
+    out: dict = {}
+    for key, value in table.items():
+        if key in ("parameters", "growth") and isinstance(value, dict) \
+                and "low" not in value:
+            items = value.items()
+        else:
+            items = ((key, value),)
+        for k, v in items:
+            if k in out:
+                raise ConfigError(f"{where} names {k!r} twice")
+            out[k] = v
+    return out
+
+
 #: a fit's ``load_times`` and the Target's ``release_origin`` they stand for
 LOAD_TIMES = {"experiment": "experiment", "simulation": "first_point"}
 
@@ -671,7 +691,7 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
     ftab = raw.get("fixed", {})
     if not isinstance(ftab, dict):
         raise ConfigError("[fixed] must be a table of parameter = number")
-    for k, v in ftab.items():
+    for k, v in _short_names(ftab, "[fixed]").items():
         put(k, _num(v, f"[fixed] {k}"))
     # [growth]: law = NAME and fixed values of its parameters (as in run configs); its
     # parameters may also be fitted, like any other, in [stage.parameters]
@@ -707,7 +727,7 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
             raise ConfigError(f"{sw} 'name' must be a non-empty string, got {name!r}")
         sw = f"[[stage]] {name!r}"
         free, sfixed = [], {}
-        for pname, v in st.get("parameters", {}).items():
+        for pname, v in _short_names(st.get("parameters", {}), f"{sw} parameters").items():
             if isinstance(v, dict):
                 free.append(_free(pname, v, f"{sw} parameters.{pname}"))
                 if pname in law_names:
