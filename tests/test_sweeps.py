@@ -494,7 +494,8 @@ def test_example_sweep_configs_parse(name):
     design = design_from_config(cfg.extra["sweep"])
     task = SimulationTask.from_config(cfg, names=design.names)
     assert len(design) in (9, 64)
-    assert task.inputs(design.point(0))["load"].c_H == design.point(0)["c_H"]
+    assert design.names == ("parameters.k", "load.c_H")
+    assert task.inputs(design.point(0))["load"].c_H == design.point(0)["load.c_H"]
 
 
 @pytest.mark.slow

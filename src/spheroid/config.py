@@ -61,7 +61,10 @@ from .solvers.options import SolverOptions
 
 __all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
            "example_config_paths", "bundled_configs", "resolve_config", "to_toml",
-           "questionable_values", "growth_from_table", "GROWTH_KEYS"]
+           "questionable_values", "growth_from_table", "GROWTH_KEYS", "read_load_table",
+           "load_declaration", "switched_load", "set_load_values", "run_path", "path_of",
+           "deprecated_names", "BUILTIN_LOAD_PARAMETERS", "SWITCH_KEYS", "OLD_SWITCH_KEYS",
+           "PATH_TABLES"]
 
 #: the declared parameters of the built-in loads (a plug-in declares its own: they are
 #: the keys a load table takes, read by :func:`read_load_table`)
