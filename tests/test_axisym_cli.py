@@ -51,7 +51,7 @@ def test_axisymmetric_run_refuses_what_it_cannot_do(tmp_path):
                growth={"law": "garcia2017"})
     with pytest.raises(ConfigError, match="paper's growth law only"):
         model_from_config(load_config(raw))
-    raw = dict(_cfg(), load={"kind": "free", "release_time": 1.0})
+    raw = dict(_cfg(), load={"kind": "free", "removed_at": 1.0})
     with pytest.raises(ConfigError, match="protocol"):
         model_from_config(load_config(raw))
 

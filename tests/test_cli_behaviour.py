@@ -330,7 +330,7 @@ def test_maxiter_without_a_de_stage_is_refused(tmp_path, capsys):
 
 @pytest.mark.parametrize("load, t_end, interval, words", [
     ('kind = "free"', 0.5, 10.0, "output_interval = 10 day is longer than t_end"),
-    ('kind = "gel"\nc_H = 0.3\nrelease_time = 50.0', 0.5, 0.25, "switch at t = 50"),
+    ('kind = "gel"\nc_H = 0.3\nremoved_at = 50.0', 0.5, 0.25, "switch at t = 50"),
 ])
 def test_questionable_values_warn(tmp_path, capsys, load, t_end, interval, words):
     cfg = _cfg(tmp_path, load=load, t_end=t_end, interval=interval)

@@ -35,7 +35,7 @@ RUN_BASE = {
     "parameter_set": "table1-incompressible",
     "parameters": {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "D": 4225.0, "beta": 0.0},
     "initial": {"R0": 50.0},
-    "load": {"kind": "gel", "c_H": 0.32, "release_time": 0.3},
+    "load": {"kind": "gel", "c_H": 0.32, "removed_at": 0.3},
     "time": {"t_end": 0.5, "output_interval": 0.25},
     "solver": {"N": 12, "dt_max": 0.1},
     "growth": {"law": "paper"},

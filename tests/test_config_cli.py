@@ -52,7 +52,7 @@ beta = 0.0
 R0 = 100.0
 [load]
 condition = "5000Pa"
-release_time = 5.0
+removed_at = 5.0
 [time]
 t_end = 8.0
 """))

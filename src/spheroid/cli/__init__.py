@@ -109,18 +109,13 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
         from ..axisym import run_config as run_axisymmetric
         return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
-    from ..simulate import simulate
     from ..solvers.cost import cost_warning
 
     out = Path(out)
     costly = cost_warning(config.options, config.t_end)
     if costly:
         warnings.warn(costly, SpheroidWarning, stacklevel=2)
-    sol = simulate(config.parameters, config.load, config.R0, config.t_end,
-                   model=config.model, options=config.options,
-                   output_interval=config.output_interval,
-                   progress=_Progress("spheroid run", progress), growth=config.growth,
-                   growth_parameters=config.growth_parameters).checked()
+    sol = config.run(progress=_Progress("spheroid run", progress)).checked()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
