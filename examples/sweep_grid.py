@@ -11,7 +11,7 @@ from spheroid.sweeps import SimulationTask, grid, open_results, run_sweep, unsta
 base = {"model": "incompressible", "parameter_set": "table1-incompressible",
         "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
         "time": {"t_end": 5.0, "output_interval": 1.0}, "solver": {"N": 20}}
-design = grid({"k": [1.5, 2.5, 3.5], "c_H": [0.1, 0.32, 0.82]})
+design = grid({"parameters.k": [1.5, 2.5, 3.5], "load.c_H": [0.1, 0.32, 0.82]})
 task = SimulationTask.from_config(base, names=design.names)
 
 if __name__ == "__main__":
