@@ -75,9 +75,9 @@ def test_curves_of_one_condition_share_one_simulation(monkeypatch):
     calls = []
     real = problem_module.run_point
 
-    def counting(spec):
+    def counting(spec, **kw):
         calls.append(spec.R0)
-        return real(spec)
+        return real(spec, **kw)
 
     monkeypatch.setattr(problem_module, "run_point", counting)
     x = [TRUTH[n] for n in pr.names]

@@ -28,7 +28,7 @@ import numpy as np
 from ..data.curves import Curve
 from ..errors import ConfigError, DataError, ParameterError
 from ..parameters import Parameters
-from ..runner import varying_names
+from ..runner import run_point, varying_names
 from ..scenarios import Free, Gel, Pressure, Protocol
 from ..solvers.options import SolverOptions
 from .objective import (
@@ -550,8 +550,8 @@ def _simulate_group(problem: FitProblem, targets, values, params, law_values):
     data_t = np.unique(np.concatenate([t.t_sim_unique for t in targets]))
     dense_t = np.unique(np.concatenate([t.dense_times() for t in targets])) if structure \
         else np.zeros(0)
-    res = first.run_config(problem, values, params, law_values, data_t, dense_t).sample(
-        keep_solution=structure)
+    res = run_point(first.run_config(problem, values, params, law_values, data_t, dense_t),
+                    keep_solution=structure)
     if res.status != "success":  # vanished or failed: infinitely bad
         return res.status, f"{first.curve.name}: {res.message}", None
     out = []
