@@ -124,9 +124,11 @@ def test_fit_tables_document_exactly_the_accepted_keys(name, path):
 def test_fit_search_and_load_keys_are_documented():
     documented = _documented("fit", "stage.search")
     assert _probe(_fit, FIT, "stage", 0, "search") == documented
+    from spheroid.config import SWITCH_KEYS
     from spheroid.fitting.problem import LoadSpec
 
     load = {"kind"} | {k for ks in LoadSpec._KEYS.values() for k in ks}
+    load |= {k for ks in LoadSpec._OPTIONAL.values() for k in ks} | set(SWITCH_KEYS)
     assert load == _documented("fit", "stage.curves.load")
 
 

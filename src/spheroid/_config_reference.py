@@ -272,8 +272,10 @@ def _fit_tables() -> list[Table]:
     tables.append(Table("fit", "stage.curves", "One data curve: a bundled `dataset` + "
                         "`condition`, or your `file`.", _keys(m, "stage.curves", m._CURVE),
                         heading="[[stage.curves]]"))
+    from .config import SWITCH_KEYS
+
     load_keys = ["kind"]
-    for ks in LoadSpec._KEYS.values():
+    for ks in (*LoadSpec._KEYS.values(), *LoadSpec._OPTIONAL.values(), SWITCH_KEYS):
         load_keys += [k for k in ks if k not in load_keys]
     tables.append(Table("fit", "stage.curves.load", "`load = { kind = ..., ... }` of a "
                         "curve; values are numbers or names of parameters of the stage "
