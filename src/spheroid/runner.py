@@ -171,6 +171,7 @@ def run_point(spec: PointSpec) -> PointResult:
     See the module docstring for the convention after vanishing or a failure.
     """
     from .simulate import simulate
+    from .solvers.batch import BatchPoint, RowResult, context_for
 
     wall0 = time.perf_counter()
     try:
@@ -190,31 +191,35 @@ def run_point(spec: PointSpec) -> PointResult:
             raise ParameterError(f"profile times {ptimes.tolist()} must lie in "
                                  f"[0, max(times) = {t_end:g}]")
         t_eval = np.unique(np.concatenate([times, ptimes]))
-        sol = simulate(spec.parameters, spec.load, spec.R0, t_end, model=spec.model,
-                       options=spec.options, t_eval=t_eval, output_interval=None,
-                       growth=spec.growth, growth_parameters=spec.growth_parameters)
+        if spec.keep_solution or not isinstance(spec.options, SolverOptions):
+            sol = simulate(spec.parameters, spec.load, spec.R0, t_end, model=spec.model,
+                           options=spec.options, t_eval=t_eval, output_interval=None,
+                           growth=spec.growth, growth_parameters=spec.growth_parameters)
+            row = RowResult(t_eval, sol.status, sol.message, np.asarray(sol.t, dtype=float),
+                            np.asarray(sol.R), np.asarray(sol.trace_t),
+                            np.asarray(sol.trace_R), int(sol.stats.get("n_steps", 0)),
+                            sol.fields)
+        else:  # the process's prepared context of this structure (solvers.batch)
+            sol = None
+            row = context_for(spec.model, spec.options, t_eval, growth=spec.growth,
+                              fields=tuple(spec.fields)).simulate(BatchPoint(
+                                  spec.parameters, spec.load, spec.R0, None,
+                                  spec.growth_parameters))
     except (ParameterError, ConfigError) as exc:
         return PointResult("invalid", str(exc), times, R, profiles, 0,
                            time.perf_counter() - wall0)
     except Exception as exc:  # noqa: BLE001 - one point must not stop a sweep or a fit
         return PointResult("error", f"{type(exc).__name__}: {exc}", times, R, profiles, 0,
                            time.perf_counter() - wall0)
-    tol = 1e-9 * max(1.0, t_end)
-    i, found = _saved_index(np.asarray(sol.t, dtype=float), times, tol)
-    R[found] = np.asarray(sol.R)[i[found]]
-    t_final = float(sol.t[-1]) if sol.t.size else 0.0
-    if sol.status == "vanished":
-        R[times > t_final + tol] = 0.0
+    R = row.radius_on(times, *row.saved_index(times))
     if spec.fields:
-        i, found = _saved_index(np.asarray(sol.t, dtype=float), ptimes, tol)
+        i, found = row.saved_index(ptimes)
         for f in spec.fields:
-            if f in sol.fields:
-                profiles[f][found] = np.asarray(sol.fields[f])[i[found]]
-    return PointResult(sol.status, sol.message, times, R, profiles,
-                       int(sol.stats.get("n_steps", 0)), time.perf_counter() - wall0,
-                       t_final=t_final, trace_t=np.asarray(sol.trace_t),
-                       trace_R=np.asarray(sol.trace_R),
-                       solution=sol if spec.keep_solution else None)
+            if f in row.fields:
+                profiles[f][found] = np.asarray(row.fields[f])[i[found]]
+    return PointResult(row.status, row.message, times, R, profiles, row.n_steps,
+                       time.perf_counter() - wall0, t_final=row.t_final,
+                       trace_t=row.trace_t, trace_R=row.trace_R, solution=sol)
 
 
 def varying_names(growth: str | GrowthLaw | None = None) -> dict[str, tuple[str, ...]]:

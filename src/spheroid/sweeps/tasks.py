@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..parameters import Parameters
-from ..runner import PointSpec, run_point, varying_names
+from ..runner import varying_names
 from ..scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from ..simulate import _output_times
 from ..solution import FIELD_INFO
@@ -300,13 +300,12 @@ class SimulationTask:
         return self._run(points, refused="record")
 
     def _run(self, points, refused: str):
+        from ..solvers.batch import BatchContext, BatchPoint
+
         points = list(points)
-        grid = self.time
         law_names = self.law_parameter_names
-        n, m = len(points), grid.size
-        R = np.full((n, m), np.nan)
-        summaries = np.full((n, len(SUMMARIES)), np.nan)
-        profiles = {p: np.full((n, m, self.options.N + 1), np.nan) for p in self.profiles}
+        contexts: dict[str, BatchContext] = {}  # one per model (a point may set K)
+        out = None
         for j, point in enumerate(points):
             try:
                 args = self.inputs(point, law_names)
@@ -315,31 +314,25 @@ class SimulationTask:
                     raise
                 yield {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
                 continue
-            t_end = args["t_end"]
-            t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
-            res = run_point(PointSpec(
-                parameters=args["parameters"], load=args["load"], R0=args["R0"],
-                times=tuple(t_eval.tolist()), model=args["model"], options=self.options,
-                growth=self.growth, growth_parameters=args["growth_parameters"],
-                profile_times=tuple(t_eval.tolist()) if self.profiles else (),
-                fields=self.profiles))
-            R[j, :t_eval.size] = res.R
-            reached = np.concatenate([res.R[t_eval <= res.t_final + 1e-9],
-                                      res.trace_R[-1:]])
-            reached = reached[np.isfinite(reached)]
-            row = summaries[j]
-            row[0] = float(res.trace_R[-1]) if res.trace_R.size else math.nan
-            row[1] = float(reached.max()) if reached.size else math.nan
-            row[2] = float(reached.min()) if reached.size else math.nan
-            row[3] = res.t_final
-            row[4] = float(res.n_steps) if res.status not in ("invalid", "error") \
-                else math.nan
-            out: dict[str, Any] = {"status": res.status, "message": res.message, "R": R[j]}
-            out.update((s, float(row[i])) for i, s in enumerate(SUMMARIES))
+            ctx = contexts.get(args["model"])
+            if ctx is None:
+                ctx = contexts[args["model"]] = BatchContext(
+                    args["model"], self.options, self.time, growth=self.growth,
+                    fields=self.profiles)
+            if out is None:  # the chunk's arrays (the same grid for every model)
+                out = ctx.outputs(len(points))
+            ctx.run(BatchPoint(args["parameters"], args["load"], args["R0"],
+                               args["t_end"], args["growth_parameters"]), out, j)
+            result: dict[str, Any] = {"status": out.status[j], "message": out.message[j],
+                                      "R": out.R[j]}
+            for s, a in zip(SUMMARIES, (out.R_last, out.R_max, out.R_min, out.t_final,
+                                        out.n_steps), strict=True):
+                result[s] = float(a[j])
+            if out.status[j] in ("invalid", "error"):
+                result["n_steps"] = math.nan
             for p in self.profiles:
-                profiles[p][j, :t_eval.size] = res.profiles[p]
-                out[p] = profiles[p][j]
-            yield out
+                result[p] = out.fields[p][j]
+            yield result
 
 
 def _cf_unit(unit: str) -> dict[str, str]:
