@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -82,14 +83,32 @@ def _design(n_points: int):
                  "c_H": {"min": 0.1, "max": 0.82, "num": n_c}})
 
 
-def _executor(kind: str, workers: int, chunk):
+def _executor(kind: str, workers: int, chunk, dask_config=None):
     from spheroid.sweeps import DaskExecutor, ProcessExecutor, SerialExecutor
 
     if kind == "serial":
         return SerialExecutor(chunk)
     if kind == "process":
         return ProcessExecutor(workers, chunk=chunk)
-    return DaskExecutor(workers=workers, chunk=chunk)
+    return DaskExecutor(workers=workers, chunk=chunk, dask_config=dask_config)
+
+
+def _cpu_seconds() -> tuple[float, float]:
+    """CPU time [s] used so far by this process (all its threads: engine, store and, for
+    a local Dask cluster, scheduler and nannies) and by its live child processes (the
+    workers). Unlike wall times, these hardly depend on what else the machine runs."""
+    import psutil
+
+    me = psutil.Process()
+    own = me.cpu_times()
+    kids = 0.0
+    for child in me.children(recursive=True):
+        try:
+            t = child.cpu_times()
+        except psutil.Error:  # exited meanwhile
+            continue
+        kids += t.user + t.system
+    return own.user + own.system, kids
 
 
 def _sweep(task, design, ex, store: Path) -> dict:
@@ -107,10 +126,15 @@ def _sweep(task, design, ex, store: Path) -> dict:
             ex.chunk.cost = None  # forget the null task's cost
             ex.chunk.largest = 0
     t1 = time.perf_counter()
+    cpu0 = _cpu_seconds()
     s = run_sweep(task, design, store, executor=ex, progress=False)
     wall = time.perf_counter() - t1
+    cpu1 = _cpu_seconds()
     ds = open_results(store)
+    n = max(1, s.n_run)
     out = {"points": s.n_run, "wall_s": wall, "per_s": s.n_run / wall,
+           "parent_cpu_ms": 1e3 * (cpu1[0] - cpu0[0]) / n,
+           "workers_cpu_ms": 1e3 * (cpu1[1] - cpu0[1]) / n,
            "failed": s.n_failed, "startup_s": t1 - t0,
            "in_worker_ms": 1e3 * float(np.nanmean(ds.wall_s.values)),
            "overhead_ms": 1e3 * ex.chunk.overhead if ex.chunk.overhead else None,
@@ -137,6 +161,32 @@ def _single_time(task, design, repeats: int) -> float:
         task(p)
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
+
+
+def _batch_saving(task, design, repeats: int = 3) -> dict:
+    """CPU time per simulation [s] of the same points as lone ``spheroid.simulate`` calls
+    (model object, kernels and Solution made per call: the path before the batch entry)
+    and as rows of one batch (``SimulationTask.batch``: one context), best of
+    ``repeats`` rounds, paired in one process."""
+    import spheroid as sp
+
+    pts = [design.point(i) for i in np.linspace(0, len(design) - 1, 60).astype(int)]
+    grid = task.time
+    lone = rows = math.inf
+    for _ in range(repeats):
+        c0 = time.process_time()
+        for p in pts:
+            a = task.inputs(p)
+            sp.simulate(a["parameters"], a["load"], a["R0"], float(grid[-1]),
+                        model=a["model"], options=task.options, t_eval=grid,
+                        output_interval=None, growth=task.growth,
+                        growth_parameters=a["growth_parameters"])
+        c1 = time.process_time()
+        for _ in task.batch(pts):
+            pass
+        c2 = time.process_time()
+        lone, rows = min(lone, (c1 - c0) / len(pts)), min(rows, (c2 - c1) / len(pts))
+    return {"lone_simulate_cpu_ms": 1e3 * lone, "batch_row_cpu_ms": 1e3 * rows}
 
 
 def _parent_cost(folder: Path, n: int) -> float:
@@ -184,6 +234,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"one simulation ({_CASE}, accuracy {args.tol}: N = {st['N']}, dt_max = "
               f"{st['dt_max']:.4f}): {1e3 * t1:.2f} ms -> reference 1/t1 = {1 / t1:.1f} "
               f"sims/s", flush=True)
+        b = _batch_saving(task, design)
+        res["batch_entry"] = b
+        print(f"CPU per simulation: lone spheroid.simulate {b['lone_simulate_cpu_ms']:.2f} ms, "
+              f"a row of one batch {b['batch_row_cpu_ms']:.2f} ms (saving "
+              f"{1 - b['batch_row_cpu_ms'] / b['lone_simulate_cpu_ms']:.0%})", flush=True)
         ref = folder / "serial.zarr"
         r = _sweep(task, design, _executor("serial", 1, None), ref)
         res["runs"]["serial"] = r
@@ -195,12 +250,19 @@ def main(argv: list[str] | None = None) -> int:
         plans = [(kind, w, chunk) for kind in executors for w in (1, 2)
                  for chunk in ("before", None)]
         plans += [(kind, 2, args.same_chunk) for kind in executors]
+        if "dask" in executors:  # the same chunks under Dask's own default settings
+            plans.append(("dask", 2, f"{args.same_chunk}-daskdefaults"))
         for kind, w, chunk in plans:
             label = f"{kind}-{w}-{'auto' if chunk is None else chunk}"
+            dask_config = None
             if chunk == "before":
                 chunk = ChunkPolicy(1, prefetch=False)
+            elif isinstance(chunk, str):  # Dask's defaults but the engine's fault policy
+                chunk, dask_config = args.same_chunk, {
+                    "distributed.scheduler.allowed-failures": 0,
+                    "distributed.scheduler.worker-saturation": 1.0}
             store = folder / f"{label}.zarr"
-            r = _sweep(task, design, _executor(kind, w, chunk), store)
+            r = _sweep(task, design, _executor(kind, w, chunk, dask_config), store)
             r["bitwise_equal_serial"] = _same(ref, store)
             res["runs"][label] = r
             print(f"{kind:8s} {w} worker(s), chunk {label.split('-', 2)[2]:>6}: "
@@ -208,7 +270,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"({r['per_s'] / w:6.1f} per worker; in-worker "
                   f"{r['in_worker_ms']:.2f} ms/sim; overhead "
                   f"{r['overhead_ms'] if r['overhead_ms'] is not None else float('nan'):.2f}"
-                  f" ms/task, largest chunk {r['largest_chunk']}; start-up "
+                  f" ms/task, largest chunk {r['largest_chunk']}; CPU per sim: parent "
+                  f"{r['parent_cpu_ms']:.2f} ms, workers {r['workers_cpu_ms']:.2f} ms; "
+                  f"start-up "
                   f"{r['startup_s']:.1f} s; bitwise = serial: {r['bitwise_equal_serial']})",
                   flush=True)
         p = _parent_cost(folder, 20_000)

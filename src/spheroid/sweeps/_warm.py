@@ -1,9 +1,12 @@
-"""Load the compiled (numba) solver once, in the process executor's fork server.
+"""Load the compiled (numba) solver once, in the process executor's fork server and in
+every worker of the engine's local Dask cluster.
 
 The fork server imports this module (``set_forkserver_preload``); every worker forked
 from it then starts with the solver's machine code already loaded from numba's on-disk
 cache, instead of each worker (and each replacement of a dead worker) loading it on its
-first point. Any failure here is ignored: the workers would just load it themselves.
+first point. A local Dask cluster's workers import it as a preload module
+(``distributed.worker.preload``) when they start. Any failure here is ignored: the
+workers would just load it themselves.
 """
 
 from __future__ import annotations

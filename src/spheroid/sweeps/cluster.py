@@ -280,11 +280,12 @@ def _cluster_class(kind: str):
 def _engine_config():
     import dask
 
+    from .executors import ENGINE_DASK_CONFIG
+
     # as on the engine's own local cluster: every worker death surfaces at once
     # (KilledWorker) and is charged by the engine; one task per worker thread at a time,
-    # so a death is charged to the running chunk only
-    return dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                            "distributed.scheduler.worker-saturation": 1.0})
+    # so a death is charged to the running chunk only; no profiler, slower ticks
+    return dask.config.set(ENGINE_DASK_CONFIG)
 
 
 def make_cluster(spec: SchedulerSpec):

@@ -54,9 +54,18 @@ from ..status import RunStatus
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
            "call_task", "call_chunk", "run_chunk", "ChunkPolicy", "as_chunk_policy",
-           "EXECUTORS", "DASK_INSTALL_HINT"]
+           "EXECUTORS", "DASK_INSTALL_HINT", "default_workers", "ENGINE_DASK_CONFIG"]
 
 EXECUTORS = ("serial", "process", "dask")
+
+
+def default_workers() -> int:
+    """The CPU cores this process may run on (its affinity mask: a batch job's or a
+    container's share, not every core of the machine)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - no affinity masks on this platform
+        return max(1, os.cpu_count() or 1)
 DASK_INSTALL_HINT = ("the Dask executor needs the optional dependency dask[distributed]; "
                      "install it with  pip install 'spheroid[dask]'  (or "
                      "pip install 'dask[distributed]'), or use the serial or process executor")
@@ -356,6 +365,34 @@ class SerialExecutor(Executor):
 # --------------------------------------------------------------------------- processes
 
 #: a worker sends its finished points at least this often [s] (and at the end of a chunk)
+#: The Dask settings of the clusters the engine starts (local and batch-queue ones).
+#: The scheduler counts a worker's death against every task it had sent to that worker:
+#: worker-saturation 1.0 sends a single-threaded worker one task at a time, so a death is
+#: charged to the running chunk only; allowed-failures 0 surfaces the first death
+#: (KilledWorker) and the engine counts the retries. The rest keeps the scheduler, the
+#: nannies and the workers' event loops off the cores the simulations need (on a local
+#: cluster the scheduler and the nannies share the machine with the workers): no
+#: statistical profiler sampling each worker's task thread every 10 ms, event-loop health
+#: ticks every 1 s instead of 20 ms, the system monitor every 5 s instead of 0.5 s and the
+#: memory monitor every 0.5 s instead of 0.1 s (benchmarks/sweep_throughput.py measures
+#: both settings).
+ENGINE_DASK_CONFIG: dict[str, Any] = {
+    "distributed.scheduler.allowed-failures": 0,
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
+
+#: ... and of the engine's own local cluster: every worker (and a replacement of a dead
+#: one) loads the compiled solver when it starts, as the process pool's workers do
+#: (:mod:`._warm`), not on its first point, where the loading would count as the point's
+#: cost and, on a small sweep, dominate it
+_LOCAL_DASK_CONFIG: dict[str, Any] = {**ENGINE_DASK_CONFIG,
+                                      "distributed.worker.preload": [
+                                          "spheroid.sweeps._warm"]}
+
 _SEND_EVERY = 0.02
 
 
@@ -520,7 +557,7 @@ class ProcessExecutor(Executor):
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                     or workers < 1):
             raise ConfigError(f"'workers' must be a positive integer, got {workers!r}")
-        self.workers = workers or os.cpu_count() or 1
+        self.workers = workers or default_workers()
         self.start_method = start_method or _default_start_method()
         if self.start_method not in mp.get_all_start_methods():
             raise ConfigError(f"start_method {self.start_method!r} is not available here; "
@@ -703,6 +740,10 @@ class DaskExecutor(Executor):
     chunk : int or ChunkPolicy, optional
         Points per task (default automatic from the measured per-task overhead — a round
         trip of an empty task through the scheduler — and per-point cost).
+    dask_config : mapping, optional
+        Dask settings of the on-demand local cluster (default
+        :data:`ENGINE_DASK_CONFIG`, and workers that load the compiled solver when they
+        start).
 
     Notes
     -----
@@ -717,7 +758,8 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str | None = None, workers: int | None = None, *,
                  client: Any = None, window: int | None = None,
-                 chunk: int | ChunkPolicy | None = None):
+                 chunk: int | ChunkPolicy | None = None,
+                 dask_config: Mapping[str, Any] | None = None):
         _import_distributed()
         if address is not None and (not isinstance(address, str) or "://" not in address):
             raise ConfigError(f"Dask scheduler address {address!r} must look like "
@@ -730,6 +772,7 @@ class DaskExecutor(Executor):
         self.client = client
         self.window = window
         self.chunk = as_chunk_policy(chunk)
+        self.dask_config = dict(_LOCAL_DASK_CONFIG if dask_config is None else dask_config)
         self._session: tuple[Any, list] | None = None
 
     def open(self, retries: int = 2) -> DaskExecutor:
@@ -773,12 +816,7 @@ class DaskExecutor(Executor):
         if self.address is not None:
             client = distributed.Client(self.address, timeout="30s")
             return client, [client]
-        # The scheduler counts a worker's death against every task it had sent to that
-        # worker. worker-saturation 1.0 sends a single-threaded worker one task at a time,
-        # so a death is charged to the chunk that was running only; allowed-failures 0
-        # surfaces the first death (KilledWorker) and the retries are counted here.
-        with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                              "distributed.scheduler.worker-saturation": 1.0}):
+        with dask.config.set(self.dask_config):
             cluster = distributed.LocalCluster(
                 n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
                 processes=True, host="127.0.0.1", dashboard_address=None)
