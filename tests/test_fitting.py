@@ -309,22 +309,23 @@ def test_bundled_paper_fit_runs_on_the_compiled_path(name, monkeypatch):
 
     cfg = load_fit_config(paper_fit_path(name))
     ref = tomllib.loads(paper_fit_path(name).read_text())["paper"]["parameters"]
-    simulate_module = importlib.import_module("spheroid.simulate")
     used = []
-    real = simulate_module.simulate
+    real = importlib.import_module("spheroid.solvers.stepping").integrate
 
-    def recording(*args, **kwargs):
-        sol = real(*args, **kwargs)
-        used.append((sol.model, sol.stats["backend"]))
-        return sol
+    def recording(model, *args, **kwargs):
+        res = real(model, *args, **kwargs)
+        used.append((model.name, res.backend))
+        return res
 
-    monkeypatch.setattr(simulate_module, "simulate", recording)
+    # the one time loop, as simulate() and the solvers' batch entry call it
+    for module in ("spheroid.simulate", "spheroid.solvers.stepping"):
+        monkeypatch.setattr(importlib.import_module(module), "integrate", recording)
     problem = stage_problem(cfg, cfg.stages[0], {})
     x = [ref.get(p.name, 0.5 * (p.low + p.high)) for p in problem.free]
     rec = evaluate_point(problem, x)
     assert rec["status"] == "success", rec["message"]
     model = "compressible" if name.endswith("-compressible") else "incompressible"
-    assert used and used == [(model, "numba")] * len(problem.targets)
+    assert len(used) >= len(problem.targets) and set(used) == {(model, "numba")}
 
 
 def test_multistart_least_squares_recovers_exact_parameters():

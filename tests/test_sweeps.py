@@ -460,18 +460,18 @@ def _square(x):
 
 
 @pytest.mark.parametrize("kind", ["serial", "process"])
-def test_map_ordered_keeps_order_and_reports_errors(kind):
-    from spheroid.sweeps import Mapper, PointError, make_executor, map_ordered
+def test_map_points_keeps_order_and_reports_errors(kind):
+    from spheroid.sweeps import Mapper, PointError, make_executor, map_points
 
     items = [5, 1, 4, 2, 0]
-    assert map_ordered(_square, items, executor=kind, workers=2) == [25, 1, 16, 4, 0]
+    assert map_points(_square, items, executor=kind, workers=2) == [25, 1, 16, 4, 0]
     # an opened executor keeps its workers between calls (no start-up per batch)
     ex = make_executor(kind, workers=2)
     with Mapper(ex) as m:
-        out = map_ordered(_square, [2, 3], executor=ex, on_error="return")
+        out = map_points(_square, [2, 3], executor=ex, on_error="return")
         assert out[0] == 4 and out[1]["status"] == "error" and "three" in out[1]["message"]
         with pytest.raises(PointError, match=r"item 1 \(3\).*ValueError: three"):
-            map_ordered(_square, [2, 3], executor=ex)
+            map_points(_square, [2, 3], executor=ex)
         assert m.map(_square, [5, 4, 0]) == [25, 16, 0]
         # the same processes serve every call (which of them takes a chunk varies)
         pids = set().union(*(m.map(_pid, range(6)) for _ in range(4)))
@@ -651,15 +651,15 @@ def test_simulation_task_batch_is_bitwise_the_single_call_and_isolates_a_bad_poi
         assert all(one[k] == b[k] for k in ("R_final", "R_max", "n_steps"))
 
 
-def test_map_ordered_sends_a_function_with_a_batch_entry_in_chunks(tmp_path):
+def test_map_points_sends_a_function_with_a_batch_entry_in_chunks(tmp_path):
     """The path of fits, emcee half-ensembles and profiles (``ProblemPoints.batch``)."""
     from spheroid.fitting.search import ProblemPoints
-    from spheroid.sweeps import map_ordered
+    from spheroid.sweeps import map_points
 
     log = tmp_path / "batches"
     fn = BatchCountingTask(log_file=str(log))
     items = [{"x": float(i)} for i in range(12)]
-    out = map_ordered(fn, items, executor=ProcessExecutor(2, chunk=4))
+    out = map_points(fn, items, executor=ProcessExecutor(2, chunk=4))
     assert [o["y"] for o in out] == [i * i for i in range(12)]
     assert sorted(int(n) for n in log.read_text().split()) == [4, 4, 4]
     # the fitting evaluator's unit of work has the batch entry

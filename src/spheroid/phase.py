@@ -4,7 +4,7 @@ r"""Phase diagrams of the equilibrium radius (paper Fig. 8A, B; Sec. 5.2.3).
 the chemical-energy coefficient k (the paper's axis is k/2) and the load strength — the gel
 stiffness :math:`c_H` or the constant pressure :math:`P_{ext}` — and returns an
 :class:`xarray.Dataset`. Each grid point is independent (:func:`phase_point`); the points
-run through the sweep engine (:func:`spheroid.sweeps.map_ordered`), serially by default or
+run through the sweep engine (:func:`spheroid.sweeps.map_points`), serially by default or
 on local processes / a Dask cluster with ``executor=``. A point that fails is recorded with
 status ``failed`` and its message, never raised.
 """
@@ -103,12 +103,12 @@ def phase_diagram(parameters: Parameters, k: Sequence[float], *, c_H: Sequence[f
     code = np.zeros(shape, dtype=np.int8)
     msg = np.empty(shape, dtype=object)
     fe_min = np.full(shape, np.nan)
-    from .sweeps import map_ordered
+    from .sweeps import map_points
 
     items = [(parameters, float(kk), axis, float(v), R0, options) for kk in ks
              for v in values]
-    results = map_ordered(_phase_item, items, executor=executor, workers=workers,
-                          scheduler=scheduler, progress=progress, on_error="return")
+    results = map_points(_phase_item, items, executor, workers=workers,
+                         scheduler=scheduler, progress=progress, on_error="return")
     for n_ij, res in enumerate(results):
         i, j = divmod(n_ij, values.size)
         if isinstance(res, dict):  # the engine lost the point (its worker died)

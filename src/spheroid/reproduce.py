@@ -567,10 +567,10 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
         f"({sum(len(p.specs) for _, p, _ in todo)} simulation points, "
         f"{workers or os.cpu_count()} workers)")
     if todo:
-        from .studies import _map_points
+        from .studies import run_specs
 
         specs = [s for _, p, _ in todo for s in p.specs]
-        results = _map_points(specs, workers, _points_progress(log, len(specs)))
+        results = run_specs(specs, workers, _points_progress(log, len(specs)))
         i = 0
         for key, plan, path in todo:
             ds = plan.assemble(results[i:i + len(plan.specs)])

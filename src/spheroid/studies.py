@@ -11,7 +11,7 @@ Table 1 parameters, 5000 Pa with the Table 2 parameters, T = 100 days) and its s
 values (:data:`PAPER_SWEEPS`). :func:`case_study` runs a list of named single cases
 (used by Figures 3-5).
 
-The points are independent; they are mapped by :func:`_map_points` on the sweep engine's
+The points are independent; :func:`run_specs` maps them with the sweep engine's map
 executors (:mod:`spheroid.sweeps`; process pool over all cores by default).
 
 Units: µm, day, stresses in units of μ.
@@ -20,7 +20,6 @@ Units: µm, day, stresses in units of μ.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -137,11 +136,6 @@ def _run_point(spec: CaseSpec) -> dict[str, Any]:
             "message": res.message, "wall_s": res.wall_s}
 
 
-def default_workers() -> int:
-    """All cores (``os.cpu_count()``)."""
-    return max(1, os.cpu_count() or 1)
-
-
 def _failed_point(spec: CaseSpec, status: str, message: str) -> dict[str, Any]:
     n_t, n_xi = len(spec.t_eval), spec.options.N + 1
     return {"R": np.full(n_t, np.nan),
@@ -150,21 +144,18 @@ def _failed_point(spec: CaseSpec, status: str, message: str) -> dict[str, Any]:
             "status": status, "message": message, "wall_s": 0.0}
 
 
-def _map_points(specs: Sequence[CaseSpec], workers: int | None = None,
-                progress: Callable[[int, int], None] | None = None,
-                executor: str | None = None) -> list[dict[str, Any]]:
-    """Run every point on the sweep engine's executors (:func:`spheroid.sweeps.map_ordered`):
-    ``"process"`` over ``workers`` processes (default: all cores), ``"serial"`` for one
-    worker, or ``"dask"``. Results come back in the order of ``specs``; a point whose worker
-    died becomes a result with that status (NaN radius), never an exception."""
-    from .sweeps.engine import map_ordered
+def run_specs(specs: Sequence[CaseSpec], workers: int | None = None,
+              progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+    """Results of ``specs`` in their order, mapped by :func:`spheroid.sweeps.map_points`
+    on ``workers`` processes (default: every core this process may use; 1: serially). A
+    point whose worker died becomes a result with that status (NaN radius), never an
+    exception."""
+    from .sweeps.engine import map_points
+    from .sweeps.executors import default_workers
 
-    workers = default_workers() if workers is None else int(workers)
-    if executor is None:
-        executor = "serial" if workers <= 1 or len(specs) <= 1 else "process"
-    out = map_ordered(_run_point, list(specs), executor=executor,
-                      workers=min(workers, max(1, len(specs))), progress=progress,
-                      on_error="return")
+    out = map_points(_run_point, list(specs), None,
+                     workers=default_workers() if workers is None else int(workers),
+                     progress=progress, on_error="return")
     return [r if isinstance(r, dict) and "R" in r else
             _failed_point(s, str(r.get("status")), str(r.get("message")))
             for s, r in zip(specs, out, strict=True)]
@@ -186,7 +177,7 @@ class Plan:
 
     def run(self, workers: int | None = None,
             progress: Callable[[int, int], None] | None = None) -> xr.Dataset:
-        return self.assemble(_map_points(self.specs, workers, progress))
+        return self.assemble(run_specs(self.specs, workers, progress))
 
 
 def _times(t_end: float, output_interval: float, profile_times) -> tuple[np.ndarray, tuple]:

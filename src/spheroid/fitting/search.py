@@ -5,8 +5,8 @@ Every search goes through an :class:`Evaluator`, which
 * serves points already in the on-disk cache (an append-only JSON-lines file keyed by the
   problem's fingerprint and the point), so an interrupted fit resumes without redoing
   finished simulations;
-* maps the remaining points over an executor — :func:`map_points`, the one place an
-  executor is touched — by default the sweep engine's local processes on all CPU cores
+* maps the remaining points over an executor — :func:`spheroid.sweeps.map_points`, the
+  package's one map — by default the sweep engine's local processes on all CPU cores
   (:class:`spheroid.sweeps.Mapper`; pass ``executor=Mapper("dask", scheduler=...)`` for
   a cluster);
 * keeps every evaluated point (including failures, with their status) for the
@@ -30,7 +30,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -40,43 +39,14 @@ from typing import Any
 import numpy as np
 
 from ..errors import SolverError
+from ..sweeps.engine import map_points
+from ..sweeps.executors import default_workers
 from .problem import FitProblem, evaluate_point, point_key
 
 __all__ = ["Evaluator", "EvaluationCache", "map_points", "grid_search", "de_search",
            "multistart_search", "SearchResult", "default_workers", "ProblemPoints"]
 
 _PENALTY = 1e12  # finite stand-in for an infinitely bad point inside scipy's optimisers
-
-
-def default_workers() -> int:
-    """All CPU cores available to this process."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
-class _Pool:
-    """Local worker processes of the sweep engine, started lazily and reused across the
-    batches of one fit (a worker that dies costs only its point, which is retried)."""
-
-    def __init__(self, workers: int):
-        self.workers = workers
-        self._pool = None
-
-    def map(self, fn: Callable, items: Sequence) -> list:
-        if self.workers <= 1 or len(items) <= 1:
-            return [fn(it) for it in items]
-        if self._pool is None:
-            from ..sweeps import Mapper
-
-            self._pool = Mapper("process", workers=self.workers)
-        return self._pool.map(fn, items)
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.close()
-            self._pool = None
 
 
 class ProblemPoints:
@@ -101,18 +71,6 @@ class ProblemPoints:
     def batch(self, xs):
         for x in xs:
             yield self.point_function(self.problem, x)
-
-
-def map_points(fn: Callable, items: Sequence, executor=None) -> list:
-    """Apply ``fn`` to every item with ``executor.map`` (serially when ``None``).
-
-    This is the only place the fitting engine touches an executor: any object with a
-    ``map(fn, items) -> iterable`` method in input order (a process pool, a Dask client
-    wrapper, the sweep engine) can be passed.
-    """
-    if executor is None:
-        return [fn(it) for it in items]
-    return list(executor.map(fn, items))
 
 
 class EvaluationCache:
@@ -213,7 +171,11 @@ class Evaluator:
         self.cache = EvaluationCache(cache_path, problem.fingerprint(), cache_records)
         self.workers = default_workers() if workers is None else max(1, int(workers))
         self._own_pool = executor is None
-        self.executor = _Pool(self.workers) if executor is None else executor
+        if executor is None and self.workers > 1:  # the engine's processes, when needed
+            from ..sweeps import Mapper
+
+            executor = Mapper("process", workers=self.workers, lazy=True)
+        self.executor = executor
         self.progress = progress
         self.label = label or problem.name
         self.order: list[str] = []          # keys in order of first request
@@ -225,7 +187,7 @@ class Evaluator:
         self._last_print = 0.0
 
     def close(self) -> None:
-        if self._own_pool:
+        if self._own_pool and self.executor is not None:
             self.executor.close()
 
     def __enter__(self) -> Evaluator:

@@ -164,8 +164,8 @@ def _initial_ensemble(logpost: LogPosterior, settings: InferenceSettings, walker
 
 
 def _make_executor(workers: int | None, scheduler: str | None):
-    from ..fitting.search import default_workers
     from ..sweeps import Mapper
+    from ..sweeps.executors import default_workers
 
     if scheduler is not None:
         return Mapper("dask", scheduler=scheduler), workers or 4

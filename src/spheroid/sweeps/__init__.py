@@ -12,7 +12,7 @@ simulations. They share this engine:
 - :mod:`.store` — the Zarr results store that xarray opens as one Dataset indexed by
   ``point`` (:class:`ResultsStore`, :func:`open_results`);
 - :mod:`.engine` — :func:`run_sweep` (resumable, fault-tolerant, into a store),
-  :func:`evaluate` (point dicts, in memory), :func:`map_ordered` and :class:`Mapper`
+  :func:`evaluate` (point dicts, in memory), :func:`map_points` and :class:`Mapper`
   (``pool.map`` drop-ins for features that keep their own bookkeeping, e.g. fits);
 - :mod:`.layers` — :func:`unstack` (a grid store on its axes), :func:`classify` and
   :func:`growth_diagram` (growing / steady / shrinking / vanished per point);
@@ -31,7 +31,7 @@ Examples
 from __future__ import annotations
 
 from .design import DESIGNS, Design, design_from_config, from_list, grid, latin_hypercube, sobol
-from .engine import Mapper, PointError, SweepSummary, evaluate, map_ordered, run_sweep, sweep_status
+from .engine import Mapper, PointError, SweepSummary, evaluate, map_points, run_sweep, sweep_status
 from .executors import (
     DASK_INSTALL_HINT,
     EXECUTORS,
@@ -40,6 +40,7 @@ from .executors import (
     Executor,
     ProcessExecutor,
     SerialExecutor,
+    default_workers,
     make_executor,
 )
 from .layers import OUTCOMES, classify, growth_diagram, unstack
@@ -49,10 +50,10 @@ from .tasks import SWEEPABLE, SimulationTask, StandInTask, null_task
 __all__ = [
     "DESIGNS", "Design", "grid", "from_list", "latin_hypercube", "sobol",
     "design_from_config",
-    "run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
+    "run_sweep", "evaluate", "map_points", "Mapper", "PointError", "SweepSummary",
     "sweep_status",
     "EXECUTORS", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
-    "make_executor", "DASK_INSTALL_HINT", "ChunkPolicy",
+    "make_executor", "DASK_INSTALL_HINT", "ChunkPolicy", "default_workers",
     "ResultsStore", "open_results", "PENDING", "OK_STATUSES",
     "SimulationTask", "null_task", "StandInTask", "SWEEPABLE",
     "unstack", "classify", "growth_diagram", "OUTCOMES",

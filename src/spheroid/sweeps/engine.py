@@ -23,15 +23,15 @@ import numpy as np
 
 from ..errors import ConfigError, SpheroidError
 from .design import Design, from_list
-from .executors import ChunkPolicy, Executor, as_chunk_policy, make_executor
+from .executors import EXECUTORS, ChunkPolicy, Executor, as_chunk_policy, make_executor
 from .store import OK_STATUSES, PENDING, ResultsStore
 
-__all__ = ["run_sweep", "evaluate", "map_ordered", "Mapper", "PointError", "SweepSummary",
+__all__ = ["run_sweep", "evaluate", "map_points", "Mapper", "PointError", "SweepSummary",
            "sweep_status"]
 
 
 class PointError(SpheroidError, RuntimeError):
-    """A point of :func:`map_ordered` raised or lost its worker (``on_error="raise"``)."""
+    """A point of :func:`map_points` raised or lost its worker (``on_error="raise"``)."""
 
 
 @dataclass
@@ -320,17 +320,17 @@ class _ValueBatchTask(_ValueTask):
             yield {"value": value}
 
 
-def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
-                executor: str | Executor | None = "process", workers: int | None = None,
-                scheduler: str | None = None, retries: int = 2,
-                progress: Callable[[int, int], None] | None = None,
-                on_error: str = "raise",
-                chunk: int | ChunkPolicy | None = None) -> list[Any]:
-    """``[fn(item) for item in items]`` on any executor, in input order.
+def map_points(fn: Callable[[Any], Any], items: Sequence[Any], executor: Any = None, *,
+               workers: int | None = None, scheduler: str | None = None, retries: int = 2,
+               progress: Callable[[int, int], None] | None = None,
+               on_error: str = "raise",
+               chunk: int | ChunkPolicy | None = None) -> list[Any]:
+    """``[fn(item) for item in items]`` on one of the engine's executors, in input order.
 
-    The drop-in for a ``pool.map`` in features that keep their own bookkeeping (a fit's
-    evaluation cache, a study's assembly into a Dataset): same executors, and a worker
-    that dies costs only its item, which is retried ``retries`` times.
+    The one map of the package: sweeps' neighbours that keep their own bookkeeping (a
+    fit's evaluation cache, emcee's half-ensembles, profile grids, a study's assembly into
+    a Dataset, phase diagrams, designs) map their points here. A worker that dies costs
+    only its item, which is retried ``retries`` times.
 
     Parameters
     ----------
@@ -338,6 +338,13 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
         Picklable (top-level) unless the executor is serial; items must be picklable.
         If ``fn`` has a ``batch(items)`` method (an iterator of ``fn(item)`` values, in
         order), a chunk of items runs through it in one call on the worker.
+    executor : None, str, Executor, Mapper or object with ``map(fn, items)``
+        ``None``: serially in this process when ``workers`` is None or 1 or there is one
+        item, else a process pool of ``min(workers, len(items))`` workers started for
+        this call. ``"serial"``, ``"process"``, ``"dask"`` (with ``workers``,
+        ``scheduler``) or an :class:`~.executors.Executor`; a :class:`Mapper` maps on its
+        executor (kept open between calls); any other object with a ``map(fn, items)``
+        method in input order (a user's pool) is called as it is.
     progress : callable(done, total), optional
     on_error : {"raise", "return"}
         When ``fn`` raises or its worker keeps dying: raise :class:`PointError` naming the
@@ -349,6 +356,19 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
     if on_error not in ("raise", "return"):
         raise ConfigError(f"on_error = {on_error!r} is unknown; allowed: 'raise', 'return'")
     items = list(items)
+    if isinstance(executor, Mapper):
+        return executor.map(fn, items, progress=progress, on_error=on_error)
+    if executor is not None and not isinstance(executor, (str, Executor)):
+        if not callable(getattr(executor, "map", None)):
+            raise ConfigError(f"executor {executor!r} is neither an executor name "
+                              f"({', '.join(EXECUTORS)}), an Executor nor an object with "
+                              "a map(fn, items) method")
+        return list(executor.map(fn, items))
+    if executor is None:
+        if workers is None or workers <= 1 or len(items) <= 1:
+            executor, workers = "serial", None
+        else:
+            executor, workers = "process", min(int(workers), len(items))
     ex = make_executor(executor, workers=workers, scheduler=scheduler)
     out: list[Any] = [None] * len(items)
     bad: list[tuple[int, str, str]] = []
@@ -371,11 +391,14 @@ def map_ordered(fn: Callable[[Any], Any], items: Sequence[Any], *,
 
 
 class Mapper:
-    """An object with ``map(fn, items) -> list`` (input order) over a sweep executor.
+    """One of the engine's executors kept between calls, with ``map(fn, items) -> list``
+    (input order): :func:`map_points` on it.
 
-    For code written against the ``executor.map`` protocol (e.g. the fitting engine's
-    ``executor=`` argument). A Dask executor keeps its cluster connection between calls
-    until :meth:`close`.
+    For code written against the ``executor.map`` protocol (the fitting engine's
+    ``executor=`` argument, nested sampling's pool). Its executor stays open (a process
+    pool's workers, a Dask cluster connection) until :meth:`close`. With ``lazy=True`` it
+    is opened by the first call with more than one item, and single items run in this
+    process (a fit's evaluator that may never need a pool).
 
     Examples
     --------
@@ -385,19 +408,35 @@ class Mapper:
 
     def __init__(self, executor: str | Executor | None = "process", *,
                  workers: int | None = None, scheduler: str | None = None,
-                 retries: int = 2, chunk: int | ChunkPolicy | None = None):
+                 retries: int = 2, chunk: int | ChunkPolicy | None = None,
+                 lazy: bool = False):
         self.executor = make_executor(executor, workers=workers, scheduler=scheduler,
                                       chunk=chunk)
         self.retries = retries
-        if hasattr(self.executor, "open"):
-            self.executor.open(retries)
+        self.lazy = lazy
+        self._opened = False
+        if not lazy:
+            self._open()
 
-    def map(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
-        return map_ordered(fn, items, executor=self.executor, retries=self.retries)
+    def _open(self) -> None:
+        if not self._opened and hasattr(self.executor, "open"):
+            self.executor.open(self.retries)
+        self._opened = True
+
+    def map(self, fn: Callable[[Any], Any], items: Sequence[Any], *,
+            progress: Callable[[int, int], None] | None = None,
+            on_error: str = "raise") -> list[Any]:
+        items = list(items)
+        if self.lazy and not self._opened and len(items) <= 1:
+            return map_points(fn, items, "serial", progress=progress, on_error=on_error)
+        self._open()
+        return map_points(fn, items, self.executor, retries=self.retries,
+                          progress=progress, on_error=on_error)
 
     def close(self) -> None:
-        if hasattr(self.executor, "close"):
+        if self._opened and hasattr(self.executor, "close"):
             self.executor.close()
+        self._opened = False
 
     def __enter__(self) -> Mapper:
         return self
