@@ -153,13 +153,15 @@ def _same(a: Path, b: Path) -> bool:
         bool((x.status.values == y.status.values).all())
 
 
-def _single_time(task, design, repeats: int) -> float:
+def _single_time(task, design, repeats: int, clock=time.perf_counter) -> float:
+    """Median time of one lone point (``task(point)``) by ``clock``: wall time, or CPU
+    time (``time.process_time``, which hardly depends on the machine's load)."""
     pts = [design.point(i) for i in np.linspace(0, len(design) - 1, repeats).astype(int)]
     times = []
     for p in pts:
-        t0 = time.perf_counter()
+        t0 = clock()
         task(p)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
@@ -231,9 +233,11 @@ def main(argv: list[str] | None = None) -> int:
         task(design.point(0))  # compiled solver loaded, imports done
         t1 = _single_time(task, design, 60)
         res["single_simulation_s"] = t1
+        t1_cpu = _single_time(task, design, 60, clock=time.process_time)
+        res["single_simulation_cpu_s"] = t1_cpu
         print(f"one simulation ({_CASE}, accuracy {args.tol}: N = {st['N']}, dt_max = "
               f"{st['dt_max']:.4f}): {1e3 * t1:.2f} ms -> reference 1/t1 = {1 / t1:.1f} "
-              f"sims/s", flush=True)
+              f"sims/s (CPU time {1e3 * t1_cpu:.2f} ms)", flush=True)
         b = _batch_saving(task, design)
         res["batch_entry"] = b
         print(f"CPU per simulation: lone spheroid.simulate {b['lone_simulate_cpu_ms']:.2f} ms, "
@@ -308,6 +312,22 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cost model {kind} (c = {1e3 * c:.2f} ms, o = {1e3 * o:.3f} ms, n = {n}, "
               f"p = {1e3 * p:.3f} ms): {measured}; predicted " + ", ".join(
                   f"W={W}: {v:,.0f}" for W, v in pred[kind].items() if W > 2) + " sims/s")
+        # the same model from CPU times (what a quiet machine with W free cores would
+        # give): c = the workers' CPU per simulation, p = the parent's CPU per point
+        c_cpu, p_cpu = 1e-3 * r["workers_cpu_ms"], 1e-3 * max(r["parent_cpu_ms"], 1e-3)
+        pred[f"{kind}-cpu"] = {W: model(W, c_cpu, o, n, p_cpu)
+                               for W in (1, 2, 4, 8, 16, 64, 256, 1024)}
+        print(f"cost model {kind} from CPU times (c = {1e3 * c_cpu:.2f} ms, p = "
+              f"{1e3 * p_cpu:.3f} ms): predicted " + ", ".join(
+                  f"W={W}: {v:,.0f}" for W, v in pred[f"{kind}-cpu"].items())
+              + " sims/s")
+        for label in (f"{kind}-2-auto", f"{kind}-2-{args.same_chunk}"):
+            q = runs[label]
+            # every CPU second of the sweep (workers, parent, scheduler) shares 2 cores
+            bound = 2.0 / (1e-3 * (q["workers_cpu_ms"] + q["parent_cpu_ms"]))
+            verdict[f"{label}_cpu_bound_vs_reference"] = bound * t1_cpu
+            print(f"  {label}: CPU-bound rate on 2 free cores 2 / (workers + parent CPU "
+                  f"per sim) = {bound:.0f} sims/s = {bound * t1_cpu:.2f} x 1/t1 (CPU)")
     res["verdict"], res["model_predictions"] = verdict, pred
     res["loadavg_end"] = os.getloadavg()
     print(f"load average at end: {res['loadavg_end']}")

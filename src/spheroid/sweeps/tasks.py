@@ -288,8 +288,9 @@ class SimulationTask:
     def batch(self, points: list[dict[str, float]]):
         """Many points in one call: the executors' batch entry (one chunk per call).
 
-        The chunk shares its set-up — the common time grid, the growth law's parameter
-        names, the compiled time loop (loaded once per worker process) — and its results
+        The points run on the solvers' batch entry (:mod:`spheroid.solvers.batch`): the
+        worker process's context of this task's structure (grid, growth law, compiled
+        kernels, the model object), made once and kept across chunks; results
         are written into arrays preallocated for the whole chunk (R on (point, time),
         the summaries, the profiles); each point's outcome is yielded as soon as it is
         finished (a dict whose arrays are rows of those), so an executor can send it on
@@ -300,11 +301,10 @@ class SimulationTask:
         return self._run(points, refused="record")
 
     def _run(self, points, refused: str):
-        from ..solvers.batch import BatchContext, BatchPoint
+        from ..solvers.batch import BatchPoint, context_for
 
         points = list(points)
         law_names = self.law_parameter_names
-        contexts: dict[str, BatchContext] = {}  # one per model (a point may set K)
         out = None
         for j, point in enumerate(points):
             try:
@@ -314,11 +314,10 @@ class SimulationTask:
                     raise
                 yield {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
                 continue
-            ctx = contexts.get(args["model"])
-            if ctx is None:
-                ctx = contexts[args["model"]] = BatchContext(
-                    args["model"], self.options, self.time, growth=self.growth,
-                    fields=self.profiles)
+            # the process's context of this structure (one per model: a point may set
+            # K), kept across chunks
+            ctx = context_for(args["model"], self.options, self.time, growth=self.growth,
+                              fields=self.profiles)
             if out is None:  # the chunk's arrays (the same grid for every model)
                 out = ctx.outputs(len(points))
             ctx.run(BatchPoint(args["parameters"], args["load"], args["R0"],
