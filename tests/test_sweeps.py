@@ -616,6 +616,11 @@ def test_chunk_policy_sizes_from_overhead_and_cost():
     # few points left: every worker still gets several chunks
     assert p.size(100, 2) == 13 and p.size(8, 2) == 3
     assert ChunkPolicy(5).size(10**6, 2) == 5
+    # a fast pipe: still >= 20 ms of work per task (the parent wakes once per task)
+    q = ChunkPolicy()
+    q.overhead = 5e-5
+    q.observe(4.5e-3)
+    assert q.size(1000, 2) == 5 and q.size(6, 2) == 1
     with pytest.raises(ConfigError, match="chunk size must be a positive integer"):
         ChunkPolicy(0)
 

@@ -171,7 +171,10 @@ class ChunkPolicy:
 
         n = ceil(o / (target · c))          (the overhead is at most ``target`` of the work)
 
-    points, but at most ``max_seconds / c`` (bounds the work a dead worker loses and the
+    points, at least ``min_seconds / c`` (every task wakes the parent — a message to
+    receive, points to send — which costs CPU on the cores the workers use even where
+    the round trip is fast), but at most ``max_seconds / c`` (bounds the work a dead
+    worker loses and the
     latency of progress) and at most the larger of ``s / per_worker`` and
     ``sqrt(2 s o / c)``, where ``s`` = remaining points per worker: every worker gets
     several chunks, so the last ones finish together — unless the batch is so small that
@@ -184,6 +187,10 @@ class ChunkPolicy:
         Fixed points per task (overrides the automatic choice).
     target : float
         Largest share of a task's time spent on overhead (automatic mode), default 0.02.
+    min_seconds : float
+        Least expected work of one chunk [s] (automatic mode), default 0.02: the
+        interval at which a process worker sends results on anyway, so progress and
+        fault handling are unchanged.
     max_seconds : float
         Largest expected work of one chunk [s], default 2.
     per_worker : int
@@ -195,7 +202,8 @@ class ChunkPolicy:
     """
 
     def __init__(self, size: int | None = None, *, target: float = 0.02,
-                 max_seconds: float = 2.0, per_worker: int = 4, prefetch: bool = True):
+                 min_seconds: float = 0.02, max_seconds: float = 2.0, per_worker: int = 4,
+                 prefetch: bool = True):
         if size is not None and (isinstance(size, bool) or not isinstance(size, int)
                                  or size < 1):
             raise ConfigError(f"chunk size must be a positive integer (points per task) or "
@@ -203,10 +211,12 @@ class ChunkPolicy:
         if not 0 < target < 1:
             raise ConfigError(f"chunk 'target' (overhead share) must be in (0, 1), got "
                               f"{target!r}")
-        if not max_seconds > 0:
-            raise ConfigError(f"chunk 'max_seconds' must be > 0, got {max_seconds!r}")
+        if not 0 <= min_seconds < max_seconds:
+            raise ConfigError(f"chunk 'min_seconds' = {min_seconds!r} and 'max_seconds' = "
+                              f"{max_seconds!r} must satisfy 0 <= min_seconds < max_seconds")
         self.fixed = size
         self.target, self.max_seconds, self.per_worker = target, max_seconds, per_worker
+        self.min_seconds = min_seconds
         self.prefetch = prefetch
         self.cost: float | None = None      # mean seconds per point (in the worker)
         self.overhead: float | None = None  # seconds per task (executor round trip)
@@ -243,6 +253,7 @@ class ChunkPolicy:
             return 1
         c = max(self.cost, 1e-7)
         n = math.ceil((self.overhead or 0.0) / (self.target * c))
+        n = max(n, math.ceil(self.min_seconds / c))
         n = min(n, max(1, int(self.max_seconds / c)))
         if remaining is not None:
             share = remaining / max(1, workers)
