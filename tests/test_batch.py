@@ -112,3 +112,18 @@ def test_bad_structure_is_refused_by_name():
         BatchContext("nope", OPTS, TIMES)
     with pytest.raises(sp.ParameterError, match="times"):
         BatchContext("incompressible", OPTS, [0.0, 2.0, 1.0])
+
+
+def test_the_solution_on_a_context_is_the_lone_solution():
+    """Callers that need every field (structure observables) get simulate()'s Solution,
+    on the context's reused model object."""
+    ctx = BatchContext("incompressible", OPTS, TIMES)
+    first, row = _rows()[0], _rows()[3]
+    ctx.solution(first)  # the template comes from another parameter set
+    got, ref = ctx.solution(row), _alone(row)
+    assert got.status == ref.status and got.message == ref.message
+    for name in ("t", "R", "trace_t", "trace_R"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))
+    assert got.fields.keys() == ref.fields.keys()
+    for name, value in ref.fields.items():
+        np.testing.assert_array_equal(got.fields[name], value, err_msg=name)

@@ -192,9 +192,16 @@ def run_point(spec: PointSpec) -> PointResult:
                                  f"[0, max(times) = {t_end:g}]")
         t_eval = np.unique(np.concatenate([times, ptimes]))
         if spec.keep_solution or not isinstance(spec.options, SolverOptions):
-            sol = simulate(spec.parameters, spec.load, spec.R0, t_end, model=spec.model,
-                           options=spec.options, t_eval=t_eval, output_interval=None,
-                           growth=spec.growth, growth_parameters=spec.growth_parameters)
+            if isinstance(spec.options, SolverOptions):  # the Solution, on the context
+                sol = context_for(spec.model, spec.options, t_eval, growth=spec.growth
+                                  ).solution(BatchPoint(spec.parameters, spec.load,
+                                                        spec.R0, None,
+                                                        spec.growth_parameters))
+            else:
+                sol = simulate(spec.parameters, spec.load, spec.R0, t_end,
+                               model=spec.model, options=spec.options, t_eval=t_eval,
+                               output_interval=None, growth=spec.growth,
+                               growth_parameters=spec.growth_parameters)
             row = RowResult(t_eval, sol.status, sol.message, np.asarray(sol.t, dtype=float),
                             np.asarray(sol.R), np.asarray(sol.trace_t),
                             np.asarray(sol.trace_R), int(sol.stats.get("n_steps", 0)),

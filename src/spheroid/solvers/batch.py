@@ -195,43 +195,67 @@ class BatchContext:
             self._times_of[t_end] = (times, _output_times(float(times[-1]), None, times))
         return self._times_of[t_end]
 
-    def simulate(self, point: BatchPoint) -> RowResult:
-        """Simulate one parameter set on this context (raises on refused input, as
-        :func:`spheroid.simulate` does)."""
-        from ..simulate import _explained, simulate
+    def _checked(self, point: BatchPoint):
+        times, t_out = self._row_times(point.t_end)
+        if not isinstance(point.parameters, Parameters):
+            raise ParameterError(f"'parameters' must be a spheroid.Parameters, got "
+                                 f"{type(point.parameters).__name__}")
+        return times, t_out, self.law.theta(point.growth_parameters)
+
+    def _integrated(self, point: BatchPoint, t_out: np.ndarray, theta: np.ndarray):
+        """(model object, loop result) of an incompressible row: :func:`spheroid.simulate`'s
+        path for this model, on the context's model object and kernels."""
         from .stepping import integrate
 
-        times, t_out = self._row_times(point.t_end)
-        t_end = float(times[-1])
-        parameters, R0 = point.parameters, point.R0
-        if not isinstance(parameters, Parameters):
-            raise ParameterError(f"'parameters' must be a spheroid.Parameters, got "
-                                 f"{type(parameters).__name__}")
-        theta = self.law.theta(point.growth_parameters)
-        if self.model != "incompressible":
-            sol = simulate(parameters, point.load, R0, t_end, model=self.model,
-                           options=self.options, t_eval=times, output_interval=None,
-                           growth=self.law, growth_parameters=dict(
-                               zip(self.law.parameter_names, theta.tolist(), strict=True)))
-            return RowResult(times, sol.status, sol.message, np.asarray(sol.t),
-                             np.asarray(sol.R), np.asarray(sol.trace_t),
-                             np.asarray(sol.trace_R), int(sol.stats.get("n_steps", 0)),
-                             sol.fields)
-        # simulate()'s path for this model, on the context's model object and kernels
+        R0 = point.R0
         if isinstance(R0, bool) or not isinstance(R0, (int, float)) \
                 or not math.isfinite(R0) or R0 <= 0:
             raise ParameterError(f"'R0' (initial radius, um) must be a finite number > 0, "
                                  f"got {R0!r}")
         protocol = as_protocol(point.load).resolve(float(R0))
-        disc = self._model_for(parameters, theta)
+        disc = self._model_for(point.parameters, theta)
         y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
-        res = integrate(disc, y0, protocol, t_out, self.options, float(R0))
+        return disc, integrate(disc, y0, protocol, t_out, self.options, float(R0))
+
+    def _simulate(self, point: BatchPoint, times: np.ndarray, theta: np.ndarray):
+        from ..simulate import simulate
+
+        return simulate(point.parameters, point.load, point.R0, float(times[-1]),
+                        model=self.model, options=self.options, t_eval=times,
+                        output_interval=None, growth=self.law, growth_parameters=dict(
+                            zip(self.law.parameter_names, theta.tolist(), strict=True)))
+
+    def solution(self, point: BatchPoint):
+        """The full :class:`~spheroid.Solution` of one parameter set on this context (the
+        bits of :func:`spheroid.simulate`; raises on refused input as it does), for
+        callers that need every saved field (observables)."""
+        from ..simulate import _build_solution
+
+        times, t_out, theta = self._checked(point)
+        if self.model != "incompressible":
+            return self._simulate(point, times, theta)
+        disc, res = self._integrated(point, t_out, theta)
+        return _build_solution(disc, res, self.model, point.parameters, point.load,
+                               self.options, float(point.R0))
+
+    def simulate(self, point: BatchPoint) -> RowResult:
+        """Simulate one parameter set on this context (raises on refused input, as
+        :func:`spheroid.simulate` does)."""
+        from ..simulate import _build_solution, _explained
+
+        times, t_out, theta = self._checked(point)
+        if self.model != "incompressible":
+            sol = self._simulate(point, times, theta)
+            return RowResult(times, sol.status, sol.message, np.asarray(sol.t),
+                             np.asarray(sol.R), np.asarray(sol.trace_t),
+                             np.asarray(sol.trace_R), int(sol.stats.get("n_steps", 0)),
+                             sol.fields)
+        disc, res = self._integrated(point, t_out, theta)
+        parameters = point.parameters
         fields = None
         if self.fields:
-            from ..simulate import _build_solution
-
             fields = _build_solution(disc, res, self.model, parameters, point.load,
-                                     self.options, float(R0)).fields
+                                     self.options, float(point.R0)).fields
         return RowResult(times, res.status,
                          _explained(res, self.model, parameters, self.law.name),
                          np.asarray(res.t_out, dtype=float),
