@@ -127,3 +127,18 @@ def test_the_solution_on_a_context_is_the_lone_solution():
     assert got.fields.keys() == ref.fields.keys()
     for name, value in ref.fields.items():
         np.testing.assert_array_equal(got.fields[name], value, err_msg=name)
+
+
+def test_simulate_on_context_is_simulate():
+    from spheroid.solvers.batch import simulate_on_context
+
+    row = _rows()[3]
+    got = simulate_on_context(row.parameters, row.load, row.R0, 12.0, options=OPTS,
+                              t_eval=[12.0, 4.0, 6.0])
+    ref = sp.simulate(row.parameters, row.load, row.R0, 12.0, options=OPTS,
+                      t_eval=[12.0, 4.0, 6.0], output_interval=None)
+    np.testing.assert_array_equal(got.t, ref.t)
+    np.testing.assert_array_equal(got.fields["c"], ref.fields["c"])
+    with pytest.raises(sp.ParameterError, match="t_eval"):  # refused as simulate() does
+        simulate_on_context(row.parameters, row.load, row.R0, 12.0, options=OPTS,
+                            t_eval=[13.0])

@@ -324,7 +324,7 @@ class _TargetTask:
 
     def __call__(self, point):
         from .design._observables import _observe
-        from .simulate import simulate
+        from .solvers.batch import simulate_on_context
 
         p = self.inner.problem
         values = dict(p.fixed)
@@ -333,10 +333,11 @@ class _TargetTask:
         start = 0
         for t, e, n in zip(self.targets, self.inner.experiments, self.sizes, strict=True):
             try:
-                sol = simulate(p.tumour_parameters(values), t.make_load(values), e.R0,
-                               float(e.times[-1]), model=p.model, options=p.options,
-                               t_eval=list(e.times), output_interval=None, growth=p.growth,
-                               growth_parameters=p.growth_parameters(values))
+                sol = simulate_on_context(
+                    p.tumour_parameters(values), t.make_load(values), e.R0,
+                    float(e.times[-1]), model=p.model, options=p.options,
+                    t_eval=list(e.times), growth=p.growth,
+                    growth_parameters=p.growth_parameters(values))
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 return {"status": "error", "message": f"{type(exc).__name__}: {exc}",
                         "Y": Y}

@@ -197,13 +197,14 @@ class ExperimentTask:
 
     def simulate(self, values: Mapping[str, float], e: Experiment):
         """The Solution of experiment ``e`` at ``values`` (raises on bad parameters)."""
-        from ..simulate import simulate
+        from ..solvers.batch import simulate_on_context
 
         p = self.problem
-        return simulate(p.tumour_parameters(values), e.make_load(values), e.R0,
-                        float(e.times[-1]), model=p.model, options=p.options,
-                        t_eval=sorted(set(e.times) | {e.times[-1]}), output_interval=None,
-                        growth=p.growth, growth_parameters=p.growth_parameters(values))
+        return simulate_on_context(p.tumour_parameters(values), e.make_load(values), e.R0,
+                                   float(e.times[-1]), model=p.model, options=p.options,
+                                   t_eval=sorted(set(e.times) | {e.times[-1]}),
+                                   growth=p.growth,
+                                   growth_parameters=p.growth_parameters(values))
 
     def __call__(self, point: Mapping[str, float]) -> dict[str, Any]:
         values = dict(self.problem.fixed)

@@ -42,7 +42,7 @@ from ..scenarios import LoadLike, as_protocol
 from .options import SolverOptions
 
 __all__ = ["BatchContext", "BatchOutputs", "BatchPoint", "RowResult", "context_for",
-           "simulate_batch"]
+           "simulate_batch", "simulate_on_context"]
 
 
 @dataclass(frozen=True)
@@ -330,7 +330,7 @@ class RowResult:
 
 #: per process, the contexts of the latest structures run by :func:`context_for`
 _CONTEXTS: dict[tuple, BatchContext] = {}
-_CONTEXTS_MAX = 16
+_CONTEXTS_MAX = 64
 
 
 def context_for(model: str, options: SolverOptions, times: Sequence[float], *,
@@ -369,3 +369,26 @@ def simulate_batch(context: BatchContext, points: Sequence[BatchPoint],
     for _ in iter_batch(context, points, out):
         pass
     return out
+
+
+def simulate_on_context(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
+                        model: str | None = None, options: SolverOptions | None = None,
+                        t_eval: Sequence[float] = (), growth: Any = "paper",
+                        growth_parameters: Mapping[str, float] | None = None):
+    """:func:`spheroid.simulate` with explicit save times ``t_eval``, run on the process's
+    context of its structure (:func:`context_for`): the same Solution, bit for bit, for
+    callers that simulate many parameter sets one at a time and need every saved field
+    (designs, sensitivity runs). Arguments the context cannot take (no options, times
+    beyond ``t_end``, ...) go to :func:`spheroid.simulate`, which refuses them as usual."""
+    from ..simulate import MODELS, simulate
+
+    model = model or getattr(parameters, "model", None)
+    t = np.asarray(list(t_eval) + [t_end], dtype=float) if np.ndim(t_end) == 0 else None
+    if t is None or not isinstance(options, SolverOptions) or model not in MODELS \
+            or not np.all(np.isfinite(t)) or (t < 0).any() or float(t_end) <= 0 \
+            or t.max() > float(t_end):
+        return simulate(parameters, load, R0, t_end, model=model, options=options,
+                        t_eval=t_eval, output_interval=None, growth=growth,
+                        growth_parameters=growth_parameters)
+    return context_for(model, options, np.unique(t), growth=growth).solution(
+        BatchPoint(parameters, load, R0, None, growth_parameters))
