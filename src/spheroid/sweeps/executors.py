@@ -54,9 +54,18 @@ from ..status import RunStatus
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
            "call_task", "call_chunk", "run_chunk", "ChunkPolicy", "as_chunk_policy",
-           "EXECUTORS", "DASK_INSTALL_HINT"]
+           "EXECUTORS", "DASK_INSTALL_HINT", "default_workers", "ENGINE_DASK_CONFIG"]
 
 EXECUTORS = ("serial", "process", "dask")
+
+
+def default_workers() -> int:
+    """The CPU cores this process may run on (its affinity mask: a batch job's or a
+    container's share, not every core of the machine)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - no affinity masks on this platform
+        return max(1, os.cpu_count() or 1)
 DASK_INSTALL_HINT = ("the Dask executor needs the optional dependency dask[distributed]; "
                      "install it with  pip install 'spheroid[dask]'  (or "
                      "pip install 'dask[distributed]'), or use the serial or process executor")
@@ -162,7 +171,10 @@ class ChunkPolicy:
 
         n = ceil(o / (target · c))          (the overhead is at most ``target`` of the work)
 
-    points, but at most ``max_seconds / c`` (bounds the work a dead worker loses and the
+    points, at least ``min_seconds / c`` (every task wakes the parent — a message to
+    receive, points to send — which costs CPU on the cores the workers use even where
+    the round trip is fast), but at most ``max_seconds / c`` (bounds the work a dead
+    worker loses and the
     latency of progress) and at most the larger of ``s / per_worker`` and
     ``sqrt(2 s o / c)``, where ``s`` = remaining points per worker: every worker gets
     several chunks, so the last ones finish together — unless the batch is so small that
@@ -175,6 +187,10 @@ class ChunkPolicy:
         Fixed points per task (overrides the automatic choice).
     target : float
         Largest share of a task's time spent on overhead (automatic mode), default 0.02.
+    min_seconds : float
+        Least expected work of one chunk [s] (automatic mode), default 0.02: the
+        interval at which a process worker sends results on anyway, so progress and
+        fault handling are unchanged.
     max_seconds : float
         Largest expected work of one chunk [s], default 2.
     per_worker : int
@@ -186,7 +202,8 @@ class ChunkPolicy:
     """
 
     def __init__(self, size: int | None = None, *, target: float = 0.02,
-                 max_seconds: float = 2.0, per_worker: int = 4, prefetch: bool = True):
+                 min_seconds: float = 0.02, max_seconds: float = 2.0, per_worker: int = 4,
+                 prefetch: bool = True):
         if size is not None and (isinstance(size, bool) or not isinstance(size, int)
                                  or size < 1):
             raise ConfigError(f"chunk size must be a positive integer (points per task) or "
@@ -194,10 +211,12 @@ class ChunkPolicy:
         if not 0 < target < 1:
             raise ConfigError(f"chunk 'target' (overhead share) must be in (0, 1), got "
                               f"{target!r}")
-        if not max_seconds > 0:
-            raise ConfigError(f"chunk 'max_seconds' must be > 0, got {max_seconds!r}")
+        if not 0 <= min_seconds < max_seconds:
+            raise ConfigError(f"chunk 'min_seconds' = {min_seconds!r} and 'max_seconds' = "
+                              f"{max_seconds!r} must satisfy 0 <= min_seconds < max_seconds")
         self.fixed = size
         self.target, self.max_seconds, self.per_worker = target, max_seconds, per_worker
+        self.min_seconds = min_seconds
         self.prefetch = prefetch
         self.cost: float | None = None      # mean seconds per point (in the worker)
         self.overhead: float | None = None  # seconds per task (executor round trip)
@@ -234,6 +253,7 @@ class ChunkPolicy:
             return 1
         c = max(self.cost, 1e-7)
         n = math.ceil((self.overhead or 0.0) / (self.target * c))
+        n = max(n, math.ceil(self.min_seconds / c))
         n = min(n, max(1, int(self.max_seconds / c)))
         if remaining is not None:
             share = remaining / max(1, workers)
@@ -356,6 +376,34 @@ class SerialExecutor(Executor):
 # --------------------------------------------------------------------------- processes
 
 #: a worker sends its finished points at least this often [s] (and at the end of a chunk)
+#: The Dask settings of the clusters the engine starts (local and batch-queue ones).
+#: The scheduler counts a worker's death against every task it had sent to that worker:
+#: worker-saturation 1.0 sends a single-threaded worker one task at a time, so a death is
+#: charged to the running chunk only; allowed-failures 0 surfaces the first death
+#: (KilledWorker) and the engine counts the retries. The rest keeps the scheduler, the
+#: nannies and the workers' event loops off the cores the simulations need (on a local
+#: cluster the scheduler and the nannies share the machine with the workers): no
+#: statistical profiler sampling each worker's task thread every 10 ms, event-loop health
+#: ticks every 1 s instead of 20 ms, the system monitor every 5 s instead of 0.5 s and the
+#: memory monitor every 0.5 s instead of 0.1 s (benchmarks/sweep_throughput.py measures
+#: both settings).
+ENGINE_DASK_CONFIG: dict[str, Any] = {
+    "distributed.scheduler.allowed-failures": 0,
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
+
+#: ... and of the engine's own local cluster: every worker (and a replacement of a dead
+#: one) loads the compiled solver when it starts, as the process pool's workers do
+#: (:mod:`._warm`), not on its first point, where the loading would count as the point's
+#: cost and, on a small sweep, dominate it
+_LOCAL_DASK_CONFIG: dict[str, Any] = {**ENGINE_DASK_CONFIG,
+                                      "distributed.worker.preload": [
+                                          "spheroid.sweeps._warm"]}
+
 _SEND_EVERY = 0.02
 
 
@@ -520,7 +568,7 @@ class ProcessExecutor(Executor):
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                     or workers < 1):
             raise ConfigError(f"'workers' must be a positive integer, got {workers!r}")
-        self.workers = workers or os.cpu_count() or 1
+        self.workers = workers or default_workers()
         self.start_method = start_method or _default_start_method()
         if self.start_method not in mp.get_all_start_methods():
             raise ConfigError(f"start_method {self.start_method!r} is not available here; "
@@ -703,6 +751,10 @@ class DaskExecutor(Executor):
     chunk : int or ChunkPolicy, optional
         Points per task (default automatic from the measured per-task overhead — a round
         trip of an empty task through the scheduler — and per-point cost).
+    dask_config : mapping, optional
+        Dask settings of the on-demand local cluster (default
+        :data:`ENGINE_DASK_CONFIG`, and workers that load the compiled solver when they
+        start).
 
     Notes
     -----
@@ -717,7 +769,8 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str | None = None, workers: int | None = None, *,
                  client: Any = None, window: int | None = None,
-                 chunk: int | ChunkPolicy | None = None):
+                 chunk: int | ChunkPolicy | None = None,
+                 dask_config: Mapping[str, Any] | None = None):
         _import_distributed()
         if address is not None and (not isinstance(address, str) or "://" not in address):
             raise ConfigError(f"Dask scheduler address {address!r} must look like "
@@ -730,6 +783,7 @@ class DaskExecutor(Executor):
         self.client = client
         self.window = window
         self.chunk = as_chunk_policy(chunk)
+        self.dask_config = dict(_LOCAL_DASK_CONFIG if dask_config is None else dask_config)
         self._session: tuple[Any, list] | None = None
 
     def open(self, retries: int = 2) -> DaskExecutor:
@@ -773,12 +827,7 @@ class DaskExecutor(Executor):
         if self.address is not None:
             client = distributed.Client(self.address, timeout="30s")
             return client, [client]
-        # The scheduler counts a worker's death against every task it had sent to that
-        # worker. worker-saturation 1.0 sends a single-threaded worker one task at a time,
-        # so a death is charged to the chunk that was running only; allowed-failures 0
-        # surfaces the first death (KilledWorker) and the retries are counted here.
-        with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                              "distributed.scheduler.worker-saturation": 1.0}):
+        with dask.config.set(self.dask_config):
             cluster = distributed.LocalCluster(
                 n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
                 processes=True, host="127.0.0.1", dashboard_address=None)

@@ -278,8 +278,9 @@ class SimulationTask:
     def batch(self, points: list[dict[str, float]]):
         """Many points in one call: the executors' batch entry (one chunk per call).
 
-        The chunk shares its set-up — the common time grid, the growth law's parameter
-        names, the compiled time loop (loaded once per worker process) — and its results
+        The points run on the solvers' batch entry (:mod:`spheroid.solvers.batch`): the
+        worker process's context of this task's structure (grid, growth law, compiled
+        kernels, the model object), made once and kept across chunks; results
         are written into arrays preallocated for the whole chunk (R on (point, time),
         the summaries, the profiles); each point's outcome is yielded as soon as it is
         finished (a dict whose arrays are rows of those), so an executor can send it on
@@ -290,44 +291,37 @@ class SimulationTask:
         return self._run(points, refused="record")
 
     def _run(self, points, refused: str):
+        from ..solvers.batch import BatchPoint, context_for
+
         points = list(points)
-        grid = self.time
         law_names = self.law_parameter_names
-        n, m = len(points), grid.size
-        R = np.full((n, m), np.nan)
-        summaries = np.full((n, len(SUMMARIES)), np.nan)
-        profiles = {p: np.full((n, m, self.options.N + 1), np.nan) for p in self.profiles}
+        out = None
         for j, point in enumerate(points):
             try:
-                config = self.point_config(point, law_names)
+                args = self.inputs(point, law_names)
             except Exception as exc:  # bad point values: this point only
                 if refused == "raise":
                     raise
                 yield {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
                 continue
-            t_end = config.t_end
-            t_eval = grid[grid <= t_end + 1e-9 * max(1.0, t_end)]
-            res = config.replace(
-                times=tuple(t_eval.tolist()),
-                profile_times=tuple(t_eval.tolist()) if self.profiles else (),
-                fields=self.profiles).sample()
-            R[j, :t_eval.size] = res.R
-            reached = np.concatenate([res.R[t_eval <= res.t_final + 1e-9],
-                                      res.trace_R[-1:]])
-            reached = reached[np.isfinite(reached)]
-            row = summaries[j]
-            row[0] = float(res.trace_R[-1]) if res.trace_R.size else math.nan
-            row[1] = float(reached.max()) if reached.size else math.nan
-            row[2] = float(reached.min()) if reached.size else math.nan
-            row[3] = res.t_final
-            row[4] = float(res.n_steps) if res.status not in ("invalid", "error") \
-                else math.nan
-            out: dict[str, Any] = {"status": res.status, "message": res.message, "R": R[j]}
-            out.update((s, float(row[i])) for i, s in enumerate(SUMMARIES))
+            # the process's context of this structure (one per model: a point may set
+            # K), kept across chunks
+            ctx = context_for(args["model"], self.options, self.time, growth=self.growth,
+                              fields=self.profiles)
+            if out is None:  # the chunk's arrays (the same grid for every model)
+                out = ctx.outputs(len(points))
+            ctx.run(BatchPoint(args["parameters"], args["load"], args["R0"],
+                               args["t_end"], args["growth_parameters"]), out, j)
+            result: dict[str, Any] = {"status": out.status[j], "message": out.message[j],
+                                      "R": out.R[j]}
+            for s, a in zip(SUMMARIES, (out.R_last, out.R_max, out.R_min, out.t_final,
+                                        out.n_steps), strict=True):
+                result[s] = float(a[j])
+            if out.status[j] in ("invalid", "error"):
+                result["n_steps"] = math.nan
             for p in self.profiles:
-                profiles[p][j, :t_eval.size] = res.profiles[p]
-                out[p] = profiles[p][j]
-            yield out
+                result[p] = out.fields[p][j]
+            yield result
 
 
 def _cf_unit(unit: str) -> dict[str, str]:
