@@ -56,7 +56,8 @@ from ..scenarios import Free, Gel, Pressure
 from . import material as mat
 from .mesh import SectionMesh, section_mesh
 
-__all__ = ["AxisymmetricModel", "AxisymmetricResult", "equivalent_radial_stretches"]
+__all__ = ["AxisymmetricModel", "AxisymmetricResult", "equivalent_radial_stretches",
+           "paper_law_inputs"]
 
 
 def equivalent_radial_stretches(J, I1, hoop_sq):
@@ -83,6 +84,27 @@ def equivalent_radial_stretches(J, I1, hoop_sq):
     s = np.where(hoop_sq >= I1 / 3.0, s_big, s_mid)
     fe_t = np.sqrt(s)
     return J / s, fe_t
+
+
+def paper_law_inputs(Fe, J, I1, beta, *, K=None, p=None):
+    r"""The state the paper's growth law sees at general axisymmetric points, and its
+    rearrangement rate: ``(fe_r, fe_theta, sigma_rr, sigma_tt, sigma_N, Gamma_D)``.
+
+    The stretches are the equivalent radial ones (same :math:`J_e` and :math:`I_1`,
+    :func:`equivalent_radial_stretches`; exact for this law, whose γ depends on the state
+    only through :math:`(c, J_e, I_1)`), the stresses those of
+    :mod:`spheroid.constitutive` (compressible with bulk modulus ``K``, or incompressible
+    with the pressure ``p``), and :math:`\tilde\Gamma_D = \beta\,\mathrm{dev}\,\mathbf C_e`
+    (:func:`.material.rearrangement_tensor`)."""
+    fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
+    if p is not None:
+        s_rr = sigma_rr_incompressible(fe_r, p)
+        s_tt = sigma_tt_incompressible(fe_t, p)
+    else:
+        s_rr = sigma_rr_compressible(fe_r, fe_t, K)
+        s_tt = sigma_tt_compressible(fe_r, fe_t, K)
+    return (fe_r, fe_t, s_rr, s_tt, normal_stress_average(s_rr, s_tt),
+            mat.rearrangement_tensor(Fe, beta))
 
 
 class SparsityPattern:
@@ -764,20 +786,14 @@ class AxisymmetricModel:
 
     def _paper_state(self, Fe, J, I1):
         """The c-independent inputs of the paper's law and its Γ̃_D = β dev C_e."""
-        fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
-        if self.incompressible:
-            pq = self.pressure_at_quadrature()
-            s_rr = sigma_rr_incompressible(fe_r, pq)
-            s_tt = sigma_tt_incompressible(fe_t, pq)
-        else:
-            s_rr = sigma_rr_compressible(fe_r, fe_t, self.p.K)
-            s_tt = sigma_tt_compressible(fe_r, fe_t, self.p.K)
-        sN = normal_stress_average(s_rr, s_tt)
+        pq = self.pressure_at_quadrature() if self.incompressible else None
+        fe_r, fe_t, s_rr, s_tt, sN, G_D = paper_law_inputs(Fe, J, I1, self.p.beta,
+                                                           K=self.p.K, p=pq)
         x = self.current_quadrature_points()[:, self.tumour_el]
         Req = self.radius()
         xi = np.hypot(x[0], x[1]) / Req
         return (fe_r, fe_t, s_rr, s_tt, sN, mat.det(self.Fg[self.tumour_el]), xi, Req,
-                mat.rearrangement_tensor(Fe, self.p.beta))
+                G_D)
 
     def _plugin_rates(self, Fe, J, I1, c):
         te = self.tumour_el
