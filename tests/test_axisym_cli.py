@@ -48,9 +48,11 @@ def test_axisymmetric_run_refuses_what_it_cannot_do(tmp_path):
     from spheroid.axisym.run import model_from_config
 
     raw = dict(_cfg(), model="incompressible", parameter_set="table1-incompressible",
-               growth={"law": "garcia2017"})
-    with pytest.raises(ConfigError, match="paper's growth law only"):
+               growth={"law": "budday2015"})          # the law's own model refusal
+    with pytest.raises(ConfigError, match="incompressible"):
         model_from_config(load_config(raw))
+    raw["growth"] = {"law": "garcia2017"}              # plug-in laws run incompressible
+    assert model_from_config(load_config(raw)) is not None
     raw = dict(_cfg(), load={"kind": "free", "release_time": 1.0})
     with pytest.raises(ConfigError, match="protocol"):
         model_from_config(load_config(raw))

@@ -134,6 +134,51 @@ def test_plugin_laws_on_a_sphere_match_the_radial_solver(params, law, gp, t_end,
     assert m.law.name == law
 
 
+PI = parameter_set("table1-incompressible").parameters
+
+
+@pytest.mark.parametrize("law, gp, t_end, dt", [
+    ("garcia2017", {"g0": 0.05, "g_sigma": 0.0}, 2.0, 0.2),   # R = R0 exp(g0 t)
+    ("yan2021", {}, 1.0, 0.05),
+    pytest.param("araujo2004", {}, 1.0, 0.05, marks=pytest.mark.slow),
+])
+def test_plugin_laws_run_with_the_incompressible_model(law, gp, t_end, dt):
+    """The incompressible tissue (Taylor-Hood) with plug-in laws: the law sees the
+    principal radial state of sigma = mu B_e - p I with the pressure p, as the radial
+    incompressible solver passes it; a sphere follows the radial incompressible solver
+    (measured 1.5e-6 garcia2017 exponential, 3.5e-4 yan2021 at 2 days, 2.1e-4
+    araujo2004)."""
+    m = AxisymmetricModel(PI, Free(), 50.0, 50.0, h=10.0, growth=law, growth_parameters=gp)
+    assert m.incompressible and not m._paper_tensor
+    res = m.run(t_end, dt=dt, output_interval=t_end / 2, keep_snapshots=False)
+    assert res.status == "success", res.message
+    sol = simulate(PI, Free(), 50.0, t_end, model="incompressible",
+                   output_interval=t_end / 2, growth=law, growth_parameters=gp,
+                   options=SolverOptions(backend="numpy"))
+    assert res.R[-1] > 1.05 * res.R[0]
+    assert np.max(np.abs(res.R / sol.radius_at(res.t) - 1.0)) < 1e-3
+    np.testing.assert_allclose(res.aspect_ratio, 1.0, atol=1e-3)
+    if gp.get("g_sigma") == 0.0:
+        np.testing.assert_allclose(res.R, 50.0 * np.exp(0.05 * res.t), rtol=1e-4)
+
+
+def test_the_incompressible_principal_state_is_that_of_mu_B_e_minus_p():
+    rng = np.random.default_rng(3)
+    Fe = np.zeros((30, 3, 3))
+    Fe[:, :2, :2] = np.eye(2) + 0.2 * rng.standard_normal((30, 2, 2))
+    Fe[:, 2, 2] = 1.0 + 0.1 * rng.standard_normal(30)
+    Fe *= np.abs(mat.det(Fe))[:, None, None] ** (-1.0 / 3.0)       # isochoric
+    p = rng.uniform(0.5, 2.0, 30)
+    fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, 1.0, None, p=p)
+    B = Fe @ np.swapaxes(Fe, 1, 2)
+    sig = B - p[:, None, None] * np.eye(3)
+    np.testing.assert_allclose(s_tt, sig[:, 2, 2], atol=1e-12)
+    sig_in = np.linalg.eigvalsh(sig[:, :2, :2])
+    assert np.all(np.min(np.abs(sig_in - s_rr[:, None]), axis=1) < 1e-12)
+    np.testing.assert_allclose(s_rr, cm.sigma_rr_incompressible(fe_r, p), atol=1e-12)
+    np.testing.assert_allclose(s_tt, cm.sigma_tt_incompressible(fe_t, p), atol=1e-12)
+
+
 def test_paper_law_through_the_mapping_equals_its_tensor_form_for_a_sphere():
     """A copy of the paper's law that is not recognised as the paper's goes through the
     principal-frame mapping; for a sphere (beta > 0) it must give the same growth up to

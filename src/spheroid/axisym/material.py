@@ -280,7 +280,7 @@ def rearrangement_tensor(Fe, beta):
     return out
 
 
-def principal_radial_state(Fe, mu, K):
+def principal_radial_state(Fe, mu, K, p=None):
     r"""The radially symmetric state a growth law sees at a general axisymmetric point.
 
     The growth-law interface (:mod:`spheroid.growth.base`) is written for radial
@@ -303,6 +303,10 @@ def principal_radial_state(Fe, mu, K):
         Elastic deformation gradient (block form, basis (e_r, e_z, e_θ)).
     mu, K : float or ndarray
         Shear and bulk moduli [μ].
+    p : ndarray, optional
+        The incompressible model's pressure [μ]: the stresses are then those of
+        :math:`\sigma = \mu\mathbf B_e - p\mathbf I` (``K`` is not used; pass the
+        isochoric :math:`\mathbf F_e`).
 
     Returns
     -------
@@ -331,7 +335,10 @@ def principal_radial_state(Fe, mu, K):
     lam_n = np.where(pick1, lam1, lam2)
     cs, sn = np.cos(phi), np.sin(phi)
     N = np.stack([np.where(pick1, cs, -sn), np.where(pick1, sn, cs)])
-    amp, iso = _cauchy_coefficients(det(Fe), lam1 + lam2 + lam_h, mu, K)
+    if p is None:
+        amp, iso = _cauchy_coefficients(det(Fe), lam1 + lam2 + lam_h, mu, K)
+    else:                                  # incompressible: sigma = mu B_e - p I
+        amp, iso = mu, -np.asarray(p, dtype=float)
     return (np.sqrt(lam_n), np.abs(Fe[..., 2, 2]), amp * lam_n + iso, amp * lam_h + iso, N)
 
 

@@ -287,10 +287,6 @@ class AxisymmetricModel:
 
         law = growth_law(growth)
         law.require_model("incompressible" if self.incompressible else "compressible")
-        if self.incompressible and law.rates is not paper_rates:
-            raise ParameterError(f"axisymmetric solver: the incompressible model runs the "
-                                 f"paper's growth law only, not {law.name!r}; use "
-                                 "model = 'compressible' (and K) for other laws")
         self.law = law
         self.theta = law.theta(growth_parameters)
         # the paper's own law keeps its tensor rearrangement beta dev(C_e); every other
@@ -766,8 +762,6 @@ class AxisymmetricModel:
         """
         F, Fe, J, I1 = self.tumour_state()
         c = self.c_at_quadrature()
-        if not self._paper_tensor:
-            return self._plugin_rates(Fe, J, I1, c)
         if self.incompressible:
             # the model's J_e = 1: the law sees the isochoric part J_e^{-1/3} F_e (the
             # discrete constraint holds only weakly; a pointwise J_e != 1 fed into
@@ -775,6 +769,8 @@ class AxisymmetricModel:
             Fe = Fe * (J ** (-1.0 / 3.0))[..., None, None]
             I1 = I1 * J ** (-2.0 / 3.0)
             J = np.ones_like(J)
+        if not self._paper_tensor:
+            return self._plugin_rates(Fe, J, I1, c)
         fe_r, fe_t, s_rr, s_tt, sN, Jg, xi, Req, G_D = self._cached(
             "paper_state", lambda: self._paper_state(Fe, J, I1))
         gamma, _, _ = self.law.rates(c, J, Jg, fe_r, fe_t, s_rr, s_tt, I1 / 3.0 - sN,
@@ -797,8 +793,17 @@ class AxisymmetricModel:
 
     def _plugin_rates(self, Fe, J, I1, c):
         te = self.tumour_el
-        fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te], self.Kb[te])
-        sN = mat.mean_stress(J, self.Kb[te])    # tr(sigma)/3 (all three principal values)
+        if self.incompressible:
+            # sigma = mu B_e - p I (isochoric F_e, J_e = 1); the law's p is the pressure,
+            # as the radial incompressible solver passes it
+            pq = self.pressure_at_quadrature()
+            fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te], None,
+                                                                   p=pq)
+            sN = I1 / 3.0 - pq
+        else:
+            fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te],
+                                                                   self.Kb[te])
+            sN = mat.mean_stress(J, self.Kb[te])    # tr(sigma)/3 (all three principal values)
         x = self.current_quadrature_points()[:, te]
         Req = self.radius()
         xi = np.hypot(x[0], x[1]) / Req
