@@ -2,7 +2,9 @@ r"""Axisymmetric (r, z) finite-element solver of the growth-elasticity framework
 
 Beyond radial symmetry: spheroids that are not spherical (ellipsoids of revolution),
 under free growth, a uniform pressure, in a gel modelled as a surrounding neo-Hookean
-domain, or between rigid plates. Compressible model; scikit-fem assembly. See
+domain, or between rigid plates. Compressible and incompressible models; scikit-fem
+assembly. :mod:`spheroid.axisym.stability` is the linear stability analysis of the
+growing sphere (growth rate of each Legendre mode from a radial solution). See
 ``docs/axisymmetric.md`` for the formulation and the derivation of the rearrangement
 tensor in this geometry.
 
