@@ -1,7 +1,8 @@
 r"""Linear stability of the growing sphere to axisymmetric shape modes :math:`P_\ell`.
 
 The base state is a radially symmetric run of the radial solver (a
-:class:`spheroid.Solution`, compressible model, free growth, the paper's growth law):
+:class:`spheroid.Solution`, compressible or incompressible model, free growth, the
+paper's growth law):
 at every material point of the stress-free initial sphere (radius :math:`R_0`, material
 radius :math:`R`) it gives the growth stretches :math:`F_g = \mathrm{diag}(g_r, g_\theta,
 g_\theta)`, the deformation gradient :math:`F = \mathrm{diag}(\partial r/\partial R,
@@ -49,6 +50,13 @@ own functions, :func:`.material.piola`, :func:`.material.tangent` and the growth
   the linearisation of :math:`\int J_g[\dot c + (\gamma_c + \gamma)c]\phi + D J_g
   (\mathbf C^{-1}\nabla_X c)\cdot\nabla_X\phi\,dV = 0` in
   :math:`(J_g, \gamma, \mathbf C^{-1}, c)`.
+
+The incompressible model (:math:`\mathbf P = \mu J_g\mathbf F\mathbf C_g^{-1} -
+p\,\mathrm{cof}\,\mathbf F`, :func:`.material.piola_incompressible`) adds the pressure
+perturbation :math:`\delta p = \Pi(R,t)P` (linear elements: Taylor–Hood in R) and the
+linearised constraint :math:`\int q\,(\mathrm{cof}\,\mathbf F:\delta\mathbf F -
+\delta J_g)\,dV = 0`; its growth law sees the isochoric F_e and the pressure, as in the
+solver, and is differentiated in p too.
 
 Quadratic (P2) elements in R for U, V, C; δF_g stored at the Gauss points; regularity
 U(0) = V(0) = 0 (for ℓ = 1 this holds the centre, as the half-section solver does;
@@ -152,10 +160,12 @@ class radial_base:                                      # noqa: N801 (a function
     interpolated linearly in R and in t (at fixed R)."""
 
     def __init__(self, solution):
-        for name in ("fe_r", "fe_theta", "g_r", "g_theta", "c"):
+        self.names = ("fe_r", "fe_theta", "g_r", "g_theta", "c") + (
+            ("p",) if solution.model == "incompressible" else ())
+        for name in self.names:
             if name not in solution.fields:
                 raise ParameterError(f"stability: the solution has no field {name!r}; "
-                                     "it needs a compressible radial run")
+                                     "it needs a radial run of the package's solvers")
         self.sol = solution
         self.R0 = float(solution.R0)
         self.t = np.asarray(solution.t, dtype=float)
@@ -174,7 +184,7 @@ class radial_base:                                      # noqa: N801 (a function
         k = int(np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, len(self.t) - 2))
         s = (t - self.t[k]) / (self.t[k + 1] - self.t[k])
         out = {}
-        for name in ("fe_r", "fe_theta", "g_r", "g_theta", "c"):
+        for name in self.names:
             a = np.interp(R, self.X[k], self.f[name][k])
             b = np.interp(R, self.X[k + 1], self.f[name][k + 1])
             out[name] = (1 - s) * a + s * b
@@ -266,27 +276,50 @@ class _Problem:
         fixed = [0, self.nn] if self.with_v else [0]
         if not self.with_v:
             fixed += list(range(self.nn, nd))
+        self.inc = parameters.K is None
+        if self.inc:
+            # incompressible: the pressure perturbation Pi(R) P_l, linear (P1) on the
+            # element vertices (Taylor-Hood P2-P1 in R)
+            self.Npq = np.broadcast_to(np.stack([0.5 * (1 - gx), 0.5 * (1 + gx)], axis=-1),
+                                       (N, 4, 2))
+            self.pconn = np.stack([np.arange(N), np.arange(N) + 1], axis=1)
+            self.ldofs = np.concatenate([self.ldofs, self.pconn + nd], axis=1)
+            nd += N + 1
+        self.nd = nd
         self.free = np.setdiff1d(np.arange(nd), fixed)
         # free dofs in node order (U_i, V_i, U_i+1, ...): the stiffness is banded
-        self.free_order = np.lexsort((self.free // self.nn, self.free % self.nn))
+        pos = np.concatenate([self.nodes, self.nodes, self.nodes[0::2]])[self.free]
+        kind = np.concatenate([np.zeros(self.nn), np.ones(self.nn), 2 * np.ones(N + 1)])
+        self.free_order = np.lexsort((kind[self.free], pos))
         self.cfree = np.arange(self.nn - 1)          # C(R0) = 0
 
     # ---- pointwise physics at the base state (Θ-independent in the local basis)
-    def growth_tensor(self, F, Fg, c):
+    def growth_tensor(self, F, Fg, c, p=None):
         from .solver import paper_law_inputs
 
         Fe = mat.elastic_part(F, Fg)
         J = mat.det(Fe)
-        I1 = mat.first_invariant(Fe)
         Jg = mat.det(Fg)
+        if self.inc:           # the law sees the isochoric part (J_e = 1), as the solver
+            Fe = Fe * (J ** (-1.0 / 3.0))[..., None, None]
+            J = np.ones_like(J)
+        I1 = mat.first_invariant(Fe)
         fe_r, fe_t, s_rr, s_tt, sN, G = paper_law_inputs(Fe, J, I1, self.p.beta,
-                                                         K=self.p.K)
+                                                         K=self.p.K, p=p)
         gamma, _, _ = self.law.rates(c, J, Jg, fe_r, fe_t, s_rr, s_tt, I1 / 3.0 - sN,
                                      1.0 / J, self._xi, self._Rb, self.tumour, self.theta)
         G = G.copy()
         for i in range(3):
             G[..., i, i] += gamma / 3.0
         return mat.block_components(G)
+
+    def piola(self, F, Fg, p=None):
+        """First Piola stress (5 components) of the model at block tensors."""
+        if not self.inc:
+            return mat.block_components(mat.piola(F, Fg, 1.0, self.p.K))
+        return mat.piola_incompressible(mat.block_components(F),
+                                        mat.block_components(mat.inv(Fg)), mat.det(Fg),
+                                        1.0, p)
 
     def coefficients(self, t):
         """Base state and the Jacobians at the Gauss points at time t."""
@@ -304,26 +337,44 @@ class _Problem:
         co["c"] = np.einsum("eqa,ea->eq", self.Nq, cn)
         co["dc"] = np.einsum("eqa,ea->eq", self.dNq, cn)
         c = co["c"]
-        co["A"] = mat.tangent(F, Fg, 1.0, K)
-        # central differences in the five components of F and of F_g and in c, all
-        # evaluated in one batch: directions (+F_m, -F_m, +Fg_m, -Fg_m, +c, -c, base)
+        p0 = b["p"] if self.inc else None
+        if self.inc:
+            _, co["A"], co["cof"] = mat.piola_incompressible(
+                mat.block_components(F), mat.block_components(mat.inv(Fg)), mat.det(Fg),
+                1.0, p0, with_tangent=True)
+            co["Q"] = -co["cof"]                               # dP/dp
+            # dJ_g/dF_g (block cofactor of F_g)
+            co["dJg"] = mat.cofactor_components(mat.block_components(Fg))[0]
+        else:
+            co["A"] = mat.tangent(F, Fg, 1.0, K)
+        # central differences in the five components of F and of F_g, in c and (the
+        # incompressible model) in p, in one batch: (+F_m, -F_m, +Fg_m, -Fg_m, +c, -c,
+        # base[, +p, -p])
         H = np.zeros((5,) + F.shape)
         for m, (i, j) in enumerate(mat.COMPONENTS):
             H[m, ..., i, j] = h
-        z = np.zeros((1,) + F.shape)
-        Fs = np.concatenate([F + H, F - H, F + 0 * H, F + 0 * H, F + z, F + z, F + z])
-        Gs = np.concatenate([Fg + 0 * H, Fg + 0 * H, Fg + H, Fg - H, Fg + z, Fg + z, Fg + z])
-        cs = np.concatenate([np.broadcast_to(c, (20,) + c.shape), (c + h)[None],
-                             (c - h)[None], c[None]])
+        nb = 25 if self.inc else 23
+        z = np.zeros((nb - 20,) + F.shape)
+        Fs = np.concatenate([F + H, F - H, F + 0 * H, F + 0 * H, F + z])
+        Gs = np.concatenate([Fg + 0 * H, Fg + 0 * H, Fg + H, Fg - H, Fg + z])
+        dc = np.zeros(nb)
+        dc[20], dc[21] = h, -h
+        cs = c[None] + dc.reshape((nb,) + (1,) * c.ndim)
+        ps = None
+        if self.inc:
+            dp = np.zeros(nb)
+            dp[23], dp[24] = h, -h
+            ps = p0[None] + dp.reshape((nb,) + (1,) * c.ndim)
         self._xi = np.broadcast_to(self._xi, cs.shape)
         self._Rb = np.broadcast_to(self._Rb, cs.shape)
-        Gv = self.growth_tensor(Fs, Gs, cs)                      # (23, ne, 4, 5)
-        Pv = mat.block_components(mat.piola(Fs[10:20], Gs[10:20], 1.0, K))
+        Gv = self.growth_tensor(Fs, Gs, cs, ps)                  # (nb, ne, 4, 5)
+        Pv = self.piola(Fs[10:20], Gs[10:20], None if ps is None else ps[10:20])
         mv = lambda a: np.moveaxis(a, 0, -1)                     # noqa: E731
         co["JF"] = mv(Gv[0:5] - Gv[5:10]) / (2 * h)
         co["Jg_"] = mv(Gv[10:15] - Gv[15:20]) / (2 * h)
         co["B"] = mv(Pv[0:5] - Pv[5:10]) / (2 * h)
         co["Jc"] = (Gv[20] - Gv[21]) / (2 * h)
+        co["Jp"] = (Gv[23] - Gv[24]) / (2 * h) if self.inc else None
         G0 = Gv[22]
         co["G0"] = G0
         co["gamma0"] = G0[..., 0] + G0[..., 3] + G0[..., 4]
@@ -341,7 +392,16 @@ class _Problem:
         Ke = np.einsum("eqact,eqbct->eab", DM, AD, optimize=True)
         BE = np.matmul(co["B"], E)                                # (e, q, c, t)
         fe = -np.einsum("eqact,eqct->ea", DM, BE, optimize=True)
-        nd = 2 * self.nn
+        if self.inc:
+            # pressure columns (dP/dp = -cof F) and the linearised constraint
+            # int q (cof F : dF - dJ_g) dV = 0, tested with q = Pi_b P
+            Kup = np.einsum("eqac,eqc,eqb->eab", DM[..., 0], co["Q"], self.Npq)
+            dJg = np.einsum("eqc,eqcs->eqs", co["dJg"], E) @ M[:, 0]
+            fp = np.einsum("eq,eq,eqb->eb", w, dJg, self.Npq)
+            Ke = np.block([[Ke, Kup], [-np.swapaxes(Kup, 1, 2),
+                                       np.zeros(Kup.shape[:1] + (2, 2))]])
+            fe = np.concatenate([fe, fp], axis=1)
+        nd = self.nd
         Kg = np.zeros((nd, nd))
         fg = np.zeros(nd)
         np.add.at(Kg, (self.ldofs[:, :, None], self.ldofs[:, None, :]), Ke)
@@ -349,7 +409,9 @@ class _Problem:
         u = np.zeros(nd)
         fr = self.free
         u[fr] = _banded_solve(Kg[np.ix_(fr, fr)], fg[fr], self.free_order)
-        dF = np.einsum("eqacs,ea->eqcs", D, u[self.ldofs], optimize=True)
+        dF = np.einsum("eqacs,ea->eqcs", D, u[self.ldofs[:, :6]], optimize=True)
+        if self.inc:
+            self._dp = np.einsum("eqb,eb->eq", self.Npq, u[self.ldofs[:, 6:]])
         return u, dF
 
     def rates(self, co, E, dF, C):
@@ -357,6 +419,8 @@ class _Problem:
         Cq = np.einsum("eqa,ea->eq", self.Nq, C[self.conn])
         dG = np.matmul(co["JF"], dF) + np.matmul(co["Jg_"], E)
         dG[..., 0] += co["Jc"] * Cq[..., None]
+        if self.inc:
+            dG[..., 0] += co["Jp"] * self._dp[..., None]
         gcol = np.stack([co["gR"], co["gT"], co["gR"], co["gT"], co["gT"]], axis=-1)
         G0 = co["G0"]
         grow = np.stack([G0[..., 0], G0[..., 0], G0[..., 3], G0[..., 3], G0[..., 4]],
@@ -384,6 +448,8 @@ class _Problem:
                                + (E[..., _TT, :] + E[..., _PP, :]) / co["gT"][..., None])
         dGx = np.matmul(co["JF"], dF) + np.matmul(co["Jg_"], E)
         dgam = dGx[..., 0, :] + dGx[..., 3, :] + dGx[..., 4, :]
+        if self.inc:
+            dgam[..., 0] += (co["Jp"][..., 0] + co["Jp"][..., 3] + co["Jp"][..., 4]) * self._dp
         q1 = (dJg * (co["c_dot"] + (p.gamma_c + co["gamma0"]) * c0)[..., None]
               + (Jg * c0)[..., None] * dgam)
         fluxR = p.D * (dJg * (dc / fR ** 2)[..., None]
@@ -450,9 +516,10 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     Parameters
     ----------
     solution : Solution
-        The radially symmetric base state: a compressible, free-growth run of the radial
-        solver with the paper's growth law, saved densely (e.g. ``output_interval`` =
-        0.05 day: the base is interpolated linearly in time).
+        The radially symmetric base state: a free-growth run of the radial solver
+        (compressible or incompressible model) with the paper's growth law, saved
+        densely (e.g. ``output_interval`` = 0.05 day: the base is interpolated
+        linearly in time).
     l : int or sequence of int
         The modes (ℓ ≥ 0).
     t_end : float, optional
@@ -476,9 +543,9 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     from ..growth.paper import paper_rates
     from ..scenarios import Free
 
-    if getattr(solution, "model", None) != "compressible":
-        raise ParameterError("stability: the base solution must be of the compressible "
-                             f"model, got model = {getattr(solution, 'model', None)!r}")
+    if getattr(solution, "model", None) not in ("compressible", "incompressible"):
+        raise ParameterError("stability: the base solution must be a spheroid.Solution "
+                             "of the compressible or the incompressible model")
     if not isinstance(solution.load, Free):
         raise ParameterError(f"stability: only free growth is linearised; the solution's "
                              f"load is {solution.load!r}")
@@ -532,8 +599,10 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
             del t0
         amps[ll] = np.array(rec)
         times = tt
-        fields[ll] = {"R": pb.nodes.copy(), "U": u[:pb.nn].copy(), "V": u[pb.nn:].copy(),
-                      "C": C.copy()}
+        fields[ll] = {"R": pb.nodes.copy(), "U": u[:pb.nn].copy(),
+                      "V": u[pb.nn:2 * pb.nn].copy(), "C": C.copy()}
+        if pb.inc:
+            fields[ll]["Pi"] = u[2 * pb.nn:].copy()
     t = np.array(times)
     Rb = np.array([base.at(tk, np.array([base.R0]))["R"] for tk in t])
     return StabilityResult(t=t, R=Rb, amplitude=amps, fields=fields)
