@@ -4,6 +4,7 @@ the imposed-mode rates of the nonlinear axisymmetric solver next to it.
 
     nice python tools/axisym_stability.py OUT                 # l = 0..16, 30 days
     nice python tools/axisym_stability.py OUT --l 2 3 4 --t-end 12
+    nice python tools/axisym_stability.py OUT --parameter-set table1-incompressible
 
 Prints the relative growth rates ln(a(10)/a(4))/6 of every l (the interval over which
 the nonlinear solver's imposed-mode rates are measured, tools/axisym_modes.py) and
@@ -42,13 +43,15 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=30.0)
     ap.add_argument("--N", type=int, default=24)
     ap.add_argument("--dt", type=float, default=0.025)
+    ap.add_argument("--parameter-set", default="table1-compressible")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()}")
-    p = parameter_set("table1-compressible").parameters
+    p = parameter_set(args.parameter_set).parameters
+    inc = p.K is None
     t0 = time.perf_counter()
     base = sp.simulate(p, sp.Free(), 50.0, args.t_end, output_interval=0.02,
-                       options=sp.SolverOptions(mechanics="quasistatic"))
+                       options=None if inc else sp.SolverOptions(mechanics="quasistatic"))
     print(f"radial base: {time.perf_counter() - t0:.1f} s, R({args.t_end:g}) = "
           f"{base.R[-1]:.2f} um")
     res = {}
@@ -83,14 +86,15 @@ def main(argv=None) -> int:
         ax1.plot(ls, vals, "o-", ms=3, label=f"sigma_l at day {d}")
     ax1.plot(ls, [res[ll].mean_rate(ll, 4, 10) for ll in ls], "k--",
              label="linear, mean days 4-10")
-    for ll, (a, b) in NONLINEAR.items():
+    for ll, (a, b) in ({} if inc else NONLINEAR).items():
         ax1.plot([ll, ll], [a, b], "ks", ms=5,
                  label="nonlinear solver, days 4-10" if ll == 2 else None)
     ax1.axhline(0.0, color="k", lw=0.5)
     ax1.set_xlabel("l")
     ax1.set_title("against l")
     ax1.legend(fontsize=7)
-    fig.savefig(args.out / "axisym-stability.png", dpi=100)
+    fig.savefig(args.out / ("axisym-stability-incompressible.png" if inc
+                            else "axisym-stability.png"), dpi=100)
     return 0
 
 
