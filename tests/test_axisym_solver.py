@@ -458,3 +458,13 @@ def test_an_odd_mode_grows_at_a_mesh_independent_rate():
         rates.append(math.log(a[100] / a[40]) / 6.0)
     assert rates[0] > 0.05
     assert rates[0] == pytest.approx(rates[1], rel=0.05), rates
+
+
+def test_a_degenerate_tangent_is_a_reported_breakdown_not_a_crash():
+    """A tangent that cannot be factorised (here: an element whose growth tensor has
+    collapsed) is a SolverError naming what failed, which the time loop retries or
+    reports, instead of SuperLU's RuntimeError escaping from run()."""
+    m = AxisymmetricModel(P1, Free(), 50.0, 50.0, h=15.0)
+    m.Fg[0] = 0.0
+    with np.errstate(all="ignore"), pytest.raises(SolverError, match="tangent stiffness"):
+        m._factorize(m.u)

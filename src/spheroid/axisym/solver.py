@@ -596,7 +596,13 @@ class AxisymmetricModel:
         res, Kmat = self.residual(u)
         t1 = time.perf_counter()
         Kff = Kmat[self._free_z][:, self._free_z].tocsc()
-        self._lu = splu(Kff)
+        if not np.all(np.isfinite(Kff.data)):
+            self._breakdown("the tangent stiffness is not finite (a degenerate element)",
+                            self._t)
+        try:
+            self._lu = splu(Kff)
+        except RuntimeError as exc:          # SuperLU: "Factor is exactly singular"
+            self._breakdown(f"the tangent stiffness cannot be factorised ({exc})", self._t)
         self.stats["t_tangent"] += t1 - t0
         self.stats["t_solve"] += time.perf_counter() - t1
         self.stats["factorizations"] += 1
