@@ -98,6 +98,9 @@ def test_refusals(base):
         stability(base, 2, t_end=100.0)
     with pytest.raises(ParameterError, match="initial"):
         stability(base, 2, t_end=0.1, initial="bogus")
+    coarse = sp.simulate(P1, sp.Free(), R0, 2.0, output_interval=1.0)
+    with pytest.raises(ParameterError, match="output_interval"):
+        stability(coarse, 2)
     gel = sp.simulate(P1, sp.Gel(c_H=0.87), R0, 0.2, output_interval=0.1)
     with pytest.raises(ParameterError, match="free growth"):
         stability(gel, 2)

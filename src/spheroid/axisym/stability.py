@@ -93,6 +93,11 @@ from . import material as mat
 
 __all__ = ["StabilityResult", "stability", "angular_gram", "radial_base"]
 
+#: largest interval [day] between the base solution's saved times: the base is
+#: interpolated linearly in time (l = 2, a_2 at day 10 against 0.02-day outputs:
+#: 3e-4 at 0.05 day, 1e-3 at 0.1, 5e-3 at 0.25, 2 % at 1 day)
+MAX_BASE_INTERVAL = 0.25
+
 #: the four angular functions of a mode: P, P_Θ, P_ΘΘ, cot Θ P_Θ
 CHANNELS = ("P", "P_theta", "P_thetatheta", "cot_P_theta")
 _RR, _RT, _TR, _TT, _PP = range(5)          # block components (mat.COMPONENTS order)
@@ -561,6 +566,12 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     if not (dt > 0):
         raise ParameterError(f"stability: dt must be > 0, got {dt!r}")
     base = radial_base(solution)
+    gap = float(np.max(np.diff(base.t))) if len(base.t) > 1 else math.inf
+    if gap > MAX_BASE_INTERVAL:
+        raise ParameterError(
+            f"stability: the base solution is saved every {gap:g} day at most; it is "
+            f"interpolated linearly in time, so save it at least every "
+            f"{MAX_BASE_INTERVAL:g} day (simulate(..., output_interval=0.05))")
     t_end = float(base.t[-1] if t_end is None else t_end)
     if not (0 < t_end <= base.t[-1] + 1e-12):
         raise ParameterError(f"stability: t_end = {t_end} must be in (0, "
