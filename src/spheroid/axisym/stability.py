@@ -61,7 +61,7 @@ solver, and is differentiated in p too.
 Quadratic (P2) elements in R for U, V, C; δF_g stored at the Gauss points; regularity
 U(0) = V(0) = 0 (for ℓ = 1 this holds the centre, as the half-section solver does;
 for ℓ = 0 there is no V). Time stepping as the axisymmetric solver: Heun for the growth
-perturbation, backward Euler for the nutrient perturbation.
+perturbation, BDF2 for the nutrient perturbation (backward Euler on the first step).
 
 **Initial perturbation** (an imposed mode, as ``AxisymmetricModel(mode=(l, eps))``):
 the stress-free initial body :math:`r = R_0(1 + \varepsilon P_\ell)` is described on the
@@ -474,12 +474,17 @@ class _Problem:
         np.add.at(fg, self.conn, fe)
         return Mg, Ag, fg
 
-    def nutrient_step(self, co, E, dF, C, dt):
+    def nutrient_step(self, co, E, dF, C, dt, C_prev=None):
+        """One implicit nutrient step: backward Euler from C, or BDF2 when the value one
+        step earlier ``C_prev`` is given (as the solver)."""
         Mg, Ag, fg = self.nutrient_operators(co, E, dF)
         fr = self.cfree
         out = np.zeros(self.nn)
-        out[fr] = _banded_solve((Mg / dt + Ag)[np.ix_(fr, fr)], (Mg @ C - dt * fg)[fr] / dt,
-                                np.arange(len(fr)))
+        if C_prev is None:
+            lhs, rhs = Mg / dt + Ag, Mg @ C / dt - fg
+        else:
+            lhs, rhs = 1.5 * Mg / dt + Ag, Mg @ (2.0 * C - 0.5 * C_prev) / dt - fg
+        out[fr] = _banded_solve(lhs[np.ix_(fr, fr)], rhs[fr], np.arange(len(fr)))
         return out
 
     def initial_growth(self, kind):
@@ -530,7 +535,7 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     t_end : float, optional
         End time [day] (default: the solution's last time).
     dt : float
-        Time step [day] of the perturbation (Heun / backward Euler).
+        Time step [day] of the perturbation (Heun / BDF2).
     N : int
         Number of quadratic elements in the material radius (graded towards the rim by
         R = R0(1 − (1 − s)^grading)).
@@ -592,8 +597,9 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
         u, dF = pb.mechanics(co, E)
         rec = [u[pb.nn - 1]]
         tt = [0.0]
+        C_prev = None
         for k in range(n_steps):
-            t0, t1 = k * dt, (k + 1) * dt
+            t1 = (k + 1) * dt
             r0 = pb.rates(co, E, dF, C)
             Es = E + dt * r0
             co1 = pb.coefficients(t1)
@@ -602,12 +608,11 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
             r1 = pb.rates(co1, Es, dFs, Cs)
             E = E + 0.5 * dt * (r0 + r1)
             u, dF = pb.mechanics(co1, E)
-            C = pb.nutrient_step(co1, E, dF, C, dt)
+            C, C_prev = pb.nutrient_step(co1, E, dF, C, dt, C_prev), C
             co = co1
             if (k + 1) % every == 0 or k + 1 == n_steps:
                 rec.append(u[pb.nn - 1])
                 tt.append(t1)
-            del t0
         amps[ll] = np.array(rec)
         times = tt
         fields[ll] = {"R": pb.nodes.copy(), "U": u[:pb.nn].copy(),
