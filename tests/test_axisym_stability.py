@@ -69,6 +69,18 @@ def test_incompressible_l0_is_the_radial_solvers_sensitivity_to_R0():
     assert "Pi" in res.fields[0]
 
 
+def test_l0_under_a_pressure_is_the_radial_solvers_sensitivity_to_R0():
+    """A uniform (follower) pressure: its linearised surface term against the radial
+    solver's dR/dR0 under the same pressure (2.1e-4 measured to day 10)."""
+    h, load = 1e-3, sp.Pressure(0.65)
+    base_p = sp.simulate(P1, load, R0, 3.0, output_interval=0.05)
+    up = sp.simulate(P1, load, R0 * (1 + h), 3.0, output_interval=1.0)
+    dn = sp.simulate(P1, load, R0 * (1 - h), 3.0, output_interval=1.0)
+    res = stability(base_p, 0, dt=0.025, N=8, output_interval=1.0)
+    err = np.max(np.abs(res.amplitude[0] / ((up.R - dn.R) / (2 * h)) - 1.0))
+    assert err < 1.5e-3, err
+
+
 def test_l1_is_a_translation(base):
     """l = 1 is a translation of the body. With the centre held and the initial body
     labelled by w = R0 (R/R0)^2 P_1 e_R (not a rigid map), the exact solution is the
@@ -102,7 +114,7 @@ def test_refusals(base):
     with pytest.raises(ParameterError, match="output_interval"):
         stability(coarse, 2)
     gel = sp.simulate(P1, sp.Gel(c_H=0.87), R0, 0.2, output_interval=0.1)
-    with pytest.raises(ParameterError, match="free growth"):
+    with pytest.raises(ParameterError, match="not the solution's load"):
         stability(gel, 2)
 
 
@@ -110,16 +122,19 @@ def test_refusals(base):
 @pytest.mark.parametrize("pset, l, half", [
     ("table1-compressible", 2, False), ("table1-compressible", 3, True),
     ("table1-compressible", 4, False),
-    ("table1-incompressible", 2, False), ("table1-incompressible", 4, False)])
+    ("table1-incompressible", 2, False), ("table1-incompressible", 4, False),
+    ("table1-compressible", -2, False), ("table1-incompressible", -4, False)])
 def test_linear_rates_agree_with_the_nonlinear_solvers_imposed_modes(pset, l, half):
     """The nonlinear axisymmetric solver from r = R0(1 + 0.01 P_l), h = 10 um, against
     the linear analysis: growth rate of a_l over days 4-10 within 3 %, and a_l(t)/eps
-    within 5 % at every day (both models)."""
+    within 5 % at every day (both models; l < 0: the same |l| under a pressure 0.65)."""
     from spheroid.axisym.solver import AxisymmetricModel
 
     params = parameter_set(pset).parameters
+    load = sp.Pressure(0.65) if l < 0 else sp.Free()
+    l = abs(l)
     eps = 0.01
-    m = AxisymmetricModel(params, sp.Free(), R0, R0, h=10.0, mode=(l, eps), half=half)
+    m = AxisymmetricModel(params, load, R0, R0, h=10.0, mode=(l, eps), half=half)
     m.solve_equilibrium(0.0)
     t, amps, dt = 0.0, [m.surface_modes()[l]], 0.1
     for k in range(100):
@@ -128,7 +143,7 @@ def test_linear_rates_agree_with_the_nonlinear_solvers_imposed_modes(pset, l, ha
         if (k + 1) % 10 == 0:
             amps.append(m.surface_modes()[l])
     amps = np.array(amps)
-    base = sp.simulate(params, sp.Free(), R0, 10.0, output_interval=0.05)
+    base = sp.simulate(params, load, R0, 10.0, output_interval=0.05)
     lin = stability(base, l, dt=0.025, N=16, output_interval=1.0)
     rate_nl = math.log(amps[10] / amps[4]) / 6.0
     rate_lin = lin.mean_rate(l, 4.0, 10.0)

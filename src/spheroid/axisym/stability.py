@@ -241,8 +241,10 @@ def _banded_solve(A, b, order):
 class _Problem:
     """The linearised problem of one mode ℓ on a radial P2 mesh."""
 
-    def __init__(self, base, parameters, l, N, grading, law, theta, tumour, h_fd=1e-6):
+    def __init__(self, base, parameters, l, N, grading, law, theta, tumour, h_fd=1e-6,
+                 pressure=0.0):
         self.base, self.p, self.l = base, parameters, int(l)
+        self.pressure = float(pressure)
         self.law, self.theta, self.tumour, self.h_fd = law, theta, tumour, h_fd
         R0 = base.R0
         s = np.linspace(0.0, 1.0, N + 1)
@@ -328,6 +330,7 @@ class _Problem:
 
     def coefficients(self, t):
         """Base state and the Jacobians at the Gauss points at time t."""
+        self._t = t
         b = self.base.at(t, self.Rq)
         bn = self.base.at(t, self.nodes)
         self._Rb = b["R"]
@@ -397,6 +400,19 @@ class _Problem:
         Ke = np.einsum("eqact,eqbct->eab", DM, AD, optimize=True)
         BE = np.matmul(co["B"], E)                                # (e, q, c, t)
         fe = -np.einsum("eqact,eqct->ea", DM, BE, optimize=True)
+        if self.pressure:
+            # follower pressure -P cof(F) N on the surface R = R0: its linearisation
+            # -P R0^2 int d(cof F)N . w dOmega with d(cof F)N = f_t((2U - l(l+1)V)P/R0,
+            # -(U - V)P_th/R0) (F diagonal, N = e_R; only U(R0), V(R0) enter)
+            L = self.l * (self.l + 1)
+            fT = self.base.at(self._t, np.array([self.base.R0]))
+            fT = float((fT["fe_theta"] * fT["g_theta"])[0])
+            kp = self.pressure * self.base.R0 * fT * self.M[0, 0]
+            Ke[-1, 2, 2] += 2.0 * kp
+            if self.with_v:
+                Ke[-1, 2, 5] -= L * kp
+                Ke[-1, 5, 2] -= L * kp
+                Ke[-1, 5, 5] += L * kp
         if self.inc:
             # pressure columns (dP/dp = -cof F) and the linearised constraint
             # int q (cof F : dF - dJ_g) dV = 0, tested with q = Pi_b P
@@ -551,14 +567,18 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     """
     from ..growth import growth_law, tumour_array
     from ..growth.paper import paper_rates
-    from ..scenarios import Free
+    from ..scenarios import Free, Pressure
 
     if getattr(solution, "model", None) not in ("compressible", "incompressible"):
         raise ParameterError("stability: the base solution must be a spheroid.Solution "
                              "of the compressible or the incompressible model")
-    if not isinstance(solution.load, Free):
-        raise ParameterError(f"stability: only free growth is linearised; the solution's "
-                             f"load is {solution.load!r}")
+    if isinstance(solution.load, Pressure):
+        pressure = float(solution.load.P_ext)
+    elif isinstance(solution.load, Free):
+        pressure = 0.0
+    else:
+        raise ParameterError(f"stability: free growth and a uniform pressure are "
+                             f"linearised, not the solution's load {solution.load!r}")
     law = growth_law(solution.growth)
     if law.rates is not paper_rates:
         raise ParameterError(f"stability: only the paper's growth law is linearised, not "
@@ -590,7 +610,8 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     amps = {}
     fields = {}
     for ll in ls:
-        pb = _Problem(base, solution.parameters, ll, N, grading, law, theta, tumour)
+        pb = _Problem(base, solution.parameters, ll, N, grading, law, theta, tumour,
+                      pressure=pressure)
         E, _ = pb.initial_growth(initial)
         C = np.zeros(pb.nn)
         co = pb.coefficients(0.0)
