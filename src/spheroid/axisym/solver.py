@@ -56,7 +56,8 @@ from ..scenarios import Free, Gel, Pressure
 from . import material as mat
 from .mesh import SectionMesh, section_mesh
 
-__all__ = ["AxisymmetricModel", "AxisymmetricResult", "equivalent_radial_stretches"]
+__all__ = ["AxisymmetricModel", "AxisymmetricResult", "equivalent_radial_stretches",
+           "paper_law_inputs"]
 
 
 def equivalent_radial_stretches(J, I1, hoop_sq):
@@ -83,6 +84,27 @@ def equivalent_radial_stretches(J, I1, hoop_sq):
     s = np.where(hoop_sq >= I1 / 3.0, s_big, s_mid)
     fe_t = np.sqrt(s)
     return J / s, fe_t
+
+
+def paper_law_inputs(Fe, J, I1, beta, *, K=None, p=None):
+    r"""The state the paper's growth law sees at general axisymmetric points, and its
+    rearrangement rate: ``(fe_r, fe_theta, sigma_rr, sigma_tt, sigma_N, Gamma_D)``.
+
+    The stretches are the equivalent radial ones (same :math:`J_e` and :math:`I_1`,
+    :func:`equivalent_radial_stretches`; exact for this law, whose γ depends on the state
+    only through :math:`(c, J_e, I_1)`), the stresses those of
+    :mod:`spheroid.constitutive` (compressible with bulk modulus ``K``, or incompressible
+    with the pressure ``p``), and :math:`\tilde\Gamma_D = \beta\,\mathrm{dev}\,\mathbf C_e`
+    (:func:`.material.rearrangement_tensor`)."""
+    fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
+    if p is not None:
+        s_rr = sigma_rr_incompressible(fe_r, p)
+        s_tt = sigma_tt_incompressible(fe_t, p)
+    else:
+        s_rr = sigma_rr_compressible(fe_r, fe_t, K)
+        s_tt = sigma_tt_compressible(fe_r, fe_t, K)
+    return (fe_r, fe_t, s_rr, s_tt, normal_stress_average(s_rr, s_tt),
+            mat.rearrangement_tensor(Fe, beta))
 
 
 class SparsityPattern:
@@ -265,10 +287,6 @@ class AxisymmetricModel:
 
         law = growth_law(growth)
         law.require_model("incompressible" if self.incompressible else "compressible")
-        if self.incompressible and law.rates is not paper_rates:
-            raise ParameterError(f"axisymmetric solver: the incompressible model runs the "
-                                 f"paper's growth law only, not {law.name!r}; use "
-                                 "model = 'compressible' (and K) for other laws")
         self.law = law
         self.theta = law.theta(growth_parameters)
         # the paper's own law keeps its tensor rearrangement beta dev(C_e); every other
@@ -578,7 +596,13 @@ class AxisymmetricModel:
         res, Kmat = self.residual(u)
         t1 = time.perf_counter()
         Kff = Kmat[self._free_z][:, self._free_z].tocsc()
-        self._lu = splu(Kff)
+        if not np.all(np.isfinite(Kff.data)):
+            self._breakdown("the tangent stiffness is not finite (a degenerate element)",
+                            self._t)
+        try:
+            self._lu = splu(Kff)
+        except RuntimeError as exc:          # SuperLU: "Factor is exactly singular"
+            self._breakdown(f"the tangent stiffness cannot be factorised ({exc})", self._t)
         self.stats["t_tangent"] += t1 - t0
         self.stats["t_solve"] += time.perf_counter() - t1
         self.stats["factorizations"] += 1
@@ -744,8 +768,6 @@ class AxisymmetricModel:
         """
         F, Fe, J, I1 = self.tumour_state()
         c = self.c_at_quadrature()
-        if not self._paper_tensor:
-            return self._plugin_rates(Fe, J, I1, c)
         if self.incompressible:
             # the model's J_e = 1: the law sees the isochoric part J_e^{-1/3} F_e (the
             # discrete constraint holds only weakly; a pointwise J_e != 1 fed into
@@ -753,6 +775,8 @@ class AxisymmetricModel:
             Fe = Fe * (J ** (-1.0 / 3.0))[..., None, None]
             I1 = I1 * J ** (-2.0 / 3.0)
             J = np.ones_like(J)
+        if not self._paper_tensor:
+            return self._plugin_rates(Fe, J, I1, c)
         fe_r, fe_t, s_rr, s_tt, sN, Jg, xi, Req, G_D = self._cached(
             "paper_state", lambda: self._paper_state(Fe, J, I1))
         gamma, _, _ = self.law.rates(c, J, Jg, fe_r, fe_t, s_rr, s_tt, I1 / 3.0 - sN,
@@ -764,25 +788,28 @@ class AxisymmetricModel:
 
     def _paper_state(self, Fe, J, I1):
         """The c-independent inputs of the paper's law and its Γ̃_D = β dev C_e."""
-        fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
-        if self.incompressible:
-            pq = self.pressure_at_quadrature()
-            s_rr = sigma_rr_incompressible(fe_r, pq)
-            s_tt = sigma_tt_incompressible(fe_t, pq)
-        else:
-            s_rr = sigma_rr_compressible(fe_r, fe_t, self.p.K)
-            s_tt = sigma_tt_compressible(fe_r, fe_t, self.p.K)
-        sN = normal_stress_average(s_rr, s_tt)
+        pq = self.pressure_at_quadrature() if self.incompressible else None
+        fe_r, fe_t, s_rr, s_tt, sN, G_D = paper_law_inputs(Fe, J, I1, self.p.beta,
+                                                           K=self.p.K, p=pq)
         x = self.current_quadrature_points()[:, self.tumour_el]
         Req = self.radius()
         xi = np.hypot(x[0], x[1]) / Req
         return (fe_r, fe_t, s_rr, s_tt, sN, mat.det(self.Fg[self.tumour_el]), xi, Req,
-                mat.rearrangement_tensor(Fe, self.p.beta))
+                G_D)
 
     def _plugin_rates(self, Fe, J, I1, c):
         te = self.tumour_el
-        fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te], self.Kb[te])
-        sN = mat.mean_stress(J, self.Kb[te])    # tr(sigma)/3 (all three principal values)
+        if self.incompressible:
+            # sigma = mu B_e - p I (isochoric F_e, J_e = 1); the law's p is the pressure,
+            # as the radial incompressible solver passes it
+            pq = self.pressure_at_quadrature()
+            fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te], None,
+                                                                   p=pq)
+            sN = I1 / 3.0 - pq
+        else:
+            fe_r, fe_t, s_rr, s_tt, N = mat.principal_radial_state(Fe, self.mu[te],
+                                                                   self.Kb[te])
+            sN = mat.mean_stress(J, self.Kb[te])    # tr(sigma)/3 (all three principal values)
         x = self.current_quadrature_points()[:, te]
         Req = self.radius()
         xi = np.hypot(x[0], x[1]) / Req
