@@ -80,3 +80,23 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
                  "--workers", "1", "--quiet", "--no-figures"]) == 0
     s2 = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
     assert s2["indices"] == s["indices"]
+
+
+def test_a_failed_curve_is_replaced_in_its_own_values_only():
+    from types import SimpleNamespace
+
+    from spheroid.sensitivity import _response
+
+    exps = [SimpleNamespace(R0=10.0), SimpleNamespace(R0=20.0)]
+    Y = np.array([[10.0, 20.0, 20.0, 40.0],
+                  [10.0, 30.0, np.nan, np.nan],     # the second curve failed
+                  [10.0, 0.0, 20.0, 60.0]])         # the first curve vanished
+    lin, n = _response(Y, exps, [2, 2], "linear", 1e-3)
+    assert n == 1
+    assert lin[1].tolist() == [10.0, 30.0, 20.0, 50.0]   # mean of the successful runs
+    assert lin[0].tolist() == Y[0].tolist() and lin[2].tolist() == Y[2].tolist()
+    log, _ = _response(Y, exps, [2, 2], "log", 1e-3)
+    # ln R, a vanished radius floored at vanish_fraction x R0 of its curve
+    assert log[2, 1] == pytest.approx(math.log(1e-3 * 10.0))
+    assert log[1, :2] == pytest.approx(np.log([10.0, 30.0]))
+    assert log[1, 3] == pytest.approx(0.5 * (math.log(40.0) + math.log(60.0)))

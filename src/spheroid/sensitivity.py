@@ -17,6 +17,26 @@ bootstrap resamples of the N base rows. Morris screening (``method = "morris"``,
 r (d + 1) runs, Morris 1991 with the μ* of Campolongo et al. 2007) is the cheap option:
 μ* ranks the parameters, σ flags nonlinearity or interactions.
 
+The output Y is, by default (``output = "log"``), the natural log of the radius, ln R
+(R floored at the solver's vanishing radius ``vanish_fraction`` × R0, where a run ends
+as ``vanished``): its indices apportion *relative* changes of R, the scale of the fit's
+relative residuals, and over a wide prior box they are estimable. ``output = "linear"``
+takes R itself [µm]; over the paper's prior box R spans five decades (10 µm to 6e7 µm at
+the box's corners), its variance is set by a few runs, and the bootstrap intervals of
+its indices are wider than the indices themselves.
+
+A curve whose simulation fails at a point (``breakdown`` at a corner of the box) leaves
+the other curves of that point as they are; SALib's estimators need every row, so the
+failed curve's values are replaced by the mean of that data point over the successful
+runs (counted in ``failed_curve_runs``). Replacing the whole point instead would make
+the free curve appear to depend on a gel's stiffness.
+
+The reported half-width of an index is SALib's ``*_conf``: the half-width of the
+``level`` (95 %) normal interval of the bootstrap distribution (z × its standard
+deviation over ``resamples`` resamples of the N base rows), absolute (in units of the
+index). ``max_half_width`` is the largest over S1 and ST, every parameter and every
+data point.
+
 The inputs are uniform on the box of the fit configuration's ``[stage.parameters]``
 bounds in the parameters' own coordinates (log₁₀ for a log-scale parameter: the default
 prior of ``spheroid infer``), or (``over = "posterior"``) uniform on the box of a
@@ -64,6 +84,8 @@ SALIB_INSTALL_HINT = ("spheroid sensitivity needs SALib; install it with  pip in
 #: key of ``[sensitivity]`` -> (type, default, meaning)
 SENSITIVITY_KEYS: dict[str, tuple[str, Any, str]] = {
     "method": ("str", "sobol", "sobol (first and total order) or morris (screening)"),
+    "output": ("str", "log", "log (ln R, R floored at the vanishing radius: relative "
+                             "changes) or linear (R [um])"),
     "samples": ("int", 1024, "sobol: base rows N (power of 2; N (d + 2) runs); morris: "
                              "trajectories r (r (d + 1) runs)"),
     "levels": ("int", 4, "morris: grid levels"),
@@ -195,6 +217,9 @@ def _settings(table: dict[str, Any] | None) -> dict[str, Any]:
     if s["method"] not in ("sobol", "morris"):
         raise ConfigError(f"[sensitivity] method must be 'sobol' or 'morris', got "
                           f"{s['method']!r}")
+    if s["output"] not in ("log", "linear"):
+        raise ConfigError(f"[sensitivity] output must be 'log' or 'linear', got "
+                          f"{s['output']!r}")
     if s["over"] not in ("prior", "posterior"):
         raise ConfigError(f"[sensitivity] over must be 'prior' or 'posterior', got "
                           f"{s['over']!r}")
@@ -289,10 +314,8 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
     Y, ok = run_points(task, names, X, out / "samples.zarr", workers=workers,
                        scheduler=scheduler, progress=progress)
     n_failed = int((~ok).sum())
-    if n_failed:
-        # SALib's estimators need every row: a failed run (vanished/breakdown) is
-        # replaced by the column mean, stated in the output
-        Y = np.where(ok[:, None], Y, np.nanmean(np.where(ok[:, None], Y, np.nan), axis=0))
+    Y, n_failed_curves = _response(Y, exps, task.sizes, s["output"],
+                                   prob.options.vanish_fraction)
     kw = dict(resamples=s["resamples"], level=s["level"], seed=s["seed"])
     if s["method"] == "sobol":
         res = sobol_analyse(names, bounds, U, Y, **kw)
@@ -300,8 +323,33 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
         res = morris_analyse(names, bounds, U, Y, levels=s["levels"], **kw)
     summary = _summary(config, s, names, logs, bounds, box, labels, res, len(X), n_failed,
                        time.perf_counter() - t0)
+    summary["failed_curve_runs"] = n_failed_curves
     _write(out, summary, res, names, labels, figures, s)
     return summary
+
+
+def _response(Y, experiments, sizes, output: str, vanish_fraction: float):
+    """The analysed output from the simulated radii ``Y`` (runs, data points): ln R floored
+    at each curve's vanishing radius (``output = "log"``) or R; the values of a failed
+    curve (NaN) are replaced by the mean of that data point over the successful runs.
+    Returns ``(Y, failed curve runs)``."""
+    Y = np.array(Y, dtype=float)
+    if output == "log":
+        floor = np.concatenate([np.full(n, vanish_fraction * e.R0)
+                                for e, n in zip(experiments, sizes, strict=True)])
+        with np.errstate(invalid="ignore"):
+            Y = np.log(np.maximum(Y, floor))        # NaN (failed) stays NaN
+    bad = ~np.isfinite(Y)
+    n_failed = 0
+    start = 0
+    for n in sizes:
+        n_failed += int(bad[:, start:start + n].any(axis=1).sum())
+        start += n
+    if bad.any():
+        with np.errstate(invalid="ignore"):
+            mean = np.nanmean(np.where(bad, np.nan, Y), axis=0)
+        Y = np.where(bad, mean, Y)
+    return Y, n_failed
 
 
 class _TargetTask:
@@ -331,6 +379,9 @@ class _TargetTask:
         values.update({k: float(v) for k, v in point.items()})
         Y = np.full(sum(self.sizes), np.nan)
         start = 0
+        failed = None
+        # a failed curve leaves NaN in its own values only: the other curves of the
+        # point stay usable (run_sensitivity replaces just the failed values)
         for t, e, n in zip(self.targets, self.inner.experiments, self.sizes, strict=True):
             try:
                 sol = simulate(p.tumour_parameters(values), t.make_load(values), e.R0,
@@ -338,12 +389,16 @@ class _TargetTask:
                                t_eval=list(e.times), output_interval=None, growth=p.growth,
                                growth_parameters=p.growth_parameters(values))
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
-                return {"status": "error", "message": f"{type(exc).__name__}: {exc}",
-                        "Y": Y}
-            if sol.status not in OK_STATUSES:
-                return {"status": sol.status, "message": sol.message, "Y": Y}
-            Y[start:start + n] = _observe(sol, e.observable, e.times, values)
+                failed = failed or ("error", f"{t.curve.condition}: "
+                                             f"{type(exc).__name__}: {exc}")
+            else:
+                if sol.status in OK_STATUSES:
+                    Y[start:start + n] = _observe(sol, e.observable, e.times, values)
+                else:
+                    failed = failed or (sol.status, f"{t.curve.condition}: {sol.message}")
             start += n
+        if failed:
+            return {"status": failed[0], "message": failed[1], "Y": Y}
         return {"status": "success", "message": "", "Y": Y}
 
 
@@ -356,6 +411,8 @@ def _summary(config, s, names, logs, bounds, box, labels, res, n_runs, n_failed,
                       for j, n in enumerate(names)}
         rows.append(row)
     conf_key = "ST_conf" if s["method"] == "sobol" else "mu_star_conf"
+    obs = ("ln R (R [um] floored at the vanishing radius) of each curve at each data time"
+           if s["output"] == "log" else "radius [um] of each curve at each data time")
     conf = res[conf_key]
     max_hw = float(np.nanmax(conf)) if np.isfinite(conf).any() else None
     out = {"name": config.name, "method": s["method"], "parameters": names,
@@ -363,14 +420,21 @@ def _summary(config, s, names, logs, bounds, box, labels, res, n_runs, n_failed,
                                                                              strict=True)},
            "box": {n: list(b) for n, b in zip(names, bounds, strict=True)},
            "box_kind": box, "runs": n_runs, "failed_runs": n_failed,
-           "failed_runs_note": "replaced by the mean of the successful runs of that "
-                               "observable" if n_failed else None,
-           "observable": "radius [um] of each curve at each data time",
+           "failed_runs_note": "points where at least one curve failed; the failed "
+                               "curve's values are replaced by the mean of the "
+                               "successful runs of each data point" if n_failed else None,
+           "observable": obs,
            "settings": s, "wall_s": wall, "indices": rows}
     if s["method"] == "sobol":
         out["max_ST_half_width"] = max_hw
         out["max_S1_half_width"] = (float(np.nanmax(res["S1_conf"]))
                                     if np.isfinite(res["S1_conf"]).any() else None)
+        both = [v for v in (max_hw, out["max_S1_half_width"]) if v is not None]
+        out["max_half_width"] = max(both) if both else None
+        out["half_width"] = (f"half-width of the {100 * s['level']:g} % bootstrap "
+                             "interval (z x the sd of the bootstrap estimates), absolute; "
+                             "max_half_width: the largest over S1 and ST, every parameter "
+                             "and every data point")
         st = np.nanmean(res["ST"], axis=0)
         out["mean_ST"] = {n: float(v) for n, v in zip(names, st, strict=True)}
         out["estimator"] = ("SALib sobol.analyze on the Saltelli/Sobol design "
@@ -439,9 +503,10 @@ def sensitivity_figure(summary, res, names, labels):
         ax.set_title(cond, fontsize=9)
         ax.set_xlabel("t [day]")
     axes[0][0].set_ylabel("total (solid) / first-order (dashed) Sobol index" if sob
-                          else "Morris mu* [um]")
+                          else f"Morris mu* [{summary['settings']['output']} R]")
     axes[0][-1].legend(fontsize=6, loc="best")
-    fig.suptitle(f"{summary['name']}: {summary['method']} sensitivity of R, "
+    what = "ln R" if summary["settings"]["output"] == "log" else "R"
+    fig.suptitle(f"{summary['name']}: {summary['method']} sensitivity of {what}, "
                  f"{summary['runs']} runs", fontsize=9)
     fig.tight_layout()
     return fig

@@ -66,12 +66,14 @@ def _cmd(args: argparse.Namespace) -> int:
     print(f"{s['name']}: {s['method']} over {', '.join(s['parameters'])} ({s['box_kind']}); "
           f"{s['runs']} runs ({s['failed_runs']} failed), {s['wall_s']:.0f} s")
     label = ("mean total index over the data points" if s["method"] == "sobol"
-             else "mean mu* over the data points [um]")
+             else "mean mu* over the data points [units of the output: "
+                  f"{s['settings']['output']}]")
     print(f"{label}:")
     for n, v in sorted(s[key].items(), key=lambda kv: -(kv[1] or 0)):
         print(f"  {n:>10} {v:8.3f}")
     if s["method"] == "sobol":
-        print(f"largest bootstrap half-width: S1 {s['max_S1_half_width']:.3f}, ST "
-              f"{s['max_ST_half_width']:.3f}")
+        print(f"largest {100 * s['settings']['level']:g} % bootstrap half-width (absolute, "
+              f"over the parameters and data points): S1 {s['max_S1_half_width']:.3f}, "
+              f"ST {s['max_ST_half_width']:.3f}")
     print(f"wrote sensitivity.json, sensitivity.nc, sensitivity.png to {args.out}")
     return 0
