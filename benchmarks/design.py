@@ -4,7 +4,7 @@ Sobol indices of 7 parameters to <= 5 % bootstrap half-width <= 5 min; the neste
 evidence of the 8-dimensional gel fit <= 15 min, all on 2 cores).
 
     python benchmarks/design.py --design gel-post/posterior.nc   # ranking 20 candidates
-    python benchmarks/design.py --sobol [--samples 1024] [--sobol-posterior gel-post/posterior.nc]
+    python benchmarks/design.py --sobol [--samples 2048] [--sobol-posterior gel-post/posterior.nc]
     python benchmarks/design.py --nested [--nlive 150 --max-wall 900] [--compare gel-post]
 
 Each part prints its wall time next to a baseline measured in the same run: the serial
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
@@ -68,25 +69,72 @@ def bench_design(posterior: str, workers: int, draws: int) -> dict:
             "ranking_top3": s["ranking"][:3]}
 
 
-def bench_sobol(samples: int, workers: int, posterior: str | None) -> dict:
+def bench_sobol(samples: int, workers: int, posterior: str | None,
+                output: str = "log") -> dict:
+    """Sobol indices of the gel fit's 7 parameters over the prior box (or a posterior's
+    box). Half-width = SALib's ``*_conf``: the half-width of the 95 % bootstrap interval,
+    absolute; the figure reported is the largest over S1 and ST, the 7 parameters and the
+    25 data points with variance (R(t0) = R0 has none). Baselines in the same run: the
+    serial cost (a few points timed here x the number of runs), and the half-width of the
+    same simulations analysed as R [um] (``output = "linear"``) with a failed point
+    replaced whole (the analysis before ln R and per-curve replacement)."""
+    import numpy as np
+
+    from spheroid.design._observables import Experiment
     from spheroid.fitting.config import load_fit_config, paper_fit_path
-    from spheroid.sensitivity import run_sensitivity
+    from spheroid.inference.run import build_posterior
+    from spheroid.inference.settings import inference_settings
+    from spheroid.sensitivity import _TargetTask, run_sensitivity, sobol_analyse
+    from spheroid.sweeps import open_results
 
     cfg = load_fit_config(paper_fit_path("gel-incompressible"))
+    problem, _, _ = build_posterior(cfg, inference_settings(cfg.inference))
+    exps = [Experiment.make({"kind": "free"}, t.initial_radius, t.t_sim.tolist())
+            for t in problem.targets]
+    task = _TargetTask(problem, list(problem.targets), exps)
+    rng = np.random.default_rng(1)
+    pts = [{p.name: p.from_unit(rng.uniform(*p.unit_bounds)) for p in problem.free}
+           for _ in range(40)]
+    task(pts[0])                                        # compile
+    t = time.perf_counter()
+    for pt in pts:
+        task(pt)
+    per_point = (time.perf_counter() - t) / len(pts)
     load0 = _load()
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         over = ({"over": "posterior", "posterior": str(Path(posterior).resolve())}
                 if posterior else {})
         s = run_sensitivity(cfg, Path(tmp) / "o", workers=workers, samples=samples,
-                            progress=False, figures=False, **over)
+                            output=output, progress=False, figures=False, **over)
         wall = time.perf_counter() - t
-    return {"part": "sobol", "box": s["box_kind"],
+        load1 = _load()
+        ds = open_results(Path(tmp) / "o" / "samples.zarr")
+        Y = np.asarray(ds["Y"].values, dtype=float)
+        ok = np.all(np.isfinite(Y), axis=1)
+        from SALib.sample import sobol as sobol_sample  # the same design, reproduced
+
+        names = s["parameters"]
+        U = sobol_sample.sample({"num_vars": len(names), "names": names,
+                                 "bounds": [s["box"][n] for n in names]}, samples,
+                                calc_second_order=False, seed=s["settings"]["seed"])
+        Ylin = np.where(ok[:, None], Y, np.nanmean(np.where(ok[:, None], Y, np.nan), axis=0))
+        base = sobol_analyse(names, [s["box"][n] for n in names], U, Ylin,
+                             resamples=s["settings"]["resamples"], seed=s["settings"]["seed"])
+    base_hw = float(max(np.nanmax(base["S1_conf"]), np.nanmax(base["ST_conf"])))
+    return {"part": "sobol", "box": s["box_kind"], "output": s["observable"],
             "parameters": len(s["parameters"]), "samples": samples,
-            "runs": s["runs"], "failed_runs": s["failed_runs"], "workers": workers,
-            "wall_s": wall, "max_ST_half_width": s["max_ST_half_width"],
-            "max_S1_half_width": s["max_S1_half_width"], "target_s": 300.0,
-            "target_half_width": 0.05, "load_before": load0, "load_after": _load(),
+            "runs": s["runs"], "failed_runs": s["failed_runs"],
+            "failed_curve_runs": s["failed_curve_runs"], "workers": workers,
+            "solver": {k: getattr(problem.options, k) for k in ("N", "dt_max")},
+            "wall_s": wall, "baseline_serial_s": per_point * s["runs"],
+            "max_half_width": s["max_half_width"],
+            "max_ST_half_width": s["max_ST_half_width"],
+            "max_S1_half_width": s["max_S1_half_width"],
+            "half_width": s["half_width"],
+            "baseline_linear_R_max_half_width": base_hw,
+            "target_s": 300.0, "target_half_width": 0.05,
+            "load_before": load0, "load_after": load1,
             "mean_ST": s["mean_ST"]}
 
 
@@ -120,18 +168,158 @@ def bench_nested(nlive: int, max_wall: float, workers: int, compare: str | None)
     return out
 
 
+# ------------------------------------------------------------- the user-style design check
+CHECK_TRUTH = {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "L": 65.0, "beta": 0.0, "c_H": 0.5}
+CHECK_SIGMA = 0.03          # relative noise of every measurement (error bars sigma R)
+CHECK_DAYS = [0.0, 2.0, 4.0, 6.0]
+
+
+def _check_curve(folder: Path, name: str, load: dict, seed: int) -> dict:
+    """Synthetic data of one experiment from CHECK_TRUTH (relative noise CHECK_SIGMA, error
+    bars sigma R) written as CSV; returns the [[stage.curves]] entry."""
+    import numpy as np
+
+    import spheroid as sp
+    from spheroid.design._observables import Experiment
+
+    e = Experiment.make(load, 50.0, CHECK_DAYS)
+    truth = CHECK_TRUTH
+    sol = sp.simulate(sp.Parameters(eta=truth["eta"], k=truth["k"], gamma_c=truth["gamma_c"],
+                                    D=truth["L"] ** 2, beta=truth["beta"]),
+                      e.make_load(truth), 50.0, CHECK_DAYS[-1], t_eval=CHECK_DAYS,
+                      options=sp.SolverOptions(N=12, dt_max=0.25), output_interval=None)
+    rng = np.random.default_rng(seed)
+    R = sol.radius_at(np.array(CHECK_DAYS)) * (1 + CHECK_SIGMA * rng.standard_normal(4))
+    R[0] = 50.0
+    path = folder / f"{name}-{seed}.csv"
+    with open(path, "w") as fh:
+        fh.write("t,R,lower,upper\n")
+        for t, r in zip(CHECK_DAYS, R, strict=True):
+            fh.write(f"{t:.10g},{r:.10g},{r * (1 - CHECK_SIGMA):.10g},"
+                     f"{r * (1 + CHECK_SIGMA):.10g}\n")
+    return {"file": str(path), "condition": name,
+            "load": {k: v for k, v in load.items()}}
+
+
+def _check_config(curves: list[dict], design: dict | None = None) -> dict:
+    cfg = {"name": "design-check", "model": "incompressible",
+           "solver": {"N": 12, "dt_max": 0.25},
+           "fixed": {k: v for k, v in CHECK_TRUTH.items() if k not in ("k", "c_H")},
+           "stage": [{"name": "fit",
+                      "parameters": {"k": {"low": 0.5, "high": 10.0},
+                                     "c_H": {"low": 0.05, "high": 5.0}},
+                      "search": {"method": "de", "maxiter": 4, "popsize": 4},
+                      "curves": curves}],
+           "inference": {"noise": "error_bars", "walkers": 12, "init": "prior",
+                         "check_every": 50, "seed": 0}}
+    if design:
+        cfg["design"] = design
+    return cfg
+
+
+def _width(post_nc: Path, name: str, groups: int = 4) -> tuple[float, float]:
+    """90 % interval width of ``name`` in log10 (its sampling coordinate) and a Monte-Carlo
+    error (spread of the width over ``groups`` groups of walkers / sqrt(groups))."""
+    import numpy as np
+    import xarray as xr
+
+    x = np.log10(np.asarray(xr.open_dataset(post_nc, group="posterior")[name]))
+    w = float(np.diff(np.quantile(x.ravel(), [0.05, 0.95]))[0])
+    parts = np.array_split(np.arange(x.shape[0]), groups)
+    ws = [float(np.diff(np.quantile(x[g].ravel(), [0.05, 0.95]))[0]) for g in parts]
+    return w, float(np.std(ws, ddof=1) / math.sqrt(groups))
+
+
+def bench_check(workers: int, seeds: int, draws: int, keep: str | None) -> dict:
+    """Run as a user would, on synthetic data from known parameters (CHECK_TRUTH): infer
+    k and c_H from a free and a gel curve; rank candidate experiments for k with spheroid
+    design; add the synthetic data of the top- and the bottom-ranked candidate (``seeds``
+    noise realisations each), re-infer, and compare the narrowing of k's 90 % interval
+    with the design's predicted width ratio (within the scatter of one experiment's ratio,
+    width_ratio_sd / sqrt(seeds), and the samplers' Monte-Carlo error)."""
+    from spheroid.cli import main as cli
+    from spheroid.config import to_toml
+
+    load0 = _load()
+    t0 = time.perf_counter()
+    ctx = tempfile.TemporaryDirectory() if keep is None else None
+    root = Path(keep) if keep else Path(ctx.name)
+    root.mkdir(parents=True, exist_ok=True)
+    w = ["--workers", str(workers), "--quiet", "--no-figures"]
+    base = [_check_curve(root, "free", {"kind": "free"}, 1),
+            _check_curve(root, "gel", {"kind": "gel", "c_H": "c_H"}, 2)]
+    design = {"interest": ["k"], "draws": draws, "seed": 0, "R0": 50.0, "days": CHECK_DAYS,
+              "noise": {"kind": "relative", "sigma": CHECK_SIGMA},
+              "candidate": [{"name": "gel", "load": {"kind": "gel",
+                                                     "c_H": [0.05, 0.2, 1.0, 5.0]}},
+                            {"name": "pressure", "load": {"kind": "pressure",
+                                                          "P_ext": [0.1, 0.3, 0.6]}},
+                            {"name": "free", "load": {"kind": "free"}}]}
+    (root / "base.toml").write_text(to_toml(_check_config(base, design)))
+    assert cli(["infer", str(root / "base.toml"), "--out", str(root / "base")] + w) == 0
+    assert cli(["design", str(root / "base.toml"), "--posterior",
+                str(root / "base" / "posterior.nc"), "--out", str(root / "design")]
+               + w) == 0
+    d = json.loads((root / "design" / "design.json").read_text())
+    by = {c["candidate"]["name"]: c for c in d["candidates"]}
+    w0, e0 = _width(root / "base" / "posterior.nc", "k")
+    base_sum = json.loads((root / "base" / "summary.json").read_text())
+    out = {"part": "check", "truth": CHECK_TRUTH, "sigma": CHECK_SIGMA,
+           "ranking": d["ranking"], "base_converged": base_sum["converged"],
+           "base_width_log10_k": [w0, e0], "candidates": {}}
+    for which, name in (("top", d["ranking"][0]), ("bottom", d["ranking"][-1])):
+        c = by[name]
+        ratios, errs, conv = [], [], []
+        for seed in range(seeds):
+            cur = _check_curve(root, f"new{which}", c["candidate"]["load"], 100 + seed)
+            cur["condition"] = name
+            tag = f"{which}-{seed}"
+            (root / f"{tag}.toml").write_text(to_toml(_check_config(base + [cur])))
+            assert cli(["infer", str(root / f"{tag}.toml"), "--out", str(root / tag)] + w) == 0
+            w1, e1 = _width(root / tag / "posterior.nc", "k")
+            ratios.append(w1 / w0)
+            errs.append(math.hypot(e1 / w0, w1 * e0 / w0 ** 2))
+            conv.append(json.loads((root / tag / "summary.json").read_text())["converged"])
+        mean = sum(ratios) / len(ratios)
+        pred, sd = c["width_ratio"]["k"], c["width_ratio_sd"]["k"]
+        mc = math.hypot(sd / math.sqrt(seeds), math.sqrt(sum(e * e for e in errs)) / seeds)
+        out["candidates"][which] = {
+            "candidate": name, "eig_interest": c["eig_interest"],
+            "eig_interest_se": c["eig_interest_se"],
+            "predicted_width_ratio": pred, "predicted_width_ratio_sd": sd,
+            "observed_width_ratios": ratios, "observed_mean": mean,
+            "observed_mc_error": errs, "converged": conv,
+            "allowed": 2 * mc, "agrees": abs(mean - pred) <= 2 * mc}
+    top, bot = out["candidates"]["top"], out["candidates"]["bottom"]
+    out["top_narrows_more"] = top["observed_mean"] < bot["observed_mean"]
+    out["wall_s"] = time.perf_counter() - t0
+    out["load_before"], out["load_after"] = load0, _load()
+    if ctx is not None:
+        ctx.cleanup()
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--design", metavar="POSTERIOR_NC", default=None)
     ap.add_argument("--draws", type=int, default=2000)
     ap.add_argument("--sobol", action="store_true")
-    ap.add_argument("--samples", type=int, default=1024)
+    ap.add_argument("--samples", type=int, default=2048,
+                    help="Sobol base rows N (N (d + 2) = 9 N runs)")
+    ap.add_argument("--output", choices=("log", "linear"), default="log",
+                    help="Sobol: the analysed output, ln R (default) or R")
     ap.add_argument("--sobol-posterior", metavar="NC", default=None,
                     help="Sobol over the box of this posterior (default: the prior box)")
     ap.add_argument("--nested", action="store_true")
     ap.add_argument("--nlive", type=int, default=150)
     ap.add_argument("--max-wall", type=float, default=900.0)
     ap.add_argument("--compare", default=None, help="emcee run folder (summary.json)")
+    ap.add_argument("--check", action="store_true",
+                    help="the user-style check of spheroid design on synthetic data")
+    ap.add_argument("--seeds", type=int, default=2,
+                    help="check: noise realisations of each added experiment")
+    ap.add_argument("--check-draws", type=int, default=1000)
+    ap.add_argument("--keep", default=None, help="check: keep the runs in this folder")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", default=None, help="append the results to this JSON file")
     a = ap.parse_args(argv)
@@ -139,11 +327,13 @@ def main(argv=None) -> int:
     if a.design:
         results.append(bench_design(a.design, a.workers, a.draws))
     if a.sobol:
-        results.append(bench_sobol(a.samples, a.workers, a.sobol_posterior))
+        results.append(bench_sobol(a.samples, a.workers, a.sobol_posterior, a.output))
     if a.nested:
         results.append(bench_nested(a.nlive, a.max_wall, a.workers, a.compare))
+    if a.check:
+        results.append(bench_check(a.workers, a.seeds, a.check_draws, a.keep))
     if not results:
-        ap.error("give --design POSTERIOR, --sobol and/or --nested")
+        ap.error("give --design POSTERIOR, --sobol, --nested and/or --check")
     for r in results:
         print(json.dumps(r, indent=1, default=float))
         if "target_s" in r:
@@ -151,6 +341,11 @@ def main(argv=None) -> int:
             print(f"[{r['part']}] {r['wall_s']:.0f} s on {r['workers']} workers "
                   f"(load {r['load_before']:.1f} -> {r['load_after']:.1f}): {ok} the "
                   f"{r['target_s']:.0f} s target", file=sys.stderr)
+        if "target_half_width" in r:
+            ok = "meets" if r["max_half_width"] <= r["target_half_width"] else "MISSES"
+            print(f"[{r['part']}] largest 95 % bootstrap half-width {r['max_half_width']:.3f}"
+                  f" (same runs analysed as R: {r['baseline_linear_R_max_half_width']:.3g}):"
+                  f" {ok} the {r['target_half_width']} target", file=sys.stderr)
     if a.json:
         p = Path(a.json)
         old = json.loads(p.read_text()) if p.exists() else []

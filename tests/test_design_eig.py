@@ -35,6 +35,10 @@ def test_linear_gaussian_eig_is_recovered_within_its_error():
     # 90 % widths shrink by sqrt(posterior / prior variance)
     ratio = np.sqrt(np.diag(post) / np.diag(Sp))
     assert np.allclose(res["width_ratio"], ratio, rtol=0.1), (res["width_ratio"], ratio)
+    # a linear-Gaussian posterior's width does not depend on the data: the ratio one
+    # experiment gives scatters only by the importance weights' Monte-Carlo noise
+    sd = np.asarray(res["width_ratio_sd"])
+    assert np.all(sd > 0) and np.all(sd < 0.15 * ratio), (sd, ratio)
 
 
 def test_replicates_add_information_as_a_smaller_noise():

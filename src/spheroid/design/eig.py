@@ -111,7 +111,8 @@ def information_gain(L: np.ndarray, U_interest: np.ndarray | None = None,
     -------
     dict
         ``eig``, ``eig_se`` (nats), ``saturated``; with ``U_interest`` also
-        ``eig_interest``, ``eig_interest_se``, ``width_ratio`` (p,), ``ess_median``.
+        ``eig_interest``, ``eig_interest_se``, ``width_ratio`` (p,) and its spread over
+        the synthetic data sets ``width_ratio_sd`` (p,), ``ess_median``.
     """
     M = L.shape[0]
     lse = logsumexp(L, axis=1)
@@ -136,10 +137,14 @@ def information_gain(L: np.ndarray, U_interest: np.ndarray | None = None,
     g = 0.5 * (ld0 - ld)
     out["eig_interest"] = float(np.mean(g))
     out["eig_interest_se"] = float(np.std(g, ddof=1) / math.sqrt(M))
-    ratios = []
+    ratios, spread = [], []
     for j in range(p):
         now = np.quantile(U[:, j], widths_q)
         after = weighted_quantile(U[:, j], W, widths_q)
-        ratios.append(float(np.mean(after[:, 1] - after[:, 0]) / (now[1] - now[0])))
+        r = (after[:, 1] - after[:, 0]) / (now[1] - now[0])     # one per data set y_m
+        ratios.append(float(np.mean(r)))
+        spread.append(float(np.std(r, ddof=1)))
     out["width_ratio"] = ratios
+    # the ratio one experiment (one data set) gives scatters by this sd around the mean
+    out["width_ratio_sd"] = spread
     return out

@@ -289,7 +289,9 @@ def run_design(config, out: str | Path, *, workers: int | None = None,
         qm = np.quantile(G, [0.05, 0.5, 0.95], axis=0)
         r.update(candidate=c.to_dict(), predictive_q=q.tolist(), model_q=qm.tolist(),
                  width_ratio={n: v for n, v in zip(interest, r["width_ratio"],
-                                                   strict=True)})
+                                                   strict=True)},
+                 width_ratio_sd={n: v for n, v in zip(interest, r["width_ratio_sd"],
+                                                      strict=True)})
         results.append(r)
         Ls[i] = (Y, G, sig)
         if progress:
@@ -326,6 +328,9 @@ def run_design(config, out: str | Path, *, workers: int | None = None,
                             "model; reliable while ess_median >~ 20",
             "width_ratio": "mean over the synthetic data sets of the updated 90 % "
                            "interval width / today's, per parameter of interest",
+            "width_ratio_sd": "sd of that ratio over the synthetic data sets: the "
+                              "scatter of the ratio one experiment gives (its standard "
+                              "error as a mean is width_ratio_sd / sqrt(M))",
             "noise": "y = G + s eps, s = sigma G (relative) or sigma (absolute)",
         },
         "settings": {k: v for k, v in s.items() if k != "candidate"},
