@@ -5,7 +5,9 @@ evidence of the 8-dimensional gel fit <= 15 min, all on 2 cores).
 
     python benchmarks/design.py --design gel-post/posterior.nc   # ranking 20 candidates
     python benchmarks/design.py --sobol [--samples 2048] [--sobol-posterior gel-post/posterior.nc]
+    python benchmarks/design.py --sobol-solvers 100    # cost / accuracy of coarser solver settings
     python benchmarks/design.py --nested [--nlive 150 --max-wall 900] [--compare gel-post]
+    python benchmarks/design.py --check [--seeds 1 --workers 1]    # user-style design check
 
 Each part prints its wall time next to a baseline measured in the same run: the serial
 cost of the same simulations (a few points timed in this process, scaled to the part's
@@ -70,7 +72,7 @@ def bench_design(posterior: str, workers: int, draws: int) -> dict:
 
 
 def bench_sobol(samples: int, workers: int, posterior: str | None,
-                output: str = "log") -> dict:
+                output: str = "log", keep: str | None = None) -> dict:
     """Sobol indices of the gel fit's 7 parameters over the prior box (or a posterior's
     box). Half-width = SALib's ``*_conf``: the half-width of the 95 % bootstrap interval,
     absolute; the figure reported is the largest over S1 and ST, the 7 parameters and the
@@ -102,14 +104,15 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
     per_point = (time.perf_counter() - t) / len(pts)
     load0 = _load()
     with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(keep) if keep else Path(tmp) / "o"
         t = time.perf_counter()
         over = ({"over": "posterior", "posterior": str(Path(posterior).resolve())}
                 if posterior else {})
-        s = run_sensitivity(cfg, Path(tmp) / "o", workers=workers, samples=samples,
-                            output=output, progress=False, figures=False, **over)
+        s = run_sensitivity(cfg, folder, workers=workers, samples=samples,
+                            output=output, progress=False, figures=bool(keep), **over)
         wall = time.perf_counter() - t
         load1 = _load()
-        ds = open_results(Path(tmp) / "o" / "samples.zarr")
+        ds = open_results(folder / "samples.zarr")
         Y = np.asarray(ds["Y"].values, dtype=float)
         ok = np.all(np.isfinite(Y), axis=1)
         from SALib.sample import sobol as sobol_sample  # the same design, reproduced
@@ -136,6 +139,54 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
             "target_s": 300.0, "target_half_width": 0.05,
             "load_before": load0, "load_after": load1,
             "mean_ST": s["mean_ST"]}
+
+
+SOLVER_GRID = ({"N": 40, "dt_max": 0.05}, {"N": 25, "dt_max": 0.2}, {"N": 25, "dt_max": 1.0},
+               {"N": 15, "dt_max": 0.5}, {"N": 10, "dt_max": 0.5})
+
+
+def bench_sobol_solvers(points: int) -> dict:
+    """Which solver settings the Sobol runs can use: serial cost per parameter point (the
+    3 curves) over ``points`` draws of the prior box, and the largest and 99th-percentile
+    change of ln R at the data times against the fit's own [solver] (N = 40, dt_max =
+    0.05, first row), for each setting of SOLVER_GRID."""
+    import numpy as np
+
+    from spheroid.design._observables import Experiment
+    from spheroid.fitting.config import load_fit_config, paper_fit_path
+    from spheroid.inference.run import build_posterior
+    from spheroid.inference.settings import inference_settings
+    from spheroid.sensitivity import _TargetTask
+
+    cfg = load_fit_config(paper_fit_path("gel-incompressible"))
+    rng = np.random.default_rng(3)
+    rows, ref = [], None
+    load0 = _load()
+    for solver in SOLVER_GRID:
+        problem, _, _ = build_posterior(cfg, inference_settings(dict(cfg.inference,
+                                                                     solver=solver)))
+        if ref is None:
+            pts = [{p.name: p.from_unit(rng.uniform(*p.unit_bounds)) for p in problem.free}
+                   for _ in range(points)]
+        exps = [Experiment.make({"kind": "free"}, t.initial_radius, t.t_sim.tolist())
+                for t in problem.targets]
+        task = _TargetTask(problem, list(problem.targets), exps)
+        task(pts[0])                                    # compile
+        t = time.perf_counter()
+        Y = np.array([task(pt)["Y"] for pt in pts])
+        per_point = (time.perf_counter() - t) / len(pts)
+        failed = int((~np.isfinite(Y)).any(axis=1).sum())
+        with np.errstate(invalid="ignore"):
+            L = np.log(np.maximum(Y, 1e-3 * np.concatenate(
+                [np.full(n, e.R0) for e, n in zip(exps, task.sizes, strict=True)])))
+        ref = L if ref is None else ref
+        d = np.nanmax(np.abs(L - ref), axis=1)
+        rows.append({"solver": solver, "per_point_ms": 1e3 * per_point,
+                     "failed_points": failed,
+                     "max_dlnR": float(np.nanmax(d)), "p99_dlnR": float(np.nanquantile(d, 0.99)),
+                     "median_dlnR": float(np.nanmedian(d))})
+    return {"part": "sobol-solvers", "points": points, "rows": rows,
+            "load_before": load0, "load_after": _load()}
 
 
 def bench_nested(nlive: int, max_wall: float, workers: int, compare: str | None) -> dict:
@@ -310,6 +361,12 @@ def main(argv=None) -> int:
                     help="Sobol: the analysed output, ln R (default) or R")
     ap.add_argument("--sobol-posterior", metavar="NC", default=None,
                     help="Sobol over the box of this posterior (default: the prior box)")
+    ap.add_argument("--sobol-out", default=None,
+                    help="Sobol: keep the outputs (store, json, figure) in this folder; a "
+                         "second run there reuses the simulations")
+    ap.add_argument("--sobol-solvers", type=int, default=0, metavar="POINTS",
+                    help="cost and ln R error of coarser solver settings over POINTS prior "
+                         "draws")
     ap.add_argument("--nested", action="store_true")
     ap.add_argument("--nlive", type=int, default=150)
     ap.add_argument("--max-wall", type=float, default=900.0)
@@ -327,7 +384,10 @@ def main(argv=None) -> int:
     if a.design:
         results.append(bench_design(a.design, a.workers, a.draws))
     if a.sobol:
-        results.append(bench_sobol(a.samples, a.workers, a.sobol_posterior, a.output))
+        results.append(bench_sobol(a.samples, a.workers, a.sobol_posterior, a.output,
+                                   a.sobol_out))
+    if a.sobol_solvers:
+        results.append(bench_sobol_solvers(a.sobol_solvers))
     if a.nested:
         results.append(bench_nested(a.nlive, a.max_wall, a.workers, a.compare))
     if a.check:

@@ -65,3 +65,34 @@ def test_split_rhat_of_identical_distributions_is_one():
     assert np.all(split_rhat_across_runs(runs) < 1.01)
     runs[1] = runs[1] + 0.5
     assert split_rhat_across_runs(runs)[0] > 1.02     # half a standard deviation apart
+
+
+def _iid_run(rng, shift, tau=1.0, steps=2000, walkers=32):
+    from spheroid.inference.sampler import SamplerRun
+
+    chain = rng.standard_normal((steps, walkers, 2)) + [shift, 0.0]
+    return SamplerRun(chain=chain, log_prob=np.zeros((steps, walkers)),
+                      acceptance=np.full(walkers, 0.3), converged=True, reason="tau rule",
+                      tau=np.full(2, tau), tau_history=[], discard=0, thin=1,
+                      evaluations=steps * walkers, wall_s=1.0,
+                      tau_principal=np.full(2, tau))
+
+
+def test_runs_a_fifth_of_a_standard_deviation_apart_are_caught_by_their_medians():
+    """Split-R-hat across two runs offset by 0.2 sd (as the paper's gel-fit chains were
+    along the eta k ridge) stays below 1.01; their medians differ by ~9 Monte-Carlo
+    standard errors (64,000 independent draws each): not converged."""
+    from spheroid.inference.run import _MultiRun
+    from spheroid.inference.sampler import MEDIAN_Z_MAX, median_offsets
+
+    rng = np.random.default_rng(5)
+    a, b = _iid_run(rng, 0.0), _iid_run(rng, 0.2)
+    multi = _MultiRun([a, b], 1.01, ["x", "y"])
+    assert np.all(multi.rhat < 1.01)                # R-hat alone would pass them
+    assert not multi.converged and "Monte-Carlo standard errors" in multi.reason
+    assert multi.median_z[0] > 2 * MEDIAN_Z_MAX and multi.median_z[1] < MEDIAN_Z_MAX
+    # the same offset is within the error a slowly mixing run claims (tau = 400)
+    slow = median_offsets([_iid_run(rng, 0.0, tau=400.0), _iid_run(rng, 0.2, tau=400.0)])
+    assert slow[0] < MEDIAN_Z_MAX
+    same = _MultiRun([a, _iid_run(rng, 0.0)], 1.01, ["x", "y"])
+    assert same.converged, same.reason

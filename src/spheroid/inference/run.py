@@ -275,11 +275,13 @@ def _sample_emcee(problem, noise, priors, settings, out, executor, n_workers, wa
 
 class _MultiRun:
     """Independent emcee runs as one posterior: every run's walkers are chains; converged
-    when every run converged and split-R̂ across the runs < ``rhat_max`` for every
-    parameter and every principal coordinate (of the pooled draws)."""
+    when every run converged, split-R̂ across the runs < ``rhat_max`` and the runs'
+    medians agree within ``MEDIAN_Z_MAX`` Monte-Carlo standard errors
+    (:func:`~.sampler.median_offsets`), for every parameter and every principal
+    coordinate (of the pooled draws)."""
 
     def __init__(self, runs, rhat_max: float, names):
-        from .sampler import principal_axes, split_rhat_across_runs
+        from .sampler import MEDIAN_Z_MAX, median_offsets, principal_axes, split_rhat_across_runs
 
         self.runs = runs
         d = [r.draws() for r in runs]
@@ -290,14 +292,20 @@ class _MultiRun:
         self.rhat = split_rhat_across_runs(d)
         self.rhat_principal = split_rhat_across_runs(d, principal_axes(pooled))
         worst = float(np.nanmax(np.concatenate([self.rhat, self.rhat_principal])))
+        self.median_z = median_offsets(runs)
+        self.median_z_principal = median_offsets(runs, principal_axes(pooled))
+        zmax = float(np.nanmax(np.concatenate([self.median_z, self.median_z_principal])))
         each = all(r.converged for r in runs)
-        self.converged = bool(each and worst < rhat_max)
+        self.converged = bool(each and worst < rhat_max and zmax < MEDIAN_Z_MAX)
         self.reason = (f"{len(runs)} independent runs: "
                        + ("each converged by the tau rule" if each else
                           "not every run converged by the tau rule (" + "; ".join(
                               r.reason for r in runs if not r.converged) + ")")
                        + f"; largest split-R-hat across runs {worst:.4f} "
-                       + ("<" if worst < rhat_max else ">=") + f" {rhat_max:g}")
+                       + ("<" if worst < rhat_max else ">=") + f" {rhat_max:g}"
+                       + f"; medians differ by up to {zmax:.1f} Monte-Carlo standard "
+                       + "errors " + ("<" if zmax < MEDIAN_Z_MAX else ">=")
+                       + f" {MEDIAN_Z_MAX:g}")
         self.chain = runs[0].chain
         self.tau = np.nanmax(np.stack([r.tau for r in runs]), axis=0)
         self.tau_principal = np.nanmax(np.stack([r.tau_principal for r in runs]), axis=0)
@@ -596,6 +604,8 @@ def _runs_summary(run, names) -> dict[str, Any]:
     return {"runs": len(run.runs),
             "rhat_across_runs": dict(zip(names, map(float, run.rhat), strict=True)),
             "rhat_across_runs_principal": [float(v) for v in run.rhat_principal],
+            "median_offset_se": dict(zip(names, map(float, run.median_z), strict=True)),
+            "median_offset_se_principal": [float(v) for v in run.median_z_principal],
             "run_converged": [bool(r.converged) for r in run.runs],
             "run_medians": run.medians, "run_steps": [int(r.chain.shape[0])
                                                       for r in run.runs]}

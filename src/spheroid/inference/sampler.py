@@ -402,6 +402,47 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
                       resumed_from=resumed_from)
 
 
+#: independent runs whose medians differ by more than this many Monte-Carlo standard
+#: errors (:func:`median_offsets`) are not converged
+MEDIAN_Z_MAX = 4.0
+
+
+def median_offsets(runs: list[SamplerRun], axes: np.ndarray | None = None) -> np.ndarray:
+    """Largest offset between the medians of independent runs, in units of their
+    Monte-Carlo standard errors, per coordinate (the parameters, or the columns of
+    ``axes``, e.g. :func:`principal_axes`): max over run pairs of
+    |m_i - m_j| / sqrt(se_i² + se_j²), with se = sqrt(π/2) s / sqrt(n_eff) the normal
+    approximation of a median's error, s the run's spread ((q84 - q16) / 2) and
+    n_eff = walkers × kept steps / τ, τ the run's largest (of its parameters and
+    principal coordinates).
+
+    Split-R̂ compares the offset with the posterior's width: two runs a fifth of a
+    standard deviation apart give R̂ ≈ 1.007, under 1.01. This compares it with the
+    error each run claims: a run that walks a long ridge slower than its τ says (the
+    paper's gel fit) claims a far smaller error than the offset between runs."""
+    meds, ses = [], []
+    for r in runs:
+        d = r.draws().reshape(-1, r.chain.shape[-1])
+        x = d if axes is None else d @ axes
+        q16, q50, q84 = np.quantile(x, [0.16, 0.5, 0.84], axis=0)
+        taus = [np.nanmax(r.tau)]
+        if r.tau_principal is not None and np.isfinite(r.tau_principal).any():
+            taus.append(np.nanmax(r.tau_principal))
+        tau = max(1.0, float(np.nanmax(taus)))
+        kept = max(1, r.chain.shape[0] - r.discard)
+        n_eff = max(1.0, r.chain.shape[1] * kept / tau)
+        meds.append(q50)
+        ses.append(math.sqrt(math.pi / 2) * 0.5 * (q84 - q16) / math.sqrt(n_eff))
+    z = np.zeros(len(meds[0]))
+    for i in range(len(runs)):
+        for j in range(i + 1, len(runs)):
+            se = np.hypot(ses[i], ses[j])
+            with np.errstate(invalid="ignore", divide="ignore"):
+                zij = np.where(se > 0, np.abs(meds[i] - meds[j]) / se, 0.0)
+            z = np.maximum(z, zij)
+    return z
+
+
 def split_rhat_across_runs(draws: list[np.ndarray], axes: np.ndarray | None = None
                            ) -> np.ndarray:
     """Rank-normalised split-R̂ (Vehtari et al. 2021, :func:`arviz.rhat`) with each
