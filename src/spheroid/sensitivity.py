@@ -100,6 +100,8 @@ SENSITIVITY_KEYS: dict[str, tuple[str, Any, str]] = {
                                       "interval"),
     "parameters": ("list", None, "the inputs (default: every free parameter of the first "
                                  "stage)"),
+    "solver": ("table", None, "SolverOptions of the runs replacing entries of the "
+                              "[inference] solver (default: the sampler's settings)"),
 }
 
 
@@ -231,6 +233,9 @@ def _settings(table: dict[str, Any] | None) -> dict[str, Any]:
     for k in ("level", "posterior_mass"):
         if not (isinstance(s[k], (int, float)) and 0 < s[k] < 1):
             raise ConfigError(f"[sensitivity] {k} must be in (0, 1), got {s[k]!r}")
+    if s["solver"] is not None and not isinstance(s["solver"], dict):
+        raise ConfigError(f"[sensitivity] solver must be a table of SolverOptions entries "
+                          f"(e.g. {{N = 25, dt_max = 0.2}}), got {s['solver']!r}")
     if s["over"] == "posterior" and not s["posterior"]:
         raise ConfigError("[sensitivity] over = 'posterior' needs posterior = "
                           "\"path/to/posterior.nc\" (from spheroid infer)")
@@ -278,7 +283,10 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
     t0 = time.perf_counter()
     s = _settings(dict(config.sensitivity, **{k: v for k, v in overrides.items()
                                               if v is not None}))
-    problem, _, _ = build_posterior(config, inference_settings(config.inference))
+    inference = dict(config.inference)
+    if s["solver"]:
+        inference["solver"] = {**inference.get("solver", {}), **s["solver"]}
+    problem, _, _ = build_posterior(config, inference_settings(inference))
     names = list(s["parameters"] or problem.names)
     for n in names:
         if n not in problem.names:
