@@ -100,3 +100,14 @@ def test_a_failed_curve_is_replaced_in_its_own_values_only():
     assert log[2, 1] == pytest.approx(math.log(1e-3 * 10.0))
     assert log[1, :2] == pytest.approx(np.log([10.0, 30.0]))
     assert log[1, 3] == pytest.approx(0.5 * (math.log(40.0) + math.log(60.0)))
+
+
+def test_bad_output_and_solver_settings_are_refused():
+    from spheroid import ConfigError
+    from spheroid.sensitivity import _settings
+
+    with pytest.raises(ConfigError, match="output must be 'log' or 'linear'"):
+        _settings({"output": "square"})
+    with pytest.raises(ConfigError, match="solver must be a table"):
+        _settings({"solver": 25})
+    assert _settings({"solver": {"N": 15}})["solver"] == {"N": 15}
