@@ -96,7 +96,7 @@ def test_a_candidate_may_measure_a_structure_observable():
     import numpy as np
 
     import spheroid as sp
-    from spheroid.design._observables import _observe
+    from spheroid.design._observables import observe
     from spheroid.observables import get_observable
 
     (c,) = candidates_from({"candidate": [{"load": {"kind": "free"},
@@ -108,10 +108,10 @@ def test_a_candidate_may_measure_a_structure_observable():
     par = sp.parameter_set("table1-incompressible").parameters
     sol = sp.simulate(par, sp.Free(), 150.0, 6.0, t_eval=list(e.times),
                       output_interval=None)
-    got = _observe(sol, e.observable, e.times, {"c_n": 0.6, "eta": 1.0})
+    got = observe(sol, e.observable, e.times, {"c_n": 0.6, "eta": 1.0})
     want = get_observable("necrotic_fraction").evaluate(sol, e.times, {"c_n": 0.6})
     np.testing.assert_array_equal(got, want)
-    assert not np.array_equal(got, _observe(sol, e.observable, e.times, {}))  # c_n used
-    np.testing.assert_allclose(_observe(sol, "radius", e.times), sol.radius_at(e.times))
+    assert not np.array_equal(got, observe(sol, e.observable, e.times, {}))  # c_n used
+    np.testing.assert_allclose(observe(sol, "radius", e.times), sol.radius_at(e.times))
     with pytest.raises(ConfigError, match="not available.*necrotic_fraction"):
-        _observe(sol, "necrosis", e.times)
+        observe(sol, "necrosis", e.times)

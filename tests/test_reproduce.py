@@ -26,7 +26,6 @@ from spheroid.cli import main
 from spheroid.errors import ParameterError
 from spheroid.studies import (
     case_study,
-    compressible_available,
     paper_base,
     paper_study,
     parameter_study,
@@ -34,8 +33,6 @@ from spheroid.studies import (
 )
 
 OPT = quick_options().replace(backend="numpy")
-needs_compressible = pytest.mark.skipif(not compressible_available(),
-                                        reason="compressible model not available yet")
 
 
 def _study(name, case, values, model="incompressible", t_end=100.0):
@@ -204,14 +201,12 @@ def test_uptake_inhibits_and_diffusion_promotes_growth():
     assert L["R"].isel(time=-1, value=1) > L["R"].isel(time=-1, value=0)
 
 
-@needs_compressible
 def test_compressible_J_e_stretched_core_compressed_rim_in_free_growth():
     ds = _study("beta", "free", (0.0,), model="compressible", t_end=30.0)
     J = ds["J_e"].isel(value=0, profile_time=-1).values
     assert J[0] > 1 > J[-1]
 
 
-@needs_compressible
 def test_compressible_smaller_K_gives_larger_tumours():
     for case in ("gel-0.7%", "5000Pa"):
         ds = _study("K", case, (5.0, 30.0), model="compressible", t_end=60.0)

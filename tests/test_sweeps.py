@@ -209,9 +209,9 @@ def test_resume_refuses_a_different_sweep(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="config differ"):
         run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
                   progress=False, config={"a": 2})
-    import spheroid
+    import spheroid.version
 
-    monkeypatch.setattr(spheroid, "__version__", "99.0")
+    monkeypatch.setattr(spheroid.version, "__version__", "99.0")
     with pytest.raises(ConfigError, match="made by spheroid [0-9.]+, this is 99.0"):
         run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
                   progress=False, config={"a": 1})

@@ -11,12 +11,12 @@ Sign convention: the load's traction F_ext is compressive, σ_rr(R) = −F_ext.
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
 import importlib
 import sys
 import types
 from typing import TYPE_CHECKING
+
+from .version import __version__
 
 #: public name -> submodule that defines it. Submodules are imported on first use, so
 #: ``import spheroid`` (and ``spheroid --version``) does not pay for xarray, SciPy,

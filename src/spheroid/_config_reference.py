@@ -77,10 +77,8 @@ def _keys(module: ModuleType, table: str, names) -> dict[str, Key]:
 
 def _growth_law_tables(reader: str) -> list[Table]:
     """One table per registered growth law: its own parameters (``[growth]`` keys)."""
-    try:
-        from .growth import growth_law, growth_laws
-    except ImportError:
-        return []
+    from .growth import growth_law, growth_laws
+
     tables = []
     for name in growth_laws():
         law = growth_law(name)

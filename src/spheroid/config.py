@@ -51,8 +51,10 @@ from pathlib import Path
 from typing import Any
 
 from ._schema import REQUIRED, Key
+from ._schema import only as _only
+from ._schema import unknown_message as _unknown_message
 from .errors import ConfigError, ParameterError, SpheroidWarning
-from .parameters import Parameters, _unknown_message, parameter_set
+from .parameters import Parameters, parameter_set
 from .runner import varying_names
 from .scenarios import Free, Gel, LoadLike, Pressure, Protocol
 from .solvers.options import SolverOptions
@@ -646,12 +648,6 @@ def _table(raw: dict[str, Any], name: str, *, required: bool) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise ConfigError(f"[{name}] must be a table, got {value!r}")
     return value
-
-
-def _only(table: dict[str, Any], allowed: tuple[str, ...], where: str) -> None:
-    for key in table:
-        if key not in allowed:
-            raise ConfigError(_unknown_message(f"key in {where}", key, list(allowed)))
 
 
 #: no number of a run configuration is larger in magnitude (in the package's units:

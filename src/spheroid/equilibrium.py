@@ -68,19 +68,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit as _njit  # one shot ~100x faster; the Python kernel is the reference
 
 from . import constitutive as cm
 from .errors import ParameterError
 from .parameters import Parameters
 from .scenarios import Free, Gel, Pressure
-
-try:  # Numba makes one shot ~100x faster; the pure-Python kernel is the reference.
-    from numba import njit as _njit
-except ImportError:  # pragma: no cover - numba is a dependency
-    def _njit(*args, **kwargs):
-        def wrap(f):
-            return f
-        return wrap
 
 __all__ = [
     "ROOT_CHOICES",

@@ -7,11 +7,11 @@ of its boundary value c₀ (so c₀ = 1).
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+from ._schema import unknown_message
 from .errors import ParameterError
 from .scenarios import Free, Gel, Load, Pressure
 
@@ -105,7 +105,7 @@ class Parameters:
         changes = _L_to_D(changes)
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
-            raise ParameterError(_unknown_message("parameter", sorted(unknown)[0],
+            raise ParameterError(unknown_message("parameter", sorted(unknown)[0],
                                                   [f.name for f in fields(self)] + ["L"]))
         return replace(self, **changes)
 
@@ -120,7 +120,7 @@ class Parameters:
         names = [f.name for f in fields(cls)]
         for key in values:
             if key not in names and key != "L":
-                raise ParameterError(_unknown_message("parameter", key, names + ["L"]))
+                raise ParameterError(unknown_message("parameter", key, names + ["L"]))
         values = _L_to_D(values)
         missing = [n for n in ("eta", "k", "gamma_c", "D") if n not in values]
         if missing:
@@ -164,13 +164,6 @@ def _check_number(name: str, value: Any, meta: dict[str, Any]) -> None:
         )
 
 
-def _unknown_message(kind: str, name: str, valid: list[str]) -> str:
-    close = [v for v in valid if v.lower() == name.lower()]
-    close += [c for c in difflib.get_close_matches(name, valid, n=3) if c not in close]
-    hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
-    return f"unknown {kind} {name!r}{hint} Valid: {', '.join(valid)}"
-
-
 @dataclass(frozen=True)
 class ParameterSet:
     """A named, cited parameter set with the loads of each experimental condition.
@@ -201,7 +194,7 @@ class ParameterSet:
             return self.loads[condition]
         except KeyError:
             raise ParameterError(
-                _unknown_message(f"condition of parameter set {self.name!r}", condition,
+                unknown_message(f"condition of parameter set {self.name!r}", condition,
                                  list(self.loads))
             ) from None
 
@@ -264,4 +257,4 @@ def parameter_set(name: str) -> ParameterSet:
     try:
         return _SETS[name]
     except KeyError:
-        raise ParameterError(_unknown_message("parameter set", name, list(_SETS))) from None
+        raise ParameterError(unknown_message("parameter set", name, list(_SETS))) from None

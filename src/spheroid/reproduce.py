@@ -12,11 +12,8 @@ processes (default: all cores). ``quick=True`` uses N = 24, a 0.1-day time-step 
 fewer sweep values (:data:`spheroid.studies.PAPER_SWEEPS`); the full run (N = 100) is the
 reference.
 
-Parts that depend on modules not (yet) present are skipped with a note in the index:
-compressible curves need :mod:`spheroid.solvers.compressible`, Figure 8 needs
-:mod:`spheroid.phase`, data points need :mod:`spheroid.data`, Table 3 needs
-:mod:`spheroid.fitting`, Figures S1/S2 (violin plots of fit ensembles) need the fitting
-module's ensembles.
+Figures S1/S2 (violin plots of fit ensembles) need the fitting module's ensembles; when
+they are missing, the figure is skipped with a note in the index.
 """
 
 from __future__ import annotations
@@ -32,19 +29,18 @@ from typing import Any
 
 import xarray as xr
 
-from . import __version__
 from .errors import ParameterError
 from .parameters import parameter_set
 from .scenarios import Protocol
 from .studies import (
     Plan,
     case_study,
-    compressible_available,
     full_options,
     paper_base,
     paper_study,
     quick_options,
 )
+from .version import __version__
 
 __all__ = ["reproduce", "FIGURES", "figure_names", "CAPTIONS", "FigureSpec",
            "FIGURE_SPECS", "register_figure", "Missing", "Inputs"]
@@ -138,7 +134,6 @@ CAPTIONS: dict[str, str] = {
 @dataclass
 class Context:
     quick: bool
-    compressible: bool
     notes: list[str] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
     _curves: dict | None = None
@@ -149,18 +144,14 @@ class Context:
 
     @property
     def models(self) -> tuple[str, ...]:
-        return MODELS if self.compressible else ("incompressible",)
+        return MODELS
 
     def curves(self) -> dict[str, Any]:
-        """Measured curves keyed ``"A:free"`` etc. (empty without :mod:`spheroid.data`)."""
+        """Measured curves keyed ``"A:free"`` etc."""
         if self._curves is None:
+            from .data import load_dataset
+
             self._curves = {}
-            try:
-                from .data import load_dataset
-            except ImportError:
-                self.notes.append("spheroid.data is not available: no measured data points "
-                                  "in Figures 2 and 5")
-                return self._curves
             for panel, name in (("A", "helmlinger1997-fig1a"), ("B", "helmlinger1997-fig1b"),
                                 ("C", "montel2011-fig1b")):
                 for curve in load_dataset(name):
@@ -295,11 +286,8 @@ class FigureSpec:
         once (and cached in ``OUT/data/``).
     draw : callable ``Inputs -> (Figure or None, Dataset or None)``
         Draws the figure (and writes any extra files, listed in ``entry["files"]``);
-        returns the figure and the data behind it. Raises :class:`Missing` when a module
+        returns the figure and the data behind it. Raises :class:`Missing` when data
         it needs is not available.
-    compressible : bool
-        Whether its curves include the compressible model (a note says so when that
-        model is unavailable).
     needs_curves : bool
         Whether it uses the measured data.
     """
@@ -310,7 +298,6 @@ class FigureSpec:
     citation: str
     plan: Callable[[Context], dict[str, Plan]]
     draw: Callable[[Inputs], tuple[Any, Any]]
-    compressible: bool = True
     needs_curves: bool = False
 
 
@@ -371,9 +358,6 @@ def _study_draw(fig: str, param: str, with_base: bool = False):
 
         ds = _combine_study({cm: inp.datasets[key] for cm, key in
                              _study_keys(param, inp.ctx).items()}, param)
-        if ds.sizes.get("run", 0) == 0:
-            raise Missing("the compressible model is not available (K is swept only in "
-                          "the compressible model)")
         if with_base:
             return getattr(pp, fig)(ds, reference=inp.datasets["base100"]), ds
         return getattr(pp, fig)(ds), ds
@@ -462,12 +446,11 @@ def _register_paper_figures() -> None:
             kw = dict(plan=lambda ctx: {"fig5": _fig5_cases(ctx)}, draw=_draw_fig5,
                       needs_curves=True)
         elif name == "fig8":
-            kw = dict(plan=_no_plan, draw=_draw_fig8, compressible=False)
+            kw = dict(plan=_no_plan, draw=_draw_fig8)
         elif name == "table3":
-            kw = dict(plan=_fig2_plan, draw=_draw_table3, compressible=False,
-                      needs_curves=True)
+            kw = dict(plan=_fig2_plan, draw=_draw_table3, needs_curves=True)
         else:  # figS1, figS2
-            kw = dict(plan=_no_plan, draw=_draw_violins(name), compressible=False)
+            kw = dict(plan=_no_plan, draw=_draw_violins(name))
         register_figure(FigureSpec(name=name, description=description,
                                    caption=CAPTIONS[name], citation=_cite(where), **kw))
 
@@ -542,11 +525,7 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
     datadir.mkdir(parents=True, exist_ok=True)
     log = _Log(progress)
     t_start = time.perf_counter()
-    ctx = Context(quick=quick, compressible=compressible_available())
-    if not ctx.compressible:
-        ctx.notes.append("spheroid.solvers.compressible is not available: compressible "
-                         "(dashed) curves are skipped")
-        log("note: the compressible model is not available; dashed curves are skipped")
+    ctx = Context(quick=quick)
 
     # 1. the datasets every requested figure needs (a shared key is computed once)
     plans: dict[str, Plan] = {}
@@ -591,8 +570,6 @@ def reproduce(out: str | Path, *, only: Sequence[str] | None = None, quick: bool
         entry: dict[str, Any] = {"description": spec.description, "caption": spec.caption,
                                  "citation": spec.citation, "files": [], "notes": []}
         index["figures"][fig] = entry
-        if not ctx.compressible and spec.compressible:
-            entry["notes"].append("incompressible only (compressible model not available)")
         inputs = Inputs(datasets=datasets, curves=curves, ctx=ctx, out=out, entry=entry,
                         quick=quick, workers=workers, log=log)
         try:
@@ -645,7 +622,7 @@ def _merge_previous_index(out: Path, index: dict) -> None:
 
 
 class Missing(Exception):
-    """A figure cannot be made because a module or data it needs is not available."""
+    """A figure cannot be made because data it needs (a bundled fit) is not available."""
 
 
 def _command(out, only, quick) -> str:
@@ -699,8 +676,6 @@ def _table3(fig2: xr.Dataset, curves: dict, out: Path, entry) -> xr.Dataset:
 
     from .fitting import aicc, relative_error, sum_of_squares
 
-    if not curves:
-        raise Missing("spheroid.data is not available (no data to score against)")
     rows = []
     for exp, (panel, conds) in TABLE3_GROUPS.items():
         for model in sorted({str(c).rsplit("/", 1)[1] for c in fig2["case"].values}):

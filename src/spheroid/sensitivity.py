@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from ._schema import only
 from .errors import ConfigError
 from .status import OK_STATUSES
 
@@ -184,12 +185,7 @@ def morris_screening(fn, names, bounds, *, trajectories: int = 20, levels: int =
 # --------------------------------------------------------------------------- the command
 def _settings(table: dict[str, Any] | None) -> dict[str, Any]:
     t = dict(table or {})
-    for k in t:
-        if k not in SENSITIVITY_KEYS:
-            from .parameters import _unknown_message
-
-            raise ConfigError(_unknown_message("key in [sensitivity]", k,
-                                               list(SENSITIVITY_KEYS)))
+    only(t, SENSITIVITY_KEYS, "[sensitivity]")
     s = {k: v[1] for k, v in SENSITIVITY_KEYS.items()}
     s.update(t)
     if s["method"] not in ("sobol", "morris"):
@@ -323,7 +319,7 @@ class _TargetTask:
         return {"fingerprint": self.inner.problem.fingerprint()}
 
     def __call__(self, point):
-        from .design._observables import _observe
+        from .design._observables import observe
         from .simulate import simulate
 
         p = self.inner.problem
@@ -342,7 +338,7 @@ class _TargetTask:
                         "Y": Y}
             if sol.status not in OK_STATUSES:
                 return {"status": sol.status, "message": sol.message, "Y": Y}
-            Y[start:start + n] = _observe(sol, e.observable, e.times, values)
+            Y[start:start + n] = observe(sol, e.observable, e.times, values)
             start += n
         return {"status": "success", "message": "", "Y": Y}
 
@@ -390,11 +386,11 @@ def _summary(config, s, names, logs, bounds, box, labels, res, n_runs, n_failed,
 def _write(out: Path, summary, res, names, labels, figures: bool, s) -> None:
     import xarray as xr
 
-    from .inference.run import _finite
+    from .fitting.summaries import finite
 
     with tempfile.TemporaryDirectory(dir=out, prefix=".sensitivity.") as tmp:
         tmpd = Path(tmp)
-        (tmpd / "sensitivity.json").write_text(json.dumps(_finite(summary), indent=2,
+        (tmpd / "sensitivity.json").write_text(json.dumps(finite(summary), indent=2,
                                                           allow_nan=False) + "\n")
         ds = xr.Dataset({k: (("obs", "parameter"), v) for k, v in res.items()},
                         coords={"parameter": names, "obs": np.arange(len(labels)),

@@ -20,14 +20,6 @@ __all__ = ["simulate", "MODELS", "make_model"]
 MODELS = ("incompressible", "compressible")
 
 
-def _have_numba() -> bool:
-    try:
-        import numba  # noqa: F401
-    except ImportError:  # pragma: no cover - numba is a dependency; be lenient anyway
-        return False
-    return True
-
-
 def resolve_growth(growth: str | GrowthLaw, growth_parameters, model: str):
     """(law, theta) of ``growth`` for ``model``: the law looked up and checked against the
     model, its parameters validated (defaults for the omitted ones)."""
@@ -58,7 +50,7 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
             raise ParameterError(
                 f"parameter 'K' (bulk modulus) = {parameters.K} is only used by the "
                 "compressible model; remove it or choose model='compressible'")
-        if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
+        if options.backend in ("numba", "auto"):
             from .solvers.fast import FastIncompressibleModel
             return FastIncompressibleModel(parameters, options.N, law, theta)
         from .solvers.incompressible import IncompressibleModel
@@ -70,7 +62,7 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
         if options.mechanics == "quasistatic":  # compiled kernels only
             from .solvers.quasistatic import QuasiStaticCompressibleModel
             return QuasiStaticCompressibleModel(parameters, options.N, options, law, theta)
-        if options.backend == "numba" or (options.backend == "auto" and _have_numba()):
+        if options.backend in ("numba", "auto"):
             from .solvers.fast_compressible import FastCompressibleModel
             return FastCompressibleModel(parameters, options.N, options, law, theta)
         from .solvers.compressible import CompressibleModel

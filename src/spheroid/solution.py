@@ -263,8 +263,8 @@ class Solution:
         """Convert to an :class:`xarray.Dataset` (dims ``time``, ``xi``)."""
         import xarray as xr
 
-        from . import __version__
         from .units import STRESS_UNIT_NOTE
+        from .version import __version__
 
         data_vars = {
             "R": (("time",), self.R, {"long_name": "tumour radius", "units": "um"}),

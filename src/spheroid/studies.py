@@ -37,7 +37,7 @@ from .solvers.options import SolverOptions
 
 __all__ = ["parameter_study", "paper_study", "case_study", "CaseSpec", "PAPER_CASES",
            "PAPER_SWEEPS", "STUDY_PARAMETERS", "LOAD_PARAMETERS", "paper_base",
-           "compressible_available", "Plan", "DEFAULT_FIELDS", "quick_options", "full_options"]
+           "Plan", "DEFAULT_FIELDS", "quick_options", "full_options"]
 
 #: Parameters fields that can be swept (the fields of Parameters, and L = sqrt(D))
 STUDY_PARAMETERS = varying_names()["parameters"]
@@ -82,15 +82,6 @@ def full_options() -> SolverOptions:
 def quick_options() -> SolverOptions:
     """Solver options of ``--quick``: N = 24 (time step as in the full run)."""
     return SolverOptions(N=24)
-
-
-def compressible_available() -> bool:
-    """True once the compressible solver (``spheroid.solvers.compressible``) exists."""
-    try:
-        import spheroid.solvers.compressible  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def paper_base(case: str, model: str) -> tuple[Parameters, LoadLike, float]:

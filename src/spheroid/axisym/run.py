@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
 from ..errors import ConfigError, ParameterError
 from ..scenarios import Free, Gel, Pressure
+from ..version import __version__
 
 __all__ = ["run_config", "model_from_config", "write_outputs"]
 

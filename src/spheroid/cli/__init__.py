@@ -29,8 +29,8 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .. import __version__
 from ..errors import SpheroidError, SpheroidWarning
+from ..version import __version__
 
 if TYPE_CHECKING:
     from ..config import RunConfig
@@ -306,10 +306,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
     if args.name is None:
         _info_overview()
         return 0
+    from .._schema import unknown_message
     from ..config import bundled_configs
     from ..data import dataset_info, list_datasets
     from ..errors import ConfigError
-    from ..parameters import _unknown_message, parameter_sets
+    from ..parameters import parameter_sets
 
     name = args.name
     if name in parameter_sets():
@@ -345,8 +346,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
             return 0
     known = parameter_sets() + list_datasets() + growth_laws() + [
         n for c in bundled_configs().values() for n in c]
-    raise ConfigError(_unknown_message("parameter set, dataset, growth law or bundled "
-                                       "config", name, known))
+    raise ConfigError(unknown_message("parameter set, dataset, growth law or bundled "
+                                      "config", name, known))
 
 
 def build_parser() -> argparse.ArgumentParser:

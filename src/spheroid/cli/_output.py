@@ -151,7 +151,7 @@ def folder_kind(path: str | Path) -> str | None:
 def write_marker(path: str | Path, kind: str, fingerprint: dict | None = None) -> None:
     """Write the ``.spheroid`` marker of a ``kind`` folder (with the configuration's
     ``fingerprint`` when given)."""
-    from .. import __version__
+    from ..version import __version__
 
     record = {"kind": kind, "spheroid_version": __version__}
     if fingerprint is not None:

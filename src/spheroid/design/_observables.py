@@ -1,6 +1,6 @@
 """Observables of a simulated experiment, through one private helper.
 
-:func:`_observe` maps ``(solution, observable name, times, values) -> values``: the
+:func:`observe` maps ``(solution, observable name, times, values) -> values``: the
 radius from the per-step trace (``Solution.radius_at``), every other observable of
 :mod:`spheroid.observables` (inhibited / necrotic radius and fraction, profile values)
 through ``get_observable(name).evaluate`` with its observation parameters (e.g. the
@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import ConfigError, ParameterError
 from ..status import OK_STATUSES
 
-__all__ = ["Experiment", "ExperimentTask"]
+__all__ = ["Experiment", "ExperimentTask", "observe", "run_points"]
 
 
 
@@ -42,7 +42,7 @@ LOAD_KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",)}
 SWITCH_KEYS = ("release", "apply")
 
 
-def _observe(solution, name: str, times, values: Mapping[str, float] | None = None
+def observe(solution, name: str, times, values: Mapping[str, float] | None = None
              ) -> np.ndarray:
     """Values of observable ``name`` of ``solution`` at ``times`` [day] (NaN where the
     run failed before; the radius is 0 after the tumour vanished); ``values`` holds the
@@ -216,7 +216,7 @@ class ExperimentTask:
                 if sol.status not in OK_STATUSES:
                     status, message = sol.status, f"{e.describe()}: {sol.message}"
                     break
-                Y[start:start + n] = _observe(sol, e.observable, e.times, values)
+                Y[start:start + n] = observe(sol, e.observable, e.times, values)
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 status, message = "error", f"{e.describe()}: {type(exc).__name__}: {exc}"
                 break

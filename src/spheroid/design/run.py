@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from .._schema import only
 from ..errors import ConfigError
 from ._observables import Experiment, ExperimentTask, run_points
 from .eig import NOISE_KINDS, information_gain, loglik_matrix, synthetic_data
@@ -168,11 +169,7 @@ def _first(*values):
 
 
 def _settings(table: dict[str, Any]) -> dict[str, Any]:
-    for k in table:
-        if k not in DESIGN_KEYS:
-            from ..parameters import _unknown_message
-
-            raise ConfigError(_unknown_message("key in [design]", k, list(DESIGN_KEYS)))
+    only(table, DESIGN_KEYS, "[design]")
     s = {k: v[1] for k, v in DESIGN_KEYS.items()}
     s.update(table)
     for k, lo in (("draws", 10), ("seed", 0), ("batch", 0)):
@@ -379,7 +376,7 @@ def _greedy(cands, Ls, order, U_int, size, interest) -> dict[str, Any]:
 def _write(out: Path, summary, results, cands, figures: bool, order) -> None:
     import xarray as xr
 
-    from ..inference.run import _finite
+    from ..fitting.summaries import finite
 
     nd = max(len(c.experiment.times) for c in cands)
 
@@ -391,7 +388,7 @@ def _write(out: Path, summary, results, cands, figures: bool, order) -> None:
 
     with tempfile.TemporaryDirectory(dir=out, prefix=".design.") as tmp:
         tmpd = Path(tmp)
-        (tmpd / "design.json").write_text(json.dumps(_finite(summary), indent=2,
+        (tmpd / "design.json").write_text(json.dumps(finite(summary), indent=2,
                                                      allow_nan=False) + "\n")
         days = np.full((len(cands), nd), np.nan)
         for i, c in enumerate(cands):

@@ -63,10 +63,13 @@ from pathlib import Path
 from typing import Any
 
 from .._schema import REQUIRED, Key
+from .._schema import number as _num
+from .._schema import only as _only
+from .._schema import unknown_message as _unknown_message
 from ..config import read_toml
 from ..data import load_csv, load_dataset
 from ..errors import ConfigError, DataError, ParameterError, SpheroidWarning
-from ..parameters import _unknown_message, parameter_set
+from ..parameters import parameter_set
 from ..solvers.options import SolverOptions
 from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
 
@@ -302,16 +305,6 @@ class FitConfig:
         return growth_law(self.growth)
 
 
-def __getattr__(name: str):
-    """``_INFERENCE_KEYS``: the ``[inference]`` keys, declared in
-    :mod:`spheroid.inference.settings` (imported on use: that package imports this one)."""
-    if name == "_INFERENCE_KEYS":
-        from ..inference.settings import INFERENCE_KEYS
-
-        return INFERENCE_KEYS
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def print_data_report(config: FitConfig, file=None) -> None:
     """One line per dropped-row reason of the structure data of ``config`` (stderr)."""
     import sys
@@ -336,35 +329,6 @@ def paper_fit_path(name: str) -> Path:
     return Path(str(resources.files("spheroid") / "configs" / "fit" / f"{name}.toml"))
 
 
-def _only(table: dict, allowed, where: str) -> None:
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table, got {table!r}")
-    for key in table:
-        if key not in allowed:
-            raise ConfigError(_unknown_message(f"key in {where}", key, list(allowed)))
-
-
-def _num(v, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(f"{where} must be a number, got {v!r}")
-    return float(v)
-
-
-def _default_backend(model: str) -> str:
-    """The compiled fast path of ``model`` when Numba is installed, else numpy.
-
-    Both models have one (:mod:`spheroid.solvers.fast`, :mod:`spheroid.solvers.fast_compressible`);
-    each agrees with the NumPy reference loop to round-off, also in the stiff corners of
-    the bundled fit boxes (large ηK), where it is 20-50x faster.
-    """
-    try:
-        if model == "compressible":
-            from ..solvers import fast_compressible  # noqa: F401
-        else:
-            from ..solvers import fast  # noqa: F401
-    except ImportError:
-        return "numpy"
-    return "numba"
 
 
 def _free(name: str, table: dict, where: str) -> FreeParameter:
@@ -622,7 +586,10 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
         put(k, v)
     solver = dict(DEFAULT_SOLVER, **raw.get("solver", {}))
     if "backend" not in solver:
-        solver["backend"] = _default_backend(model)
+        # the compiled path of either model agrees with the NumPy reference loop to
+        # round-off, also in the stiff corners of the bundled boxes (large ηK), and is
+        # 20-50x faster there
+        solver["backend"] = "numba"
     names = [f.name for f in fields(SolverOptions)]
     _only(solver, names, "[solver]")
     try:

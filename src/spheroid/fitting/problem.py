@@ -485,7 +485,7 @@ class FitProblem:
     def fingerprint(self) -> str:
         """Hash of everything that determines the result of a point (for the cache):
         package version, model, objective, parameters, solver options and data."""
-        from .. import __version__
+        from ..version import __version__
 
         desc = {
             "version": __version__, "model": self.model, "objective": self.objective,

@@ -34,13 +34,14 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
 from ..solvers.options import SolverOptions
+from ..version import __version__
 from .config import FitConfig
 from .objective import aicc, aicc_paper_printed
 from .problem import FitProblem, Target, evaluate_point
-from .search import Evaluator, de_search, grid_search, multistart_search
-from .stages import check_model, init_points, stage_problem
+from .search import Evaluator
+from .stages import run_search, stage_problem
+from .summaries import json_default
 
 __all__ = ["run_fit", "stage_problem", "near_optimal", "bands", "bound_warnings",
            "BOUND_TOLERANCE", "SEARCH_SPREAD_NOTE"]
@@ -85,17 +86,6 @@ def bands(records: list[dict], n_curves: int) -> list[tuple[np.ndarray, np.ndarr
         arr = np.array([r["R_dense"][i] for r in records if r.get("R_dense")])
         out.append((arr.min(axis=0), arr.max(axis=0)))
     return out
-
-
-def _run_search(ev: Evaluator, search: dict[str, Any]):
-    opts = {k: v for k, v in search.items() if k != "method"}
-    if opts.get("init") is not None:
-        opts["init"] = init_points(ev.problem, opts["init"])
-    if search["method"] == "grid":
-        return grid_search(ev, **opts)
-    if search["method"] == "multistart":
-        return multistart_search(ev, **opts)
-    return de_search(ev, **opts)
 
 
 def _curve_errors(problem: FitProblem, rec: dict) -> list[dict[str, Any]]:
@@ -168,7 +158,6 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "runs").mkdir(exist_ok=True)
-    check_model(config.model)
     if progress:
         from .config import print_data_report
 
@@ -182,7 +171,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
         problem = stage_problem(config, stage, carried)
         with Evaluator(problem, cache, workers=workers, executor=executor,
                        progress=progress, label=f"{config.name}:{stage.name}") as ev:
-            res = _run_search(ev, stage.search)
+            res = run_search(ev, stage.search)
             records = ev.records()
         best = res["best"]
         values = problem.values(best["x"])
@@ -305,15 +294,6 @@ def _origin(config: FitConfig) -> str:
         for t in s.targets:
             return t.release_origin
     return "experiment"
-
-
-def json_default(o):
-    """``json.dumps`` default for NumPy scalars and arrays (and anything else as text)."""
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 def _safe(name: str) -> str:

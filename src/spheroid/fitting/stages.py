@@ -1,16 +1,22 @@
-"""The fit problem of one stage of a fit configuration, and the search seeds it is given.
+"""One stage of a fit configuration: its fit problem, the search seeds it is given, and
+the search it asks for.
 
-The layer below the searches (:mod:`spheroid.fitting.run`) and the profile likelihoods
-(:mod:`spheroid.inference.profile`), which both build their problems here.
+Above the evaluator and the searches (:mod:`spheroid.fitting.search`), below the fit
+driver (:mod:`spheroid.fitting.run`), the profile likelihoods
+(:mod:`spheroid.inference.profile`) and the initial fit of ``spheroid infer``, which all
+build their problems and run their searches here.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from ..errors import ConfigError
 from .config import FitConfig, StageConfig
 from .problem import TUMOUR_PARAMETERS, FitProblem
+from .search import Evaluator, de_search, grid_search, multistart_search
 
-__all__ = ["stage_problem", "init_points", "check_model"]
+__all__ = ["stage_problem", "init_points", "run_search"]
 
 
 def stage_problem(config: FitConfig, stage: StageConfig,
@@ -38,17 +44,6 @@ def stage_problem(config: FitConfig, stage: StageConfig,
                       growth=config.growth)
 
 
-def check_model(model: str) -> None:
-    """Refuse a model this installation cannot run."""
-    if model == "compressible":
-        try:
-            from ..solvers import compressible  # noqa: F401
-        except ImportError:
-            raise ConfigError("model = 'compressible' is not available in this "
-                              "installation (spheroid.solvers.compressible is missing)") \
-                from None
-
-
 def init_points(problem: FitProblem, init) -> list[list[float]]:
     """Seed points given as tables {name: value}; missing names take the middle of the
     bounds (in the search coordinate)."""
@@ -65,3 +60,15 @@ def init_points(problem: FitProblem, init) -> list[list[float]]:
                 x.append(p.from_unit(0.5 * (lo + hi)))
         pts.append(x)
     return pts
+
+
+def run_search(ev: Evaluator, search: dict[str, Any]):
+    """Run the search a stage's ``[stage.search]`` table asks for on ``ev``."""
+    opts = {k: v for k, v in search.items() if k != "method"}
+    if opts.get("init") is not None:
+        opts["init"] = init_points(ev.problem, opts["init"])
+    if search["method"] == "grid":
+        return grid_search(ev, **opts)
+    if search["method"] == "multistart":
+        return multistart_search(ev, **opts)
+    return de_search(ev, **opts)

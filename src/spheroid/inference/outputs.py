@@ -129,7 +129,7 @@ def predictive_figure(problem, R_dense, t_dense, R_rep, title: str = ""):
     per distinct time when a curve has replicates)."""
     import matplotlib.pyplot as plt
 
-    from ..plotting.fit import _data, _ylabel
+    from ..plotting.fit import observable_label, plot_data
 
     targets = list(problem.targets)
     obs = list(dict.fromkeys(t.observable for t in targets))
@@ -159,11 +159,11 @@ def predictive_figure(problem, R_dense, t_dense, R_rep, title: str = ""):
             tu, first = np.unique(c.t, return_index=True)
             ax.vlines(tu, qr[0][first], qr[1][first], color="C1", lw=1,
                       linestyles="dashed", label="90 % predictive (with noise)")
-            _data(ax, t, c, "k", "data")
+            plot_data(ax, t, c, "k", "data")
             ax.set_title(f"{c.condition}: {t.observable}", fontsize=9)
             ax.set_xlabel("t [day]")
             if col == 0:
-                ax.set_ylabel(_ylabel(t.observable))
+                ax.set_ylabel(observable_label(t.observable))
             if r == 0 and col == 0:
                 ax.legend(fontsize=6, loc="upper left")
     if title:

@@ -38,12 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from .. import __version__
 from ..errors import ConfigError
 from ..fitting.config import FitConfig
 from ..fitting.objective import aicc
-from ..fitting.run import json_default
 from ..fitting.search import Evaluator
+from ..fitting.summaries import finite, json_default
+from ..version import __version__
 from .likelihood import NoiseModel, half_widths
 from .outputs import corner_figure, inference_data, parameter_summary, predictive_figure
 from .priors import model_prior, noise_prior
@@ -64,9 +64,8 @@ RUN_CHECKPOINT_GLOB = "checkpoint-run*"
 def build_posterior(config: FitConfig, settings: InferenceSettings):
     """The first stage's problem, its noise model and the priors of every sampled
     parameter: ``(problem, noise, priors)``."""
-    from ..fitting.stages import check_model, stage_problem
+    from ..fitting.stages import stage_problem
 
-    check_model(config.model)
     problem = stage_problem(config, config.stages[0], {})
     if settings.solver:
         from dataclasses import fields, replace
@@ -186,20 +185,17 @@ def _profile_hook(problem, out: Path, best_x, *, noise: str, workers: int,
                               cache_path=out / "profile_evaluations.jsonl",
                               progress=progress)
     d = prof.to_dict()
-    (out / "profile.json").write_text(json.dumps(_finite(d), indent=2, default=json_default,
+    (out / "profile.json").write_text(json.dumps(finite(d), indent=2, default=json_default,
                                                  allow_nan=False) + "\n")
-    try:
-        import matplotlib
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
 
-        from ..plotting.profile import plot_profiles_likelihood
+    from ..plotting.profile import plot_profiles_likelihood
 
-        fig = plot_profiles_likelihood(prof)
-        fig.savefig(out / "profile.png", dpi=100)
-        plt.close(fig)
-    except ImportError:  # pragma: no cover - plotting is a core dependency
-        pass
+    fig = plot_profiles_likelihood(prof)
+    fig.savefig(out / "profile.png", dpi=100)
+    plt.close(fig)
     return {nm: d["parameters"][nm] for nm in problem.names if nm in d["parameters"]}
 
 
@@ -220,9 +216,9 @@ def _sample_emcee(problem, noise, priors, settings, out, executor, n_workers, wa
                    executor=executor, progress=progress,
                    label=f"{config.name}:initial fit") as ev_fit:
         if settings.init == "fit":
-            from ..fitting.run import _run_search
+            from ..fitting.stages import run_search
 
-            res = _run_search(ev_fit, config.stages[0].search)
+            res = run_search(ev_fit, config.stages[0].search)
             centre_x, centre_rec = res["x"], res["best"]
             fit_records = [r for r in ev_fit.records() if math.isfinite(r["ERR"])]
         n_fit = ev_fit.n_evaluations
@@ -601,24 +597,13 @@ def _runs_summary(run, names) -> dict[str, Any]:
                                                       for r in run.runs]}
 
 
-def _finite(o):
-    """The same structure with non-finite floats as None (JSON has no inf/NaN)."""
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_finite(v) for v in o]
-    if isinstance(o, (float, np.floating)):
-        return float(o) if math.isfinite(o) else None
-    return o
-
-
 def _write(out: Path, idata, summary, problem, logpost, priors, U, R_dense, t_dense, R_rep,
            figures: bool, config) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         tmpd = Path(tmp)
         idata.to_netcdf(str(tmpd / "posterior.nc"))
-        text = json.dumps(_finite(summary), indent=2, default=json_default, allow_nan=False)
+        text = json.dumps(finite(summary), indent=2, default=json_default, allow_nan=False)
         (tmpd / "summary.json").write_text(text + "\n")
         if figures:
             import matplotlib

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from .._schema import only
 from ..errors import ConfigError
 from .likelihood import NOISE_MODELS
 
@@ -155,11 +156,7 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
     table.update({k: v for k, v in override.items() if v is not None})
     if not isinstance(table, dict):
         raise ConfigError("[inference] must be a table")
-    for k in table:
-        if k not in INFERENCE_KEYS:
-            from ..parameters import _unknown_message
-
-            raise ConfigError(_unknown_message("key in [inference]", k, list(INFERENCE_KEYS)))
+    only(table, INFERENCE_KEYS, "[inference]")
     kw: dict[str, Any] = {}
     if "sampler" in table:
         kw["sampler"] = _choice(table["sampler"], SAMPLERS, "sampler")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-__all__ = ["plot_fit", "plot_fit_stages", "plot_violins"]
+__all__ = ["plot_fit", "plot_fit_stages", "plot_violins", "plot_data", "observable_label"]
 
 
 def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
@@ -33,7 +33,8 @@ def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
     return plot_fit_stages([(problem, best, near)], title=title)
 
 
-def _ylabel(observable: str) -> str:
+def observable_label(observable: str) -> str:
+    """Axis label of an observable: its name and unit."""
     from ..observables import get_observable
 
     if observable == "radius":
@@ -42,7 +43,7 @@ def _ylabel(observable: str) -> str:
     return f"{observable} [{o.unit}]" if o.unit not in ("", "1") else observable
 
 
-def _data(ax, t, cu, c, label):
+def plot_data(ax, t, cu, c, label):
     """Data of a curve: error bars, or one dot per replicate (small, translucent)."""
     if cu.has_error_bars:
         yerr = np.vstack([cu.R - cu.R_lower, cu.R_upper - cu.R])
@@ -69,7 +70,7 @@ def plot_fit_stages(stages, *, title: str = "") -> Figure:
             c = colour.setdefault(key, f"C{len(colour) % 10}")
             ax = axes[obs.index(t.observable)]
             cu = t.curve
-            _data(ax, t, cu, c, f"{cu.condition} (data)")
+            plot_data(ax, t, cu, c, f"{cu.condition} (data)")
             td = t.dense_times() + t.t_origin
             if best.get("R_dense"):
                 ax.plot(td, best["R_dense"][j], "-", color=c, lw=1.6)
@@ -80,7 +81,7 @@ def plot_fit_stages(stages, *, title: str = "") -> Figure:
                                 alpha=0.2, lw=0)
     for ax, o in zip(axes, obs, strict=True):
         ax.set_xlabel("time [day]")
-        ax.set_ylabel(_ylabel(o))
+        ax.set_ylabel(observable_label(o))
         ax.legend(fontsize=7, ncol=2 if len(obs) == 1 else 1)
     if len(obs) == 1:
         axes[0].set_title(title, fontsize=10)

@@ -108,10 +108,10 @@ class SolverOptions:
         twice, R(T⁻) then R(T⁺)) or ``"damped"`` (no jump: the damped force balance
         relaxes the traction over a time ~1/β̃).
     backend : str
-        ``"auto"`` (default: the compiled Numba path when Numba is installed, else
-        NumPy), ``"numpy"`` (the readable reference path) or ``"numba"`` (the whole time
-        loop compiled: :mod:`.fast` for the incompressible model, :mod:`.fast_compressible`
-        for the compressible model with ``velocity="discrete"``; the compressible
+        ``"auto"`` (default: the compiled Numba path, as ``"numba"``), ``"numpy"`` (the
+        readable reference path) or ``"numba"`` (the whole time loop compiled:
+        :mod:`.fast` for the incompressible model, :mod:`.fast_compressible` for the
+        compressible model with ``velocity="discrete"``; the compressible
         ``velocity="paper"`` solve runs the reference loop). Both paths agree to round-off.
     """
 

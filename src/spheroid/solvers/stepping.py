@@ -79,7 +79,6 @@ import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Protocol
 
 import numpy as np
 from scipy.linalg import solve_banded
@@ -88,7 +87,7 @@ from ..status import RunStatus
 from .grid import nutrient_matrix, nutrient_operator_apply
 
 __all__ = ["integrate", "IntegrationResult", "LoopKernels", "Status", "advance", "loop_for",
-           "REFERENCE_KERNELS", "TimeSteppingModel", "relative_change", "step_error"]
+           "REFERENCE_KERNELS", "relative_change", "step_error"]
 
 _G = 1.0 - 1.0 / math.sqrt(2.0)  # ARS(2,2,2) gamma
 _DELTA = 1.0 - 1.0 / (2.0 * _G)
@@ -663,33 +662,6 @@ def relative_change(old: np.ndarray, new: np.ndarray) -> float:
         d = np.abs(new - old) / np.abs(old)
     m = float(np.max(d)) if d.size else 0.0
     return m if math.isfinite(m) else math.inf
-
-
-class TimeSteppingModel(Protocol):
-    """What :func:`integrate` needs of a model (both models implement it).
-
-    ``loop_kernels()`` names the kernels the loop runs (``REFERENCE_KERNELS`` for the NumPy
-    models; a compiled bundle for the fast ones), ``kernel_context()`` their ``ctx`` (only
-    for a compiled bundle); the readable methods are used by the reference kernels and to
-    word a breakdown.
-    """
-
-    name: str
-    N: int
-    xi: np.ndarray
-    c_slice: slice
-
-    def loop_kernels(self) -> LoopKernels: ...
-    def kernel_context(self) -> tuple: ...
-    def rhs(self, y: np.ndarray, load) -> tuple[np.ndarray, dict]: ...
-    def nutrient_coefficients(self, y: np.ndarray) -> tuple: ...
-    def constrain(self, y: np.ndarray) -> None: ...
-    def check(self, y: np.ndarray) -> tuple[str, int] | None: ...
-    def max_time_step(self, y: np.ndarray) -> float: ...
-    def step_change(self, y_old: np.ndarray, y_new: np.ndarray) -> float: ...
-    def step_error(self, y_a: np.ndarray, y_b: np.ndarray) -> float: ...
-    def describe_breakdown(self, y_bad: np.ndarray, evaluation_failed: bool,
-                           index: int) -> tuple[str, int]: ...
 
 
 # ---------------------------------------------------------------- the driver

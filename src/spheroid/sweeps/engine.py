@@ -246,7 +246,7 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     """
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise ConfigError(f"'retries' must be an integer >= 0, got {retries!r}")
-    from .. import __version__
+    from ..version import __version__
 
     design = _as_design(design)
     if config is None and hasattr(task, "config_dict"):
