@@ -9,7 +9,8 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
-#: bottom to top: the files and folders (under src/) of each layer
+#: bottom to top: the files and folders (under src/) of each layer; a module in a folder
+#: named like a layer (spheroid/cli/...) belongs to that layer
 LAYERS: dict[str, tuple[str, ...]] = {
     "core": ("spheroid/version.py", "spheroid/errors.py", "spheroid/status.py",
              "spheroid/plugins.py", "spheroid/_schema.py"),
@@ -43,7 +44,11 @@ def _modules() -> dict[str, Path]:
 
 
 def _layer(path: Path) -> str | None:
+    """The layer folder a module is in (spheroid/LAYER/...), else its entry in LAYERS."""
     rel = path.relative_to(SRC).as_posix()
+    parts = rel.split("/")
+    if len(parts) > 2 and parts[1] in LAYERS:
+        return parts[1]
     best, where = None, -1
     for layer, places in LAYERS.items():
         for place in places:
