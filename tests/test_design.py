@@ -66,7 +66,7 @@ def test_list_values_expand_and_bad_candidates_are_refused():
         candidates_from({"candidate": [{"load": {"kind": "capsule"}}]}, [0, 2], 50.0)
     with pytest.raises(ConfigError, match="needs 'c_H'"):
         candidates_from({"candidate": [{"load": {"kind": "gel"}}]}, [0, 2], 50.0)
-    with pytest.raises(ConfigError, match="unknown key 'day'"):
+    with pytest.raises(ConfigError, match=r"unknown key in \[\[design.candidate\]\] 1 'day'"):
         candidates_from({"candidate": [{"load": {"kind": "free"}, "day": [1]}]}, [0, 2],
                         50.0)
     with pytest.raises(ConfigError, match="replicates"):

@@ -159,7 +159,7 @@ def test_settings_are_validated():
         inference_settings({"noise": "poisson"})
     with pytest.raises(ConfigError, match="walkrs"):
         inference_settings({"walkrs": 10})
-    with pytest.raises(ConfigError, match="budget: unknown key"):
+    with pytest.raises(ConfigError, match=r"unknown key in \[inference\] budget 'steps'"):
         inference_settings({"budget": {"steps": 10}})
 
 

@@ -105,9 +105,7 @@ def _noise(table, default, where) -> dict[str, Any]:
     if table is not None:
         if not isinstance(table, dict):
             raise ConfigError(f"{where} noise must be a table {{kind = ..., sigma = ...}}")
-        for k in table:
-            if k not in ("kind", "sigma"):
-                raise ConfigError(f"{where} noise: unknown key {k!r}; allowed: kind, sigma")
+        only(table, ("kind", "sigma"), f"{where} noise")
         d.update(table)
     if d["kind"] not in NOISE_KINDS:
         raise ConfigError(f"{where} noise kind must be one of {', '.join(NOISE_KINDS)}, "
@@ -131,10 +129,7 @@ def candidates_from(table: dict[str, Any], default_days, default_R0) -> list[Can
         where = f"[[design.candidate]] {i + 1}"
         if not isinstance(c, dict):
             raise ConfigError(f"{where} must be a table")
-        for k in c:
-            if k not in CANDIDATE_KEYS:
-                raise ConfigError(f"{where}: unknown key {k!r}; allowed: "
-                                  f"{', '.join(CANDIDATE_KEYS)}")
+        only(c, CANDIDATE_KEYS, where)
         load = c.get("load")
         if not isinstance(load, dict):
             raise ConfigError(f"{where} needs load = {{kind = ..., ...}}")

@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from .._schema import only
 from ..errors import ConfigError
 from ..fitting.config import FitConfig
 from ..fitting.objective import aicc
@@ -73,11 +74,7 @@ def build_posterior(config: FitConfig, settings: InferenceSettings):
         from ..errors import ParameterError
         from ..solvers.options import SolverOptions
 
-        allowed = [f.name for f in fields(SolverOptions)]
-        for k in settings.solver:
-            if k not in allowed:
-                raise ConfigError(f"[inference.solver]: unknown key {k!r}; allowed: "
-                                  f"{', '.join(allowed)}")
+        only(settings.solver, [f.name for f in fields(SolverOptions)], "[inference.solver]")
         try:
             options = replace(problem.options, **settings.solver)
         except (ParameterError, TypeError) as exc:

@@ -199,10 +199,7 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
     if not isinstance(budget, dict):
         raise ConfigError("[inference] budget must be a table, e.g. budget = { evaluations "
                           "= 400000, wall_s = 3600 }")
-    for k in budget:
-        if k not in BUDGET_KEYS:
-            raise ConfigError(f"[inference] budget: unknown key {k!r}; allowed: "
-                              f"{', '.join(BUDGET_KEYS)}")
+    only(budget, BUDGET_KEYS, "[inference] budget")
     if "evaluations" in budget:
         kw["max_evaluations"] = _posint(budget["evaluations"], "budget.evaluations")
     if "wall_s" in budget:
