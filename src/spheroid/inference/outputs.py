@@ -20,7 +20,6 @@ experiment).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -170,7 +169,3 @@ def predictive_figure(problem, R_dense, t_dense, R_rep, title: str = ""):
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return fig
-
-
-def write_netcdf(idata, path: Path) -> None:
-    idata.to_netcdf(str(path))
