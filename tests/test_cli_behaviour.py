@@ -537,7 +537,7 @@ def test_a_new_figure_touches_one_place(tmp_path, monkeypatch):
 
     spec = rp.FigureSpec(name="figX", description="a test figure", caption="X",
                          citation="Olaranont et al., nowhere", plan=lambda ctx: {},
-                         draw=draw, compressible=False)
+                         draw=draw)
     monkeypatch.setitem(rp.FIGURE_SPECS, "figX", spec)
     index = rp.reproduce(tmp_path, only=["figX"], progress=False, formats=("png",))
     assert index["figures"]["figX"]["files"] == ["figX.png"]
