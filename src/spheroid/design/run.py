@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from .._schema import only
 from ..errors import ConfigError
 from ._observables import Experiment, ExperimentTask, run_points
 from .eig import NOISE_KINDS, information_gain, loglik_matrix, synthetic_data
@@ -104,9 +105,7 @@ def _noise(table, default, where) -> dict[str, Any]:
     if table is not None:
         if not isinstance(table, dict):
             raise ConfigError(f"{where} noise must be a table {{kind = ..., sigma = ...}}")
-        for k in table:
-            if k not in ("kind", "sigma"):
-                raise ConfigError(f"{where} noise: unknown key {k!r}; allowed: kind, sigma")
+        only(table, ("kind", "sigma"), f"{where} noise")
         d.update(table)
     if d["kind"] not in NOISE_KINDS:
         raise ConfigError(f"{where} noise kind must be one of {', '.join(NOISE_KINDS)}, "
@@ -130,10 +129,7 @@ def candidates_from(table: dict[str, Any], default_days, default_R0) -> list[Can
         where = f"[[design.candidate]] {i + 1}"
         if not isinstance(c, dict):
             raise ConfigError(f"{where} must be a table")
-        for k in c:
-            if k not in CANDIDATE_KEYS:
-                raise ConfigError(f"{where}: unknown key {k!r}; allowed: "
-                                  f"{', '.join(CANDIDATE_KEYS)}")
+        only(c, CANDIDATE_KEYS, where)
         load = c.get("load")
         if not isinstance(load, dict):
             raise ConfigError(f"{where} needs load = {{kind = ..., ...}}")
@@ -168,11 +164,7 @@ def _first(*values):
 
 
 def _settings(table: dict[str, Any]) -> dict[str, Any]:
-    for k in table:
-        if k not in DESIGN_KEYS:
-            from ..parameters import _unknown_message
-
-            raise ConfigError(_unknown_message("key in [design]", k, list(DESIGN_KEYS)))
+    only(table, DESIGN_KEYS, "[design]")
     s = {k: v[1] for k, v in DESIGN_KEYS.items()}
     s.update(table)
     for k, lo in (("draws", 10), ("seed", 0), ("batch", 0)):
@@ -384,7 +376,7 @@ def _greedy(cands, Ls, order, U_int, size, interest) -> dict[str, Any]:
 def _write(out: Path, summary, results, cands, figures: bool, order) -> None:
     import xarray as xr
 
-    from ..inference.run import _finite
+    from ..fitting.summaries import finite
 
     nd = max(len(c.experiment.times) for c in cands)
 
@@ -396,7 +388,7 @@ def _write(out: Path, summary, results, cands, figures: bool, order) -> None:
 
     with tempfile.TemporaryDirectory(dir=out, prefix=".design.") as tmp:
         tmpd = Path(tmp)
-        (tmpd / "design.json").write_text(json.dumps(_finite(summary), indent=2,
+        (tmpd / "design.json").write_text(json.dumps(finite(summary), indent=2,
                                                      allow_nan=False) + "\n")
         days = np.full((len(cands), nd), np.nan)
         for i, c in enumerate(cands):
