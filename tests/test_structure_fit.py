@@ -102,6 +102,89 @@ def test_curves_of_one_condition_share_one_simulation(monkeypatch):
     assert rec["ERR"] > np.sum(np.abs(r_phi))
 
 
+def _direct_record(pr: FitProblem, x) -> tuple[list, list, float]:
+    """The model values and the profiled objective of ``x`` the plain way: per condition
+    one public ``simulate`` with every field saved at the same times as the fit's
+    simulation, each observable evaluated separately at the data and at the dense times,
+    and −log L written out from its formula."""
+    values = pr.values(x)
+    params = pr.tumour_parameters(values)
+    by_condition: dict[float, list[int]] = {}
+    for i, t in enumerate(pr.targets):
+        by_condition.setdefault(t.initial_radius_value(values), []).append(i)
+    at, dense = [None] * len(pr.targets), [None] * len(pr.targets)
+    for R0, idx in by_condition.items():
+        ts = [pr.targets[i] for i in idx]
+        t_eval = np.unique(np.concatenate([t.t_sim_unique for t in ts]
+                                          + [t.dense_times() for t in ts]))
+        sol = sp.simulate(params, sp.Free(), R0, float(t_eval[-1]), options=pr.options,
+                          t_eval=t_eval)
+        for i, t in zip(idx, ts, strict=True):
+            if t.observable == "radius":
+                at[i] = np.interp(t.t_sim_unique, sol.trace_t, sol.trace_R)
+                dense[i] = np.interp(t.dense_times(), sol.trace_t, sol.trace_R)
+            else:
+                obs, p = get_observable(t.observable), t.observation_values(values)
+                at[i] = obs.evaluate(sol, t.t_sim_unique, p)
+                dense[i] = obs.evaluate(sol, t.dense_times(), p)
+    m = np.concatenate([a[t.inverse] for a, t in zip(at, pr.targets, strict=True)])
+    d = pr.data_values
+    with np.errstate(divide="ignore", invalid="ignore"):  # d = 0 only where absolute
+        r = np.where(pr.point_relative, (m - d) / d, m - d)
+    obj = 0.0
+    for name in pr.observables:
+        rg = r[pr.point_observables == name]
+        obj += 0.5 * rg.size * (math.log(2 * math.pi * np.sum(rg ** 2) / rg.size) + 1)
+    return at, dense, obj
+
+
+def test_objective_equals_the_plain_evaluation_to_1e12():
+    """The fit's evaluation (one simulation per condition, fields computed once, when
+    read; each observable evaluated once for data and dense times; integer σ groups)
+    gives the objective, model values and dense curves of the plain evaluation to 1e-12."""
+    pr = _problem(_synthetic(), structure=True)
+    for x in ([TRUTH[n] for n in pr.names],
+              [TRUTH[n] * (1.3 if n in ("k", "L") else 0.9) for n in pr.names]):
+        rec = evaluate_point(pr, x)
+        at, dense, obj = _direct_record(pr, x)
+        assert rec["status"] == "success"
+        assert rec["objective"] == pytest.approx(obj, rel=1e-12, abs=0)
+        for got, want in zip(rec["R"], at, strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+        for got, want in zip(rec["R_dense"], dense, strict=True):
+            np.testing.assert_allclose(got, np.round(want, 6), rtol=0, atol=1e-12)
+
+
+def test_fields_are_computed_only_when_read(monkeypatch):
+    """A radius-only fit never computes the saved fields; a structure fit computes them
+    once per simulation; a pickled Solution carries them as a plain dict."""
+    import pickle
+
+    from spheroid.solvers.fast import FastIncompressibleModel
+
+    calls = []
+    real = FastIncompressibleModel.output_fields_batch
+
+    def counting(self, y_out, load_out):
+        calls.append(len(y_out))
+        return real(self, y_out, load_out)
+
+    monkeypatch.setattr(FastIncompressibleModel, "output_fields_batch", counting)
+    data = _synthetic()
+    for structure, n_calls in ((False, 0), (True, 2)):
+        calls.clear()
+        pr = _problem(data, structure=structure)
+        assert evaluate_point(pr, [TRUTH[n] for n in pr.names])["status"] == "success"
+        assert len(calls) == n_calls
+    sol = sp.simulate(pr.tumour_parameters(TRUTH), sp.Free(), 100.0, 2.0,
+                      t_eval=[0.0, 1.0, 2.0])
+    calls.clear()
+    copy = pickle.loads(pickle.dumps(sol))
+    assert len(calls) == 1 and isinstance(copy.fields, dict)
+    np.testing.assert_array_equal(copy.fields["c"], sol.fields["c"])
+    assert len(calls) == 1                     # computed once, kept
+
+
 def test_threshold_order_violation_is_an_invalid_point():
     pr = _problem(_synthetic(), structure=True)
     rec = evaluate_point(pr, [TRUTH[n] if n != "c_n" else 0.7 for n in pr.names])

@@ -11,7 +11,7 @@ from .errors import ParameterError, SolverError
 from .growth import GrowthLaw, growth_law
 from .parameters import Parameters
 from .scenarios import LoadLike, as_protocol
-from .solution import Solution
+from .solution import LazyFields, Solution
 from .solvers.options import SolverOptions
 from .solvers.stepping import integrate
 
@@ -180,13 +180,15 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
 
 
 def _build_solution(disc, res, model, parameters, load, options, R0) -> Solution:
-    if hasattr(disc, "output_fields_batch") and res.y_out:  # all saved times at once
-        fields = disc.output_fields_batch(res.y_out, res.load_out)
-    else:
+    def compute_fields():
+        if hasattr(disc, "output_fields_batch") and res.y_out:  # all saved times at once
+            return disc.output_fields_batch(res.y_out, res.load_out)
         outs = [disc.output_fields(y, ld) for y, ld in zip(res.y_out, res.load_out,
                                                             strict=True)]
         names = list(outs[0]) if outs else []
-        fields = {n: np.array([o[n] for o in outs]) for n in names}
+        return {n: np.array([o[n] for o in outs]) for n in names}
+
+    fields = LazyFields(compute_fields)  # computed when first read, not per run
     diagnostics = {}
     if options.diagnostics and hasattr(disc, "output_diagnostics"):
         diags = [disc.output_diagnostics(y, ld) for y, ld in

@@ -10,6 +10,7 @@ attributes) that saves to netCDF, and writes R(t) as CSV.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,8 @@ import numpy as np
 
 from .status import OK_STATUSES, RunStatus
 
-__all__ = ["Solution", "FIELD_INFO", "DIAGNOSTIC_INFO", "STATUSES", "variable_attrs"]
+__all__ = ["Solution", "FIELD_INFO", "DIAGNOSTIC_INFO", "STATUSES", "variable_attrs",
+           "LazyFields"]
 
 #: status → meaning of the statuses a simulation can end with (the solver's part of
 #: :class:`spheroid.RunStatus`). ``success`` and ``vanished`` are legitimate outcomes.
@@ -94,6 +96,41 @@ def variable_attrs(name: str) -> dict[str, str]:
             attrs["units_note"] = note
         return attrs
     return {"long_name": name, "units": "1", "units_note": "no unit declared"}
+
+
+class LazyFields(Mapping):
+    """The fields of a :class:`Solution` (name → array of shape (n_t, N+1)), computed
+    from the saved states by ``compute()`` on first access, once.
+
+    A run whose caller reads only R(t) (a radius fit, a sweep of final radii) never
+    pays for the fields. Read like a dict; pickles and copies as a plain dict of the
+    computed arrays.
+    """
+
+    def __init__(self, compute: Callable[[], dict[str, np.ndarray]]):
+        self._compute: Callable[[], dict[str, np.ndarray]] | None = compute
+        self._data: dict[str, np.ndarray] | None = None
+
+    def _get(self) -> dict[str, np.ndarray]:
+        if self._data is None:
+            self._data = dict(self._compute())
+            self._compute = None
+        return self._data
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._get()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    def __reduce__(self):
+        return dict, (self._get(),)
+
+    def __repr__(self) -> str:
+        return repr(self._get())
 
 
 @dataclass(frozen=True, eq=False)

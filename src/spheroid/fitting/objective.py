@@ -98,10 +98,16 @@ def profiled_gaussian(r, groups) -> float:
     r = np.asarray(r, dtype=float)
     if not np.all(np.isfinite(r)):
         return math.inf
-    _, codes = np.unique(np.asarray(groups), return_inverse=True)
+    codes = np.asarray(groups)
+    if codes.dtype.kind not in "iu" or (codes.size and codes.min() < 0):
+        # labels of any kind: their codes (an integer code array, e.g.
+        # FitProblem.point_groups, is used as it is: no sort per evaluation)
+        _, codes = np.unique(codes, return_inverse=True)
     total = 0.0
     for g in range(int(codes.max()) + 1 if codes.size else 0):
         rg = r[codes == g]
+        if rg.size == 0:  # an unused code (integer codes need not be contiguous)
+            continue
         rss = float(np.sum(rg ** 2))
         if rss <= 0.0:
             return -math.inf

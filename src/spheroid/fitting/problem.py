@@ -528,13 +528,13 @@ def _simulate_group(problem: FitProblem, targets, values, params, law_values):
         return res.status, f"{first.curve.name}: {res.message}", None
     out = []
     for t in targets:
+        at_t, dense_t = t.t_sim_unique, t.dense_times()
+        both = np.concatenate([at_t, dense_t])  # one evaluation for both sets of times
         if t.observable == "radius":
-            at, dense = res.radius_at(t.t_sim_unique), res.radius_at(t.dense_times())
+            v = res.radius_at(both)
         else:
-            obs, p = t.observable_object, t.observation_values(values)
-            at = obs.evaluate(res.solution, t.t_sim_unique, p)
-            dense = obs.evaluate(res.solution, t.dense_times(), p)
-        out.append((at, dense))
+            v = t.observable_object.evaluate(res.solution, both, t.observation_values(values))
+        out.append((v[:at_t.size], v[at_t.size:]))
     return "success", "", out
 
 
