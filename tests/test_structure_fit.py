@@ -385,3 +385,35 @@ def test_nested_likelihood_expands_replicates_like_the_emcee_posterior():
     Rm = pr.model_values(evaluate_point(pr, x))
     assert Rm.size == pr.data_values.size > sum(len(r) for r in evaluate_point(pr, x)["R"])
     assert ll == pytest.approx(noise.loglike(Rm, sig), rel=1e-12)
+
+
+def test_a_second_cell_line_fits_with_only_the_file_names_changed(tmp_path):
+    """A cell line the package has not seen (synthetic SYN7, tests/data/browning_syn, in
+    the Browning format) loads and fits with the bundled 983b structure configuration:
+    only each curve's ``dataset = ...`` replaced by ``file = ..., format = "browning"``,
+    as the configuration's header says; the command is the same."""
+    import shutil
+    from pathlib import Path
+
+    from spheroid.cli import main
+    from spheroid.fitting.config import paper_fit_path
+
+    fixture = Path(__file__).parent / "data" / "browning_syn"
+    for f in ("incucyte_SYN7.csv", "confocal_SYN7.csv"):
+        shutil.copy(fixture / f, tmp_path / f)
+    text = paper_fit_path("browning983b-structure-paper").read_text(encoding="utf-8")
+    for which in ("incucyte", "confocal"):
+        old = f'dataset = "browning2021-983b-{which}"'
+        assert old in text
+        text = text.replace(old, f'file = "{which}_SYN7.csv"\nformat = "browning"')
+    cfg = tmp_path / "syn7-structure-paper.toml"
+    cfg.write_text(text, encoding="utf-8")
+    out = tmp_path / "fit-syn7"
+    assert main(["fit", str(cfg), "--out", str(out), "--maxiter", "1", "--workers", "1",
+                 "--no-figures", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["observables"] == ["radius", "inhibited_fraction", "necrotic_fraction"]
+    assert summary["n"] == 4 * 15 * 3 + 2 * 3 * 4 * 4      # every spheroid a data point
+    dropped = json.dumps(summary["data_rows_dropped"])
+    assert "day < 2" in dropped and "12" in dropped      # the forming aggregates, reported
+    assert math.isfinite(summary["ERR"]) and set(summary["parameters"]) >= {"c_i", "c_n"}

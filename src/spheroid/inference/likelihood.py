@@ -48,6 +48,37 @@ lengths as above, **absolute** for fractions and profile values,
 :math:`r_i = y(t_i) - y_i` and :math:`\ell_i = \log p_\varepsilon(r_i/\sigma_g) -
 \log\sigma_g` (a density of yᵢ in its own unit). Every replicate is one data point.
 
+Bounded noise for fractions (``[inference] noise_by_observable``, per observable, e.g.
+``{ inhibited_fraction = "beta", necrotic_fraction = "beta" }``; the others keep
+``noise``). A fraction lies in [0, 1]; the Gaussian above puts mass outside it, and its
+spread does not shrink near 0 and 1, where the measured fractions pile up. With the model
+fraction μᵢ = y(tᵢ) (clipped to [1e-9, 1 − 1e-9]):
+
+``beta``
+    yᵢ ~ Beta(μᵢκ, (1 − μᵢ)κ): mean μᵢ, variance μᵢ(1 − μᵢ)/(1 + κ), precision κ
+    sampled (parameter ``kappa_<observable>``, prior log-uniform on [1, 1e4]).
+    :math:`\ell_i = (\mu_i\kappa-1)\log y_i + ((1-\mu_i)\kappa-1)\log(1-y_i)
+    - \log B(\mu_i\kappa, (1-\mu_i)\kappa)`.
+``logit_normal``
+    logit yᵢ ~ N(logit μᵢ, s²) (μᵢ is the median), s sampled (parameter
+    ``s_logit_<observable>``, prior log-uniform on [1e-3, 10]).
+    :math:`\ell_i = -\tfrac12\log 2\pi - \log s - \tfrac12 z_i^2 - \log(y_i(1-y_i))`,
+    :math:`z_i = (\operatorname{logit} y_i - \operatorname{logit}\mu_i)/s`.
+
+Both densities are 0 or infinite at exactly 0 and 1, where real data have values (no
+necrotic core seen: η = 0). Measured values within the detection floor ``floor``
+(``[inference] fraction_floor``, default 0.01) of a bound are therefore **censored**: they
+contribute the probability of the band, :math:`\log P(y \le f)` or :math:`\log P(y
+\ge 1-f)` (the Beta or normal CDF), not a density. The likelihood is then a density for
+the values inside and a probability for those at the bounds; compare it (LOO, evidence)
+only with runs using the same bounded model and floor.
+
+The default stays ``gaussian`` (absolute residual) for fractions: it is what the
+profiled objective of ``spheroid fit`` maximises, so the fit and the posterior agree, and
+its LOO values compare with earlier runs. ``beta`` is the recommended bounded choice: its
+mean is the model fraction, as the Gaussian's is, and its spread narrows towards the
+bounds as the data do.
+
 A failed or vanished simulation has zero likelihood (log-likelihood −inf).
 """
 
@@ -58,11 +89,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import gammaln
+from scipy.special import betainc, betaln, expit, gammaln, log_ndtr, logit
 
 from ..errors import ConfigError
 
-__all__ = ["NOISE_MODELS", "NoiseModel", "NOISE_PARAMETER_PRIORS", "relative_residuals"]
+__all__ = ["NOISE_MODELS", "BOUNDED_NOISE_MODELS", "NoiseModel", "NOISE_PARAMETER_PRIORS",
+           "noise_parameter_bounds", "relative_residuals"]
 
 #: noise model name -> meaning (the values of ``[inference] noise``)
 NOISE_MODELS = {
@@ -75,9 +107,79 @@ NOISE_MODELS = {
                   "points without bars use a sampled relative sigma",
 }
 
+#: bounded noise models of a fraction (``[inference] noise_by_observable``) -> meaning
+BOUNDED_NOISE_MODELS = {
+    "beta": "Beta with mean = the model fraction and precision kappa_<observable> "
+            "sampled; values within the floor of 0 or 1 censored",
+    "logit_normal": "normal on logit(fraction) around logit(model fraction), scale "
+                    "s_logit_<observable> sampled; values within the floor of 0 or 1 "
+                    "censored",
+}
+_BOUNDED_PARAMETER = {"beta": "kappa", "logit_normal": "s_logit"}
+
 #: default priors of the noise parameters: name -> (low, high) of a log-uniform prior
 NOISE_PARAMETER_PRIORS = {"sigma": (1e-3, 1.0), "nu": (1.0, 100.0),
-                          "inflation": (0.1, 10.0)}
+                          "inflation": (0.1, 10.0), "kappa": (1.0, 1e4),
+                          "s_logit": (1e-3, 10.0)}
+
+#: the model fraction is clipped to [_MU_CLIP, 1 - _MU_CLIP] in the bounded models
+_MU_CLIP = 1e-9
+
+
+def noise_parameter_bounds(name: str) -> tuple[float, float]:
+    """(low, high) of the default log-uniform prior of the noise parameter ``name``: the
+    entry of :data:`NOISE_PARAMETER_PRIORS`, ``sigma_<observable>`` as ``sigma``,
+    ``kappa_<observable>`` as ``kappa``, ``s_logit_<observable>`` as ``s_logit``."""
+    if name in NOISE_PARAMETER_PRIORS:
+        return NOISE_PARAMETER_PRIORS[name]
+    for prefix in ("s_logit", "kappa", "sigma"):
+        if name.startswith(prefix + "_"):
+            return NOISE_PARAMETER_PRIORS[prefix]
+    raise KeyError(name)
+
+
+def bounded_loglike(kind: str, y, mu, scale: float, floor: float) -> np.ndarray:
+    r"""Pointwise log-likelihood of fractions ``y`` in [0, 1] given model fractions ``mu``
+    under the bounded noise model ``kind`` (:data:`BOUNDED_NOISE_MODELS`) with precision
+    κ (``beta``) or logit scale s (``logit_normal``) ``scale``; values within ``floor``
+    of 0 or 1 give log P(y ≤ floor) or log P(y ≥ 1 − floor). Non-finite ``mu``: −inf."""
+    y = np.asarray(y, dtype=float)
+    mu_raw = np.asarray(mu, dtype=float)
+    ok = np.isfinite(mu_raw)
+    mu = np.clip(np.where(ok, mu_raw, 0.5), _MU_CLIP, 1.0 - _MU_CLIP)
+    low, high = y <= floor, y >= 1.0 - floor
+    inside = ~(low | high)
+    yi = np.clip(y, floor, 1.0 - floor)      # finite logs everywhere; used inside only
+    with np.errstate(divide="ignore"):
+        if kind == "beta":
+            a, b = mu * scale, (1.0 - mu) * scale
+            dens = (a - 1.0) * np.log(yi) + (b - 1.0) * np.log1p(-yi) - betaln(a, b)
+            p_low = np.log(betainc(a, b, floor))
+            p_high = np.log(betainc(b, a, floor))      # P(y >= 1 - f) = I_f(b, a)
+        elif kind == "logit_normal":
+            m = logit(mu)
+            z = (logit(yi) - m) / scale
+            dens = -0.5 * _LOG_2PI - math.log(scale) - 0.5 * z ** 2 \
+                - np.log(yi) - np.log1p(-yi)
+            p_low = log_ndtr((logit(floor) - m) / scale)
+            p_high = log_ndtr((m - logit(1.0 - floor)) / scale)
+        else:
+            raise ConfigError(f"bounded noise must be one of "
+                              f"{', '.join(BOUNDED_NOISE_MODELS)}, got {kind!r}")
+    out = np.where(inside, dens, np.where(low, p_low, p_high))
+    return np.where(ok, out, -np.inf)
+
+
+def bounded_draw(kind: str, mu, scale: float, floor: float,
+                 rng: np.random.Generator) -> np.ndarray:
+    """Replicated fractions under :func:`bounded_loglike`'s model; draws within ``floor``
+    of a bound are reported at the bound (0 or 1), as censored data are."""
+    mu = np.clip(np.asarray(mu, dtype=float), _MU_CLIP, 1.0 - _MU_CLIP)
+    if kind == "beta":
+        y = rng.beta(mu * scale, (1.0 - mu) * scale)
+    else:
+        y = expit(logit(mu) + scale * rng.standard_normal(mu.shape))
+    return np.where(y <= floor, 0.0, np.where(y >= 1.0 - floor, 1.0, y))
 
 _LOG_2PI = math.log(2.0 * math.pi)
 
@@ -111,6 +213,12 @@ class NoiseModel:
         Degrees of freedom of ``student_t``.
     inflation : float or "sampled"
         Common factor λ of the error bars (``error_bars``).
+    bounded : dict or None
+        Observable → bounded noise model (:data:`BOUNDED_NOISE_MODELS`) for fractions;
+        those observables get ``kappa_<observable>`` or ``s_logit_<observable>`` instead of
+        ``sigma_<observable>``.
+    floor : float
+        Detection floor of the bounded models (values within it of 0 or 1 are censored).
     """
 
     kind: str
@@ -120,6 +228,8 @@ class NoiseModel:
     inflation: float | str = 1.0
     observables: np.ndarray | None = None
     relative: np.ndarray | None = None
+    bounded: dict[str, str] | None = None
+    floor: float = 0.01
 
     def __post_init__(self) -> None:
         if self.kind not in NOISE_MODELS:
@@ -135,6 +245,25 @@ class NoiseModel:
             raise ValueError("observables and relative must have the shape of R_data")
         object.__setattr__(self, "observables", obs)
         object.__setattr__(self, "relative", rel)
+        bounded = dict(self.bounded or {})
+        for g, kind in bounded.items():
+            if kind not in BOUNDED_NOISE_MODELS:
+                raise ConfigError(f"[inference] noise_by_observable: {g} = {kind!r}; "
+                                  f"allowed: {', '.join(BOUNDED_NOISE_MODELS)}")
+            m = obs == g
+            if not m.any():
+                raise ConfigError(f"[inference] noise_by_observable: no curve measures "
+                                  f"{g!r}; observables of the data: "
+                                  f"{', '.join(dict.fromkeys(obs.tolist()))}")
+            if rel[m].any() or (self.R_data[m] < 0).any() or (self.R_data[m] > 1).any():
+                raise ConfigError(f"[inference] noise_by_observable: {g} = {kind!r} needs a "
+                                  "fraction (values in [0, 1], absolute residual); "
+                                  f"{g!r} is not one")
+        object.__setattr__(self, "bounded", bounded)
+        if isinstance(self.floor, bool) or not isinstance(self.floor, (int, float)) \
+                or not 0.0 < self.floor < 0.5:
+            raise ConfigError(f"[inference] fraction_floor must be a number in (0, 0.5), "
+                              f"got {self.floor!r}")
         for key, val in (("nu", self.nu), ("inflation", self.inflation)):
             if isinstance(val, str):
                 if val != "sampled":
@@ -166,10 +295,12 @@ class NoiseModel:
         """The observables of the data, in order of first appearance."""
         return list(dict.fromkeys(self.observables.tolist()))
 
-    @staticmethod
-    def scale_name(observable: str) -> str:
+    def scale_name(self, observable: str) -> str:
         """Name of the noise scale of ``observable``: ``sigma`` for the radius, else
-        ``sigma_<observable>``."""
+        ``sigma_<observable>``; ``kappa_<observable>`` or ``s_logit_<observable>`` for a
+        bounded one."""
+        if observable in (self.bounded or {}):
+            return f"{_BOUNDED_PARAMETER[self.bounded[observable]]}_{observable}"
         return "sigma" if observable == "radius" else f"sigma_{observable}"
 
     @property
@@ -186,9 +317,12 @@ class NoiseModel:
         return names
 
     def _scales(self, p: dict[str, float]) -> np.ndarray:
-        """σ of each point (NaN where its observable has no scale parameter)."""
+        """σ of each point (NaN where its observable has no scale parameter or a bounded
+        noise model)."""
         out = np.full(self.R_data.shape, np.nan)
         for g in self.groups:
+            if g in self.bounded:
+                continue
             name = self.scale_name(g)
             if name in p:
                 out[self.observables == g] = p[name]
@@ -233,6 +367,9 @@ class NoiseModel:
                       - log_sig - 0.5 * (nu + 1) * np.log1p(z ** 2 / nu))
             ll = ll - logJ
         out[ok] = ll[ok]
+        for g, kind in self.bounded.items():
+            m = self.observables == g
+            out[m] = bounded_loglike(kind, Rd[m], Rm[m], p[self.scale_name(g)], self.floor)
         return out
 
     def loglike(self, R_model, theta: Sequence[float]) -> float:
@@ -262,7 +399,11 @@ class NoiseModel:
             eps = rng.laplace(0.0, 1.0, n)
         else:
             eps = rng.standard_t(float(p.get("nu", self.nu)), n)
-        return Rm + scale * eps
+        out = Rm + scale * eps
+        for g, kind in self.bounded.items():
+            m = self.observables == g
+            out[m] = bounded_draw(kind, Rm[m], p[self.scale_name(g)], self.floor, rng)
+        return out
 
 
 def half_widths(curves) -> np.ndarray:

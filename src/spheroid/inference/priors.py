@@ -222,10 +222,10 @@ def model_prior(free, overrides: dict[str, Any]) -> Prior:
 def noise_prior(name: str, overrides: dict[str, Any]) -> Prior:
     """Prior of a noise parameter (default log-uniform on
     :data:`~.likelihood.NOISE_PARAMETER_PRIORS`)."""
-    from .likelihood import NOISE_PARAMETER_PRIORS
+    from .likelihood import noise_parameter_bounds
 
     # the scale of another observable (sigma_<observable>) has the prior of sigma
-    low, high = NOISE_PARAMETER_PRIORS["sigma" if name.startswith("sigma_") else name]
+    low, high = noise_parameter_bounds(name)
     if name in overrides:
         return _override(name, low, high, True, overrides[name])
     return Prior(name, "scale", low, high, True)

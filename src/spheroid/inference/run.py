@@ -88,7 +88,8 @@ def build_posterior(config: FitConfig, settings: InferenceSettings):
     noise = NoiseModel(settings.noise, problem.data_values, half_widths(curves),
                        nu=settings.nu, inflation=settings.inflation,
                        observables=problem.point_observables,
-                       relative=problem.point_relative)
+                       relative=problem.point_relative,
+                       bounded=settings.noise_by_observable, floor=settings.fraction_floor)
     clash = set(noise.parameter_names) & set(problem.names)
     if clash:
         raise ConfigError(f"parameter name(s) {sorted(clash)} are reserved for the noise "
@@ -114,8 +115,15 @@ def _noise_start(noise: NoiseModel, Rm: np.ndarray) -> dict[str, float]:
         if not m.any():
             continue
         rg = r[m]
-        val = float(np.mean(np.abs(rg))) if noise.kind == "laplace" else \
-            float(np.sqrt(np.mean(rg ** 2)))
+        if g in noise.bounded:  # moments of the fractions around the model's
+            mu = np.clip(Rm[m], 0.02, 0.98)
+            var = max(float(np.mean(rg ** 2)), 1e-6)
+            val = (float(np.clip(np.mean(mu * (1 - mu)) / var - 1.0, 2.0, 5e3))
+                   if noise.bounded[g] == "beta" else
+                   float(np.clip(np.sqrt(np.mean(rg ** 2 / (mu * (1 - mu)) ** 2)), 0.01, 5.0)))
+        else:
+            val = float(np.mean(np.abs(rg))) if noise.kind == "laplace" else \
+                float(np.sqrt(np.mean(rg ** 2)))
         out[noise.scale_name(g)] = max(val, 1e-6)
     if noise.kind == "error_bars" and noise.inflation == "sampled":
         z = (Rm - noise.R_data)[bar] / noise.half_width[bar]
@@ -530,7 +538,7 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         "profile": None if identifiability is None else
         "profile likelihoods (profile.json, profile.png; spheroid.inference.profile)",
         "source": config.source, "spheroid_version": __version__,
-        "observables": _observables_summary(problem),
+        "observables": _observables_summary(problem, noise),
         "data_rows_dropped": list(getattr(config, "data_report", ())),
     }
     summary.update(_sampler_summary(run, settings, logpost.names, walkers))
@@ -543,14 +551,16 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
 
 
 
-def _observables_summary(problem) -> list[dict[str, Any]]:
-    """Per observable: unit, residual, number of data points, curves."""
+def _observables_summary(problem, noise: NoiseModel) -> list[dict[str, Any]]:
+    """Per observable: unit, residual, noise model and its parameter, number of data
+    points, curves."""
     out = []
     for o in problem.observables:
         ts = [t for t in problem.targets if t.observable == o]
         obj = ts[0].observable_object
         out.append({"observable": o, "unit": obj.unit, "residual": obj.residual,
-                    "noise_scale": NoiseModel.scale_name(o), "n": sum(t.curve.n for t in ts),
+                    "noise": noise.bounded.get(o, noise.kind),
+                    "noise_scale": noise.scale_name(o), "n": sum(t.curve.n for t in ts),
                     "curves": [t.curve.name for t in ts],
                     "parameters": sorted({p.name for t in ts for p in
                                           t.observable_object.parameters})})

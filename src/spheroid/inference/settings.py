@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import ConfigError
-from .likelihood import NOISE_MODELS
+from .likelihood import BOUNDED_NOISE_MODELS, NOISE_MODELS
 
 __all__ = ["INFERENCE_KEYS", "BUDGET_KEYS", "SAMPLERS", "MOVES", "INITS", "InferenceSettings",
            "inference_settings"]
@@ -42,6 +42,12 @@ INFERENCE_KEYS: dict[str, tuple[str, str, Any, str]] = {
                 "spheroid.inference.nested)"),
     "noise": ("str", "", "gaussian", "noise model: " + "; ".join(
         f"{k} = {v}" for k, v in NOISE_MODELS.items())),
+    "noise_by_observable": ("table", "", {}, "per observable, a bounded noise model for a "
+                            "fraction instead of noise, e.g. { inhibited_fraction = "
+                            "\"beta\" }: " + "; ".join(f"{k} = {v}" for k, v in
+                                                       BOUNDED_NOISE_MODELS.items())),
+    "fraction_floor": ("float", "", 0.01, "bounded noise: measured fractions within this "
+                                          "of 0 or 1 are censored (no region seen)"),
     "nu": ("float or \"sampled\"", "", 4.0,
            "student_t degrees of freedom; \"sampled\": log-uniform prior on [1, 100]"),
     "inflation": ("float or \"sampled\"", "", 1.0,
@@ -99,6 +105,8 @@ class InferenceSettings:
     noise: str = "gaussian"
     nu: float | str = 4.0
     inflation: float | str = 1.0
+    noise_by_observable: dict[str, str] = field(default_factory=dict)
+    fraction_floor: float = 0.01
     walkers: int | None = None
     seed: int = 0
     moves: str = "de"
@@ -119,7 +127,10 @@ class InferenceSettings:
 
     def to_dict(self) -> dict[str, Any]:
         return {"sampler": self.sampler, "noise": self.noise, "nu": self.nu,
-                "inflation": self.inflation, "walkers": self.walkers, "seed": self.seed,
+                "inflation": self.inflation,
+                "noise_by_observable": dict(self.noise_by_observable),
+                "fraction_floor": self.fraction_floor,
+                "walkers": self.walkers, "seed": self.seed,
                 "moves": self.moves, "init": self.init, "check_every": self.check_every,
                 "tau_factor": self.tau_factor, "tau_rtol": self.tau_rtol,
                 "budget": {"evaluations": self.max_evaluations,
@@ -165,6 +176,16 @@ def inference_settings(table: dict[str, Any] | None, **override) -> InferenceSet
         kw["sampler"] = _choice(table["sampler"], SAMPLERS, "sampler")
     if "noise" in table:
         kw["noise"] = _choice(table["noise"], NOISE_MODELS, "noise")
+    if "noise_by_observable" in table:
+        nb = table["noise_by_observable"]
+        if not isinstance(nb, dict):
+            raise ConfigError("[inference] noise_by_observable must be a table observable = "
+                              f"model, e.g. {{ inhibited_fraction = \"beta\" }}, got {nb!r}")
+        kw["noise_by_observable"] = {str(k): _choice(v, BOUNDED_NOISE_MODELS,
+                                                     f"noise_by_observable.{k}")
+                                     for k, v in nb.items()}
+    if "fraction_floor" in table:
+        kw["fraction_floor"] = _posnum(table["fraction_floor"], "fraction_floor")
     for key in ("nu", "inflation"):
         if key in table:
             v = table[key]
