@@ -61,6 +61,10 @@ def test_long_format_keeps_replicates_and_reports_dropped_rows(tmp_path):
     (LONG.replace("1,radius,104", "1,radius,abc"), r"line 3, column 'value': not a number"),
     (LONG.replace("3,radius,140,b", "3,radiuss,140,b"),
      r"line 9, column 'observable': unknown observable 'radiuss'.*did you mean 'radius'"),
+    (LONG + "3,inhibited_radius,50,b,s1,um\n3,necrotic_radius,60,b,s1,um\n",
+     r"line 11, column 'value': the necrotic core \(necrotic_radius = 60\) is larger than "
+     r"the inhibited region \(inhibited_radius = 50, line 10, column 'value'\).*R_n > R_i"),
+    (LONG.replace("observable,value,", "observable,val,"), r"line 1: missing column 'value'"),
 ])
 def test_long_format_bad_data_name_line_and_column(tmp_path, bad, match):
     with pytest.raises(DataError, match=match):
@@ -98,6 +102,10 @@ def test_browning_format_reads_structure_and_drops_forming_aggregates(tmp_path):
     (BROWNING.replace("983b,5000,3,200", "793b,5000,3,200"),
      r"line 7, column 'CellLine': cell line '793b'"),
     (BROWNING.replace("150,0.1", "-150,0.1"), r"line 3, column 'R': a radius must be >= 0"),
+    (BROWNING.replace("200,0.5,0.2", "200,0.5,-0.2"),
+     r"line 7, column 'η': necrotic_fraction = -0.2 is outside \[0, 1\]"),
+    (BROWNING.replace(",R,", ",Radius,"), r"line 1: missing column 'R'"),
+    (BROWNING.replace("160,0.2,0.05", "160,abc,0.05"), r"line 4, column 'ϕ': not a number"),
 ])
 def test_browning_format_bad_data_name_line_and_column(tmp_path, bad, match):
     with pytest.raises(DataError, match=match):
@@ -122,3 +130,31 @@ def test_bundled_983b_dataset_with_provenance():
     assert "CC BY 4.0" in info["licence"] and "eLife" in info["citation"]
     with pytest.raises(DataError, match="did you mean"):
         load_structure_dataset("browning2021-983b-confokal")
+
+
+def test_bad_data_in_a_fit_configuration_names_file_line_and_column(tmp_path):
+    """Through ``spheroid fit``'s reader: the same error, with the file named."""
+    from spheroid.errors import ConfigError
+    from spheroid.fitting.config import load_fit_config
+
+    _write(tmp_path, "conf.csv", BROWNING.replace("150,0.1,0.0", "150,1.1,0.0"))
+    cfg = _write(tmp_path, "fit.toml", """name = "bad"
+model = "incompressible"
+[fixed]
+beta = 0.0
+[[stage]]
+name = "s"
+[stage.parameters]
+eta = { low = 0.1, high = 1.0 }
+[[stage.curves]]
+file = "conf.csv"
+format = "browning"
+condition = "2500"
+observable = "inhibited_fraction"
+R0 = 100.0
+t_start = 2.0
+""")
+    with pytest.raises((DataError, ConfigError),
+                       match=r"conf\.csv, line 3, column 'ϕ': inhibited_fraction = 1\.1 is "
+                             r"outside \[0, 1\]"):
+        load_fit_config(cfg)
