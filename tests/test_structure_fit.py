@@ -417,3 +417,22 @@ def test_a_second_cell_line_fits_with_only_the_file_names_changed(tmp_path):
     dropped = json.dumps(summary["data_rows_dropped"])
     assert "day < 2" in dropped and "12" in dropped      # the forming aggregates, reported
     assert math.isfinite(summary["ERR"]) and set(summary["parameters"]) >= {"c_i", "c_n"}
+
+
+def test_checkpoint_loads_are_those_of_protocol_load_at():
+    """The loop's per-checkpoint loads (computed for all checkpoints at once) are those
+    of Protocol.load_at, also with switches on and between output times."""
+    from spheroid.scenarios import Gel, Pressure, Protocol
+    from spheroid.solvers.stepping import _loop_inputs
+
+    gel = Gel(c_H=2.0, R_ref=100.0)
+    prot = Protocol(((0.0, sp.Free()), (1.5, Pressure(P_ext=0.1)), (3.0, gel),
+                     (4.25, sp.Free()))).resolve(100.0)
+    t_out = np.array([0.0, 0.5, 1.5, 2.0, 3.7, 4.25, 5.0, 6.0])
+    cp, out_set, loads, _, _, _, seg, out, is_out = _loop_inputs(prot, t_out)
+    index = {id(ld): j for j, ld in enumerate(loads)}
+    assert list(cp) == sorted(set(t_out) | {3.0})
+    for k, tk in enumerate(cp):
+        assert out[k] == index[id(prot.load_at(float(tk)))]
+        assert seg[k] == (index[id(prot.load_at(float(cp[k - 1])))] if k else 0)
+        assert is_out[k] == (float(tk) in out_set)

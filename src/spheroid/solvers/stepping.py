@@ -719,14 +719,15 @@ def _loop_inputs(protocol, t_out):
     la = np.array([float(ld.P_ext) if ld.kind == "pressure" else float(ld.c_H)
                    if ld.kind == "gel" else 0.0 for ld in loads])
     lb = np.array([float(ld.R_ref) if ld.kind == "gel" else 0.0 for ld in loads])
+    # the load in force at each checkpoint, as Protocol.load_at (a step holds on
+    # [t_start, next t_start)), for all checkpoints at once
+    starts = np.array([t for t, _ in protocol.steps], dtype=float)
+    code = np.array([index[id(ld)] for ld in loads], dtype=np.int64)
+    step_at = np.maximum(np.searchsorted(starts, checkpoints, side="right") - 1, 0)
+    out_load = code[step_at]
     seg_load = np.zeros(checkpoints.size, dtype=np.int64)
-    out_load = np.zeros(checkpoints.size, dtype=np.int64)
-    is_out = np.zeros(checkpoints.size, dtype=np.bool_)
-    for kc, tk in enumerate(checkpoints):
-        if kc > 0:
-            seg_load[kc] = index[id(protocol.load_at(float(checkpoints[kc - 1])))]
-        out_load[kc] = index[id(protocol.load_at(float(tk)))]
-        is_out[kc] = float(tk) in out_set
+    seg_load[1:] = out_load[:-1]
+    is_out = np.isin(checkpoints, t_out)
     return checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out
 
 
