@@ -4,7 +4,9 @@ radius + inhibited + necrotic fractions, and what dominates it.
 For the bundled ``browning983b-radius-paper`` and ``browning983b-structure-paper`` fits
 (all 6063 / 6975 spheroid values, four seeding densities, one simulation each), the same
 parameter point is evaluated ``--repeats`` times in this process (compiled path, the
-fit's solver settings N = 40, dt_max = 0.05). Printed per problem: wall time per point,
+fit's solver settings N = 40, dt_max = 0.05). Times are CPU times of this process
+(``time.process_time``: on a shared machine they do not count the waits for a core, as
+wall times would; one thread, so CPU = wall on an idle core). Printed per problem: time per point,
 the time in the compiled time loop (the calls of the loop function itself, summed over
 the four simulations) and the rest (setup, saved fields, observables, likelihood sums), and the
 projected sampler cost: walkers x steps x point / workers.
@@ -59,9 +61,9 @@ def measure(name: str, repeats: int) -> dict[str, float]:
         run = real(kernels)
 
         def timed(*args):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             out = run(*args)
-            loop.append(time.perf_counter() - t0)
+            loop.append(time.process_time() - t0)
             return out
         return timed
 
@@ -69,10 +71,10 @@ def measure(name: str, repeats: int) -> dict[str, float]:
     try:
         fp.evaluate_point(pr, x)          # compile / warm up
         loop.clear()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(repeats):
             rec = fp.evaluate_point(pr, x)
-        wall = (time.perf_counter() - t0) / repeats
+        wall = (time.process_time() - t0) / repeats
     finally:
         stepping.loop_for = real
     assert rec["status"] == "success", rec["message"]
