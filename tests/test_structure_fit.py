@@ -436,3 +436,36 @@ def test_checkpoint_loads_are_those_of_protocol_load_at():
         assert out[k] == index[id(prot.load_at(float(tk)))]
         assert seg[k] == (index[id(prot.load_at(float(cp[k - 1])))] if k else 0)
         assert is_out[k] == (float(tk) in out_set)
+
+
+def test_inference_with_beta_noise_for_the_fractions(tmp_path):
+    """``noise_by_observable``: the fractions get a Beta precision instead of a sigma,
+    the summary says which noise each observable has, and the replicated fractions stay
+    in [0, 1] (a short, unconverged run: the plumbing, not the posterior)."""
+    import xarray as xr
+
+    from spheroid.inference import run_inference
+
+    data = _synthetic(reps_R=1, reps_S=4)
+    raw = _config(tmp_path, data, structure=True,
+                  search={"method": "multistart", "starts": 0,
+                          "init": [{n: v for n, v in TRUTH.items()}], "max_nfev": 5})
+    raw["inference"] = {"noise_by_observable": {"inhibited_fraction": "beta",
+                                                "necrotic_fraction": "beta"},
+                        "seed": 1, "check_every": 2, "max_draws": 8,
+                        "walkers": 32, "budget": {"evaluations": 400}}
+    cfg = load_fit_config(_write_toml(tmp_path, raw))
+    s = run_inference(cfg, tmp_path / "post", workers=1, progress=False, figures=False)
+    assert {"kappa_inhibited_fraction", "kappa_necrotic_fraction", "sigma"} <= \
+        set(s["parameters"])
+    assert not any(n.startswith("sigma_") for n in s["parameters"])
+    noise = {o["observable"]: (o["noise"], o["noise_scale"]) for o in s["observables"]}
+    assert noise["necrotic_fraction"] == ("beta", "kappa_necrotic_fraction")
+    assert noise["radius"] == ("gaussian", "sigma")
+    with xr.open_dataset(tmp_path / "post" / "posterior.nc", group="posterior_predictive") \
+            as pp:
+        obs = pp["observable"].values if "observable" in pp.coords else None
+        rep = pp["R"].values
+    frac = np.isin(obs, ["inhibited_fraction", "necrotic_fraction"]) if obs is not None \
+        else slice(None)
+    assert np.all((rep[..., frac] >= 0) & (rep[..., frac] <= 1))
