@@ -102,6 +102,89 @@ def test_curves_of_one_condition_share_one_simulation(monkeypatch):
     assert rec["ERR"] > np.sum(np.abs(r_phi))
 
 
+def _direct_record(pr: FitProblem, x) -> tuple[list, list, float]:
+    """The model values and the profiled objective of ``x`` the plain way: per condition
+    one public ``simulate`` with every field saved at the same times as the fit's
+    simulation, each observable evaluated separately at the data and at the dense times,
+    and −log L written out from its formula."""
+    values = pr.values(x)
+    params = pr.tumour_parameters(values)
+    by_condition: dict[float, list[int]] = {}
+    for i, t in enumerate(pr.targets):
+        by_condition.setdefault(t.initial_radius_value(values), []).append(i)
+    at, dense = [None] * len(pr.targets), [None] * len(pr.targets)
+    for R0, idx in by_condition.items():
+        ts = [pr.targets[i] for i in idx]
+        t_eval = np.unique(np.concatenate([t.t_sim_unique for t in ts]
+                                          + [t.dense_times() for t in ts]))
+        sol = sp.simulate(params, sp.Free(), R0, float(t_eval[-1]), options=pr.options,
+                          t_eval=t_eval)
+        for i, t in zip(idx, ts, strict=True):
+            if t.observable == "radius":
+                at[i] = np.interp(t.t_sim_unique, sol.trace_t, sol.trace_R)
+                dense[i] = np.interp(t.dense_times(), sol.trace_t, sol.trace_R)
+            else:
+                obs, p = get_observable(t.observable), t.observation_values(values)
+                at[i] = obs.evaluate(sol, t.t_sim_unique, p)
+                dense[i] = obs.evaluate(sol, t.dense_times(), p)
+    m = np.concatenate([a[t.inverse] for a, t in zip(at, pr.targets, strict=True)])
+    d = pr.data_values
+    with np.errstate(divide="ignore", invalid="ignore"):  # d = 0 only where absolute
+        r = np.where(pr.point_relative, (m - d) / d, m - d)
+    obj = 0.0
+    for name in pr.observables:
+        rg = r[pr.point_observables == name]
+        obj += 0.5 * rg.size * (math.log(2 * math.pi * np.sum(rg ** 2) / rg.size) + 1)
+    return at, dense, obj
+
+
+def test_objective_equals_the_plain_evaluation_to_1e12():
+    """The fit's evaluation (one simulation per condition, fields computed once, when
+    read; each observable evaluated once for data and dense times; integer σ groups)
+    gives the objective, model values and dense curves of the plain evaluation to 1e-12."""
+    pr = _problem(_synthetic(), structure=True)
+    for x in ([TRUTH[n] for n in pr.names],
+              [TRUTH[n] * (1.3 if n in ("k", "L") else 0.9) for n in pr.names]):
+        rec = evaluate_point(pr, x)
+        at, dense, obj = _direct_record(pr, x)
+        assert rec["status"] == "success"
+        assert rec["objective"] == pytest.approx(obj, rel=1e-12, abs=0)
+        for got, want in zip(rec["R"], at, strict=True):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=0)
+        for got, want in zip(rec["R_dense"], dense, strict=True):
+            np.testing.assert_allclose(got, np.round(want, 6), rtol=0, atol=1e-12)
+
+
+def test_fields_are_computed_only_when_read(monkeypatch):
+    """A radius-only fit never computes the saved fields; a structure fit computes them
+    once per simulation; a pickled Solution carries them as a plain dict."""
+    import pickle
+
+    from spheroid.solvers.fast import FastIncompressibleModel
+
+    calls = []
+    real = FastIncompressibleModel.output_fields_batch
+
+    def counting(self, y_out, load_out):
+        calls.append(len(y_out))
+        return real(self, y_out, load_out)
+
+    monkeypatch.setattr(FastIncompressibleModel, "output_fields_batch", counting)
+    data = _synthetic()
+    for structure, n_calls in ((False, 0), (True, 2)):
+        calls.clear()
+        pr = _problem(data, structure=structure)
+        assert evaluate_point(pr, [TRUTH[n] for n in pr.names])["status"] == "success"
+        assert len(calls) == n_calls
+    sol = sp.simulate(pr.tumour_parameters(TRUTH), sp.Free(), 100.0, 2.0,
+                      t_eval=[0.0, 1.0, 2.0])
+    calls.clear()
+    copy = pickle.loads(pickle.dumps(sol))
+    assert len(calls) == 1 and isinstance(copy.fields, dict)
+    np.testing.assert_array_equal(copy.fields["c"], sol.fields["c"])
+    assert len(calls) == 1                     # computed once, kept
+
+
 def test_threshold_order_violation_is_an_invalid_point():
     pr = _problem(_synthetic(), structure=True)
     rec = evaluate_point(pr, [TRUTH[n] if n != "c_n" else 0.7 for n in pr.names])
@@ -302,3 +385,87 @@ def test_nested_likelihood_expands_replicates_like_the_emcee_posterior():
     Rm = pr.model_values(evaluate_point(pr, x))
     assert Rm.size == pr.data_values.size > sum(len(r) for r in evaluate_point(pr, x)["R"])
     assert ll == pytest.approx(noise.loglike(Rm, sig), rel=1e-12)
+
+
+def test_a_second_cell_line_fits_with_only_the_file_names_changed(tmp_path):
+    """A cell line the package has not seen (synthetic SYN7, tests/data/browning_syn, in
+    the Browning format) loads and fits with the bundled 983b structure configuration:
+    only each curve's ``dataset = ...`` replaced by ``file = ..., format = "browning"``,
+    as the configuration's header says; the command is the same."""
+    import shutil
+    from pathlib import Path
+
+    from spheroid.cli import main
+    from spheroid.fitting.config import paper_fit_path
+
+    fixture = Path(__file__).parent / "data" / "browning_syn"
+    for f in ("incucyte_SYN7.csv", "confocal_SYN7.csv"):
+        shutil.copy(fixture / f, tmp_path / f)
+    text = paper_fit_path("browning983b-structure-paper").read_text(encoding="utf-8")
+    for which in ("incucyte", "confocal"):
+        old = f'dataset = "browning2021-983b-{which}"'
+        assert old in text
+        text = text.replace(old, f'file = "{which}_SYN7.csv"\nformat = "browning"')
+    cfg = tmp_path / "syn7-structure-paper.toml"
+    cfg.write_text(text, encoding="utf-8")
+    out = tmp_path / "fit-syn7"
+    assert main(["fit", str(cfg), "--out", str(out), "--maxiter", "1", "--workers", "1",
+                 "--no-figures", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["observables"] == ["radius", "inhibited_fraction", "necrotic_fraction"]
+    assert summary["n"] == 4 * 15 * 3 + 2 * 3 * 4 * 4      # every spheroid a data point
+    dropped = json.dumps(summary["data_rows_dropped"])
+    assert "day < 2" in dropped and "12" in dropped      # the forming aggregates, reported
+    assert math.isfinite(summary["ERR"]) and set(summary["parameters"]) >= {"c_i", "c_n"}
+
+
+def test_checkpoint_loads_are_those_of_protocol_load_at():
+    """The loop's per-checkpoint loads (computed for all checkpoints at once) are those
+    of Protocol.load_at, also with switches on and between output times."""
+    from spheroid.scenarios import Gel, Pressure, Protocol
+    from spheroid.solvers.stepping import _loop_inputs
+
+    gel = Gel(c_H=2.0, R_ref=100.0)
+    prot = Protocol(((0.0, sp.Free()), (1.5, Pressure(P_ext=0.1)), (3.0, gel),
+                     (4.25, sp.Free()))).resolve(100.0)
+    t_out = np.array([0.0, 0.5, 1.5, 2.0, 3.7, 4.25, 5.0, 6.0])
+    cp, out_set, loads, _, _, _, seg, out, is_out = _loop_inputs(prot, t_out)
+    index = {id(ld): j for j, ld in enumerate(loads)}
+    assert list(cp) == sorted(set(t_out) | {3.0})
+    for k, tk in enumerate(cp):
+        assert out[k] == index[id(prot.load_at(float(tk)))]
+        assert seg[k] == (index[id(prot.load_at(float(cp[k - 1])))] if k else 0)
+        assert is_out[k] == (float(tk) in out_set)
+
+
+def test_inference_with_beta_noise_for_the_fractions(tmp_path):
+    """``noise_by_observable``: the fractions get a Beta precision instead of a sigma,
+    the summary says which noise each observable has, and the replicated fractions stay
+    in [0, 1] (a short, unconverged run: the plumbing, not the posterior)."""
+    import xarray as xr
+
+    from spheroid.inference import run_inference
+
+    data = _synthetic(reps_R=1, reps_S=4)
+    raw = _config(tmp_path, data, structure=True,
+                  search={"method": "multistart", "starts": 0,
+                          "init": [{n: v for n, v in TRUTH.items()}], "max_nfev": 5})
+    raw["inference"] = {"noise_by_observable": {"inhibited_fraction": "beta",
+                                                "necrotic_fraction": "beta"},
+                        "seed": 1, "check_every": 2, "max_draws": 8,
+                        "walkers": 32, "budget": {"evaluations": 400}}
+    cfg = load_fit_config(_write_toml(tmp_path, raw))
+    s = run_inference(cfg, tmp_path / "post", workers=1, progress=False, figures=False)
+    assert {"kappa_inhibited_fraction", "kappa_necrotic_fraction", "sigma"} <= \
+        set(s["parameters"])
+    assert not any(n.startswith("sigma_") for n in s["parameters"])
+    noise = {o["observable"]: (o["noise"], o["noise_scale"]) for o in s["observables"]}
+    assert noise["necrotic_fraction"] == ("beta", "kappa_necrotic_fraction")
+    assert noise["radius"] == ("gaussian", "sigma")
+    with xr.open_dataset(tmp_path / "post" / "posterior.nc", group="posterior_predictive") \
+            as pp:
+        obs = pp["observable"].values if "observable" in pp.coords else None
+        rep = pp["R"].values
+    frac = np.isin(obs, ["inhibited_fraction", "necrotic_fraction"]) if obs is not None \
+        else slice(None)
+    assert np.all((rep[..., frac] >= 0) & (rep[..., frac] <= 1))
