@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.runner import PointSpec, run_point
+from spheroid.config import PointSpec
+from spheroid.runner import run_point
 from spheroid.simulate import make_model
 from spheroid.solvers.batch import BatchContext, BatchPoint, context_for, simulate_batch
 

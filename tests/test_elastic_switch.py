@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from spheroid import SolverOptions, simulate
+from spheroid.config import PointSpec
 from spheroid.parameters import parameter_set
-from spheroid.runner import PointSpec, run_point
+from spheroid.runner import run_point
 from spheroid.scenarios import Free, Gel, Pressure, Protocol
 from spheroid.solvers.compressible import CompressibleModel
 from spheroid.solvers.compressible_elastic import elastic_equilibrium, jump_energy

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
+from spheroid.config import PointSpec
 from spheroid.growth import GrowthLaw
-from spheroid.runner import PointSpec, run_point, varying_names
+from spheroid.runner import run_point, varying_names
 
 T1 = sp.parameter_set("table1-incompressible")
 OPTS = sp.SolverOptions(N=20)

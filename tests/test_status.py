@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.runner import POINT_STATUSES, PointSpec, run_point
+from spheroid.config import PointSpec
+from spheroid.runner import POINT_STATUSES, run_point
 from spheroid.solution import STATUSES
 from spheroid.status import OK_STATUSES, RunStatus, status_info
 from spheroid.sweeps import OK_STATUSES as STORE_OK
@@ -69,6 +70,8 @@ def _error(monkeypatch):
     def boom(*args, **kwargs):
         raise RuntimeError("an unexpected failure")
 
+    # both ways a point is run: the process's batch context and simulate() itself
+    monkeypatch.setattr(importlib.import_module("spheroid.solvers.batch"), "context_for", boom)
     monkeypatch.setattr(importlib.import_module("spheroid.simulate"), "simulate", boom)
     return run_point(PointSpec(T1I, sp.Free(), 75.0, (0.0, 1.0))).status
 

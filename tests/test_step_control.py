@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.runner import PointSpec, run_point
+from spheroid.config import PointSpec
+from spheroid.runner import run_point
 
 T2 = sp.parameter_set("table2-incompressible")
 

@@ -56,12 +56,14 @@ from ._schema import REQUIRED, Key
 from ._schema import only as _only
 from ._schema import unknown_message as _unknown_message
 from .errors import ConfigError, ParameterError, SpheroidWarning
+from .growth import GrowthLaw
 from .parameters import Parameters, parameter_set
 from .runner import varying_names
 from .scenarios import Free, Gel, LoadLike, LoadParameter, Pressure, Protocol
 from .solvers.options import SolverOptions
 
-__all__ = ["RunConfig", "load_config", "read_toml", "load_from_table", "default_config_path",
+__all__ = ["RunConfig", "PointSpec", "load_config", "read_toml", "load_from_table",
+           "default_config_path",
            "example_config_paths", "bundled_configs", "resolve_config", "to_toml",
            "questionable_values", "growth_from_table", "GROWTH_KEYS", "read_load_table",
            "load_declaration", "switched_load", "set_load_values", "run_path", "path_of",
@@ -1108,3 +1110,30 @@ def set_load_values(load: LoadLike, values: Mapping[str, Any]) -> LoadLike:
     if T is None:
         return single
     return Protocol.release(single, T) if T_off is not None else Protocol.apply(single, T)
+
+
+def PointSpec(parameters: Parameters, load: LoadLike, R0: float, times, model: str =
+              "incompressible", options: SolverOptions | None = None,
+              growth: str | GrowthLaw = "paper",
+              growth_parameters: Mapping[str, float] | None = None,
+              profile_times=(), fields=()):
+    """The :class:`~spheroid.config.RunConfig` of a run sampled at ``times`` [day] (it
+    ends at ``max(times)``), keeping the ``fields`` at ``profile_times``: the former
+    point record, kept as a constructor with its argument order."""
+    try:
+        t_end = float(max(times))
+    except (TypeError, ValueError):
+        t_end = math.nan
+    return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
+                     output_interval=t_end, options=SolverOptions() if options is None
+                     else options, growth=growth,
+                     growth_parameters=dict(growth_parameters or {}),
+                     times=_as_tuple(times),
+                     profile_times=tuple(profile_times), fields=tuple(fields))
+
+
+def _as_tuple(times):
+    try:
+        return tuple(float(t) for t in times)
+    except (TypeError, ValueError):
+        return times

@@ -1,7 +1,7 @@
 r"""One simulation, sampled on given times: the unit of work of sweeps, studies, fits and
 inference.
 
-:func:`run_point` runs :func:`spheroid.simulate` for one :class:`PointSpec` and returns a
+:func:`run_point` runs one :class:`~spheroid.config.RunConfig` and returns a
 :class:`PointResult` holding R at the requested times and the requested profiles. It never
 raises: bad input becomes status ``"invalid"``, an unexpected exception ``"error"``.
 
@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,37 +39,14 @@ import numpy as np
 from .errors import ConfigError, ParameterError
 from .growth import GrowthLaw
 from .parameters import Parameters
-from .scenarios import LoadLike
 from .solvers.options import SolverOptions
 from .status import OK_STATUSES, RunStatus
 
-__all__ = ["PointSpec", "PointResult", "run_point", "POINT_STATUSES", "varying_names"]
+__all__ = ["PointResult", "run_point", "POINT_STATUSES", "varying_names"]
 
 #: status -> meaning of a :class:`PointResult`
 POINT_STATUSES = {s.value: s.meaning for s in RunStatus
                   if s not in (RunStatus.PENDING, RunStatus.CRASHED)}
-
-
-def PointSpec(parameters: Parameters, load: LoadLike, R0: float, times, model: str =
-              "incompressible", options: SolverOptions | None = None,
-              growth: str | GrowthLaw = "paper",
-              growth_parameters: Mapping[str, float] | None = None,
-              profile_times=(), fields=()):
-    """The :class:`~spheroid.config.RunConfig` of a run sampled at ``times`` [day] (it
-    ends at ``max(times)``), keeping the ``fields`` at ``profile_times``: the former
-    point record, kept as a constructor with its argument order."""
-    from .config import RunConfig
-
-    try:
-        t_end = float(max(times))
-    except (TypeError, ValueError):
-        t_end = math.nan
-    return RunConfig(model=model, parameters=parameters, R0=R0, load=load, t_end=t_end,
-                     output_interval=t_end, options=SolverOptions() if options is None
-                     else options, growth=growth,
-                     growth_parameters=dict(growth_parameters or {}),
-                     times=_as_tuple(times),
-                     profile_times=tuple(profile_times), fields=tuple(fields))
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,30 +101,12 @@ class PointResult:
         return np.where(late, 0.0 if self.status == "vanished" else np.nan, out)
 
 
-def _as_tuple(times):
-    try:
-        return tuple(float(t) for t in times)
-    except (TypeError, ValueError):
-        return times
-
-
 def _check_times(name: str, values) -> np.ndarray:
     t = np.asarray(values, dtype=float)
     if t.ndim != 1 or not np.all(np.isfinite(t)) or (t < 0).any():
         raise ParameterError(f"'{name}' must be a sequence of finite times >= 0 [day], "
                              f"got {values!r}")
     return t
-
-
-def _saved_index(saved: np.ndarray, times: np.ndarray, tol: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per requested time the index of the last saved time within ``tol`` of it (a
-    switch time saved twice, before and after the jump, gives the later row: T+), and
-    whether there is one. ``saved`` is non-decreasing."""
-    if saved.size == 0:
-        return np.zeros(times.shape, dtype=int), np.zeros(times.shape, dtype=bool)
-    i = np.clip(np.searchsorted(saved, times + tol, side="right") - 1, 0, saved.size - 1)
-    return i, np.abs(saved[i] - times) <= tol
 
 
 def run_point(spec, keep_solution: bool = False) -> PointResult:

@@ -42,7 +42,7 @@ from ..scenarios import LoadLike, as_protocol
 from .options import SolverOptions
 
 __all__ = ["BatchContext", "BatchOutputs", "BatchPoint", "RowResult", "context_for",
-           "simulate_batch", "simulate_on_context"]
+           "simulate_batch", "simulate_on_context", "saved_index"]
 
 
 @dataclass(frozen=True)
@@ -285,6 +285,17 @@ class BatchContext:
         out.status[j], out.message[j] = r.status, r.message
 
 
+def saved_index(saved: np.ndarray, times: np.ndarray, tol: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Per requested time the index of the last saved time within ``tol`` of it (a
+    switch time saved twice, before and after the jump, gives the later row: T+), and
+    whether there is one. ``saved`` is non-decreasing."""
+    if saved.size == 0:
+        return np.zeros(times.shape, dtype=int), np.zeros(times.shape, dtype=bool)
+    i = np.clip(np.searchsorted(saved, times + tol, side="right") - 1, 0, saved.size - 1)
+    return i, np.abs(saved[i] - times) <= tol
+
+
 @dataclass
 class RowResult:
     """One parameter set's run: its output ``times``, the saved times ``t`` and radii
@@ -311,12 +322,10 @@ class RowResult:
         """Per time of ``times`` (default the row's output times) the saved row holding
         it and whether there is one (a time saved twice, at a load switch, gives the later
         row)."""
-        from ..runner import _saved_index
-
         times = self.times if times is None else times
         if self.t.size == times.size and np.array_equal(self.t, times):  # all saved
             return np.arange(times.size), np.ones(times.size, dtype=bool)
-        return _saved_index(self.t, times, 1e-9 * max(1.0, float(self.times[-1])))
+        return saved_index(self.t, times, 1e-9 * max(1.0, float(self.times[-1])))
 
     def radius_on(self, times: np.ndarray, i: np.ndarray, found: np.ndarray) -> np.ndarray:
         """R on ``times`` (``(i, found)`` from :meth:`saved_index`): NaN where not
