@@ -9,6 +9,8 @@ Usage::
 Two cases, 30 days of free growth from R0 = 75 µm with the Table 1 compressible
 parameters; accuracy = max over the daily outputs of |R(t)/R∞(t) − 1|:
 
+Cases 1 and 2 run the paper's damped scheme (``mechanics="damped"``).
+
 1. **K = 10** (the paper's value). R∞ is the Richardson-extrapolated value in
    ``settings.json`` (``accuracy.py``). *Before*: the cheapest uniform setting that meets
    1e-4 (N = 25, dt_max = 0.02, 1,500 steps). *After*: the error control,
@@ -20,7 +22,8 @@ parameters; accuracy = max over the daily outputs of |R(t)/R∞(t) − 1|:
    before the compiled step; N = 25 only, ~13 s). *After*: the compiled ROS2 at
    dt_max = 0.05 and with ``rtol``.
 
-3. **Quasi-static mechanics** (``mechanics="quasistatic"``): the force balance solved at
+3. **Quasi-static mechanics** (``mechanics="quasistatic"``, the default): the force
+   balance solved at
    every stage, K adds no stiffness. Against the same R∞ as cases 1 and 2, with
    ``rtol``, and at the default settings against the incompressible model's default run
    of the same case (the wall-time ratio is printed).
@@ -52,6 +55,8 @@ from spheroid.solvers.options import SolverOptions  # noqa: E402
 HERE = Path(__file__).resolve().parent
 P10 = sp.parameter_set("table1-compressible").parameters
 P1E4 = dataclasses.replace(P10, K=1e4)
+#: cases 1 and 2: the paper's damped scheme (the default is quasi-static, case 3)
+DAMPED = SolverOptions(mechanics="damped")
 
 
 def _run(P, opts):
@@ -98,31 +103,33 @@ def main(argv=None) -> int:
     _header()
     rows = []
     for label, opts in [
-            ("before: uniform N=25 dt_max=0.02", SolverOptions(N=25, dt_max=0.02)),
-            ("after:  N=25 dt_max=0.5 rtol=3e-4", SolverOptions(N=25, dt_max=0.5, rtol=3e-4)),
-            ("after:  N=25 dt_max=0.5 rtol=1e-4", SolverOptions(N=25, dt_max=0.5, rtol=1e-4))]:
+            ("before: uniform N=25 dt_max=0.02", DAMPED.replace(N=25, dt_max=0.02)),
+            ("after:  N=25 dt_max=0.5 rtol=3e-4",
+             DAMPED.replace(N=25, dt_max=0.5, rtol=3e-4)),
+            ("after:  N=25 dt_max=0.5 rtol=1e-4",
+             DAMPED.replace(N=25, dt_max=0.5, rtol=1e-4))]:
         sol, walls = _timed(P10, opts, reps)
         rows.append(_row(label, sol, walls, R_inf))
     out["K10"] = rows
 
     print("\n2. K = 1e4, free growth, 30 days")
-    ex50 = _run(P1E4, SolverOptions(N=50))
-    ex100 = _run(P1E4, SolverOptions(N=100))
+    ex50 = _run(P1E4, DAMPED.replace(N=50))
+    ex100 = _run(P1E4, DAMPED.replace(N=100))
     R_inf4 = np.asarray(ex100.R) + (np.asarray(ex100.R) - np.asarray(ex50.R)) / 3.0
     print(f"  R_inf(30 d) = {R_inf4[-1]:.4f} um (N = 50/100 explicit, Richardson)")
     _header()
     rows = []
-    cases = [("before: explicit N=25", SolverOptions(N=25), 1),
-             ("before: explicit N=50", SolverOptions(N=50), 1),
+    cases = [("before: explicit N=25", DAMPED.replace(N=25), 1),
+             ("before: explicit N=50", DAMPED.replace(N=50), 1),
              ("after:  ros2 compiled N=25 dt_max=0.05",
-              SolverOptions(N=25, scheme="ros2"), 3),
+              DAMPED.replace(N=25, scheme="ros2"), 3),
              ("after:  ros2 compiled N=25 dt_max=0.5 rtol=1e-4",
-              SolverOptions(N=25, dt_max=0.5, scheme="ros2", rtol=1e-4), 3),
+              DAMPED.replace(N=25, dt_max=0.5, scheme="ros2", rtol=1e-4), 3),
              ("after:  ros2 compiled N=50 dt_max=0.5 rtol=1e-4",
-              SolverOptions(N=50, dt_max=0.5, scheme="ros2", rtol=1e-4), 1)]
+              DAMPED.replace(N=50, dt_max=0.5, scheme="ros2", rtol=1e-4), 1)]
     if not args.quick:
         cases.insert(2, ("before: ros2 NumPy loop N=25 dt_max=0.05",
-                         SolverOptions(N=25, scheme="ros2", backend="numpy"), 1))
+                         DAMPED.replace(N=25, scheme="ros2", backend="numpy"), 1))
     for label, opts, r in cases:
         if opts.backend == "numpy":  # no compile to warm up
             t0 = time.perf_counter()
@@ -133,7 +140,7 @@ def main(argv=None) -> int:
         rows.append(_row(label, sol, walls, R_inf4))
     out["K1e4"] = rows
 
-    print("\n3. Quasi-static mechanics (mechanics='quasistatic'), the same two cases")
+    print("\n3. Quasi-static mechanics (the default), the same two cases")
     qs = SolverOptions(mechanics="quasistatic")
     _header()
     rows = []

@@ -42,7 +42,8 @@ def main() -> int:
         proto = Protocol.release(Gel(c_H), T)
         t0 = time.perf_counter()
         ref = simulate(P, proto, 50.0, 40.0, options=SolverOptions(
-            N=200, dt_max=2e-4, switch_response="damped"), output_interval=None)
+            N=200, dt_max=2e-4, switch_response="damped", mechanics="damped"),
+            output_interval=None)
         t_ref = time.perf_counter() - t0
         delta = 15.0 / 5000.0
         Rd = ref.radius_at([T + delta, T + 2 * delta])
@@ -52,7 +53,8 @@ def main() -> int:
         print(f"{name}: reference (damped, N=200, dt_max=2e-4) {t_ref:.1f} s, "
               f"R(T+) ~ {R_plus_ref:.6f} um")
         for sw in ("elastic", "damped"):
-            sol = simulate(P, proto, 50.0, 40.0, options=SolverOptions(switch_response=sw))
+            sol = simulate(P, proto, 50.0, 40.0, options=SolverOptions(switch_response=sw,
+                                                                       mechanics="damped"))
             if sw == "elastic":
                 sw_rec = sol.stats["switches"][0]
                 e_plus = sw_rec["R_plus"] / R_plus_ref - 1.0

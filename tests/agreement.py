@@ -12,9 +12,14 @@ def simulate_pair(par, load, R0, t_end, output_interval=0.5, **opts):
     """The same run on the reference (``backend="numpy"``) and compiled paths.
 
     The reference backend is named explicitly: the default ``"auto"`` is the compiled
-    path, so leaving it unset would compare the fast path with itself.
+    path, so leaving it unset would compare the fast path with itself. The compressible
+    runs use the paper's damped scheme (``mechanics="damped"``) unless told otherwise:
+    it is the one with both a compiled and a NumPy path.
     """
     kw = dict(output_interval=output_interval)
+    # the compressible model's readable reference path is the damped scheme's (the
+    # quasi-static default is compiled only); the incompressible model ignores this
+    opts.setdefault("mechanics", "damped")
     ref = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numpy", **opts),
                       **kw)
     fast = sp.simulate(par, load, R0, t_end, options=SolverOptions(backend="numba", **opts),

@@ -178,10 +178,13 @@ def test_grid_convergence_order():
     assert _order(*R) > 1.7, R
 
 
-def test_time_step_convergence_order():
-    """Fixed steps dt = 0.08, 0.04, 0.02 with the IMEX2 scheme: order ≥ 1.8."""
+@pytest.mark.parametrize("damping", [{}, {"mechanics": "damped", "beta_tilde": 10.0}],
+                         ids=["quasistatic", "damped"])
+def test_time_step_convergence_order(damping):
+    """Fixed steps dt = 0.08, 0.04, 0.02 with the IMEX2 scheme: order ≥ 1.8 (the damped
+    scheme with a fixed β̃, so that only dt changes)."""
     R = [sp.simulate(T1.parameters, Gel(0.34), 50.0, 4.0, output_interval=None,
-                     options=SolverOptions(N=30, dt=dt, beta_tilde=10.0)).R[-1]
+                     options=SolverOptions(N=30, dt=dt, **damping)).R[-1]
          for dt in (0.08, 0.04, 0.02)]
     assert _order(*R) > 1.8, R
 
@@ -239,7 +242,7 @@ def test_centre_options():
     out = {}
     for centre in ("symmetry", "paper"):
         s = sp.simulate(T1.parameters, Free(), 75.0, 5.0, output_interval=5.0,
-                        options=SolverOptions(N=40, centre=centre))
+                        options=SolverOptions(N=40, centre=centre, mechanics="damped"))
         assert s.ok
         out[centre] = s
     sym, pap = out["symmetry"], out["paper"]
@@ -250,13 +253,17 @@ def test_centre_options():
 
 # ------------------------------------------------------------------- pre-load
 def test_pressure_preload_at_t0():
-    """Constant pressure: uniform elastic compression J = 1 − P/K at t = 0, in equilibrium."""
+    """Constant pressure: uniform elastic compression J = 1 − P/K at t = 0, in equilibrium.
+    The damped scheme on its uniform ξ grid: exact to round-off. (The quasi-static default
+    is exact on uniform labels and second order on its graded ones:
+    test_quasistatic.py::test_uniform_compression_is_exact_on_uniform_labels.)"""
     P = T2.load("5000Pa").P_ext
     par = T2.parameters
     # dt_max = 0.02: the residual of the start-up transient scales with the step (1.6e-3 mu
     # at dt_max = 0.05, 3e-4 at 0.0125); the stated tolerance 1e-3 mu holds for dt <= 0.02
     s = sp.simulate(par, Pressure(P), 100.0, 1.0, output_interval=0.5,
-                    options=SolverOptions(N=40, dt_max=0.02, diagnostics=True))
+                    options=SolverOptions(N=40, dt_max=0.02, diagnostics=True,
+                                          mechanics="damped"))
     J0 = 1.0 - P / par.K
     np.testing.assert_allclose(s["J_e"][0], J0, rtol=1e-13)
     assert s.R[0] == pytest.approx(100.0 * J0 ** (1 / 3), rel=1e-13)
@@ -294,7 +301,7 @@ def test_K_required_and_refused():
 def test_fixed_step_above_stiffness_bound_refused():
     """A fixed step above the stiffness bound 2/(ηK) stops with a status saying what to do."""
     s = sp.simulate(T1.parameters.replace(K=2000.0), Free(), 75.0, 2.0,
-                    options=SolverOptions(N=30, dt=0.02, beta_tilde=10.0))
+                    options=SolverOptions(N=30, dt=0.02, beta_tilde=10.0, mechanics="damped"))
     assert s.status == "stiffness_violated"
     assert "t = 0 day" in s.message and "use dt <=" in s.message
 
@@ -309,7 +316,8 @@ def test_breakdown_status_when_Je_nonpositive():
     # an unstable damping (beta_tilde*dt > 2) is refused up front
     with pytest.raises(ParameterError, match="beta_tilde"):
         sp.simulate(T1.parameters, Pressure(0.65), 75.0, 2.0,
-                    options=SolverOptions(N=30, dt=0.02, beta_tilde=2000.0))
+                    options=SolverOptions(N=30, dt=0.02, beta_tilde=2000.0,
+                                          mechanics="damped"))
 
 
 def test_preload_gel_with_offset_reference_radius():

@@ -141,9 +141,9 @@ def test_release_outputs_csv_netcdf_and_run_point(tmp_path):
 
 
 def test_damped_option_keeps_the_old_relaxation():
-    sol = _release("numpy", switch_response="damped")
+    sol = _release("numpy", switch_response="damped", mechanics="damped")
     assert np.count_nonzero(sol.t == 3.0) == 1 and sol.stats["switches"] == []
-    el = _release("numpy")
+    el = _release("numpy", mechanics="damped")
     # the damped traction lags the jump: R is low just after the switch
     assert sol.radius_at([3.05])[0] < el.radius_at([3.05])[0] * 0.995
 
@@ -174,12 +174,14 @@ def test_post_switch_radius_converges_at_second_order_in_dt():
     assert np.all(order[-1] > 1.7), order
 
 
-def test_failed_jump_is_reported_with_the_switch_time():
+@pytest.mark.parametrize("mechanics", ["quasistatic", "damped"])
+def test_failed_jump_is_reported_with_the_switch_time(mechanics):
     """A pressure far beyond what the tissue bears (K(J-1) = -P with J <= 0)."""
     sol = simulate(P, Protocol.apply(Pressure(50.0), 1.0), 50.0, 2.0,
-                   options=SolverOptions(N=20, backend="numpy"))
+                   options=SolverOptions(N=20, backend="numpy", mechanics=mechanics))
     assert sol.status == "solve_failed"
     assert "load switch t = 1 day" in sol.message
+    assert "no elastic equilibrium" in sol.message
     assert sol.t[-1] == 1.0
 
 
@@ -187,11 +189,13 @@ def test_energy_identity_holds_again_right_after_the_jump():
     """At T⁺ the state is in force balance, so the energy-rate identity applies: its
     residual is as small as at T⁻ and falls with N (at second order, see
     test_energy.py::test_energy_identity_at_t0_and_across_a_switch_converges_at_second_order);
-    with the damped relaxation it is O(1) at the switch (the identity assumes ∇·σ = 0)."""
+    with the damped relaxation it is O(1) at the switch (the identity assumes ∇·σ = 0).
+    The damped scheme's discrete identity (mechanics="damped")."""
     res = {}
     for N in (25, 50):
         sol = simulate(P, Protocol.release(Gel(0.87), 2.0), 50.0, 2.0 + 1e-3,
-                       options=SolverOptions(N=N, diagnostics=True, backend="numpy"),
+                       options=SolverOptions(N=N, diagnostics=True, backend="numpy",
+                                             mechanics="damped"),
                        t_eval=[2.0], output_interval=None)
         i = np.flatnonzero(sol.t == 2.0)
         res[N] = sol.diagnostics["energy_residual_rel"][i]
@@ -199,7 +203,7 @@ def test_energy_identity_holds_again_right_after_the_jump():
     assert abs(res[50][1]) < 0.35 * abs(res[25][1])
     damped = simulate(P, Protocol.release(Gel(0.87), 2.0), 50.0, 2.0 + 1e-3,
                       options=SolverOptions(N=50, diagnostics=True, backend="numpy",
-                                            switch_response="damped"),
+                                            switch_response="damped", mechanics="damped"),
                       t_eval=[2.0], output_interval=None)
     j = np.flatnonzero(damped.t == 2.0)[0]
     assert abs(damped.diagnostics["energy_residual_rel"][j]) > 10 * abs(res[50][1])

@@ -1,4 +1,11 @@
-"""The energy budget (paper Secs. 3.1–3.2) for both models."""
+"""The energy budget (paper Secs. 3.1–3.2) for both models.
+
+The identity as a discrete identity (second order in h, exact at t = 0) is that of the
+incompressible model and of the compressible model's damped scheme (``mechanics="damped"``,
+whose budget terms are quadratures on its own ξ grid). The quasi-static default computes
+its dE/dt on its material grid and the terms from fields interpolated to ξ, so there the
+residual is a diagnostic of the discretisation (test_quasistatic.py checks that it falls
+with N away from t = 0); those tests pin the damped scheme."""
 
 from __future__ import annotations
 
@@ -20,16 +27,16 @@ CASES = [
 ]
 
 
-def _run(name, load, R0, T, N, **kw):
+def _run(name, load, R0, T, N, mechanics="quasistatic", **kw):
     ps = sp.parameter_set(name)
     return sp.simulate(ps.parameters, ps.load(load), R0, T,
-                       options=SolverOptions(N=N, diagnostics=True), **kw)
+                       options=SolverOptions(N=N, diagnostics=True, mechanics=mechanics), **kw)
 
 
 @pytest.mark.parametrize("name, load, R0", CASES)
 def test_energy_identity_residual_converges(name, load, R0):
     """dE/dt − (Q − dissipation + influx + external work) → 0 at second order in h."""
-    res = [abs(_run(name, load, R0, 3.0, N, output_interval=None)
+    res = [abs(_run(name, load, R0, 3.0, N, "damped", output_interval=None)
                .diagnostics["energy_residual_rel"][-1]) for N in (20, 40, 80)]
     orders = np.log2(np.array(res[:-1]) / np.array(res[1:]))
     assert np.all(orders > 1.7), (res, orders)
@@ -79,7 +86,8 @@ def test_energy_rate_matches_time_derivative_of_trace(name, load, R0):
     for dt_max in (0.02, 0.01, 0.005):
         ps = sp.parameter_set(name)
         s = sp.simulate(ps.parameters, ps.load(load), R0, 3.0, output_interval=0.125,
-                        options=SolverOptions(N=40, dt_max=dt_max, diagnostics=True))
+                        options=SolverOptions(N=40, dt_max=dt_max, diagnostics=True,
+                                              mechanics="damped"))
         t, E, dE = s.t, s.diagnostics["E"], s.diagnostics["dE_dt"]
         m = t >= 1.0 - 1e-12
         t, E, dE = t[m], E[m], dE[m]
@@ -133,7 +141,8 @@ def _gel_release_residuals(N):
     after = (T + 0.002, T + 0.01, T + 0.1)
     t_eval = [*TRANSIENT, *EARLY, *range(1, int(T)), T, *after]
     s = sp.simulate(ps.parameters, sp.Protocol.release(ps.load("gel-1%"), T), 50.0, T + 0.1,
-                    options=SolverOptions(N=N, dt_max=1.25 / N, diagnostics=True),
+                    options=SolverOptions(N=N, dt_max=1.25 / N, diagnostics=True,
+                                          mechanics="damped"),
                     t_eval=t_eval, output_interval=None)
     assert s.ok
     r = s.diagnostics["energy_residual_rel"]

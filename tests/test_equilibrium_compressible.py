@@ -184,22 +184,27 @@ def test_above_the_threshold_the_tumour_shrinks_to_zero():
     assert sol.status == "success" and abs(sol.R[-1] / R_eq - 1) < 1e-2
 
 
-def test_soft_tissue_collapse_is_physical_and_reported():
+@pytest.mark.parametrize("mechanics, status", [("quasistatic", "solve_failed"),
+                                                ("damped", "breakdown")])
+def test_soft_tissue_collapse_is_physical_and_reported(mechanics, status):
     """k > K: J_e -> 0 at the rim at a time that converges under refinement (a property of
-    the model, not of the grid), reported with the physical reason; K > k runs."""
+    the model, not of the grid), reported with the physical reason; K > k runs. The
+    quasi-static default stops where its equilibrium solve finds no force balance
+    (``solve_failed``), the damped scheme where a stretch leaves the admissible set."""
     ps = sp.parameter_set("table2-compressible")          # k = 3.5
     load = ps.load("5000Pa")
     times = []
     for N, dt_max in ((50, 0.05), (100, 0.025), (200, 0.0125)):
         sol = sp.simulate(ps.parameters.replace(K=3.0), load, 100.0, 6.0,
-                          options=sp.SolverOptions(N=N, dt_max=dt_max), output_interval=0.5)
-        assert sol.status == "breakdown"
+                          options=sp.SolverOptions(N=N, dt_max=dt_max, mechanics=mechanics),
+                          output_interval=0.5)
+        assert sol.status == status
         assert "model's own collapse" in sol.message and "K > 3.5" in sol.message
         times.append(float(sol.message.split("t = ")[1].split(" day")[0]))
     assert all(2.9 < t < 3.2 for t in times)
     assert abs(times[2] - times[1]) < abs(times[1] - times[0]) + 0.02   # converging
     ok = sp.simulate(ps.parameters.replace(K=3.6), load, 100.0, 10.0,
-                     options=sp.SolverOptions(N=50), output_interval=1.0)
+                     options=sp.SolverOptions(N=50, mechanics=mechanics), output_interval=1.0)
     assert ok.status == "success" and np.nanmin(ok.fields["J_e"]) > 0.2
     from spheroid.equilibrium_compressible import collapse_message
     assert collapse_message(ps.parameters.replace(K=3.6)) is None

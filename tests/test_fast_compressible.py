@@ -18,6 +18,7 @@ from spheroid.simulate import make_model
 from spheroid.solvers.compressible import CompressibleModel
 from spheroid.solvers.fast_compressible import FastCompressibleModel
 from spheroid.solvers.options import SolverOptions
+from spheroid.solvers.quasistatic import QuasiStaticCompressibleModel
 
 T1 = sp.parameter_set("table1-compressible")
 T2 = sp.parameter_set("table2-compressible")
@@ -105,18 +106,23 @@ def test_paper_velocity_falls_back_to_reference():
     assert fast.stats["backend"] == "numpy"  # the fallback happened and is reported
     _assert_agree(ref, fast)
     discrete = sp.simulate(par, load, R0, t_end, output_interval=0.5,
-                           options=SolverOptions(N=30, backend="numba"))
+                           options=SolverOptions(N=30, backend="numba", mechanics="damped"))
     assert discrete.stats["backend"] == "numba"
     rel = np.max(np.abs(fast.R / discrete.R - 1.0))
     assert 1e-9 < rel < 1e-2, rel  # another velocity solve, same equations
 
 
 def test_backend_routing():
+    """The default compressible model is the quasi-static one (compiled only); the
+    paper's damped scheme has the compiled and the NumPy path."""
     par = T1.parameters
-    assert type(make_model("compressible", par, SolverOptions(backend="numba"))) \
+    assert type(make_model("compressible", par, SolverOptions())) \
+        is QuasiStaticCompressibleModel
+    damped = SolverOptions(mechanics="damped")
+    assert type(make_model("compressible", par, damped.replace(backend="numba"))) \
         is FastCompressibleModel
-    assert type(make_model("compressible", par, SolverOptions())) is FastCompressibleModel
-    assert type(make_model("compressible", par, SolverOptions(backend="numpy"))) \
+    assert type(make_model("compressible", par, damped)) is FastCompressibleModel
+    assert type(make_model("compressible", par, damped.replace(backend="numpy"))) \
         is CompressibleModel
 
 

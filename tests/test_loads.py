@@ -62,9 +62,9 @@ def test_capsule_slows_growth_after_contact_in_both_models():
             ("incompressible", P, 40),
             ("compressible", sp.parameter_set("table1-compressible").parameters, 16)):
         free = sp.simulate(par, sp.Free(), 100.0, 12.0, model=model, output_interval=1.0,
-                           options=sp.SolverOptions(N=N))
+                           options=sp.SolverOptions(N=N, mechanics="damped"))
         held = sp.simulate(par, cap, 100.0, 12.0, model=model, output_interval=1.0,
-                           options=sp.SolverOptions(N=N))
+                           options=sp.SolverOptions(N=N, mechanics="damped"))
         assert held.ok, held.message
         before = free.R < 149.0
         assert np.allclose(held.R[before], free.R[before], rtol=1e-9)
@@ -94,7 +94,7 @@ def test_capsule_is_compiled_into_the_quasi_static_kernels():
                                               diagnostics=True))
     assert qs.ok and qs.stats["backend"] == "numba", qs.message
     ref = sp.simulate(par, cap, 100.0, 12.0, output_interval=4.0,
-                      options=sp.SolverOptions(N=40))
+                      options=sp.SolverOptions(N=40, mechanics="damped"))
     assert np.allclose(qs.R, ref.R, rtol=3e-3), (qs.R, ref.R)
     assert qs.R[-1] > 150.0 and qs.diagnostics["traction_error"][-1] < 1e-9
 

@@ -123,7 +123,8 @@ def test_converges_at_second_order_to_the_damped_solution():
     d2 = np.max(np.abs(R[2] - R[1]))
     assert 3.0 < d1 / d2 < 5.0, (d1, d2)
     R_qs = R[2] + (R[2] - R[1]) / 3.0
-    ref = sp.simulate(P, Gel(0.34), 50.0, T, options=SolverOptions(N=160), t_eval=t_eval).R
+    ref = sp.simulate(P, Gel(0.34), 50.0, T, options=SolverOptions(N=160, mechanics="damped"),
+                     t_eval=t_eval).R
     assert np.max(np.abs(R_qs / ref - 1.0)) < 1e-4, (R_qs, ref)
 
 
@@ -141,7 +142,8 @@ def test_release_jump_is_saved_on_both_sides_and_dissipates():
     j = np.flatnonzero(sol.trace_t == 3.0)
     assert j.size == 2 and list(sol.trace_R[j]) == [Rm, Rp]
     # the same jump as the damped model's elastic response at a fine grid
-    ref = sp.simulate(P, prot, 50.0, 5.0, t_eval=[3.0, 4.0], options=SolverOptions(N=80))
+    ref = sp.simulate(P, prot, 50.0, 5.0, t_eval=[3.0, 4.0],
+                      options=SolverOptions(N=80, mechanics="damped"))
     k = np.flatnonzero(ref.t == 3.0)
     assert np.allclose(sol.R[i], ref.R[k], rtol=2e-3)
     assert sol.R[-1] == pytest.approx(ref.R[-1], rel=2e-3)
@@ -159,6 +161,12 @@ def test_options_of_the_damped_scheme_are_refused():
         sp.simulate(P, Free(), 75.0, 1.0, options=QS.replace(scheme="ros2"))
     with pytest.raises(sp.ParameterError, match="mechanics"):
         SolverOptions(mechanics="elastic")
+    for change in ({"beta_tilde": 10.0}, {"centre": "paper"}, {"switch_response": "damped"},
+                   {"velocity": "paper"}):
+        with pytest.raises(sp.ParameterError, match=f"{next(iter(change))}.*mechanics="):
+            sp.simulate(P, Free(), 75.0, 1.0, options=SolverOptions(**change))
+        assert sp.simulate(P, Free(), 75.0, 0.1, options=SolverOptions(
+            N=16, mechanics="damped", **change)).ok
 
 
 def test_pressure_above_the_bulk_modulus_is_refused():
@@ -179,7 +187,7 @@ def test_energy_identity_converges_away_from_t0():
     assert np.all(res[0] / res[1] > 3.0), res
     assert np.all(res[1] < 5e-4), res
     ref = sp.simulate(P, Gel(0.34), 50.0, 10.0, output_interval=5.0,
-                      options=SolverOptions(N=40, diagnostics=True))
+                      options=SolverOptions(N=40, diagnostics=True, mechanics="damped"))
     assert np.allclose(E, ref.diagnostics["E"], rtol=5e-3)  # two discrete energies, O(h^2)
 
 

@@ -46,7 +46,8 @@ def _cfl_violated():
 
 def _stiffness_violated():
     return sp.simulate(T1C.replace(K=2000.0), sp.Free(), 75.0, 2.0, model="compressible",
-                       options=sp.SolverOptions(N=30, dt=0.02, beta_tilde=10.0)).status
+                       options=sp.SolverOptions(N=30, dt=0.02, beta_tilde=10.0,
+                                                mechanics="damped")).status
 
 
 def _step_change_violated():

@@ -1,4 +1,6 @@
-"""The linearly implicit ROS2 scheme for stiff compressible tissue (scheme="ros2")."""
+"""The linearly implicit ROS2 scheme for stiff compressible tissue (scheme="ros2") of the
+paper's damped scheme (mechanics="damped"; the quasi-static default has no stiffness in K:
+test_quasistatic.py)."""
 
 from __future__ import annotations
 
@@ -17,13 +19,13 @@ P4 = dataclasses.replace(parameter_set("table1-compressible").parameters, K=1e4)
 
 def _explicit_reference(N, t_end):
     """Today's small-step run: the explicit IMEX scheme at its stiffness-limited step."""
-    return simulate(P4, Free(), 75.0, t_end, options=SolverOptions(N=N),
+    return simulate(P4, Free(), 75.0, t_end, options=SolverOptions(N=N, mechanics="damped"),
                     output_interval=0.5)
 
 
 def _ros2(N, t_end, dt_max):
     return simulate(P4, Free(), 75.0, t_end,
-                    options=SolverOptions(N=N, dt_max=dt_max, scheme="ros2"),
+                    options=SolverOptions(N=N, dt_max=dt_max, scheme="ros2", mechanics="damped"),
                     output_interval=0.5)
 
 
@@ -62,7 +64,8 @@ def test_ros2_compiled_agrees_with_the_reference():
 
     load = Protocol.release(Gel(0.87), 0.3)
     runs = [simulate(P4, load, 75.0, 0.6, options=SolverOptions(
-        N=12, scheme="ros2", dt_max=0.5, rtol=1e-3, backend=b)) for b in ("numpy", "numba")]
+        N=12, scheme="ros2", dt_max=0.5, rtol=1e-3, backend=b, mechanics="damped"))
+        for b in ("numpy", "numba")]
     a, b = runs
     assert (a.stats["backend"], b.stats["backend"]) == ("numpy", "numba")
     assert a.ok and b.ok
@@ -79,7 +82,7 @@ def test_ros2_error_control_at_K_1e4():
     err, steps = [], []
     for rt in (1e-2, 1e-3, 1e-4):
         sol = simulate(P4, Free(), 75.0, 2.0, output_interval=0.5, options=SolverOptions(
-            N=20, dt_max=0.5, scheme="ros2", rtol=rt))
+            N=20, dt_max=0.5, scheme="ros2", rtol=rt, mechanics="damped"))
         assert sol.ok, sol.message
         err.append(np.max(np.abs(sol.R / ref.R - 1.0)))
         steps.append(sol.stats["n_steps"])

@@ -70,16 +70,17 @@ class SolverOptions:
         the explicit stability interval; the error control watches the rest). ``None``
         (default): no error control, the step is the largest the bounds allow.
     beta_tilde : float or None
-        Compressible model: damping rate β̃ [1/day] of the force-balance residual in the
+        Compressible model, damped scheme: damping rate β̃ [1/day] of the force-balance
+        residual in the
         time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
         ``max(1/dt_ref, eta*K/2)`` with dt_ref = dt or dt_max (β̃·dt_ref ≥ 1;
         :func:`.compressible.default_beta_tilde`).
         With a fixed dt, β̃·dt > 2 is refused.
     centre : str
-        Compressible model: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
+        Compressible model, damped scheme: ``"symmetry"`` (f_er = f_eθ at ξ = 0 with values from the
         evolution equations, default) or ``"paper"`` (f_er = f_eθ = 1 at ξ = 0).
     velocity : str
-        Compressible model, velocity solve: ``"discrete"`` (default; v makes the
+        Compressible model, damped scheme, velocity solve: ``"discrete"`` (default; v makes the
         discrete force balance and traction obey d/dt + β̃ = 0 exactly along the
         semi-discrete right-hand side) or ``"paper"`` (the continuum boundary-value
         problem a₁…a₇ of paper Eqs. ``eq:solve_v_bulk``/``eq:solve_v_boundary``,
@@ -91,17 +92,20 @@ class SolverOptions:
         because it costs ~0.3 ms per saved time (more than the compiled simulation
         itself); ``spheroid run`` switches it on, so its ``solution.nc`` carries them.
     mechanics : str
-        Compressible model, how the force balance is held: ``"damped"`` (default; the
-        paper's scheme, Sec. 4.2: the stretches are evolved and the damped
-        time-differentiated force balance d/dt(∇·σ) + β̃∇·σ = 0 gives the velocity,
-        :mod:`.compressible`) or ``"quasistatic"`` (the discrete force balance is solved
-        at every stage by Newton's method on a material grid, the growth stretches and
-        the nutrient are the only evolving state, no β̃, and K adds no stiffness:
-        :mod:`.quasistatic`; the response to the load at t = 0 and at every switch is
-        the elastic equilibrium, saved twice at a switch). ``beta_tilde``,
-        ``velocity``, ``centre`` and ``switch_response`` belong to the damped scheme.
+        Compressible model, how the force balance is held: ``"quasistatic"`` (default;
+        the discrete force balance is solved at every stage by Newton's method on a
+        material grid, the growth stretches and the nutrient are the only evolving state,
+        there is no β̃, and K adds no stiffness, so stiff tissue costs what soft tissue
+        costs: :mod:`.quasistatic`; the response to the load at t = 0 and at every switch
+        is the elastic equilibrium, saved twice at a switch; compiled only, whatever
+        ``backend`` says) or ``"damped"`` (the paper's method, Sec. 4.2: the elastic
+        stretches are evolved on the Eulerian ξ grid and the damped time-differentiated
+        force balance d/dt(∇·σ) + β̃∇·σ = 0 gives the velocity, :mod:`.compressible`,
+        with a compiled and a readable NumPy path). ``beta_tilde``, ``velocity``,
+        ``centre``, ``switch_response`` and ``scheme="ros2"`` belong to the damped
+        scheme; set with the quasi-static default they are refused.
     switch_response : str
-        Compressible model, response to a load switch at t > 0: ``"elastic"``
+        Compressible model, damped scheme, response to a load switch at t > 0: ``"elastic"``
         (default; the quasi-static model jumps at once to the elastic equilibrium of
         the new load with the growth tensor frozen, solved by Newton's method on the
         discrete force balance, :mod:`.compressible_elastic`; the switch time is saved
@@ -111,8 +115,9 @@ class SolverOptions:
         ``"auto"`` (default: the compiled Numba path when Numba is installed, else
         NumPy), ``"numpy"`` (the readable reference path) or ``"numba"`` (the whole time
         loop compiled: :mod:`.fast` for the incompressible model, :mod:`.fast_compressible`
-        for the compressible model with ``velocity="discrete"``; the compressible
+        for the damped compressible scheme with ``velocity="discrete"``; its
         ``velocity="paper"`` solve runs the reference loop). Both paths agree to round-off.
+        The quasi-static compressible default is compiled only.
     """
 
     N: int = 100
@@ -130,7 +135,7 @@ class SolverOptions:
     velocity: str = "discrete"
     diagnostics: bool = False
     switch_response: str = "elastic"
-    mechanics: str = "damped"
+    mechanics: str = "quasistatic"
     backend: str = "auto"
 
     def __post_init__(self) -> None:

@@ -710,6 +710,14 @@ class QuasiStaticCompressibleModel:
             raise ParameterError(
                 f"option velocity={options.velocity!r} chooses the velocity solve of the "
                 "damped scheme; quasi-static mechanics has none (use mechanics='damped')")
+        for name, default in (("beta_tilde", None), ("centre", "symmetry"),
+                              ("switch_response", "elastic")):
+            if getattr(options, name) != default:
+                raise ParameterError(
+                    f"option {name}={getattr(options, name)!r} belongs to the paper's damped "
+                    "scheme; quasi-static mechanics (the default) holds the force balance "
+                    "exactly at every stage and responds elastically to every load: leave "
+                    f"{name} unset or choose mechanics='damped'")
         self.law = growth_law(law if law is not None else "paper")
         self.law.require_model(self.name)
         self.theta = self.law.theta() if theta is None else np.asarray(theta, dtype=float)

@@ -122,8 +122,9 @@ _LABELS = {Status.SUCCESS: RunStatus.SUCCESS.value, Status.VANISHED: RunStatus.V
 def _label(status: Status, info) -> str:
     """The public status (:class:`spheroid.RunStatus`) of a stop of the loop: a breakdown
     whose failed state is an evaluation the model could not make (screen code 0: its
-    stage solve failed) is ``solve_failed``."""
-    if status == Status.BREAKDOWN and int(info[I_CODE]) == 0:
+    stage solve failed) or the model's response to a load (its ``switch`` hook, at t = 0
+    or at a switch) is ``solve_failed``."""
+    if status == Status.BREAKDOWN and (int(info[I_CODE]) == 0 or info[I_SWITCH] > 0.0):
         return RunStatus.SOLVE_FAILED.value
     return status.label
 
@@ -142,8 +143,8 @@ CONTROLLED_STIFF_FACTOR = 1.8
 
 # info[] slots written by the loop on a stop
 (I_T, I_DT, I_R, I_COURANT, I_VMAX, I_INDEX, I_CODE, I_DT_STIFF, I_T_VANISH,
- I_CHANGE) = range(10)
-_N_INFO = 10
+ I_CHANGE, I_SWITCH) = range(11)
+_N_INFO = 11
 # state[] slots (read on entry, written on exit, so a run resumes after TRACE_FULL)
 (S_T, S_KC, S_STEPS, S_TRACE, S_OUT, S_DT_MIN, S_DT_MAX, S_SHRINK, S_REJECTED,
  S_LOAD, S_DT_ACC) = range(11)
@@ -204,6 +205,14 @@ def message_step_change(t: float, dt: float, change: float, bound: float) -> str
 def message_breakdown(t: float, what: str, xi_at: float, R: float, dt: float, N: int) -> str:
     return (f"breakdown at t = {t:.6g} day: {what} at xi = {xi_at:.3g} (R = {R:.4g} um, "
             f"dt = {dt:.3g} day, N = {N}); reduce dt (or dt_max / cfl) or refine N")
+
+
+def message_switch_failed(t: float, what: str, R: float, N: int) -> str:
+    when = "the load at t = 0" if t == 0.0 else f"the load switch t = {t:g} day"
+    return (f"no elastic equilibrium of {when} near the current state ({what}; R = "
+            f"{R:.4g} um, N = {N}): the load is more than the tissue can bear (e.g. a "
+            "pressure near or above K); check the load and the parameters (units: "
+            "stresses in units of mu)")
 
 
 def message_no_step(t: float, what: str, xi_at: float, R: float, dt: float, N: int) -> str:
@@ -272,12 +281,13 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 out_load_idx[n_out] = last_load
                 n_out += 1
             code = _loop_switch(ctx, y, kind, la, lb)
-            if code >= 0:
+            if code >= 0:  # no response to the new load: the run stops at the switch
                 info[I_T] = t
                 info[I_DT] = 0.0
                 info[I_R] = y[size - 1]
                 info[I_INDEX] = 0
                 info[I_CODE] = code
+                info[I_SWITCH] = 1.0
                 y_bad[:] = y
                 status = _BREAKDOWN
                 break
@@ -896,6 +906,8 @@ def _message(status: Status, info, model, options, R0, t, n_steps, y_bad, y_now,
                    model.N)
     else:
         what, i = model.describe_breakdown(y_bad, code == 0, int(info[I_INDEX]))
+    if info[I_SWITCH] > 0.0:
+        return message_switch_failed(info[I_T], what, info[I_R], model.N)
     if options.dt is None and info[I_DT] > 0.0:  # automatic steps down to the floor failed
         return message_no_step(info[I_T], what, model.xi[i], info[I_R], info[I_DT], model.N)
     return message_breakdown(info[I_T], what, model.xi[i], info[I_R], info[I_DT], model.N)
