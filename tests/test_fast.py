@@ -138,7 +138,8 @@ def test_every_status_has_one_label_and_message():
     from spheroid.solution import STATUSES
     from spheroid.solvers.stepping import Status
 
-    public = {s.label for s in Status if s is not Status.TRACE_FULL}
+    internal = (Status.TRACE_FULL, Status.HOST_SWITCH)  # the driver resumes the loop
+    public = {s.label for s in Status if s not in internal}
     assert public <= set(STATUSES)
 
 

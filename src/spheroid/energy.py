@@ -48,7 +48,8 @@ one-sided :math:`\partial_\xi c` there left an O(h) residual (N = 100, Table 1
 compressible 1 % gel released at day 26: 1.9 % at t = 0, 1.2 % on the switch's T⁺ row;
 now 1e-10 and 1.5e-5).
 
-**At a load switch** (compressible model, :mod:`.solvers.compressible_elastic`) the
+**At a load switch** (compressible model: the jump of :mod:`.solvers.quasistatic` or of
+the damped scheme's :mod:`.solvers.compressible_elastic`) the
 solution has two rows at the switch time T: T⁻ is budgeted under the old load, T⁺ under
 the new one, and each row's dE/dt is the one-sided rate of its side. The jump between
 them is not a rate: its energy change ``dE`` = E(T⁺) − E(T⁻) = ``W_load`` − ``D_jump``

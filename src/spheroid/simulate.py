@@ -161,18 +161,7 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
                       growth_parameters=growth_parameters)
     y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
 
-    def run(y0, protocol, t_out, options, progress=progress):
-        return integrate(disc, y0, protocol, t_out, options, float(R0), progress)
-
-    if model == "compressible" and options.switch_response == "elastic" \
-            and not getattr(disc, "jumps", False) \
-            and any(0.0 < ts < t_out[-1] for ts in protocol.switch_times):
-        # quasi-static: jump to the new elastic equilibrium at every load switch
-        from .solvers.compressible_elastic import integrate_with_switches
-        res = integrate_with_switches(disc, y0, protocol, t_out, options, float(R0),
-                                      lambda *a: run(*a, progress=None), progress)
-    else:
-        res = run(y0, protocol, t_out, options)
+    res = integrate(disc, y0, protocol, t_out, options, float(R0), progress)
     sol = _build_solution(disc, res, model, parameters, load, options, float(R0))
     if raise_on_failure and not sol.ok:
         raise SolverError(f"{sol.status}: {sol.message}")

@@ -72,7 +72,9 @@ compressed elastically at once: the initial state is the exact uniform equilibri
 :math:`K(J - 1) = -F_{ext}(J^{1/3}R_0)` (for a pressure P: J = 1 − P/K), with
 :math:`F_g = I`. At a load switch later in a protocol the tissue jumps to the elastic
 equilibrium of the new load with the growth tensor frozen (Newton on the discrete force
-balance, :mod:`.compressible_elastic`, called by :func:`spheroid.simulate`); option
+balance, :func:`.compressible_elastic.elastic_equilibrium`, applied by the one time loop:
+it pauses at the switch and :func:`.stepping.integrate` calls
+:meth:`CompressibleModel.switch_response`); option
 ``switch_response="damped"`` relaxes it by the damped traction equation instead (time
 scale 1/β̃).
 """
@@ -125,6 +127,9 @@ class CompressibleModel:
     """
 
     name = "compressible"
+    #: the response to a load switch is a Python solve the driver applies when the loop
+    #: pauses at the switch (:data:`.stepping.JUMPS_DRIVER`; ``switch_response="elastic"``)
+    driver_switch = True
 
     def __init__(self, parameters, N: int, options, law=None, theta=None):
         if parameters.K is None:
@@ -201,6 +206,18 @@ class CompressibleModel:
                 f"J_e <= 0 for K = {K:g}: no elastic pre-load equilibrium; use K > F_ext "
                 "or a smaller pressure")
         return float(J)
+
+    def switch_response(self, y: np.ndarray, load) -> tuple[np.ndarray, dict]:
+        """The instantaneous elastic response of ``y`` to ``load`` with the growth tensor
+        frozen (:func:`.compressible_elastic.elastic_equilibrium`), and its record:
+        ``newton_iterations`` and the energy bookkeeping ``dE``, ``W_load``, ``D_jump``
+        (:func:`.compressible_elastic.jump_energy`). Raises SolverError when there is no
+        elastic equilibrium of ``load`` near ``y``."""
+        from .compressible_elastic import elastic_equilibrium, jump_energy
+
+        y_new, info = elastic_equilibrium(self, y, load)
+        return y_new, {"newton_iterations": info["iterations"],
+                       **jump_energy(self, y, y_new, load)}
 
     def max_time_step(self, y: np.ndarray, e: dict | None = None) -> float:
         r"""Stability bound of the explicit step [day]: 1/max(λ, β̃) with

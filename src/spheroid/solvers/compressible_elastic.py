@@ -5,9 +5,9 @@ The model is quasi-static: the force balance :math:`\nabla\cdot\sigma = 0` with
 time T (a gel removed, a pressure applied) the tissue therefore jumps at once to the
 elastic equilibrium of the new load, with the growth tensor frozen: every material point
 keeps its growth stretches :math:`g_r, g_\theta` and its nutrient c, the elastic
-stretches change and R moves. :func:`elastic_equilibrium` computes that jump;
-:func:`integrate_with_switches` runs the time loop segment by segment with the jump at
-every switch.
+stretches change and R moves. :func:`elastic_equilibrium` computes that jump. The one
+time loop (:func:`.stepping.integrate`) pauses at every switch and applies it
+(:meth:`.compressible.CompressibleModel.switch_response`).
 
 **The jump.** Let :math:`\psi(\xi)` be the *old* rescaled position of the material that
 sits at the new rescaled position ξ after the jump (ψ(0) = 0, ψ(1) = 1, the boundary
@@ -49,21 +49,16 @@ the energy the instantaneous (physically: fast viscous) relaxation dissipates.
 from __future__ import annotations
 
 import math
-import re
-import time
 
 import numpy as np
 from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 
 from ..errors import SolverError
-from ..scenarios import as_protocol
-from ..status import RunStatus
 from .compressible import _solve_band_plus_column
 from .grid import d_xi
-from .stepping import IntegrationResult, _finish, message_success
 
-__all__ = ["elastic_equilibrium", "integrate_with_switches", "jump_energy"]
+__all__ = ["elastic_equilibrium", "jump_energy"]
 
 _FIELDS = ("fe_r", "fe_theta", "c", "g_r", "g_theta")
 
@@ -245,76 +240,3 @@ def jump_energy(model, y_minus, y_plus, load_plus) -> dict[str, float]:
     W, _ = quad(lambda s: -load_plus.traction(s) * 4.0 * math.pi * s * s, Rm, Rp,
                 epsabs=0.0, epsrel=1e-12)
     return {"dE": E_p - E_m, "W_load": W, "D_jump": W - (E_p - E_m)}
-
-
-_T_IN_MESSAGE = re.compile(r"\bt = ([-+0-9.eE]+) day")
-
-
-def integrate_with_switches(model, y0, protocol, t_out, options, R0, run, progress=None):
-    """Run the time loop ``run(y0, protocol, t_out)`` load step by load step with the
-    instantaneous elastic response at every switch time inside (0, t_end).
-
-    Every switch time is saved twice (the states just before and just after the jump,
-    in that order), in ``t_out``/``y_out`` and in the per-step trace. Returns one
-    :class:`~.stepping.IntegrationResult` in absolute time; its ``switches`` attribute
-    lists per switch ``t``, ``R_minus``, ``R_plus``, ``newton_iterations`` and the
-    energy bookkeeping of :func:`jump_energy`.
-    """
-    wall0 = time.perf_counter()
-    t_out = np.asarray(t_out, dtype=float)
-    t_end = float(t_out[-1])
-    bounds = [0.0] + [float(ts) for ts in protocol.switch_times if 0.0 < ts < t_end] \
-        + [t_end]
-    total = IntegrationResult()
-    total.switches = []
-    y = np.array(y0, dtype=float)
-    steps_used = 0
-    for k in range(len(bounds) - 1):
-        T0, T1 = bounds[k], bounds[k + 1]
-        load = protocol.load_at(T0)
-        if k > 0:
-            y_minus = y
-            try:
-                y, info = elastic_equilibrium(model, y_minus, load)
-            except SolverError as exc:
-                total.status = RunStatus.SOLVE_FAILED.value
-                total.message = f"at the load switch t = {T0:g} day: {exc}"
-                return _finish(total, wall0)
-            rec = {"t": T0, "R_minus": float(y_minus[-1]), "R_plus": float(y[-1]),
-                   "newton_iterations": info["iterations"]}
-            rec.update(jump_energy(model, y_minus, y, load))
-            total.switches.append(rec)
-        inner = [t for t in t_out if T0 < t < T1]
-        local_out = np.array([0.0] + [t - T0 for t in inner] + [T1 - T0])
-        absolute = [T0] + inner + [T1]
-        seg_opts = options.replace(max_steps=max(1, options.max_steps - steps_used))
-        res = run(y, as_protocol(load), local_out, seg_opts)
-        steps_used += res.n_steps
-        tt = [T0 + t for t in res.trace_t]
-        tt[0] = T0
-        if res.status == "success":
-            tt[-1] = T1
-        total.trace_t += tt
-        total.trace_R += list(res.trace_R)
-        for j, t in enumerate(res.t_out):
-            total.t_out.append(absolute[j] if abs(t - local_out[min(j, local_out.size - 1)])
-                               <= 1e-12 * max(1.0, T1) else T0 + t)
-        total.y_out += [np.asarray(v) for v in res.y_out]
-        total.load_out += list(res.load_out)
-        total.n_steps += res.n_steps
-        total.n_rejected += res.n_rejected
-        if res.status == "vanished":
-            total.t_vanished = T0 + res.t_vanished
-        total.dt_min = min(total.dt_min, res.dt_min if res.n_steps else math.inf)
-        total.dt_max = max(total.dt_max, res.dt_max)
-        total.backend = res.backend
-        if res.status != "success":
-            total.status = res.status
-            total.message = _T_IN_MESSAGE.sub(
-                lambda m, T0=T0: f"t = {float(m.group(1)) + T0:.6g} day", res.message)
-            return _finish(total, wall0)
-        y = np.array(res.y_out[-1], dtype=float)
-    total.message = message_success(t_end, total.n_steps)
-    if progress is not None:
-        progress(t_end, t_end)
-    return _finish(total, wall0)

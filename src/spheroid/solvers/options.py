@@ -106,10 +106,10 @@ class SolverOptions:
         scheme; set with the quasi-static default they are refused.
     switch_response : str
         Compressible model, damped scheme, response to a load switch at t > 0: ``"elastic"``
-        (default; the quasi-static model jumps at once to the elastic equilibrium of
-        the new load with the growth tensor frozen, solved by Newton's method on the
-        discrete force balance, :mod:`.compressible_elastic`; the switch time is saved
-        twice, R(T⁻) then R(T⁺)) or ``"damped"`` (no jump: the damped force balance
+        (default; the tissue jumps at once to the elastic equilibrium of the new load
+        with the growth tensor frozen, solved by Newton's method on the discrete force
+        balance, :mod:`.compressible_elastic`, applied by the one time loop at the
+        switch; the switch time is saved twice, R(T⁻) then R(T⁺)) or ``"damped"`` (no jump: the damped force balance
         relaxes the traction over a time ~1/β̃).
     backend : str
         ``"auto"`` (default: the compiled Numba path when Numba is installed, else

@@ -105,6 +105,7 @@ class Status(IntEnum):
     TRACE_FULL = 6  # internal: the trace buffer is full, the driver grows it and resumes
     STIFF = 7
     STEP_CHANGE = 8
+    HOST_SWITCH = 9  # internal: at a load switch the driver applies the model's response
 
     @property
     def label(self) -> str:
@@ -116,7 +117,8 @@ _LABELS = {Status.SUCCESS: RunStatus.SUCCESS.value, Status.VANISHED: RunStatus.V
            Status.CFL: RunStatus.CFL_VIOLATED.value,
            Status.MAX_STEPS: RunStatus.MAX_STEPS.value, Status.TRACE_FULL: "running",
            Status.STIFF: RunStatus.STIFFNESS_VIOLATED.value,
-           Status.STEP_CHANGE: RunStatus.STEP_CHANGE_VIOLATED.value}
+           Status.STEP_CHANGE: RunStatus.STEP_CHANGE_VIOLATED.value,
+           Status.HOST_SWITCH: "running"}
 
 
 def _label(status: Status, info) -> str:
@@ -129,8 +131,12 @@ def _label(status: Status, info) -> str:
     return status.label
 
 # plain integers for the loop (Numba and Python alike)
-_SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF, _STEP_CHANGE = (
-    int(s) for s in Status)
+(_SUCCESS, _VANISHED, _BREAKDOWN, _CFL, _MAX_STEPS, _TRACE_FULL, _STIFF, _STEP_CHANGE,
+ _HOST_SWITCH) = (int(s) for s in Status)
+#: ``jumps`` of the loop: no response to a load (0), the ``switch`` kernel's response (1),
+#: the driver's response at every switch at t > 0 (2: the loop pauses there; a model whose
+#: response is not a compiled kernel, the damped compressible scheme)
+JUMPS_NONE, JUMPS_KERNEL, JUMPS_DRIVER = 0, 1, 2
 #: scheme codes of the loop: ARS(2,2,2), Euler, a whole step by the model (``step``)
 SCHEME_ARS, SCHEME_EULER, SCHEME_OWN = 0, 1, 2
 _SCHEME_CODES = {"imex2": SCHEME_ARS, "euler": SCHEME_EULER, "ros2": SCHEME_OWN}
@@ -233,9 +239,12 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
             max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad, jumps):
     """Advance ``y`` in place through ``checkpoints`` (see the module docstring).
 
-    ``jumps``: the model's ``switch`` hook changes the state (an instantaneous response);
-    at every switch at t > 0 the states before and after it are saved as two rows at the
-    switch time (the old load's, then the new load's) and the trace gets the new R.
+    ``jumps`` (``JUMPS_*``): the model responds to a load at once (an instantaneous
+    elastic response); at every switch at t > 0 the states before and after it are saved
+    as two rows at the switch time (the old load's, then the new load's) and the trace
+    gets the new R. With ``JUMPS_KERNEL`` the ``switch`` kernel computes the response; with
+    ``JUMPS_DRIVER`` the loop saves the state before it and returns ``HOST_SWITCH``, the
+    driver applies the model's response, saves the state after it and resumes.
 
     The kernels ``_loop_rhs``, ``_loop_implicit_solve``, ``_loop_implicit_add``,
     ``_loop_constrain``, ``_loop_breakdown``, ``_loop_step_bound``, ``_loop_step_change``
@@ -272,7 +281,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
         lb = load_b[li]
         tol_t = 1e-12 * max(1.0, t_next)
         if li != last_load and t < t_next - tol_t:  # t = 0 or a load switch
-            save = jumps and last_load >= 0
+            save = jumps > 0 and last_load >= 0
             if save and n_trace >= trace_t.size:
                 status = _TRACE_FULL
                 break
@@ -280,6 +289,10 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 y_out[n_out, :] = y
                 out_load_idx[n_out] = last_load
                 n_out += 1
+            if jumps == 2 and last_load >= 0:  # JUMPS_DRIVER: the driver responds
+                last_load = li
+                status = _HOST_SWITCH
+                break
             code = _loop_switch(ctx, y, kind, la, lb)
             if code >= 0:  # no response to the new load: the run stops at the switch
                 info[I_T] = t
@@ -291,7 +304,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 y_bad[:] = y
                 status = _BREAKDOWN
                 break
-            if jumps and last_load < 0 and n_out == 1:  # the response at t = 0 is row 0
+            if jumps > 0 and last_load < 0 and n_out == 1:  # the response at t = 0: row 0
                 y_out[0, :] = y
                 trace_R[0] = y[size - 1]
             last_load = li
@@ -790,7 +803,9 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     model.constrain(y)
     dt_guess = options.dt if options.dt is not None else min(options.dt_max,
                                                              model.max_time_step(y))
-    jumps = bool(getattr(model, "jumps", False))
+    jumps = JUMPS_KERNEL if getattr(model, "jumps", False) else JUMPS_NONE
+    if getattr(model, "driver_switch", False) and options.switch_response == "elastic":
+        jumps = JUMPS_DRIVER  # the model's response to a switch is a Python solve
     switch_set = set(float(ts) for ts in protocol.switch_times if 0.0 < ts < t_end)
     if jumps:  # the loop saves both sides of a switch itself
         for kc, tk in enumerate(checkpoints):
@@ -813,6 +828,8 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     run = loop_for(kernels)
     fixed = options.dt if options.dt is not None else -1.0
     chunk = _CHUNK_FIRST
+    driver_switches: list[dict] = []
+    switch_failure = None
     while True:
         # a view of the trace that ends `chunk` steps on: the loop pauses there
         limit = min(trace_t.size, int(state[S_TRACE]) + chunk)
@@ -823,6 +840,18 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
                      options.rtol if options.rtol is not None else -1.0, 1.0 / model.N,
                      options.vanish_fraction * R0, options.max_steps, trace_t[:limit],
                      trace_R[:limit], y_out, out_load_idx, y_bad, jumps)
+        if status == _HOST_SWITCH:  # the model's response to the switch at state[S_T]
+            if int(state[S_TRACE]) >= trace_t.size:
+                trace_t = np.concatenate([trace_t, np.empty(trace_t.size)])
+                trace_R = np.concatenate([trace_R, np.empty(trace_R.size)])
+            switch_failure = _driver_switch(model, y, loads[int(state[S_LOAD])], state,
+                                            y_out, out_load_idx, trace_t, trace_R,
+                                            driver_switches)
+            if switch_failure is None:
+                continue
+            info[I_T], info[I_R], info[I_SWITCH] = state[S_T], y[-1], 1.0
+            status = _BREAKDOWN
+            break
         if status != _TRACE_FULL:
             break
         took = _time.perf_counter() - tick
@@ -853,17 +882,50 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
         res.t_out = res.t_out[:n_out]
     res.y_out = [y_out[j].copy() for j in range(n_out)]
     res.load_out = [loads[out_load_idx[j]] for j in range(n_out)]
-    if jumps:
+    if jumps == JUMPS_KERNEL:
         res.switches = model.switch_records(res, ctx)
+    elif jumps == JUMPS_DRIVER:
+        res.switches = driver_switches
     res.status = _label(status, info)
-    res.message = _message(status, info, model, options, R0, t, res.n_steps, y_bad, y,
-                           loads[seg_load[min(int(state[S_KC]), seg_load.size - 1)]])
+    if switch_failure is not None:
+        res.message = message_switch_failed(info[I_T], switch_failure, info[I_R], model.N)
+    else:
+        res.message = _message(status, info, model, options, R0, t, res.n_steps, y_bad, y,
+                               loads[seg_load[min(int(state[S_KC]), seg_load.size - 1)]])
     if progress is not None:
         progress(t if status != Status.SUCCESS else t_end, t_end)
     res.wall_s = _time.perf_counter() - wall0
     if res.dt_min == math.inf:
         res.dt_min = 0.0
     return res
+
+
+def _driver_switch(model, y, load, state, y_out, out_load_idx, trace_t, trace_R,
+                   records) -> str | None:
+    """The model's response to ``load`` at the switch where the loop paused
+    (``JUMPS_DRIVER``): ``y`` is replaced in place by ``model.switch_response(y, load)``,
+    the new state saved as the row after the switch and in the trace, and its record
+    (t, R⁻, R⁺, Newton iterations, energy bookkeeping) appended to ``records``. Returns
+    None, or what failed (the run then stops at the switch)."""
+    from ..errors import SolverError
+
+    t_switch = float(state[S_T])
+    y_minus = y.copy()
+    try:
+        y_plus, rec = model.switch_response(y_minus, load)
+    except SolverError as exc:
+        return str(exc)
+    y[:] = y_plus
+    n_out, n_trace = int(state[S_OUT]), int(state[S_TRACE])
+    y_out[n_out, :] = y
+    out_load_idx[n_out] = int(state[S_LOAD])
+    trace_t[n_trace] = t_switch
+    trace_R[n_trace] = y[-1]
+    state[S_OUT] = n_out + 1
+    state[S_TRACE] = n_trace + 1
+    records.append({"t": t_switch, "R_minus": float(y_minus[-1]), "R_plus": float(y[-1]),
+                    **rec})
+    return None
 
 
 def _finish(res: IntegrationResult, wall0: float) -> IntegrationResult:
