@@ -23,8 +23,7 @@ Cases 1 and 2 run the paper's damped scheme (``mechanics="damped"``).
    dt_max = 0.05 and with ``rtol``.
 
 3. **Quasi-static mechanics** (``mechanics="quasistatic"``, the default): the force
-   balance solved at
-   every stage, K adds no stiffness. Against the same R∞ as cases 1 and 2, with
+   balance solved at every stage, K adds no stiffness. Against the same R∞ as cases 1 and 2, with
    ``rtol``, and at the default settings against the incompressible model's default run
    of the same case (the wall-time ratio is printed).
 

@@ -71,8 +71,7 @@ class SolverOptions:
         (default): no error control, the step is the largest the bounds allow.
     beta_tilde : float or None
         Compressible model, damped scheme: damping rate β̃ [1/day] of the force-balance
-        residual in the
-        time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
+        residual in the time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
         ``max(1/dt_ref, eta*K/2)`` with dt_ref = dt or dt_max (β̃·dt_ref ≥ 1;
         :func:`.compressible.default_beta_tilde`).
         With a fixed dt, β̃·dt > 2 is refused.
@@ -109,8 +108,8 @@ class SolverOptions:
         (default; the tissue jumps at once to the elastic equilibrium of the new load
         with the growth tensor frozen, solved by Newton's method on the discrete force
         balance, :mod:`.compressible_elastic`, applied by the one time loop at the
-        switch; the switch time is saved twice, R(T⁻) then R(T⁺)) or ``"damped"`` (no jump: the damped force balance
-        relaxes the traction over a time ~1/β̃).
+        switch; the switch time is saved twice, R(T⁻) then R(T⁺)) or ``"damped"`` (no
+        jump: the damped force balance relaxes the traction over a time ~1/β̃).
     backend : str
         ``"auto"`` (default: the compiled Numba path when Numba is installed, else
         NumPy), ``"numpy"`` (the readable reference path) or ``"numba"`` (the whole time
