@@ -88,6 +88,32 @@ def _header():
           f"{'min [ms]':>10} {'median':>10}")
 
 
+def _incompressible_at_1e4(inc, reps):
+    """The incompressible Table 1 free case at 1e-4: the uniform setting of settings.json
+    and the error control, against its R∞ (same error measure)."""
+    ref = json.loads((HERE / "settings.json").read_text())["t1-inc-free"]
+    R_inf = np.array(ref["R_inf"])
+    uni = ref["settings"]["1e-04"]
+    print("  incompressible, same case, at 1e-4:")
+    rows = []
+    for label, opts in [
+            (f"incompressible N={uni['N']} dt_max={uni['dt_max']:.3g}",
+             SolverOptions(N=int(uni["N"]), dt_max=float(uni["dt_max"]))),
+            ("incompressible N=141 dt_max=0.5 rtol=3e-4",
+             SolverOptions(N=141, dt_max=0.5, rtol=3e-4)),
+            ("incompressible N=100 dt_max=0.5 rtol=1e-4",
+             SolverOptions(N=100, dt_max=0.5, rtol=1e-4))]:
+        sol = sp.simulate(inc, sp.Free(), 75.0, 30.0, model="incompressible", options=opts)
+        walls = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            sol = sp.simulate(inc, sp.Free(), 75.0, 30.0, model="incompressible",
+                              options=opts)
+            walls.append(time.perf_counter() - t0)
+        rows.append(_row(label, sol, walls, R_inf))
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
@@ -157,6 +183,15 @@ def main(argv=None) -> int:
         rows.append(_row(label, sol, walls, R_ref))
     # the incompressible model at its defaults, the same case (the 2x criterion)
     inc = dataclasses.replace(P10, K=None)
+    out["incompressible_1e-4"] = _incompressible_at_1e4(inc, reps)
+    best_c = min((r for r in rows if r.get("rel_error", 1.0) <= 1e-4),
+                 key=lambda r: r["wall_min_s"], default=None)
+    best_i = min((r for r in out["incompressible_1e-4"] if r["rel_error"] <= 1e-4),
+                 key=lambda r: r["wall_min_s"], default=None)
+    if best_c and best_i:
+        print(f"  at 1e-4, each model's fastest setting here: compressible (quasi-static) "
+              f"{best_c['label']!r} / incompressible {best_i['label']!r}: "
+              f"{best_c['wall_min_s'] / best_i['wall_min_s']:.2f}")
     sol_i = sp.simulate(inc, sp.Free(), 75.0, 30.0, model="incompressible")
     walls = []
     for _ in range(reps):
