@@ -88,13 +88,15 @@ def _header():
           f"{'min [ms]':>10} {'median':>10}")
 
 
-def _incompressible_at_1e4(inc, reps):
-    """The incompressible Table 1 free case at 1e-4: the uniform setting of settings.json
-    and the error control, against its R∞ (same error measure)."""
+def _incompressible_at_1e4(reps):
+    """The Table 1 incompressible free case (its own parameter set, R0 = 75 µm, 30 days)
+    at 1e-4: the uniform setting of settings.json and the error control, against its R∞
+    (same error measure)."""
     ref = json.loads((HERE / "settings.json").read_text())["t1-inc-free"]
     R_inf = np.array(ref["R_inf"])
     uni = ref["settings"]["1e-04"]
-    print("  incompressible, same case, at 1e-4:")
+    inc = sp.parameter_set("table1-incompressible").parameters
+    print("  Table 1 incompressible, free, 30 days, at 1e-4:")
     rows = []
     for label, opts in [
             (f"incompressible N={uni['N']} dt_max={uni['dt_max']:.3g}",
@@ -172,18 +174,18 @@ def main(argv=None) -> int:
     for label, P, R_ref, opts in [
             ("K=10  N=35 dt_max=0.5 rtol=3e-4", P10, R_inf,
              qs.replace(N=35, dt_max=0.5, rtol=3e-4)),
-            ("K=10  N=50 dt_max=0.5 rtol=3e-4", P10, R_inf,
-             qs.replace(N=50, dt_max=0.5, rtol=3e-4)),
+            ("K=10  N=45 dt_max=0.5 rtol=3e-4", P10, R_inf,
+             qs.replace(N=45, dt_max=0.5, rtol=3e-4)),
             ("K=1e4 N=35 dt_max=0.5 rtol=3e-4", P1E4, R_inf4,
              qs.replace(N=35, dt_max=0.5, rtol=3e-4)),
-            ("K=1e4 N=50 dt_max=0.5 rtol=3e-4", P1E4, R_inf4,
-             qs.replace(N=50, dt_max=0.5, rtol=3e-4)),
+            ("K=1e4 N=40 dt_max=0.5 rtol=3e-4", P1E4, R_inf4,
+             qs.replace(N=40, dt_max=0.5, rtol=3e-4)),
             ("K=1e4 defaults (N=100, dt_max=0.05)", P1E4, R_inf4, qs)]:
         sol, walls = _timed(P, opts, reps)
         rows.append(_row(label, sol, walls, R_ref))
     # the incompressible model at its defaults, the same case (the 2x criterion)
     inc = dataclasses.replace(P10, K=None)
-    out["incompressible_1e-4"] = _incompressible_at_1e4(inc, reps)
+    out["incompressible_1e-4"] = _incompressible_at_1e4(reps)
     best_c = min((r for r in rows if r.get("rel_error", 1.0) <= 1e-4),
                  key=lambda r: r["wall_min_s"], default=None)
     best_i = min((r for r in out["incompressible_1e-4"] if r["rel_error"] <= 1e-4),

@@ -45,8 +45,10 @@ def test_steps_are_small_in_the_nutrient_transient_and_large_later():
 def test_error_control_same_on_both_backends(model):
     P = T1 if model == "incompressible" else T1C
     load = sp.Protocol.release(sp.Gel(0.32), 3.0)
+    # the compressible model's two paths are those of the damped scheme
     sols = [sp.simulate(P, load, 60.0, 6.0, model=model,
-                        options=SolverOptions(N=16, dt_max=0.5, rtol=1e-3, backend=b))
+                        options=SolverOptions(N=16, dt_max=0.5, rtol=1e-3, backend=b,
+                                              mechanics="damped"))
             for b in ("numpy", "numba")]
     a, b = sols
     assert a.stats["backend"] == "numpy" and b.stats["backend"] == "numba"
@@ -70,10 +72,11 @@ def test_rtol_refused_where_it_does_not_apply():
 def test_saved_fields_equal_the_models_own_kinematics(backend, load):
     """The saved fields (``output_fields_batch``, all saved times at once) agree with what
     the model computes for one state at a time: ``evaluate`` (γ and the velocity of the
-    damped force balance) and its stresses."""
+    damped force balance) and its stresses. The damped scheme's fields (the quasi-static
+    default interpolates its material grid to ξ: test_quasistatic.py)."""
     import spheroid.constitutive as cm
 
-    opts = SolverOptions(N=16, backend=backend)
+    opts = SolverOptions(N=16, backend=backend, mechanics="damped")
     sol = sp.simulate(T1C, load, 60.0, 3.0, options=opts)
     m = CompressibleModel(T1C, 16, opts)
     for j in range(sol.t.size):  # the state, rebuilt from the saved fields

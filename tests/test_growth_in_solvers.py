@@ -1,7 +1,8 @@
 """The growth law is a slot of both models and both paths (NumPy reference, compiled).
 
 * ``growth="paper"`` reproduces R(t) of the solvers from before the slot existed (stored
-  in ``tests/data/paper_law_reference.json``, generated on main 642419d) to 1e-12;
+  in ``tests/data/paper_law_reference.json``, generated on main 642419d) to 1e-12 (the
+  compressible cases are those of the paper's damped scheme, ``mechanics="damped"``);
 * a law written in a test module (a constant rate) gives its closed form
   V(t) = V₀ e^{γt} on both paths, compiled by Numba without being written twice;
 * a law whose source cannot be read (``exec``) still compiles (without the disk cache);
@@ -46,7 +47,8 @@ def _ref_cases():
 def test_paper_law_reproduces_the_solvers_before_the_slot(case, backend):
     par, load, R0, t_end, model = _ref_cases()[case]
     sol = sp.simulate(par, load, R0, t_end, model=model, output_interval=1.0,
-                      options=sp.SolverOptions(N=30, dt_max=0.05, backend=backend),
+                      options=sp.SolverOptions(N=30, dt_max=0.05, backend=backend,
+                                               mechanics="damped"),
                       growth="paper")
     ref = REF["cases"][case][backend]
     assert sol.stats["backend"] == backend
@@ -73,8 +75,11 @@ CONSTANT = GrowthLaw(
 def test_user_law_from_a_module_runs_on_both_paths_with_its_closed_form(model, backend):
     par = sp.parameter_set(f"table1-{model}").parameters
     g0 = 0.12
+    # the compressible NumPy path is the damped scheme's (the quasi-static default is
+    # compiled only): numba runs the default, numpy the damped scheme
+    damped = {"mechanics": "damped"} if (model, backend) == ("compressible", "numpy") else {}
     sol = sp.simulate(par, sp.Free(), 80.0, 6.0, model=model, output_interval=1.0,
-                      options=sp.SolverOptions(N=20, dt_max=0.05, backend=backend),
+                      options=sp.SolverOptions(N=20, dt_max=0.05, backend=backend, **damped),
                       growth=CONSTANT, growth_parameters={"g0": g0})
     assert sol.status == "success", sol.message
     assert sol.stats["backend"] == backend

@@ -85,8 +85,9 @@ def test_every_law_runs_on_every_load_and_both_paths_agree(law, model, load):
     """Default parameters, a short run: success on the compiled and the reference path,
     the same R(t) to 1e-9 relative."""
     t = np.linspace(0.0, 2.0, 5)
+    # the compressible model's two paths are those of the damped scheme
     runs = [_sim(law, {}, LOADS[load], 75.0, 2.0, model, backend, N=20, t_eval=t,
-                 dt_max=0.05) for backend in ("numba", "numpy")]
+                 dt_max=0.05, mechanics="damped") for backend in ("numba", "numpy")]
     for s in runs:
         assert s.status == "success", (law, model, load, s.message)
     fast, ref = (s.radius_at(t) for s in runs)
