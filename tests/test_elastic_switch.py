@@ -207,3 +207,28 @@ def test_energy_identity_holds_again_right_after_the_jump():
                       t_eval=[2.0], output_interval=None)
     j = np.flatnonzero(damped.t == 2.0)[0]
     assert abs(damped.diagnostics["energy_residual_rel"][j]) > 10 * abs(res[50][1])
+
+
+@pytest.mark.parametrize("mechanics", ["damped", "quasistatic"])
+def test_one_loop_applies_every_switch_and_reports_on_one_time_axis(mechanics):
+    """Two switches (gel -> free -> pressure) in one run of the one loop: each switch time
+    is saved twice with its record, the trace and the progress times never go back, and
+    a failure after a switch is reported at its absolute time (no per-segment clocks)."""
+    prot = Protocol(((0.0, Gel(0.87)), (1.5, Free()), (2.5, Pressure(0.3))))
+    seen = []
+    sol = simulate(P, prot, 50.0, 3.0, output_interval=1.0,
+                   options=SolverOptions(N=24, mechanics=mechanics),
+                   progress=lambda t, t_end: seen.append(t))
+    assert sol.ok, sol.message
+    assert [rec["t"] for rec in sol.stats["switches"]] == [1.5, 2.5]
+    for T in (1.5, 2.5):
+        i = np.flatnonzero(sol.t == T)
+        assert i.size == 2 and list(sol.switch_side[i]) == [-1, 1]
+    assert sol.R[sol.t == 1.5][1] > sol.R[sol.t == 1.5][0]  # the gel let go
+    assert sol.R[sol.t == 2.5][1] < sol.R[sol.t == 2.5][0]  # the pressure compresses
+    assert np.all(np.diff(sol.trace_t) >= 0) and seen == sorted(seen) and seen[-1] == 3.0
+    late = simulate(P, prot, 50.0, 3.0, options=SolverOptions(
+        N=24, mechanics=mechanics, max_steps=sol.stats["n_steps"] - 3))
+    assert late.status == "max_steps", late.message
+    t_stop = float(late.message.split("t = ")[1].split(" day")[0])
+    assert 2.5 < t_stop < 3.0, late.message
