@@ -149,7 +149,7 @@ def main(argv=None) -> int:
     for name in names:
         case = CASE_BY_NAME[name]
         if not case.available():
-            print(f"{name}: skipped (spheroid.solvers.compressible is not available)")
+            print(f"{name}: skipped (spheroid.radial.solvers.compressible is not available)")
             continue
         t0 = time.perf_counter()
         r = study(case)

@@ -42,8 +42,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def worker(h: float, dt: float, t_end: float, scheme: str) -> dict:
     """One timed run in this process (the source on sys.path)."""
     from spheroid.axisym.solver import AxisymmetricModel
-    from spheroid.parameters import parameter_set
-    from spheroid.scenarios import Free
+    from spheroid.model.loads import Free
+    from spheroid.model.parameters import parameter_set
 
     p = parameter_set("table1-compressible").parameters
     t0 = time.perf_counter()
@@ -107,9 +107,9 @@ def main(argv=None) -> int:
 
     sys.path.insert(0, str(ROOT / "src"))
     from spheroid import simulate
-    from spheroid.parameters import parameter_set
-    from spheroid.scenarios import Free
-    from spheroid.solvers.options import SolverOptions
+    from spheroid.model.loads import Free
+    from spheroid.model.parameters import parameter_set
+    from spheroid.radial.solvers.options import SolverOptions
 
     p = parameter_set("table1-compressible").parameters
     T = args.t_end

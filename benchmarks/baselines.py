@@ -2,7 +2,7 @@ r"""Baseline: a method-of-lines solve with :func:`scipy.integrate.solve_ivp` (BD
 
 The same discretised equations as the package's solvers: the explicit right-hand side is
 :meth:`IncompressibleModel.rhs` itself, and nutrient diffusion and uptake are added with
-:func:`spheroid.solvers.grid.nutrient_operator_apply`, so the ODE system is
+:func:`spheroid.radial.solvers.grid.nutrient_operator_apply`, so the ODE system is
 
 .. math:: \dot u = F(u) + A(R)\,c, \qquad u = [f_{e\theta}(\xi_0..\xi_N),\ c(\xi_0..\xi_N),\ R],
 
@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from spheroid.scenarios import as_protocol
-from spheroid.solvers.grid import nutrient_operator_apply
-from spheroid.solvers.incompressible import IncompressibleModel
+from spheroid.model.loads import as_protocol
+from spheroid.radial.solvers.grid import nutrient_operator_apply
+from spheroid.radial.solvers.incompressible import IncompressibleModel
 
 
 def bdf_radius(parameters, load, R0, t_end, N, rtol, t_out=None):

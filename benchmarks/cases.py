@@ -18,7 +18,7 @@ if (_SRC / "spheroid").is_dir() and str(_SRC) not in sys.path:
     sys.path.insert(0, str(_SRC))
 
 import spheroid as sp  # noqa: E402
-from spheroid.solvers.options import SolverOptions  # noqa: E402
+from spheroid.radial.solvers.options import SolverOptions  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class Case:
     def available(self) -> bool:
         if self.model == "incompressible":
             return True
-        return importlib.util.find_spec("spheroid.solvers.compressible") is not None
+        return importlib.util.find_spec("spheroid.radial.solvers.compressible") is not None
 
 
 CASES = [

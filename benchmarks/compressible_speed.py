@@ -49,7 +49,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from cases import sp  # noqa: E402  (the checkout's spheroid)
 
-from spheroid.solvers.options import SolverOptions  # noqa: E402
+from spheroid.radial.solvers.options import SolverOptions  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 P10 = sp.parameter_set("table1-compressible").parameters

@@ -38,11 +38,11 @@ def _load():
 
 
 def bench_design(posterior: str, workers: int, draws: int) -> dict:
-    from spheroid.design._observables import ExperimentTask
-    from spheroid.design.run import candidates_from, run_design
-    from spheroid.fitting.config import load_fit_config
-    from spheroid.inference.run import build_posterior
-    from spheroid.inference.settings import inference_settings
+    from spheroid.calibration.config import load_fit_config
+    from spheroid.calibration.design import candidates_from, run_design
+    from spheroid.calibration.design_observables import ExperimentTask
+    from spheroid.calibration.infer import build_posterior
+    from spheroid.calibration.infer_settings import inference_settings
 
     cfg = load_fit_config(DESIGN_TOML)
     problem, _, _ = build_posterior(cfg, inference_settings(cfg.inference))
@@ -82,11 +82,11 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
     replaced whole (the analysis before ln R and per-curve replacement)."""
     import numpy as np
 
-    from spheroid.design._observables import Experiment
-    from spheroid.fitting.config import load_fit_config, paper_fit_path
-    from spheroid.inference.run import build_posterior
-    from spheroid.inference.settings import inference_settings
-    from spheroid.sensitivity import _TargetTask, run_sensitivity, sobol_analyse
+    from spheroid.calibration.config import load_fit_config, paper_fit_path
+    from spheroid.calibration.design_observables import Experiment
+    from spheroid.calibration.infer import build_posterior
+    from spheroid.calibration.infer_settings import inference_settings
+    from spheroid.calibration.sensitivity import _TargetTask, run_sensitivity, sobol_analyse
     from spheroid.sweeps import open_results
 
     cfg = load_fit_config(paper_fit_path("gel-incompressible"))
@@ -152,11 +152,11 @@ def bench_sobol_solvers(points: int) -> dict:
     0.05, first row), for each setting of SOLVER_GRID."""
     import numpy as np
 
-    from spheroid.design._observables import Experiment
-    from spheroid.fitting.config import load_fit_config, paper_fit_path
-    from spheroid.inference.run import build_posterior
-    from spheroid.inference.settings import inference_settings
-    from spheroid.sensitivity import _TargetTask
+    from spheroid.calibration.config import load_fit_config, paper_fit_path
+    from spheroid.calibration.design_observables import Experiment
+    from spheroid.calibration.infer import build_posterior
+    from spheroid.calibration.infer_settings import inference_settings
+    from spheroid.calibration.sensitivity import _TargetTask
 
     cfg = load_fit_config(paper_fit_path("gel-incompressible"))
     rng = np.random.default_rng(3)
@@ -190,8 +190,8 @@ def bench_sobol_solvers(points: int) -> dict:
 
 
 def bench_nested(nlive: int, max_wall: float, workers: int, compare: str | None) -> dict:
-    from spheroid.fitting.config import load_fit_config, paper_fit_path
-    from spheroid.inference import run_inference
+    from spheroid.calibration import run_inference
+    from spheroid.calibration.config import load_fit_config, paper_fit_path
 
     cfg = load_fit_config(paper_fit_path("gel-incompressible"))
     load0 = _load()
@@ -231,7 +231,7 @@ def _check_curve(folder: Path, name: str, load: dict, seed: int) -> dict:
     import numpy as np
 
     import spheroid as sp
-    from spheroid.design._observables import Experiment
+    from spheroid.calibration.design_observables import Experiment
 
     e = Experiment.make(load, 50.0, CHECK_DAYS)
     truth = CHECK_TRUTH
@@ -289,7 +289,7 @@ def bench_check(workers: int, seeds: int, draws: int, keep: str | None) -> dict:
     with the design's predicted width ratio (within the scatter of one experiment's ratio,
     width_ratio_sd / sqrt(seeds), and the samplers' Monte-Carlo error)."""
     from spheroid.cli import main as cli
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     load0 = _load()
     t0 = time.perf_counter()

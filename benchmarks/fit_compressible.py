@@ -47,7 +47,7 @@ def _uptime() -> str:
 
 def _config_with_backend(name: str, backend: str, folder: Path) -> Path:
     sys.path.insert(0, str(SRC))
-    from spheroid.fitting.config import paper_fit_path
+    from spheroid.calibration.config import paper_fit_path
 
     text = paper_fit_path(name).read_text()
     marker = "[solver]\n"
@@ -95,9 +95,9 @@ def replay(name: str, log: Path, n_sample: int) -> dict:
     sys.path.insert(0, str(SRC))
     from dataclasses import replace
 
-    from spheroid.fitting.config import load_fit_config, paper_fit_path
-    from spheroid.fitting.problem import evaluate_point
-    from spheroid.fitting.run import stage_problem
+    from spheroid.calibration.config import load_fit_config, paper_fit_path
+    from spheroid.calibration.fit import stage_problem
+    from spheroid.calibration.problem import evaluate_point
 
     cfg = load_fit_config(paper_fit_path(name))
     problem = stage_problem(cfg, cfg.stages[0], {})

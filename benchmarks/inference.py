@@ -57,13 +57,13 @@ if (_SRC / "spheroid").is_dir() and str(_SRC) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-from spheroid.fitting.config import load_fit_config, paper_fit_path  # noqa: E402
-from spheroid.fitting.problem import evaluate_point  # noqa: E402
-from spheroid.fitting.search import Evaluator  # noqa: E402
-from spheroid.inference import build_posterior, inference_settings  # noqa: E402
-from spheroid.inference.run import _batch_workers, _make_executor, run_inference  # noqa: E402
-from spheroid.inference.sampler import LogPosterior, run_emcee  # noqa: E402
-from spheroid.solvers.options import SolverOptions  # noqa: E402
+from spheroid.calibration import build_posterior, inference_settings  # noqa: E402
+from spheroid.calibration.config import load_fit_config, paper_fit_path  # noqa: E402
+from spheroid.calibration.infer import _batch_workers, _make_executor, run_inference  # noqa: E402
+from spheroid.calibration.problem import evaluate_point  # noqa: E402
+from spheroid.calibration.sampler import LogPosterior, run_emcee  # noqa: E402
+from spheroid.calibration.search import Evaluator  # noqa: E402
+from spheroid.radial.solvers.options import SolverOptions  # noqa: E402
 
 PAPER = [0.8, 2.5, 0.8, 65.0, 0.01, 0.32, 0.82]  # Table 1 (beta moved off its bound)
 SIGMA0 = 0.04

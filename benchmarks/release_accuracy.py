@@ -29,8 +29,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from spheroid import SolverOptions, simulate  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
-from spheroid.scenarios import Gel, Protocol  # noqa: E402
+from spheroid.model.loads import Gel, Protocol  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
 
 CASES = (("gel-0.7%", 0.34, 32.0), ("gel-1%", 0.87, 26.0))
 

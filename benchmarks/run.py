@@ -48,7 +48,7 @@ sys.path.insert(0, str(HERE))
 import accuracy  # noqa: E402
 from cases import CASE_BY_NAME, CASES, options_for, run_case  # noqa: E402
 
-from spheroid.simulate import make_model  # noqa: E402  (the checkout's, via cases)
+from spheroid.radial.simulate import make_model  # noqa: E402  (the checkout's, via cases)
 
 TOLS = ("1e-03", "1e-04")
 
@@ -155,7 +155,7 @@ _COMPILE_SNIPPET = r"""
 import json, time
 t0 = time.perf_counter()
 import spheroid as sp
-from spheroid.solvers.options import SolverOptions
+from spheroid.radial.solvers.options import SolverOptions
 t1 = time.perf_counter()
 ps = sp.parameter_set("table1-incompressible")
 o = SolverOptions(N=50, backend="numba")
@@ -191,7 +191,7 @@ def bench_authors_settings(settings):
     """The authors' MATLAB settings (1001 points, Euler, dt = 1e-3 day) on the fast path."""
     case = CASE_BY_NAME["t1-inc-free"]
     import spheroid as sp
-    from spheroid.solvers.options import SolverOptions
+    from spheroid.radial.solvers.options import SolverOptions
 
     opts = SolverOptions(N=1000, dt=1e-3, scheme="euler", backend="numba")
 
@@ -242,7 +242,7 @@ _SWEEP = {}
 def _sweep_init(N, dt_max):
     _SWEEP.update(N=N, dt_max=dt_max)
     import spheroid as sp
-    from spheroid.solvers.options import SolverOptions
+    from spheroid.radial.solvers.options import SolverOptions
     ps = sp.parameter_set("table1-incompressible")
     _SWEEP["sp"], _SWEEP["base"] = sp, ps.parameters
     _SWEEP["opts"] = SolverOptions(N=N, dt_max=dt_max, backend="numba")
@@ -280,8 +280,8 @@ def bench_profile(N):
     import numba
 
     import spheroid as sp
-    from spheroid.solvers import fast as F
-    from spheroid.solvers.options import SolverOptions
+    from spheroid.radial.solvers import fast as F
+    from spheroid.radial.solvers.options import SolverOptions
 
     ps = sp.parameter_set("table1-incompressible")
     par = ps.parameters
@@ -374,8 +374,8 @@ def bench_python_driven(N, n_steps=400):
     stage updates as NumPy expressions (no output, no step-size logic: a lower bound).
     """
     import spheroid as sp
-    from spheroid.solvers import fast as F
-    from spheroid.solvers.stepping import _DELTA, _G
+    from spheroid.radial.solvers import fast as F
+    from spheroid.radial.solvers.stepping import _DELTA, _G
 
     par = sp.parameter_set("table1-incompressible").parameters
     m = F.FastIncompressibleModel(par, N)
@@ -459,7 +459,7 @@ def main(argv=None) -> int:
     for name in names:
         case = CASE_BY_NAME[name]
         if not case.available():
-            print(f"\n{name}: SKIPPED - spheroid.solvers.compressible is not available in "
+            print(f"\n{name}: SKIPPED - spheroid.radial.solvers.compressible is not available in "
                   "this checkout (rerun after merging the compressible model)")
             records.append({"case": name, "model": case.model, "skipped": True})
             continue

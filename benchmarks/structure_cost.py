@@ -41,10 +41,10 @@ if "--src" in sys.argv:  # a child process measuring another version of the pack
 sys.path.insert(0, SRC)
 
 
-from spheroid.fitting import problem as fp  # noqa: E402
-from spheroid.fitting.config import load_fit_config, paper_fit_path  # noqa: E402
-from spheroid.fitting.run import stage_problem  # noqa: E402
-from spheroid.solvers import stepping  # noqa: E402
+from spheroid.calibration import problem as fp  # noqa: E402
+from spheroid.calibration.config import load_fit_config, paper_fit_path  # noqa: E402
+from spheroid.calibration.fit import stage_problem  # noqa: E402
+from spheroid.radial.solvers import stepping  # noqa: E402
 
 POINT = {"eta": 0.12, "k": 15.9, "gamma_c": 1.9, "L": 94.0, "c_i": 0.43, "c_n": 0.21,
          "R0_1250": 15.6, "R0_2500": 121.0, "R0_5000": 154.5, "R0_10000": 192.6}

@@ -1,6 +1,6 @@
 """Model comparison with AICc: does the growth curve need tissue rearrangement (β > 0)?
 
-Two nested models are fitted to the same CSV with :func:`spheroid.fitting.run.run_fit`:
+Two nested models are fitted to the same CSV with :func:`spheroid.calibration.fit.run_fit`:
 model A with β = 0 (eta, k free; m = 2) and model B with β free (eta, k, beta; m = 3).
 The synthetic "measurements" come from β = 0.1, so B should win. AICc
 = n ln(RSS/n) + 2m + 2m(m+1)/(n−m−1) penalises B's extra parameter; only differences
@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 import spheroid as sp
-from spheroid.fitting.config import load_fit_config
-from spheroid.fitting.run import run_fit
+from spheroid.calibration.config import load_fit_config
+from spheroid.calibration.fit import run_fit
 
 truth = sp.parameter_set("table1-incompressible").parameters.replace(beta=0.1)
 sol = sp.simulate(truth, sp.Free(), R0=60.0, t_end=20.0, output_interval=2.0)

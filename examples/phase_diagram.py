@@ -10,7 +10,7 @@ the tumour shrinks to zero. A coarse 8 × 8 grid here; ``spheroid equilibrium --
 import numpy as np
 
 import spheroid as sp
-from spheroid.phase import FIGURE8_PARAMETERS, phase_diagram
+from spheroid.analysis.phase import FIGURE8_PARAMETERS, phase_diagram
 from spheroid.plotting.equilibrium import plot_phase_diagram
 
 par = FIGURE8_PARAMETERS          # the paper's Fig 8 values: gamma_c = 0.7, L = 65 um

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 import spheroid as sp
-from spheroid.solvers.options import SolverOptions
+from spheroid.radial.solvers.options import SolverOptions
 
 
 def simulate_pair(par, load, R0, t_end, output_interval=0.5, **opts):

@@ -12,8 +12,8 @@ pytest.importorskip("meshio")
 
 from spheroid import simulate  # noqa: E402
 from spheroid.cli import main  # noqa: E402
-from spheroid.config import _GEOMETRY_KEYS, example_config_paths, load_config  # noqa: E402
-from spheroid.errors import ConfigError  # noqa: E402
+from spheroid.core.errors import ConfigError  # noqa: E402
+from spheroid.io.config import _GEOMETRY_KEYS, example_config_paths, load_config  # noqa: E402
 
 BASE = {
     "model": "compressible",
@@ -61,7 +61,7 @@ def test_axisymmetric_run_refuses_what_it_cannot_do(tmp_path):
 def test_spheroid_run_on_an_ellipsoid_writes_shape_fields_and_figures(tmp_path, capsys):
     import tomllib
 
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
     path = tmp_path / "oblate.toml"
     path.write_text(to_toml(_cfg(shape="ellipsoid", a=60.0, c=40.0, h=15.0)))
     assert tomllib.loads(path.read_text())["geometry"]["a"] == 60.0
@@ -141,7 +141,7 @@ def test_the_xdmf_time_series_reads_back_and_gives_radius_csv(tmp_path, load):
     the tumour cells: it is radius.csv; the times are those of radius.csv."""
     import meshio
 
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
     path = tmp_path / "c.toml"
     path.write_text(to_toml(dict(_cfg(h=12.0), load=load)))
     out = tmp_path / "out"
@@ -173,7 +173,7 @@ def test_the_xdmf_time_series_reads_back_and_gives_radius_csv(tmp_path, load):
 
 
 def test_spheroid_run_of_the_incompressible_model(tmp_path):
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
     raw = dict(_cfg(h=12.0), model="incompressible", parameter_set="table1-incompressible")
     path = tmp_path / "inc.toml"
     path.write_text(to_toml(raw))

@@ -12,18 +12,18 @@ import pytest
 pytest.importorskip("skfem")
 pytest.importorskip("meshio")
 
-from spheroid import constitutive as cm  # noqa: E402
 from spheroid import simulate  # noqa: E402
 from spheroid.axisym import material as mat  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
 from spheroid.cli import main  # noqa: E402
-from spheroid.config import to_toml  # noqa: E402
-from spheroid.errors import ParameterError  # noqa: E402
-from spheroid.growth import GrowthLaw  # noqa: E402
-from spheroid.growth.paper import paper_rates  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
-from spheroid.scenarios import Free, Gel  # noqa: E402
-from spheroid.solvers.options import SolverOptions  # noqa: E402
+from spheroid.core.errors import ParameterError  # noqa: E402
+from spheroid.io.config import to_toml  # noqa: E402
+from spheroid.model import constitutive as cm  # noqa: E402
+from spheroid.model.growth import GrowthLaw  # noqa: E402
+from spheroid.model.growth.paper import paper_rates  # noqa: E402
+from spheroid.model.loads import Free, Gel  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
+from spheroid.radial.solvers.options import SolverOptions  # noqa: E402
 
 P1 = parameter_set("table1-compressible").parameters      # K = 10, beta = 0
 P2 = parameter_set("table2-compressible").parameters      # K = 30, beta = 0.08

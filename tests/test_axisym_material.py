@@ -1,5 +1,5 @@
 """Tensor form of the tissue model used by the axisymmetric solver: identities against the
-radial formulas of spheroid.constitutive, and derivatives against finite differences."""
+radial formulas of spheroid.model.constitutive, and derivatives against finite differences."""
 
 import numpy as np
 import pytest
@@ -7,9 +7,9 @@ from scipy.linalg import expm
 
 pytest.importorskip("skfem")
 
-from spheroid import constitutive as cm  # noqa: E402
 from spheroid.axisym import material as mat  # noqa: E402
 from spheroid.axisym.solver import equivalent_radial_stretches  # noqa: E402
+from spheroid.model import constitutive as cm  # noqa: E402
 
 K = 10.0
 

@@ -9,14 +9,14 @@ import pytest
 
 pytest.importorskip("skfem")
 
-from spheroid import constitutive as cm  # noqa: E402
 from spheroid import simulate  # noqa: E402
 from spheroid.axisym import material as mat  # noqa: E402
 from spheroid.axisym.mesh import section_mesh  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
-from spheroid.errors import ParameterError, SolverError  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
-from spheroid.scenarios import Free, Gel, Pressure  # noqa: E402
+from spheroid.core.errors import ParameterError, SolverError  # noqa: E402
+from spheroid.model import constitutive as cm  # noqa: E402
+from spheroid.model.loads import Free, Gel, Pressure  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
 
 P1 = parameter_set("table1-compressible").parameters      # K = 10, beta = 0
 P2 = parameter_set("table2-compressible").parameters      # K = 30, beta = 0.08

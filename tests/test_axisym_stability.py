@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.errors import ParameterError
-from spheroid.parameters import parameter_set
+from spheroid.core.errors import ParameterError
+from spheroid.model.parameters import parameter_set
 
 pytest.importorskip("skfem")
 

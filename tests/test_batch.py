@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.config import PointSpec
-from spheroid.runner import run_point
-from spheroid.simulate import make_model
-from spheroid.solvers.batch import BatchContext, BatchPoint, context_for, simulate_batch
+from spheroid.io.config import PointSpec
+from spheroid.radial.runner import run_point
+from spheroid.radial.simulate import make_model
+from spheroid.radial.solvers.batch import BatchContext, BatchPoint, context_for, simulate_batch
 
 T1 = sp.parameter_set("table1-incompressible").parameters
 OPTS = sp.SolverOptions(N=20)
@@ -88,7 +88,7 @@ def _assert_same(a, b, name):
     if isinstance(b, np.ndarray):
         np.testing.assert_array_equal(a, b, err_msg=name)
     elif hasattr(b, "__dict__") and not isinstance(b, type) and type(b).__module__ \
-            .startswith("spheroid.solvers"):
+            .startswith("spheroid.radial.solvers"):
         for k, v in vars(b).items():
             _assert_same(getattr(a, k), v, f"{name}.{k}")
     else:
@@ -131,7 +131,7 @@ def test_the_solution_on_a_context_is_the_lone_solution():
 
 
 def test_simulate_on_context_is_simulate():
-    from spheroid.solvers.batch import simulate_on_context
+    from spheroid.radial.solvers.batch import simulate_on_context
 
     row = _rows()[3]
     got = simulate_on_context(row.parameters, row.load, row.R0, 12.0, options=OPTS,

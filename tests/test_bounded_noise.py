@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize
 
-from spheroid.errors import ConfigError
-from spheroid.inference.likelihood import (
+from spheroid.calibration.infer_settings import inference_settings
+from spheroid.calibration.likelihood import (
     BOUNDED_NOISE_MODELS,
     NoiseModel,
     bounded_draw,
     bounded_loglike,
 )
-from spheroid.inference.priors import noise_prior
-from spheroid.inference.settings import inference_settings
+from spheroid.calibration.priors import noise_prior
+from spheroid.core.errors import ConfigError
 
 FLOOR = 0.01
 

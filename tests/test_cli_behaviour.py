@@ -51,12 +51,12 @@ def _env():
 
 
 def _simulate_module():
-    """The module spheroid.simulate (``import spheroid.simulate as m`` gives the function
+    """The module spheroid.simulate (``import spheroid.radial.simulate as m`` gives the function
     ``spheroid.simulate``, as it always did)."""
     import importlib
 
-    importlib.import_module("spheroid.simulate")
-    return sys.modules["spheroid.simulate"]
+    importlib.import_module("spheroid.radial.simulate")
+    return sys.modules["spheroid.radial.simulate"]
 
 
 def _one_error_line(err: str, command: str) -> None:
@@ -161,7 +161,7 @@ def test_internal_error_says_bug_and_where_the_traceback_is(tmp_path, capsys, mo
 
 
 def test_library_raises_spheroid_errors_for_user_conditions():
-    from spheroid.fitting.objective import aicc, objective_value, relative_error
+    from spheroid.calibration.objective import aicc, objective_value, relative_error
 
     with pytest.raises(sp.ParameterError, match="n > m"):
         aicc(1.0, 3, 2)
@@ -172,7 +172,7 @@ def test_library_raises_spheroid_errors_for_user_conditions():
 
 
 def test_equilibrium_domain_checks_live_in_the_library():
-    from spheroid.equilibrium import check_equilibrium_case as check
+    from spheroid.radial.equilibrium import check_equilibrium_case as check
 
     p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=4225.0)
     check("incompressible", p, sp.Gel(0.3), 50.0)
@@ -269,7 +269,7 @@ condition = "mine"
 
 
 def test_all_points_failing_names_the_cause():
-    from spheroid.fitting import search
+    from spheroid.calibration import search
 
     class Ev:
         label = "x:fit"
@@ -307,7 +307,7 @@ condition = "free"
 def test_search_override_applies_to_a_stage_configured_otherwise():
     import tomllib
 
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
 
     raw = tomllib.loads(MULTISTART_STAGE)
     with pytest.warns(sp.SpheroidWarning, match="--search de replaces the configured "
@@ -441,13 +441,13 @@ def test_import_and_version_do_not_load_heavy_modules():
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "[]"
     # the lazy names still resolve, and the function is not shadowed by its module
-    import spheroid.simulate  # noqa: F401
+    import spheroid.radial.simulate  # noqa: F401
 
     assert callable(sp.simulate) and sp.Gel(0.3).c_H == 0.3
 
 
 def test_run_accepts_a_bundled_name(tmp_path, capsys, monkeypatch):
-    from spheroid.config import bundled_configs, resolve_config
+    from spheroid.io.config import bundled_configs, resolve_config
 
     assert resolve_config("gel-1") == bundled_configs()["run"]["gel-1"]
     with pytest.raises(sp.ConfigError, match="equilibrium configuration"):
@@ -455,7 +455,7 @@ def test_run_accepts_a_bundled_name(tmp_path, capsys, monkeypatch):
     with pytest.raises(sp.ConfigError, match="did you mean 'gel-1'"):
         resolve_config("gel1")
     # run the bundled config itself, shortened through the library's loader
-    import spheroid.config as config_module
+    import spheroid.io.config as config_module
 
     real = config_module.load_config
 
@@ -514,7 +514,7 @@ def test_failed_solution_figure_says_it_failed():
 
 # --------------------------------------------------------------------------- reproduce
 def test_every_paper_figure_is_one_registered_spec():
-    from spheroid import reproduce as rp
+    from spheroid.analysis import reproduce as rp
 
     assert rp.figure_names() == list(rp.FIGURE_SPECS)
     assert {"fig2", "fig8", "figS1", "table3"} <= set(rp.FIGURE_SPECS)
@@ -526,7 +526,7 @@ def test_every_paper_figure_is_one_registered_spec():
 
 
 def test_a_new_figure_touches_one_place(tmp_path, monkeypatch):
-    from spheroid import reproduce as rp
+    from spheroid.analysis import reproduce as rp
 
     def draw(inp):
         from matplotlib.figure import Figure
@@ -548,7 +548,7 @@ def test_a_new_figure_touches_one_place(tmp_path, monkeypatch):
 def test_reproduce_check_fails_when_every_figure_is_missing(tmp_path, monkeypatch):
     """The check used by the end-to-end reproduce test cannot pass on an index whose
     figures are all marked missing."""
-    from spheroid import reproduce as rp
+    from spheroid.analysis import reproduce as rp
 
     def missing(inp):
         raise rp.Missing("module not available")
@@ -689,7 +689,7 @@ def test_wrong_typed_values_are_config_errors(tmp_path, capsys, old, new, words)
 def test_wrong_typed_search_method_and_design_are_config_errors():
     import tomllib
 
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
     from spheroid.sweeps import design_from_config
 
     raw = tomllib.loads(MULTISTART_STAGE.replace('method = "multistart"', "method = [1]"))
@@ -729,7 +729,7 @@ def test_equilibrium_options_are_checked(tmp_path, capsys, option, words):
 def test_fit_stage_name_must_be_a_string():
     import tomllib
 
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
 
     raw = tomllib.loads(MULTISTART_STAGE.replace('name = "fit"', "name = 0"))
     with pytest.raises(sp.ConfigError, match="'name' must be a non-empty string"):
@@ -744,7 +744,7 @@ def test_fit_stage_name_must_be_a_string():
 def test_fit_search_options_are_checked_before_searching(options, words):
     import tomllib
 
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
 
     text = MULTISTART_STAGE.replace('method = "multistart"\nmultistart = { starts = 2, '
                                     'max_nfev = 3 }', f'method = "grid"\ngrid = {{ {options} }}')

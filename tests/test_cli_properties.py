@@ -28,7 +28,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from spheroid.cli import main
-from spheroid.config import to_toml
+from spheroid.io.config import to_toml
 
 RUN_BASE = {
     "model": "incompressible",
@@ -379,7 +379,7 @@ def test_column_headers_are_read_by_name_or_refused_listing_the_accepted_names(s
     import warnings
 
     from spheroid import DataError
-    from spheroid.data import load_csv
+    from spheroid.io.data import load_csv
 
     cells, order, (ts, ls, es), typo = spec
     rows = np.array([[0.0, 100.0, 5.0], [2.0, 130.0, 6.0], [4.0, 170.0, 8.0]])

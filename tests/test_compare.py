@@ -8,8 +8,8 @@ import math
 import pytest
 
 from spheroid import ConfigError, DataError
+from spheroid.calibration.compare import COLUMNS, compare_runs, format_table, read_run
 from spheroid.cli import main
-from spheroid.inference.compare import COLUMNS, compare_runs, format_table, read_run
 
 
 def _run(tmp_path, name, **kw):

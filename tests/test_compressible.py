@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid.errors import ParameterError
-from spheroid.scenarios import Free, Gel, Pressure, Protocol
-from spheroid.solvers._compressible_coefficients import (
+from spheroid.core.errors import ParameterError
+from spheroid.model import constitutive as cm
+from spheroid.model.loads import Free, Gel, Pressure, Protocol
+from spheroid.radial.solvers._compressible_coefficients import (
     boundary_coefficients,
     bulk_coefficients,
     stress_gradients,
 )
-from spheroid.solvers.compressible import CompressibleModel, default_beta_tilde
-from spheroid.solvers.options import SolverOptions
+from spheroid.radial.solvers.compressible import CompressibleModel, default_beta_tilde
+from spheroid.radial.solvers.options import SolverOptions
 
 T1 = sp.parameter_set("table1-compressible")
 T2 = sp.parameter_set("table2-compressible")

@@ -11,7 +11,7 @@ import xarray as xr
 
 import spheroid as sp
 from spheroid.cli import main
-from spheroid.config import example_config_paths, load_config
+from spheroid.io.config import example_config_paths, load_config
 
 ISSUE_EXAMPLE = """
 model = "incompressible"

@@ -13,8 +13,8 @@ import re
 
 import pytest
 
-from spheroid._config_reference import UNDOCUMENTED, reference_markdown, reference_tables
-from spheroid.errors import ConfigError
+from spheroid.cli._config_reference import UNDOCUMENTED, reference_markdown, reference_tables
+from spheroid.core.errors import ConfigError
 
 BAD = "zz_not_a_key"
 
@@ -55,7 +55,7 @@ def _probe(read, config, *path):
 
 
 def _run(cfg):
-    from spheroid.config import load_config
+    from spheroid.io.config import load_config
 
     return load_config(cfg)
 
@@ -90,7 +90,7 @@ def test_run_load_and_protocol_keys_are_documented():
 
 
 def test_run_growth_tables_document_every_law_parameter():
-    from spheroid.growth import growth_law, growth_laws
+    from spheroid.model.growth import growth_law, growth_laws
 
     assert _probe(_run, dict(RUN, growth={"law": "paper"}), "growth") >= {"law"}
     for name in growth_laws():
@@ -105,7 +105,7 @@ def test_run_growth_tables_document_every_law_parameter():
 
 
 def _fit(cfg):
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
 
     return load_fit_config(cfg)
 
@@ -124,8 +124,8 @@ def test_fit_tables_document_exactly_the_accepted_keys(name, path):
 def test_fit_search_and_load_keys_are_documented():
     documented = _documented("fit", "stage.search")
     assert _probe(_fit, FIT, "stage", 0, "search") == documented
-    from spheroid.config import SWITCH_KEYS
-    from spheroid.fitting.problem import LoadSpec
+    from spheroid.calibration.problem import LoadSpec
+    from spheroid.io.config import SWITCH_KEYS
 
     load = {"kind"} | {k for ks in LoadSpec._KEYS.values() for k in ks}
     load |= {k for ks in LoadSpec._OPTIONAL.values() for k in ks} | set(SWITCH_KEYS)
@@ -166,7 +166,7 @@ def test_every_key_has_a_meaning_and_appears_on_the_page():
 
 def test_probe_catches_an_undocumented_key(monkeypatch):
     """The comparison can fail: a key the reader accepts but the page lacks is caught."""
-    import spheroid.config as config
+    import spheroid.io.config as config
 
     monkeypatch.setattr(config, "_INITIAL_KEYS", (*config._INITIAL_KEYS, "R_new"))
     assert _probe(_run, RUN, "initial") != {"R0"}

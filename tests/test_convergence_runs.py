@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spheroid.inference.sampler import principal_axes, run_emcee, split_rhat_across_runs
+from spheroid.calibration.sampler import principal_axes, run_emcee, split_rhat_across_runs
 
 pytest.importorskip("emcee")
 pytest.importorskip("arviz")
@@ -35,7 +35,7 @@ def _run(tmp_path, name, centre, seed):
 
 
 def test_runs_in_different_modes_are_not_converged(tmp_path):
-    from spheroid.inference.run import _MultiRun
+    from spheroid.calibration.infer import _MultiRun
 
     a = _run(tmp_path, "a", [4.0, 0.0], 0)
     b = _run(tmp_path, "b", [-4.0, 0.0], 1)
@@ -68,7 +68,7 @@ def test_split_rhat_of_identical_distributions_is_one():
 
 
 def _iid_run(rng, shift, tau=1.0, steps=2000, walkers=32):
-    from spheroid.inference.sampler import SamplerRun
+    from spheroid.calibration.sampler import SamplerRun
 
     chain = rng.standard_normal((steps, walkers, 2)) + [shift, 0.0]
     return SamplerRun(chain=chain, log_prob=np.zeros((steps, walkers)),
@@ -82,8 +82,8 @@ def test_runs_a_fifth_of_a_standard_deviation_apart_are_caught_by_their_medians(
     """Split-R-hat across two runs offset by 0.2 sd (as the paper's gel-fit chains were
     along the eta k ridge) stays below 1.01; their medians differ by ~9 Monte-Carlo
     standard errors (64,000 independent draws each): not converged."""
-    from spheroid.inference.run import _MultiRun
-    from spheroid.inference.sampler import MEDIAN_Z_MAX, median_offsets
+    from spheroid.calibration.infer import _MultiRun
+    from spheroid.calibration.sampler import MEDIAN_Z_MAX, median_offsets
 
     rng = np.random.default_rng(5)
     a, b = _iid_run(rng, 0.0), _iid_run(rng, 0.2)

@@ -1,4 +1,4 @@
-"""Bundled datasets and the user CSV reader (spheroid.data)."""
+"""Bundled datasets and the user CSV reader (spheroid.io.data)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 import spheroid as sp
 from spheroid import DataError
-from spheroid.data import list_datasets, load_csv, load_dataset
+from spheroid.io.data import list_datasets, load_csv, load_dataset
 
 # the optional read-only source beside the repository (../shared), present in CI
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "raw" / "csv"
@@ -63,7 +63,7 @@ def test_montel_fig1a_upper_lower_order_is_swapped():
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared data not present")
 def test_bundled_copies_match_shared_raw_files():
-    folder = Path(__file__).resolve().parents[1] / "src" / "spheroid" / "data" / "datasets"
+    folder = Path(__file__).resolve().parents[1] / "src" / "spheroid" / "io" / "data" / "datasets"
     for f in folder.glob("olaranont__*.csv"):
         assert f.read_bytes() == (SHARED / f.name).read_bytes(), f.name
     raw = np.loadtxt(SHARED / "olaranont__prl_fig1b_5000pa__f0.csv", delimiter=",",

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from spheroid import ConfigError
-from spheroid.design.run import candidates_from
+from spheroid.calibration.design import candidates_from
 
 
 def _design_config(tmp_path, **design):
@@ -30,7 +30,7 @@ def test_design_command_ranks_writes_and_resumes(tmp_path, capsys):
     import xarray as xr
 
     from spheroid.cli import main
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     (tmp_path / "d.toml").write_text(to_toml(_design_config(tmp_path)))
     args = ["design", str(tmp_path / "d.toml"), "--out", str(tmp_path / "o"), "--workers",
@@ -78,9 +78,9 @@ def test_list_values_expand_and_bad_candidates_are_refused():
 
 
 def test_a_prior_needs_a_stated_noise_level(tmp_path):
-    from spheroid.config import to_toml
-    from spheroid.design.run import run_design
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
+    from spheroid.calibration.design import run_design
+    from spheroid.io.config import to_toml
 
     cfg = _design_config(tmp_path, noise={"kind": "relative", "sigma": "posterior"})
     (tmp_path / "d.toml").write_text(to_toml(cfg))
@@ -96,8 +96,8 @@ def test_a_candidate_may_measure_a_structure_observable():
     import numpy as np
 
     import spheroid as sp
-    from spheroid.design._observables import observe
-    from spheroid.observables import get_observable
+    from spheroid.calibration.design_observables import observe
+    from spheroid.model.observables import get_observable
 
     (c,) = candidates_from({"candidate": [{"load": {"kind": "free"},
                                            "observable": "necrotic_fraction",

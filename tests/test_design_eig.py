@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from spheroid.design.eig import information_gain, loglik_matrix, synthetic_data
+from spheroid.calibration.eig import information_gain, loglik_matrix, synthetic_data
 
 
 def _linear_case(M, seed, sigma=0.5):

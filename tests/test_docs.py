@@ -34,7 +34,7 @@ def _slug(text: str) -> str:
 
 def _page_text(rel: str) -> str:
     if rel == "reference/configuration.md":
-        from spheroid._config_reference import reference_markdown
+        from spheroid.cli._config_reference import reference_markdown
 
         return reference_markdown()
     text = (DOCS / rel).read_text()
@@ -107,7 +107,7 @@ def test_link_check_can_fail(tmp_path, monkeypatch):
     (tmp_path / "b.md").write_text("# B\n")
     with pytest.raises(AssertionError, match="no anchor"):
         test_relative_links_and_anchors_resolve("a.md")
-    assert not _resolves("spheroid.constitutive.no_such_function")
+    assert not _resolves("spheroid.model.constitutive.no_such_function")
 
 
 @pytest.mark.slow

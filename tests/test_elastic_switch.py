@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from spheroid import SolverOptions, simulate
-from spheroid.config import PointSpec
-from spheroid.parameters import parameter_set
-from spheroid.runner import run_point
-from spheroid.scenarios import Free, Gel, Pressure, Protocol
-from spheroid.solvers.compressible import CompressibleModel
-from spheroid.solvers.compressible_elastic import elastic_equilibrium, jump_energy
+from spheroid.io.config import PointSpec
+from spheroid.model.loads import Free, Gel, Pressure, Protocol
+from spheroid.model.parameters import parameter_set
+from spheroid.radial.runner import run_point
+from spheroid.radial.solvers.compressible import CompressibleModel
+from spheroid.radial.solvers.compressible_elastic import elastic_equilibrium, jump_energy
 
 P = parameter_set("table1-compressible").parameters
 

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid import energy
-from spheroid.solvers.options import SolverOptions
+from spheroid.model import constitutive as cm
+from spheroid.radial.solvers import energy
+from spheroid.radial.solvers.options import SolverOptions
 
 CASES = [
     ("table1-compressible", "free", 75.0),

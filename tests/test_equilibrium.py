@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid.equilibrium import (
+from spheroid.core.errors import ParameterError
+from spheroid.model import constitutive as cm
+from spheroid.radial.equilibrium import (
     admits_equilibrium,
     cubic_H,
     cubic_roots,
@@ -25,8 +26,7 @@ from spheroid.equilibrium import (
     pressure_threshold,
     shoot,
 )
-from spheroid.errors import ParameterError
-from spheroid.solvers.options import SolverOptions
+from spheroid.radial.solvers.options import SolverOptions
 
 T1 = sp.parameter_set("table1-incompressible").parameters            # beta = 0 already
 T2 = sp.parameter_set("table2-incompressible").parameters.replace(beta=0.0)
@@ -218,7 +218,7 @@ def test_time_solver_shrinks_above_threshold():
 
 # ------------------------------------------------------------------ phase diagrams + CLI
 def test_phase_diagram_dataset(tmp_path):
-    from spheroid.phase import phase_diagram
+    from spheroid.analysis.phase import phase_diagram
 
     ds = phase_diagram(T2, [1.0, 3.5, 0.0], P_ext=[0.3, 0.6, 2.0], N=400)
     assert ds.R_eq.dims == ("k", "P_ext")
@@ -295,7 +295,7 @@ def test_cli_bad_input_says_what_the_method_assumes(tmp_path, capsys, beta, load
 
 def test_cli_compressible_one_case_writes_R_eq_status_and_threshold(tmp_path):
     from spheroid.cli.equilibrium import main
-    from spheroid.equilibrium import pressure_threshold
+    from spheroid.radial.equilibrium import pressure_threshold
 
     text = BASE.format(beta=0.0, load='kind = "pressure"\nP_ext = 1.3').replace(
         '"incompressible"', '"compressible"').replace("beta = 0.0", "beta = 0.0\nK = 10.0")
@@ -318,7 +318,7 @@ def test_cli_compressible_one_case_writes_R_eq_status_and_threshold(tmp_path):
 
 
 def test_figure8_command_writes_data_and_figures(tmp_path):
-    from spheroid.phase import figure8
+    from spheroid.analysis.phase import figure8
 
     files = figure8(tmp_path, k_half=(0.5, 2.0), c_H=(0.1, 1.0), P_ext=(0.5, 3.0), N=200)
     names = {f.name for f in files}

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid.equilibrium import admits_equilibrium, equilibrium_radius, pressure_threshold
-from spheroid.equilibrium_compressible import (
+from spheroid.model import constitutive as cm
+from spheroid.radial.equilibrium import admits_equilibrium, equilibrium_radius, pressure_threshold
+from spheroid.radial.equilibrium_compressible import (
     family_pressure,
     pressure_threshold_numerical,
     zero_growth_jacobian,
@@ -206,7 +206,7 @@ def test_soft_tissue_collapse_is_physical_and_reported(mechanics, status):
     ok = sp.simulate(ps.parameters.replace(K=3.6), load, 100.0, 10.0,
                      options=sp.SolverOptions(N=50, mechanics=mechanics), output_interval=1.0)
     assert ok.status == "success" and np.nanmin(ok.fields["J_e"]) > 0.2
-    from spheroid.equilibrium_compressible import collapse_message
+    from spheroid.radial.equilibrium_compressible import collapse_message
     assert collapse_message(ps.parameters.replace(K=3.6)) is None
     assert collapse_message(ps.parameters) is None                       # K = 30
 
@@ -223,7 +223,7 @@ def test_collapse_boundary_is_K_equals_k(load):
 
 
 def test_check_equilibrium_case_refuses_what_the_method_does_not_cover():
-    from spheroid.equilibrium import check_equilibrium_case
+    from spheroid.radial.equilibrium import check_equilibrium_case
 
     check_equilibrium_case("compressible", C1, sp.Pressure(1.0), None)
     for args, match in [(("compressible", C1.replace(beta=0.1), sp.Pressure(1.0), None),

@@ -6,7 +6,7 @@ import pytest
 
 import spheroid as sp
 from spheroid import ParameterError, SolverOptions
-from spheroid.solvers.compressible import CompressibleModel
+from spheroid.radial.solvers.compressible import CompressibleModel
 
 T1 = sp.parameter_set("table1-incompressible").parameters
 T1C = sp.parameter_set("table1-compressible").parameters
@@ -74,7 +74,7 @@ def test_saved_fields_equal_the_models_own_kinematics(backend, load):
     the model computes for one state at a time: ``evaluate`` (γ and the velocity of the
     damped force balance) and its stresses. The damped scheme's fields (the quasi-static
     default interpolates its material grid to ξ: test_quasistatic.py)."""
-    import spheroid.constitutive as cm
+    import spheroid.model.constitutive as cm
 
     opts = SolverOptions(N=16, backend=backend, mechanics="damped")
     sol = sp.simulate(T1C, load, 60.0, 3.0, options=opts)

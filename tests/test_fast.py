@@ -14,7 +14,7 @@ import pytest
 from agreement import assert_agree, simulate_pair
 
 import spheroid as sp
-from spheroid.solvers.options import SolverOptions
+from spheroid.radial.solvers.options import SolverOptions
 
 T1 = sp.parameter_set("table1-incompressible")
 T2 = sp.parameter_set("table2-incompressible")
@@ -92,9 +92,9 @@ def test_compiled_formulas_are_the_constitutive_ones():
     re-written copies)."""
     import math
 
-    from spheroid import constitutive as cm
-    from spheroid.growth.paper import paper_rates
-    from spheroid.solvers import fast
+    from spheroid.model import constitutive as cm
+    from spheroid.model.growth.paper import paper_rates
+    from spheroid.radial.solvers import fast
 
     rng = np.random.default_rng(7)
     c, p, fe_r, fe, R = rng.uniform(0.5, 1.5, size=(5, 20))
@@ -115,11 +115,11 @@ def test_compiled_formulas_are_the_constitutive_ones():
 def test_one_loop_source_for_every_model_and_path():
     """The compiled loops of both models and the reference loop are one function,
     :func:`stepping.advance` (compiled with each model's kernels, or run by Python)."""
-    from spheroid.solvers import stepping
-    from spheroid.solvers.compressible import CompressibleModel
-    from spheroid.solvers.fast import FastIncompressibleModel
-    from spheroid.solvers.fast_compressible import FastCompressibleModel
-    from spheroid.solvers.incompressible import IncompressibleModel
+    from spheroid.radial.solvers import stepping
+    from spheroid.radial.solvers.compressible import CompressibleModel
+    from spheroid.radial.solvers.fast import FastIncompressibleModel
+    from spheroid.radial.solvers.fast_compressible import FastCompressibleModel
+    from spheroid.radial.solvers.incompressible import IncompressibleModel
 
     T1c = sp.parameter_set("table1-compressible").parameters
     models = [IncompressibleModel(T1.parameters, 16),
@@ -135,8 +135,8 @@ def test_one_loop_source_for_every_model_and_path():
 
 
 def test_every_status_has_one_label_and_message():
-    from spheroid.solution import STATUSES
-    from spheroid.solvers.stepping import Status
+    from spheroid.radial.solution import STATUSES
+    from spheroid.radial.solvers.stepping import Status
 
     internal = (Status.TRACE_FULL, Status.HOST_SWITCH)  # the driver resumes the loop
     public = {s.label for s in Status if s not in internal}
@@ -149,7 +149,7 @@ def test_borrowed_array_is_the_same_memory():
     so the kernels compute on the arrays of ctx themselves."""
     import numba
 
-    from spheroid.solvers._jit import borrowed
+    from spheroid.radial.solvers._jit import borrowed
 
     @numba.njit
     def fill(a, w):

@@ -14,11 +14,11 @@ import pytest
 from agreement import assert_agree, simulate_pair
 
 import spheroid as sp
-from spheroid.simulate import make_model
-from spheroid.solvers.compressible import CompressibleModel
-from spheroid.solvers.fast_compressible import FastCompressibleModel
-from spheroid.solvers.options import SolverOptions
-from spheroid.solvers.quasistatic import QuasiStaticCompressibleModel
+from spheroid.radial.simulate import make_model
+from spheroid.radial.solvers.compressible import CompressibleModel
+from spheroid.radial.solvers.fast_compressible import FastCompressibleModel
+from spheroid.radial.solvers.options import SolverOptions
+from spheroid.radial.solvers.quasistatic import QuasiStaticCompressibleModel
 
 T1 = sp.parameter_set("table1-compressible")
 T2 = sp.parameter_set("table2-compressible")
@@ -128,9 +128,9 @@ def test_backend_routing():
 
 def test_compiled_formulas_are_the_constitutive_ones():
     """The kernel's formulas are constitutive.py's and the generated module's, compiled."""
-    from spheroid import constitutive as cm
-    from spheroid.solvers import _compressible_coefficients as cc
-    from spheroid.solvers import fast_compressible as fc
+    from spheroid.model import constitutive as cm
+    from spheroid.radial.solvers import _compressible_coefficients as cc
+    from spheroid.radial.solvers import fast_compressible as fc
 
     rng = np.random.default_rng(3)
     fr, ft, c = rng.uniform(0.7, 1.3, size=(3, 10))
@@ -145,7 +145,7 @@ def test_compiled_formulas_are_the_constitutive_ones():
         np.testing.assert_allclose(fc._stress_gradients(fr[i], ft[i], 10.0),
                                    cc.stress_gradients(fr[i], ft[i], 10.0), rtol=1e-13)
     assert fc._stress_gradients.py_func.__code__ is cc.stress_gradients.__code__
-    from spheroid.growth.paper import paper_rates
+    from spheroid.model.growth.paper import paper_rates
 
     assert fc._rates.py_func.__code__ is paper_rates.__code__
 
@@ -153,7 +153,7 @@ def test_compiled_formulas_are_the_constitutive_ones():
 def test_band_solver_pivots():
     """The compiled pentadiagonal LU with partial pivoting solves a system whose leading
     pivot is zero (no pivoting would divide by 0) to round-off."""
-    from spheroid.solvers.fast_compressible import _band_solve2
+    from spheroid.radial.solvers.fast_compressible import _band_solve2
 
     rng = np.random.default_rng(11)
     N = 12

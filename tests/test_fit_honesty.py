@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
+from spheroid.calibration import FreeParameter
 from spheroid.cli import main
-from spheroid.fitting import FreeParameter
-from spheroid.scenarios import Free
+from spheroid.model.loads import Free
 
 FAST = sp.SolverOptions(N=16, dt_max=0.25)
 

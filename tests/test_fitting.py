@@ -11,8 +11,7 @@ import pytest
 
 import spheroid as sp
 from spheroid import ConfigError
-from spheroid.data import Curve
-from spheroid.fitting import (
+from spheroid.calibration import (
     Evaluator,
     FitProblem,
     FreeParameter,
@@ -26,9 +25,10 @@ from spheroid.fitting import (
     relative_error,
     sum_of_squares,
 )
-from spheroid.fitting.config import load_fit_config, paper_fit_names
-from spheroid.fitting.run import run_fit
-from spheroid.scenarios import Free, Gel, Protocol
+from spheroid.calibration.config import load_fit_config, paper_fit_names
+from spheroid.calibration.fit import run_fit
+from spheroid.io.data import Curve
+from spheroid.model.loads import Free, Gel, Protocol
 
 FAST = sp.SolverOptions(N=16, dt_max=0.25)
 TRUE = dict(eta=0.8, k=2.5, gamma_c=0.8, L=65.0, beta=0.0)
@@ -212,7 +212,7 @@ condition = "mine"
 
 def test_cli_fit_on_user_csv_and_resume(tmp_path, capsys):
     from spheroid.cli import main
-    from spheroid.config import load_config
+    from spheroid.io.config import load_config
 
     p = sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=65.0**2)
     times = np.array([0.0, 2.0, 4.0])
@@ -266,7 +266,7 @@ def test_fit_config_errors(tmp_path):
     bad = json.loads(json.dumps(base))
     bad["stage"][0]["curves"][0]["load"] = {"kind": "gel", "c_H": "c_H_x"}
     cfg = load_fit_config(bad)
-    from spheroid.fitting.run import stage_problem
+    from spheroid.calibration.fit import stage_problem
     with pytest.raises(ConfigError, match="'c_H_x' is neither free nor fixed"):
         stage_problem(cfg, cfg.stages[0], {})
     bad = json.loads(json.dumps(base))
@@ -284,7 +284,7 @@ def test_fit_config_errors(tmp_path):
                                   "pressure-incompressible", "pressure-compressible"])
 def test_bundled_paper_configs_parse(name):
     assert name in paper_fit_names()
-    from spheroid.fitting.config import paper_fit_path
+    from spheroid.calibration.config import paper_fit_path
     cfg = load_fit_config(paper_fit_path(name))
     raw = tomllib.loads(paper_fit_path(name).read_text())
     n = sum(t.curve.n for t in cfg.stages[0].targets)
@@ -304,13 +304,13 @@ def test_bundled_paper_fit_runs_on_the_compiled_path(name, monkeypatch):
     """Every simulation a bundled fit evaluates goes through the compiled time loop."""
     import importlib
 
-    from spheroid.fitting.config import paper_fit_path
-    from spheroid.fitting.run import stage_problem
+    from spheroid.calibration.config import paper_fit_path
+    from spheroid.calibration.fit import stage_problem
 
     cfg = load_fit_config(paper_fit_path(name))
     ref = tomllib.loads(paper_fit_path(name).read_text())["paper"]["parameters"]
     used = []
-    real = importlib.import_module("spheroid.solvers.stepping").integrate
+    real = importlib.import_module("spheroid.radial.solvers.stepping").integrate
 
     def recording(model, *args, **kwargs):
         res = real(model, *args, **kwargs)
@@ -318,7 +318,7 @@ def test_bundled_paper_fit_runs_on_the_compiled_path(name, monkeypatch):
         return res
 
     # the one time loop, as simulate() and the solvers' batch entry call it
-    for module in ("spheroid.simulate", "spheroid.solvers.stepping"):
+    for module in ("spheroid.simulate", "spheroid.radial.solvers.stepping"):
         monkeypatch.setattr(importlib.import_module(module), "integrate", recording)
     problem = stage_problem(cfg, cfg.stages[0], {})
     x = [ref.get(p.name, 0.5 * (p.low + p.high)) for p in problem.free]
@@ -331,7 +331,7 @@ def test_bundled_paper_fit_runs_on_the_compiled_path(name, monkeypatch):
 def test_multistart_least_squares_recovers_exact_parameters():
     """Noise-free synthetic data: the trust-region search from a distant start lands on
     the true (eta, gamma_c) to 1e-4 relative."""
-    from spheroid.fitting.search import multistart_search
+    from spheroid.calibration.search import multistart_search
 
     p = sp.Parameters(eta=0.9, k=2.5, gamma_c=0.6, D=65.0**2)
     times = np.array([0.0, 2.0, 4.0, 7.0, 10.0])

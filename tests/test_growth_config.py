@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from spheroid.cli import main
-from spheroid.config import GROWTH_KEYS, load_config
-from spheroid.errors import ConfigError
+from spheroid.core.errors import ConfigError
+from spheroid.io.config import GROWTH_KEYS, load_config
 
 BASE = """
 model = "{model}"

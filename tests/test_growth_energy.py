@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid import energy
-from spheroid.growth import SHIPPED_LAWS, growth_law, tumour_array
+from spheroid.model import constitutive as cm
+from spheroid.model.growth import SHIPPED_LAWS, growth_law, tumour_array
+from spheroid.radial.solvers import energy
 
 
 def _fields(rng, n, K=None):

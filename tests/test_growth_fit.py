@@ -6,11 +6,11 @@ import math
 
 import pytest
 
-from spheroid.errors import ConfigError
-from spheroid.fitting.compare import GROUPS, akaike_weights, comparison_names
-from spheroid.fitting.config import load_fit_config, paper_fit_path
-from spheroid.fitting.run import stage_problem
-from spheroid.growth import SHIPPED_LAWS, growth_law
+from spheroid.calibration.compare_laws import GROUPS, akaike_weights, comparison_names
+from spheroid.calibration.config import load_fit_config, paper_fit_path
+from spheroid.calibration.fit import stage_problem
+from spheroid.core.errors import ConfigError
+from spheroid.model.growth import SHIPPED_LAWS, growth_law
 
 FIT = """
 model = "{model}"
@@ -90,7 +90,7 @@ def test_akaike_weights_hand_values():
 
 def test_comparison_end_to_end_on_a_tiny_budget(tmp_path):
     """Two laws on the pressure group with a tiny search: table, weights, fate, figure."""
-    from spheroid.fitting.compare import run_comparison
+    from spheroid.calibration.compare_laws import run_comparison
 
     rows = run_comparison(tmp_path, groups=("pressure",), laws=("garcia2017", "paper"),
                           search={"starts": 0, "max_nfev": 1, "polish": False},

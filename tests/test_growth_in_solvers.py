@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.errors import ParameterError
-from spheroid.growth import GrowthLaw, LawParameter
-from spheroid.solvers import _jit
+from spheroid.core.errors import ParameterError
+from spheroid.model.growth import GrowthLaw, LawParameter
+from spheroid.radial.solvers import _jit
 
 REF = json.loads((Path(__file__).parent / "data" / "paper_law_reference.json").read_text())
 
@@ -110,7 +110,7 @@ def _exec_law():
 
 
 def test_law_without_readable_source_has_no_cache_key():
-    from spheroid.solvers import fast
+    from spheroid.radial.solvers import fast
 
     law = _exec_law()
     assert _jit._tree_digest(law.rates, {}) is None  # nothing to key a cache on
@@ -131,8 +131,8 @@ def test_law_without_readable_source_compiles_without_cache():
 def test_cache_key_changes_with_the_law():
     """Two laws with different source get different compiled names (so a changed law is
     never served from a stale disk cache); the same law gets the same one."""
-    from spheroid.growth.paper import paper_rates
-    from spheroid.solvers import fast
+    from spheroid.model.growth.paper import paper_rates
+    from spheroid.radial.solvers import fast
 
     k_paper = _jit._tree_digest(fast._k_rhs, {"_rates": paper_rates})
     k_const = _jit._tree_digest(fast._k_rhs, {"_rates": constant_rates})

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid.errors import ParameterError
-from spheroid.growth import GrowthLaw, LawParameter, growth_law, growth_laws, tumour_array
+from spheroid.core.errors import ParameterError
+from spheroid.model import constitutive as cm
+from spheroid.model.growth import GrowthLaw, LawParameter, growth_law, growth_laws, tumour_array
 
 
 def test_paper_law_is_the_constitutive_formula_for_both_models():

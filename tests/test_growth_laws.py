@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
-from spheroid.errors import ParameterError
-from spheroid.growth import SHIPPED_LAWS, growth_law, growth_laws, tumour_array
+from spheroid.core.errors import ParameterError
+from spheroid.model import constitutive as cm
+from spheroid.model.growth import SHIPPED_LAWS, growth_law, growth_laws, tumour_array
 
 TUMOUR_INC = tumour_array(sp.Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=4225.0, beta=0.3))
 TUMOUR_COMP = tumour_array(sp.Parameters(eta=0.7, k=2.5, gamma_c=1.3, D=8100.0, beta=0.1,
@@ -195,7 +195,7 @@ def test_rates_compile_with_numba_and_agree_with_numpy(name):
 
 def test_import_path_registers_a_user_law(tmp_path, monkeypatch):
     (tmp_path / "my_laws_for_test.py").write_text(
-        "from spheroid.growth import GrowthLaw, LawParameter\n"
+        "from spheroid.model.growth import GrowthLaw, LawParameter\n"
         "def rates(c, J_e, J_g, fe_r, fe_theta, srr, stt, p, rho, xi, R, tumour, theta):\n"
         "    g = theta[0] + 0.0 * c\n"
         "    return g, 0.0 * g, 0.0 * g\n"
@@ -215,7 +215,7 @@ def test_import_path_registers_a_user_law(tmp_path, monkeypatch):
     monkeypatch.setenv("SPHEROID_ALLOW_IMPORT", "1")
     with pytest.raises(ParameterError, match="cannot import module"):
         growth_law("no_such_module_xyz:LAW")
-    with pytest.raises(ParameterError, match="not a spheroid.growth.GrowthLaw"):
+    with pytest.raises(ParameterError, match="not a spheroid.model.growth.GrowthLaw"):
         growth_law("math:pi")
     assert math.isfinite(law.theta()[0])
 
@@ -225,7 +225,7 @@ def test_installed_entry_points_register_laws_and_a_broken_one_is_skipped(monkey
     a plug-in that fails to load warns and does not hide the others."""
     import importlib.metadata as md
 
-    from spheroid.growth import GrowthLaw, base
+    from spheroid.model.growth import GrowthLaw, base
 
     def rates(c, J_e, J_g, fe_r, fe_theta, srr, stt, p, rho, xi, R, tumour, theta):
         return 0.0 * c, 0.0 * c, 0.0 * c

@@ -11,9 +11,9 @@ import pytest
 
 import spheroid as sp
 from spheroid.cli import main
-from spheroid.errors import ParameterError
-from spheroid.growth import SHIPPED_LAWS, growth_law
-from spheroid.solvers.options import SolverOptions
+from spheroid.core.errors import ParameterError
+from spheroid.model.growth import SHIPPED_LAWS, growth_law
+from spheroid.radial.solvers.options import SolverOptions
 
 INC = sp.parameter_set("table1-incompressible").parameters
 COMP = sp.parameter_set("table1-compressible").parameters
@@ -179,7 +179,7 @@ def test_spheroid_run_garcia_free_growth_is_exponential(tmp_path):
 
 def test_user_law_runs_through_spheroid_run(tmp_path, monkeypatch, capsys):
     (tmp_path / "user_law_mod.py").write_text(
-        "from spheroid.growth import GrowthLaw, LawParameter\n"
+        "from spheroid.model.growth import GrowthLaw, LawParameter\n"
         "def rates(c, J_e, J_g, fe_r, fe_theta, srr, stt, p, rho, xi, R, tumour, theta):\n"
         "    g = theta[0] + 0.0 * c\n"
         "    return g, 0.0 * g, 0.0 * g\n"

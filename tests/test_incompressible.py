@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import simpson
 
 import spheroid as sp
-from spheroid.constitutive import steady_nutrient
+from spheroid.model.constitutive import steady_nutrient
 
 T1 = sp.parameter_set("table1-incompressible")
 T2 = sp.parameter_set("table2-incompressible")

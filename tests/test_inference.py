@@ -11,21 +11,24 @@ import pytest
 
 import spheroid as sp
 from spheroid import ConfigError
-from spheroid.data import Curve
-from spheroid.fitting import FitProblem, FreeParameter, LoadSpec, Target
-from spheroid.fitting.config import load_fit_config
-from spheroid.fitting.search import Evaluator
-from spheroid.inference import (
+from spheroid.calibration import (
+    FitProblem,
+    FreeParameter,
+    LoadSpec,
     NoiseModel,
     Prior,
+    Target,
     inference_settings,
     model_prior,
     noise_prior,
     run_inference,
 )
-from spheroid.inference.likelihood import half_widths
-from spheroid.inference.sampler import LogPosterior
-from spheroid.scenarios import Free, Gel, Pressure
+from spheroid.calibration.config import load_fit_config
+from spheroid.calibration.likelihood import half_widths
+from spheroid.calibration.sampler import LogPosterior
+from spheroid.calibration.search import Evaluator
+from spheroid.io.data import Curve
+from spheroid.model.loads import Free, Gel, Pressure
 
 emcee = pytest.importorskip("emcee")
 az = pytest.importorskip("arviz")
@@ -164,7 +167,7 @@ def test_settings_are_validated():
 
 
 def test_moves_default_to_differential_evolution_and_keep_stretch():
-    from spheroid.inference.sampler import _moves
+    from spheroid.calibration.sampler import _moves
 
     assert inference_settings({}).moves == "de"
     assert inference_settings({"moves": "stretch"}).moves == "stretch"
@@ -179,7 +182,7 @@ def test_moves_default_to_differential_evolution_and_keep_stretch():
 def test_missing_optional_dependency_says_how_to_install(monkeypatch):
     import sys
 
-    from spheroid.inference.sampler import import_emcee
+    from spheroid.calibration.sampler import import_emcee
 
     monkeypatch.setitem(sys.modules, "emcee", None)
     with pytest.raises(ConfigError, match=r"pip install 'spheroid\[infer\]'"):
@@ -255,7 +258,7 @@ class _Gaussian:
 
 @pytest.mark.parametrize("moves", ["de", "stretch"])
 def test_convergence_rule_on_an_analytic_posterior(tmp_path, moves):
-    from spheroid.inference.sampler import run_emcee
+    from spheroid.calibration.sampler import run_emcee
 
     rng = np.random.default_rng(0)
     run = run_emcee(_Gaussian(), lambda: 0.1 * rng.standard_normal((16, 2)), walkers=16,
@@ -315,9 +318,9 @@ def test_ctrl_c_in_the_likelihood_is_one_line_and_loses_at_most_a_step(tmp_path,
     line and exit 130 from the command line; with the wall-time checkpoint (here every
     step) the chain is kept up to the interrupted step, and the rerun says where it
     resumed and ends on the uninterrupted chain."""
-    import spheroid.inference.sampler as sampler_module
+    import spheroid.calibration.sampler as sampler_module
     from spheroid.cli import main
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     inf = {"check_every": 10, "budget": {"evaluations": 12 * 31}}
     raw = _config(tmp_path, inference=inf)
@@ -396,7 +399,7 @@ def test_cli_recovers_known_parameters_and_writes_readable_outputs(tmp_path, cap
     import xarray as xr
 
     from spheroid.cli import main
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     cfg = _config(tmp_path, seed=3)
     text = to_toml(cfg)
@@ -464,7 +467,7 @@ def test_calibration_90pc_intervals_cover_the_truth(tmp_path):
 def test_cli_says_when_the_budget_ran_out_before_convergence(tmp_path, capsys):
     from spheroid.cli import main
     from spheroid.cli.infer import NOT_CONVERGED_EXIT
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     cfg = _config(tmp_path, inference={"check_every": 5, "budget": {"evaluations": 12 * 6}})
     (tmp_path / "short.toml").write_text(to_toml(cfg))
@@ -479,7 +482,7 @@ def test_cli_says_when_the_budget_ran_out_before_convergence(tmp_path, capsys):
 
 def test_a_growth_law_is_inferred_like_the_paper_law(tmp_path):
     """[growth] in an infer config: the law's own parameter is sampled and recovered."""
-    from spheroid.inference import run_inference
+    from spheroid.calibration import run_inference
 
     times = np.array([0.0, 2.0, 4.0, 6.0])
     g0 = 0.05

@@ -12,21 +12,24 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 #: bottom to top: the files and folders (under src/) of each layer; a module in a folder
 #: named like a layer (spheroid/cli/...) belongs to that layer
 LAYERS: dict[str, tuple[str, ...]] = {
-    "core": ("spheroid/version.py", "spheroid/errors.py", "spheroid/status.py",
-             "spheroid/plugins.py", "spheroid/_schema.py"),
-    "model": ("spheroid/constitutive.py", "spheroid/growth", "spheroid/scenarios.py",
-              "spheroid/parameters.py", "spheroid/units.py", "spheroid/observables.py"),
-    "radial": ("spheroid/solvers", "spheroid/energy.py", "spheroid/solution.py",
-               "spheroid/simulate.py", "spheroid/equilibrium.py",
-               "spheroid/equilibrium_compressible.py", "spheroid/runner.py"),
+    "core": ("spheroid/core/version.py", "spheroid/core/errors.py", "spheroid/core/status.py",
+             "spheroid/core/plugins.py", "spheroid/core/schema.py"),
+    "model": ("spheroid/model/constitutive.py", "spheroid/model/growth", "spheroid/model/loads.py",
+              "spheroid/model/parameters.py", "spheroid/model/units.py",
+              "spheroid/model/observables.py"),
+    "radial": ("spheroid/radial/solvers", "spheroid/radial/solvers/energy.py",
+               "spheroid/radial/solution.py",
+               "spheroid/radial/simulate.py", "spheroid/radial/equilibrium.py",
+               "spheroid/radial/equilibrium_compressible.py", "spheroid/radial/runner.py"),
     "axisym": ("spheroid/axisym",),
-    "io": ("spheroid/config.py", "spheroid/data"),
+    "io": ("spheroid/io/config.py", "spheroid/io/data"),
     "plotting": ("spheroid/plotting",),
     "sweeps": ("spheroid/sweeps",),
-    "calibration": ("spheroid/fitting", "spheroid/inference", "spheroid/design",
-                    "spheroid/sensitivity.py"),
-    "analysis": ("spheroid/studies.py", "spheroid/phase.py", "spheroid/reproduce.py"),
-    "cli": ("spheroid/cli", "spheroid/_config_reference.py"),
+    "calibration": ("spheroid/calibration",
+                    "spheroid/calibration/sensitivity.py"),
+    "analysis": ("spheroid/analysis/studies.py", "spheroid/analysis/phase.py",
+                 "spheroid/analysis/reproduce.py"),
+    "cli": ("spheroid/cli", "spheroid/cli/_config_reference.py"),
     "face": ("spheroid/__init__.py", "spheroid/__main__.py"),
 }
 #: layers side by side: neither imports the other
@@ -109,8 +112,8 @@ def test_no_import_runs_up_a_layer():
 
 def test_an_upward_import_is_caught():
     graph = {k: set(v) for k, v in GRAPH.items()}
-    graph["spheroid.status"].add("spheroid.runner")
-    assert _upward(graph) == ["spheroid.status (core) imports spheroid.runner (radial)"]
+    graph["spheroid.core.status"].add("spheroid.radial.runner")
+    assert _upward(graph) == ["spheroid.core.status (core) imports spheroid.radial.runner (radial)"]
 
 
 def test_no_import_circle():

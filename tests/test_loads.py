@@ -14,9 +14,9 @@ import pytest
 
 import spheroid as sp
 from spheroid.cli import main
-from spheroid.constitutive import capsule_traction, capsule_traction_thin
-from spheroid.errors import ParameterError
-from spheroid.scenarios import (
+from spheroid.core.errors import ParameterError
+from spheroid.model.constitutive import capsule_traction, capsule_traction_thin
+from spheroid.model.loads import (
     LoadParameter,
     LoadPlugin,
     Protocol,
@@ -120,7 +120,7 @@ def test_registered_python_object_runs_in_a_protocol():
 USER_MODULE = '''
 """A user's own load, in a file outside the package."""
 import math
-from spheroid.scenarios import LoadParameter, LoadPlugin
+from spheroid.model.loads import LoadParameter, LoadPlugin
 
 
 def stiff_ring(R, t, theta):
@@ -142,7 +142,7 @@ def user_module(tmp_path, monkeypatch):
     mod = tmp_path / "user_loads_mod.py"
     mod.write_text(USER_MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
-    # no import allowed yet in this process (the policy of spheroid.plugins); an allowed
+    # no import allowed yet in this process (the policy of spheroid.core.plugins); an allowed
     # import extends the allow list of the process, restored after the test
     monkeypatch.setenv("SPHEROID_ALLOW_IMPORT", "")
     monkeypatch.delitem(sys.modules, "user_loads_mod", raising=False)
@@ -233,8 +233,8 @@ def test_entry_point_plugin_is_found(monkeypatch, user_module):
     """A load registered by an installed package's entry point ``spheroid.loads``."""
     import importlib.metadata as md
 
-    import spheroid.scenarios as sc
-    from spheroid.plugins import import_plugin
+    import spheroid.model.loads as sc
+    from spheroid.core.plugins import import_plugin
 
     class EP:
         name, value = "ring", user_module

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from spheroid.inference import Prior, inference_settings
-from spheroid.inference.compare import compare_runs
+from spheroid.calibration import Prior, inference_settings
+from spheroid.calibration.compare import compare_runs
 
 dynesty = pytest.importorskip("dynesty")
 pytest.importorskip("arviz")
@@ -42,7 +42,7 @@ def test_evidence_of_a_gaussian_likelihood_under_a_uniform_prior():
     """Z = prod_j (Phi((b_j - m_j)/s) - Phi((a_j - m_j)/s)) / (b_j - a_j) for a normalised
     Gaussian likelihood N(u; m, s^2 I) and a prior uniform on the box [a, b] (in the
     sampling coordinate: linear for one parameter, log10 for the other)."""
-    from spheroid.inference.nested import run_nested_sampling
+    from spheroid.calibration.nested import run_nested_sampling
 
     priors = [Prior("x", "scale", -2.0, 3.0, False), Prior("y", "scale", 0.1, 100.0, True)]
     m = np.array([0.5, 1.9])         # y's mode sits near its upper bound: truncated mass
@@ -87,7 +87,7 @@ def test_nested_run_writes_the_evidence_resumes_and_feeds_bayes_factors(tmp_path
     from test_inference import TRUTH, _config
 
     from spheroid.cli import main
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     cfg = _config(tmp_path, seed=3, inference={"sampler": "nested", "nlive": 40,
                                                 "max_draws": 40, "nested_sample": "unif",

@@ -12,8 +12,8 @@ import pytest
 from scipy.optimize import brentq
 
 import spheroid as sp
-from spheroid.errors import ParameterError
-from spheroid.observables import (
+from spheroid.core.errors import ParameterError
+from spheroid.model.observables import (
     Observable,
     get_observable,
     observables,
@@ -21,7 +21,7 @@ from spheroid.observables import (
     register_observable,
     threshold_radius,
 )
-from spheroid.solvers.options import SolverOptions
+from spheroid.radial.solvers.options import SolverOptions
 
 BUILTINS = ("radius", "inhibited_radius", "inhibited_fraction", "necrotic_radius",
             "necrotic_fraction", "inhibited_radius_gamma", "inhibited_fraction_gamma",

@@ -5,7 +5,7 @@ import math
 import pytest
 
 import spheroid as sp
-from spheroid import constitutive as cm
+from spheroid.model import constitutive as cm
 
 
 def test_parameters_validated_and_frozen():

@@ -12,11 +12,10 @@ import pytest
 
 import spheroid as sp
 from spheroid import ConfigError
-from spheroid.data import Curve
-from spheroid.fitting import FitProblem, FreeParameter, LoadSpec, Target
-from spheroid.fitting.objective import relative_error, relative_sum_of_squares, sum_of_squares
-from spheroid.fitting.problem import point_key
-from spheroid.inference.profile import (
+from spheroid.calibration import FitProblem, FreeParameter, LoadSpec, Target
+from spheroid.calibration.objective import relative_error, relative_sum_of_squares, sum_of_squares
+from spheroid.calibration.problem import point_key
+from spheroid.calibration.profile import (
     IDENTIFIABLE,
     PRACTICAL,
     STRUCTURAL,
@@ -24,6 +23,7 @@ from spheroid.inference.profile import (
     profile_likelihood,
     statistic,
 )
+from spheroid.io.data import Curve
 
 FIXED = dict(eta=1.0, k=1.0, gamma_c=1.0, L=50.0)  # unused by the algebraic models
 
@@ -259,13 +259,13 @@ def test_reduced_problems_keep_the_growth_law_of_the_problem():
     """A profile re-optimises the problem under its own growth law: the reduced problem
     at a parameter's best value reproduces the full problem's simulation there (a reduced
     problem that fell back to the paper's law would simulate another model)."""
-    from spheroid.fitting.problem import evaluate_point
-    from spheroid.inference.profile import _reduced
+    from spheroid.calibration.problem import evaluate_point
+    from spheroid.calibration.profile import _reduced
 
     fast = sp.SolverOptions(N=12, dt_max=0.25)
     t = np.array([0.0, 3.0, 6.0])
     curve = Curve("c", "free", t, np.array([50.0, 80.0, 120.0]))
-    law = sp.growth.growth_law("garcia2017")
+    law = sp.model.growth.growth_law("garcia2017")
     prob = FitProblem("incompressible", [Target(curve, LoadSpec("free", {}))],
                       [FreeParameter("g0", 0.05, 5.0), FreeParameter("L", 10.0, 300.0)],
                       dict(eta=0.8, k=2.5, gamma_c=0.8, beta=0.0,
@@ -285,7 +285,7 @@ def test_reduced_problems_keep_the_growth_law_of_the_problem():
 def test_a_wide_finite_interval_is_labelled_weakly_determined_with_its_decades():
     """c_H(0.7 %) of the paper's gel fit: a finite interval [0.040, 2.14] is 1.73 decades
     wide -- identifiable, but weakly determined; the table says both."""
-    from spheroid.inference.profile import ParameterProfile, table_from_dict
+    from spheroid.calibration.profile import ParameterProfile, table_from_dict
 
     def prof(lo, hi, cls=IDENTIFIABLE, scale="log", low=0.01, high=5.0):
         return ParameterProfile("p", scale, low, high, 0.3, np.array([lo, hi]),

@@ -16,8 +16,8 @@ import pytest
 
 import spheroid as sp
 from spheroid import SolverOptions
-from spheroid.scenarios import Free, Gel, Pressure, Protocol
-from spheroid.solvers.quasistatic import QuasiStaticCompressibleModel, mechanics_jacobian
+from spheroid.model.loads import Free, Gel, Pressure, Protocol
+from spheroid.radial.solvers.quasistatic import QuasiStaticCompressibleModel, mechanics_jacobian
 
 T1 = sp.parameter_set("table1-compressible")
 P = T1.parameters
@@ -88,9 +88,9 @@ def test_mechanics_jacobian_spectrum_is_bounded_independently_of_K(K):
     m = QuasiStaticCompressibleModel(P.replace(K=K), N, QS.replace(N=N))
     m.initial_state(75.0, Free())
     # the final state of the run (re-run to get the state vector)
-    from spheroid.solvers.stepping import integrate
+    from spheroid.radial.solvers.stepping import integrate
     y0 = m.initial_state(75.0, Free())
-    res = integrate(m, y0, sp.scenarios.as_protocol(Free()), np.array([0.0, 5.0]),
+    res = integrate(m, y0, sp.model.loads.as_protocol(Free()), np.array([0.0, 5.0]),
                     QS.replace(N=N), 75.0)
     lam = np.linalg.eigvals(mechanics_jacobian(m, res.y_out[-1], Free()))
     assert np.max(np.abs(lam)) < 5.0, np.max(np.abs(lam))
@@ -195,8 +195,8 @@ def test_energy_identity_converges_away_from_t0():
                          ids=["gel-1%", "P1.0"])
 def test_long_time_equilibria_agree_with_the_shooting(load, T):
     """An independent check: R(T) Richardson-extrapolated in N (50, 100) against the
-    shooting equilibria of spheroid.equilibrium (N = 1000/2000, extrapolated)."""
-    from spheroid.equilibrium import equilibrium_radius
+    shooting equilibria of spheroid.radial.equilibrium (N = 1000/2000, extrapolated)."""
+    from spheroid.radial.equilibrium import equilibrium_radius
 
     R = []
     for N in (50, 100):

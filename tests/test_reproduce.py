@@ -22,15 +22,15 @@ import json
 import numpy as np
 import pytest
 
-from spheroid.cli import main
-from spheroid.errors import ParameterError
-from spheroid.studies import (
+from spheroid.analysis.studies import (
     case_study,
     paper_base,
     paper_study,
     parameter_study,
     quick_options,
 )
+from spheroid.cli import main
+from spheroid.core.errors import ParameterError
 
 OPT = quick_options().replace(backend="numpy")
 
@@ -102,7 +102,7 @@ def check_reproduce_index(index, out, names) -> None:
 @pytest.mark.slow
 def test_reproduce_quick_everything(tmp_path):
     """``spheroid reproduce --quick``: every figure is produced."""
-    from spheroid.reproduce import figure_names
+    from spheroid.analysis.reproduce import figure_names
 
     out = tmp_path / "repro"
     assert main(["reproduce", "--out", str(out), "--quick", "--quiet"]) == 0

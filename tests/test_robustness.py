@@ -142,7 +142,7 @@ def test_a_fit_of_a_misnamed_or_headerless_file_is_refused_and_columns_reads_it(
         assert rc == 2 and what in err and "mine.csv, line 1" in err, err
         assert not (tmp_path / "o").exists()
     cfg["stage"][0]["curves"][0]["columns"] = ["t_day", "diameter_um"]
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
 
     with pytest.warns(sp.SpheroidWarning, match="halved"):
         fit = load_fit_config(_write(tmp_path, "f.toml", cfg))
@@ -255,7 +255,7 @@ def test_the_loop_returning_to_python_in_chunks_changes_nothing(backend, monkeyp
     """The loop pauses every few steps (here every 16; normally ~0.2 s) for progress and
     Ctrl-C; the solution is bit-identical to one uninterrupted call, and progress is
     reported along the way."""
-    from spheroid.solvers import stepping
+    from spheroid.radial.solvers import stepping
 
     ps = sp.parameter_set("table1-incompressible")
     opts = sp.SolverOptions(N=24, backend=backend)
@@ -274,7 +274,7 @@ def test_the_loop_returning_to_python_in_chunks_changes_nothing(backend, monkeyp
 
 
 def test_a_cost_warning_only_for_runs_that_take_long():
-    from spheroid.solvers.cost import cost_warning, estimate_seconds
+    from spheroid.radial.solvers.cost import cost_warning, estimate_seconds
 
     assert cost_warning(sp.SolverOptions(), 30.0) is None
     assert estimate_seconds(sp.SolverOptions(), 30.0) < 0.1

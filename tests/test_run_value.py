@@ -11,8 +11,8 @@ import pytest
 import xarray as xr
 
 import spheroid as sp
-from spheroid.config import RunConfig, bundled_configs, path_of, run_path
-from spheroid.errors import ConfigError
+from spheroid.core.errors import ConfigError
+from spheroid.io.config import RunConfig, bundled_configs, path_of, run_path
 
 #: a short, cheap run with everything a RunConfig holds set away from its defaults
 RUN_TOML = """
@@ -88,8 +88,8 @@ def test_paths_name_every_table_and_old_names_are_deprecated(tmp_path):
 
 def test_one_toml_run_gives_the_same_bits_through_run_sweep_and_study(tmp_path):
     """`spheroid run`, a one-point sweep and a study of the same TOML run."""
+    from spheroid.analysis.studies import parameter_study
     from spheroid.cli import main
-    from spheroid.studies import parameter_study
     from spheroid.sweeps import SimulationTask, from_list, run_sweep
 
     path = _write(tmp_path)
@@ -148,7 +148,7 @@ def test_a_plugin_load_takes_its_declared_keys_and_the_switch_times():
 
 
 def _fit(load: str, top: str = ""):
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
 
     raw = __import__("tomllib").loads(f"""
 model = "incompressible"

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.config import PointSpec
-from spheroid.growth import GrowthLaw
-from spheroid.runner import run_point, varying_names
+from spheroid.io.config import PointSpec
+from spheroid.model.growth import GrowthLaw
+from spheroid.radial.runner import run_point, varying_names
 
 T1 = sp.parameter_set("table1-incompressible")
 OPTS = sp.SolverOptions(N=20)
@@ -74,10 +74,10 @@ def test_bad_input_is_a_status_never_an_exception(change, status):
 def test_consumers_share_the_convention():
     """Study and sweep points store 0 after vanishing; a fit point that vanishes is
     infinitely bad (objective = inf)."""
-    from spheroid.config import RunConfig
-    from spheroid.data.curves import Curve
-    from spheroid.fitting.problem import FitProblem, LoadSpec, Target, evaluate_point
-    from spheroid.studies import _run_point
+    from spheroid.analysis.studies import _run_point
+    from spheroid.calibration.problem import FitProblem, LoadSpec, Target, evaluate_point
+    from spheroid.io.config import RunConfig
+    from spheroid.io.data.curves import Curve
     from spheroid.sweeps.tasks import SimulationTask
 
     times = tuple(float(t) for t in range(0, 41, 4))
@@ -104,8 +104,8 @@ def test_consumers_share_the_convention():
 def test_what_can_vary_is_derived_from_the_definitions():
     from dataclasses import fields
 
-    from spheroid.fitting.problem import TUMOUR_PARAMETERS
-    from spheroid.studies import STUDY_PARAMETERS
+    from spheroid.analysis.studies import STUDY_PARAMETERS
+    from spheroid.calibration.problem import TUMOUR_PARAMETERS
     from spheroid.sweeps.tasks import LOAD_NAMES, PARAMETER_NAMES
 
     names = varying_names()

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from spheroid.sensitivity import morris_screening, sobol_indices
+from spheroid.calibration.sensitivity import morris_screening, sobol_indices
 
 pytest.importorskip("SALib")
 
@@ -57,7 +57,7 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
     from test_inference import _config
 
     from spheroid.cli import main
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     cfg = _config(tmp_path, seed=3)
     cfg["sensitivity"] = {"samples": 64, "resamples": 50}
@@ -85,7 +85,7 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
 def test_a_failed_curve_is_replaced_in_its_own_values_only():
     from types import SimpleNamespace
 
-    from spheroid.sensitivity import _response
+    from spheroid.calibration.sensitivity import _response
 
     exps = [SimpleNamespace(R0=10.0), SimpleNamespace(R0=20.0)]
     Y = np.array([[10.0, 20.0, 20.0, 40.0],
@@ -104,7 +104,7 @@ def test_a_failed_curve_is_replaced_in_its_own_values_only():
 
 def test_bad_output_and_solver_settings_are_refused():
     from spheroid import ConfigError
-    from spheroid.sensitivity import _settings
+    from spheroid.calibration.sensitivity import _settings
 
     with pytest.raises(ConfigError, match="output must be 'log' or 'linear'"):
         _settings({"output": "square"})

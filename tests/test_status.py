@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.config import PointSpec
-from spheroid.runner import POINT_STATUSES, run_point
-from spheroid.solution import STATUSES
-from spheroid.status import OK_STATUSES, RunStatus, status_info
+from spheroid.core.status import OK_STATUSES, RunStatus, status_info
+from spheroid.io.config import PointSpec
+from spheroid.radial.runner import POINT_STATUSES, run_point
+from spheroid.radial.solution import STATUSES
 from spheroid.sweeps import OK_STATUSES as STORE_OK
 from spheroid.sweeps import PENDING
 
@@ -72,8 +72,9 @@ def _error(monkeypatch):
         raise RuntimeError("an unexpected failure")
 
     # both ways a point is run: the process's batch context and simulate() itself
-    monkeypatch.setattr(importlib.import_module("spheroid.solvers.batch"), "context_for", boom)
-    monkeypatch.setattr(importlib.import_module("spheroid.simulate"), "simulate", boom)
+    batch = importlib.import_module("spheroid.radial.solvers.batch")
+    monkeypatch.setattr(batch, "context_for", boom)
+    monkeypatch.setattr(importlib.import_module("spheroid.radial.simulate"), "simulate", boom)
     return run_point(PointSpec(T1I, sp.Free(), 75.0, (0.0, 1.0))).status
 
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.config import PointSpec
-from spheroid.runner import run_point
+from spheroid.io.config import PointSpec
+from spheroid.radial.runner import run_point
 
 T2 = sp.parameter_set("table2-incompressible")
 

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from spheroid import SolverOptions, simulate
-from spheroid.errors import ParameterError
-from spheroid.parameters import parameter_set
-from spheroid.scenarios import Free
+from spheroid.core.errors import ParameterError
+from spheroid.model.loads import Free
+from spheroid.model.parameters import parameter_set
 
 P4 = dataclasses.replace(parameter_set("table1-compressible").parameters, K=1e4)
 
@@ -60,7 +60,7 @@ def test_ros2_compiled_agrees_with_the_reference():
     control and a gel release (so steps are rejected, retried and land on a switch).
     Bound 1e-8: the forward-difference Jacobian turns the round-off difference of the
     two right-hand sides (~1e-15) into ~1e-8 relative differences of W."""
-    from spheroid.scenarios import Gel, Protocol
+    from spheroid.model.loads import Gel, Protocol
 
     load = Protocol.release(Gel(0.87), 0.3)
     runs = [simulate(P4, load, 75.0, 0.6, options=SolverOptions(

@@ -6,14 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spheroid.data.structure import (
+from spheroid.core.errors import DataError
+from spheroid.io.data.structure import (
     list_structure_datasets,
     load_browning,
     load_long_csv,
     load_structure_dataset,
     structure_dataset_info,
 )
-from spheroid.errors import DataError
 
 
 def _write(tmp_path, name, text):
@@ -134,8 +134,8 @@ def test_bundled_983b_dataset_with_provenance():
 
 def test_bad_data_in_a_fit_configuration_names_file_line_and_column(tmp_path):
     """Through ``spheroid fit``'s reader: the same error, with the file named."""
-    from spheroid.errors import ConfigError
-    from spheroid.fitting.config import load_fit_config
+    from spheroid.calibration.config import load_fit_config
+    from spheroid.core.errors import ConfigError
 
     _write(tmp_path, "conf.csv", BROWNING.replace("150,0.1,0.0", "150,1.1,0.0"))
     cfg = _write(tmp_path, "fit.toml", """name = "bad"

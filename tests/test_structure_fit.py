@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 import spheroid as sp
-from spheroid.data.structure import Observations
-from spheroid.errors import ConfigError
-from spheroid.fitting import problem as problem_module
-from spheroid.fitting.config import load_fit_config
-from spheroid.fitting.problem import FitProblem, FreeParameter, LoadSpec, Target, evaluate_point
-from spheroid.fitting.run import run_fit, stage_problem
-from spheroid.inference.likelihood import NoiseModel
-from spheroid.observables import get_observable
-from spheroid.solvers.options import SolverOptions
+from spheroid.calibration import problem as problem_module
+from spheroid.calibration.config import load_fit_config
+from spheroid.calibration.fit import run_fit, stage_problem
+from spheroid.calibration.likelihood import NoiseModel
+from spheroid.calibration.problem import FitProblem, FreeParameter, LoadSpec, Target, evaluate_point
+from spheroid.core.errors import ConfigError
+from spheroid.io.data.structure import Observations
+from spheroid.model.observables import get_observable
+from spheroid.radial.solvers.options import SolverOptions
 
 TRUTH = dict(eta=0.5, k=3.0, gamma_c=0.8, L=60.0, c_i=0.5, c_n=0.25)
 R0S = {"a": 100.0, "b": 180.0}
@@ -160,7 +160,7 @@ def test_fields_are_computed_only_when_read(monkeypatch):
     once per simulation; a pickled Solution carries them as a plain dict."""
     import pickle
 
-    from spheroid.solvers.fast import FastIncompressibleModel
+    from spheroid.radial.solvers.fast import FastIncompressibleModel
 
     calls = []
     real = FastIncompressibleModel.output_fields_batch
@@ -292,7 +292,7 @@ def test_config_reads_long_format_structure_and_reports_dropped_rows(tmp_path):
 
 
 def _write_toml(tmp_path, raw) -> str:
-    from spheroid.config import to_toml
+    from spheroid.io.config import to_toml
 
     p = tmp_path / "fit.toml"
     p.write_text(to_toml(raw))
@@ -345,7 +345,7 @@ def test_synthetic_posterior_recovers_the_truth_and_structure_narrows_L(tmp_path
     """Sampled posteriors (emcee) of the synthetic 983b-design data, R only and
     R + phi + eta: converged, the truth inside every 99 % interval, and the 99 % interval
     of L (log10) >= 3x narrower with the structure."""
-    from spheroid.inference import run_inference
+    from spheroid.calibration import run_inference
 
     data = _synthetic()
     widths = {}
@@ -371,9 +371,9 @@ def test_nested_likelihood_expands_replicates_like_the_emcee_posterior():
     """Nested sampling and emcee see one likelihood: the model values at every data point
     (replicates expanded), so on replicated structure data their log-likelihoods at one
     point agree (the nested one concatenated the distinct times only)."""
-    from spheroid.fitting.problem import evaluate_point
-    from spheroid.inference.nested import StageLogLikelihood
-    from spheroid.inference.priors import Prior
+    from spheroid.calibration.nested import StageLogLikelihood
+    from spheroid.calibration.priors import Prior
+    from spheroid.calibration.problem import evaluate_point
 
     pr = _problem(_synthetic(reps_R=2, reps_S=3), structure=True)
     noise = NoiseModel("gaussian", pr.data_values, observables=pr.point_observables,
@@ -395,8 +395,8 @@ def test_a_second_cell_line_fits_with_only_the_file_names_changed(tmp_path):
     import shutil
     from pathlib import Path
 
+    from spheroid.calibration.config import paper_fit_path
     from spheroid.cli import main
-    from spheroid.fitting.config import paper_fit_path
 
     fixture = Path(__file__).parent / "data" / "browning_syn"
     for f in ("incucyte_SYN7.csv", "confocal_SYN7.csv"):
@@ -422,8 +422,8 @@ def test_a_second_cell_line_fits_with_only_the_file_names_changed(tmp_path):
 def test_checkpoint_loads_are_those_of_protocol_load_at():
     """The loop's per-checkpoint loads (computed for all checkpoints at once) are those
     of Protocol.load_at, also with switches on and between output times."""
-    from spheroid.scenarios import Gel, Pressure, Protocol
-    from spheroid.solvers.stepping import _loop_inputs
+    from spheroid.model.loads import Gel, Pressure, Protocol
+    from spheroid.radial.solvers.stepping import _loop_inputs
 
     gel = Gel(c_H=2.0, R_ref=100.0)
     prot = Protocol(((0.0, sp.Free()), (1.5, Pressure(P_ext=0.1)), (3.0, gel),
@@ -444,7 +444,7 @@ def test_inference_with_beta_noise_for_the_fractions(tmp_path):
     in [0, 1] (a short, unconverged run: the plumbing, not the posterior)."""
     import xarray as xr
 
-    from spheroid.inference import run_inference
+    from spheroid.calibration import run_inference
 
     data = _synthetic(reps_R=1, reps_S=4)
     raw = _config(tmp_path, data, structure=True,

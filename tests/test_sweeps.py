@@ -17,7 +17,7 @@ import xarray as xr
 from sweep_doubles import BatchCountingTask, SyntheticTask
 
 from spheroid import ConfigError, Free, Gel, Pressure, Protocol, simulate
-from spheroid.errors import SpheroidError
+from spheroid.core.errors import SpheroidError
 from spheroid.sweeps import (
     DaskExecutor,
     ProcessExecutor,
@@ -209,9 +209,9 @@ def test_resume_refuses_a_different_sweep(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="config differ"):
         run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
                   progress=False, config={"a": 2})
-    import spheroid.version
+    import spheroid.core.version
 
-    monkeypatch.setattr(spheroid.version, "__version__", "99.0")
+    monkeypatch.setattr(spheroid.core.version, "__version__", "99.0")
     with pytest.raises(ConfigError, match="made by spheroid [0-9.]+, this is 99.0"):
         run_sweep(SyntheticTask(), grid({"x": [1.0, 2.0]}), store, executor="serial",
                   progress=False, config={"a": 1})
@@ -487,7 +487,7 @@ def _pid(_):
 def test_example_sweep_configs_parse(name):
     from pathlib import Path
 
-    from spheroid.config import load_config
+    from spheroid.io.config import load_config
 
     path = Path(__file__).parent.parent / "examples" / name
     cfg = load_config(path, extra_sections=("sweep",))
@@ -543,9 +543,9 @@ def test_classify_end_behaviour():
 
 
 def test_equilibrium_phase_diagram_runs_through_the_engine():
-    """spheroid.phase.phase_diagram maps its grid with the sweep engine: local processes
+    """spheroid.analysis.phase.phase_diagram maps its grid with the sweep engine: local processes
     give exactly the serial Dataset."""
-    from spheroid.phase import FIGURE8_PARAMETERS, phase_diagram
+    from spheroid.analysis.phase import FIGURE8_PARAMETERS, phase_diagram
 
     kw = dict(c_H=[0.1, 1.0], N=200)
     a = phase_diagram(FIGURE8_PARAMETERS, [1.0, 3.0], **kw)
@@ -659,7 +659,7 @@ def test_simulation_task_batch_is_bitwise_the_single_call_and_isolates_a_bad_poi
 
 def test_map_points_sends_a_function_with_a_batch_entry_in_chunks(tmp_path):
     """The path of fits, emcee half-ensembles and profiles (``ProblemPoints.batch``)."""
-    from spheroid.fitting.search import ProblemPoints
+    from spheroid.calibration.search import ProblemPoints
     from spheroid.sweeps import map_points
 
     log = tmp_path / "batches"

@@ -32,9 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 import numpy as np  # noqa: E402
 
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
-from spheroid.errors import SolverError  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
-from spheroid.scenarios import Free  # noqa: E402
+from spheroid.core.errors import SolverError  # noqa: E402
+from spheroid.model.loads import Free  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
 
 
 def mode_history(l: int, eps: float, h: float, t_end: float, dt: float = 0.1,

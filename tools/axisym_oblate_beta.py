@@ -19,7 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from spheroid.cli import main as spheroid_main  # noqa: E402
-from spheroid.config import example_config_paths, to_toml  # noqa: E402
+from spheroid.io.config import example_config_paths, to_toml  # noqa: E402
 
 BETAS = (0.0, 0.08, 1.0)
 

@@ -30,9 +30,9 @@ import numpy as np  # noqa: E402
 
 from spheroid import simulate  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
-from spheroid.scenarios import Free, Gel, Pressure  # noqa: E402
-from spheroid.solvers.options import SolverOptions  # noqa: E402
+from spheroid.model.loads import Free, Gel, Pressure  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
+from spheroid.radial.solvers.options import SolverOptions  # noqa: E402
 
 LOADS = {"free": (Free(), None), "gel": (Gel(0.87), None), "pressure": (Pressure(0.65), None),
          "plates": (Free(), 60.0)}

@@ -31,8 +31,8 @@ import numpy as np  # noqa: E402
 import spheroid as sp  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
 from spheroid.axisym.stability import stability  # noqa: E402
-from spheroid.errors import SolverError  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
+from spheroid.core.errors import SolverError  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
 
 LS = (2, 4, 6, 8, 10, 12)
 

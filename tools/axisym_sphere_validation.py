@@ -19,8 +19,8 @@ import numpy as np  # noqa: E402
 
 from spheroid import simulate  # noqa: E402
 from spheroid.axisym.solver import AxisymmetricModel  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
-from spheroid.scenarios import Free, Gel, Pressure  # noqa: E402
+from spheroid.model.loads import Free, Gel, Pressure  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 
 import spheroid as sp  # noqa: E402
 from spheroid.axisym.stability import stability  # noqa: E402
-from spheroid.parameters import parameter_set  # noqa: E402
+from spheroid.model.parameters import parameter_set  # noqa: E402
 
 #: the nonlinear solver's imposed-mode rates, days 4-10 (docs/axisymmetric.md,
 #: tools/axisym_modes.py; h = 10 and 6.25 um)

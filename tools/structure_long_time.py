@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import spheroid as sp  # noqa: E402
-from spheroid.data.structure import load_structure_dataset  # noqa: E402
-from spheroid.solvers.options import SolverOptions  # noqa: E402
+from spheroid.io.data.structure import load_structure_dataset  # noqa: E402
+from spheroid.radial.solvers.options import SolverOptions  # noqa: E402
 
 HERE = Path(__file__).resolve().parents[1] / "docs" / "structure"
 LAW = {"paper": "paper", "greenspan": "greenspan"}

@@ -19,9 +19,9 @@ matplotlib.use("Agg")
 import numpy as np
 
 import spheroid as sp
-from spheroid.data import Curve, load_dataset
-from spheroid.fitting import FitProblem, FreeParameter, LoadSpec, Target
-from spheroid.inference.profile import profile_likelihood
+from spheroid.calibration import FitProblem, FreeParameter, LoadSpec, Target
+from spheroid.calibration.profile import profile_likelihood
+from spheroid.io.data import Curve, load_dataset
 from spheroid.plotting.profile import plot_profiles_likelihood
 
 TRUTH = {"eta": 0.8, "k": 2.5, "gamma_c": 0.8, "L": 65.0, "c_H": 0.32}

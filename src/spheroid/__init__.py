@@ -16,26 +16,27 @@ import sys
 import types
 from typing import TYPE_CHECKING
 
-from .version import __version__
+from .core.version import __version__
 
 #: public name -> submodule that defines it. Submodules are imported on first use, so
 #: ``import spheroid`` (and ``spheroid --version``) does not pay for xarray, SciPy,
 #: Matplotlib or Numba until a function that needs them is called.
 _LAZY: dict[str, str] = {
-    "RunConfig": "config", "load_config": "config",
-    "list_datasets": "data", "load_csv": "data", "load_dataset": "data",
-    "EquilibriumResult": "equilibrium", "admits_equilibrium": "equilibrium",
-    "equilibrium_radius": "equilibrium", "pressure_threshold": "equilibrium",
-    "ConfigError": "errors", "DataError": "errors", "ParameterError": "errors",
-    "SolverError": "errors", "SpheroidError": "errors", "SpheroidWarning": "errors",
-    "Parameters": "parameters", "ParameterSet": "parameters",
-    "parameter_set": "parameters", "parameter_sets": "parameters",
+    "RunConfig": "io.config", "load_config": "io.config",
+    "list_datasets": "io.data", "load_csv": "io.data", "load_dataset": "io.data",
+    "EquilibriumResult": "radial.equilibrium", "admits_equilibrium": "radial.equilibrium",
+    "equilibrium_radius": "radial.equilibrium", "pressure_threshold": "radial.equilibrium",
+    "ConfigError": "core.errors", "DataError": "core.errors", "ParameterError": "core.errors",
+    "SolverError": "core.errors", "SpheroidError": "core.errors", "SpheroidWarning": "core.errors",
+    "Parameters": "model.parameters", "ParameterSet": "model.parameters",
+    "parameter_set": "model.parameters", "parameter_sets": "model.parameters",
     "plot_profiles": "plotting", "plot_radius": "plotting", "plot_solution": "plotting",
-    "Free": "scenarios", "Gel": "scenarios", "Pressure": "scenarios",
-    "Protocol": "scenarios",
-    "simulate": "simulate", "Solution": "solution", "SolverOptions": "solvers.options",
-    "parameter_study": "studies", "run_sweep": "sweeps",
-    "load_scale_warnings": "units", "RunStatus": "status",
+    "Free": "model.loads", "Gel": "model.loads", "Pressure": "model.loads",
+    "Protocol": "model.loads",
+    "simulate": "radial.simulate", "Solution": "radial.solution",
+    "SolverOptions": "radial.solvers.options",
+    "parameter_study": "analysis.studies", "run_sweep": "sweeps",
+    "load_scale_warnings": "model.units", "RunStatus": "core.status",
 }
 
 
@@ -54,7 +55,7 @@ def __dir__() -> list[str]:
 
 
 class _Package(types.ModuleType):
-    """The package module: importing the submodule :mod:`spheroid.simulate` must not
+    """The package module: importing the submodule :mod:`spheroid.radial.simulate` must not
     replace the function ``spheroid.simulate`` (the import system sets the parent's
     attribute to the submodule), as it did not while the function was imported eagerly."""
 
@@ -70,15 +71,8 @@ sys.modules[__name__].__class__ = _Package
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs; not executed
-    from .config import RunConfig, load_config
-    from .data import list_datasets, load_csv, load_dataset
-    from .equilibrium import (
-        EquilibriumResult,
-        admits_equilibrium,
-        equilibrium_radius,
-        pressure_threshold,
-    )
-    from .errors import (
+    from .analysis.studies import parameter_study
+    from .core.errors import (
         ConfigError,
         DataError,
         ParameterError,
@@ -86,16 +80,23 @@ if TYPE_CHECKING:  # for type checkers and IDEs; not executed
         SpheroidError,
         SpheroidWarning,
     )
-    from .parameters import Parameters, ParameterSet, parameter_set, parameter_sets
+    from .core.status import RunStatus
+    from .io.config import RunConfig, load_config
+    from .io.data import list_datasets, load_csv, load_dataset
+    from .model.loads import Free, Gel, Pressure, Protocol
+    from .model.parameters import Parameters, ParameterSet, parameter_set, parameter_sets
+    from .model.units import load_scale_warnings
     from .plotting import plot_profiles, plot_radius, plot_solution
-    from .scenarios import Free, Gel, Pressure, Protocol
-    from .simulate import simulate
-    from .solution import Solution
-    from .solvers.options import SolverOptions
-    from .status import RunStatus
-    from .studies import parameter_study
+    from .radial.equilibrium import (
+        EquilibriumResult,
+        admits_equilibrium,
+        equilibrium_radius,
+        pressure_threshold,
+    )
+    from .radial.simulate import simulate
+    from .radial.solution import Solution
+    from .radial.solvers.options import SolverOptions
     from .sweeps import run_sweep
-    from .units import load_scale_warnings
 
 __all__ = [
     "__version__",

@@ -3,7 +3,7 @@
 import sys
 
 from .cli import main
-from .plugins import strip_current_folder
+from .core.plugins import strip_current_folder
 
 strip_current_folder()  # a .py file beside a configuration is never imported implicitly
 sys.exit(main())

@@ -5,7 +5,7 @@
   ``<!-- if-page: NAME.md --> ... <!-- end-if -->`` in a page when NAME.md is missing. A
   page that exists but is not in the nav is listed under "More".
 * **Generated pages.** ``reference/configuration.md`` is rendered from the TOML readers'
-  own declarations (:func:`spheroid._config_reference.reference_markdown`).
+  own declarations (:func:`spheroid.cli._config_reference.reference_markdown`).
 * **Executed tutorials.** ``<!-- example: NAME.py -->`` in a page runs ``examples/NAME.py``
   in a fresh temporary folder when the site is built and is replaced by the script, its
   printed output and the figures it saved (``*.png``). A script that fails fails the
@@ -134,7 +134,7 @@ def _run_group(names: list[str]) -> dict[str, dict]:
 
 
 def on_files(files: Files, config, **kwargs):
-    from spheroid._config_reference import reference_markdown
+    from spheroid.cli._config_reference import reference_markdown
 
     files.append(File.generated(config, "reference/configuration.md",
                                 content=reference_markdown()))

@@ -20,7 +20,7 @@ With :math:`\mathbf F = \mathbf F_e\mathbf F_g`, :math:`J_e = \det\mathbf F_e`,
    \mathbf P &= J_g\,\mathbf P_e\,\mathbf F_g^{-T}
        \quad\text{(first Piola stress on the initial configuration)}.
 
-The radial formulas of :mod:`spheroid.constitutive` are the diagonal case of these; the
+The radial formulas of :mod:`spheroid.model.constitutive` are the diagonal case of these; the
 tests check that. The directional derivative :func:`piola_derivative` is the consistent
 tangent of Newton's method (checked against finite differences in the tests).
 """
@@ -283,7 +283,7 @@ def rearrangement_tensor(Fe, beta):
 def principal_radial_state(Fe, mu, K, p=None):
     r"""The radially symmetric state a growth law sees at a general axisymmetric point.
 
-    The growth-law interface (:mod:`spheroid.growth.base`) is written for radial
+    The growth-law interface (:mod:`spheroid.model.growth.base`) is written for radial
     symmetry: a "radial" principal direction and a doubly repeated "hoop" one. In
     axisymmetry :math:`e_\theta` is a principal direction of :math:`\mathbf C_e`,
     :math:`\mathbf B_e` and σ, so the hoop values are exact:

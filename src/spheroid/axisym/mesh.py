@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import Delaunay
 
-from ..errors import ParameterError
+from ..core.errors import ParameterError
 
 __all__ = ["SectionMesh", "legendre", "section_mesh"]
 

@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, ParameterError
-from ..scenarios import Free, Gel, Pressure
-from ..version import __version__
+from ..core.errors import ConfigError, ParameterError
+from ..core.version import __version__
+from ..model.loads import Free, Gel, Pressure
 
 __all__ = ["run_config", "model_from_config", "write_outputs"]
 

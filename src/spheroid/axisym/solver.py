@@ -24,7 +24,7 @@ the body; axis and mirror plane are symmetry boundaries), compressible model:
   :math:`\dot{\mathbf F}_g = \tilde{\boldsymbol\Gamma}\mathbf F_g`,
   :math:`\tilde{\boldsymbol\Gamma} = \tfrac13\gamma\mathbf I
   + \beta\,\mathrm{dev}(\mathbf F_e^T\mathbf F_e)` for the paper's law, γ from the
-  growth-law interface (:func:`spheroid.growth.growth_law`); any other registered law
+  growth-law interface (:func:`spheroid.model.growth.growth_law`); any other registered law
   gives γ and its (Γ_D,rr, Γ_D,θθ) at the principal radial state and is applied in that
   principal frame (:meth:`AxisymmetricModel.growth_rates`); updated by exact
   exponentials of the rate.
@@ -43,16 +43,16 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from ..constitutive import (
+from ..core.errors import ParameterError, SolverError
+from ..model.constitutive import (
     normal_stress_average,
     sigma_rr_compressible,
     sigma_rr_incompressible,
     sigma_tt_compressible,
     sigma_tt_incompressible,
 )
-from ..errors import ParameterError, SolverError
-from ..parameters import Parameters
-from ..scenarios import Free, Gel, Pressure
+from ..model.loads import Free, Gel, Pressure
+from ..model.parameters import Parameters
 from . import material as mat
 from .mesh import SectionMesh, section_mesh
 
@@ -93,7 +93,7 @@ def paper_law_inputs(Fe, J, I1, beta, *, K=None, p=None):
     The stretches are the equivalent radial ones (same :math:`J_e` and :math:`I_1`,
     :func:`equivalent_radial_stretches`; exact for this law, whose γ depends on the state
     only through :math:`(c, J_e, I_1)`), the stresses those of
-    :mod:`spheroid.constitutive` (compressible with bulk modulus ``K``, or incompressible
+    :mod:`spheroid.model.constitutive` (compressible with bulk modulus ``K``, or incompressible
     with the pressure ``p``), and :math:`\tilde\Gamma_D = \beta\,\mathrm{dev}\,\mathbf C_e`
     (:func:`.material.rearrangement_tensor`)."""
     fe_r, fe_t = equivalent_radial_stretches(J, I1, Fe[..., 2, 2] ** 2)
@@ -225,7 +225,7 @@ class AxisymmetricModel:
     wall_z : float, optional
         Rigid frictionless plates at z = ±wall_z [µm] (penalty contact).
     growth : str or GrowthLaw
-        Growth law (:func:`spheroid.growth.growth_law`; default the paper's). Any law that
+        Growth law (:func:`spheroid.model.growth.growth_law`; default the paper's). Any law that
         applies to the compressible model; see :meth:`growth_rates` for how its
         radial-symmetry interface is evaluated at a general (r, z) state.
     growth_parameters : mapping, optional
@@ -270,7 +270,7 @@ class AxisymmetricModel:
                  kappa: float = 10.0, half: bool = False):
         from skfem import Basis, ElementTriP2, ElementVector, FacetBasis
 
-        from ..growth import growth_law, tumour_array
+        from ..model.growth import growth_law, tumour_array
 
         if not isinstance(parameters, Parameters):
             raise ParameterError("'parameters' must be a spheroid.Parameters")
@@ -283,7 +283,7 @@ class AxisymmetricModel:
         if isinstance(load, Gel) and load.R_ref is not None:
             raise ParameterError("axisymmetric solver: the gel is stress-free at t = 0; "
                                  f"R_ref = {load.R_ref} is not supported (leave it unset)")
-        from ..growth.paper import paper_rates
+        from ..model.growth.paper import paper_rates
 
         law = growth_law(growth)
         law.require_model("incompressible" if self.incompressible else "compressible")
@@ -630,7 +630,7 @@ class AxisymmetricModel:
         the line search. The line search halves the step until every element keeps
         det F > 0 and the residual norm decreases (Armijo, 1e-4); if it fails with a
         fresh factorisation, or after ``max_newton`` iterations, a
-        :class:`~spheroid.errors.SolverError` says when and what to change (the time
+        :class:`~spheroid.core.errors.SolverError` says when and what to change (the time
         loop of :meth:`run` then retries the step with a smaller Δt). Converged when
         the correction is below ``newton_tol`` × L in every component.
         """

@@ -88,7 +88,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..core.errors import ParameterError
 from . import material as mat
 
 __all__ = ["StabilityResult", "stability", "angular_gram", "radial_base"]
@@ -565,9 +565,9 @@ def stability(solution, l=(2, 3, 4), *, t_end: float | None = None, dt: float = 
     -------
     StabilityResult
     """
-    from ..growth import growth_law, tumour_array
-    from ..growth.paper import paper_rates
-    from ..scenarios import Free, Pressure
+    from ..model.growth import growth_law, tumour_array
+    from ..model.growth.paper import paper_rates
+    from ..model.loads import Free, Pressure
 
     if getattr(solution, "model", None) not in ("compressible", "incompressible"):
         raise ParameterError("stability: the base solution must be a spheroid.Solution "

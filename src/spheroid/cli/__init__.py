@@ -29,11 +29,11 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import SpheroidError, SpheroidWarning
-from ..version import __version__
+from ..core.errors import SpheroidError, SpheroidWarning
+from ..core.version import __version__
 
 if TYPE_CHECKING:
-    from ..config import RunConfig
+    from ..io.config import RunConfig
 
 __all__ = ["main", "run_config", "SUBCOMMAND_MODULES", "build_parser"]
 
@@ -109,7 +109,7 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
         from ..axisym import run_config as run_axisymmetric
         return run_axisymmetric(config, out, progress=_Progress("spheroid run", progress))
     from ..plotting import plot_solution
-    from ..solvers.cost import cost_warning
+    from ..radial.solvers.cost import cost_warning
 
     out = Path(out)
     costly = cost_warning(config.options, config.t_end)
@@ -158,7 +158,7 @@ def growth_summary(config: RunConfig) -> dict:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from ..config import default_config_path, load_config, resolve_config
+    from ..io.config import default_config_path, load_config, resolve_config
     from ._output import prepare_output
 
     source = (resolve_config(args.config, "run") if args.config is not None
@@ -175,7 +175,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     R_final = summary["R_final_um"]
     R_text = "undefined (failed)" if R_final is None else f"{R_final:.4g} um"
     print(f"R({summary['t_final_day']:g} day) = {R_text}; wrote {files} to {args.out}")
-    from ..status import OK_STATUSES
+    from ..core.status import OK_STATUSES
 
     if summary["status"] in OK_STATUSES:
         return 0
@@ -205,9 +205,9 @@ def _first_comment(path: Path) -> str:
 
 
 def _info_overview() -> None:
-    from ..config import bundled_configs
-    from ..data import dataset_info, list_datasets
-    from ..parameters import parameter_set, parameter_sets
+    from ..io.config import bundled_configs
+    from ..io.data import dataset_info, list_datasets
+    from ..model.parameters import parameter_set, parameter_sets
 
     print(f"spheroid {__version__}")
     print(_UNITS_TEXT)
@@ -229,7 +229,7 @@ def _info_overview() -> None:
     for name in list_datasets():
         info = dataset_info(name)
         print(f"  {name:28s} {info['citation']}, {info['figure']}")
-    from ..data.structure import list_structure_datasets, structure_dataset_info
+    from ..io.data.structure import list_structure_datasets, structure_dataset_info
 
     print("\nstructure datasets (replicates; in fit configs: dataset = \"NAME\", "
           "condition, observable):")
@@ -240,7 +240,7 @@ def _info_overview() -> None:
 
 
 def _info_observables() -> None:
-    from ..observables import get_observable, observables
+    from ..model.observables import get_observable, observables
 
     print("\nobservables (fit/infer curves: observable = NAME, its parameters fitted or "
           "fixed by name):")
@@ -252,7 +252,7 @@ def _info_observables() -> None:
 
 
 def _info_growth_laws() -> None:
-    from ..growth import growth_law, growth_laws
+    from ..model.growth import growth_law, growth_laws
 
     print("\ngrowth laws ([growth] law = NAME, with the law's parameters in that table):")
     for name in growth_laws():
@@ -263,7 +263,7 @@ def _info_growth_laws() -> None:
 
 
 def _info_loads() -> None:
-    from ..scenarios import BUILTIN_LOADS, load_kinds, load_plugin
+    from ..model.loads import BUILTIN_LOADS, load_kinds, load_plugin
 
     print("\nloads ([load] kind = NAME with its parameters; or an import path "
           "'module:NAME'):")
@@ -277,7 +277,7 @@ def _info_loads() -> None:
 
 
 def _info_parameter_set(name: str) -> None:
-    from ..parameters import PARAMETER_FIELDS, parameter_set
+    from ..model.parameters import PARAMETER_FIELDS, parameter_set
 
     ps = parameter_set(name)
     print(f"parameter set {ps.name} ({ps.model} model)")
@@ -301,11 +301,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
     if args.name is None:
         _info_overview()
         return 0
-    from .._schema import unknown_message
-    from ..config import bundled_configs
-    from ..data import dataset_info, list_datasets
-    from ..errors import ConfigError
-    from ..parameters import parameter_sets
+    from ..core.errors import ConfigError
+    from ..core.schema import unknown_message
+    from ..io.config import bundled_configs
+    from ..io.data import dataset_info, list_datasets
+    from ..model.parameters import parameter_sets
 
     name = args.name
     if name in parameter_sets():
@@ -320,7 +320,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
         for c in info["curves"]:
             print(f"  condition {c['condition']!r}: {c['description']} ({c['kind']})")
         return 0
-    from ..growth import growth_law, growth_laws
+    from ..model.growth import growth_law, growth_laws
 
     if name in growth_laws():
         law = growth_law(name)
@@ -457,11 +457,11 @@ def main(argv: list[str] | None = None) -> int:
 
     args_list = sys.argv[1:] if argv is None else list(argv)
 
-    from ..plugins import ENV_VAR
+    from ..core.plugins import ENV_VAR
 
     allow_before = os.environ.get(ENV_VAR)
     if "--allow-import" in args_list:  # accepted anywhere on the line, for every command
-        from ..plugins import allow_imports
+        from ..core.plugins import allow_imports
 
         args_list = [a for a in args_list if a != "--allow-import"]
         allow_imports("all")

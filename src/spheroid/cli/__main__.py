@@ -2,7 +2,7 @@
 
 import sys
 
-from ..plugins import strip_current_folder
+from ..core.plugins import strip_current_folder
 from . import main
 
 strip_current_folder()  # a .py file beside a configuration is never imported implicitly

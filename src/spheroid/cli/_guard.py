@@ -33,7 +33,7 @@ def _digest(values) -> str:
 
 
 def fit_fingerprint(config) -> dict[str, Any]:
-    """A JSON-able description of a :class:`~spheroid.fitting.config.FitConfig`'s
+    """A JSON-able description of a :class:`~spheroid.calibration.config.FitConfig`'s
     results-deciding content (see the module docstring)."""
     stages = []
     for st in config.stages:

@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 
 __all__ = ["FolderLock", "acquire", "lock_path", "INSIDE"]
 

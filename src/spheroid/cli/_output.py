@@ -42,7 +42,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import ConfigError, SpheroidError
+from ..core.errors import ConfigError, SpheroidError
 from ._lock import INSIDE, FolderLock
 
 __all__ = ["prepare_output", "OutputFolder", "MARKER", "RESUMABLE", "folder_kind",
@@ -151,7 +151,7 @@ def folder_kind(path: str | Path) -> str | None:
 def write_marker(path: str | Path, kind: str, fingerprint: dict | None = None) -> None:
     """Write the ``.spheroid`` marker of a ``kind`` folder (with the configuration's
     ``fingerprint`` when given)."""
-    from ..version import __version__
+    from ..core.version import __version__
 
     record = {"kind": kind, "spheroid_version": __version__}
     if fingerprint is not None:

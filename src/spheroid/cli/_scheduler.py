@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 
 __all__ = ["add_scheduler_arguments", "scheduler_session", "scheduler_table",
            "scheduler_workers"]

@@ -1,5 +1,5 @@
 """``spheroid compare DIR1 DIR2 ...``: compare models fitted to the same data (thin CLI
-layer over :mod:`spheroid.inference.compare`)."""
+layer over :mod:`spheroid.calibration.compare`)."""
 
 from __future__ import annotations
 
@@ -39,6 +39,6 @@ def add_compare_arguments(parser, *, flag: str = "--compare") -> None:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from ..inference.compare import run_compare
+    from ..calibration.compare import run_compare
 
     return run_compare(args)

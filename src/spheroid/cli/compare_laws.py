@@ -1,5 +1,5 @@
 """``spheroid compare-laws``: fit every growth law to the same data and rank them
-(thin CLI layer over :func:`spheroid.fitting.compare.run_comparison`)."""
+(thin CLI layer over :func:`spheroid.calibration.compare_laws.run_comparison`)."""
 
 from __future__ import annotations
 
@@ -39,8 +39,8 @@ def add_parser(subparsers) -> None:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    from ..errors import ConfigError
-    from ..fitting.compare import run_comparison
+    from ..calibration.compare_laws import run_comparison
+    from ..core.errors import ConfigError
     from ._output import prepare_output
 
     for name in ("workers", "starts", "max_nfev"):

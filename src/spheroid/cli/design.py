@@ -1,11 +1,11 @@
 """``spheroid design CONFIG --out DIR``: rank candidate experiments by their expected
-information gain (thin CLI layer over :func:`spheroid.design.run.run_design`)."""
+information gain (thin CLI layer over :func:`spheroid.calibration.design.run_design`)."""
 
 from __future__ import annotations
 
 import argparse
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from ._scheduler import add_scheduler_arguments, scheduler_session
 
 __all__ = ["add_parser"]
@@ -39,8 +39,8 @@ def add_parser(subparsers) -> None:
 def _cmd(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..design.run import run_design
-    from ..fitting.config import load_fit_config
+    from ..calibration.config import load_fit_config
+    from ..calibration.design import run_design
     from ._output import prepare_output
 
     if args.workers is not None and args.workers < 1:

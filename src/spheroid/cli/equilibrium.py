@@ -4,7 +4,7 @@ CONFIG is the TOML of ``spheroid run`` (``model``, optional ``parameter_set``,
 ``[parameters]``, ``[initial]`` R0 — the gel's stress-free radius — and ``[load]``), plus
 two optional tables read only here::
 
-    [equilibrium]        # shooting options (see spheroid.equilibrium.equilibrium_radius)
+    [equilibrium]        # shooting options (see spheroid.radial.equilibrium.equilibrium_radius)
     N = 2000
     root = "smallest"    # or "continuous"
     quadrature = "trapezoid"  # or "right" (the paper's rule)
@@ -37,8 +37,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .._schema import Key
-from ..errors import ConfigError
+from ..core.errors import ConfigError
+from ..core.schema import Key
 
 __all__ = ["add_parser", "main", "read_config", "run"]
 
@@ -108,12 +108,12 @@ def read_config(path_or_dict) -> dict[str, Any]:
     """Read an equilibrium config: returns a dict with model, parameters, R0, load,
     options (``[equilibrium]``) and grid (``[grid]`` or None).
 
-    The run part is read by :func:`spheroid.config.load_config`.
+    The run part is read by :func:`spheroid.io.config.load_config`.
     """
     if isinstance(path_or_dict, dict):
         raw = dict(path_or_dict)
     else:
-        from ..config import read_toml
+        from ..io.config import read_toml
 
         raw = read_toml(path_or_dict, "config file")
     options = raw.pop("equilibrium", {})
@@ -139,15 +139,15 @@ def read_config(path_or_dict) -> dict[str, Any]:
             raise ConfigError(f"[equilibrium] {key} = {val!r} is out of range; allowed "
                               f"(0, {_EQ_LIMITS[key]:g}]")
         options[key] = kind(val)
-    from ..config import load_config
+    from ..io.config import load_config
 
     # [time] does not enter an equilibrium; a `spheroid run` config may carry it
     raw.setdefault("time", {"t_end": 1.0})
     rc = load_config(raw)
     model, parameters, R0, load = rc.model, rc.parameters, rc.R0, rc.load
-    from ..equilibrium import check_equilibrium_case
-    from ..errors import ParameterError
-    from ..scenarios import Protocol
+    from ..core.errors import ParameterError
+    from ..model.loads import Protocol
+    from ..radial.equilibrium import check_equilibrium_case
 
     try:  # the method's assumptions are checked by the library, reported as config errors
         # (a [grid] replaces the load strength, so a free [load] is fine there)
@@ -195,7 +195,7 @@ def _write_profile_csv(path: Path, result) -> None:
 
 
 def _one_case(cfg, out: Path, quiet: bool) -> int:
-    from ..equilibrium import equilibrium_radius
+    from ..radial.equilibrium import equilibrium_radius
 
     t0 = time.perf_counter()
     res = equilibrium_radius(cfg["parameters"], cfg["load"], cfg["R0"], **cfg["options"])
@@ -212,7 +212,7 @@ def _one_case(cfg, out: Path, quiet: bool) -> int:
 
 
 def _grid(cfg, out: Path, quiet: bool) -> int:
-    from ..phase import phase_diagram
+    from ..analysis.phase import phase_diagram
     from ..plotting.equilibrium import plot_phase_diagram
 
     g = cfg["grid"]
@@ -230,7 +230,7 @@ def _grid(cfg, out: Path, quiet: bool) -> int:
 
 
 def _write_phase_summary(ds, path: Path, wall: float) -> None:
-    from ..equilibrium import STATUSES
+    from ..radial.equilibrium import STATUSES
 
     axis = "c_H" if "c_H" in ds.dims else "P_ext"
     counts = {s: int((ds.status == i).sum()) for i, s in enumerate(STATUSES)}
@@ -250,7 +250,7 @@ def run(args) -> int:
     from ._output import prepare_output
 
     if args.figure8:
-        from ..phase import figure8
+        from ..analysis.phase import figure8
 
         with prepare_output(args.out, overwrite=args.overwrite, kind="equilibrium") as folder:
             t0 = time.perf_counter()
@@ -261,7 +261,7 @@ def run(args) -> int:
         return 0
     if args.config is None:
         raise ConfigError("give a CONFIG file (or --figure8)")
-    from ..config import resolve_config
+    from ..io.config import resolve_config
 
     cfg = read_config(resolve_config(args.config, "equilibrium"))
     for key in ("N", "root", "quadrature"):

@@ -8,12 +8,12 @@ import math
 import tomllib
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from ._scheduler import add_scheduler_arguments, scheduler_session, scheduler_workers
 
 __all__ = ["add_parser"]
 
-#: search methods of ``--search`` (the keys of ``spheroid.fitting.config._SEARCH``)
+#: search methods of ``--search`` (the keys of ``spheroid.calibration.config._SEARCH``)
 SEARCH_METHODS = ("grid", "de", "multistart")
 
 
@@ -89,8 +89,8 @@ def _read_params(path: str) -> dict[str, float]:
 def _warn_cost(config) -> None:
     import warnings
 
-    from ..errors import SpheroidWarning
-    from ..solvers.cost import fit_cost_warning
+    from ..core.errors import SpheroidWarning
+    from ..radial.solvers.cost import fit_cost_warning
 
     text = fit_cost_warning(config)
     if text:
@@ -98,8 +98,8 @@ def _warn_cost(config) -> None:
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from ..fitting.config import load_fit_config, paper_fit_path
-    from ..fitting.run import run_fit
+    from ..calibration.config import load_fit_config, paper_fit_path
+    from ..calibration.fit import run_fit
     from ._guard import fit_fingerprint
     from ._output import prepare_output
 
@@ -157,7 +157,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
               "confidence interval): " + ", ".join(
                   f"{k} in [{lo:.4g}, {hi:.4g}]" for k, (lo, hi) in spread.items()))
     if "identifiability" in summary:
-        from ..inference.profile import table_from_dict
+        from ..calibration.profile import table_from_dict
 
         idf = summary["identifiability"]
         print(f"profile likelihood ({100 * idf['level']:g} % intervals, {idf['noise']} "

@@ -1,7 +1,7 @@
 """``spheroid infer``: Bayesian calibration of a fit configuration (thin CLI layer).
 
 ``spheroid infer CONFIG --out DIR`` takes the TOML of ``spheroid fit`` plus an optional
-``[inference]`` table (:mod:`spheroid.inference.settings`); ``spheroid infer --paper NAME
+``[inference]`` table (:mod:`spheroid.calibration.infer_settings`); ``spheroid infer --paper NAME
 --out DIR`` runs a bundled paper fit. Re-running the same command resumes from the
 checkpoint in DIR.
 """
@@ -12,7 +12,7 @@ import argparse
 import math
 import sys
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from ._scheduler import add_scheduler_arguments, scheduler_session, scheduler_workers
 from .compare import add_compare_arguments
 
@@ -63,14 +63,14 @@ def add_parser(subparsers) -> None:
 def _cmd_infer(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..fitting.config import load_fit_config, paper_fit_path
-    from ..inference.run import run_inference
+    from ..calibration.config import load_fit_config, paper_fit_path
+    from ..calibration.infer import run_inference
 
     if args.compare:
         if args.config is not None or args.paper is not None:
             raise ConfigError("--compare DIR ... compares finished runs; give no CONFIG or "
                               "--paper with it")
-        from ..inference.compare import run_compare
+        from ..calibration.compare import run_compare
 
         return run_compare(args)
     if (args.config is None) == (args.paper is None):
@@ -86,7 +86,7 @@ def _cmd_infer(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be >= 1, got {args.workers}")
     out = args.out or "infer-out"
-    from ..inference.settings import inference_settings
+    from ..calibration.infer_settings import inference_settings
     from .fit import _warn_cost
 
     _warn_cost(config)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 
 __all__ = ["add_parser"]
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    from ..reproduce import figure_names, reproduce
+    from ..analysis.reproduce import figure_names, reproduce
     from ._output import prepare_output
 
     only = None

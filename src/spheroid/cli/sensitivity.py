@@ -1,12 +1,12 @@
 """``spheroid sensitivity CONFIG --out DIR``: Sobol indices (or Morris screening) of the
 radius of every curve at every data time to the free parameters of a fit configuration
-(thin CLI layer over :func:`spheroid.sensitivity.run_sensitivity`)."""
+(thin CLI layer over :func:`spheroid.calibration.sensitivity.run_sensitivity`)."""
 
 from __future__ import annotations
 
 import argparse
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from ._scheduler import add_scheduler_arguments, scheduler_session
 
 __all__ = ["add_parser"]
@@ -45,8 +45,8 @@ def add_parser(subparsers) -> None:
 def _cmd(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..fitting.config import load_fit_config, paper_fit_path
-    from ..sensitivity import run_sensitivity
+    from ..calibration.config import load_fit_config, paper_fit_path
+    from ..calibration.sensitivity import run_sensitivity
     from ._output import prepare_output
 
     if (args.config is None) == (args.paper is None):

@@ -25,7 +25,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from ._scheduler import add_scheduler_arguments, scheduler_session
 
 __all__ = ["add_parser", "cmd_sweep"]
@@ -70,7 +70,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Entry point of ``spheroid sweep``; returns the exit code."""
     from .. import sweeps
-    from ..config import load_config
+    from ..io.config import load_config
     from ._output import prepare_output, write_marker
 
     if args.status is not None:

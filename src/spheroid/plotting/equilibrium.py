@@ -17,7 +17,7 @@ __all__ = ["plot_phase_diagram", "plot_fe_theta_profiles", "plot_threshold_curve
 
 
 def plot_phase_diagram(ds: xr.Dataset, *, ax=None, title: str | None = None) -> Figure:
-    """Heat map of log R_eq over (k/2, load) from :func:`spheroid.phase.phase_diagram`.
+    """Heat map of log R_eq over (k/2, load) from :func:`spheroid.analysis.phase.phase_diagram`.
 
     Points without an equilibrium are left blank (white); for a pressure diagram the
     threshold line is drawn: P_ext = k/2 (incompressible) or the compressible
@@ -49,7 +49,7 @@ def plot_phase_diagram(ds: xr.Dataset, *, ax=None, title: str | None = None) -> 
             kk = np.linspace(kh.min(), kh.max(), 50)
             ax.plot(kk, kk, "r--", lw=1.5, label=r"$P_{ext} = k/2$ (no equilibrium above)")
         else:
-            from ..equilibrium import pressure_threshold
+            from ..radial.equilibrium import pressure_threshold
 
             kk = np.linspace(kh.min(), kh.max(), 100)
             ax.plot(kk, [pressure_threshold(2.0 * v, K) for v in kk], "r--", lw=1.5,
@@ -73,7 +73,7 @@ def plot_phase_diagram(ds: xr.Dataset, *, ax=None, title: str | None = None) -> 
 
 def plot_fe_theta_profiles(results: Sequence, labels: Sequence[str], *, ax=None,
                            scaled: bool = False, title: str | None = None) -> Figure:
-    """f_eθ(r) of several :class:`~spheroid.equilibrium.EquilibriumResult` (Fig. 8C, D).
+    """f_eθ(r) of several :class:`~spheroid.radial.equilibrium.EquilibriumResult` (Fig. 8C, D).
 
     ``scaled=True`` plots against r/R_eq instead of r [µm].
     """
@@ -100,11 +100,11 @@ def plot_threshold_curve(k: Sequence[float], K: Sequence[float], *, ax=None,
                          numerical: dict | None = None) -> Figure:
     r"""The pressure threshold :math:`P^*(k, K)` against K for several k (log K axis).
 
-    Lines: :func:`spheroid.equilibrium.pressure_threshold`; dotted: the incompressible
+    Lines: :func:`spheroid.radial.equilibrium.pressure_threshold`; dotted: the incompressible
     limit k/2. ``numerical`` = {k: (K values, P values)} adds markers (e.g. the
     shooting's sup of P_eq).
     """
-    from ..equilibrium import pressure_threshold
+    from ..radial.equilibrium import pressure_threshold
 
     if ax is None:
         fig = Figure(figsize=(6.0, 4.0), layout="constrained")

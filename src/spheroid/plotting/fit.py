@@ -19,10 +19,10 @@ def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
 
     Parameters
     ----------
-    problem : spheroid.fitting.FitProblem
+    problem : spheroid.calibration.FitProblem
         The fitted problem (its targets give the data and the dense times).
     best : dict
-        Record of the best point (from :func:`spheroid.fitting.evaluate_point`).
+        Record of the best point (from :func:`spheroid.calibration.evaluate_point`).
     near : list of dict, optional
         Near-optimal records; their envelope of R(t) is drawn as a band (the search
         spread, not a confidence band).
@@ -35,7 +35,7 @@ def plot_fit(problem, best: dict, near: list[dict] | None = None, *,
 
 def observable_label(observable: str) -> str:
     """Axis label of an observable: its name and unit."""
-    from ..observables import get_observable
+    from ..model.observables import get_observable
 
     if observable == "radius":
         return "radius R [µm]"

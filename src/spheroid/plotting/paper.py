@@ -1,17 +1,17 @@
 r"""The paper's result figures, one plain function per figure.
 
 Each function takes the computed :class:`xarray.Dataset` (from
-:mod:`spheroid.studies`, as assembled by :mod:`spheroid.reproduce`) and returns a
+:mod:`spheroid.analysis.studies`, as assembled by :mod:`spheroid.analysis.reproduce`) and returns a
 :class:`matplotlib.figure.Figure`. Line style follows the paper: **solid = incompressible,
 dashed = compressible**; colour encodes the time or the swept value.
 
 Two dataset layouts are used:
 
 * *case datasets* (Figures 2-5, 9 reference): dim ``case`` with labels ``"CASE/MODEL"``
-  (e.g. ``"gel-0.7%/compressible"``), see :func:`spheroid.studies.case_study`;
+  (e.g. ``"gel-0.7%/compressible"``), see :func:`spheroid.analysis.studies.case_study`;
 * *study datasets* (Figures 6, 7, 9, S3-S7): dim ``run`` with coordinates ``case(run)``
   and ``model(run)`` over a parameter study's dims ``value``, ``time``, ``profile_time``,
-  ``xi`` (see :func:`spheroid.studies.parameter_study`).
+  ``xi`` (see :func:`spheroid.analysis.studies.parameter_study`).
 """
 
 from __future__ import annotations

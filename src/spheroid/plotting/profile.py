@@ -17,7 +17,7 @@ _COLOUR = {"identifiable": "C0", "practically_non_identifiable": "C1",
 
 def plot_profiles_likelihood(result, *, title: str | None = None, ncols: int = 4,
                              truth: dict[str, float] | None = None) -> Figure:
-    """Profiles of a :class:`~spheroid.inference.profile.ProfileResult` (or its
+    """Profiles of a :class:`~spheroid.calibration.profile.ProfileResult` (or its
     ``to_dict()``).
 
     Each panel: Δ(−2 log L) = PL − min PL against the parameter (log axis for log-scale

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..solution import FIELD_INFO, Solution
+from ..radial.solution import FIELD_INFO, Solution
 
 __all__ = ["plot_radius", "plot_profiles", "plot_solution", "load_label", "switch_times"]
 
@@ -75,7 +75,7 @@ def plot_profiles(solution: Solution, name: str, times: Sequence[float] | None =
 def load_label(load) -> str:
     """A short description of a load for titles, e.g. ``gel c_H = 0.32`` or
     ``gel c_H = 0.82 -> free at t = 26 d``."""
-    from ..scenarios import Protocol
+    from ..model.loads import Protocol
 
     def one(ld) -> str:
         d = ld.to_dict()
@@ -91,7 +91,7 @@ def load_label(load) -> str:
 
 def switch_times(load) -> list[float]:
     """Times [day] at which a load protocol switches (empty for a constant load)."""
-    from ..scenarios import Protocol
+    from ..model.loads import Protocol
 
     if isinstance(load, Protocol):
         return [float(t) for t, _ in load.steps[1:]]

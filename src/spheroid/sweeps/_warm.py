@@ -14,10 +14,10 @@ from __future__ import annotations
 
 def _warm() -> None:
     try:
-        from ..parameters import Parameters
-        from ..scenarios import Gel
-        from ..simulate import simulate
-        from ..solvers.options import SolverOptions
+        from ..model.loads import Gel
+        from ..model.parameters import Parameters
+        from ..radial.simulate import simulate
+        from ..radial.solvers.options import SolverOptions
 
         simulate(Parameters(eta=0.8, k=2.5, gamma_c=0.8, D=4225.0), Gel(0.3), 50.0, 0.02,
                  options=SolverOptions(N=8), output_interval=None)

@@ -44,8 +44,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from .._schema import Key
-from ..errors import ConfigError
+from ..core.errors import ConfigError
+from ..core.schema import Key
 
 __all__ = ["SchedulerSpec", "SCHEDULER_KINDS", "scheduler_from_config", "resolve_scheduler",
            "make_cluster", "job_script", "open_executor", "JOBQUEUE_INSTALL_HINT"]

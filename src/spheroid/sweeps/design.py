@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from .._schema import REQUIRED, Key
-from ..errors import ConfigError, SpheroidError
+from ..core.errors import ConfigError, SpheroidError
+from ..core.schema import REQUIRED, Key
 
 __all__ = ["Design", "grid", "from_list", "latin_hypercube", "sobol", "design_from_config",
            "DESIGNS"]

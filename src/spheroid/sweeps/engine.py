@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError, SpheroidError
+from ..core.errors import ConfigError, SpheroidError
 from .design import Design, from_list
 from .executors import EXECUTORS, ChunkPolicy, Executor, as_chunk_policy, make_executor
 from .store import OK_STATUSES, PENDING, ResultsStore
@@ -246,7 +246,7 @@ def run_sweep(task: Callable[[dict[str, float]], Mapping[str, Any]],
     """
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise ConfigError(f"'retries' must be an integer >= 0, got {retries!r}")
-    from ..version import __version__
+    from ..core.version import __version__
 
     design = _as_design(design)
     if config is None and hasattr(task, "config_dict"):

@@ -49,8 +49,8 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from multiprocessing.connection import wait
 from typing import Any
 
-from ..errors import ConfigError
-from ..status import RunStatus
+from ..core.errors import ConfigError
+from ..core.status import RunStatus
 
 __all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
            "call_task", "call_chunk", "run_chunk", "ChunkPolicy", "as_chunk_policy",

@@ -3,7 +3,7 @@
 :func:`unstack` turns a grid sweep's ``point`` dimension back into one dimension per swept
 name. :func:`growth_diagram` runs a two-name grid sweep of *simulations* (the
 time-dependent counterpart of the equilibrium phase diagram
-:func:`spheroid.phase.phase_diagram`) and classifies every point's
+:func:`spheroid.analysis.phase.phase_diagram`) and classifies every point's
 long-time behaviour from the end of its R(t):
 
 ``growing``    :math:`\\dot R / R > \\epsilon` at the end time,
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from .design import grid
 from .engine import run_sweep
 from .store import OK_STATUSES, open_results

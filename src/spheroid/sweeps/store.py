@@ -44,9 +44,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..status import OK_STATUSES as _OK
-from ..status import RunStatus
+from ..core.errors import ConfigError
+from ..core.status import OK_STATUSES as _OK
+from ..core.status import RunStatus
 from .design import Design
 
 __all__ = ["ResultsStore", "PENDING", "OK_STATUSES", "open_results", "STORE_FORMAT"]

@@ -17,14 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..parameters import Parameters
-from ..runner import varying_names
-from ..scenarios import LoadLike
-from ..simulate import _output_times
-from ..solution import FIELD_INFO
-from ..solvers.grid import make_grid
-from ..solvers.options import SolverOptions
+from ..core.errors import ConfigError
+from ..model.loads import LoadLike
+from ..model.parameters import Parameters
+from ..radial.runner import varying_names
+from ..radial.simulate import _output_times
+from ..radial.solution import FIELD_INFO
+from ..radial.solvers.grid import make_grid
+from ..radial.solvers.options import SolverOptions
 
 __all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
            "StandInTask"]
@@ -60,8 +60,8 @@ SWEEP_NAME_ATTRS: dict[str, dict[str, str]] = {
 
 def apply_load_overrides(load: LoadLike, ov: dict[str, float]) -> LoadLike:
     """``load`` with the load keys of ``ov`` set (c_H, R_ref, P_ext, removed_at or its
-    old spelling release_time): :func:`spheroid.config.set_load_values`."""
-    from ..config import OLD_SWITCH_KEYS, SWITCH_KEYS, set_load_values
+    old spelling release_time): :func:`spheroid.io.config.set_load_values`."""
+    from ..io.config import OLD_SWITCH_KEYS, SWITCH_KEYS, set_load_values
 
     keys = {k: v for k, v in ov.items()
             if k in LOAD_NAMES or k in SWITCH_KEYS or k in OLD_SWITCH_KEYS}
@@ -70,10 +70,10 @@ def apply_load_overrides(load: LoadLike, ov: dict[str, float]) -> LoadLike:
 
 @dataclass(frozen=True, init=False)
 class SimulationTask:
-    """One simulation per sweep point: a base :class:`~spheroid.config.RunConfig` and
+    """One simulation per sweep point: a base :class:`~spheroid.io.config.RunConfig` and
     the values a point sets in it.
 
-    A point sets values by path (:func:`spheroid.config.run_path`): ``parameters.k``,
+    A point sets values by path (:func:`spheroid.io.config.run_path`): ``parameters.k``,
     ``load.c_H``, ``load.removed_at``, ``growth.g0``, ``initial.R0``, ``time.t_end``; the
     old bare names (``k``, ``c_H``, ``release_time``, ``R0``, ...: :data:`SWEEPABLE`)
     still work, with a deprecation message when the task is made from a configuration.
@@ -95,7 +95,7 @@ class SimulationTask:
     Returns (per call)
     ------------------
     dict with ``status``, ``message``, ``R`` (on :attr:`time`; the convention of
-    :mod:`spheroid.runner`: 0 after the tumour vanished, NaN after a failure or after the
+    :mod:`spheroid.radial.runner`: 0 after the tumour vanished, NaN after a failure or after the
     point's own t_end), ``R_final``, ``R_max``, ``R_min`` [µm] (over the simulated
     times), ``t_final`` [day] (time reached), ``n_steps``, and the profiles.
     """
@@ -112,7 +112,7 @@ class SimulationTask:
                  options: SolverOptions | None = None, t_grid_end: float | None = None,
                  profiles: tuple[str, ...] = (), growth: Any = "paper",
                  growth_parameters=(), *, base=None) -> None:
-        from ..config import RunConfig
+        from ..io.config import RunConfig
 
         if base is None:
             missing = [n for n, v in (("model", model), ("parameters", parameters),
@@ -152,7 +152,7 @@ class SimulationTask:
                     t_grid_end: float | None = None,
                     profiles: tuple[str, ...] = (), growth: Any = None,
                     growth_parameters: dict[str, float] | None = None) -> SimulationTask:
-        """From a :class:`~spheroid.config.RunConfig`, a TOML path or a parsed dict.
+        """From a :class:`~spheroid.io.config.RunConfig`, a TOML path or a parsed dict.
 
         ``names`` (the swept paths) are checked against the run's paths and the
         parameters of the growth law ``growth``; bare names of the former spelling give
@@ -160,8 +160,8 @@ class SimulationTask:
         ``growth_parameters`` default to the configuration's ``[growth]`` table (the
         paper's law without one).
         """
-        from ..config import RunConfig, deprecated_names, load_config
-        from ..growth import growth_law
+        from ..io.config import RunConfig, deprecated_names, load_config
+        from ..model.growth import growth_law
 
         if not isinstance(config, RunConfig):
             config = load_config(config if isinstance(config, dict) else Path(config),
@@ -209,8 +209,8 @@ class SimulationTask:
     def output_attrs(self) -> dict[str, dict[str, str]]:
         """CF-style ``long_name`` and ``units`` of every output, coordinate and sweepable
         name (recorded in the store; quantities in units of μ carry ``units_note``)."""
-        from ..config import path_of
-        from ..solution import variable_attrs
+        from ..io.config import path_of
+        from ..radial.solution import variable_attrs
 
         d = dict(SWEEP_NAME_ATTRS)
         d.update({path_of(k): v for k, v in SWEEP_NAME_ATTRS.items()})
@@ -227,7 +227,7 @@ class SimulationTask:
         })
         for p in self.profiles:
             d[p] = variable_attrs(p)
-        from ..growth import growth_law
+        from ..model.growth import growth_law
 
         law = growth_law(self.growth) if isinstance(self.growth, str) else self.growth
         for par in law.parameters:
@@ -248,9 +248,9 @@ class SimulationTask:
     # ------------------------------------------------------------------ one point
     def point_config(self, point: dict[str, float],
                      law_names: tuple[str, ...] | None = None):
-        """The :class:`~spheroid.config.RunConfig` of ``point`` (the base run with the
+        """The :class:`~spheroid.io.config.RunConfig` of ``point`` (the base run with the
         point's values set; validated, raises on bad values)."""
-        from ..config import _with_values
+        from ..io.config import _with_values
 
         law_names = self.law_parameter_names if law_names is None else law_names
         check_names(tuple(point), law_names, _plugin_names(self.base.load))
@@ -267,7 +267,7 @@ class SimulationTask:
     @property
     def law_parameter_names(self) -> tuple[str, ...]:
         """The parameters of the task's growth law (a point may set them)."""
-        from ..growth import growth_law
+        from ..model.growth import growth_law
 
         return growth_law(self.growth).parameter_names
 
@@ -278,7 +278,7 @@ class SimulationTask:
     def batch(self, points: list[dict[str, float]]):
         """Many points in one call: the executors' batch entry (one chunk per call).
 
-        The points run on the solvers' batch entry (:mod:`spheroid.solvers.batch`): the
+        The points run on the solvers' batch entry (:mod:`spheroid.radial.solvers.batch`): the
         worker process's context of this task's structure (grid, growth law, compiled
         kernels, the model object), made once and kept across chunks; results
         are written into arrays preallocated for the whole chunk (R on (point, time),
@@ -291,7 +291,7 @@ class SimulationTask:
         return self._run(points, refused="record")
 
     def _run(self, points, refused: str):
-        from ..solvers.batch import BatchPoint, context_for
+        from ..radial.solvers.batch import BatchPoint, context_for
 
         points = list(points)
         law_names = self.law_parameter_names
@@ -336,7 +336,7 @@ def _cf_unit(unit: str) -> dict[str, str]:
 
 
 def _plugin_names(load) -> tuple[str, ...]:
-    from ..config import _plugin_parameter_names
+    from ..io.config import _plugin_parameter_names
 
     return _plugin_parameter_names(load)
 
@@ -344,9 +344,9 @@ def _plugin_names(load) -> tuple[str, ...]:
 def check_names(names: tuple[str, ...], law_names: tuple[str, ...] = (),
                 load_names: tuple[str, ...] = ()) -> None:
     """Raise :class:`ConfigError` for a swept name that is no path into the run
-    (:func:`spheroid.config.run_path`; ``law_names``: the parameters of the growth law,
+    (:func:`spheroid.io.config.run_path`; ``law_names``: the parameters of the growth law,
     ``load_names``: those of a plug-in load)."""
-    from ..config import path_of
+    from ..io.config import path_of
 
     paths = []
     for n in names:

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 import spheroid as sp
-from spheroid.observables import get_observable
-from spheroid.solvers.options import SolverOptions
+from spheroid.model.observables import get_observable
+from spheroid.radial.solvers.options import SolverOptions
 
 TRUTH = {"eta": 0.4, "k": 4.0, "gamma_c": 1.2, "L": 70.0, "c_i": 0.55, "c_n": 0.3}
 R0 = {1250: 60.0, 2500: 110.0, 5000: 150.0, 10000: 200.0}
