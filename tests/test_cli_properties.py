@@ -63,7 +63,7 @@ EQUILIBRIUM_BASE = {
 }
 
 SWEEP_BASE = {**RUN_BASE, "sweep": {"design": "list", "retries": 0,
-                                    "parameters": {"k": [2.0, 3.0]}}}
+                                    "parameters": {"parameters": {"k": [2.0, 3.0]}}}}
 
 VALUES = [0, -1, 0.0, -1e300, 1e300, 1e-300, 1e30, math.nan, math.inf, -math.inf, 10**12,
           "text", True, [1.0, 2.0], {"unknown": 1.0}]

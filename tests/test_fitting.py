@@ -318,7 +318,7 @@ def test_bundled_paper_fit_runs_on_the_compiled_path(name, monkeypatch):
         return res
 
     # the one time loop, as simulate() and the solvers' batch entry call it
-    for module in ("spheroid.simulate", "spheroid.radial.solvers.stepping"):
+    for module in ("spheroid.radial.simulate", "spheroid.radial.solvers.stepping"):
         monkeypatch.setattr(importlib.import_module(module), "integrate", recording)
     problem = stage_problem(cfg, cfg.stages[0], {})
     x = [ref.get(p.name, 0.5 * (p.low + p.high)) for p in problem.free]

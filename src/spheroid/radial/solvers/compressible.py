@@ -91,7 +91,7 @@ from ...core.errors import ParameterError
 from ...model import constitutive as cm
 from ...model.growth import growth_law, tumour_array
 from ._compressible_coefficients import boundary_coefficients, bulk_coefficients, stress_gradients
-from .grid import d_xi, make_grid, upwind2
+from .grid import d_xi, make_grid, solve_band_plus_column, upwind2
 from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change, step_error
 
 __all__ = ["CompressibleModel", "default_beta_tilde"]
@@ -467,7 +467,7 @@ class CompressibleModel:
             rhs = np.empty(N)
             rhs[:N - 1] = -((gs[2:] - gs[:-2]) / (2.0 * h) + w[1:N] * hs[1:N]) - bt * f_res
             rhs[N - 1] = -gs[N] - bt * g_res
-            v_in = _solve_band_plus_column(ab, ucol, rhs)
+            v_in = solve_band_plus_column(ab, ucol, rhs)
             if v_in is None:
                 return np.full(n1, np.nan)
             v = np.concatenate([[0.0], v_in])
@@ -597,17 +597,3 @@ class CompressibleModel:
         out["force_residual"] = float(np.max(np.abs(self.force_residual(fe_r, fe_t))))
         out["traction_error"] = float(abs(s_rr[-1] + load.traction(float(y[-1]))))
         return out
-
-
-def _solve_band_plus_column(ab: np.ndarray, col: np.ndarray, rhs: np.ndarray):
-    """Solve (B + col e_last^T) x = rhs, B pentadiagonal in ``solve_banded((2, 2))``
-    storage, by two banded solves and Sherman–Morrison. None if singular."""
-    try:
-        xz = solve_banded((2, 2), ab, np.column_stack([rhs, col]), check_finite=False)
-    except (np.linalg.LinAlgError, ValueError):
-        return None
-    x, z = xz[:, 0], xz[:, 1]
-    denom = 1.0 + z[-1]
-    if not np.isfinite(denom) or abs(denom) < 1e-14:
-        return None
-    return x - z * (x[-1] / denom)

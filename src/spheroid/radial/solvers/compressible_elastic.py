@@ -55,8 +55,7 @@ from scipy.integrate import quad
 from scipy.interpolate import CubicSpline
 
 from ...core.errors import SolverError
-from .compressible import _solve_band_plus_column
-from .grid import d_xi
+from .grid import d_xi, solve_band_plus_column
 
 __all__ = ["elastic_equilibrium", "jump_energy"]
 
@@ -190,7 +189,7 @@ def elastic_equilibrium(model, y, load, *, tol: float | None = None, max_iter: i
 
 def _solve_jacobian(J, rhs):
     """Solve J x = rhs for J pentadiagonal plus a full last column (banded solve and
-    Sherman–Morrison, :func:`.compressible._solve_band_plus_column`)."""
+    Sherman–Morrison, :func:`.grid.solve_band_plus_column`)."""
     n = J.shape[0]
     ab = np.zeros((5, n))
     for d in range(-2, 3):
@@ -201,7 +200,7 @@ def _solve_jacobian(J, rhs):
             ab[2 - d, :n + d] = diag
     col = J[:, -1].copy()
     col[max(0, n - 3):] = 0.0  # the band part of the last column is in ab
-    return _solve_band_plus_column(ab, col, rhs)
+    return solve_band_plus_column(ab, col, rhs)
 
 
 def _fd_jacobian(F, u, r, scale_u, N):

@@ -18,8 +18,10 @@ The operators are second-order accurate and work on flat NumPy arrays:
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import solve_banded
 
-__all__ = ["make_grid", "d_xi", "upwind2", "SphereIntegrals", "nutrient_matrix",
+__all__ = ["make_grid", "d_xi", "upwind2", "solve_band_plus_column", "SphereIntegrals",
+           "nutrient_matrix",
            "nutrient_operator_apply", "nutrient_face_coefficients", "nutrient_boundary_flux"]
 
 
@@ -184,3 +186,17 @@ def nutrient_operator_apply(xi: np.ndarray, rho: np.ndarray, D_over_R2: float, u
     out[:-1] += D_over_R2 * upper[:-1] * c[1:]
     out[-1] = 0.0
     return out
+
+
+def solve_band_plus_column(ab: np.ndarray, col: np.ndarray, rhs: np.ndarray):
+    """Solve (B + col e_last^T) x = rhs, B pentadiagonal in ``solve_banded((2, 2))``
+    storage, by two banded solves and Sherman–Morrison. None if singular."""
+    try:
+        xz = solve_banded((2, 2), ab, np.column_stack([rhs, col]), check_finite=False)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    x, z = xz[:, 0], xz[:, 1]
+    denom = 1.0 + z[-1]
+    if not np.isfinite(denom) or abs(denom) < 1e-14:
+        return None
+    return x - z * (x[-1] / denom)
