@@ -107,6 +107,7 @@ def _axisym(params, law, gp, t_end, dt, h=10.0):
     return m, res
 
 
+@pytest.mark.slow
 def test_garcia_free_growth_is_exponential():
     """Isotropic growth at 3 g0 with g_sigma = 0 stays stress-free: R = R0 exp(g0 t)."""
     gp = {"g0": 0.05, "g_sigma": 0.0}
@@ -120,8 +121,10 @@ def test_garcia_free_growth_is_exponential():
 
 @pytest.mark.parametrize("params, law, gp, t_end, dt", [
     (P1, "yan2021", {}, 2.0, 0.05),
-    (P2, "greenspan", {}, 1.0, 0.02),        # beta > 0: the law's Gamma_D in the frame
-    (P1, "araujo2004", {}, 1.0, 0.05),       # reads sigma_rr - sigma_tt, anisotropic
+    pytest.param(P2, "greenspan", {}, 1.0, 0.02,  # beta > 0: the law's Gamma_D in the frame
+                 marks=pytest.mark.slow),
+    pytest.param(P1, "araujo2004", {}, 1.0, 0.05,  # reads sigma_rr - sigma_tt, anisotropic
+                 marks=pytest.mark.slow),
     (P1, "garcia2017", {}, 2.0, 0.05),       # reads the hoop stress
 ])
 def test_plugin_laws_on_a_sphere_match_the_radial_solver(params, law, gp, t_end, dt):

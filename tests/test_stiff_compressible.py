@@ -29,6 +29,7 @@ def _ros2(N, t_end, dt_max):
                     output_interval=0.5)
 
 
+@pytest.mark.slow
 def test_K_1e4_runs_at_the_default_dt_max_with_small_step_accuracy():
     ref = _explicit_reference(20, 0.5)
     sol = _ros2(20, 0.5, 0.05)
