@@ -152,10 +152,7 @@ def run_point(spec, keep_solution: bool = False) -> PointResult:
                                model=spec.model, options=spec.options, t_eval=t_eval,
                                output_interval=None, growth=spec.growth,
                                growth_parameters=spec.growth_parameters)
-            row = RowResult(t_eval, sol.status, sol.message, np.asarray(sol.t, dtype=float),
-                            np.asarray(sol.R), np.asarray(sol.trace_t),
-                            np.asarray(sol.trace_R), int(sol.stats.get("n_steps", 0)),
-                            sol.fields)
+            row = RowResult.from_solution(t_eval, sol)
         else:  # the process's prepared context of this structure (solvers.batch)
             sol = None
             row = context_for(spec.model, spec.options, t_eval, growth=spec.growth,

@@ -246,10 +246,7 @@ class BatchContext:
         times, t_out, theta = self._checked(point)
         if self.model != "incompressible":
             sol = self._simulate(point, times, theta)
-            return RowResult(times, sol.status, sol.message, np.asarray(sol.t),
-                             np.asarray(sol.R), np.asarray(sol.trace_t),
-                             np.asarray(sol.trace_R), int(sol.stats.get("n_steps", 0)),
-                             sol.fields)
+            return RowResult.from_solution(times, sol)
         disc, res = self._integrated(point, t_out, theta)
         parameters = point.parameters
         fields = None
@@ -311,6 +308,13 @@ class RowResult:
     trace_R: np.ndarray
     n_steps: int
     fields: Mapping[str, np.ndarray] | None = None
+
+    @classmethod
+    def from_solution(cls, times: np.ndarray, sol) -> RowResult:
+        """The row of a whole :class:`~spheroid.Solution` ``sol`` sampled on ``times``."""
+        return cls(times, sol.status, sol.message, np.asarray(sol.t, dtype=float),
+                   np.asarray(sol.R), np.asarray(sol.trace_t), np.asarray(sol.trace_R),
+                   int(sol.stats.get("n_steps", 0)), sol.fields)
 
     @property
     def t_final(self) -> float:
