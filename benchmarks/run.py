@@ -302,7 +302,7 @@ def bench_profile(N):
     def loop_rhs(reps, ctx, y, K):
         s = 0.0
         for _ in range(reps):
-            s += rhs(ctx, y, 0, 0.0, 0.0, K)[0]
+            s += rhs(ctx, y, 0, np.zeros(1), K)[0]
         return s
 
     @numba.njit

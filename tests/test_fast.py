@@ -94,7 +94,9 @@ def test_compiled_formulas_are_the_constitutive_ones():
 
     from spheroid.model import constitutive as cm
     from spheroid.model.growth.paper import paper_rates
+    from spheroid.model.loads import GEL, SHIPPED_LOADS
     from spheroid.radial.solvers import fast
+    from spheroid.radial.solvers.load_kernels import load_traction
 
     rng = np.random.default_rng(7)
     c, p, fe_r, fe, R = rng.uniform(0.5, 1.5, size=(5, 20))
@@ -107,9 +109,11 @@ def test_compiled_formulas_are_the_constitutive_ones():
             cm.growth_rate_incompressible(c[i], p[i], fe_r[i], fe[i], 0.8, 2.5), rel=1e-15)
         assert got[1:] == pytest.approx(cm.rearrangement_rates(fe_r[i], fe[i], 0.1),
                                         rel=1e-15)
-        assert fast._gel_traction(100 * R[i], 0.32, 80.0) == pytest.approx(
+        # the gel's slot of the compiled loads (the shipped plug-in, loads.GEL)
+        assert load_traction(2, np.array([0.32, 80.0]), 100 * R[i], 0.0) == pytest.approx(
             cm.gel_traction(100 * R[i], 0.32, 80.0), rel=1e-15)
     assert fast._rates.py_func.__code__ is paper_rates.__code__
+    assert SHIPPED_LOADS[2] is GEL
 
 
 def test_one_loop_source_for_every_model_and_path():

@@ -69,7 +69,45 @@ def test_capsule_slows_growth_after_contact_in_both_models():
         before = free.R < 149.0
         assert np.allclose(held.R[before], free.R[before], rtol=1e-9)
         assert held.R[-1] < free.R[-1] - 10.0
-        assert held.stats["backend"] == "numpy"  # the readable kernels call the plug-in
+        assert held.stats["backend"] == "numba"  # the plug-in compiled into the loop
+
+
+def test_every_load_is_a_plugin_with_parameters():
+    """The built-in loads are plug-ins of the same kind as the capsule: the kernels read
+    nothing but ``plugin`` and ``theta``."""
+    from spheroid.model.loads import CAPSULE, FREE, GEL, PRESSURE, SHIPPED_LOADS, Load
+
+    gel = sp.Gel(0.3).resolve(50.0)
+    cases = ((sp.Free(), FREE, ()), (sp.Pressure(2.0), PRESSURE, (2.0,)),
+             (gel, GEL, (0.3, 50.0)),
+             (make_load("capsule", mu_c=5.0), CAPSULE, (5.0, 100.0, 10.0)))
+    for load, plugin, theta in cases:
+        assert isinstance(load, Load) and load.plugin is plugin and plugin in SHIPPED_LOADS
+        assert tuple(load.theta) == theta
+    assert gel.traction(60.0) == pytest.approx(
+        0.15 * (5.0 - 50.0 * (50.0**3 + 4 * 60.0**3) / 60.0**4), rel=1e-13)
+    assert sp.Pressure(2.0).traction_derivative(60.0) == 0.0
+
+
+def test_compiled_plugin_load_agrees_with_the_reference_kernels():
+    """A user's plug-in, compiled into the incompressible loop's free slot, against the
+    NumPy kernels that call it as Python: the same run to round-off."""
+    spring = LoadPlugin(
+        "test-spring-compiled", traction=_spring,
+        parameters=(LoadParameter("kappa", "mu", "spring stiffness", 1.0, (0.0, math.inf)),
+                    LoadParameter("R_s", "um", "contact radius", 120.0, (1.0, math.inf))))
+    prot = Protocol(((0.0, spring(kappa=2.0, R_s=90.0)), (6.0, sp.Gel(0.2)),
+                     (9.0, sp.Free())))
+    runs = [sp.simulate(P, prot, 80.0, 12.0, output_interval=3.0,
+                        options=sp.SolverOptions(N=24, backend=b)) for b in ("numba", "numpy")]
+    assert [r.stats["backend"] for r in runs] == ["numba", "numpy"]
+    assert runs[0].ok, runs[0].message
+    np.testing.assert_allclose(runs[0].R, runs[1].R, rtol=1e-12)
+    np.testing.assert_allclose(runs[0].fields["p"], runs[1].fields["p"], rtol=1e-10,
+                               atol=1e-12)
+    free = sp.simulate(P, sp.Free(), 80.0, 12.0, output_interval=3.0,
+                       options=sp.SolverOptions(N=24))
+    assert runs[0].R[2] < free.R[2] - 1.0  # the spring held it
 
 
 def test_bad_plugin_values_and_names_are_refused():

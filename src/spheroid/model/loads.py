@@ -22,6 +22,14 @@ resolver); configurations name it ``[load] kind = "NAME"`` with its parameters a
 :func:`make_load` builds any load by kind; a plug-in load (:class:`PluginLoad`) has the
 same API as the built-in ones. Shipped plug-in: ``"capsule"``, an elastic shell
 (:func:`spheroid.model.constitutive.capsule_traction`).
+
+**One kind of load.** :class:`Free`, :class:`Pressure` and :class:`Gel` are loads of
+plug-ins too (:data:`FREE`, :data:`PRESSURE`, :data:`GEL`: their traction written once,
+here); every load has ``plugin`` and ``theta`` (its parameter values in the order of the
+plug-in's parameters), and that is all a solver's kernels read: they compile the
+plug-in's traction into the time loop (:mod:`spheroid.radial.solvers.stepping`, "load
+slots"), built-in or not. The plug-ins of :data:`SHIPPED_LOADS` are compiled into every
+loop; a new load is one :class:`LoadPlugin` declaration.
 """
 
 from __future__ import annotations
@@ -40,7 +48,8 @@ from .growth.base import LawParameter
 
 __all__ = ["Free", "Pressure", "Gel", "Protocol", "Load", "LoadLike", "as_protocol",
            "LoadParameter", "LoadPlugin", "PluginLoad", "register_load", "load_plugin",
-           "load_kinds", "make_load", "LOAD_ENTRY_POINT_GROUP", "BUILTIN_LOADS"]
+           "load_kinds", "make_load", "LOAD_ENTRY_POINT_GROUP", "BUILTIN_LOADS", "FREE",
+           "PRESSURE", "GEL", "CAPSULE", "SHIPPED_LOADS"]
 
 
 def _check(name: str, value: float, *, positive: bool = False, allow_none: bool = False):
@@ -55,19 +64,42 @@ def _check(name: str, value: float, *, positive: bool = False, allow_none: bool 
     return float(value)
 
 
+class Load:
+    """A load on the spheroid boundary: a :class:`LoadPlugin` (``plugin``) with its
+    parameter values (``theta``, in the order of ``plugin.parameters``).
+
+    ``traction(R, t)`` and ``traction_derivative(R, t)`` evaluate the plug-in's
+    declaration (the same functions the compiled kernels run)."""
+
+    plugin: LoadPlugin
+
+    @property
+    def theta(self):
+        """The parameter values of the load, in the order of ``plugin.parameters``."""
+        raise NotImplementedError
+
+    def traction(self, R: float, t: float = 0.0) -> float:
+        """Compressive traction F_ext [μ] at radius R [µm] and time t [day]."""
+        return self.plugin.traction(R, t, self.theta)
+
+    def traction_derivative(self, R: float, t: float = 0.0) -> float:
+        """dF_ext/dR [μ/µm] (the plug-in's declared derivative, else a central
+        difference)."""
+        if self.plugin.traction_derivative is not None:
+            return self.plugin.traction_derivative(R, t, self.theta)
+        d = 1e-6 * max(abs(float(R)), 1.0)
+        return (self.traction(R + d, t) - self.traction(R - d, t)) / (2.0 * d)
+
+
 @dataclass(frozen=True)
-class Free:
+class Free(Load):
     """Traction-free boundary, :math:`F_{ext} = 0`."""
 
     kind = "free"
 
-    def traction(self, R: float, t: float = 0.0) -> float:
-        """Compressive traction F_ext [μ] at radius R [µm] and time t [day]."""
-        return 0.0
-
-    def traction_derivative(self, R: float, t: float = 0.0) -> float:
-        """dF_ext/dR [μ/µm]."""
-        return 0.0
+    @property
+    def theta(self) -> tuple[float, ...]:
+        return ()
 
     def resolve(self, R0: float) -> Free:
         """Fill defaults that depend on the initial radius (none here)."""
@@ -78,7 +110,7 @@ class Free:
 
 
 @dataclass(frozen=True)
-class Pressure:
+class Pressure(Load):
     """Constant applied (osmotic) pressure :math:`F_{ext} = P_{ext}` [μ]."""
 
     P_ext: float
@@ -87,11 +119,9 @@ class Pressure:
     def __post_init__(self) -> None:
         object.__setattr__(self, "P_ext", _check("P_ext", self.P_ext))
 
-    def traction(self, R: float, t: float = 0.0) -> float:
-        return self.P_ext
-
-    def traction_derivative(self, R: float, t: float = 0.0) -> float:
-        return 0.0
+    @property
+    def theta(self) -> tuple[float, ...]:
+        return (self.P_ext,)
 
     def resolve(self, R0: float) -> Pressure:
         return self
@@ -101,7 +131,7 @@ class Pressure:
 
 
 @dataclass(frozen=True)
-class Gel:
+class Gel(Load):
     r"""Confinement by a neo-Hookean gel of relative shear stiffness :math:`c_H`.
 
     .. math:: F_{ext}(R) = \frac{c_H}{2}\left(5 - \frac{R_{ref}(R_{ref}^3 + 4R^3)}{R^4}\right)
@@ -129,11 +159,9 @@ class Gel:
             raise ParameterError("Gel.R_ref is unset; call resolve(R0) or give R_ref")
         return self.R_ref
 
-    def traction(self, R: float, t: float = 0.0) -> float:
-        return gel_traction(R, self.c_H, self._R_ref())
-
-    def traction_derivative(self, R: float, t: float = 0.0) -> float:
-        return gel_traction_derivative(R, self.c_H, self._R_ref())
+    @property
+    def theta(self) -> tuple[float, ...]:
+        return (self.c_H, self._R_ref())
 
     def resolve(self, R0: float) -> Gel:
         return self if self.R_ref is not None else Gel(self.c_H, R0)
@@ -199,8 +227,7 @@ class LoadPlugin:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name or ":" in self.name:
             raise ParameterError(f"a load plug-in needs a name without ':', got {self.name!r}")
-        if self.name in BUILTIN_LOADS:
-            raise ParameterError(f"load name {self.name!r} is a built-in load")
+        self._check_name()
         if not callable(self.traction):
             raise ParameterError(f"load {self.name!r}: 'traction' must be a function "
                                  "traction(R, t, theta)")
@@ -209,6 +236,10 @@ class LoadPlugin:
             if not isinstance(prm, LawParameter):
                 raise ParameterError(f"load {self.name!r}: parameters must be "
                                      f"LoadParameter declarations, got {prm!r}")
+
+    def _check_name(self) -> None:
+        if self.name in BUILTIN_LOADS:
+            raise ParameterError(f"load name {self.name!r} is a built-in load")
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -219,7 +250,7 @@ class LoadPlugin:
         return PluginLoad(self, values)
 
 
-class PluginLoad:
+class PluginLoad(Load):
     """A load of a :class:`LoadPlugin` with its parameter values; the load API of
     :class:`Free`, :class:`Pressure` and :class:`Gel` (``kind``, ``traction(R, t)``,
     ``traction_derivative(R, t)``, ``resolve(R0)``, ``to_dict()``), plus ``energy`` and
@@ -235,7 +266,12 @@ class PluginLoad:
         self.plugin = plugin
         self.values = {p.name: p.check(values.get(p.name, p.default), plugin.name)
                        for p in plugin.parameters}
-        self.theta = np.array([self.values[n] for n in plugin.parameter_names], dtype=float)
+        self._theta = np.array([self.values[n] for n in plugin.parameter_names],
+                               dtype=float)
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self._theta
 
     @property
     def kind(self) -> str:
@@ -259,15 +295,10 @@ class PluginLoad:
         return f"PluginLoad({self.plugin.name!r}, {args})"
 
     def traction(self, R: float, t: float = 0.0) -> float:
-        """Compressive traction F_ext [μ] at radius R [µm] and time t [day]."""
-        return float(self.plugin.traction(float(R), float(t), self.theta))
+        return float(super().traction(float(R), float(t)))
 
     def traction_derivative(self, R: float, t: float = 0.0) -> float:
-        """dF_ext/dR [μ/µm] (the plug-in's, else a central difference)."""
-        if self.plugin.traction_derivative is not None:
-            return float(self.plugin.traction_derivative(float(R), float(t), self.theta))
-        d = 1e-6 * max(abs(float(R)), 1.0)
-        return (self.traction(R + d, t) - self.traction(R - d, t)) / (2.0 * d)
+        return float(super().traction_derivative(float(R), float(t)))
 
     def energy(self, R: float, t: float = 0.0) -> float:
         """The load's potential Π(R) [μ·µm³] (dΠ/dR = 4πR² F_ext)."""
@@ -337,8 +368,62 @@ CAPSULE = register_load(LoadPlugin(
                       (1e-6, math.inf), "log"))))
 
 
-Load = Free | Pressure | Gel | PluginLoad
-_LOAD_TYPES = (Free, Pressure, Gel, PluginLoad)
+class _BuiltinPlugin(LoadPlugin):
+    """The declaration of a built-in load (its name is reserved, its class of its own)."""
+
+    def _check_name(self) -> None:
+        pass
+
+
+def _free_traction(R, t, theta):
+    """F_ext = 0."""
+    return 0.0
+
+
+def _no_slope(R, t, theta):
+    """dF_ext/dR = 0: a traction that does not depend on R."""
+    return 0.0
+
+
+def _pressure_traction(R, t, theta):
+    """F_ext = P_ext = θ₀."""
+    return theta[0]
+
+
+def _pressure_energy(R, t, theta):
+    """Π = P_ext · 4πR³/3."""
+    return theta[0] * 4.0 * math.pi * R**3 / 3.0
+
+
+def _gel_traction(R, t, theta):
+    """The gel's traction (paper Eq. ``chforceEQ``), θ = (c_H, R_ref)."""
+    return gel_traction(R, theta[0], theta[1])
+
+
+def _gel_slope(R, t, theta):
+    return gel_traction_derivative(R, theta[0], theta[1])
+
+
+#: the built-in loads' declarations (:class:`Free`, :class:`Pressure`, :class:`Gel`)
+FREE = _BuiltinPlugin("free", _free_traction, (), "traction-free growth", _no_slope,
+                      lambda R, t, theta: 0.0)
+PRESSURE = _BuiltinPlugin(
+    "pressure", _pressure_traction,
+    (LoadParameter("P_ext", "mu", "applied (osmotic) pressure", 0.0, (0.0, math.inf)),),
+    "constant applied (osmotic) pressure", _no_slope, _pressure_energy)
+GEL = _BuiltinPlugin(
+    "gel", _gel_traction,
+    (LoadParameter("c_H", "mu", "gel shear modulus, relative to the tumour's", 0.0,
+                   (0.0, math.inf)),
+     LoadParameter("R_ref", "um", "radius at which the gel is stress-free", 1.0,
+                   (1e-300, math.inf))),
+    "confinement by a neo-Hookean gel", _gel_slope)
+Free.plugin = FREE
+Pressure.plugin = PRESSURE
+Gel.plugin = GEL
+#: the loads compiled into every time loop of the compiled kernels (further plug-ins of a
+#: run are compiled into the loop's remaining load slots)
+SHIPPED_LOADS = (FREE, PRESSURE, GEL, CAPSULE)
 
 
 @dataclass(frozen=True)
@@ -373,7 +458,7 @@ class Protocol:
                 raise ParameterError(
                     f"Protocol step times must increase strictly; got {t0} then {t1}")
         for _, load in steps:
-            if not isinstance(load, _LOAD_TYPES):
+            if not isinstance(load, Load):
                 raise ParameterError(f"Protocol step load must be Free, Pressure, Gel or a "
                                      f"plug-in load (make_load), got {load!r}")
         object.__setattr__(self, "steps", steps)
@@ -409,14 +494,14 @@ class Protocol:
                 "steps": [dict(t=t, **load.to_dict()) for t, load in self.steps]}
 
 
-LoadLike = Free | Pressure | Gel | PluginLoad | Protocol
+LoadLike = Load | Protocol
 
 
 def as_protocol(load: LoadLike) -> Protocol:
     """Wrap a single load as a one-step :class:`Protocol`."""
     if isinstance(load, Protocol):
         return load
-    if isinstance(load, _LOAD_TYPES):
+    if isinstance(load, Load):
         return Protocol(((0.0, load),))
     raise ParameterError(f"load must be Free, Pressure, Gel, a plug-in load (make_load) or "
                          f"a Protocol, got {load!r}")

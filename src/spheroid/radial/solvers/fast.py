@@ -43,43 +43,21 @@ from ._jit import borrowed as _b
 from ._jit import jit_formula as _jit_formula
 from .grid import _nutrient_stencil
 from .incompressible import IncompressibleModel, saved_fields
+from .load_kernels import load_traction
 from .stepping import LoopKernels, no_own_step
 
-__all__ = ["FastIncompressibleModel", "LOAD_FREE", "LOAD_PRESSURE", "LOAD_GEL"]
+__all__ = ["FastIncompressibleModel"]
 
-#: load kind codes of the kernel
-LOAD_FREE, LOAD_PRESSURE, LOAD_GEL = 0, 1, 2
 _fe_r = _jit_formula(cm.fe_r_incompressible)
 _sigma_tt = _jit_formula(cm.sigma_tt_incompressible)
 #: the growth law's rates; :func:`_law_kernels` rebinds it per law
 _rates = _jit_formula(paper_rates)
-_gel_traction = _jit_formula(cm.gel_traction)
-_gel_traction_derivative = _jit_formula(cm.gel_traction_derivative)
 
 # IEEE arithmetic, division by zero gives inf/nan (see _jit.KERNEL_OPTIONS)
 _jit = numba.njit(cache=True, **KERNEL_OPTIONS)
 # the kernels of the time loop are inlined into it: they only unpack ``ctx`` and call the
 # compiled pieces, and inlining spares the reference counting of ctx's arrays per call
 _jit_kernel = numba.njit(cache=True, inline="always", **KERNEL_OPTIONS)
-
-
-@_jit
-def traction_by_code(kind, a, b, R):
-    """(F_ext(R), F_ext'(R)) of a built-in load by its kernel code (free / pressure
-    P_ext = a / gel c_H = a, R_ref = b): the one traction-by-code of the compiled
-    kernels (both models; the quasi-static ones add their plug-in branch)."""
-    if kind == LOAD_PRESSURE:
-        return a, 0.0
-    if kind == LOAD_GEL:
-        return _gel_traction(R, a, b), _gel_traction_derivative(R, a, b)
-    return 0.0, 0.0
-
-
-@_jit
-def _traction(kind, a, b, R):
-    """F_ext(R) of load ``kind`` (:func:`traction_by_code`)."""
-    F, _ = traction_by_code(kind, a, b, R)
-    return F
 
 
 @_jit
@@ -280,12 +258,12 @@ _NW = 11
 
 
 @_jit_kernel
-def _k_rhs(ctx, y, kind, a, b, dy):
+def _k_rhs(ctx, y, slot, load_theta, dy):
     """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, True). The arrays of ``ctx``
     are :func:`~._jit.borrowed` (no reference counting per call)."""
     xi = _b(ctx[0])
     n = xi.size
-    F_ext = _traction(kind, a, b, y[4 * n])
+    F_ext = load_traction(slot, load_theta, y[4 * n], 0.0)
     vmax = _rhs(_b(y), n, xi, _b(ctx[1]), _b(ctx[2]), _b(ctx[3]), _b(ctx[4]), 1.0 / (n - 1),
                 ctx[8], ctx[9], F_ext, _b(dy), _b(ctx[12]), _b(ctx[13]), _b(ctx[14]),
                 _b(ctx[15]), _b(ctx[16]), _b(ctx[17]), _b(ctx[18]), _b(ctx[19]))
@@ -375,7 +353,7 @@ def _k_step_error(ctx, y_a, y_b):
 
 
 @_jit_kernel
-def _k_switch(ctx, y, kind, a, b):
+def _k_switch(ctx, y, slot, theta):
     return -1
 
 

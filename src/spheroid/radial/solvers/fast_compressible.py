@@ -49,7 +49,7 @@ from .fast import (
     max_relative_change,
     max_step_error,
 )
-from .fast import traction_by_code as _traction2
+from .load_kernels import load_slope, load_traction
 from .stepping import LoopKernels, no_own_step
 
 __all__ = ["FastCompressibleModel"]
@@ -250,7 +250,7 @@ _NW = 21
 
 
 @_jit
-def _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind, la, lb,
+def _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, slot, load_theta,
          dy, wk, pos, ab, bb):
     """Explicit right-hand side dy of state y (as ``CompressibleModel.rhs``).
 
@@ -267,7 +267,8 @@ def _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, kind, la, lb,
     v = wk[_V]
     vt = wk[_VT]
     dv = wk[_DV]
-    F_ext, dF_ext = _traction2(kind, la, lb, R)
+    F_ext = load_traction(slot, load_theta, R, 0.0)
+    dF_ext = load_slope(slot, load_theta, R, 0.0)
     G_rr = wk[_GRR]
     G_tt = wk[_GTT]
     for i in range(n):
@@ -444,14 +445,15 @@ def _check(y, n, failed):
 
 
 @_jit_kernel
-def _k_rhs(ctx, y, kind, a, b, dy):
+def _k_rhs(ctx, y, slot, load_theta, dy):
     """``rhs`` kernel of :func:`stepping.advance`: (max|ṽ|, ok). The arrays are passed
     :func:`~._jit.borrowed` (no reference counting per call)."""
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
      bb, Ac, Jw, Rw) = ctx
     n = xi.size
     vmax, ok = _rhs(_b(y), n, _b(xi), _b(inv_xi), 1.0 / (n - 1), tumour, theta, K, bt,
-                    paper_centre, kind, a, b, _b(dy), _b(wk), _b(pos), _b(ab), _b(bb))
+                    paper_centre, slot, load_theta, _b(dy), _b(wk), _b(pos), _b(ab),
+                    _b(bb))
     return vmax, ok
 
 
@@ -507,15 +509,15 @@ def _k_step_error(ctx, y_a, y_b):
 
 
 @_jit
-def _full_rhs(ctx, y, kind, a, b, dy):
+def _full_rhs(ctx, y, slot, load_theta, dy):
     """F(y) of the ROS2 step: the explicit right-hand side plus the nutrient operator
     A c, 0 in the Dirichlet row (``compressible_stiff.full_rhs``); ok as ``_rhs``."""
     (xi, inv_xi, face2, volume, tumour, theta, K, D, uptake, bt, paper_centre, pos, wk, ab,
      bb, Ac, Jw, Rw) = ctx
     n = xi.size
     h = 1.0 / (n - 1)
-    _, ok = _rhs(_b(y), n, _b(xi), _b(inv_xi), h, tumour, theta, K, bt, paper_centre, kind,
-                 a, b, _b(dy), _b(wk), _b(pos), _b(ab), _b(bb))
+    _, ok = _rhs(_b(y), n, _b(xi), _b(inv_xi), h, tumour, theta, K, bt, paper_centre, slot,
+                 load_theta, _b(dy), _b(wk), _b(pos), _b(ab), _b(bb))
     _add_nutrient(ctx, y, dy)
     return ok
 
@@ -586,7 +588,7 @@ def _lu_solve(A, piv, b):
 
 
 @_jit_kernel
-def _k_ros2_step(ctx, y, kind, a, b, dt, K1, out, low):
+def _k_ros2_step(ctx, y, slot, load_theta, dt, K1, out, low):
     """One ROS2 step (``compressible_stiff.ros2_step``, the same operations in the same
     order): the forward-difference Jacobian W of F at y (kept only for a retry from the
     same state), M = I − γΔt W factorised, two solves with M, the new state into ``out``
@@ -618,7 +620,7 @@ def _k_ros2_step(ctx, y, kind, a, b, dt, K1, out, low):
                 yy[i] = y[i]
             e = 1e-7 * max(1.0, abs(y[j]))
             yy[j] += e
-            _full_rhs(ctx, yy, kind, a, b, df)
+            _full_rhs(ctx, yy, slot, load_theta, df)
             for i in range(m):
                 W[i, j] = (df[i] - f0[i]) / e
         for i in range(m):
@@ -640,7 +642,7 @@ def _k_ros2_step(ctx, y, kind, a, b, dt, K1, out, low):
     for i in range(m):
         low[i] = y[i] + dt * k1[i]
     _constrain(low, n, ctx[10])
-    _full_rhs(ctx, low, kind, a, b, f1)
+    _full_rhs(ctx, low, slot, load_theta, f1)
     for i in range(m):
         f1[i] -= 2.0 * k1[i]
     _lu_solve(M, piv, f1)
@@ -657,7 +659,7 @@ def _k_no_bound(ctx, y):
 
 
 @_jit_kernel
-def _k_switch(ctx, y, kind, a, b):
+def _k_switch(ctx, y, slot, load_theta):
     return -1
 
 

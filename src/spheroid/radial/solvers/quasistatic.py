@@ -90,17 +90,16 @@ from ...model.growth.paper import paper_rates
 from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from ._jit import content_key
-from .fast import (
-    LOAD_GEL,
-    LOAD_PRESSURE,
-    _jit,
-    _jit_formula,
-    _jit_kernel,
-    _worse,
-    traction_by_code,
-)
+from .fast import _jit, _jit_formula, _jit_kernel, _worse
 from .grid import make_grid
-from .stepping import PLUGIN_CODE, LoopKernels, no_own_step
+from .load_kernels import (
+    MAX_LOAD_PARAMETERS,
+    load_bindings,
+    load_slope,
+    load_slots,
+    load_traction,
+)
+from .stepping import LoopKernels, no_own_step
 
 __all__ = ["QuasiStaticCompressibleModel", "equilibrium_residual", "mechanics_jacobian"]
 
@@ -136,30 +135,17 @@ _WHAT = {
 }
 
 
-def _no_plugin(R, t, theta):
-    """Traction of a plug-in load when the run has none (never called)."""
-    return 0.0
-
-
-#: the plug-in load's traction(R, t, theta); rebound per plug-in (``_law_kernels``)
-_plugin_traction = _jit_formula(_no_plugin)
-#: slots of the load record ``load`` = [kind, a, b, theta_0, ...] of the kernels
-N_LOAD_SLOTS = 3 + 8
+#: size of the load record ``load`` = [slot, θ...] of the kernels (the load's slot of the
+#: compiled loop and its parameters, :mod:`.load_kernels`)
+N_LOAD_SLOTS = 1 + MAX_LOAD_PARAMETERS
 
 
 @_jit
 def _traction2(load, R):
-    """(F_ext(R), F_ext'(R)) of the load record ``load`` = [kind, a, b, θ...]: free,
-    pressure a, gel c_H = a and R_ref = b, or the plug-in's traction of θ (its derivative
-    by a central difference)."""
-    kind = int(load[0])
-    if kind >= PLUGIN_CODE:
-        theta = load[3:]
-        d = 1e-6 * R
-        return (_plugin_traction(R, 0.0, theta),
-                (_plugin_traction(R + d, 0.0, theta) - _plugin_traction(R - d, 0.0, theta))
-                / (2.0 * d))
-    return traction_by_code(kind, load[1], load[2], R)
+    """(F_ext(R), F_ext'(R)) of the load record ``load`` = [slot, θ...]."""
+    slot = int(load[0])
+    theta = load[1:]
+    return load_traction(slot, theta, R, 0.0), load_slope(slot, theta, R, 0.0)
 
 
 # ---------------------------------------------------------------- layout
@@ -568,16 +554,15 @@ class Context(NamedTuple):
     D: float              #: nutrient diffusivity [µm²/day]
     gamma_c: float        #: nutrient uptake [1/day]
     R0: float             #: radius of the stress-free initial sphere [µm]
-    load: np.ndarray      #: record [kind, a, b, θ...] of the load in force (switch hook)
+    load: np.ndarray      #: record [slot, θ...] of the load in force (switch hook)
     wk: np.ndarray        #: work rows (_NW, N)
     meta: np.ndarray      #: [unused, switch solves, Newton iterations of each...]
-    plugins: np.ndarray   #: per protocol step, its plug-in load's parameters
 
 
 
 
 @_jit_kernel
-def _k_rhs(ctx, y, kind, a, b, dy):
+def _k_rhs(ctx, y, slot, load_theta, dy):
     ok = _rhs(_b(y), _b(ctx.dX), _b(ctx.Xb), _b(ctx.Vm), ctx.K, ctx.tumour, ctx.theta,
               _b(ctx.load), ctx.R0, _b(dy), _b(ctx.wk), True)
     return 0.0, ok
@@ -623,17 +608,14 @@ def _k_step_error(ctx, y_a, y_b):
 
 
 @_jit_kernel
-def _k_switch(ctx, y, kind, a, b):
-    """The instantaneous elastic response to the load (kind, a, b): the equilibrium of
+def _k_switch(ctx, y, slot, load_theta):
+    """The instantaneous elastic response to the load (slot, θ): the equilibrium of
     the new load with growth and nutrient frozen. −1 if it converged."""
     load = ctx.load
     meta = ctx.meta
-    load[0] = kind
-    load[1] = a
-    load[2] = b
-    if kind >= PLUGIN_CODE:  # the plug-in's parameters: its row of the run's table
-        for j in range(3, load.size):
-            load[j] = ctx.plugins[kind - PLUGIN_CODE, j - 3]
+    load[0] = slot
+    for j in range(1, load.size):
+        load[j] = load_theta[j - 1] if j - 1 < load_theta.size else 0.0
     it = _equilibrium(_b(y), _b(ctx.dX), _b(ctx.Xb), ctx.K, _b(load), ctx.R0, _b(ctx.wk))
     j = int(meta[1])
     if 2 + j < meta.size:
@@ -651,37 +633,29 @@ _NW = 24
 _MAX_SWITCHES = 256
 
 
-def _law_kernels(law, plugin=None) -> LoopKernels:
-    """The kernels with the growth law's rates and the plug-in load's traction bound
-    (compiled per law and plug-in; the on-disk cache is keyed on their sources)."""
-    traction = plugin.traction if plugin is not None else _no_plugin
-    key = (law.name, content_key(law.rates), content_key(traction))
+def _law_kernels(law) -> LoopKernels:
+    """The kernels with the growth law's rates bound (compiled per law; the on-disk cache
+    is keyed on their sources; a run's loads are bound into the loop by
+    :func:`.stepping.integrate`)."""
+    key = (law.name, content_key(law.rates))
     if key not in _KERNELS:
         _KERNELS[key] = LoopKernels(
             rhs=_k_rhs, implicit_solve=_k_implicit_solve, implicit_add=_k_implicit_add,
             constrain=_k_constrain, breakdown=_k_breakdown, step_bound=_k_step_bound,
             step_change=_k_step_change, step_error=_k_step_error, switch=_k_switch,
             step=_k_no_step, compiled=True, key=("quasistatic",) + key,
-            bindings=(("_rates", law.rates), ("_plugin_traction", traction)))
+            bindings=(("_rates", law.rates),))
     return _KERNELS[key]
 
 
-def _load_record(load, code: int | None = None) -> np.ndarray:
-    """The kernels' load record [kind, a, b, θ...] of a load object."""
+def _load_record(load) -> tuple[np.ndarray, dict]:
+    """The kernels' load record [slot, θ...] of a load object, and the bindings that
+    compile its plug-in into a kernel when it is not a shipped one."""
+    slot, table, extra = load_slots([load])
     rec = np.zeros(N_LOAD_SLOTS)
-    if load.kind == "pressure":
-        rec[:2] = LOAD_PRESSURE, float(load.P_ext)
-    elif load.kind == "gel":
-        rec[:3] = LOAD_GEL, float(load.c_H), float(load.R_ref)
-    elif load.kind != "free":
-        theta = np.asarray(load.theta, dtype=float)
-        if theta.size > N_LOAD_SLOTS - 3:
-            raise ParameterError(f"the plug-in load {load.kind!r} has {theta.size} "
-                                 f"parameters; the compiled kernels take at most "
-                                 f"{N_LOAD_SLOTS - 3}")
-        rec[0] = PLUGIN_CODE if code is None else code
-        rec[3:3 + theta.size] = theta
-    return rec
+    rec[0] = slot[0]
+    rec[1:1 + table.shape[1]] = table[0]
+    return rec, dict(load_bindings(extra)[0])
 
 
 class QuasiStaticCompressibleModel:
@@ -746,8 +720,7 @@ class QuasiStaticCompressibleModel:
         to J_e <= 0 is refused as in the damped model (its uniform pre-load)."""
         from .compressible import CompressibleModel
 
-        if not hasattr(load, "plugin"):
-            CompressibleModel.preload_jacobian(self, float(R0), load)
+        CompressibleModel.preload_jacobian(self, float(R0), load)
         self.R0 = float(R0)
         y = np.ones(self.size)
         y[self.slices["r"]] = R0 * self.X[1:]
@@ -762,24 +735,8 @@ class QuasiStaticCompressibleModel:
     def max_time_step(self, y: np.ndarray) -> float:
         return math.inf
 
-    def bind_loads(self, loads) -> None:
-        """The protocol's loads (called by :func:`.stepping.integrate` before the loop): a
-        plug-in load is compiled into the kernels (one plug-in kind per run) and its
-        parameters go into the context."""
-        plugins = {ld.plugin for ld in loads if hasattr(ld, "plugin")}
-        if len(plugins) > 1:
-            raise ParameterError(
-                "a quasi-static run compiles one plug-in load kind into its kernels; this "
-                f"protocol has {len(plugins)}: {', '.join(sorted(p.name for p in plugins))}")
-        self._plugin = plugins.pop() if plugins else None
-        table = np.zeros((max(1, len(loads)), N_LOAD_SLOTS - 3))
-        for j, ld in enumerate(loads):
-            if hasattr(ld, "plugin"):
-                table[j] = _load_record(ld)[3:]
-        self._plugin_table = table
-
     def loop_kernels(self) -> LoopKernels:
-        return _law_kernels(self.law, getattr(self, "_plugin", None))
+        return _law_kernels(self.law)
 
     def kernel_context(self) -> tuple:
         if self.R0 is None:
@@ -787,8 +744,7 @@ class QuasiStaticCompressibleModel:
         ctx = Context(self.dX, self.Xb, self.Vm, tuple(self.tumour.tolist()),
                       tuple(self.theta.tolist()), float(self.p.K), float(self.p.D),
                       float(self.p.gamma_c), float(self.R0), np.zeros(N_LOAD_SLOTS),
-                      np.zeros((_NW, self.N)), np.zeros(2 + _MAX_SWITCHES),
-                      getattr(self, "_plugin_table", np.zeros((1, N_LOAD_SLOTS - 3))))
+                      np.zeros((_NW, self.N)), np.zeros(2 + _MAX_SWITCHES))
         self.last_context = ctx
         return ctx
 
@@ -803,17 +759,19 @@ class QuasiStaticCompressibleModel:
     # ------------------------------------------------------- equilibrium tools
     def _record(self, load) -> np.ndarray:
         """The load record of ``load`` for a direct call of the compiled functions."""
-        return _load_record(load)
+        return _load_record(load)[0]
 
     def _fn(self, func, load):
-        """``func`` compiled with the plug-in traction of ``load`` bound (as in the
-        kernels), or ``func`` itself for a built-in load."""
-        if not hasattr(load, "plugin"):
+        """``func`` compiled with the growth law's rates and the plug-in of ``load`` bound
+        (as in the kernels), or ``func`` itself for the paper's law and a shipped load."""
+        bindings = _load_record(load)[1]
+        if self.law.rates is not paper_rates:
+            bindings["_rates"] = self.law.rates
+        if not bindings:
             return func
         from ._jit import specialise
 
-        return specialise(func, {"_plugin_traction": load.plugin.traction,
-                                 "_rates": self.law.rates})
+        return specialise(func, bindings)
 
     def _context_for(self, R0):
         if self.R0 is None:

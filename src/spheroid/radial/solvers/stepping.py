@@ -3,8 +3,10 @@ r"""The one time loop, shared by both models and by the compiled and the referen
 :func:`advance` is the step policy, written once as plain Python over *kernels* that a
 model supplies (:class:`LoopKernels`):
 
-``rhs(ctx, y, kind, a, b, dy) -> (vmax, ok)``
-    explicit right-hand side of state ``y`` under the load (kind, a, b) into ``dy``;
+``rhs(ctx, y, slot, theta, dy) -> (vmax, ok)``
+    explicit right-hand side of state ``y`` under the load (slot, θ) into ``dy`` (the
+    load's slot of the compiled loop and its parameter values, see
+    :mod:`.load_kernels`);
     returns max|ṽ| and False if it could not be evaluated (e.g. a singular velocity
     system);
 ``implicit_solve(ctx, y, theta_dt)``
@@ -24,10 +26,10 @@ model supplies (:class:`LoopKernels`):
     the error-control measure between two solutions of one step (``rtol``): the largest
     relative difference of R and of the elastic stretches, and the largest absolute
     difference of the nutrient c (which is scaled to c(1) = 1);
-``step(ctx, y, kind, a, b, dt, K1, out, low) -> ok``
+``step(ctx, y, slot, theta, dt, K1, out, low) -> ok``
     a whole step of the model's own scheme (``scheme="ros2"``) from y into ``out``, and
     its embedded first-order solution into ``low`` (for the error control);
-``switch(ctx, y, kind, a, b) -> code``
+``switch(ctx, y, slot, theta) -> code``
     called at t = 0 and at every load switch before the first step under the new load
     (−1: fine); the hook for an instantaneous elastic response (default: nothing).
 
@@ -73,6 +75,7 @@ Step policy (per step, from state y at time t):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time as _time
 import types
@@ -233,8 +236,8 @@ def message_vanished(R: float, R_vanish: float, t: float) -> str:
 
 
 # ----------------------------------------------------------------------- the loop
-def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_kind, load_a,
-            load_b, scheme, fixed_dt, dt_max, cfl, cfl_max, max_change, rtol, h, R_vanish,
+def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_slot,
+            load_theta, scheme, fixed_dt, dt_max, cfl, cfl_max, max_change, rtol, h, R_vanish,
             max_steps, trace_t, trace_R, y_out, out_load_idx, y_bad, jumps):
     """Advance ``y`` in place through ``checkpoints`` (see the module docstring).
 
@@ -275,9 +278,8 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
     while kc < checkpoints.size:
         t_next = checkpoints[kc]
         li = seg_load[kc]
-        kind = load_kind[li]
-        la = load_a[li]
-        lb = load_b[li]
+        slot = load_slot[li]
+        lth = load_theta[li]
         tol_t = 1e-12 * max(1.0, t_next)
         if li != last_load and t < t_next - tol_t:  # t = 0 or a load switch
             save = jumps > 0 and last_load >= 0
@@ -292,7 +294,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 last_load = li
                 status = _HOST_SWITCH
                 break
-            code = _loop_switch(ctx, y, kind, la, lb)
+            code = _loop_switch(ctx, y, slot, lth)
             if code >= 0:  # no response to the new load: the run stops at the switch
                 info[I_T] = t
                 info[I_DT] = 0.0
@@ -321,7 +323,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
             if n_trace >= trace_t.size:
                 status = _TRACE_FULL
                 break
-            vmax, ok = _loop_rhs(ctx, y, kind, la, lb, K1)
+            vmax, ok = _loop_rhs(ctx, y, slot, lth, K1)
             if not ok:  # the accepted state itself cannot be evaluated
                 info[I_T] = t
                 info[I_DT] = 0.0
@@ -365,7 +367,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
             # --- one step
             ok2 = True
             if scheme == SCHEME_OWN:  # a whole step by the model (e.g. linearly implicit)
-                ok2 = _loop_step(ctx, y, kind, la, lb, dt, K1, y3, y4)
+                ok2 = _loop_step(ctx, y, slot, lth, dt, K1, y3, y4)
             elif scheme == SCHEME_EULER:
                 _axpy(y3, y, dt, K1)
                 _loop_constrain(ctx, y3)
@@ -375,7 +377,7 @@ def advance(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, load_k
                 _axpy(y2, y, gdt, K1)
                 _loop_constrain(ctx, y2)
                 _loop_implicit_solve(ctx, y2, gdt)
-                _, ok2 = _loop_rhs(ctx, y2, kind, la, lb, K2)
+                _, ok2 = _loop_rhs(ctx, y2, slot, lth, K2)
                 _axpy2(y3, y, dt * _DELTA, K1, dt * (1.0 - _DELTA), K2)
                 _loop_implicit_add(ctx, y2, (1.0 - _G) * dt, y3)
                 _loop_constrain(ctx, y3)
@@ -547,6 +549,14 @@ class LoopKernels:
     key: tuple = ()
     bindings: tuple = ()
 
+    def with_loads(self, bindings: tuple, key: tuple) -> LoopKernels:
+        """These kernels with a run's further load plug-ins bound into the loop's load
+        slots (:func:`.load_kernels.load_bindings`)."""
+        if not bindings:
+            return self
+        return dataclasses.replace(self, key=self.key + (("loads",) + key,),
+                                   bindings=self.bindings + bindings)
+
 
 _LOOPS: dict = {}
 
@@ -578,16 +588,20 @@ def loop_for(kernels: LoopKernels) -> Callable:
 
 # ------------------------------------------------------------ reference kernels
 class ReferenceContext:
-    """``ctx`` of the NumPy kernels: the model and the loads by their codes."""
+    """``ctx`` of the NumPy kernels: the model and the loads by (slot, θ)."""
 
     def __init__(self, model, loads):
         self.model = model
-        self.loads = loads  # (kind, a, b) -> load object
+        self.loads = loads  # (slot, tuple(theta)) -> load object
+
+    def load(self, slot, theta):
+        """The load object of the loop's (slot, θ)."""
+        return self.loads[(int(slot), tuple(theta.tolist()))]
 
 
-def _ref_rhs(ctx, y, kind, a, b, dy):
+def _ref_rhs(ctx, y, slot, theta, dy):
     model = ctx.model
-    dy_, e = model.rhs(y, ctx.loads[(kind, a, b)])
+    dy_, e = model.rhs(y, ctx.load(slot, theta))
     dy[:] = dy_
     vt = np.abs(e["v_tilde"])
     ok = model._failure is None
@@ -640,20 +654,20 @@ def _ref_step_error(ctx, y_a, y_b):
     return ctx.model.step_error(y_a, y_b)
 
 
-def _ref_switch(ctx, y, kind, a, b):
+def _ref_switch(ctx, y, slot, theta):
     return -1
 
 
-def _ref_step(ctx, y, kind, a, b, dt, K1, out, low):
+def _ref_step(ctx, y, slot, theta, dt, K1, out, low):
     """A whole step by the model: ``scheme="ros2"`` (compressible, linearly implicit);
     ``low`` gets its embedded first-order solution (error control)."""
     from .compressible_stiff import ros2_step
 
-    out[:], low[:] = ros2_step(ctx.model, y, ctx.loads[(kind, a, b)], dt, K1)
+    out[:], low[:] = ros2_step(ctx.model, y, ctx.load(slot, theta), dt, K1)
     return True
 
 
-def no_own_step(ctx, y, kind, a, b, dt, K1, out, low):
+def no_own_step(ctx, y, slot, theta, dt, K1, out, low):
     """``step`` kernel of a bundle without a scheme of its own (never called)."""
     return False
 
@@ -688,17 +702,13 @@ def relative_change(old: np.ndarray, new: np.ndarray) -> float:
 
 
 # ---------------------------------------------------------------- the driver
-_LOAD_CODES = {"free": 0, "pressure": 1, "gel": 2}
-#: code of the first plug-in load of a run (the compiled kernels know only the built-ins)
-PLUGIN_CODE = 100
-
-
 def _loop_inputs(protocol, t_out):
     """Checkpoints (output and switch times) and the protocol's loads as arrays.
 
-    Returns ``(checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out)``:
-    per checkpoint k the load on [t_{k-1}, t_k) (``seg_load``), the load at t_k
-    (``out_load``) and whether t_k is an output time (``is_out``).
+    Returns ``(checkpoints, out_set, loads, slot, theta, extra, seg_load, out_load,
+    is_out)``: the loads' slots, parameter table and further plug-ins
+    (:func:`load_slots`); per checkpoint k the load on [t_{k-1}, t_k) (``seg_load``), the
+    load at t_k (``out_load``) and whether t_k is an output time (``is_out``).
     """
     t_out = np.asarray(t_out, dtype=float)
     t_end = float(t_out[-1])
@@ -707,13 +717,9 @@ def _loop_inputs(protocol, t_out):
     out_set = set(t_out.tolist())
     loads = [ld for _, ld in protocol.steps]  # one entry per protocol step
     index = {id(ld): j for j, ld in enumerate(loads)}
-    # built-in loads by their codes (free, pressure P_ext, gel c_H and R_ref); a plug-in
-    # load (no code) by PLUGIN_CODE + its step index, for the reference kernels
-    kinds = np.array([_LOAD_CODES.get(ld.kind, PLUGIN_CODE + j) for j, ld in enumerate(loads)],
-                     dtype=np.int64)
-    la = np.array([float(ld.P_ext) if ld.kind == "pressure" else float(ld.c_H)
-                   if ld.kind == "gel" else 0.0 for ld in loads])
-    lb = np.array([float(ld.R_ref) if ld.kind == "gel" else 0.0 for ld in loads])
+    from .load_kernels import load_slots
+
+    slot, theta, extra = load_slots(loads)
     # the load in force at each checkpoint, as Protocol.load_at (a step holds on
     # [t_start, next t_start)), for all checkpoints at once
     starts = np.array([t for t, _ in protocol.steps], dtype=float)
@@ -723,7 +729,7 @@ def _loop_inputs(protocol, t_out):
     seg_load = np.zeros(checkpoints.size, dtype=np.int64)
     seg_load[1:] = out_load[:-1]
     is_out = np.isin(checkpoints, t_out)
-    return checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load, is_out
+    return checkpoints, out_set, loads, slot, theta, extra, seg_load, out_load, is_out
 
 
 #: steps of the first chunk of the loop between returns to Python, the wall time [s]
@@ -751,27 +757,19 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     res = IntegrationResult()
     wall0 = _time.perf_counter()
     t_end = float(np.asarray(t_out)[-1])
-    (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
+    (checkpoints, out_set, loads, slot, theta, extra, seg_load, out_load,
      is_out) = _loop_inputs(protocol, t_out)
-    if hasattr(model, "bind_loads"):  # a model that compiles plug-in loads in
-        model.bind_loads(loads)
     kernels = model.loop_kernels()
-    if kernels.compiled and int(kinds.max()) >= PLUGIN_CODE \
-            and not hasattr(model, "bind_loads"):
-        # a plug-in load: the readable kernels, which call its traction (same loop)
-        if not getattr(model, "reference_kernels", True):
-            from ...core.errors import ParameterError
-            raise ParameterError(
-                f"the plug-in load {next(ld.kind for ld in loads if ld.kind not in _LOAD_CODES)!r}"
-                f" is not compiled into the kernels of {type(model).__name__}; use "
-                "mechanics='damped' (the default) for the compressible model")
-        kernels = REFERENCE_KERNELS
     res.backend = "numba" if kernels.compiled else "numpy"
     if kernels.compiled:
+        if extra:  # the run's further plug-ins, compiled into the loop's load slots
+            from .load_kernels import load_bindings
+
+            kernels = kernels.with_loads(*load_bindings(extra))
         ctx = model.kernel_context()
     else:
-        ctx = ReferenceContext(model, {(int(k), float(a), float(b)): ld for k, a, b, ld
-                                       in zip(kinds, la, lb, loads, strict=True)})
+        ctx = ReferenceContext(model, {(int(k), tuple(th.tolist())): ld for k, th, ld
+                                       in zip(slot, theta, loads, strict=True)})
     y = np.array(y0, dtype=float)
     model.constrain(y)
     dt_guess = options.dt if options.dt is not None else min(options.dt_max,
@@ -807,8 +805,8 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
         # a view of the trace that ends `chunk` steps on: the loop pauses there
         limit = min(trace_t.size, int(state[S_TRACE]) + chunk)
         tick = _time.perf_counter()
-        status = run(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, kinds, la,
-                     lb, _SCHEME_CODES[options.scheme], fixed, options.dt_max, options.cfl,
+        status = run(ctx, y, state, info, checkpoints, is_out, seg_load, out_load, slot,
+                     theta, _SCHEME_CODES[options.scheme], fixed, options.dt_max, options.cfl,
                      options.cfl_max, options.max_step_change,
                      options.rtol if options.rtol is not None else -1.0, 1.0 / model.N,
                      options.vanish_fraction * R0, options.max_steps, trace_t[:limit],
