@@ -15,6 +15,13 @@ call tree and the bindings: a changed formula or law, or another law, compiles a
 an unchanged one loads from the cache. A function whose source cannot be read (defined in
 an interactive session or with ``exec``) or whose file has no cache location makes the
 whole tree compile without a cache, every process.
+
+Keys once per process. The digest of a call tree is computed once per (root, bindings)
+and remembered with a snapshot of the tree: every function's code object and the objects
+its global names resolve to. A later request only checks the snapshot (dictionary
+look-ups, no source reading or hashing); a function redefined anywhere in the tree (a
+notebook cell run again, a dependency rebound) fails the check and the digest is
+computed anew, so a redefined function still gets a new key.
 """
 
 from __future__ import annotations
@@ -41,7 +48,11 @@ FORMULA_OPTIONS = {"inline": "always", "error_model": "numpy"}
 KERNEL_OPTIONS = {"fastmath": False, "nogil": True, "error_model": "numpy"}
 
 _COMPILED: dict[tuple[int, str], CPUDispatcher] = {}
-_SOURCE_DIGESTS: dict[int, str | None] = {}
+#: source digests by (code object, qualified name, module): a redefined function has a new
+#: code object, so it is never served the digest of the function it replaced
+_SOURCE_DIGESTS: dict[tuple, str | None] = {}
+#: (root, bindings) -> (digest, snapshot of the tree) (:func:`_tree_digest`)
+_TREE_DIGESTS: dict[tuple, tuple] = {}
 
 
 @intrinsic
@@ -101,7 +112,7 @@ def _deps(func: types.FunctionType, bindings: Mapping[str, Callable]):
 
 
 def _source_digest(func: types.FunctionType) -> str | None:
-    key = id(func)
+    key = (func.__code__, func.__qualname__, func.__module__)
     if key not in _SOURCE_DIGESTS:
         try:
             src = inspect.getsource(func)
@@ -121,20 +132,53 @@ def _tree(obj, bindings, seen: dict[int, types.FunctionType]) -> None:
         _tree(dep, bindings, seen)
 
 
+def _snapshot(seen) -> tuple:
+    """What a tree's digest depends on: each function, its code object and the objects
+    its global names resolve to now."""
+    return tuple((f, f.__code__, tuple(f.__globals__.get(n) for n in f.__code__.co_names))
+                 for f in seen.values())
+
+
+def _unchanged(snapshot) -> bool:
+    for f, code, objs in snapshot:
+        if f.__code__ is not code:
+            return False
+        glb = f.__globals__
+        for n, o in zip(code.co_names, objs, strict=True):
+            if glb.get(n) is not o:
+                return False
+    return True
+
+
 def _tree_digest(root, bindings) -> str | None:
     """Digest of the sources of every function in the call tree (None if one is
-    unreadable, so the tree cannot be cached safely)."""
+    unreadable, so the tree cannot be cached safely); computed once per (root, bindings)
+    while the tree is unchanged (see the module docstring)."""
+    memo = (root, tuple(sorted(bindings.items(), key=lambda kv: kv[0])))
+    try:
+        hit = _TREE_DIGESTS.get(memo)
+    except TypeError:  # an unhashable binding: no memo
+        return _compute_tree_digest(root, bindings)[0]
+    if hit is not None and _unchanged(hit[1]):
+        return hit[0]
+    digest, seen = _compute_tree_digest(root, bindings)
+    _TREE_DIGESTS[memo] = (digest, _snapshot(seen))
+    return digest
+
+
+def _compute_tree_digest(root, bindings) -> tuple[str | None, dict]:
+    """(digest, the functions of the tree) of :func:`_tree_digest`, computed."""
     seen: dict[int, types.FunctionType] = {}
     _tree(root, bindings, seen)
     parts = []
     for func in seen.values():
         d = _source_digest(func)
         if d is None:
-            return None
+            return None, seen
         parts.append(d)
     parts.append(repr(sorted((k, f"{_py_func(v).__module__}.{_py_func(v).__qualname__}")
                              for k, v in bindings.items() if _py_func(v) is not None)))
-    return hashlib.sha256("\n".join(sorted(parts)).encode()).hexdigest()[:12]
+    return hashlib.sha256("\n".join(sorted(parts)).encode()).hexdigest()[:12], seen
 
 
 def specialise(obj, bindings: Mapping[str, Callable] | None = None) -> CPUDispatcher:
