@@ -41,7 +41,7 @@ from ...model.growth.paper import paper_rates
 from ._jit import KERNEL_OPTIONS, content_key, specialise
 from ._jit import borrowed as _b
 from ._jit import jit_formula as _jit_formula
-from .grid import _nutrient_stencil
+from .grid import _nutrient_stencil, upwind2_at
 from .incompressible import IncompressibleModel, saved_fields
 from .load_kernels import load_traction
 from .stepping import LoopKernels, no_own_step
@@ -52,24 +52,14 @@ _fe_r = _jit_formula(cm.fe_r_incompressible)
 _sigma_tt = _jit_formula(cm.sigma_tt_incompressible)
 #: the growth law's rates; :func:`_law_kernels` rebinds it per law
 _rates = _jit_formula(paper_rates)
+#: the upwind stencil of both models' kernels (0 at the ends)
+_upwind2 = _jit_formula(upwind2_at)
 
 # IEEE arithmetic, division by zero gives inf/nan (see _jit.KERNEL_OPTIONS)
 _jit = numba.njit(cache=True, **KERNEL_OPTIONS)
 # the kernels of the time loop are inlined into it: they only unpack ``ctx`` and call the
 # compiled pieces, and inlining spares the reference counting of ctx's arrays per call
 _jit_kernel = numba.njit(cache=True, inline="always", **KERNEL_OPTIONS)
-
-
-@_jit
-def _upwind2(f, vel, inv_h, i):
-    """Second-order upwind ∂_ξ f at interior node i (see :func:`grid.upwind2`)."""
-    n = f.size
-    if vel > 0.0:
-        fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
-        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) * (0.5 * inv_h)
-    if i == n - 2:
-        return (f[n - 1] - f[n - 2]) * inv_h
-    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) * (0.5 * inv_h)
 
 
 @_jit

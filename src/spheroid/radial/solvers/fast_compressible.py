@@ -21,8 +21,8 @@ What is compiled per right-hand side evaluation:
   column at once, then Sherman–Morrison; the upwind direction is iterated to consistency
   (at most 3 passes) with the direction carried over from the previous evaluation;
 * the density-weighted nutrient operator (stencil of :func:`grid._nutrient_stencil`
-  rebuilt from ρ = 1/J_e per solve) and its tridiagonal solve (Thomas algorithm; the
-  matrix is strictly diagonally dominant).
+  rebuilt from ρ = 1/J_e per solve) and its tridiagonal solve (:func:`grid.tridiag_solve`,
+  the Thomas algorithm; the matrix is strictly diagonally dominant).
 
 ``velocity="paper"`` has no compiled kernels and runs the reference kernels.
 ``tests/test_fast_compressible.py`` checks that both paths agree to round-off.
@@ -49,6 +49,7 @@ from .fast import (
     max_relative_change,
     max_step_error,
 )
+from .grid import tridiag_solve
 from .load_kernels import load_slope, load_traction
 from .stepping import LoopKernels, no_own_step
 
@@ -64,15 +65,7 @@ _normal_stress_average = _jit_formula(cm.normal_stress_average)
 _rates = _jit_formula(paper_rates)
 _jacobian = _jit_formula(cm.elastic_jacobian)
 _stress_gradients = _jit_formula(cc.stress_gradients)
-
-
-@_jit
-def _upwind(f, vel, inv_h, i):
-    """Second-order upwind ∂_ξ f at node i, 0 at the ends (:func:`.fast._upwind2`
-    inside, as :func:`grid.upwind2`)."""
-    if i == 0 or i == f.size - 1:
-        return 0.0
-    return _upwind2(f, vel, inv_h, i)
+_tridiag_solve = _jit_formula(tridiag_solve)
 
 
 @_jit
@@ -165,8 +158,8 @@ def _velocity(fe_r, fe_t, gamma, G_rr, G_tt, R, F_ext, dF_ext, xi, inv_xi, h, K,
     for _ in range(3):
         for i in range(n):
             sgn = 1.0 if pos[i] else -1.0
-            Ur[i] = _upwind(fe_r, sgn, 1.0 / h, i)
-            Ut[i] = _upwind(fe_t, sgn, 1.0 / h, i)
+            Ur[i] = _upwind2(fe_r, sgn, 1.0 / h, i)
+            Ut[i] = _upwind2(fe_t, sgn, 1.0 / h, i)
         ab[:, :] = 0.0
         for m in range(1, N):
             w2 = 2.0 * w[m]
@@ -305,11 +298,11 @@ def _rhs(y, n, xi, inv_xi, h, tumour, theta, K, bt, paper_centre, slot, load_the
         vi = vt[i]
         s = gamma[i] / 3.0
         q = v[i] * inv_xi[i] / R if i > 0 else dv[0] / R
-        dy[i] = (dv[i] / R - s - G_rr[i]) * fe_r[i] - vi * _upwind(fe_r, vi, inv_h, i)
-        dy[n + i] = (q - s - G_tt[i]) * fe_t[i] - vi * _upwind(fe_t, vi, inv_h, i)
-        dy[2 * n + i] = -vi * _upwind(c, vi, inv_h, i) - gamma[i] * c[i]
-        dy[3 * n + i] = (s + G_rr[i]) * g_r[i] - vi * _upwind(g_r, vi, inv_h, i)
-        dy[4 * n + i] = (s + G_tt[i]) * g_t[i] - vi * _upwind(g_t, vi, inv_h, i)
+        dy[i] = (dv[i] / R - s - G_rr[i]) * fe_r[i] - vi * _upwind2(fe_r, vi, inv_h, i)
+        dy[n + i] = (q - s - G_tt[i]) * fe_t[i] - vi * _upwind2(fe_t, vi, inv_h, i)
+        dy[2 * n + i] = -vi * _upwind2(c, vi, inv_h, i) - gamma[i] * c[i]
+        dy[3 * n + i] = (s + G_rr[i]) * g_r[i] - vi * _upwind2(g_r, vi, inv_h, i)
+        dy[4 * n + i] = (s + G_tt[i]) * g_t[i] - vi * _upwind2(g_t, vi, inv_h, i)
     if paper_centre:
         dy[0] = dy[n] = 0.0
     else:  # isotropic centre: v/(xi R) = v'/R and Gamma_D = 0 there
@@ -365,25 +358,18 @@ def _nutrient_solve(y, n, face2, volume, h, D, uptake, theta_dt, wk):
     s = theta_dt * (D / (R * R))
     c0 = 2 * n
     m = n - 1  # unknowns c_0..c_{N-1}; c_N = 1
+    # the rows of I - theta dt A in place of the stencil (rebuilt by every _stencil)
     for i in range(m):
-        a = -s * lo[i] if i > 0 else 0.0
-        b = 1.0 - s * di[i] + theta_dt * uptake
-        e = -s * up[i]
-        rhs = y[c0 + i]
-        if i == m - 1:
-            rhs -= e * 1.0
-            e = 0.0
-        if i == 0:
-            inv = 1.0 / b
-            dp[0] = rhs * inv
-        else:
-            inv = 1.0 / (b - a * cp[i - 1])
-            dp[i] = (rhs - a * dp[i - 1]) * inv
-        cp[i] = e * inv
+        lo[i] = -s * lo[i] if i > 0 else 0.0
+        di[i] = 1.0 - s * di[i] + theta_dt * uptake
+        up[i] = -s * up[i]
+    y[c0 + m - 1] -= up[m - 1] * 1.0  # c_N = 1 moved to the right-hand side
+    up[m - 1] = 0.0
+    c = y[c0:c0 + m]
+    if not _tridiag_solve(lo, di, up, c, c, cp, dp, m):
+        for i in range(m):  # a zero or non-finite pivot: for the breakdown screen
+            c[i] = math.nan
     y[c0 + m] = 1.0
-    y[c0 + m - 1] = dp[m - 1]
-    for i in range(m - 2, -1, -1):
-        y[c0 + i] = dp[i] - cp[i] * y[c0 + i + 1]
 
 
 @_jit

@@ -13,14 +13,24 @@ The operators are second-order accurate and work on flat NumPy arrays:
   :math:`\int_\xi^1 g(s)\,ds` (trapezoidal rule);
 * :func:`nutrient_matrix` — the implicit diffusion–uptake operator of Step 4 with the
   density weighting :math:`\rho`, in banded form for :func:`scipy.linalg.solve_banded`.
+
+The compiled kernels' operators are here too, as plain-arithmetic functions on one node
+or one system (compiled into the kernels by :func:`._jit.jit_formula`, as the formulas
+of :mod:`spheroid.model.constitutive` are): :func:`upwind2_at` (the upwind stencil of
+both models' compiled kernels) and :func:`tridiag_solve` (the Thomas algorithm of the
+quasi-static equilibrium, velocity and nutrient solves and of the damped scheme's
+nutrient solve). The NumPy functions above are the readable reference path's.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import solve_banded
 
-__all__ = ["make_grid", "d_xi", "upwind2", "solve_band_plus_column", "SphereIntegrals",
+__all__ = ["make_grid", "d_xi", "upwind2", "upwind2_at", "tridiag_solve",
+           "solve_band_plus_column", "SphereIntegrals",
            "nutrient_matrix",
            "nutrient_operator_apply", "nutrient_face_coefficients", "nutrient_boundary_flux"]
 
@@ -62,6 +72,43 @@ def upwind2(f: np.ndarray, vel: np.ndarray, h: float) -> np.ndarray:
     v = vel[1 : n - 1]
     d[1 : n - 1] = np.where(v > 0.0, back, fwd)
     return d
+
+
+def upwind2_at(f, vel, inv_h, i):
+    """:func:`upwind2` at one node i (``inv_h`` = 1/h, ``vel`` the advecting velocity or
+    its sign): 0 at the ends. The upwind stencil of the compiled kernels of both
+    models."""
+    n = f.size
+    if i == 0 or i == n - 1:
+        return 0.0
+    if vel > 0.0:
+        fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
+        return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) * (0.5 * inv_h)
+    if i == n - 2:
+        return (f[n - 1] - f[n - 2]) * inv_h
+    return -(3.0 * f[i] - 4.0 * f[i + 1] + f[i + 2]) * (0.5 * inv_h)
+
+
+def tridiag_solve(lo, di, up, rhs, x, cp, dp, m):
+    """Solve the tridiagonal system lo[i] x[i-1] + di[i] x[i] + up[i] x[i+1] = rhs[i],
+    i < m, by the Thomas algorithm into ``x`` (``x`` may be ``rhs`` itself; ``cp``, ``dp``
+    work); False for a zero or non-finite pivot. No pivoting: for the diagonally dominant
+    matrices of the nutrient operator and the stable branch of the force balance."""
+    b = di[0]
+    if b == 0.0 or not math.isfinite(b):
+        return False
+    cp[0] = up[0] / b
+    dp[0] = rhs[0] / b
+    for i in range(1, m):
+        b = di[i] - lo[i] * cp[i - 1]
+        if b == 0.0 or not math.isfinite(b):
+            return False
+        cp[i] = up[i] / b
+        dp[i] = (rhs[i] - lo[i] * dp[i - 1]) / b
+    x[m - 1] = dp[m - 1]
+    for i in range(m - 2, -1, -1):
+        x[i] = dp[i] - cp[i] * x[i + 1]
+    return True
 
 
 class SphereIntegrals:
