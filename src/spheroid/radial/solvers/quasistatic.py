@@ -91,7 +91,7 @@ from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from ._jit import content_key
 from .fast import _jit, _jit_formula, _jit_kernel, _worse
-from .grid import make_grid
+from .grid import make_grid, tridiag_solve
 from .load_kernels import (
     MAX_LOAD_PARAMETERS,
     load_bindings,
@@ -150,26 +150,8 @@ def _traction2(load, R):
 
 # ---------------------------------------------------------------- layout
 # y = [g_r, g_theta, c (N cells each), r_1..r_N (N nodes, um)]; R = y[-1]
-@_jit
-def _tridiag_solve(lo, di, up, rhs, x, cp, dp, m):
-    """Solve the tridiagonal system (lo[i] x[i-1] + di[i] x[i] + up[i] x[i+1] = rhs[i],
-    i < m) by the Thomas algorithm into ``x``; False for a zero or non-finite pivot. The
-    one tridiagonal solve of this module (equilibrium, velocity, nutrient)."""
-    b = di[0]
-    if b == 0.0 or not math.isfinite(b):
-        return False
-    cp[0] = up[0] / b
-    dp[0] = rhs[0] / b
-    for i in range(1, m):
-        b = di[i] - lo[i] * cp[i - 1]
-        if b == 0.0 or not math.isfinite(b):
-            return False
-        cp[i] = up[i] / b
-        dp[i] = (rhs[i] - lo[i] * dp[i - 1]) / b
-    x[m - 1] = dp[m - 1]
-    for i in range(m - 2, -1, -1):
-        x[i] = dp[i] - cp[i] * x[i + 1]
-    return True
+#: the one tridiagonal solve (:func:`.grid.tridiag_solve`): equilibrium, velocity, nutrient
+_tridiag_solve = _jit(tridiag_solve)
 
 
 @_jit
