@@ -41,7 +41,7 @@ from ...model.growth.paper import paper_rates
 from ._jit import KERNEL_OPTIONS, content_key, specialise
 from ._jit import borrowed as _b
 from ._jit import jit_formula as _jit_formula
-from .grid import _nutrient_stencil, upwind2_at
+from .grid import _nutrient_stencil, upwind2_at, upwind2_inside
 from .incompressible import IncompressibleModel, saved_fields
 from .load_kernels import load_traction
 from .stepping import LoopKernels, no_own_step
@@ -52,8 +52,9 @@ _fe_r = _jit_formula(cm.fe_r_incompressible)
 _sigma_tt = _jit_formula(cm.sigma_tt_incompressible)
 #: the growth law's rates; :func:`_law_kernels` rebinds it per law
 _rates = _jit_formula(paper_rates)
-#: the upwind stencil of both models' kernels (0 at the ends)
+#: the upwind stencil of both models' kernels (0 at the ends), and its interior part
 _upwind2 = _jit_formula(upwind2_at)
+_upwind2_inside = _jit_formula(upwind2_inside)
 
 # IEEE arithmetic, division by zero gives inf/nan (see _jit.KERNEL_OPTIONS)
 _jit = numba.njit(cache=True, **KERNEL_OPTIONS)
@@ -128,10 +129,10 @@ def _rhs(y, n, xi, inv_xi, inv_xi3, w_left, w_right, h, tumour, theta, F_ext,
         s = gamma[i] * (1.0 / 3.0)
         if 0 < i < n - 1:
             vi = vt[i]
-            a_fe = vi * _upwind2(fe, vi, inv_h, i)
-            a_c = vi * _upwind2(c, vi, inv_h, i)
-            a_gr = vi * _upwind2(g_r, vi, inv_h, i)
-            a_gt = vi * _upwind2(g_t, vi, inv_h, i)
+            a_fe = vi * _upwind2_inside(fe, vi, inv_h, i)
+            a_c = vi * _upwind2_inside(c, vi, inv_h, i)
+            a_gr = vi * _upwind2_inside(g_r, vi, inv_h, i)
+            a_gt = vi * _upwind2_inside(g_t, vi, inv_h, i)
         else:
             a_fe = a_c = a_gr = a_gt = 0.0
         dy[i] = (g[i] - s - G_tt[i]) * fe[i] - a_fe

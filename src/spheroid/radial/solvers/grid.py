@@ -29,7 +29,7 @@ import math
 import numpy as np
 from scipy.linalg import solve_banded
 
-__all__ = ["make_grid", "d_xi", "upwind2", "upwind2_at", "tridiag_solve",
+__all__ = ["make_grid", "d_xi", "upwind2", "upwind2_at", "upwind2_inside", "tridiag_solve",
            "solve_band_plus_column", "SphereIntegrals",
            "nutrient_matrix",
            "nutrient_operator_apply", "nutrient_face_coefficients", "nutrient_boundary_flux"]
@@ -78,9 +78,15 @@ def upwind2_at(f, vel, inv_h, i):
     """:func:`upwind2` at one node i (``inv_h`` = 1/h, ``vel`` the advecting velocity or
     its sign): 0 at the ends. The upwind stencil of the compiled kernels of both
     models."""
-    n = f.size
-    if i == 0 or i == n - 1:
+    if i == 0 or i == f.size - 1:
         return 0.0
+    return upwind2_inside(f, vel, inv_h, i)
+
+
+def upwind2_inside(f, vel, inv_h, i):
+    """:func:`upwind2_at` at an interior node 0 < i < N (for a caller that treats the
+    ends itself)."""
+    n = f.size
     if vel > 0.0:
         fm2 = f[1] if i == 1 else f[i - 2]  # even ghost f_{-1} = f_1
         return (3.0 * f[i] - 4.0 * f[i - 1] + fm2) * (0.5 * inv_h)
