@@ -800,6 +800,24 @@ class QuasiStaticCompressibleModel:
             return "unknown failure", min(index, self.N)
         return _WHAT[code], min(i, self.N)
 
+    def with_parameters(self, parameters, theta) -> QuasiStaticCompressibleModel:
+        """This model (same N, options, growth law and material grid, shared) for the
+        tumour ``parameters`` and growth-law parameters ``theta`` of another run, with no
+        run state (R0, bound loads, kernel context): what ``__init__`` would build for
+        them, without rebuilding the grid. The solvers' batch entry
+        (:mod:`.batch`) runs its rows on it; keep it in step with ``__init__``."""
+        import copy
+
+        if parameters.K is None:
+            raise ParameterError("the compressible model needs the bulk modulus 'K'")
+        disc = copy.copy(self)
+        disc.p, disc.tumour = parameters, tumour_array(parameters)
+        disc.theta = np.asarray(theta, dtype=float)
+        disc.R0, disc.last_context = None, None
+        for name in ("_plugin", "_plugin_table"):  # set by bind_loads for one run
+            disc.__dict__.pop(name, None)
+        return disc
+
     # ------------------------------------------------------- equilibrium tools
     def _record(self, load) -> np.ndarray:
         """The load record of ``load`` for a direct call of the compiled functions."""
