@@ -65,22 +65,22 @@ def _settings(tol: str) -> dict:
     return {"N": int(s["N"]), "dt_max": float(s["dt_max"]), "rel_error": s["rel_error"]}
 
 
-def _task(N: int, dt_max: float):
+def _task(N: int, dt_max: float, model: str = "incompressible"):
     from spheroid.sweeps import SimulationTask
 
-    base = {"model": "incompressible", "parameter_set": "table1-incompressible",
+    base = {"model": model, "parameter_set": f"table1-{model}",
             "initial": {"R0": 50.0}, "load": {"kind": "gel", "c_H": 0.32},
             "time": {"t_end": 25.0, "output_interval": 1.0},
             "solver": {"N": N, "dt_max": dt_max}}
-    return SimulationTask.from_config(base, names=("k", "c_H"))
+    return SimulationTask.from_config(base, names=("parameters.k", "load.c_H"))
 
 
 def _design(n_points: int):
     from spheroid.sweeps import grid
 
     n_c = 20 if n_points >= 200 else 10
-    return grid({"k": {"min": 1.5, "max": 3.5, "num": max(1, n_points // n_c)},
-                 "c_H": {"min": 0.1, "max": 0.82, "num": n_c}})
+    return grid({"parameters.k": {"min": 1.5, "max": 3.5, "num": max(1, n_points // n_c)},
+                 "load.c_H": {"min": 0.1, "max": 0.82, "num": n_c}})
 
 
 def _executor(kind: str, workers: int, chunk, dask_config=None):
@@ -165,30 +165,55 @@ def _single_time(task, design, repeats: int, clock=time.perf_counter) -> float:
     return statistics.median(times)
 
 
-def _batch_saving(task, design, repeats: int = 3) -> dict:
+def _batch_saving(task, design, repeats: int = 3, n: int = 60) -> dict:
     """CPU time per simulation [s] of the same points as lone ``spheroid.simulate`` calls
-    (model object, kernels and Solution made per call: the path before the batch entry)
-    and as rows of one batch (``SimulationTask.batch``: one context), best of
-    ``repeats`` rounds, paired in one process."""
+    (the point's inputs, model object, kernels and Solution made per call: the path
+    before the batch entry) and as rows of one batch (``SimulationTask.batch``: one
+    context), best of ``repeats`` rounds (the two alternating first), paired in one
+    process; and the model set-up per row alone: ``make_model`` against the context's
+    reused model object (``BatchContext._model_for``)."""
     import spheroid as sp
+    from spheroid.radial.simulate import make_model
+    from spheroid.radial.solvers.batch import context_for
 
-    pts = [design.point(i) for i in np.linspace(0, len(design) - 1, 60).astype(int)]
+    pts = [design.point(i) for i in np.linspace(0, len(design) - 1, n).astype(int)]
     grid = task.time
-    lone = rows = math.inf
-    for _ in range(repeats):
-        c0 = time.process_time()
+
+    def lone():
         for p in pts:
             a = task.inputs(p)
             sp.simulate(a["parameters"], a["load"], a["R0"], float(grid[-1]),
                         model=a["model"], options=task.options, t_eval=grid,
                         output_interval=None, growth=task.growth,
                         growth_parameters=a["growth_parameters"])
-        c1 = time.process_time()
+
+    def rows():
         for _ in task.batch(pts):
             pass
-        c2 = time.process_time()
-        lone, rows = min(lone, (c1 - c0) / len(pts)), min(rows, (c2 - c1) / len(pts))
-    return {"lone_simulate_cpu_ms": 1e3 * lone, "batch_row_cpu_ms": 1e3 * rows}
+
+    best = {"lone": math.inf, "rows": math.inf}
+    for r in range(repeats):
+        for name, fn in (("lone", lone), ("rows", rows))[::1 if r % 2 == 0 else -1]:
+            c0 = time.process_time()
+            fn()
+            best[name] = min(best[name], (time.process_time() - c0) / len(pts))
+    a = [task.inputs(p) for p in pts]
+    ctx = context_for(a[0]["model"], task.options, grid, growth=task.growth)
+    theta = ctx.law.theta()
+    ctx._model_for(a[0]["parameters"], theta)  # the context's model object
+    k = 20
+    c0 = time.process_time()
+    for _ in range(k):
+        for x in a:
+            make_model(x["model"], x["parameters"], task.options, growth=task.growth)
+    c1 = time.process_time()
+    for _ in range(k):
+        for x in a:
+            ctx._model_for(x["parameters"], theta)
+    c2 = time.process_time()
+    return {"lone_simulate_cpu_ms": 1e3 * best["lone"], "batch_row_cpu_ms": 1e3 * best["rows"],
+            "make_model_cpu_ms": 1e3 * (c1 - c0) / (k * len(a)),
+            "context_model_cpu_ms": 1e3 * (c2 - c1) / (k * len(a))}
 
 
 def _parent_cost(folder: Path, n: int) -> float:
@@ -200,6 +225,170 @@ def _parent_cost(folder: Path, n: int) -> float:
     t0 = time.perf_counter()
     run_sweep(StandInTask(), d, folder / "parent.zarr", executor=ex, progress=False)
     return (time.perf_counter() - t0) / n
+
+
+class Timed:
+    """A task wrapper that adds, per point, when it ran in which worker and the CPU time
+    of its thread (keys ``_pid``, ``_t0``, ``_t1``, ``_cpu``; the store skips keys
+    starting with ``_``) — the diagnosis of the pool-vs-Dask pairs (idle gaps, the end
+    of the sweep, CPU per simulation in the task thread)."""
+
+    def __init__(self, task):
+        self.task = task
+        for name in ("output_coords", "output_dims", "output_attrs", "config_dict",
+                     "sweep_name"):
+            if hasattr(task, name):
+                setattr(self, name, getattr(task, name))
+
+    def __call__(self, point):
+        return next(iter(self.batch([point])))
+
+    def batch(self, points):
+        pid = os.getpid()
+        t0, c0 = time.perf_counter(), time.thread_time()
+        for out in self.task.batch(points):
+            t1, c1 = time.perf_counter(), time.thread_time()
+            yield {**out, "_pid": pid, "_t0": t0, "_t1": t1, "_cpu": c1 - c0}
+            t0, c0 = time.perf_counter(), time.thread_time()
+
+
+def _recording(ex):
+    """An executor proxy that keeps the ``_`` keys of every outcome (the timeline)."""
+    from spheroid.sweeps import Executor
+
+    class Recording(Executor):
+        def __init__(self, ex):
+            self.ex, self.name, self.chunk = ex, ex.name, ex.chunk
+            self.timeline: list[tuple[int, float, float, float, float]] = []
+
+        def describe(self) -> str:
+            return self.ex.describe()
+
+        def map(self, task, items, retries=2, chunk=None):
+            for index, out, attempts in self.ex.map(task, items, retries, chunk):
+                if "_pid" in out:
+                    self.timeline.append((out["_pid"], out["_t0"], out["_t1"],
+                                          out["_cpu"], time.perf_counter()))
+                yield index, out, attempts
+
+    return Recording(ex)
+
+
+def _machine_jiffies() -> tuple[float, float]:
+    """(busy, steal) CPU seconds of the whole machine so far (/proc/stat)."""
+    try:
+        f = [float(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    except OSError:
+        return math.nan, math.nan
+    hz = os.sysconf("SC_CLK_TCK")
+    user, nice, system, _idle, _iow, irq, softirq, steal = f[:8]
+    return (user + nice + system + irq + softirq) / hz, steal / hz
+
+
+def _warm_executor(ex, task, design, workers: int) -> None:
+    """Open ``ex`` and run every worker through real points before the clock starts
+    (processes started, solver loaded, each worker's batch context built), the same for
+    both executors; then forget the measured costs."""
+    ex.open()
+    pts = [(i, design.point(i)) for i in range(4 * workers)]
+    list(ex.map(task, pts, 0, 1))
+    ex.chunk.cost, ex.chunk.largest = None, 0
+
+
+def _timeline_stats(timeline, t_start: float, t_end: float) -> dict:
+    """Per worker: busy time (sum of its points' wall), CPU in the task thread, the idle
+    time before its first point, between points, and after its last point until the
+    sweep ended (the tail)."""
+    by: dict[int, list] = {}
+    for pid, t0, t1, cpu, _ in timeline:
+        by.setdefault(pid, []).append((t0, t1, cpu))
+    busy = cpu = first = tail = 0.0
+    n = 0
+    gaps: list[float] = []
+    for rows in by.values():
+        rows.sort()
+        busy += sum(t1 - t0 for t0, t1, _ in rows)
+        cpu += sum(c for _, _, c in rows)
+        first += rows[0][0] - t_start
+        gaps += [max(0.0, b[0] - a[1]) for a, b in zip(rows, rows[1:], strict=False)]
+        tail += t_end - rows[-1][1]
+        n += len(rows)
+    n = max(1, n)
+    big = sorted(g for g in gaps if g > 2e-3)  # waits between chunks, not a send
+    return {"workers_seen": len(by), "task_wall_ms": 1e3 * busy / n,
+            "task_cpu_ms": 1e3 * cpu / n, "idle_start_s": first,
+            "idle_gaps_s": sum(gaps), "idle_tail_s": tail, "long_gaps": len(big),
+            "long_gap_median_ms": 1e3 * big[len(big) // 2] if big else 0.0,
+            "long_gap_max_ms": 1e3 * big[-1] if big else 0.0}
+
+
+def _paired(task, design, kind: str, workers: int, chunk: int, store: Path) -> dict:
+    """One timed sweep of the pool-vs-Dask pair: warmed executor, the Timed task, CPU of
+    this process, its children and the rest of the machine over the sweep."""
+    from spheroid.sweeps import run_sweep
+
+    ex = _executor(kind, workers, chunk)
+    timed = Timed(task)
+    _warm_executor(ex, timed, design, workers)
+    rec = _recording(ex)
+    m0, s0 = _machine_jiffies()
+    cpu0 = _cpu_seconds()
+    t_start = time.perf_counter()
+    s = run_sweep(timed, design, store, executor=rec, progress=False)
+    t_end = time.perf_counter()
+    cpu1 = _cpu_seconds()
+    m1, s1 = _machine_jiffies()
+    ex.close()
+    wall = t_end - t_start
+    n = max(1, s.n_run)
+    ours = (cpu1[0] - cpu0[0]) + (cpu1[1] - cpu0[1])
+    out = {"kind": kind, "points": s.n_run, "wall_s": wall, "per_s": s.n_run / wall,
+           "parent_cpu_ms": 1e3 * (cpu1[0] - cpu0[0]) / n,
+           "workers_cpu_ms": 1e3 * (cpu1[1] - cpu0[1]) / n,
+           "other_cpu_s": (m1 - m0) - ours, "steal_s": s1 - s0, "failed": s.n_failed}
+    out.update(_timeline_stats(rec.timeline, t_start, t_end))
+    return out
+
+
+def pairs(args, task, design, t1: float) -> dict:
+    """``--pair R``: only the pool-vs-Dask comparison at the same chunk, R times, the
+    order alternating (pool first, then Dask first, ...), each store checked bitwise
+    against a serial one."""
+    res: dict = {"pairs": []}
+    with tempfile.TemporaryDirectory(prefix="sweep-pair-") as tmp:
+        folder = Path(tmp)
+        ref = folder / "serial.zarr"
+        _sweep(task, design, _executor("serial", 1, None), ref)
+        for rep in range(args.pair):
+            order = ("process", "dask") if rep % 2 == 0 else ("dask", "process")
+            pair = {}
+            for kind in order:
+                store = folder / f"{kind}-{rep}.zarr"
+                r = _paired(task, design, kind, 2, args.same_chunk, store)
+                r["bitwise_equal_serial"] = _same(ref, store)
+                pair[kind] = r
+                print(f"  pair {rep + 1} {kind:8s} chunk {args.same_chunk}: "
+                      f"{r['per_s']:6.1f} sims/s = {r['per_s'] * t1:4.2f} / t1; CPU per "
+                      f"sim: task thread {r['task_cpu_ms']:.2f} ms (wall "
+                      f"{r['task_wall_ms']:.2f}), workers {r['workers_cpu_ms']:.2f}, parent "
+                      f"{r['parent_cpu_ms']:.2f}; idle per sweep: start "
+                      f"{r['idle_start_s']:.2f} s, gaps {r['idle_gaps_s']:.2f} s ({r['long_gaps']} "
+                      f"> 2 ms, median {r['long_gap_median_ms']:.1f} ms, max "
+                      f"{r['long_gap_max_ms']:.0f} ms), tail "
+                      f"{r['idle_tail_s']:.2f} s (sum over workers); rest of the machine "
+                      f"{r['other_cpu_s']:.1f} s CPU, steal {r['steal_s']:.1f} s; "
+                      f"bitwise = serial: {r['bitwise_equal_serial']}", flush=True)
+            pair["ratio"] = pair["dask"]["per_s"] / pair["process"]["per_s"]
+            print(f"pair {rep + 1}: Dask / pool = {pair['ratio']:.3f}", flush=True)
+            res["pairs"].append(pair)
+    ratios = [p["ratio"] for p in res["pairs"]]
+    res["ratio_mean"], res["ratio_min"], res["ratio_max"] = (
+        statistics.fmean(ratios), min(ratios), max(ratios))
+    pool = ", ".join(f"{p['process']['per_s'] * t1:.2f}" for p in res["pairs"])
+    print(f"Dask / pool at chunk {args.same_chunk}, 2 workers, {len(ratios)} pairs: mean "
+          f"{res['ratio_mean']:.3f}, range {res['ratio_min']:.3f}-{res['ratio_max']:.3f} "
+          f"(target >= 0.90); the pool: {pool} x 1/t1", flush=True)
+    return res
 
 
 def model(W: int, c: float, o: float, n: int, p: float) -> float:
@@ -217,6 +406,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--same-chunk", type=int, default=32,
                     help="fixed chunk size of the like-for-like comparison")
     ap.add_argument("--json", default=None, help="also write the figures to this file")
+    ap.add_argument("--pair", type=int, default=0, metavar="R",
+                    help="time only the pool-vs-Dask pair at --same-chunk, R times "
+                    "(alternating order), with the diagnosis of each run")
     args = ap.parse_args(argv)
     n_points = args.points or (200 if args.quick else 1000)
     st = _settings(args.tol)
@@ -238,11 +430,30 @@ def main(argv: list[str] | None = None) -> int:
         print(f"one simulation ({_CASE}, accuracy {args.tol}: N = {st['N']}, dt_max = "
               f"{st['dt_max']:.4f}): {1e3 * t1:.2f} ms -> reference 1/t1 = {1 / t1:.1f} "
               f"sims/s (CPU time {1e3 * t1_cpu:.2f} ms)", flush=True)
+        if args.pair:
+            res.update(pairs(args, task, design, t1))
+            res["loadavg_end"] = os.getloadavg()
+            print(f"load average at end: {res['loadavg_end']}")
+            if args.json:
+                Path(args.json).write_text(json.dumps(res, indent=2))
+            return 0
         b = _batch_saving(task, design)
         res["batch_entry"] = b
         print(f"CPU per simulation: lone spheroid.simulate {b['lone_simulate_cpu_ms']:.2f} ms, "
               f"a row of one batch {b['batch_row_cpu_ms']:.2f} ms (saving "
-              f"{1 - b['batch_row_cpu_ms'] / b['lone_simulate_cpu_ms']:.0%})", flush=True)
+              f"{1 - b['batch_row_cpu_ms'] / b['lone_simulate_cpu_ms']:.0%}; model set-up per "
+              f"row {b['make_model_cpu_ms']:.3f} ms built, {b['context_model_cpu_ms']:.3f} ms "
+              f"on the context)", flush=True)
+        # the compressible (quasi-static) model: one model object per context as well
+        bc = _batch_saving(_task(st["N"], st["dt_max"], "compressible"), design, n=20)
+        res["batch_entry_compressible"] = bc
+        print(f"compressible, CPU per simulation: lone spheroid.simulate "
+              f"{bc['lone_simulate_cpu_ms']:.2f} ms, a row of one batch "
+              f"{bc['batch_row_cpu_ms']:.2f} ms (saving "
+              f"{bc['lone_simulate_cpu_ms'] - bc['batch_row_cpu_ms']:.2f} ms = "
+              f"{1 - bc['batch_row_cpu_ms'] / bc['lone_simulate_cpu_ms']:.1%}; model set-up "
+              f"per row {bc['make_model_cpu_ms']:.3f} ms built, "
+              f"{bc['context_model_cpu_ms']:.3f} ms on the context)", flush=True)
         ref = folder / "serial.zarr"
         r = _sweep(task, design, _executor("serial", 1, None), ref)
         res["runs"]["serial"] = r

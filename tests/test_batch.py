@@ -95,8 +95,76 @@ def _assert_same(a, b, name):
         assert a == b, name
 
 
+T2 = sp.parameter_set("table1-compressible").parameters
+CTIMES = TIMES[:4]
+
+
+def _compressible_rows():
+    return [BatchPoint(T2, sp.Gel(0.3), 50.0),
+            BatchPoint(T2.replace(k=3.0, K=5.0, eta=0.8), sp.Free(), 75.0, t_end=4.0),
+            BatchPoint(T2.replace(gamma_c=0.5), sp.Pressure(0.4), 40.0),
+            # a release at day 6: a load switch in the run
+            BatchPoint(T2.replace(K=20.0), sp.Protocol([(0.0, sp.Gel(1.5, 40.0)),
+                                                        (6.0, sp.Free())]), 40.0)]
+
+
+def _compressible_alone(p: BatchPoint):
+    t_end = CTIMES[-1] if p.t_end is None else p.t_end
+    times = CTIMES[CTIMES <= t_end]
+    return sp.simulate(p.parameters, p.load, p.R0, float(times[-1]), options=OPTS,
+                       t_eval=times, output_interval=None)
+
+
+def test_compressible_rows_are_bitwise_the_lone_simulation_on_one_model_object():
+    """The quasi-static compressible model is built once per context and takes each row's
+    parameters; a row gives simulate()'s bits in any order, and a refused row (no K)
+    fails alone."""
+    rows = _compressible_rows()
+    ctx = BatchContext("compressible", OPTS, CTIMES, fields=("c", "J_e"))
+    no_K = dataclasses.replace(rows[0], parameters=T1)
+    for order in ([0, 1, 2, 3], [3, 2, 1, 0]):
+        out = simulate_batch(ctx, [rows[k] for k in order] + [no_K])
+        for j, k in enumerate(order):
+            sol = _compressible_alone(rows[k])
+            # the saved row of each output time (a switch time is saved twice: T+)
+            times = CTIMES[CTIMES <= (rows[k].t_end or CTIMES[-1])]
+            i = np.searchsorted(sol.t, times, side="right") - 1
+            n = times.size
+            assert np.array_equal(sol.t[i], times)
+            assert out.status[j] == sol.status and out.message[j] == sol.message
+            np.testing.assert_array_equal(out.R[j, :n], sol.R[i])
+            for f in ("c", "J_e"):
+                np.testing.assert_array_equal(out.fields[f][j, :n], sol.fields[f][i])
+            assert out.n_steps[j] == sol.stats["n_steps"]
+            assert out.R_last[j] == sol.trace_R[-1]
+        assert out.status[-1] == "invalid" and "'K'" in out.message[-1]
+    assert ctx._template is not None  # one model object served every row
+    # the Solution on the context is the lone one, switch records included
+    got, ref = ctx.solution(rows[3]), _compressible_alone(rows[3])
+    np.testing.assert_array_equal(got.trace_R, ref.trace_R)
+    assert got.stats["switches"] == ref.stats["switches"]
+
+
+def test_the_compressible_model_with_other_parameters_is_the_fresh_model():
+    """with_parameters sets everything __init__ derives from the parameters: any other
+    parameter-dependent state of the model would show here."""
+    ctx = BatchContext("compressible", OPTS, CTIMES)
+    theta = ctx.law.theta()
+    first = ctx._model_for(T2, theta)
+    first.initial_state(50.0, sp.Gel(0.3, 50.0))  # run state that must not carry over
+    first.bind_loads([sp.Gel(0.3, 50.0)])
+    other = T2.replace(k=2.5, K=4.0, eta=0.3, gamma_c=0.7, D=2.0e4)
+    swapped = ctx._model_for(other, theta)
+    fresh = make_model("compressible", other, OPTS)
+    assert swapped is not first and type(swapped) is type(fresh)
+    assert vars(swapped).keys() == vars(fresh).keys()
+    for name, value in vars(fresh).items():
+        _assert_same(getattr(swapped, name), value, name)
+    assert swapped.X is first.X  # the grid is shared, not rebuilt
+
+
 def test_compressible_rows_and_the_runner_reach_the_same_entry():
-    t2 = sp.parameter_set("table1-compressible").parameters
+    t2 = T2
     ctx = BatchContext("compressible", OPTS, TIMES[:3])
     out = simulate_batch(ctx, [BatchPoint(t2, sp.Gel(0.3), 50.0)])
     sol = sp.simulate(t2, sp.Gel(0.3), 50.0, float(TIMES[2]), options=OPTS,

@@ -12,10 +12,13 @@ docs/sweeps.md): the growth law's lookup, the output grid, the compiled kernels 
 once instead of by the content digest of their source on every run), and — for the
 incompressible model — the model object itself: grid, quadrature and nutrient stencil are
 built once and only the parameter-dependent part (the tumour parameter array, the law's
-θ, the parameters record) is set per row. No :class:`~spheroid.Solution` is built: R and
-the summaries are read off the saved states, the saved fields only when asked for. The
-compressible model is built per row (its set-up depends on the parameters in more ways:
-the damping rate β̃, the elastic pre-load) and run through :func:`spheroid.simulate`.
+θ, the parameters record) is set per row; the compressible model with quasi-static
+mechanics (the default) likewise keeps one model object (its material grid) and takes
+each row's parameters through its ``with_parameters``. No :class:`~spheroid.Solution` is
+built: R and the summaries are read off the saved states, the saved fields only when
+asked for. The damped compressible scheme (``mechanics="damped"``, whose set-up depends
+on the parameters in more ways: the damping rate β̃, the elastic pre-load) builds its
+model per row, as :func:`spheroid.simulate` does, and runs the same loop.
 
 Every row runs the one time loop (:func:`.stepping.integrate`) on exactly the inputs a
 lone :func:`spheroid.simulate` call would give it, so a parameter set gives the same bits
@@ -92,11 +95,20 @@ class BatchOutputs:
 
 
 def _swappable(disc) -> bool:
-    """Whether a model object's parameter-dependent state is exactly (p, tumour, theta)
-    (the incompressible models: grid, quadrature and stencil depend on N only)."""
+    """Whether a model object can be reused for other parameters: the incompressible
+    models (their parameter-dependent state is exactly (p, tumour, theta); grid,
+    quadrature and stencil depend on N only) and models with ``with_parameters`` (the
+    quasi-static compressible one)."""
     from .incompressible import IncompressibleModel
 
-    return isinstance(disc, IncompressibleModel)
+    return isinstance(disc, IncompressibleModel) or hasattr(disc, "with_parameters")
+
+
+def _refused_by_model(model: str, parameters: Parameters) -> bool:
+    """Whether :func:`spheroid.radial.simulate.make_model` refuses ``parameters`` for
+    ``model`` (K set for the incompressible model, missing for the compressible one): such
+    a row goes through it, for its message."""
+    return (parameters.K is None) == (model == "compressible")
 
 
 class BatchContext:
@@ -149,14 +161,17 @@ class BatchContext:
         from ..simulate import make_model
 
         tpl = self._template
-        if tpl is None or parameters.K is not None:  # make_model checks and refuses K
+        if tpl is None or _refused_by_model(self.model, parameters):
             disc = make_model(self.model, parameters, self.options, growth=self.law,
                               growth_parameters=dict(zip(self.law.parameter_names,
                                                          theta.tolist(), strict=True)))
             if tpl is None and _swappable(disc):
                 self._template = disc
-                self._kernels = disc.loop_kernels()
+                if not hasattr(disc, "with_parameters"):
+                    self._kernels = disc.loop_kernels()
             return disc
+        if hasattr(tpl, "with_parameters"):  # its kernels follow the run's plug-in load
+            return tpl.with_parameters(parameters, theta)
         disc = copy.copy(tpl)
         disc.p, disc.tumour, disc.theta = parameters, tumour_array(parameters), theta
         kernels = self._kernels
@@ -203,8 +218,8 @@ class BatchContext:
         return times, t_out, self.law.theta(point.growth_parameters)
 
     def _integrated(self, point: BatchPoint, t_out: np.ndarray, theta: np.ndarray):
-        """(model object, loop result) of an incompressible row: :func:`spheroid.simulate`'s
-        path for this model, on the context's model object and kernels."""
+        """(model object, loop result) of a row: :func:`spheroid.simulate`'s path, on the
+        context's model object (and kernels) where the model allows it."""
         from .stepping import integrate
 
         R0 = point.R0
@@ -217,14 +232,6 @@ class BatchContext:
         y0 = disc.initial_state(float(R0), protocol.load_at(0.0))
         return disc, integrate(disc, y0, protocol, t_out, self.options, float(R0))
 
-    def _simulate(self, point: BatchPoint, times: np.ndarray, theta: np.ndarray):
-        from ..simulate import simulate
-
-        return simulate(point.parameters, point.load, point.R0, float(times[-1]),
-                        model=self.model, options=self.options, t_eval=times,
-                        output_interval=None, growth=self.law, growth_parameters=dict(
-                            zip(self.law.parameter_names, theta.tolist(), strict=True)))
-
     def solution(self, point: BatchPoint):
         """The full :class:`~spheroid.Solution` of one parameter set on this context (the
         bits of :func:`spheroid.simulate`; raises on refused input as it does), for
@@ -232,8 +239,6 @@ class BatchContext:
         from ..simulate import _build_solution
 
         times, t_out, theta = self._checked(point)
-        if self.model != "incompressible":
-            return self._simulate(point, times, theta)
         disc, res = self._integrated(point, t_out, theta)
         return _build_solution(disc, res, self.model, point.parameters, point.load,
                                self.options, float(point.R0))
@@ -244,9 +249,6 @@ class BatchContext:
         from ..simulate import _build_solution, _explained
 
         times, t_out, theta = self._checked(point)
-        if self.model != "incompressible":
-            sol = self._simulate(point, times, theta)
-            return RowResult.from_solution(times, sol)
         disc, res = self._integrated(point, t_out, theta)
         parameters = point.parameters
         fields = None
