@@ -285,6 +285,22 @@ def _machine_jiffies() -> tuple[float, float]:
     return (user + nice + system + irq + softirq) / hz, steal / hz
 
 
+def _thread_cpu() -> dict[str, float]:
+    """CPU seconds so far of this process's threads, summed by thread name (digits
+    dropped: zarr's and asyncio's pools, Dask's scheduler and client loops, ...)."""
+    import re
+    import threading
+
+    import psutil
+
+    names = {t.native_id: re.sub(r"[-_ ]?\d+$", "", t.name) for t in threading.enumerate()}
+    out: dict[str, float] = {}
+    for t in psutil.Process().threads():
+        name = names.get(t.id, "(not a Python thread)")
+        out[name] = out.get(name, 0.0) + t.user_time + t.system_time
+    return out
+
+
 def _warm_executor(ex, task, design, workers: int) -> None:
     """Open ``ex`` and run every worker through real points before the clock starts
     (processes started, solver loaded, each worker's batch context built), the same for
@@ -332,11 +348,11 @@ def _paired(task, design, kind: str, workers: int, chunk: int, store: Path) -> d
     _warm_executor(ex, timed, design, workers)
     rec = _recording(ex)
     m0, s0 = _machine_jiffies()
-    cpu0 = _cpu_seconds()
+    cpu0, th0 = _cpu_seconds(), _thread_cpu()
     t_start = time.perf_counter()
     s = run_sweep(timed, design, store, executor=rec, progress=False)
     t_end = time.perf_counter()
-    cpu1 = _cpu_seconds()
+    cpu1, th1 = _cpu_seconds(), _thread_cpu()
     m1, s1 = _machine_jiffies()
     ex.close()
     wall = t_end - t_start
@@ -345,8 +361,14 @@ def _paired(task, design, kind: str, workers: int, chunk: int, store: Path) -> d
     out = {"kind": kind, "points": s.n_run, "wall_s": wall, "per_s": s.n_run / wall,
            "parent_cpu_ms": 1e3 * (cpu1[0] - cpu0[0]) / n,
            "workers_cpu_ms": 1e3 * (cpu1[1] - cpu0[1]) / n,
-           "other_cpu_s": (m1 - m0) - ours, "steal_s": s1 - s0, "failed": s.n_failed}
+           "other_cpu_s": (m1 - m0) - ours, "steal_s": s1 - s0, "failed": s.n_failed,
+           "parent_threads_ms": {k: 1e3 * (v - th0.get(k, 0.0)) / n for k, v in th1.items()
+                                 if v - th0.get(k, 0.0) > 1e-3}}
     out.update(_timeline_stats(rec.timeline, t_start, t_end))
+    # simulations per core-second the sweep had: the 2 cores' time less what other
+    # processes and the hypervisor (steal) took meanwhile
+    free = 2.0 * wall - max(0.0, out["other_cpu_s"]) - max(0.0, out["steal_s"])
+    out["per_free_core_s"] = s.n_run / free if free > 0 else math.nan
     return out
 
 
@@ -379,15 +401,23 @@ def pairs(args, task, design, t1: float) -> dict:
                       f"{r['other_cpu_s']:.1f} s CPU, steal {r['steal_s']:.1f} s; "
                       f"bitwise = serial: {r['bitwise_equal_serial']}", flush=True)
             pair["ratio"] = pair["dask"]["per_s"] / pair["process"]["per_s"]
-            print(f"pair {rep + 1}: Dask / pool = {pair['ratio']:.3f}", flush=True)
+            pair["ratio_free"] = (pair["dask"]["per_free_core_s"]
+                                  / pair["process"]["per_free_core_s"])
+            print(f"pair {rep + 1}: Dask / pool = {pair['ratio']:.3f} (per free core-second "
+                  f"{pair['ratio_free']:.3f})", flush=True)
             res["pairs"].append(pair)
     ratios = [p["ratio"] for p in res["pairs"]]
     res["ratio_mean"], res["ratio_min"], res["ratio_max"] = (
         statistics.fmean(ratios), min(ratios), max(ratios))
+    res["ratio_median"] = statistics.median(ratios)
+    free = [p["ratio_free"] for p in res["pairs"]]
+    res["ratio_free_median"] = statistics.median(free)
     pool = ", ".join(f"{p['process']['per_s'] * t1:.2f}" for p in res["pairs"])
-    print(f"Dask / pool at chunk {args.same_chunk}, 2 workers, {len(ratios)} pairs: mean "
-          f"{res['ratio_mean']:.3f}, range {res['ratio_min']:.3f}-{res['ratio_max']:.3f} "
-          f"(target >= 0.90); the pool: {pool} x 1/t1", flush=True)
+    print(f"Dask / pool at chunk {args.same_chunk}, 2 workers, {len(ratios)} pairs: median "
+          f"{res['ratio_median']:.3f}, mean {res['ratio_mean']:.3f}, range "
+          f"{res['ratio_min']:.3f}-{res['ratio_max']:.3f} (target >= 0.90); per free "
+          f"core-second: median {res['ratio_free_median']:.3f}, range {min(free):.3f}-"
+          f"{max(free):.3f}; the pool: {pool} x 1/t1", flush=True)
     return res
 
 

@@ -149,8 +149,12 @@ _HARD_KILL_SCRIPT = """
 import sys
 import numpy as np
 from spheroid.sweeps import ProcessExecutor, grid, run_sweep
+from spheroid.sweeps.store import ResultsStore
 from sweep_doubles import SyntheticTask
 if __name__ == "__main__":
+    # a write every second whatever it costs: the kill must find points on disk and
+    # points still pending, on a busy machine too
+    ResultsStore.max_flush_seconds = ResultsStore.flush_seconds
     ex = "serial" if sys.argv[3] == "serial" else ProcessExecutor(2, chunk=4)
     run_sweep(SyntheticTask(sleep=float(sys.argv[5]), log_file=sys.argv[2]),
               grid({"x": np.arange(float(sys.argv[4]))}), sys.argv[1], executor=ex,
@@ -672,3 +676,39 @@ def test_map_points_sends_a_function_with_a_batch_entry_in_chunks(tmp_path):
     pp = ProblemPoints(lambda problem, x: {"x": x, "problem": problem}, "P")
     assert list(pp.batch([1, 2])) == [pp(1), pp(2)] == [{"x": 1, "problem": "P"},
                                                        {"x": 2, "problem": "P"}]
+
+
+def test_slow_store_writes_are_spaced_out_but_bounded(tmp_path):
+    """The store writes its buffer not before 50 times the last write's duration (at
+    least flush_seconds, at most max_flush_seconds), and nothing buffered is lost."""
+    import time
+
+    from spheroid.sweeps.store import ResultsStore
+
+    rs = ResultsStore.create_or_resume(tmp_path / "s.zarr", grid({"x": np.arange(6.0)}))
+    real, calls = rs.flush, []
+
+    def slow_flush():  # 40 ms of CPU
+        calls.append(len(rs._buffer))
+        c0 = time.process_time()
+        while time.process_time() - c0 < 0.04:
+            pass
+        real()
+
+    rs.flush = slow_flush
+    rs._last_flush -= rs.flush_seconds  # the first write is due at once
+    rs.write(0, {"y": 0.0}, 1)
+    assert calls == [1] and 50 * 0.04 <= rs._interval <= rs.max_flush_seconds
+    for i in range(1, 4):  # within the longer interval: buffered, not written
+        rs.write(i, {"y": float(i)}, 1)
+    assert calls == [1]
+    rs._last_flush -= rs._interval
+    rs.write(4, {"y": 4.0}, 1)
+    assert calls == [1, 4]
+    rs.flush_seconds, rs.max_flush_seconds = 1.0, 1.5  # the bound
+    rs._last_flush -= 10.0
+    rs.write(5, {"y": 5.0}, 1)
+    assert rs._interval == 1.5
+    ds = xr.open_zarr(tmp_path / "s.zarr")
+    np.testing.assert_array_equal(ds.y.values, np.arange(6.0))
+    assert (ds.status.values == "success").all()

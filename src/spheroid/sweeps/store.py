@@ -111,6 +111,10 @@ class ResultsStore:
     :meth:`write` records one finished point.
     """
 
+    #: least seconds between two writes of the buffer to disk, and the most (see write)
+    flush_seconds = 1.0
+    max_flush_seconds = 5.0
+
     def __init__(self, path: str | Path):
         zarr = _require_zarr()
         self.path = Path(path)
@@ -124,7 +128,7 @@ class ResultsStore:
         self.n_points = int(self.group["point"].shape[0])
         self._arrays: dict[str, Any] = {}
         self._buffer: list[tuple[int, dict[str, Any], int]] = []
-        self.flush_seconds = 1.0
+        self._interval = self.flush_seconds
         self._last_flush = time.monotonic()
 
     # ------------------------------------------------------------------ creation
@@ -298,16 +302,22 @@ class ResultsStore:
     def write(self, index: int, outcome: Mapping[str, Any], attempts: int) -> None:
         """Record the finished point ``index`` (buffered; see :meth:`flush`).
 
-        Results are written to disk at the latest ``flush_seconds`` after they arrive
-        (and always by :meth:`flush`, which the engine calls when a sweep ends or is
-        interrupted). A Zarr write costs milliseconds per call whatever its size, so
-        batching the points that finish within a second keeps the single writer far
-        below the cost of a simulation. A hard kill of the parent loses at most the
-        buffered points: they are still ``pending`` on disk and are recomputed on resume.
+        Results are written to disk ``flush_seconds`` (1 s) after the last write, or
+        later when writing is costly: not before 50 times the CPU time the last write
+        took (at most ``max_flush_seconds``, 5 s), so that writing takes at most about
+        2 % of the single parent's CPU (and always by :meth:`flush`, which
+        the engine calls when a sweep ends or is interrupted). A Zarr write costs
+        milliseconds per call whatever its size, so batching the points that finish
+        within a second keeps the single writer far below the cost of a simulation. A
+        hard kill of the parent loses at most the buffered points: they are still
+        ``pending`` on disk and are recomputed on resume.
         """
         self._buffer.append((int(index), dict(outcome), int(attempts)))
-        if time.monotonic() - self._last_flush >= self.flush_seconds:
+        if time.monotonic() - self._last_flush >= self._interval:
+            c0 = time.process_time()  # all threads: Zarr writes in its own
             self.flush()
+            self._interval = min(self.max_flush_seconds, max(
+                self.flush_seconds, 50.0 * (time.process_time() - c0)))
 
     def flush(self) -> None:
         """Write the buffered points: all outputs first, ``status`` last."""
