@@ -149,8 +149,16 @@ def call_chunk(task: Task, points: Sequence[dict[str, float]]) -> Iterator[Outco
 
 
 def run_chunk(task: Task, points: Sequence[dict[str, float]]) -> list[Outcome]:
-    """:func:`call_chunk` as a list (the unit of work sent to a Dask worker)."""
+    """:func:`call_chunk` as a list."""
     return list(call_chunk(task, points))
+
+
+def run_chunk_packed(task: Task, points: Sequence[dict[str, float]]) -> bytes:
+    """:func:`run_chunk` pickled into one bytes object: the unit of work sent to a Dask
+    worker. One opaque result per task is what Dask handles cheapest (one frame to send,
+    no size estimate or buffer split of each point's arrays in the worker, one unpickle in
+    the parent)."""
+    return pickle.dumps(run_chunk(task, points), protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def _crashed(attempts: int, why: str) -> Outcome:
@@ -865,7 +873,8 @@ class DaskExecutor(Executor):
             def submit(part):
                 for index, _ in part:
                     attempts[index] = attempts.get(index, 0) + 1
-                fut = client.submit(run_chunk, task, [p for _, p in part], pure=False)
+                fut = client.submit(run_chunk_packed, task, [p for _, p in part],
+                                    pure=False)
                 running[fut] = part
                 return fut
 
@@ -890,6 +899,8 @@ class DaskExecutor(Executor):
             for fut, res in done_iter:
                 part = running.pop(fut)
                 status = fut.status
+                if status == "finished" and isinstance(res, bytes):
+                    res = pickle.loads(res)
                 if status == "finished" and isinstance(res, list) and len(res) == len(part):
                     fut.release()
                     for index_out in zip(part, res, strict=True):
