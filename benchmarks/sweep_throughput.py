@@ -27,6 +27,17 @@ Usage::
     python benchmarks/sweep_throughput.py            # 1,000 points
     python benchmarks/sweep_throughput.py --quick    # 200 points
     python benchmarks/sweep_throughput.py --json out.json
+    python benchmarks/sweep_throughput.py --pair 5   # only pool vs Dask at chunk 32, 5 times
+
+``--pair R`` times the process pool and the Dask local cluster (2 workers each) on the
+same sweep at the same chunk size R times, alternating which goes first; both executors
+are started and run through real points (solver loaded, batch contexts built) before the
+clock starts. Per run it prints, besides the rate: the CPU per simulation in the workers'
+task threads, in the worker processes and in the parent; the workers' idle time before
+their first point, between points (and the waits > 2 ms) and after their last; the CPU
+time other processes and the hypervisor (steal) took meanwhile; and the share of the
+free core time (2 × wall − others − steal) spent simulating, which compares the two
+executors whatever else the machine runs and however fast it runs at the moment.
 
 Timings on a machine shared with other work are not meaningful (the load average is
 printed at the start and end); rerun on a quiet one.
@@ -369,6 +380,9 @@ def _paired(task, design, kind: str, workers: int, chunk: int, store: Path) -> d
     # processes and the hypervisor (steal) took meanwhile
     free = 2.0 * wall - max(0.0, out["other_cpu_s"]) - max(0.0, out["steal_s"])
     out["per_free_core_s"] = s.n_run / free if free > 0 else math.nan
+    # the share of that time spent simulating (in the workers' task threads): how much of
+    # the cores it had the executor turned into simulations, whatever the machine's speed
+    out["sim_share"] = s.n_run * 1e-3 * out["task_cpu_ms"] / free if free > 0 else math.nan
     return out
 
 
@@ -398,13 +412,16 @@ def pairs(args, task, design, t1: float) -> dict:
                       f"> 2 ms, median {r['long_gap_median_ms']:.1f} ms, max "
                       f"{r['long_gap_max_ms']:.0f} ms), tail "
                       f"{r['idle_tail_s']:.2f} s (sum over workers); rest of the machine "
-                      f"{r['other_cpu_s']:.1f} s CPU, steal {r['steal_s']:.1f} s; "
+                      f"{r['other_cpu_s']:.1f} s CPU, steal {r['steal_s']:.1f} s; share of "
+                      f"the free core time spent simulating {r['sim_share']:.3f}; "
                       f"bitwise = serial: {r['bitwise_equal_serial']}", flush=True)
             pair["ratio"] = pair["dask"]["per_s"] / pair["process"]["per_s"]
             pair["ratio_free"] = (pair["dask"]["per_free_core_s"]
                                   / pair["process"]["per_free_core_s"])
+            pair["ratio_share"] = pair["dask"]["sim_share"] / pair["process"]["sim_share"]
             print(f"pair {rep + 1}: Dask / pool = {pair['ratio']:.3f} (per free core-second "
-                  f"{pair['ratio_free']:.3f})", flush=True)
+                  f"{pair['ratio_free']:.3f}; share simulating {pair['ratio_share']:.3f})",
+                  flush=True)
             res["pairs"].append(pair)
     ratios = [p["ratio"] for p in res["pairs"]]
     res["ratio_mean"], res["ratio_min"], res["ratio_max"] = (
@@ -412,12 +429,16 @@ def pairs(args, task, design, t1: float) -> dict:
     res["ratio_median"] = statistics.median(ratios)
     free = [p["ratio_free"] for p in res["pairs"]]
     res["ratio_free_median"] = statistics.median(free)
+    share = [p["ratio_share"] for p in res["pairs"]]
+    res["ratio_share_median"] = statistics.median(share)
     pool = ", ".join(f"{p['process']['per_s'] * t1:.2f}" for p in res["pairs"])
     print(f"Dask / pool at chunk {args.same_chunk}, 2 workers, {len(ratios)} pairs: median "
           f"{res['ratio_median']:.3f}, mean {res['ratio_mean']:.3f}, range "
           f"{res['ratio_min']:.3f}-{res['ratio_max']:.3f} (target >= 0.90); per free "
           f"core-second: median {res['ratio_free_median']:.3f}, range {min(free):.3f}-"
-          f"{max(free):.3f}; the pool: {pool} x 1/t1", flush=True)
+          f"{max(free):.3f}; share of the free core time spent simulating: median "
+          f"{res['ratio_share_median']:.3f}, range {min(share):.3f}-{max(share):.3f}; the "
+          f"pool: {pool} x 1/t1", flush=True)
     return res
 
 
