@@ -30,9 +30,9 @@ def _rows():
             BatchPoint(T1.replace(gamma_c=0.5), sp.Gel(1.5, 40.0), 40.0)]
 
 
-def _alone(p: BatchPoint):
-    t_end = TIMES[-1] if p.t_end is None else p.t_end
-    times = TIMES[TIMES <= t_end]
+def _alone(p: BatchPoint, grid=TIMES):
+    t_end = grid[-1] if p.t_end is None else p.t_end
+    times = grid[grid <= t_end]
     return sp.simulate(p.parameters, p.load, p.R0, float(times[-1]), options=OPTS,
                        t_eval=times, output_interval=None)
 
@@ -109,10 +109,7 @@ def _compressible_rows():
 
 
 def _compressible_alone(p: BatchPoint):
-    t_end = CTIMES[-1] if p.t_end is None else p.t_end
-    times = CTIMES[CTIMES <= t_end]
-    return sp.simulate(p.parameters, p.load, p.R0, float(times[-1]), options=OPTS,
-                       t_eval=times, output_interval=None)
+    return _alone(p, CTIMES)
 
 
 def test_compressible_rows_are_bitwise_the_lone_simulation_on_one_model_object():
