@@ -1,7 +1,8 @@
 """Quasi-static mechanics of the compressible model (``mechanics="quasistatic"``).
 
 Verification: the stage solve satisfies the discrete force balance to round-off and its
-Jacobian is the derivative of the residual; a uniform compression under a pressure is
+Jacobian is the derivative of the residual (its fused stress evaluation is the
+constitutive one); a uniform compression under a pressure is
 the exact discrete equilibrium (the closed form of the pre-load); the growth dynamics'
 Jacobian has a spectrum bounded independently of K; K -> infinity converges at first
 order in 1/K on a fixed grid, to the incompressible solution; R(t) converges at second
@@ -58,6 +59,29 @@ def test_stage_solve_satisfies_the_discrete_force_balance_to_round_off(K, load):
         ym[s.start + j] -= d
         Hfd[:, j] = (m.residual(yp, load) - m.residual(ym, load)) / (2 * d / m.R0)
     assert np.max(np.abs(H - Hfd)) < 1e-6 * np.max(np.abs(H))
+
+
+def test_one_power_stresses_are_the_constitutive_stresses_and_their_gradients():
+    """The stage solve's fused evaluation (one fractional power per cell) gives the
+    constitutive stresses bit for bit and the generated (SymPy) gradients to round-off."""
+    from spheroid.model import constitutive as cm
+    from spheroid.radial.solvers import _compressible_coefficients as cc
+    from spheroid.radial.solvers.quasistatic import (
+        stress_gradients_one_power,
+        stresses_one_power,
+    )
+
+    rng = np.random.default_rng(3)
+    fr, ft = rng.uniform(0.3, 2.5, (2, 2000))
+    for K in (0.5, 10.0, 1e4):
+        srr, stt, q, D = stresses_one_power(fr, ft, K)
+        assert np.array_equal(srr, cm.sigma_rr_compressible(fr, ft, K))
+        assert np.array_equal(stt, cm.sigma_tt_compressible(fr, ft, K))
+        got = stress_gradients_one_power(fr, ft, K, q, D)
+        ref = cc.stress_gradients(fr, ft, K)
+        scale = np.max(np.abs(ref), axis=0)
+        for g, r in zip(got, ref, strict=True):
+            assert np.max(np.abs(g - r) / scale) < 1e-13
 
 
 def test_uniform_compression_is_the_exact_preload():

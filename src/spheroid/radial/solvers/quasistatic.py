@@ -48,7 +48,8 @@ discrete volume :math:`\sum_e\bar s_e^2\Delta s_e` with respect to :math:`s_N`. 
 uniform labels a uniform compression under a pressure is then the exact discrete
 equilibrium, J = 1 − P/K as in the damped model's pre-load; on graded labels it is
 within O(h²).) The stresses are :mod:`spheroid.model.constitutive`'s, their gradients the
-generated :func:`._compressible_coefficients.stress_gradients`; the Jacobian
+generated :func:`._compressible_coefficients.stress_gradients`, both evaluated with
+one fractional power per cell (:func:`stresses_one_power`; tested equal); the Jacobian
 :math:`\partial G/\partial s` is tridiagonal (the Hessian of :math:`E_h`, plus the
 load's row) and is solved by the Thomas algorithm. (A variant with exact shell volumes,
 :math:`f_{e\theta} = \sqrt{Q_s/Q_X}/g_\theta` with the mean squares Q, makes the
@@ -87,7 +88,6 @@ from ...core.errors import ParameterError
 from ...model import constitutive as cm
 from ...model.growth import growth_law, tumour_array
 from ...model.growth.paper import paper_rates
-from . import _compressible_coefficients as cc
 from ._jit import borrowed as _b
 from ._jit import content_key
 from .fast import (
@@ -104,14 +104,45 @@ from .stepping import PLUGIN_CODE, LoopKernels, no_own_step
 
 __all__ = ["QuasiStaticCompressibleModel", "equilibrium_residual", "mechanics_jacobian"]
 
-_sigma_rr = _jit_formula(cm.sigma_rr_compressible)
-_sigma_tt = _jit_formula(cm.sigma_tt_compressible)
 _first_invariant = _jit_formula(cm.first_invariant)
 _normal_stress_average = _jit_formula(cm.normal_stress_average)
 _jacobian = _jit_formula(cm.elastic_jacobian)
-_stress_gradients = _jit_formula(cc.stress_gradients)
 #: the growth law's rates; rebound per law
 _rates = _jit_formula(paper_rates)
+
+
+def stresses_one_power(fe_r, fe_theta, K):
+    r"""(σ_rr, σ_θθ, q, D) of :func:`spheroid.model.constitutive.sigma_rr_compressible`
+    and :func:`~spheroid.model.constitutive.sigma_tt_compressible` with their one
+    fractional power :math:`q = J_e^{-5/3}` computed once (the same expressions in the
+    same order of operations, so the same values), and :math:`D = f_{er}^2 -
+    f_{e\theta}^2`, for :func:`stress_gradients_one_power`."""
+    J = fe_r * fe_theta * fe_theta
+    q = J ** (-5.0 / 3.0)
+    D = fe_r * fe_r - fe_theta * fe_theta
+    KJ = K * (J - 1.0)
+    return ((2.0 / 3.0) * q * D + KJ,
+            (1.0 / 3.0) * q * (fe_theta * fe_theta - fe_r * fe_r) + KJ, q, D)
+
+
+def stress_gradients_one_power(fe_r, fe_theta, K, q, D):
+    r"""∂(σ_rr, σ_θθ)/∂(f_er, f_eθ) (the generated
+    :func:`._compressible_coefficients.stress_gradients`, in its order) from the power
+    q and D of :func:`stresses_one_power`, with no further fractional power: with
+    :math:`\partial_{f_{er}}(qD) = q(2f_{er} - \tfrac53 D/f_{er})` and
+    :math:`\partial_{f_{e\theta}}(qD) = -q(2f_{e\theta} + \tfrac{10}3 D/f_{e\theta})`
+    (as :math:`\partial\ln J_e = d\ln f_{er} + 2\,d\ln f_{e\theta}`), σ_rr =
+    ⅔qD + K(J_e − 1) and σ_θθ = −⅓qD + K(J_e − 1)."""
+    u = q * (2.0 * fe_r - (5.0 / 3.0) * D / fe_r)
+    w = -q * (2.0 * fe_theta + (10.0 / 3.0) * D / fe_theta)
+    k_r = K * fe_theta * fe_theta
+    k_t = 2.0 * K * fe_r * fe_theta
+    return ((2.0 / 3.0) * u + k_r, (2.0 / 3.0) * w + k_t, -(1.0 / 3.0) * u + k_r,
+            -(1.0 / 3.0) * w + k_t)
+
+
+_stresses = _jit_formula(stresses_one_power)
+_stress_gradients = _jit_formula(stress_gradients_one_power)
 
 #: Newton: iteration budget and the relative step size that ends it (after a step of
 #: relative size d the error is O(d^2): 1e-10 leaves it at round-off)
@@ -214,8 +245,7 @@ def _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, jac):
         ds, sb, fr, ft = _cell_stretches(s, g_r, g_t, dX, Xb, e)
         if not (fr > 0.0 and ft > 0.0):
             ok = False
-        srr = _sigma_rr(fr, ft, K)
-        stt = _sigma_tt(fr, ft, K)
+        srr, stt, q, D = _stresses(fr, ft, K)
         A = srr * sb * sb
         B = stt * ds * sb
         # node e (unknown e - 1, absent for e = 0) and node e + 1 (unknown e)
@@ -223,7 +253,7 @@ def _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, jac):
             G[e - 1] += -A + B
         G[e] += A + B
         if jac:
-            a_rr, a_rt, a_tr, a_tt = _stress_gradients(fr, ft, K)
+            a_rr, a_rt, a_tr, a_tt = _stress_gradients(fr, ft, K, q, D)
             grad[0, e] = a_rr
             grad[1, e] = a_rt
             grad[2, e] = a_tr
@@ -351,8 +381,7 @@ def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
     S = s[N - 1]
     for e in range(N):
         ds, sb, fr, ft = _cell_stretches(s, g_r, g_t, dX, Xb, e)
-        srr = _sigma_rr(fr, ft, K)
-        stt = _sigma_tt(fr, ft, K)
+        srr, stt, _, _ = _stresses(fr, ft, K)
         J = _jacobian(fr, ft)
         p = _first_invariant(fr, ft) / 3.0 - _normal_stress_average(srr, stt)
         wk[9, e], wk[10, e], wk[11, e] = _rates(c[e], J, g_r[e] * g_t[e] * g_t[e], fr, ft,
