@@ -155,7 +155,7 @@ def test_velocity_solve_damps_force_residual(velocity):
 
 def test_beta_tilde_default():
     par = T1.parameters
-    assert default_beta_tilde(SolverOptions(), par) == pytest.approx(1.0 / SolverOptions().dt_max)
+    assert default_beta_tilde(SolverOptions(), par) == pytest.approx(1.0 / 0.05)
     assert default_beta_tilde(SolverOptions(dt=0.01), par) == pytest.approx(100.0)
     stiff = par.replace(K=1e4)
     assert default_beta_tilde(SolverOptions(), stiff) == pytest.approx(0.5 * 0.7 * 1e4)

@@ -62,21 +62,34 @@ def test_stage_solve_satisfies_the_discrete_force_balance_to_round_off(K, load):
 
 
 def test_one_power_stresses_are_the_constitutive_stresses_and_their_gradients():
-    """The stage solve's fused evaluation (one fractional power per cell) gives the
-    constitutive stresses bit for bit and the generated (SymPy) gradients to round-off."""
+    """The stage solve's fused evaluation (one cube root per cell, by Newton steps near
+    J = 1) gives the constitutive stresses and the generated (SymPy) gradients to
+    round-off."""
     from spheroid.model import constitutive as cm
     from spheroid.radial.solvers import _compressible_coefficients as cc
     from spheroid.radial.solvers.quasistatic import (
+        inverse_cube_root,
         stress_gradients_one_power,
         stresses_one_power,
     )
 
+    J = np.concatenate([1.0 + np.geomspace(1e-12, 0.6, 400), 1.0 - np.geomspace(1e-12, 0.6, 400),
+                        [1e-3, 1.0, 7.0]])
+    got = np.array([inverse_cube_root(j) for j in J])
+    assert np.max(np.abs(got / J ** (-1 / 3) - 1.0)) < 4 * np.finfo(float).eps
     rng = np.random.default_rng(3)
     fr, ft = rng.uniform(0.3, 2.5, (2, 2000))
+    fr = np.concatenate([fr, 1.0 + rng.uniform(-1e-3, 1e-3, 500)])  # J near 1 (large K)
+    ft = np.concatenate([ft, 1.0 + rng.uniform(-1e-3, 1e-3, 500)])
     for K in (0.5, 10.0, 1e4):
-        srr, stt, q, D = stresses_one_power(fr, ft, K)
-        assert np.array_equal(srr, cm.sigma_rr_compressible(fr, ft, K))
-        assert np.array_equal(stt, cm.sigma_tt_compressible(fr, ft, K))
+        srr, stt, q, D = (np.array(v) for v in zip(*[stresses_one_power(a, b, K)
+                                                     for a, b in zip(fr, ft, strict=True)],
+                                                   strict=True))
+        ref_rr = cm.sigma_rr_compressible(fr, ft, K)
+        ref_tt = cm.sigma_tt_compressible(fr, ft, K)
+        scale = np.abs(ref_rr) + np.abs(ref_tt) + np.abs(D) * fr ** (-5 / 3) * ft ** (-10 / 3)
+        assert np.max(np.abs(srr - ref_rr) / scale) < 1e-14
+        assert np.max(np.abs(stt - ref_tt) / scale) < 1e-14
         got = stress_gradients_one_power(fr, ft, K, q, D)
         ref = cc.stress_gradients(fr, ft, K)
         scale = np.max(np.abs(ref), axis=0)
@@ -174,10 +187,14 @@ def test_release_jump_is_saved_on_both_sides_and_dissipates():
 
 
 def test_stiff_tissue_costs_what_soft_tissue_costs():
-    """No stiffness bound: K = 1e4 takes the same automatic steps as K = 10."""
-    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30),
+    """No stiffness bound: a fixed step of 0.05 day runs at K = 1e4 as at K = 10, and the
+    error control (the default) takes about the same steps for both."""
+    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30, dt=0.05),
                          output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
     assert steps[0] == steps[1] == 200
+    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30),
+                         output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
+    assert abs(steps[0] - steps[1]) <= 2 and steps[0] < 120, steps
 
 
 def test_options_of_the_damped_scheme_are_refused():
@@ -232,3 +249,47 @@ def test_long_time_equilibria_agree_with_the_shooting(load, T):
     R1 = equilibrium_radius(P, load, 100.0, N=1000).R_eq
     R2 = equilibrium_radius(P, load, 100.0, N=2000).R_eq
     assert abs(R_sim / (R2 + (R2 - R1) / 3.0) - 1.0) < 1e-6
+
+
+def test_defaults_are_resolved_per_scheme_and_explicit_values_are_kept():
+    """N, dt_max and rtol left unset are those of the scheme that runs: unchanged for the
+    incompressible model and the damped scheme, the quasi-static scheme's own otherwise;
+    given values are used as given; resolving twice changes nothing."""
+    from spheroid.radial.solvers.options import SCHEME_DEFAULTS, resolve_options
+
+    o = SolverOptions()
+    assert (o.N, o.dt_max, o.rtol) == (None, None, None)
+    for model, opts in (("incompressible", o), ("compressible", o.replace(mechanics="damped"))):
+        r = resolve_options(opts, model)
+        assert (r.N, r.dt_max, r.rtol) == (100, 0.05, None)
+    q = resolve_options(o, "compressible")
+    d = SCHEME_DEFAULTS["quasistatic"]
+    assert (q.N, q.dt_max, q.rtol) == (d["N"], d["dt_max"], d["rtol"])
+    assert resolve_options(q, "compressible") is q
+    mine = resolve_options(SolverOptions(N=17, dt_max=0.2, rtol=1e-2), "compressible")
+    assert (mine.N, mine.dt_max, mine.rtol) == (17, 0.2, 1e-2)
+    # a fixed step or the Euler scheme has no error control
+    assert resolve_options(o.replace(dt=0.1), "compressible").rtol is None
+    assert resolve_options(o.replace(scheme="euler"), "compressible").rtol is None
+    # the run's record keeps them unset (TOML round trip); the Solution carries the values
+    # used
+    from spheroid.io.config import RunConfig
+
+    cfg = RunConfig(model="compressible", parameters=P, R0=75.0, load=Free(), t_end=1.0,
+                    output_interval=1.0, options=SolverOptions(diagnostics=True))
+    back = RunConfig.from_toml(cfg.to_dict())
+    assert back.options == cfg.options and back.options.N is None
+    sol = sp.simulate(P, Free(), 75.0, 1.0)
+    assert (sol.options.N, sol.options.rtol) == (d["N"], d["rtol"])
+    assert sol.xi.size == d["N"] + 1
+    with pytest.raises(sp.ParameterError, match="'N'"):
+        SolverOptions(N=4)
+
+
+def test_incompressible_default_is_bitwise_the_former_default():
+    """SolverOptions() on the incompressible model is exactly N = 100, dt_max = 0.05."""
+    inc = sp.parameter_set("table1-incompressible").parameters
+    a = sp.simulate(inc, Gel(0.34), 75.0, 5.0)
+    b = sp.simulate(inc, Gel(0.34), 75.0, 5.0, options=SolverOptions(N=100, dt_max=0.05))
+    assert np.array_equal(a.R, b.R) and np.array_equal(a.trace_R, b.trace_R)
+    assert np.array_equal(a.fields["p"], b.fields["p"])

@@ -32,7 +32,7 @@ from ..model.loads import Gel, LoadLike, Pressure
 from ..model.parameters import Parameters, parameter_set
 from ..radial.runner import varying_names
 from ..radial.solution import FIELD_INFO
-from ..radial.solvers.options import SolverOptions
+from ..radial.solvers.options import SolverOptions, resolve_options
 
 __all__ = ["parameter_study", "paper_study", "case_study", "PAPER_CASES",
            "PAPER_SWEEPS", "STUDY_PARAMETERS", "LOAD_PARAMETERS", "paper_base",
@@ -277,7 +277,7 @@ def parameter_study(parameters: Parameters, name: str, values: Sequence[float],
     if not values:
         raise ParameterError("'values' must hold at least one value to sweep")
     model = model or parameters.model
-    options = options or SolverOptions()
+    options = resolve_options(options, model)  # one grid for every point
     t, pts = _times(float(t_end), float(output_interval), profile_times)
     base = _point(parameters, load, R0, t_end, model, options, t.tolist(), pts, fields,
                   growth, growth_parameters)
@@ -309,6 +309,9 @@ def case_study(cases: dict[str, tuple[Parameters, LoadLike, float, str]], t_end:
     of ``value``, and a ``model(case)`` variable.
     """
     options = options or SolverOptions()
+    if options.N is None:  # one ξ grid for all cases: the finest of their schemes' defaults
+        options = options.replace(N=max(resolve_options(options, c[3]).N
+                                        for c in cases.values()))
     t, pts = _times(float(t_end), float(output_interval), profile_times)
     specs = [_point(c[0], c[1], c[2], t_end, c[3], options, t.tolist(), pts, fields,
                     *c[4:]) for c in cases.values()]

@@ -72,7 +72,8 @@ def run_config(config, out, *, progress=None) -> dict:
     summary dict (``status``, ``message``, ``R_final_um``, ``files``, ...)."""
     model = model_from_config(config)
     dt = config.options.dt if config.options.dt is not None else config.options.dt_max
-    res = model.run(config.t_end, dt=dt, output_interval=config.output_interval,
+    step = {} if dt is None else {"dt": dt}  # unset: the axisymmetric solver's own default
+    res = model.run(config.t_end, **step, output_interval=config.output_interval,
                     progress=progress if callable(progress) else None)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

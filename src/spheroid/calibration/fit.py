@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..core.version import __version__
-from ..radial.solvers.options import SolverOptions
+from ..radial.solvers.options import SolverOptions, resolve_options
 from .config import FitConfig
 from .objective import aicc, aicc_paper_printed
 from .problem import FitProblem, Target, evaluate_point
@@ -199,7 +199,7 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
                               name=problem.name, growth=problem.growth)
             chk = evaluate_point(fine, best["x"])
             st["ERR_default_solver"] = chk["ERR"]
-            dflt = SolverOptions()
+            dflt = resolve_options(SolverOptions(), problem.model)
             st["default_solver"] = f"SolverOptions() (N = {dflt.N}, dt_max = {dflt.dt_max:g})"
         ref = (config.paper or {}).get("parameters") or {}
         if stage is config.stages[0] and ref and all(nm in ref for nm in problem.names):

@@ -112,7 +112,7 @@ def run_config(config, out: str | Path, *, progress: bool = True) -> dict:
     from ..radial.solvers.cost import cost_warning
 
     out = Path(out)
-    costly = cost_warning(config.options, config.t_end)
+    costly = cost_warning(config.options, config.t_end, config.model)
     if costly:
         warnings.warn(costly, SpheroidWarning, stacklevel=2)
     sol = config.run(progress=_Progress("spheroid run", progress)).checked()

@@ -60,7 +60,7 @@ from ..model.growth import GrowthLaw
 from ..model.loads import Free, Gel, LoadLike, LoadParameter, Pressure, Protocol
 from ..model.parameters import Parameters, parameter_set
 from ..radial.runner import varying_names
-from ..radial.solvers.options import SolverOptions
+from ..radial.solvers.options import SolverOptions, resolve_options
 
 __all__ = ["RunConfig", "PointSpec", "load_config", "read_toml", "load_from_table",
            "default_config_path",
@@ -557,7 +557,7 @@ def _parse(raw: dict[str, Any], extra_sections: tuple[str, ...]) -> RunConfig:
         raise ConfigError(f"[solver] {exc}") from None
     except TypeError as exc:
         raise ConfigError(f"[solver] {exc}") from None
-    _check_cost(t_end, output_interval, options)
+    _check_cost(t_end, output_interval, resolve_options(options, model))
     growth, growth_parameters = growth_from_table(_table(raw, "growth", required=False),
                                                   model)
     extra = {k: raw[k] for k in extra_sections if k in raw}

@@ -40,7 +40,7 @@ from ..core.errors import ConfigError, ParameterError
 from ..core.status import OK_STATUSES, RunStatus
 from ..model.growth import GrowthLaw
 from ..model.parameters import Parameters
-from .solvers.options import SolverOptions
+from .solvers.options import SolverOptions, resolve_options
 
 __all__ = ["PointResult", "run_point", "POINT_STATUSES", "varying_names"]
 
@@ -126,7 +126,8 @@ def run_point(spec, keep_solution: bool = False) -> PointResult:
     except (ParameterError, TypeError, ValueError) as exc:
         return PointResult("invalid", str(exc), np.asarray([], dtype=float), np.empty(0), {},
                            0, time.perf_counter() - wall0)
-    n_xi = spec.options.N + 1 if isinstance(spec.options, SolverOptions) else 0
+    n_xi = resolve_options(spec.options, spec.model).N + 1 \
+        if isinstance(spec.options, SolverOptions) else 0
     R = np.full(times.size, np.nan)
     profiles = {f: np.full((len(spec.profile_times), n_xi), np.nan) for f in spec.fields}
     try:

@@ -12,7 +12,7 @@ from ..model.growth import GrowthLaw, growth_law
 from ..model.loads import LoadLike, as_protocol
 from ..model.parameters import Parameters
 from .solution import LazyFields, Solution
-from .solvers.options import SolverOptions
+from .solvers.options import SolverOptions, resolve_options
 from .solvers.stepping import integrate
 
 __all__ = ["simulate", "MODELS", "make_model"]
@@ -41,6 +41,7 @@ def make_model(model: str, parameters: Parameters, options: SolverOptions, *,
     if model not in MODELS:
         raise ParameterError(f"unknown model {model!r}; allowed: {', '.join(MODELS)}")
     law, theta = resolve_growth(growth, growth_parameters, model)
+    options = resolve_options(options, model)  # N and dt_max of the scheme that runs
     if model != "compressible" and options.scheme == "ros2":
         raise ParameterError("option scheme='ros2' (linearly implicit, for stiff tissue) "
                              "is for the compressible model; use 'imex2' or 'euler' for "
@@ -147,6 +148,8 @@ def simulate(parameters: Parameters, load: LoadLike, R0: float, t_end: float, *,
     if not isinstance(options, SolverOptions):
         raise ParameterError("'options' must be a spheroid.SolverOptions")
     model = model or parameters.model
+    if model in MODELS:  # (an unknown model is refused by make_model)
+        options = resolve_options(options, model)  # the Solution carries the values used
     t_out = _output_times(t_end, output_interval, t_eval)
     protocol = as_protocol(load).resolve(float(R0))
     disc = make_model(model, parameters, options, growth=growth,

@@ -24,7 +24,7 @@ from ..radial.runner import varying_names
 from ..radial.simulate import _output_times
 from ..radial.solution import FIELD_INFO
 from ..radial.solvers.grid import make_grid
-from ..radial.solvers.options import SolverOptions
+from ..radial.solvers.options import SolverOptions, resolve_options
 
 __all__ = ["SimulationTask", "SWEEPABLE", "PARAMETER_NAMES", "LOAD_NAMES", "null_task",
            "StandInTask"]
@@ -127,6 +127,8 @@ class SimulationTask:
                              growth=growth, growth_parameters=dict(growth_parameters))
         elif not isinstance(base, RunConfig):
             raise ConfigError(f"SimulationTask base must be a RunConfig, got {base!r}")
+        # the base model's N and dt_max for every point (one grid for the store)
+        base = base.replace(options=resolve_options(base.options, base.model))
         object.__setattr__(self, "base", base)
         object.__setattr__(self, "t_grid_end", t_grid_end)
         object.__setattr__(self, "profiles", tuple(profiles))

@@ -39,7 +39,7 @@ from ...core.errors import ConfigError, ParameterError
 from ...model.growth import tumour_array
 from ...model.loads import LoadLike, as_protocol
 from ...model.parameters import Parameters
-from .options import SolverOptions
+from .options import SolverOptions, resolve_options
 
 __all__ = ["BatchContext", "BatchOutputs", "BatchPoint", "RowResult", "context_for",
            "simulate_batch", "simulate_on_context", "saved_index"]
@@ -129,7 +129,7 @@ class BatchContext:
                 or (np.diff(t) < 0).any() or t[-1] <= 0:
             raise ParameterError(f"'times' must be non-decreasing finite times >= 0 [day] "
                                  f"ending after 0, got {times!r}")
-        self.model, self.options, self.times = model, options, t
+        self.model, self.options, self.times = model, resolve_options(options, model), t
         self.growth = growth
         self.law = growth_law(growth)
         self.law.require_model(model)

@@ -92,6 +92,7 @@ from ...model import constitutive as cm
 from ...model.growth import growth_law, tumour_array
 from ._compressible_coefficients import boundary_coefficients, bulk_coefficients, stress_gradients
 from .grid import d_xi, make_grid, solve_band_plus_column, upwind2
+from .options import SCHEME_DEFAULTS
 from .stepping import REFERENCE_KERNELS, LoopKernels, relative_change, step_error
 
 __all__ = ["CompressibleModel", "default_beta_tilde"]
@@ -104,7 +105,8 @@ def default_beta_tilde(options, parameters) -> float:
     """β̃ [1/day] used when ``options.beta_tilde`` is None: max(1/(dt or dt_max), ηK/2)."""
     if options.beta_tilde is not None:
         return float(options.beta_tilde)
-    dt_ref = options.dt if options.dt is not None else options.dt_max
+    dt_ref = options.dt if options.dt is not None else options.dt_max \
+        if options.dt_max is not None else SCHEME_DEFAULTS["damped"]["dt_max"]
     return max(1.0 / dt_ref, 0.5 * parameters.eta * parameters.K)
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 from ...core.errors import ParameterError
 
-__all__ = ["SolverOptions", "SCHEMES"]
+__all__ = ["SolverOptions", "SCHEMES", "SCHEME_DEFAULTS", "resolve_options", "scheme_of"]
 
 #: time-stepping schemes
 SCHEMES = {
@@ -26,16 +26,29 @@ SCHEMES = {
 class SolverOptions:
     """Discretisation and time-stepping options.
 
+    ``N``, ``dt_max`` and ``rtol`` default to ``None``: the settings of the scheme that
+    runs (:data:`SCHEME_DEFAULTS`, set by :func:`resolve_options` when the run starts; the
+    Solution's ``options`` carry the values used). A value given is used as given. The
+    incompressible model and the damped scheme keep N = 100, dt_max = 0.05 and no error
+    control; the quasi-static compressible scheme (the compressible default) runs at
+    N = 60, dt_max = 0.5, rtol = 1e-3, which keeps R(t) within 1e-3 of a converged
+    solution on the Table 1 and 2 cases, free, gel and pressure, K = 10 to 10⁴
+    (measured: at most 7.7e-4, the Table 2 pressure case; docs/compressible.md).
+
     Parameters
     ----------
-    N : int
+    N : int or None
         Number of grid intervals on ξ ∈ [0, 1] (the grid has N + 1 points); ≥ 8.
+        ``None`` (default): 100 for the incompressible model and the damped compressible
+        scheme, 60 for the quasi-static compressible scheme (:data:`SCHEME_DEFAULTS`).
     dt : float or None
         Fixed time step [day]. ``None`` (default) chooses the step automatically as
         ``min(dt_max, cfl * Δξ / max|ṽ|)`` at every step. A fixed step that violates the
         CFL bound ``cfl_max`` stops the run with status ``cfl_violated``.
-    dt_max : float
-        Largest automatic time step [day].
+    dt_max : float or None
+        Largest automatic time step [day]. ``None`` (default): 0.05 for the incompressible
+        model and the damped compressible scheme, 0.5 for the quasi-static scheme (whose
+        steps the error control sets; :data:`SCHEME_DEFAULTS`).
     cfl : float
         Target advection Courant number of the automatic step, in (0, 1].
     cfl_max : float
@@ -56,7 +69,9 @@ class SolverOptions:
         runs (their steps change R by well under 1 %).
     rtol : float or None
         Error control of the automatic step (schemes ``"imex2"`` and ``"ros2"``), in
-        (0, 0.1]. Each step is also computed by a first-order scheme from the same first
+        (0, 0.1]. ``None`` (default): none for the incompressible model and the damped
+        scheme, 1e-3 for the quasi-static scheme (there, a fixed ``dt`` gives steps without
+        error control). Each step is also computed by a first-order scheme from the same first
         stage (``"imex2"``: IMEX Euler, one more implicit nutrient solve; ``"ros2"``: its
         embedded y_n + Δt·k₁). The largest relative difference of R and of the elastic
         stretches, and the largest absolute difference of c, between the two — an
@@ -67,8 +82,8 @@ class SolverOptions:
         (Δt ∝ rtol^{1/2}, error ∝ Δt²). The steps are then small where the solution
         changes fast (the nutrient transient after t = 0 or a switch) and large
         elsewhere, within ``dt_max``, the CFL bound and 1.8× the stiffness bound (inside
-        the explicit stability interval; the error control watches the rest). ``None``
-        (default): no error control, the step is the largest the bounds allow.
+        the explicit stability interval; the error control watches the rest). Without
+        error control the step is the largest the bounds allow.
     beta_tilde : float or None
         Compressible model, damped scheme: damping rate β̃ [1/day] of the force-balance
         residual in the time-differentiated equilibrium (paper Sec. 4.2). ``None`` picks
@@ -119,9 +134,9 @@ class SolverOptions:
         The quasi-static compressible default is compiled only.
     """
 
-    N: int = 100
+    N: int | None = None
     dt: float | None = None
-    dt_max: float = 0.05
+    dt_max: float | None = None
     cfl: float = 0.5
     cfl_max: float = 1.0
     scheme: str = "imex2"
@@ -138,11 +153,12 @@ class SolverOptions:
     backend: str = "auto"
 
     def __post_init__(self) -> None:
-        if isinstance(self.N, bool) or not isinstance(self.N, int) or self.N < 8:
-            raise ParameterError(f"option 'N' (grid intervals) must be an integer >= 8, "
-                                 f"got {self.N!r}")
+        if self.N is not None and (isinstance(self.N, bool) or not isinstance(self.N, int)
+                                   or self.N < 8):
+            raise ParameterError(f"option 'N' (grid intervals) must be an integer >= 8 "
+                                 f"(or unset: the scheme's default), got {self.N!r}")
         _positive("dt", self.dt, allow_none=True)
-        _positive("dt_max", self.dt_max)
+        _positive("dt_max", self.dt_max, allow_none=True)
         _positive("cfl", self.cfl, high=1.0)
         _positive("cfl_max", self.cfl_max, high=2.0)
         _positive("vanish_fraction", self.vanish_fraction, high=1.0)
@@ -193,6 +209,48 @@ class SolverOptions:
 
     def to_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+#: what ``N``, ``dt_max`` and ``rtol`` left ``None`` mean, per scheme (:func:`scheme_of`).
+#: The incompressible model and the damped compressible scheme: the grid and step of the
+#: paper's accuracy (~1e-4), no error control. The quasi-static compressible scheme has
+#: no stability bound on the step, and a fixed step would have to be ~0.1 day for 1e-3
+#: (the nutrient transient after t = 0): its defaults are the error control and the
+#: cheapest grid measured to stay within 1e-3 of a converged solution (the Table 2
+#: pressure case, β > 0, needs N = 60; docs/compressible.md).
+#: (The axisymmetric solver takes ``dt`` or ``dt_max`` as its step when set, else its own
+#: default.)
+SCHEME_DEFAULTS = {
+    "incompressible": {"N": 100, "dt_max": 0.05, "rtol": None},
+    "damped": {"N": 100, "dt_max": 0.05, "rtol": None},
+    "quasistatic": {"N": 60, "dt_max": 0.5, "rtol": 1e-3},
+}
+
+
+def scheme_of(model: str, options: SolverOptions) -> str:
+    """The key of :data:`SCHEME_DEFAULTS` of a run of ``model`` with ``options``:
+    ``"incompressible"``, or the compressible model's ``options.mechanics``
+    (``"quasistatic"`` or ``"damped"``)."""
+    return options.mechanics if model == "compressible" else "incompressible"
+
+
+def resolve_options(options: SolverOptions | None, model: str) -> SolverOptions:
+    """``options`` (default ``SolverOptions()``) with ``N`` and ``dt_max`` set: the
+    values given, else those of the scheme that runs (:data:`SCHEME_DEFAULTS`,
+    :func:`scheme_of`); ``rtol`` unset becomes the scheme's (error control by default on
+    the quasi-static scheme) unless a fixed ``dt`` or the ``"euler"`` scheme excludes it.
+    The one place where these defaults are decided; every caller that sizes arrays or
+    steps from them resolves first. Resolving resolved options changes nothing."""
+    options = SolverOptions() if options is None else options
+    d = SCHEME_DEFAULTS[scheme_of(model, options)]
+    rtol = options.rtol
+    if rtol is None and options.dt is None and options.scheme != "euler":
+        rtol = d["rtol"]
+    if options.N is not None and options.dt_max is not None and rtol == options.rtol:
+        return options
+    return replace(options, N=d["N"] if options.N is None else options.N,
+                   dt_max=d["dt_max"] if options.dt_max is None else options.dt_max,
+                   rtol=rtol)
 
 
 def _positive(name: str, value: Any, *, high: float = math.inf, allow_none: bool = False):

@@ -111,14 +111,36 @@ _jacobian = _jit_formula(cm.elastic_jacobian)
 _rates = _jit_formula(paper_rates)
 
 
+def inverse_cube_root(J):
+    r""":math:`J^{-1/3}` for J > 0 near 1 (an elastic volume ratio) without a library power:
+    the Taylor polynomial about 1 to third order, then one to three Newton steps
+    :math:`x \leftarrow x(4 - Jx^3)/3` (relative error −2ε² per step; as many as
+    :math:`|J - 1|` needs for round-off). ``J ** (-1/3)`` for :math:`|J - 1| > 0.3` (and
+    NaN). Within a few ulp of the power (tested)."""
+    d = J - 1.0
+    a = abs(d)
+    if not a <= 0.3:
+        return J ** (-1.0 / 3.0)
+    x = 1.0 + d * (-1.0 / 3.0 + d * (2.0 / 9.0 + d * (-14.0 / 81.0)))
+    x = x * (4.0 - J * x * x * x) * (1.0 / 3.0)
+    if a > 0.01:  # Taylor error (35/243) d^4 above ~1e-9
+        x = x * (4.0 - J * x * x * x) * (1.0 / 3.0)
+    if a > 0.07:  # above ~3e-6
+        x = x * (4.0 - J * x * x * x) * (1.0 / 3.0)
+    return x
+
+
 def stresses_one_power(fe_r, fe_theta, K):
     r"""(σ_rr, σ_θθ, q, D) of :func:`spheroid.model.constitutive.sigma_rr_compressible`
-    and :func:`~spheroid.model.constitutive.sigma_tt_compressible` with their one
-    fractional power :math:`q = J_e^{-5/3}` computed once (the same expressions in the
-    same order of operations, so the same values), and :math:`D = f_{er}^2 -
+    and :func:`~spheroid.model.constitutive.sigma_tt_compressible` (the same expressions
+    in the same order of operations) with their one fractional power
+    :math:`q = J_e^{-5/3} = (J_e^{-1/3})^5` computed once, by :func:`inverse_cube_root`
+    (equal to the library power to round-off: tested), and :math:`D = f_{er}^2 -
     f_{e\theta}^2`, for :func:`stress_gradients_one_power`."""
     J = fe_r * fe_theta * fe_theta
-    q = J ** (-5.0 / 3.0)
+    x = inverse_cube_root(J)
+    x2 = x * x
+    q = x2 * x2 * x
     D = fe_r * fe_r - fe_theta * fe_theta
     KJ = K * (J - 1.0)
     return ((2.0 / 3.0) * q * D + KJ,
@@ -218,22 +240,33 @@ def _tridiag_solve(lo, di, up, rhs, x, cp, dp, m):
 
 
 @_jit
-def _cell_stretches(s, g_r, g_t, dX, Xb, e):
-    """(Δs, s̄, f_er, f_eθ) of cell e; ``s`` holds s_1..s_N (s_0 = 0)."""
+def _label_factors(y, dX, Xb, ir, it):
+    """The cells' ∂f_er/∂Δs = 1/(ΔX g_r) into ``ir`` and f_eθ/s̄ = 1/(X̄ g_θ) into ``it``
+    (fixed while the growth is: computed once per solve, not per evaluation)."""
+    N = dX.size
+    for e in range(N):
+        ir[e] = 1.0 / (dX[e] * y[e])
+        it[e] = 1.0 / (Xb[e] * y[N + e])
+
+
+@_jit
+def _cell_stretches(s, ir, it, e):
+    """(Δs, s̄, f_er, f_eθ) of cell e; ``s`` holds s_1..s_N (s_0 = 0), ``ir``, ``it``
+    the cells' :func:`_label_factors`."""
     sl = s[e - 1] if e > 0 else 0.0
     sr = s[e]
     ds = sr - sl
     sb = 0.5 * (sl + sr)
-    return ds, sb, ds / (dX[e] * g_r[e]), sb / (Xb[e] * g_t[e])
+    return ds, sb, ds * ir[e], sb * it[e]
 
 
 @_jit
-def _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, jac):
+def _balance(s, ir, it, K, load, R0, G, lo, di, up, grad, jac):
     """Discrete force balance G (nodes 1..N into G[0..N-1], units of μ) at positions s
-    and, if ``jac``, its tridiagonal Jacobian ∂G/∂s (lo, di, up) and the cells' stress
-    gradients (rows of ``grad``). Returns False if a stretch is <= 0 or a value is not
-    finite."""
-    N = g_r.size
+    (cells' :func:`_label_factors` ``ir``, ``it``) and, if ``jac``, its tridiagonal
+    Jacobian ∂G/∂s (lo, di, up) and the cells' stress gradients (rows of ``grad``).
+    Returns False if a stretch is <= 0 or a value is not finite."""
+    N = ir.size
     for k in range(N):
         G[k] = 0.0
         if jac:
@@ -242,7 +275,7 @@ def _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, jac):
             up[k] = 0.0
     ok = True
     for e in range(N):
-        ds, sb, fr, ft = _cell_stretches(s, g_r, g_t, dX, Xb, e)
+        ds, sb, fr, ft = _cell_stretches(s, ir, it, e)
         if not (fr > 0.0 and ft > 0.0):
             ok = False
         srr, stt, q, D = _stresses(fr, ft, K)
@@ -258,8 +291,8 @@ def _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, jac):
             grad[1, e] = a_rt
             grad[2, e] = a_tr
             grad[3, e] = a_tt
-            dfr = 1.0 / (dX[e] * g_r[e])
-            dft = 0.5 / (Xb[e] * g_t[e])
+            dfr = ir[e]
+            dft = 0.5 * it[e]
             # derivatives with respect to the right (R) and left (L) node
             dsrr_R = a_rr * dfr + a_rt * dft
             dsrr_L = -a_rr * dfr + a_rt * dft
@@ -297,8 +330,6 @@ def _equilibrium(y, dX, Xb, K, load, R0, wk):
     (:data:`CHORD_START`). Returns the number of iterations, or −1 (then the positions are
     NaN). Leaves the last Jacobian and the stress gradients in ``wk`` (rows 2–4, 13–16)."""
     N = dX.size
-    g_r = y[0:N]
-    g_t = y[N:2 * N]
     r = y[3 * N:4 * N]
     s = wk[0, :N]
     G = wk[1, :N]
@@ -310,6 +341,9 @@ def _equilibrium(y, dX, Xb, K, load, R0, wk):
     dp = wk[7, :N]
     st = wk[8, :N]
     grad = wk[13:17, :N]
+    ir = wk[24, :N]
+    it_ = wk[25, :N]
+    _label_factors(y, dX, Xb, ir, it_)
     inv_R0 = 1.0 / R0
     for k in range(N):
         s[k] = r[k] * inv_R0
@@ -318,7 +352,7 @@ def _equilibrium(y, dX, Xb, K, load, R0, wk):
     fresh = True  # a new Jacobian this pass (else the last one: a chord step)
     last = math.inf
     while it < NEWTON_MAX_ITER:
-        ok = _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, fresh)
+        ok = _balance(s, ir, it_, K, load, R0, G, lo, di, up, grad, fresh)
         if not ok:
             break
         for k in range(N):
@@ -366,10 +400,11 @@ def _equilibrium(y, dX, Xb, K, load, R0, wk):
 
 
 @_jit
-def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
+def _cell_rates(y, ir, it, K, tumour, theta, R0, wk):
     """Per cell: growth rates (γ, Γ_D,rr, Γ_D,θθ) into wk rows 9..11 from the state's
-    positions, growth stretches and cell-averaged nutrient; J_e into row 12."""
-    N = dX.size
+    positions, growth stretches (their :func:`_label_factors` ``ir``, ``it``) and
+    cell-averaged nutrient; J_e into row 12."""
+    N = ir.size
     g_r = y[0:N]
     g_t = y[N:2 * N]
     c = y[2 * N:3 * N]
@@ -380,7 +415,7 @@ def _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk):
     R = r[N - 1]
     S = s[N - 1]
     for e in range(N):
-        ds, sb, fr, ft = _cell_stretches(s, g_r, g_t, dX, Xb, e)
+        ds, sb, fr, ft = _cell_stretches(s, ir, it, e)
         srr, stt, _, _ = _stresses(fr, ft, K)
         J = _jacobian(fr, ft)
         p = _first_invariant(fr, ft) / 3.0 - _normal_stress_average(srr, stt)
@@ -402,7 +437,10 @@ def _rhs(y, dX, Xb, Vm, K, tumour, theta, load, R0, dy, wk, reuse):
     g_r = y[0:N]
     g_t = y[N:2 * N]
     c = y[2 * N:3 * N]
-    _cell_rates(y, dX, Xb, K, tumour, theta, R0, wk)
+    ir = wk[24, :N]
+    it = wk[25, :N]
+    _label_factors(y, dX, Xb, ir, it)
+    _cell_rates(y, ir, it, K, tumour, theta, R0, wk)
     gam = wk[9]
     for e in range(N):
         dy[e] = (gam[e] / 3.0 + wk[10, e]) * g_r[e]
@@ -423,17 +461,18 @@ def _rhs(y, dX, Xb, Vm, K, tumour, theta, load, R0, dy, wk, reuse):
     grad = wk[13:17, :N]
     ok = True
     if not reuse:
-        ok = _balance(s, g_r, g_t, dX, Xb, K, load, R0, G, lo, di, up, grad, True)
+        ok = _balance(s, ir, it, K, load, R0, G, lo, di, up, grad, True)
     for k in range(N):
         rhs[k] = 0.0
     for e in range(N):
-        ds, sb, fr, ft = _cell_stretches(s, g_r, g_t, dX, Xb, e)
+        ds, sb, fr, ft = _cell_stretches(s, ir, it, e)
         a_rr = grad[0, e]
         a_rt = grad[1, e]
         a_tr = grad[2, e]
         a_tt = grad[3, e]
-        d_fr = -fr * dy[e] / g_r[e]
-        d_ft = -ft * dy[N + e] / g_t[e]
+        # (ġ_r/g_r and ġ_θ/g_θ: the rates above)
+        d_fr = -fr * (gam[e] / 3.0 + wk[10, e])
+        d_ft = -ft * (gam[e] / 3.0 + wk[11, e])
         dA = (a_rr * d_fr + a_rt * d_ft) * sb * sb
         dB = (a_tr * d_fr + a_tt * d_ft) * ds * sb
         if e > 0:
@@ -674,8 +713,9 @@ def _k_switch(ctx, y, kind, a, b):
 _k_no_step = _jit_kernel(no_own_step)
 _KERNELS: dict = {}
 #: rows of the work array: s, G, H (lo, di, up), step, Thomas (2), trial / rhs, the
-#: cells' rates and J_e (9-12), stress gradients (13-16), the nutrient's solve (17-23)
-_NW = 24
+#: cells' rates and J_e (9-12), stress gradients (13-16), the nutrient's solve (17-23),
+#: the cells' label factors (24-25)
+_NW = 26
 #: switches whose Newton iterations are recorded per run
 _MAX_SWITCHES = 256
 
@@ -864,10 +904,10 @@ class QuasiStaticCompressibleModel:
         N = self.N
         rec = self._record(load)
         s = np.asarray(y[self.slices["r"]], dtype=float) / self.R0
-        G, lo, di, up = (np.zeros(N) for _ in range(4))
-        self._fn(_balance, load)(s, np.ascontiguousarray(y[self.slices["g_r"]]),
-                 np.ascontiguousarray(y[self.slices["g_theta"]]), self.dX, self.Xb,
-                 float(self.p.K), rec, self.R0, G, lo, di, up, np.zeros((4, N)), jac)
+        G, lo, di, up, ir, it = (np.zeros(N) for _ in range(6))
+        _label_factors(np.asarray(y, dtype=float), self.dX, self.Xb, ir, it)
+        self._fn(_balance, load)(s, ir, it, float(self.p.K), rec, self.R0, G, lo, di, up,
+                                 np.zeros((4, N)), jac)
         if not jac:
             return G
         H = np.diag(di) + np.diag(lo[1:], -1) + np.diag(up[:-1], 1)

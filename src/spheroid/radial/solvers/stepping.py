@@ -85,6 +85,7 @@ from scipy.linalg import solve_banded
 
 from ...core.status import RunStatus
 from .grid import nutrient_matrix, nutrient_operator_apply
+from .options import resolve_options
 
 __all__ = ["integrate", "IntegrationResult", "LoopKernels", "Status", "advance", "loop_for",
            "REFERENCE_KERNELS", "relative_change", "step_error"]
@@ -750,6 +751,7 @@ def integrate(model, y0: np.ndarray, protocol, t_out: np.ndarray, options,
     """
     res = IntegrationResult()
     wall0 = _time.perf_counter()
+    options = resolve_options(options, getattr(model, "name", "incompressible"))  # dt_max
     t_end = float(np.asarray(t_out)[-1])
     (checkpoints, out_set, loads, kinds, la, lb, seg_load, out_load,
      is_out) = _loop_inputs(protocol, t_out)
