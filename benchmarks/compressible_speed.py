@@ -5,6 +5,8 @@ Usage::
 
     python benchmarks/compressible_speed.py            # ~1.5 min on one core
     python benchmarks/compressible_speed.py --quick    # fewer repeats, no NumPy ROS2
+    python benchmarks/compressible_speed.py --quick --only-section3 \
+        --baseline-src /tmp/main/src --refs /tmp/refs.json  # section 3 paired with main
 
 Two cases, 30 days of free growth from R0 = 75 µm with the Table 1 compressible
 parameters; accuracy = max over the daily outputs of |R(t)/R∞(t) − 1|:
@@ -31,7 +33,7 @@ Cases 1 and 2 run the paper's damped scheme (``mechanics="damped"``).
    β = 0.1 case at its 1e-4 settings). With ``--baseline-src PATH`` (the ``src`` folder
    of another checkout, e.g. ``git archive`` of main) section 3 runs in child processes
    of both trees, alternately, and prints them side by side (min over all repeats of both
-   rounds).
+   rounds). ``--refs FILE`` keeps the reference solutions between runs.
 
 Every process uses one core (thread counts set to 1 before NumPy is imported). The
 machine load (``uptime``) is printed before and after.
@@ -127,8 +129,8 @@ QS_ROWS = [
      dict(N=100, dt_max=0.5, rtol=1e-4), "incompressible", "inc"),
     ("inc. 100 d beta=0.1 N=566 dt_max=0.0283", "inc100", "free",
      dict(N=566, dt_max=0.028284271247461905), "incompressible", "inc100"),
-    ("inc. 100 d beta=0.1 N=400 dt_max=0.5 rtol=1e-4", "inc100", "free",
-     dict(N=400, dt_max=0.5, rtol=1e-4), "incompressible", "inc100"),
+    ("inc. 100 d beta=0.1 N=200 dt_max=0.113 (1e-3)", "inc100", "free",
+     dict(N=200, dt_max=0.11313708498984762), "incompressible", "inc100"),
 ]
 _LOADS = {"free": sp.Free(), "gel": sp.Gel(0.34), "P": sp.Pressure(0.65)}
 
@@ -161,9 +163,11 @@ def _section3_walls(reps):
     return out
 
 
-def _section3_references(R_inf, R_inf4):
+def _section3_references(R_inf, R_inf4, cache=None):
     """The reference R(t) of each kind in section 3 (the converged quasi-static ones are
-    computed here)."""
+    computed here, or read from ``cache``, a JSON file this writes)."""
+    if cache is not None and cache.exists():
+        return {k: np.array(v) for k, v in json.loads(cache.read_text()).items()}
     st = json.loads((HERE / "settings.json").read_text())
     refs = {"K10": R_inf, "K1e4": R_inf4,
             "inc": np.array(st["t1-inc-free"]["R_inf"]),
@@ -174,13 +178,15 @@ def _section3_references(R_inf, R_inf4):
             a, b = (np.asarray(sp.simulate(P, L, R0, t_end, model=m, options=SolverOptions(
                 N=n, dt_max=0.5, rtol=1e-6, mechanics="quasistatic")).R) for n in (200, 400))
             refs[ref] = b + (b - a) / 3.0
+    if cache is not None:
+        cache.write_text(json.dumps({k: np.asarray(v).tolist() for k, v in refs.items()}))
     return refs
 
 
 def _section3(args, reps, R_inf, R_inf4):
     print("\n3. Quasi-static mechanics (the compressible default) and the incompressible "
           "rows of the same run")
-    refs = _section3_references(R_inf, R_inf4)
+    refs = _section3_references(R_inf, R_inf4, args.refs)
     trees = {"this": None}
     if args.baseline_src:
         trees = {"base": str(args.baseline_src), "this": None}
@@ -244,6 +250,8 @@ def main(argv=None) -> int:
                     help="src folder of another checkout: section 3 is timed in both")
     ap.add_argument("--only-section3", action="store_true",
                     help="skip the damped cases 1 and 2 (their R-infinity is still computed)")
+    ap.add_argument("--refs", type=Path,
+                    help="JSON cache of the reference solutions (written if absent)")
     ap.add_argument("--child-src", help=argparse.SUPPRESS)
     ap.add_argument("--child-reps", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -269,9 +277,12 @@ def main(argv=None) -> int:
     out["K10"] = rows
 
     print("\n2. K = 1e4, free growth, 30 days")
-    ex50 = _run(P1E4, DAMPED.replace(N=50))
-    ex100 = _run(P1E4, DAMPED.replace(N=100))
-    R_inf4 = np.asarray(ex100.R) + (np.asarray(ex100.R) - np.asarray(ex50.R)) / 3.0
+    if args.refs is not None and args.refs.exists():
+        R_inf4 = np.array(json.loads(args.refs.read_text())["K1e4"])
+    else:
+        ex50 = _run(P1E4, DAMPED.replace(N=50))
+        ex100 = _run(P1E4, DAMPED.replace(N=100))
+        R_inf4 = np.asarray(ex100.R) + (np.asarray(ex100.R) - np.asarray(ex50.R)) / 3.0
     print(f"  R_inf(30 d) = {R_inf4[-1]:.4f} um (N = 50/100 explicit, Richardson)")
     _header()
     rows = []

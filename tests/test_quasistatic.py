@@ -268,9 +268,12 @@ def test_defaults_are_resolved_per_scheme_and_explicit_values_are_kept():
     assert resolve_options(q, "compressible") is q
     mine = resolve_options(SolverOptions(N=17, dt_max=0.2, rtol=1e-2), "compressible")
     assert (mine.N, mine.dt_max, mine.rtol) == (17, 0.2, 1e-2)
-    # a fixed step or the Euler scheme has no error control
-    assert resolve_options(o.replace(dt=0.1), "compressible").rtol is None
-    assert resolve_options(o.replace(scheme="euler"), "compressible").rtol is None
+    # error control comes with the default step: not with a dt_max or a fixed step given,
+    # nor with the Euler scheme
+    assert resolve_options(o.replace(N=30), "compressible").rtol == d["rtol"]
+    for given in ({"dt_max": 0.05}, {"dt": 0.1}, {"scheme": "euler"}):
+        r = resolve_options(o.replace(**given), "compressible")
+        assert r.rtol is None and r.N == d["N"], given
     # the run's record keeps them unset (TOML round trip); the Solution carries the values
     # used
     from spheroid.io.config import RunConfig

@@ -31,7 +31,8 @@ class SolverOptions:
     Solution's ``options`` carry the values used). A value given is used as given. The
     incompressible model and the damped scheme keep N = 100, dt_max = 0.05 and no error
     control; the quasi-static compressible scheme (the compressible default) runs at
-    N = 60, dt_max = 0.5, rtol = 1e-3, which keeps R(t) within 1e-3 of a converged
+    N = 60, dt_max = 0.5, rtol = 1e-3 (rtol only with the default step: a ``dt_max``
+    given keeps its steps without error control), which keeps R(t) within 1e-3 of a converged
     solution on the Table 1 and 2 cases, free, gel and pressure, K = 10 to 10⁴
     (measured: at most 7.7e-4, the Table 2 pressure case; docs/compressible.md).
 
@@ -70,8 +71,9 @@ class SolverOptions:
     rtol : float or None
         Error control of the automatic step (schemes ``"imex2"`` and ``"ros2"``), in
         (0, 0.1]. ``None`` (default): none for the incompressible model and the damped
-        scheme, 1e-3 for the quasi-static scheme (there, a fixed ``dt`` gives steps without
-        error control). Each step is also computed by a first-order scheme from the same first
+        scheme; 1e-3 for the quasi-static scheme when ``dt_max`` and ``dt`` are unset too
+        (with a ``dt_max`` or ``dt`` given it runs without error control, as before).
+        Each step is also computed by a first-order scheme from the same first
         stage (``"imex2"``: IMEX Euler, one more implicit nutrient solve; ``"ros2"``: its
         embedded y_n + Δt·k₁). The largest relative difference of R and of the elastic
         stretches, and the largest absolute difference of c, between the two — an
@@ -237,14 +239,17 @@ def scheme_of(model: str, options: SolverOptions) -> str:
 def resolve_options(options: SolverOptions | None, model: str) -> SolverOptions:
     """``options`` (default ``SolverOptions()``) with ``N`` and ``dt_max`` set: the
     values given, else those of the scheme that runs (:data:`SCHEME_DEFAULTS`,
-    :func:`scheme_of`); ``rtol`` unset becomes the scheme's (error control by default on
-    the quasi-static scheme) unless a fixed ``dt`` or the ``"euler"`` scheme excludes it.
-    The one place where these defaults are decided; every caller that sizes arrays or
-    steps from them resolves first. Resolving resolved options changes nothing."""
+    :func:`scheme_of`). ``rtol`` comes with the default step: unset, it becomes the
+    scheme's (error control on the quasi-static scheme) only when ``dt_max`` is unset too
+    (a ``dt_max`` given means steps of that size, as before) and neither a fixed ``dt``
+    nor the ``"euler"`` scheme excludes it. The one place where these defaults are
+    decided; every caller that sizes arrays or steps from them resolves first. Resolving
+    resolved options changes nothing."""
     options = SolverOptions() if options is None else options
     d = SCHEME_DEFAULTS[scheme_of(model, options)]
     rtol = options.rtol
-    if rtol is None and options.dt is None and options.scheme != "euler":
+    if rtol is None and options.dt_max is None and options.dt is None \
+            and options.scheme != "euler":
         rtol = d["rtol"]
     if options.N is not None and options.dt_max is not None and rtol == options.rtol:
         return options
