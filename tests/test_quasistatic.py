@@ -22,7 +22,9 @@ from spheroid.radial.solvers.quasistatic import QuasiStaticCompressibleModel, me
 
 T1 = sp.parameter_set("table1-compressible")
 P = T1.parameters
-QS = SolverOptions(mechanics="quasistatic")
+#: the quasi-static scheme with steps of at most 0.05 day and no error control (as the
+#: verification below was designed; the scheme's own defaults are tested at the end)
+QS = SolverOptions(mechanics="quasistatic", dt_max=0.05)
 
 
 def _grown_state(K, N=40, R0=80.0):
@@ -192,7 +194,7 @@ def test_stiff_tissue_costs_what_soft_tissue_costs():
     steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30, dt=0.05),
                          output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
     assert steps[0] == steps[1] == 200
-    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30),
+    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=SolverOptions(N=30),
                          output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
     assert abs(steps[0] - steps[1]) <= 2 and steps[0] < 120, steps
 
