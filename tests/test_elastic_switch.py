@@ -90,7 +90,9 @@ def test_jump_converges_at_second_order_in_N():
 
 
 def _release(backend, **kw):
-    opts = SolverOptions(N=40, backend=backend, **kw)
+    # steps of at most 0.05 day without error control (other save times then change the
+    # step sequence only by round-off)
+    opts = SolverOptions(N=40, backend=backend, **{"dt_max": 0.05, **kw})
     return simulate(P, Protocol.release(Gel(0.87), 3.0), 50.0, 4.0, options=opts,
                     output_interval=1.0)
 
@@ -131,7 +133,7 @@ def test_release_outputs_csv_netcdf_and_run_point(tmp_path):
         assert np.array_equal(back["R"].values, sol.R)
     res = run_point(PointSpec(parameters=P, load=Protocol.release(Gel(0.87), 3.0), R0=50.0,
                               times=(1.0, 3.0, 4.0), model="compressible",
-                              options=SolverOptions(N=40, backend="numpy"),
+                              options=SolverOptions(N=40, backend="numpy", dt_max=0.05),
                               profile_times=(3.0,), fields=("c",)))
     assert res.ok
     i = np.flatnonzero(sol.t == 3.0)[1]
