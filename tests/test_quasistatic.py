@@ -298,3 +298,20 @@ def test_incompressible_default_is_bitwise_the_former_default():
     b = sp.simulate(inc, Gel(0.34), 75.0, 5.0, options=SolverOptions(N=100, dt_max=0.05))
     assert np.array_equal(a.R, b.R) and np.array_equal(a.trace_R, b.trace_R)
     assert np.array_equal(a.fields["p"], b.fields["p"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["t1-free-K1e4", "t2-5000Pa-K1e4"])
+def test_defaults_are_within_1e3_of_a_converged_solution(case):
+    """SolverOptions() at K = 1e4 (30 days, R0 = 75 um) against the Richardson value of
+    N = 200 and 400 at rtol = 1e-6: within 1e-3 over the daily outputs (measured 1.6e-4
+    and 7.6e-4: the Table 2 pressure case, beta > 0, sets the default grid)."""
+    par, load = {"t1-free-K1e4": (P.replace(K=1e4), Free()),
+                 "t2-5000Pa-K1e4": (sp.parameter_set("table2-compressible").parameters
+                                    .replace(K=1e4), Pressure(0.65))}[case]
+    a, b = (sp.simulate(par, load, 75.0, 30.0, options=SolverOptions(N=n, dt_max=0.5,
+                                                                     rtol=1e-6)).R
+            for n in (200, 400))
+    ref = b + (b - a) / 3.0
+    err = np.max(np.abs(sp.simulate(par, load, 75.0, 30.0).R / ref - 1.0))
+    assert err < 1e-3, err
