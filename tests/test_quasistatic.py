@@ -1,7 +1,8 @@
 """Quasi-static mechanics of the compressible model (``mechanics="quasistatic"``).
 
 Verification: the stage solve satisfies the discrete force balance to round-off and its
-Jacobian is the derivative of the residual; a uniform compression under a pressure is
+Jacobian is the derivative of the residual (its fused stress evaluation is the
+constitutive one); a uniform compression under a pressure is
 the exact discrete equilibrium (the closed form of the pre-load); the growth dynamics'
 Jacobian has a spectrum bounded independently of K; K -> infinity converges at first
 order in 1/K on a fixed grid, to the incompressible solution; R(t) converges at second
@@ -21,7 +22,9 @@ from spheroid.radial.solvers.quasistatic import QuasiStaticCompressibleModel, me
 
 T1 = sp.parameter_set("table1-compressible")
 P = T1.parameters
-QS = SolverOptions(mechanics="quasistatic")
+#: the quasi-static scheme with steps of at most 0.05 day and no error control (as the
+#: verification below was designed; the scheme's own defaults are tested at the end)
+QS = SolverOptions(mechanics="quasistatic", dt_max=0.05)
 
 
 def _grown_state(K, N=40, R0=80.0):
@@ -58,6 +61,42 @@ def test_stage_solve_satisfies_the_discrete_force_balance_to_round_off(K, load):
         ym[s.start + j] -= d
         Hfd[:, j] = (m.residual(yp, load) - m.residual(ym, load)) / (2 * d / m.R0)
     assert np.max(np.abs(H - Hfd)) < 1e-6 * np.max(np.abs(H))
+
+
+def test_one_power_stresses_are_the_constitutive_stresses_and_their_gradients():
+    """The stage solve's fused evaluation (one cube root per cell, by Newton steps near
+    J = 1) gives the constitutive stresses and the generated (SymPy) gradients to
+    round-off."""
+    from spheroid.model import constitutive as cm
+    from spheroid.radial.solvers import _compressible_coefficients as cc
+    from spheroid.radial.solvers.quasistatic import (
+        inverse_cube_root,
+        stress_gradients_one_power,
+        stresses_one_power,
+    )
+
+    J = np.concatenate([1.0 + np.geomspace(1e-12, 0.6, 400), 1.0 - np.geomspace(1e-12, 0.6, 400),
+                        [1e-3, 1.0, 7.0]])
+    got = np.array([inverse_cube_root(j) for j in J])
+    assert np.max(np.abs(got / J ** (-1 / 3) - 1.0)) < 4 * np.finfo(float).eps
+    rng = np.random.default_rng(3)
+    fr, ft = rng.uniform(0.3, 2.5, (2, 2000))
+    fr = np.concatenate([fr, 1.0 + rng.uniform(-1e-3, 1e-3, 500)])  # J near 1 (large K)
+    ft = np.concatenate([ft, 1.0 + rng.uniform(-1e-3, 1e-3, 500)])
+    for K in (0.5, 10.0, 1e4):
+        srr, stt, q, D = (np.array(v) for v in zip(*[stresses_one_power(a, b, K)
+                                                     for a, b in zip(fr, ft, strict=True)],
+                                                   strict=True))
+        ref_rr = cm.sigma_rr_compressible(fr, ft, K)
+        ref_tt = cm.sigma_tt_compressible(fr, ft, K)
+        scale = np.abs(ref_rr) + np.abs(ref_tt) + np.abs(D) * fr ** (-5 / 3) * ft ** (-10 / 3)
+        assert np.max(np.abs(srr - ref_rr) / scale) < 1e-14
+        assert np.max(np.abs(stt - ref_tt) / scale) < 1e-14
+        got = stress_gradients_one_power(fr, ft, K, q, D)
+        ref = cc.stress_gradients(fr, ft, K)
+        scale = np.max(np.abs(ref), axis=0)
+        for g, r in zip(got, ref, strict=True):
+            assert np.max(np.abs(g - r) / scale) < 1e-13
 
 
 def test_uniform_compression_is_the_exact_preload():
@@ -150,10 +189,14 @@ def test_release_jump_is_saved_on_both_sides_and_dissipates():
 
 
 def test_stiff_tissue_costs_what_soft_tissue_costs():
-    """No stiffness bound: K = 1e4 takes the same automatic steps as K = 10."""
-    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30),
+    """No stiffness bound: a fixed step of 0.05 day runs at K = 1e4 as at K = 10, and the
+    error control (the default) takes about the same steps for both."""
+    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=QS.replace(N=30, dt=0.05),
                          output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
     assert steps[0] == steps[1] == 200
+    steps = [sp.simulate(P.replace(K=K), Free(), 75.0, 10.0, options=SolverOptions(N=30),
+                         output_interval=None).stats["n_steps"] for K in (10.0, 1e4)]
+    assert abs(steps[0] - steps[1]) <= 2 and steps[0] < 120, steps
 
 
 def test_options_of_the_damped_scheme_are_refused():
@@ -208,3 +251,67 @@ def test_long_time_equilibria_agree_with_the_shooting(load, T):
     R1 = equilibrium_radius(P, load, 100.0, N=1000).R_eq
     R2 = equilibrium_radius(P, load, 100.0, N=2000).R_eq
     assert abs(R_sim / (R2 + (R2 - R1) / 3.0) - 1.0) < 1e-6
+
+
+def test_defaults_are_resolved_per_scheme_and_explicit_values_are_kept():
+    """N, dt_max and rtol left unset are those of the scheme that runs: unchanged for the
+    incompressible model and the damped scheme, the quasi-static scheme's own otherwise;
+    given values are used as given; resolving twice changes nothing."""
+    from spheroid.radial.solvers.options import SCHEME_DEFAULTS, resolve_options
+
+    o = SolverOptions()
+    assert (o.N, o.dt_max, o.rtol) == (None, None, None)
+    for model, opts in (("incompressible", o), ("compressible", o.replace(mechanics="damped"))):
+        r = resolve_options(opts, model)
+        assert (r.N, r.dt_max, r.rtol) == (100, 0.05, None)
+    q = resolve_options(o, "compressible")
+    d = SCHEME_DEFAULTS["quasistatic"]
+    assert (q.N, q.dt_max, q.rtol) == (d["N"], d["dt_max"], d["rtol"])
+    assert resolve_options(q, "compressible") is q
+    mine = resolve_options(SolverOptions(N=17, dt_max=0.2, rtol=1e-2), "compressible")
+    assert (mine.N, mine.dt_max, mine.rtol) == (17, 0.2, 1e-2)
+    # error control comes with the default step: not with a dt_max or a fixed step given,
+    # nor with the Euler scheme
+    assert resolve_options(o.replace(N=30), "compressible").rtol == d["rtol"]
+    for given in ({"dt_max": 0.05}, {"dt": 0.1}, {"scheme": "euler"}):
+        r = resolve_options(o.replace(**given), "compressible")
+        assert r.rtol is None and r.N == d["N"], given
+    # the run's record keeps them unset (TOML round trip); the Solution carries the values
+    # used
+    from spheroid.io.config import RunConfig
+
+    cfg = RunConfig(model="compressible", parameters=P, R0=75.0, load=Free(), t_end=1.0,
+                    output_interval=1.0, options=SolverOptions(diagnostics=True))
+    back = RunConfig.from_toml(cfg.to_dict())
+    assert back.options == cfg.options and back.options.N is None
+    sol = sp.simulate(P, Free(), 75.0, 1.0)
+    assert (sol.options.N, sol.options.rtol) == (d["N"], d["rtol"])
+    assert sol.xi.size == d["N"] + 1
+    with pytest.raises(sp.ParameterError, match="'N'"):
+        SolverOptions(N=4)
+
+
+def test_incompressible_default_is_bitwise_the_former_default():
+    """SolverOptions() on the incompressible model is exactly N = 100, dt_max = 0.05."""
+    inc = sp.parameter_set("table1-incompressible").parameters
+    a = sp.simulate(inc, Gel(0.34), 75.0, 5.0)
+    b = sp.simulate(inc, Gel(0.34), 75.0, 5.0, options=SolverOptions(N=100, dt_max=0.05))
+    assert np.array_equal(a.R, b.R) and np.array_equal(a.trace_R, b.trace_R)
+    assert np.array_equal(a.fields["p"], b.fields["p"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["t1-free-K1e4", "t2-5000Pa-K1e4"])
+def test_defaults_are_within_1e3_of_a_converged_solution(case):
+    """SolverOptions() at K = 1e4 (30 days, R0 = 75 um) against the Richardson value of
+    N = 200 and 400 at rtol = 1e-6: within 1e-3 over the daily outputs (measured 1.6e-4
+    and 7.6e-4: the Table 2 pressure case, beta > 0, sets the default grid)."""
+    par, load = {"t1-free-K1e4": (P.replace(K=1e4), Free()),
+                 "t2-5000Pa-K1e4": (sp.parameter_set("table2-compressible").parameters
+                                    .replace(K=1e4), Pressure(0.65))}[case]
+    a, b = (sp.simulate(par, load, 75.0, 30.0, options=SolverOptions(N=n, dt_max=0.5,
+                                                                     rtol=1e-6)).R
+            for n in (200, 400))
+    ref = b + (b - a) / 3.0
+    err = np.max(np.abs(sp.simulate(par, load, 75.0, 30.0).R / ref - 1.0))
+    assert err < 1e-3, err
