@@ -245,7 +245,7 @@ def test_a_profile_that_improves_on_the_fit_is_walked_again_from_the_better_poin
     bounds = {"a": (10.0, 3000.0, "log"), "b": (0.01, 100.0, "log")}
     prob, fn = _toy_problem(_saturating, {"a": 300.0, "b": 1.0}, bounds, t, 0.02, seed=3)
     res = profile_likelihood(prob, points=9, refine=2, point_function=fn,
-                             best=[3000.0, 50.0], max_nfev=4)
+                             best=[3000.0, 50.0], max_nfev=4, best_max_nfev=4)
     assert res.improved
     delta = chi2_threshold(0.95)
     for nm in ("a", "b"):
@@ -303,3 +303,125 @@ def test_a_wide_finite_interval_is_labelled_weakly_determined_with_its_decades()
     d = {"level": 0.95, "parameters": {"c_H_07": wide.to_dict()}}
     text = table_from_dict(d)
     assert "1.73" in text and "identifiable, weakly determined" in text
+
+
+def _profiled_toy(n_R=400, n_f=0, seed=3, sd=0.02):
+    """The saturating model fitted with ``objective = "profiled"`` (one σ per observable,
+    maximised) on ``n_R`` radii and, if ``n_f`` > 0, ``n_f`` values of a second
+    observable (a fraction b/(1 + b)·(1 − e^(−t)) with absolute noise 0.05): an algebraic
+    record as evaluate_point's, with ``m2ll`` and ``objective`` of the profiled
+    statistic."""
+    from spheroid.calibration.objective import profiled_gaussian, residuals
+    from spheroid.io.data.structure import Observations
+
+    rng = np.random.default_rng(seed)
+    truth = {"a": 300.0, "b": 1.0}
+    t = np.linspace(0.05, 3.0, n_R)
+
+    def frac(t, a, b):
+        return b / (1.0 + b) * (1.0 - np.exp(-t))
+
+    curves = [Curve("toy", "toy", t, _saturating(t, **truth) * (1 + sd * rng.standard_normal(
+        t.size)))]
+    models = [_saturating]
+    targets = [Target(curves[0], LoadSpec("free", {}))]
+    if n_f:
+        tf = np.linspace(0.5, 3.0, n_f)
+        y = np.clip(frac(tf, **truth) + 0.05 * rng.standard_normal(tf.size), 0.0, 1.0)
+        obs = Observations("toy/necrotic_fraction", "toy", "necrotic_fraction", tf, y)
+        targets.append(Target(obs, LoadSpec("free", {}), 100.0,
+                              observable="necrotic_fraction"))
+        models.append(frac)
+    free = [FreeParameter("a", 10.0, 3000.0, scale="log"),
+            FreeParameter("b", 0.01, 100.0, scale="log")]
+    prob = FitProblem("incompressible", targets, free, FIXED, objective="profiled",
+                      name="toy-profiled")
+
+    def point(problem, x):
+        vals = problem.values(x)
+        R = [np.asarray(f(np.asarray(tg.curve.t), vals["a"], vals["b"]), dtype=float)
+             for f, tg in zip(models, problem.targets, strict=True)]
+        rec = {"x": [float(v) for v in x], "key": point_key(x), "status": "success",
+               "message": "", "wall_s": 0.0, "R": [r.tolist() for r in R],
+               "R_dense": [r.tolist() for r in R]}
+        Rm, Rd = np.concatenate(R), problem.data_values
+        r = residuals(Rm, Rd, problem.point_relative)
+        m2ll = profiled_gaussian(r, problem.point_groups)
+        rec.update(ERR=float(np.sum(np.abs(r))), RSS=sum_of_squares(Rm, Rd),
+                   RSS_rel=float(np.sum(r ** 2)), m2ll=m2ll, objective=0.5 * m2ll)
+        return rec
+
+    return prob, point
+
+
+def test_least_squares_descends_on_the_profiled_objective():
+    """With one σ per observable maximised, least squares on residuals re-scaled by their
+    RMS at every point saw a constant cost (n for one observable) and never left its
+    start; with weights held per run and re-weighted between runs it reaches the
+    statistic's minimum: for one observable that of plain relative least squares, for
+    two the minimum of Σ n_g log RSS_g (checked against Nelder–Mead on it)."""
+    from dataclasses import replace
+
+    from scipy.optimize import minimize
+
+    from spheroid.calibration.search import Evaluator, multistart_search
+
+    prob, fn = _profiled_toy()
+    got = {}
+    for obj in ("relative", "profiled"):
+        with Evaluator(replace(prob, objective=obj), None, workers=1, progress=False,
+                       point_function=fn) as ev:
+            multistart_search(ev, starts=0, max_nfev=50, polish=False, init=[[1000.0, 5.0]])
+            got[obj] = min(ev.records(), key=lambda r: r["RSS_rel"])
+    assert got["profiled"]["x"] == pytest.approx(got["relative"]["x"], rel=1e-6)
+    assert got["profiled"]["x"][1] == pytest.approx(1.0, rel=0.1)
+
+    prob2, fn2 = _profiled_toy(n_R=200, n_f=150)
+    with Evaluator(prob2, None, workers=1, progress=False, point_function=fn2) as ev:
+        multistart_search(ev, starts=0, max_nfev=50, polish=False, init=[[1000.0, 5.0]])
+        best = min(ev.records(), key=lambda r: r["m2ll"])
+
+    def m2ll(u):
+        return fn2(prob2, [10.0 ** u[0], 10.0 ** u[1]])["m2ll"]
+
+    ref = minimize(m2ll, np.log10(best["x"]), method="Nelder-Mead",
+                   options={"xatol": 1e-9, "fatol": 1e-10, "maxfev": 4000})
+    assert best["m2ll"] - ref.fun < 1e-3
+    assert np.log10(best["x"]) == pytest.approx(ref.x, abs=1e-3)
+
+
+def test_the_profile_at_its_own_best_value_is_the_minimum_on_many_points():
+    """On 3000 radii (Δ = 3.84 is 1e-4 of −2 log L's scale), from a poor 'best fit', with
+    the default budgets the re-fit of the best point converges, so every profile at its
+    own best value lies within 0.05·Δ of the minimum over all profiles (a 983b profile
+    with the old fixed budget of 20 and no converged re-fit lay 4–8 above it)."""
+    prob, fn = _profiled_toy(n_R=3000)
+    res = profile_likelihood(prob, points=7, refine=1, point_function=fn,
+                             best=[3000.0, 50.0])
+    delta = chi2_threshold(0.95)
+    for nm in ("a", "b"):
+        pr = res[nm]
+        assert 0.0 <= pr.gap_at_best < 0.05 * delta, (nm, pr.gap_at_best)
+        assert pr.classification == IDENTIFIABLE and pr.lo < pr.best < pr.hi
+    assert res.to_dict()["parameters"]["a"]["gap_at_best"] == pytest.approx(
+        res["a"].gap_at_best)
+    assert res.settings["max_nfev"] == 20 and res.settings["best_max_nfev"] == 200
+    assert "gap at best" in res.table()
+
+
+def test_profile_table_of_a_fit_configuration(tmp_path):
+    """``[profile]`` in a fit configuration: read and checked at load time."""
+    from spheroid.calibration.config import load_fit_config, paper_fit_path
+
+    text = paper_fit_path("browning983b-radius-paper").read_text()
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(text + "\n[profile]\nmax_nfev = 80\npoints = 7\n"
+                        "parameters = [\"L\"]\n")
+    assert load_fit_config(cfg_path).profile == {"max_nfev": 80, "points": 7,
+                                                 "parameters": ["L"]}
+    for bad, match in (("max_nfev = 0", "max_nfev = 0 is not allowed"),
+                       ("points = 1.5", "points = 1.5 is not allowed"),
+                       ("nfev = 3", "unknown key 'nfev'; allowed: points, max_nfev")):
+        cfg_path.write_text(text + f"\n[profile]\n{bad}\n")
+        with pytest.raises(ConfigError, match=match):
+            load_fit_config(cfg_path)

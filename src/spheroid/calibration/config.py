@@ -74,6 +74,7 @@ from ..io.data import load_csv, load_dataset
 from ..model.parameters import parameter_set
 from ..radial.solvers.options import SolverOptions
 from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
+from .profile import profile_settings
 
 __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
@@ -81,7 +82,7 @@ __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
 _TOP = ("name", "description", "model", "objective", "parameter_set", "load_times",
         "release_origin",
         "solver", "fixed", "stage", "near_optimal", "paper", "growth", "inference",
-        "scheduler", "sensitivity", "design")
+        "scheduler", "sensitivity", "design", "profile")
 _STAGE = ("name", "parameters", "search", "curves", "description")
 _CURVE = ("dataset", "condition", "file", "kind", "error_order", "R0", "start_index", "load",
           "name", "observable", "observation", "format", "t_start", "min_day", "t_min",
@@ -164,6 +165,10 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "scheduler": Key("table", "where the simulations run with `--scheduler` (a "
                          "SLURM / PBS / local Dask cluster); read by the command line, see "
                          "the `[scheduler]` table below"),
+        "profile": Key("table", "settings of the profile likelihoods of `spheroid fit "
+                       "--profile` and `spheroid infer --profile` (points, max_nfev, "
+                       "best_max_nfev, refine, starts, level, stop_factor, parameters; "
+                       "spheroid.calibration.profile.PROFILE_KEYS)"),
         "sensitivity": Key("table", "settings of `spheroid sensitivity` (method, samples, "
                            "box); ignored by the other commands"),
         "design": Key("table", "settings of `spheroid design` (current knowledge, "
@@ -306,6 +311,8 @@ class FitConfig:
     inference: dict[str, Any] = field(default_factory=dict)
     #: structure data read: per source the values used and the rows dropped, with reasons
     data_report: tuple[dict[str, Any], ...] = ()
+    #: the ``[profile]`` table, checked by ``spheroid.calibration.profile.profile_settings``
+    profile: dict[str, Any] = field(default_factory=dict)
     #: the ``[sensitivity]`` table (``spheroid.calibration.sensitivity``)
     sensitivity: dict[str, Any] = field(default_factory=dict)
     #: the ``[design]`` table (``spheroid.calibration``)
@@ -725,7 +732,8 @@ def _parse(raw: dict, base: Path | None, override: dict, where: str,
                      data_report=tuple({"source": ds.name, "values_kept": ds.n,
                                         "rows_dropped": ds.dropped_report()}
                                        for ds in loaded.values()),
-                     sensitivity=raw.get("sensitivity", {}), design=raw.get("design", {}))
+                     sensitivity=raw.get("sensitivity", {}), design=raw.get("design", {}),
+                     profile=profile_settings(raw.get("profile", {})))
 
 
 def _growth_law_name(table: dict, model: str) -> str:

@@ -151,7 +151,8 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
     ``out/evaluations.jsonl`` (resume after an interruption).
 
     ``profile`` (a dict of options of
-    :func:`spheroid.calibration.profile.profile_likelihood`, ``{}`` for the defaults) adds
+    :func:`spheroid.calibration.profile.profile_likelihood` over the configuration's
+    ``[profile]`` table, ``{}`` for those alone) adds
     the profile likelihood of every free parameter of the main stage from its best fit:
     ``identifiability`` in summary.json, ``profile_<stage>.png``, ``profile_<stage>.json``.
     """
@@ -216,8 +217,8 @@ def run_fit(config: FitConfig, out: str | Path, *, workers: int | None = None,
             st["search_spread_note"] = SEARCH_SPREAD_NOTE.format(
                 pc=100 * config.near_optimal, n=len(near))
         if profile is not None and stage is config.stages[0]:
-            prof = _profile(out, problem, best, profile, workers, executor, progress,
-                            figures, _safe(stage.name))
+            prof = _profile(out, problem, best, {**config.profile, **profile}, workers,
+                            executor, progress, figures, _safe(stage.name))
             st["identifiability"] = prof.to_dict()
         _write_evaluations(out / f"evaluations_{_safe(stage.name)}.csv", problem, records)
         for t in problem.targets:

@@ -178,17 +178,18 @@ def _make_executor(workers: int | None, scheduler: str | None):
 
 
 def _profile_hook(problem, out: Path, best_x, *, noise: str, workers: int,
-                  progress: bool, executor=None) -> dict[str, Any]:
+                  progress: bool, executor=None,
+                  options: dict[str, Any] | None = None) -> dict[str, Any]:
     """Profile likelihoods of every free parameter; their entries per parameter
     (on ``executor`` if given — the caller's, e.g. a cluster — else ``workers``
-    local processes)."""
+    local processes; ``options``: the configuration's ``[profile]`` table)."""
     from .profile import profile_likelihood
 
     prof = profile_likelihood(problem, best=best_x,
                               noise=noise if noise in ("gaussian", "laplace") else "gaussian",
                               workers=workers, executor=executor,
                               cache_path=out / "profile_evaluations.jsonl",
-                              progress=progress)
+                              progress=progress, **(options or {}))
     d = prof.to_dict()
     (out / "profile.json").write_text(json.dumps(finite(d), indent=2, default=json_default,
                                                  allow_nan=False) + "\n")
@@ -503,7 +504,8 @@ def run_inference(config: FitConfig, out: str | Path, *, workers: int | None = N
         if profile is True:  # on the caller's executor (a cluster) if one was given
             identifiability = _profile_hook(problem, out, best_x, noise=noise.kind,
                                             workers=n_workers, progress=progress,
-                                            executor=executor if own is None else None)
+                                            executor=executor if own is None else None,
+                                            options=config.profile)
         else:
             identifiability = profile(problem, out, best_x, noise=noise.kind,
                                       workers=n_workers, progress=progress)

@@ -83,7 +83,7 @@ from .problem import FitProblem
 
 __all__ = ["profile_likelihood", "ProfileResult", "ParameterProfile", "statistic",
            "chi2_threshold", "table_from_dict", "CLASSIFICATIONS", "NOISE_MODELS",
-           "DETERMINATIONS"]
+           "DETERMINATIONS", "PROFILE_KEYS", "profile_settings", "default_max_nfev"]
 
 IDENTIFIABLE = "identifiable"
 PRACTICAL = "practically_non_identifiable"
@@ -96,6 +96,60 @@ DETERMINATIONS = (("well determined", 0.3, 0.1), ("moderately determined", 1.0, 
                   ("weakly determined", math.inf, math.inf))
 #: noise models of the statistic (see the module docstring)
 NOISE_MODELS = ("gaussian", "laplace")
+
+#: keys of a fit configuration's ``[profile]`` table (options of
+#: :func:`profile_likelihood` read by ``spheroid fit --profile`` and
+#: ``spheroid infer --profile``): name -> (type, meaning)
+PROFILE_KEYS = {
+    "points": (int, "grid values per parameter (>= 2; default 11)"),
+    "max_nfev": (int, "least-squares iterations per start of each reduced fit (default "
+                      "max(20, 10 m), m free parameters)"),
+    "best_max_nfev": (int, "iterations of the re-fit of the best point before the walk "
+                           "(default 100 m: run to the optimiser's own tolerance)"),
+    "refine": (int, "bisections where a profile crosses the threshold (default 2)"),
+    "starts": (int, "random starts of each reduced fit besides the warm start (default 0)"),
+    "level": (float, "confidence level of the intervals (default 0.95)"),
+    "stop_factor": (float, "a side stops beyond min + stop_factor x threshold (default 2)"),
+    "parameters": (list, "profile only these free parameters (default: all)"),
+}
+
+
+def default_max_nfev(m: int) -> int:
+    """Iterations per start of a reduced fit with ``m`` free parameters.
+
+    What a profile needs is a reduced fit *converged* along the ridges of the problem
+    (an unconverged one makes the profile too high and the interval too narrow), not a
+    precision that grows with the number n of data points: the least-squares stopping
+    rule (relative cost change 1e-8) already puts −2 log L within n·1e-8 of its local
+    minimum. The iterations a ridge takes grow with its dimension: 10 per parameter,
+    at least 20 (the old fixed default, which on a 983b fit left the re-fit at a
+    parameter's own best value 4–8 above the minimum)."""
+    return max(20, 10 * int(m))
+
+
+def profile_settings(table: dict[str, Any] | None, where: str = "[profile]"
+                     ) -> dict[str, Any]:
+    """The ``[profile]`` table of a fit configuration, checked: keyword arguments of
+    :func:`profile_likelihood` (unknown keys and wrong types are refused, naming the
+    key, the value and what is allowed)."""
+    out: dict[str, Any] = {}
+    for key, value in dict(table or {}).items():
+        if key not in PROFILE_KEYS:
+            raise ConfigError(f"{where}: unknown key {key!r}; allowed: "
+                              f"{', '.join(PROFILE_KEYS)}")
+        kind, meaning = PROFILE_KEYS[key]
+        if kind is int:
+            ok = isinstance(value, int) and not isinstance(value, bool) and value >= (
+                2 if key == "points" else 1 if key.endswith("nfev") else 0)
+        elif kind is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and math.isfinite(value) and value > 0
+        else:
+            ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+        if not ok:
+            raise ConfigError(f"{where}: {key} = {value!r} is not allowed; {key}: {meaning}")
+        out[key] = value
+    return out
 
 
 def chi2_threshold(level: float = 0.95, df: int = 1) -> float:
@@ -188,6 +242,10 @@ class ParameterProfile:
         ``{"lo": [...], "hi": [...]}``: other parameters that sit on one of their bounds
         where the profile crosses the threshold (and are not on it at the best fit) —
         that end is set (at least partly) by those bounds, not by the data alone.
+    gap_at_best : float
+        PL at the parameter's own best value minus the minimum over all profiles: the
+        precision of the reduced fits (≪ Δ when they converge; a gap near or above Δ
+        makes the interval meaningless).
     """
 
     name: str
@@ -208,6 +266,7 @@ class ParameterProfile:
     rise: float
     evaluations: int = 0
     limited_by: dict[str, list[str]] = field(default_factory=lambda: {"lo": [], "hi": []})
+    gap_at_best: float = math.nan
 
     @property
     def interval(self) -> tuple[float, float]:
@@ -268,6 +327,7 @@ class ParameterProfile:
             "profile": [_finite(v) for v in self.profile],
             "evaluations": self.evaluations,
             "limited_by": self.limited_by,
+            "gap_at_best": _finite(self.gap_at_best),
         }
 
 
@@ -334,10 +394,11 @@ class ProfileResult:
 def table_from_dict(d: dict[str, Any], fmt: str = "text") -> str:
     """The identifiability table of a :meth:`ProfileResult.to_dict` (e.g. read back from
     summary.json): parameter, best, interval (an open end marked ≤/≥ the bound), its width
-    in decades, class with determination (``label``),
-    and the other parameters on a bound where an end was found (``limited_by``)."""
+    in decades, class with determination (``label``), the other parameters on a bound
+    where an end was found (``limited_by``) and the profile's gap above the minimum at its
+    own best value (``gap_at_best``: the reduced fits' precision, to compare with Δ)."""
     head = ["parameter", "best", f"{100 * d['level']:g} % interval", "decades",
-            "classification", "end set by bound of"]
+            "classification", "end set by bound of", "gap at best"]
     rows = []
     for name, p in d["parameters"].items():
         lo = ("≤ " if p["lo_open"] else "") + f"{p['interval'][0]:.4g}"
@@ -348,7 +409,8 @@ def table_from_dict(d: dict[str, Any], fmt: str = "text") -> str:
         rows.append([name, f"{p['best']:.4g}", f"[{lo}, {hi}]",
                      "" if w is None else f"{w:.2f}",
                      p.get("label", p["classification"].replace("_", " ")),
-                     ", ".join(lim)])
+                     ", ".join(lim),
+                     "" if p.get("gap_at_best") is None else f"{p['gap_at_best']:.3g}"])
     if fmt == "markdown":
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -430,7 +492,8 @@ class _Fitter:
         return self._store.setdefault(fingerprint, {})
 
     def __call__(self, problem: FitProblem, init: Sequence[Sequence[float]],
-                 starts: int | None = None) -> tuple[float, list[float]]:
+                 starts: int | None = None, max_nfev: int | None = None
+                 ) -> tuple[float, list[float]]:
         from .search import Evaluator, multistart_search
 
         # one parse of the cache file for all reduced problems (not one per grid point)
@@ -442,7 +505,9 @@ class _Fitter:
             else:
                 try:
                     multistart_search(ev, starts=self.starts if starts is None else starts,
-                                      seed=self.seed, max_nfev=self.max_nfev,
+                                      seed=self.seed,
+                                      max_nfev=self.max_nfev if max_nfev is None
+                                      else max_nfev,
                                       polish=self.noise == "laplace", init=list(init))
                 except (RuntimeError, SpheroidError):
                     pass  # every point failed: the profile is +inf here
@@ -465,7 +530,8 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
                        parameters: Sequence[str] | None = None,
                        best: Sequence[float] | dict[str, float] | None = None,
                        level: float = 0.95, noise: str = "gaussian", starts: int = 0,
-                       fit_starts: int = 3, max_nfev: int = 20, refine: int = 2,
+                       fit_starts: int = 3, max_nfev: int | None = None,
+                       best_max_nfev: int | None = None, refine: int = 2,
                        stop_factor: float = 2.0, flat_tolerance: float | None = None,
                        seed: int = 0, workers: int | None = 1, executor=None,
                        scheduler: str | None = None, cache_path=None,
@@ -495,8 +561,14 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
         The statistic (module docstring).
     starts : int
         Random starts of each reduced fit in addition to the warm start.
-    max_nfev : int
-        Residual evaluations per start of each reduced fit.
+    max_nfev : int, optional
+        Least-squares iterations per start of each reduced fit (default
+        :func:`default_max_nfev` of the number of free parameters).
+    best_max_nfev : int, optional
+        Iterations of the re-fit of ``best`` (or of the fit found here) before the
+        walk (default 100 per free parameter: to the optimiser's own tolerance). Every
+        profile passes through this point, so its imprecision is the profiles' error at
+        their own best values.
     refine : int
         Bisections of the grid interval where the profile crosses the threshold.
     stop_factor : float
@@ -544,19 +616,24 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
 
         own = executor = Mapper("dask" if scheduler else "process", workers=workers,
                                 scheduler=scheduler)
+    if max_nfev is None:
+        max_nfev = default_max_nfev(max(problem.m - 1, 1))
+    if best_max_nfev is None:
+        best_max_nfev = 100 * max(problem.m, 1)
     fitter = _Fitter(noise=noise, starts=starts, max_nfev=max_nfev, seed=seed,
                      cache_path=cache_path, executor=executor,
                      point_function=point_function, progress=progress)
     try:
         if best is None:
             s_best, x_best = fitter(problem, init, starts=fit_starts)
+            s_best, x_best = fitter(problem, [x_best], starts=0, max_nfev=best_max_nfev)
         else:
             x_best = ([float(best[nm]) for nm in names] if isinstance(best, dict)
                       else [float(v) for v in best])
             if len(x_best) != len(names):
                 raise ConfigError(f"best point has {len(x_best)} values, the problem has "
                                   f"{len(names)} free parameters ({', '.join(names)})")
-            s_best, x_best = fitter(problem, [x_best], starts=0)
+            s_best, x_best = fitter(problem, [x_best], starts=0, max_nfev=best_max_nfev)
         if not math.isfinite(s_best):
             raise ConfigError(f"[{problem.name}] no finite likelihood at the best fit "
                               f"{dict(zip(names, x_best, strict=True))}; fit first")
@@ -597,8 +674,8 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
     out = {nm: _classify(problem.free[names.index(nm)], x_best[names.index(nm)], *raw[nm],
                          s_min, delta, flat_tol, by_name, set(pinned)) for nm in todo}
     settings = dict(points=points, starts=starts, fit_starts=fit_starts, max_nfev=max_nfev,
-                    refine=refine, stop_factor=stop_factor, flat_tolerance=flat_tol,
-                    seed=seed)
+                    best_max_nfev=best_max_nfev, refine=refine, stop_factor=stop_factor,
+                    flat_tolerance=flat_tol, seed=seed)
     return ProfileResult(problem=problem.name, names=names, noise=noise, level=level,
                          delta=delta, n=problem.n, best_x=list(x_best),
                          best_statistic=s_min, parameters=out,
@@ -728,4 +805,14 @@ def _classify(p, best, g, v, oth, evaluations, s_min, delta, flat_tol,
                             threshold=thr, lo=float(lo), hi=float(hi), lo_open=lo_open,
                             hi_open=hi_open, classification=cls, rise=rise,
                             evaluations=evaluations,
-                            limited_by={"lo": lim_lo, "hi": lim_hi})
+                            limited_by={"lo": lim_lo, "hi": lim_hi},
+                            gap_at_best=_gap_at(g, v, best, s_min))
+
+
+def _gap_at(g: np.ndarray, v: np.ndarray, best: float, s_min: float) -> float:
+    """PL at the grid value nearest ``best`` (where the walk started) minus ``s_min``."""
+    ok = np.isfinite(v)
+    if not ok.any():
+        return math.nan
+    i = int(np.argmin(np.where(ok, np.abs(g - best), np.inf)))
+    return float(v[i] - s_min)

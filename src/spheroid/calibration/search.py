@@ -394,11 +394,12 @@ def de_search(ev: Evaluator, *, maxiter: int = 30, popsize: int = 8, seed: int =
     return _finish(ev, "de", t0, de_message=str(res.message), de_evaluations=nfev_de)
 
 
-def _residuals(problem: FitProblem, rec: dict[str, Any]) -> np.ndarray:
+def _residuals(problem: FitProblem, rec: dict[str, Any],
+               weights: np.ndarray | None = None) -> np.ndarray:
     """Residual vector of a record: (R − Rᵢ)/Rᵢ (relative; absolute for observables
     that declare it, e.g. fractions) or R − Rᵢ [µm] (least squares); failures large.
-    With ``"profiled"`` each observable's residuals are divided by their RMS at this
-    point, so that the sum of squares weighs the observables as the profiled σ do."""
+    With ``"profiled"`` the residuals are multiplied by ``weights`` (per point, held
+    fixed for one least-squares run: :func:`_profiled_weights`)."""
     from .objective import residuals
 
     Rd = problem.data_values
@@ -408,18 +409,43 @@ def _residuals(problem: FitProblem, rec: dict[str, Any]) -> np.ndarray:
     if problem.objective == "least_squares":
         return Rm - Rd
     r = residuals(Rm, Rd, problem.point_relative)
-    if problem.objective == "profiled":
-        g = problem.point_observables
-        for name in np.unique(g):
-            m = g == name
-            r[m] = r[m] / max(float(np.sqrt(np.mean(r[m] ** 2))), 1e-12)
-    return r
+    return r if weights is None else r * weights
+
+
+def _profiled_weights(problem: FitProblem, rec: dict[str, Any]) -> np.ndarray | None:
+    r"""Per point 1/RMS of its observable's residuals at ``rec`` (``None`` unless the
+    objective is ``"profiled"`` and the point succeeded).
+
+    The profiled statistic :math:`\sum_g n_g\log\mathrm{RSS}_g` has the gradient
+    :math:`\sum_g (n_g/\mathrm{RSS}_g)\,\nabla\mathrm{RSS}_g`: that of the sum of
+    squares with these weights *held fixed*. Least squares with weights re-computed at
+    every point would see a constant cost (n for one observable) and never move; with
+    fixed weights, re-weighted between runs until they settle, its stationary point is the
+    statistic's (iteratively re-weighted least squares)."""
+    if problem.objective != "profiled" or rec.get("R") is None:
+        return None
+    from .objective import residuals
+
+    r = residuals(problem.model_values(rec), problem.data_values, problem.point_relative)
+    if not np.all(np.isfinite(r)):
+        return None
+    w = np.empty_like(r)
+    g = problem.point_observables
+    for name in np.unique(g):
+        m = g == name
+        w[m] = 1.0 / max(float(np.sqrt(np.mean(r[m] ** 2))), 1e-12)
+    return w
+
+
+#: re-weighting rounds of a profiled-objective least-squares descent (one observable
+#: needs one: a common weight does not move the minimum)
+PROFILED_ROUNDS = 6
 
 
 def multistart_search(ev: Evaluator, *, starts: int = 4, seed: int = 0, max_nfev: int = 30,
                       fd_step: float = 1e-3, polish: bool = True, polish_maxfev: int = 200,
                       init: Sequence[Sequence[float]] | None = None) -> SearchResult:
-    """Multistart trust-region least squares, then Nelder–Mead on the objective itself.
+    r"""Multistart trust-region least squares, then Nelder–Mead on the objective itself.
 
     From each start (the ``init`` points, then ``starts`` Latin-hypercube points) run
     :func:`scipy.optimize.least_squares` (``trf``, bounded, in log/linear coordinates) on
@@ -427,13 +453,19 @@ def multistart_search(ev: Evaluator, *, starts: int = 4, seed: int = 0, max_nfev
     finite-difference Jacobian whose m + 1 points are evaluated as one parallel batch.
     The best point over all starts is then polished by bounded Nelder–Mead on ERR
     (which is not smooth where a residual changes sign).
+    With ``objective = "profiled"`` (one σ per observable, maximised) each observable's
+    residuals are weighted by 1/RMS at the run's start point, held fixed during the run,
+    and re-weighted at its end point until the weights settle (at most
+    :data:`PROFILED_ROUNDS` runs; one for a single observable): the stationary point of
+    :math:`\sum_g n_g\log\mathrm{RSS}_g` (:func:`_profiled_weights`).
 
     Parameters
     ----------
     starts : int
         Random starts in addition to ``init``.
     max_nfev : int
-        Iteration budget (residual evaluations, each with a Jacobian) per start.
+        Iteration budget (residual evaluations, each with a Jacobian) per start (per
+        re-weighting run of a profiled objective).
     fd_step : float
         Finite-difference step in the search coordinate (log10 units for log scale).
     polish, polish_maxfev : bool, int
@@ -460,16 +492,34 @@ def multistart_search(ev: Evaluator, *, starts: int = 4, seed: int = 0, max_nfev
         h = np.full(len(free), fd_step)
         return np.where(u + h > hi, -h, h)  # step inwards at an upper bound
 
+    weights: list[np.ndarray | None] = [None]  # of the current least-squares run
+
     def fun(u) -> np.ndarray:
-        return _residuals(problem, ev.evaluate([to_x(u)])[0])
+        return _residuals(problem, ev.evaluate([to_x(u)])[0], weights[0])
 
     def jac(u) -> np.ndarray:
         h = steps(u)
         pts = [to_x(u)] + [to_x(u + h[j] * np.eye(len(free))[j]) for j in range(len(free))]
         recs = ev.evaluate(pts)
-        r0 = _residuals(problem, recs[0])
-        return np.column_stack([(_residuals(problem, recs[j + 1]) - r0) / h[j]
+        r0 = _residuals(problem, recs[0], weights[0])
+        return np.column_stack([(_residuals(problem, recs[j + 1], weights[0]) - r0) / h[j]
                                 for j in range(len(free))])
+
+    def descend(u0, rec0) -> None:
+        """Least squares from ``u0``; for the profiled objective re-weighted at each
+        run's end point until the weights settle (:func:`_profiled_weights`)."""
+        groups = len(problem.observables) if problem.objective == "profiled" else 1
+        rec = rec0
+        for _ in range(PROFILED_ROUNDS if groups > 1 else 1):
+            w = _profiled_weights(problem, rec)
+            if weights[0] is not None and w is not None \
+                    and np.allclose(w, weights[0], rtol=1e-4, atol=0.0):
+                return
+            weights[0] = w
+            sol = least_squares(fun, u0, jac=jac, bounds=(lo, hi), method="trf",
+                                max_nfev=max_nfev, x_scale="jac")
+            u0 = np.clip(sol.x, lo + 1e-12, hi - 1e-12)
+            rec = ev.evaluate([to_x(sol.x)])[0]
 
     rng = np.random.default_rng(seed)
     u_starts = [to_u(x) for x in (init or [])]
@@ -483,9 +533,9 @@ def multistart_search(ev: Evaluator, *, starts: int = 4, seed: int = 0, max_nfev
     order = np.argsort([r["objective"] for r in recs])
     for i in order:
         u0 = np.clip(u_starts[i], lo + 1e-12, hi - 1e-12)
+        weights[0] = None
         try:
-            least_squares(fun, u0, jac=jac, bounds=(lo, hi), method="trf",
-                          max_nfev=max_nfev, x_scale="jac")
+            descend(u0, recs[i])
         except (ValueError, np.linalg.LinAlgError):
             continue  # a degenerate start: keep what it evaluated and go on
     if polish:

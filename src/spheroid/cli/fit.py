@@ -51,8 +51,9 @@ def add_parser(subparsers) -> None:
                    help="also compute the profile likelihood of every free parameter of "
                    "the main stage: 95 %% intervals and identifiability classes in "
                    "summary.json ('identifiability') and profile_<stage>.png")
-    p.add_argument("--profile-points", type=int, default=11, metavar="N",
-                   help="grid values per parameter of --profile (default: 11)")
+    p.add_argument("--profile-points", type=int, default=None, metavar="N",
+                   help="grid values per parameter of --profile (default: the "
+                   "configuration's [profile] points, else 11)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     add_scheduler_arguments(p)
@@ -121,9 +122,11 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             st.search["maxiter"] = int(args.maxiter)
     out = args.out or "fit-out"
     _warn_cost(config)
-    if args.profile and args.profile_points < 2:
+    if args.profile and args.profile_points is not None and args.profile_points < 2:
         raise ConfigError(f"--profile-points must be >= 2, got {args.profile_points}")
-    profile = {"points": args.profile_points} if args.profile else None
+    # over the configuration's [profile] table (run_fit reads it)
+    profile = ({} if args.profile_points is None else {"points": args.profile_points}) \
+        if args.profile else None
     with prepare_output(out, overwrite=args.overwrite, kind="fit",
                         fingerprint=fit_fingerprint(config)) as folder, \
             scheduler_session(args, source, quiet=args.quiet) as dask_ex:
