@@ -1,11 +1,14 @@
-"""Figure long-time.png of the structure page: the best fits of the paper's law and of
-greenspan (docs/structure/best-fits.json, written from the summary.json of the bundled
-983b fits) run on to day 100 for the 10000-cell spheroids, against the medians of the
-data. Run from the repository root:  python tools/structure_long_time.py
+"""Figure long-time.png of the structure page: the optima of the paper's law and of
+greenspan (docs/structure/optima.json: the best points of the profile likelihoods of the
+bundled 983b fits, each a converged local re-fit) run on to day 100 for the 10000-cell
+spheroids, against the medians of the data; prints R at day 21 (the last data day), the
+growth rate over days 17-21 and R at day 100. Run from the repository root:
+    python tools/structure_long_time.py [--fits docs/structure/optima.json]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -24,7 +27,9 @@ LAW = {"paper": "paper", "greenspan": "greenspan"}
 
 
 def main() -> None:
-    fits = json.loads((HERE / "best-fits.json").read_text())
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--fits", default=str(HERE / "optima.json"))
+    fits = json.loads(Path(ap.parse_args().fits).read_text())
     data = load_structure_dataset("browning2021-983b-incucyte").get("10000")
     tu = data.t_unique
     med = np.array([np.median(data.values[data.t == t]) for t in tu])
@@ -40,6 +45,11 @@ def main() -> None:
         sol = sp.simulate(p, sp.Free(), v["R0_10000"], float(t[-1]), t_eval=t,
                           options=SolverOptions(N=40, dt_max=0.05), growth=LAW[law],
                           growth_parameters=gp)
+        t21, t17 = 19.0, 15.0  # days 21 and 17 on the simulation axis (starts at day 2)
+        r21, r17 = np.interp([t21, t17], t, sol.R)
+        print(f"{name}: R(21 d) = {r21:.0f} um, dR/dt(17-21 d) = {(r21 - r17) / 4:.1f} "
+              f"um/day, R(100 d) = {sol.R[-1]:.0f} um, R(99-100 d) rate = "
+              f"{(sol.R[-1] - sol.R[-3]) / (t[-1] - t[-3]):.2f} um/day")
         ax.plot(t + 2.0, sol.R, "-" if law == "paper" else "--", color=f"C{i}",
                 label=f"{name} best fit: R(100 d) = {sol.R[-1]:.0f} um")
     ax.axhspan(350, 380, color="0.85", lw=0, label="arrest of the data, 350-380 um")
