@@ -411,9 +411,13 @@ def test_the_profile_at_its_own_best_value_is_the_minimum_on_many_points():
 
 def test_profile_table_of_a_fit_configuration(tmp_path):
     """``[profile]`` in a fit configuration: read and checked at load time."""
+    import re
+
     from spheroid.calibration.config import load_fit_config, paper_fit_path
 
-    text = paper_fit_path("browning983b-radius-paper").read_text()
+    bundled = paper_fit_path("browning983b-radius-paper")
+    assert load_fit_config(bundled).profile["parameters"] == ["eta", "k", "gamma_c", "L"]
+    text = re.sub(r"\[profile\].*?(?=\[inference\])", "", bundled.read_text(), flags=re.S)
     cfg_path = tmp_path / "c.toml"
     cfg_path.write_text(text + "\n[profile]\nmax_nfev = 80\npoints = 7\n"
                         "parameters = [\"L\"]\n")

@@ -97,6 +97,10 @@ DETERMINATIONS = (("well determined", 0.3, 0.1), ("moderately determined", 1.0, 
 #: noise models of the statistic (see the module docstring)
 NOISE_MODELS = ("gaussian", "laplace")
 
+#: a profile that improves on the fit by more than this fraction of Δ makes every
+#: profile walk again from the better point
+REWALK_FRACTION = 0.1
+
 #: keys of a fit configuration's ``[profile]`` table (options of
 #: :func:`profile_likelihood` read by ``spheroid fit --profile`` and
 #: ``spheroid infer --profile``): name -> (type, meaning)
@@ -642,13 +646,16 @@ def profile_likelihood(problem_or_config, *, points: int = 11,
             raw[nm] = _walk(problem, names.index(nm), x_best, s_best, fitter, points,
                             delta, stop_factor, refine, progress)
         # the reference minimum: the best over the fit and every profile. If a profile
-        # found a better point than the fit, every profile is walked again from that
+        # found a better point than the fit (by more than REWALK_FRACTION·Δ), every
+        # profile is walked again from that
         # point, so that all intervals are measured from one minimum through which every
         # profile passes (a profile walked around the old point need not come near it).
         s_min, improved = s_best, False
         for _ in range(2):
             s_new = min([s_min] + [float(np.nanmin(r[1])) for r in raw.values()])
-            if not s_new < s_min - 1e-6 * max(1.0, abs(s_min)):
+            # an improvement well inside the threshold moves no interval end by much
+            # (each profile's gap_at_best reports it); a re-walk costs a whole profile
+            if not s_new < s_min - REWALK_FRACTION * delta:
                 break
             for nm, (g, v, oth, _ev) in raw.items():
                 i = int(np.nanargmin(v))
