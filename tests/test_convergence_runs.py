@@ -96,3 +96,22 @@ def test_runs_a_fifth_of_a_standard_deviation_apart_are_caught_by_their_medians(
     assert slow[0] < MEDIAN_Z_MAX
     same = _MultiRun([a, _iid_run(rng, 0.0)], 1.01, ["x", "y"])
     assert same.converged, same.reason
+
+
+def test_a_resumed_run_whose_budget_ran_out_returns_the_stored_chain(tmp_path):
+    """Re-running into the folder of a run stopped by its wall-time budget, with that
+    budget, samples nothing and returns the stored chain with its tau and burn-in (it
+    used to fail on the principal-axis tau, computed only inside the sampling loop)."""
+    rng = np.random.default_rng(0)
+
+    def run(max_wall_s):
+        return run_emcee(_TwoModes(), lambda: np.array([4.0, 0.0]) + 0.1 * rng.standard_normal(
+            (12, 2)), walkers=12, seed=0, checkpoint=tmp_path / "r.npz", meta={},
+            check_every=50, progress=False, moves="stretch", max_evaluations=1200,
+            max_wall_s=max_wall_s)
+
+    first = run(np.inf)                     # stopped by the evaluation budget: 99 steps
+    again = run(0.0)                        # resumed with no budget left: no new step
+    assert again.chain.shape == first.chain.shape and not again.converged
+    assert np.array_equal(again.chain, first.chain)
+    assert np.all(np.isfinite(again.tau_principal)) and again.discard == first.discard
