@@ -149,7 +149,6 @@ def test_the_compressible_model_with_other_parameters_is_the_fresh_model():
     theta = ctx.law.theta()
     first = ctx._model_for(T2, theta)
     first.initial_state(50.0, sp.Gel(0.3, 50.0))  # run state that must not carry over
-    first.bind_loads([sp.Gel(0.3, 50.0)])
     other = T2.replace(k=2.5, K=4.0, eta=0.3, gamma_c=0.7, D=2.0e4)
     swapped = ctx._model_for(other, theta)
     fresh = make_model("compressible", other, OPTS)

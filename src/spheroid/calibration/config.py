@@ -58,6 +58,7 @@ An optional ``[inference]`` table is read by ``spheroid infer`` (its keys are de
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -74,7 +75,6 @@ from ..io.data import load_csv, load_dataset
 from ..model.parameters import parameter_set
 from ..radial.solvers.options import SolverOptions
 from .problem import LOAD_KINDS, FreeParameter, LoadSpec, Target
-from .profile import profile_settings
 
 __all__ = ["FitConfig", "StageConfig", "load_fit_config", "paper_fit_names",
            "paper_fit_path", "DEFAULT_SEARCH_OPTIONS"]
@@ -103,6 +103,48 @@ _SEARCH_BOUNDS = {"points": (int, 1, 10_000), "levels": (int, 0, 100),
                   "starts": (int, 0, 100_000), "max_nfev": (int, 1, 10_000_000),
                   "polish_maxfev": (int, 0, 10_000_000), "tol": (float, 0.0, 1e6),
                   "fd_step": (float, 1e-12, 1.0), "polish": (bool, None, None)}
+
+
+#: keys of a fit configuration's ``[profile]`` table (options of
+#: :func:`profile_likelihood` read by ``spheroid fit --profile`` and
+#: ``spheroid infer --profile``; the profile module's options): name -> (type, meaning)
+PROFILE_KEYS = {
+    "points": (int, "grid values per parameter (>= 2; default 11)"),
+    "max_nfev": (int, "least-squares iterations per start of each reduced fit (default "
+                      "max(20, 10 m), m free parameters)"),
+    "best_max_nfev": (int, "iterations of the re-fit of the best point before the walk "
+                           "(default 100 m: run to the optimiser's own tolerance)"),
+    "refine": (int, "bisections where a profile crosses the threshold (default 2)"),
+    "starts": (int, "random starts of each reduced fit besides the warm start (default 0)"),
+    "level": (float, "confidence level of the intervals (default 0.95)"),
+    "stop_factor": (float, "a side stops beyond min + stop_factor x threshold (default 2)"),
+    "parameters": (list, "profile only these free parameters (default: all)"),
+}
+
+
+def profile_settings(table: dict[str, Any] | None, where: str = "[profile]"
+                     ) -> dict[str, Any]:
+    """The ``[profile]`` table of a fit configuration, checked: keyword arguments of
+    :func:`profile_likelihood` (unknown keys and wrong types are refused, naming the
+    key, the value and what is allowed)."""
+    out: dict[str, Any] = {}
+    for key, value in dict(table or {}).items():
+        if key not in PROFILE_KEYS:
+            raise ConfigError(f"{where}: unknown key {key!r}; allowed: "
+                              f"{', '.join(PROFILE_KEYS)}")
+        kind, meaning = PROFILE_KEYS[key]
+        if kind is int:
+            ok = isinstance(value, int) and not isinstance(value, bool) and value >= (
+                2 if key == "points" else 1 if key.endswith("nfev") else 0)
+        elif kind is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and math.isfinite(value) and value > 0
+        else:
+            ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+        if not ok:
+            raise ConfigError(f"{where}: {key} = {value!r} is not allowed; {key}: {meaning}")
+        out[key] = value
+    return out
 
 
 def _check_search_options(opts: dict[str, Any], where: str) -> None:
@@ -168,7 +210,7 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "profile": Key("table", "settings of the profile likelihoods of `spheroid fit "
                        "--profile` and `spheroid infer --profile` (points, max_nfev, "
                        "best_max_nfev, refine, starts, level, stop_factor, parameters; "
-                       "spheroid.calibration.profile.PROFILE_KEYS)"),
+                       "spheroid.calibration.config.PROFILE_KEYS)"),
         "sensitivity": Key("table", "settings of `spheroid sensitivity` (method, samples, "
                            "box); ignored by the other commands"),
         "design": Key("table", "settings of `spheroid design` (current knowledge, "
@@ -279,6 +321,10 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
         "T": Key("float or name", "deprecated (kind = \"release\"): removed_at", unit="day"),
     },
 }
+# the [profile] table's keys, documented from their one declaration
+_KEY_DOCS["profile"] = {
+    key: Key({int: "integer", float: "number", list: "list of strings"}[kind], meaning)
+    for key, (kind, meaning) in PROFILE_KEYS.items()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -311,7 +357,7 @@ class FitConfig:
     inference: dict[str, Any] = field(default_factory=dict)
     #: structure data read: per source the values used and the rows dropped, with reasons
     data_report: tuple[dict[str, Any], ...] = ()
-    #: the ``[profile]`` table, checked by ``spheroid.calibration.profile.profile_settings``
+    #: the ``[profile]`` table, checked by :func:`profile_settings`
     profile: dict[str, Any] = field(default_factory=dict)
     #: the ``[sensitivity]`` table (``spheroid.calibration.sensitivity``)
     sensitivity: dict[str, Any] = field(default_factory=dict)

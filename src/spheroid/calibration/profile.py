@@ -78,6 +78,8 @@ from typing import Any
 
 import numpy as np
 
+from .config import PROFILE_KEYS, profile_settings
+
 from ..core.errors import ConfigError, SpheroidError
 from .problem import FitProblem
 
@@ -101,23 +103,6 @@ NOISE_MODELS = ("gaussian", "laplace")
 #: profile walk again from the better point
 REWALK_FRACTION = 0.1
 
-#: keys of a fit configuration's ``[profile]`` table (options of
-#: :func:`profile_likelihood` read by ``spheroid fit --profile`` and
-#: ``spheroid infer --profile``): name -> (type, meaning)
-PROFILE_KEYS = {
-    "points": (int, "grid values per parameter (>= 2; default 11)"),
-    "max_nfev": (int, "least-squares iterations per start of each reduced fit (default "
-                      "max(20, 10 m), m free parameters)"),
-    "best_max_nfev": (int, "iterations of the re-fit of the best point before the walk "
-                           "(default 100 m: run to the optimiser's own tolerance)"),
-    "refine": (int, "bisections where a profile crosses the threshold (default 2)"),
-    "starts": (int, "random starts of each reduced fit besides the warm start (default 0)"),
-    "level": (float, "confidence level of the intervals (default 0.95)"),
-    "stop_factor": (float, "a side stops beyond min + stop_factor x threshold (default 2)"),
-    "parameters": (list, "profile only these free parameters (default: all)"),
-}
-
-
 def default_max_nfev(m: int) -> int:
     """Iterations per start of a reduced fit with ``m`` free parameters.
 
@@ -129,31 +114,6 @@ def default_max_nfev(m: int) -> int:
     at least 20 (the old fixed default, which on a 983b fit left the re-fit at a
     parameter's own best value 4–8 above the minimum)."""
     return max(20, 10 * int(m))
-
-
-def profile_settings(table: dict[str, Any] | None, where: str = "[profile]"
-                     ) -> dict[str, Any]:
-    """The ``[profile]`` table of a fit configuration, checked: keyword arguments of
-    :func:`profile_likelihood` (unknown keys and wrong types are refused, naming the
-    key, the value and what is allowed)."""
-    out: dict[str, Any] = {}
-    for key, value in dict(table or {}).items():
-        if key not in PROFILE_KEYS:
-            raise ConfigError(f"{where}: unknown key {key!r}; allowed: "
-                              f"{', '.join(PROFILE_KEYS)}")
-        kind, meaning = PROFILE_KEYS[key]
-        if kind is int:
-            ok = isinstance(value, int) and not isinstance(value, bool) and value >= (
-                2 if key == "points" else 1 if key.endswith("nfev") else 0)
-        elif kind is float:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and math.isfinite(value) and value > 0
-        else:
-            ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
-        if not ok:
-            raise ConfigError(f"{where}: {key} = {value!r} is not allowed; {key}: {meaning}")
-        out[key] = value
-    return out
 
 
 def chi2_threshold(level: float = 0.95, df: int = 1) -> float:
