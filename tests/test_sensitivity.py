@@ -67,6 +67,9 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
     assert code == 0, capsys.readouterr()
     s = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
     assert s["runs"] == 64 * 4 and s["parameters"] == ["k", "c_H"]
+    # the free curve depends on k only: of the rows A, AB_k, AB_c_H, B of each base row
+    # it is run at A (AB_c_H reuses it) and at B (AB_k reuses it)
+    assert s["curve_runs"] == {"simulated": 64 * 4 * 2 - 2 * 64, "of": 64 * 4 * 2}
     rows = {(r["curve"], r["t"]): r for r in s["indices"]}
     # the free curve does not depend on the gel stiffness; R(0) = R0 depends on nothing
     late_free = rows[("free", 6.0)]
@@ -80,6 +83,28 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
                  "--workers", "1", "--quiet", "--no-figures"]) == 0
     s2 = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
     assert s2["indices"] == s["indices"]
+
+
+def test_a_curve_reuses_the_runs_of_rows_that_differ_only_in_other_inputs():
+    from spheroid.calibration.sensitivity import reused_rows, sobol_design
+
+    N, names = 8, ["a", "b", "c"]
+    U = sobol_design(names, [(0.0, 1.0)] * 3, N, seed=4)      # rows A, AB_a, AB_b, AB_c, B
+    src = reused_rows(U, names, [{"a", "b", "c"}, {"a", "b"}, {"c", "x"}, set()])
+    rows = np.arange(len(U))
+    assert src[:, 0].tolist() == rows.tolist()                 # depends on everything
+    block = rows // 5 * 5                                      # the block's row A
+    # without c: AB_c is A (the only row that does not change a or b)
+    want = np.where(rows % 5 == 3, block, rows)
+    assert src[:, 1].tolist() == want.tolist()
+    # only c: AB_a and AB_b are A; B and AB_c share B's c ... and AB_c's c is B's
+    want = np.where(np.isin(rows % 5, [1, 2]), block, np.where(rows % 5 == 4, block + 3, rows))
+    assert src[:, 2].tolist() == want.tolist()
+    assert set(src[:, 3].tolist()) == {0}                      # depends on none: one run
+    # every reused row has exactly the inputs of the row it reuses
+    for c, used in enumerate([{"a", "b"}, {"c"}]):
+        cols = [j for j, n in enumerate(names) if n in used]
+        assert np.array_equal(U[src[:, c + 1]][:, cols], U[:, cols])
 
 
 def test_a_failed_curve_is_replaced_in_its_own_values_only():

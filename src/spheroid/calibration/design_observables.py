@@ -24,7 +24,7 @@ import numpy as np
 from ..core.errors import ConfigError, ParameterError
 from ..core.status import OK_STATUSES
 
-__all__ = ["Experiment", "ExperimentTask", "observe", "run_points"]
+__all__ = ["Experiment", "ExperimentTask", "observe", "run_points", "simulate_radius"]
 
 
 
@@ -38,6 +38,27 @@ def _observable(name: str, where: str = "experiment"):
         return get_observable(name)
     except ParameterError as exc:
         raise ConfigError(f"{where}: observable {name!r} is not available ({exc})") from None
+def simulate_radius(problem, values: Mapping[str, float], load, R0: float, times
+                    ) -> tuple[str, str, np.ndarray]:
+    """``(status, message, R at times [um])`` of one run of ``problem``'s model at
+    ``values`` under ``load`` from ``R0``, saved at ``times`` [day] only: the row path of
+    the batch entry (:func:`spheroid.radial.solvers.batch.context_for`, one context per
+    structure and set of times in the process, reused by every later point), with no
+    fields and no :class:`~spheroid.Solution` assembled. R is the saved radius at each
+    time (the run lands on every time), NaN where the run did not reach it, 0 after the
+    tumour vanished — what :func:`observe` gives for ``"radius"``. Raises on refused
+    input, as :func:`spheroid.simulate` does."""
+    from ..radial.solvers.batch import BatchPoint, context_for
+
+    times = np.asarray(times, dtype=float)
+    grid = np.unique(times)
+    ctx = context_for(problem.model, problem.options, grid, growth=problem.growth)
+    row = ctx.simulate(BatchPoint(problem.tumour_parameters(values), load, float(R0), None,
+                                  problem.growth_parameters(values)))
+    R = row.radius_on(row.times, *row.saved_index())
+    return row.status, row.message, R[np.searchsorted(grid, times)]
+
+
 LOAD_KEYS = {"free": (), "gel": ("c_H",), "pressure": ("P_ext",)}
 SWITCH_KEYS = ("release", "apply")
 
@@ -213,11 +234,18 @@ class ExperimentTask:
         status, message, start = "success", "", 0
         for e, n in zip(self.experiments, self.sizes, strict=True):
             try:
-                sol = self.simulate(values, e)
-                if sol.status not in OK_STATUSES:
-                    status, message = sol.status, f"{e.describe()}: {sol.message}"
+                if e.observable == "radius":     # R only: no fields, no Solution
+                    st, msg, y = simulate_radius(self.problem, values,
+                                                 e.make_load(values), e.R0, e.times)
+                else:
+                    sol = self.simulate(values, e)
+                    st, msg = sol.status, sol.message
+                    y = observe(sol, e.observable, e.times, values) \
+                        if st in OK_STATUSES else None
+                if st not in OK_STATUSES:
+                    status, message = st, f"{e.describe()}: {msg}"
                     break
-                Y[start:start + n] = observe(sol, e.observable, e.times, values)
+                Y[start:start + n] = y
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 status, message = "error", f"{e.describe()}: {type(exc).__name__}: {exc}"
                 break

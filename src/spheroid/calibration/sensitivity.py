@@ -309,15 +309,30 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
         U = morris_design(names, bounds, s["samples"], s["levels"], s["seed"])
     X = np.column_stack([10.0 ** U[:, j] if lg else U[:, j]
                          for j, lg in enumerate(logs)])
+    # a curve is simulated once per distinct value of the inputs it depends on: the rows
+    # of the design that differ only in another curve's load parameter (AB_i of a gel's
+    # c_H for the free curve) reuse that curve's run
+    src = reused_rows(U, names, [curve_inputs(prob, t) for t in problem.targets])
+    rows = np.arange(len(U))
+    mask = ((src == rows[:, None]) << np.arange(src.shape[1])).sum(axis=1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if progress:
         print(f"[sensitivity] {config.name}: {s['method']} over {len(names)} parameters "
               f"({', '.join(names)}), {len(X)} points x {len(exps)} curves, {box}",
               file=sys.stderr, flush=True)
-    Y, ok = run_points(task, names, X, out / "samples.zarr", workers=workers,
-                       scheduler=scheduler, progress=progress)
-    n_failed = int((~ok).sum())
+    if progress:
+        print(f"[sensitivity] {int((src == rows[:, None]).sum())} curve runs of "
+              f"{src.size} (the others reuse a run with the same inputs)",
+              file=sys.stderr, flush=True)
+    Y, _ = run_points(task, [*names, CURVES_KEY], np.column_stack([X, mask]),
+                      out / "samples.zarr", workers=workers, scheduler=scheduler,
+                      progress=progress)
+    start = 0
+    for c, n in enumerate(task.sizes):
+        Y[:, start:start + n] = Y[src[:, c], start:start + n]
+        start += n
+    n_failed = int((~np.all(np.isfinite(Y), axis=1)).sum())
     Y, n_failed_curves = _response(Y, exps, task.sizes, s["output"],
                                    prob.options.vanish_fraction)
     kw = dict(resamples=s["resamples"], level=s["level"], seed=s["seed"])
@@ -328,6 +343,8 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
     summary = _summary(config, s, names, logs, bounds, box, labels, res, len(X), n_failed,
                        time.perf_counter() - t0)
     summary["failed_curve_runs"] = n_failed_curves
+    summary["curve_runs"] = {"simulated": int((src == rows[:, None]).sum()),
+                             "of": int(src.size)}
     _write(out, summary, res, names, labels, figures, s)
     return summary
 
@@ -356,9 +373,45 @@ def _response(Y, experiments, sizes, output: str, vanish_fraction: float):
     return Y, n_failed
 
 
+#: design column of the sensitivity runs: bit c set = simulate curve c at this point
+CURVES_KEY = "curves_run"
+
+
+def curve_inputs(problem, target) -> set[str]:
+    """The parameter names a curve's simulation depends on: the tumour and growth-law
+    parameters (shared by every curve) and the curve's own load, R0 and observation
+    parameters (e.g. its gel's c_H)."""
+    from .problem import TUMOUR_PARAMETERS
+
+    return set(TUMOUR_PARAMETERS) | set(problem.law_parameter_names) | set(
+        target.parameter_names)
+
+
+def reused_rows(U: np.ndarray, names: Sequence[str], inputs: Sequence[set[str]]
+                ) -> np.ndarray:
+    """``src`` (rows, curves): for each row of the design ``U`` (columns ``names``) and
+    each curve (depending on the names ``inputs[c]``), the first row with the same values
+    of those inputs — the row whose run of that curve this row reuses (itself when it is
+    the first)."""
+    U = np.asarray(U, dtype=float)
+    out = np.empty((len(U), len(inputs)), dtype=np.int64)
+    for c, used in enumerate(inputs):
+        cols = [j for j, n in enumerate(names) if n in used]
+        if len(cols) == len(names):
+            out[:, c] = np.arange(len(U))
+            continue
+        key = U[:, cols] if cols else np.zeros((len(U), 1))
+        _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        out[:, c] = first[np.ravel(inv)]
+    return out
+
+
 class _TargetTask:
     """The fit's curves at a parameter point: Target.make_load gives each curve's load
-    (gels stress-free at R0, release times on the curve's axis)."""
+    (gels stress-free at R0, release times on the curve's axis). The point's
+    :data:`CURVES_KEY` (a bit mask, default all) says which curves to simulate; the
+    others stay NaN (run_sensitivity fills them from the run they reuse). Only R at the
+    data times is kept (:func:`~.design_observables.simulate_radius`)."""
 
     sweep_name = "spheroid.sensitivity.TargetTask"
 
@@ -375,10 +428,11 @@ class _TargetTask:
         return {"fingerprint": self.inner.problem.fingerprint()}
 
     def __call__(self, point):
-        from ..radial.solvers.batch import simulate_on_context
-        from .design_observables import observe
+        from .design_observables import simulate_radius
 
         p = self.inner.problem
+        point = dict(point)
+        mask = int(point.pop(CURVES_KEY, (1 << len(self.targets)) - 1))
         values = dict(p.fixed)
         values.update({k: float(v) for k, v in point.items()})
         Y = np.full(sum(self.sizes), np.nan)
@@ -386,21 +440,22 @@ class _TargetTask:
         failed = None
         # a failed curve leaves NaN in its own values only: the other curves of the
         # point stay usable (run_sensitivity replaces just the failed values)
-        for t, e, n in zip(self.targets, self.inner.experiments, self.sizes, strict=True):
+        for c, (t, e, n) in enumerate(zip(self.targets, self.inner.experiments,
+                                          self.sizes, strict=True)):
+            if not mask >> c & 1:
+                start += n
+                continue
             try:
-                sol = simulate_on_context(
-                    p.tumour_parameters(values), t.make_load(values), e.R0,
-                    float(e.times[-1]), model=p.model, options=p.options,
-                    t_eval=list(e.times), growth=p.growth,
-                    growth_parameters=p.growth_parameters(values))
+                status, message, y = simulate_radius(p, values, t.make_load(values), e.R0,
+                                                     e.times)
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 failed = failed or ("error", f"{t.curve.condition}: "
                                              f"{type(exc).__name__}: {exc}")
             else:
-                if sol.status in OK_STATUSES:
-                    Y[start:start + n] = observe(sol, e.observable, e.times, values)
+                if status in OK_STATUSES:
+                    Y[start:start + n] = y
                 else:
-                    failed = failed or (sol.status, f"{t.curve.condition}: {sol.message}")
+                    failed = failed or (status, f"{t.curve.condition}: {message}")
             start += n
         if failed:
             return {"status": failed[0], "message": failed[1], "Y": Y}
