@@ -3,7 +3,7 @@ on the paper's gel fit (targets: 20 candidates x 2,000 posterior draws <= 5 min;
 Sobol indices of 7 parameters to <= 5 % bootstrap half-width <= 5 min; the nested
 evidence of the 8-dimensional gel fit <= 15 min, all on 2 cores).
 
-    python benchmarks/design.py --design gel-post/posterior.nc   # ranking 20 candidates
+    python benchmarks/design.py --design gel-post/posterior.nc [--design-out DIR]  # 20 candidates
     python benchmarks/design.py --sobol [--samples 2048] [--sobol-posterior gel-post/posterior.nc]
     python benchmarks/design.py --sobol-solvers 100    # cost / accuracy of coarser solver settings
     python benchmarks/design.py --nested [--nlive 150 --max-wall 900] [--compare gel-post]
@@ -37,7 +37,7 @@ def _load():
     return os.getloadavg()[0]
 
 
-def bench_design(posterior: str, workers: int, draws: int) -> dict:
+def bench_design(posterior: str, workers: int, draws: int, keep: str | None = None) -> dict:
     from spheroid.calibration.config import load_fit_config
     from spheroid.calibration.design import candidates_from, run_design
     from spheroid.calibration.design_observables import ExperimentTask
@@ -57,7 +57,7 @@ def bench_design(posterior: str, workers: int, draws: int) -> dict:
     load0 = _load()
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
-        s = run_design(cfg, Path(tmp) / "o", workers=workers,
+        s = run_design(cfg, Path(keep) if keep else Path(tmp) / "o", workers=workers,
                        posterior=str(Path(posterior).resolve()),
                        draws=draws, progress=False, figures=True)
         wall = time.perf_counter() - t
@@ -86,7 +86,13 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
     from spheroid.calibration.design_observables import Experiment
     from spheroid.calibration.infer import build_posterior
     from spheroid.calibration.infer_settings import inference_settings
-    from spheroid.calibration.sensitivity import _TargetTask, run_sensitivity, sobol_analyse
+    from spheroid.calibration.sensitivity import (
+        _TargetTask,
+        curve_inputs,
+        reused_rows,
+        run_sensitivity,
+        sobol_analyse,
+    )
     from spheroid.sweeps import open_results
 
     cfg = load_fit_config(paper_fit_path("gel-incompressible"))
@@ -98,10 +104,18 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
     pts = [{p.name: p.from_unit(rng.uniform(*p.unit_bounds)) for p in problem.free}
            for _ in range(40)]
     task(pts[0])                                        # compile
-    t = time.perf_counter()
+    _old_point(problem, exps, pts[0])
+    # serial cost per point (3 curves), interleaved: the row path (R at the data times)
+    # against the previous path (a whole Solution per curve, then the observable)
+    t_new = t_old = 0.0
     for pt in pts:
+        t = time.perf_counter()
         task(pt)
-    per_point = (time.perf_counter() - t) / len(pts)
+        t_new += time.perf_counter() - t
+        t = time.perf_counter()
+        _old_point(problem, exps, pt)
+        t_old += time.perf_counter() - t
+    per_point, per_point_old = t_new / len(pts), t_old / len(pts)
     load0 = _load()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(keep) if keep else Path(tmp) / "o"
@@ -114,13 +128,20 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
         load1 = _load()
         ds = open_results(folder / "samples.zarr")
         Y = np.asarray(ds["Y"].values, dtype=float)
-        ok = np.all(np.isfinite(Y), axis=1)
         from SALib.sample import sobol as sobol_sample  # the same design, reproduced
 
         names = s["parameters"]
         U = sobol_sample.sample({"num_vars": len(names), "names": names,
                                  "bounds": [s["box"][n] for n in names]}, samples,
                                 calc_second_order=False, seed=s["settings"]["seed"])
+        # the curve runs the store leaves out (reused from another row), filled in
+        src = reused_rows(U, names, [curve_inputs(problem, t) for t in problem.targets])
+        start = 0
+        for c, e in enumerate(exps):
+            n = len(e.times)
+            Y[:, start:start + n] = Y[src[:, c], start:start + n]
+            start += n
+        ok = np.all(np.isfinite(Y), axis=1)
         Ylin = np.where(ok[:, None], Y, np.nanmean(np.where(ok[:, None], Y, np.nan), axis=0))
         base = sobol_analyse(names, [s["box"][n] for n in names], U, Ylin,
                              resamples=s["settings"]["resamples"], seed=s["settings"]["seed"])
@@ -130,7 +151,15 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
             "runs": s["runs"], "failed_runs": s["failed_runs"],
             "failed_curve_runs": s["failed_curve_runs"], "workers": workers,
             "solver": {k: getattr(problem.options, k) for k in ("N", "dt_max")},
-            "wall_s": wall, "baseline_serial_s": per_point * s["runs"],
+            "wall_s": wall,
+            "curve_runs": s["curve_runs"],
+            "serial_ms_per_point": 1e3 * per_point,
+            "baseline_serial_ms_per_point": 1e3 * per_point_old,
+            # the same design serially: every curve of every row on the Solution path
+            # (before), and the row path with the reused curve runs (now)
+            "baseline_serial_s": per_point_old * s["runs"],
+            "serial_s": per_point * s["runs"] * s["curve_runs"]["simulated"]
+            / s["curve_runs"]["of"],
             "max_half_width": s["max_half_width"],
             "max_ST_half_width": s["max_ST_half_width"],
             "max_S1_half_width": s["max_S1_half_width"],
@@ -139,6 +168,25 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
             "target_s": 300.0, "target_half_width": 0.05,
             "load_before": load0, "load_after": load1,
             "mean_ST": s["mean_ST"]}
+
+
+def _old_point(problem, exps, point):
+    """One point's 3 curves as the sensitivity runs made them before: a whole Solution per
+    curve (simulate_on_context), then the radius observable at the data times."""
+    from spheroid.calibration.design_observables import observe
+    from spheroid.radial.solvers.batch import simulate_on_context
+
+    values = dict(problem.fixed, **point)
+    for t, e in zip(problem.targets, exps, strict=True):
+        try:
+            sol = simulate_on_context(
+                problem.tumour_parameters(values), t.make_load(values), e.R0,
+                float(e.times[-1]), model=problem.model, options=problem.options,
+                t_eval=list(e.times), growth=problem.growth,
+                growth_parameters=problem.growth_parameters(values))
+            observe(sol, e.observable, e.times, values)
+        except Exception:  # noqa: BLE001 - a failed point costs what it costs
+            pass
 
 
 SOLVER_GRID = ({"N": 40, "dt_max": 0.05}, {"N": 25, "dt_max": 0.2}, {"N": 25, "dt_max": 1.0},
@@ -354,6 +402,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--design", metavar="POSTERIOR_NC", default=None)
     ap.add_argument("--draws", type=int, default=2000)
+    ap.add_argument("--design-out", default=None,
+                    help="design: keep the outputs (design.json, figures) in this folder")
     ap.add_argument("--sobol", action="store_true")
     ap.add_argument("--samples", type=int, default=2048,
                     help="Sobol base rows N (N (d + 2) = 9 N runs)")
@@ -382,7 +432,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     results = []
     if a.design:
-        results.append(bench_design(a.design, a.workers, a.draws))
+        results.append(bench_design(a.design, a.workers, a.draws, a.design_out))
     if a.sobol:
         results.append(bench_sobol(a.samples, a.workers, a.sobol_posterior, a.output,
                                    a.sobol_out))
