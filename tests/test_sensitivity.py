@@ -45,6 +45,24 @@ def test_sobol_indices_of_the_ishigami_function():
     assert res["ST"][0, 2] > 0.2 and abs(res["S1"][0, 2]) < 0.03
 
 
+def test_the_indices_and_half_widths_are_salibs():
+    """sobol_analyse evaluates SALib's estimators and bootstrap as matrix products: the
+    same numbers as SALib's own sobol.analyze, output by output."""
+    from SALib.analyze import sobol
+
+    from spheroid.calibration.sensitivity import _problem, sobol_analyse, sobol_design
+
+    names, bounds = ["x1", "x2", "x3"], [(-math.pi, math.pi)] * 3
+    U = sobol_design(names, bounds, 256, seed=5)
+    Y = np.column_stack([_ishigami(U), np.exp(U[:, 0]) + U[:, 1] * U[:, 2]])
+    got = sobol_analyse(names, bounds, U, Y, resamples=50, level=0.9, seed=7)
+    for j in range(Y.shape[1]):
+        want = sobol.analyze(_problem(names, bounds), Y[:, j], calc_second_order=False,
+                             num_resamples=50, conf_level=0.9, seed=8)
+        for k in ("S1", "S1_conf", "ST", "ST_conf"):
+            np.testing.assert_allclose(got[k][j], want[k], rtol=0, atol=1e-12)
+
+
 def test_morris_ranks_the_ishigami_inputs():
     res = morris_screening(_ishigami, ["x1", "x2", "x3"], [(-math.pi, math.pi)] * 3,
                            trajectories=200, seed=2)

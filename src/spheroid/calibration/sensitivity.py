@@ -12,10 +12,13 @@ S_Ti ≈ 0 means Y does not depend on X_i over the box). They are estimated with
 its Saltelli/Sobol design (scrambled Sobol' sequence, N (d + 2) model runs,
 :func:`SALib.sample.sobol.sample` with ``calc_second_order = False``) by the estimators
 of Saltelli et al. (2010) — first order — and Jansen (1999) — total order
-(:func:`SALib.analyze.sobol.analyze`); the ``level`` intervals are from ``resamples``
-bootstrap resamples of the N base rows. Morris screening (``method = "morris"``,
-r (d + 1) runs, Morris 1991 with the μ* of Campolongo et al. 2007) is the cheap option:
-μ* ranks the parameters, σ flags nonlinearity or interactions.
+(those of :func:`SALib.analyze.sobol.analyze`, on its normalised output, evaluated for
+every parameter and bootstrap resample at once as matrix products: the same numbers,
+tested); the ``level`` intervals are from ``resamples`` bootstrap resamples of the N base
+rows (SALib's resamples, drawn with its generator and seed). Morris screening
+(``method = "morris"``, r (d + 1) runs, Morris 1991 with the μ* of Campolongo et al.
+2007) is the cheap option: μ* ranks the parameters, σ flags nonlinearity or
+interactions.
 
 The output Y is, by default (``output = "log"``), the natural log of the radius, ln R
 (R floored at the solver's vanishing radius ``vanish_fraction`` × R0, where a run ends
@@ -137,22 +140,56 @@ def sobol_analyse(names, bounds, X, Y, *, resamples: int = 200, level: float = 0
     ``S1``, ``S1_conf``, ``ST``, ``ST_conf`` (outputs, d); ``conf`` is the half-width of
     the ``level`` bootstrap interval. A column with zero variance gives NaN."""
     _salib()
-    from SALib.analyze import sobol
+    from scipy.stats import norm
 
     Y = np.atleast_2d(np.asarray(Y, dtype=float).T).T
     d = len(names)
+    if len(Y) % (d + 2):
+        raise ConfigError(f"a Sobol design of {d} parameters has N ({d} + 2) rows; got "
+                          f"{len(Y)} outputs")
+    n = len(Y) // (d + 2)
     out = {k: np.full((Y.shape[1], d), np.nan) for k in ("S1", "S1_conf", "ST", "ST_conf")}
-    prob = _problem(names, bounds)
+    # the bootstrap resamples of SALib's sobol.analyze (its generator, seeded with
+    # seed + 1: SALib seeds only a truthy seed, and 0 is a valid seed), as counts:
+    # W[k, i] = how often base row i is drawn in resample k
+    r = np.random.default_rng(int(seed) + 1).integers(n, size=(n, int(resamples)))
+    W = np.bincount((r.T + n * np.arange(r.shape[1])[:, None]).ravel(),
+                    minlength=r.shape[1] * n).reshape(r.shape[1], n) / n
+    drawn = W.sum(axis=0) > 0
+    z = norm.ppf(0.5 + level / 2)
     for j in range(Y.shape[1]):
         y = Y[:, j]
         if not np.all(np.isfinite(y)) or np.var(y) <= 1e-24 * max(1.0, np.mean(y) ** 2):
             continue
-        # SALib seeds its bootstrap only for a truthy seed: seed + 1 (0 is a valid seed)
-        r = sobol.analyze(prob, y, calc_second_order=False, num_resamples=resamples,
-                          conf_level=level, seed=int(seed) + 1)
-        for k in out:
-            out[k][j] = np.asarray(r[k], dtype=float)
+        y = (y - y.mean()) / y.std()         # SALib's normalisation of the output
+        A, AB, B = y[0::d + 2], np.column_stack([y[i + 1::d + 2] for i in range(d)]), \
+            y[d + 1::d + 2]
+        out["S1"][j], out["ST"][j] = _saltelli_jansen(np.ones((1, n)) / n, A, AB, B)
+        s1, st = _saltelli_jansen(W, A, AB, B)
+        if np.ptp(np.concatenate([A[drawn], B[drawn]])) != 0.0:
+            out["S1_conf"][j] = z * s1.std(axis=0, ddof=1)
+            out["ST_conf"][j] = z * st.std(axis=0, ddof=1)
+        else:
+            out["S1_conf"][j] = out["ST_conf"][j] = 0.0
     return out
+
+
+def _saltelli_jansen(W, A, AB, B):
+    """The first-order (Saltelli et al. 2010) and total (Jansen 1999) estimators of
+    SALib's ``sobol.analyze`` (``first_order``, ``total_order``: means over the base rows
+    of B (AB_i − A) and ½ (A − AB_i)², over the variance of the A and B rows), for every
+    parameter i (columns of ``AB``) and every row of weights ``W`` (one row per bootstrap
+    resample, its base-row counts / N; 1/N for the estimate itself) at once, as matrix
+    products. The same numbers as SALib's loop, which gathers A[r], B[r], AB[r] and
+    recomputes their variance for each parameter and index (equal to 1e-12, tested)."""
+    mA, mB = W @ A, W @ B
+    var = 0.5 * (W @ A ** 2 + W @ B ** 2) - (0.5 * (mA + mB)) ** 2
+    ok = (var > np.finfo(float).eps)[:, None]
+    s1 = np.divide(W @ (B[:, None] * (AB - A[:, None])), var[:, None],
+                   out=np.zeros((len(W), AB.shape[1])), where=ok)
+    st = np.divide(0.5 * (W @ (A[:, None] - AB) ** 2), var[:, None], out=np.zeros_like(s1),
+                   where=ok)
+    return (s1[0], st[0]) if len(W) == 1 else (s1, st)
 
 
 def sobol_indices(fn: Callable[[np.ndarray], np.ndarray], names, bounds, *,
