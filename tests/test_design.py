@@ -89,6 +89,23 @@ def test_a_prior_needs_a_stated_noise_level(tmp_path):
                    progress=False)
 
 
+def test_candidates_share_a_simulation_only_when_they_observe_the_same_quantity():
+    from spheroid.calibration.design import simulated_conditions
+
+    cands = candidates_from({"candidate": [
+        {"name": "a", "load": {"kind": "free"}},
+        {"name": "b", "load": {"kind": "free"}, "days": [0.0, 3.0], "replicates": 2},
+        {"name": "c", "load": {"kind": "free"}, "observable": "inhibited_fraction",
+         "noise": {"kind": "absolute", "sigma": 0.05}},
+        {"load": {"kind": "gel", "c_H": 0.5}}]}, [0.0, 2.0, 6.0], 150.0)
+    exps, cols = simulated_conditions(cands)
+    assert [(dict(e.load)["kind"], e.observable, e.times) for e in exps] == [
+        ("free", "radius", (0.0, 2.0, 3.0, 6.0)),       # days and replicates: shared
+        ("free", "inhibited_fraction", (0.0, 2.0, 6.0)),
+        ("gel", "radius", (0.0, 2.0, 6.0))]
+    assert cols == {0: [0, 1, 3], 1: [0, 2], 2: [4, 5, 6], 3: [7, 8, 9]}
+
+
 def test_a_candidate_may_measure_a_structure_observable():
     """The design's observable helper is the observables' registry: a structure
     observable with its threshold taken from the point's values, the radius from the

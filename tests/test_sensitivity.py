@@ -101,6 +101,15 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
                  "--workers", "1", "--quiet", "--no-figures"]) == 0
     s2 = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
     assert s2["indices"] == s["indices"]
+    # Morris: a trajectory's step in c_H leaves the free curve's run to be reused
+    cfg["sensitivity"] = {"method": "morris", "samples": 8, "resamples": 20}
+    (tmp_path / "m.toml").write_text(to_toml(cfg))
+    assert main(["sensitivity", str(tmp_path / "m.toml"), "--out", str(tmp_path / "m"),
+                 "--workers", "1", "--quiet", "--no-figures"]) == 0
+    m = json.loads((tmp_path / "m" / "sensitivity.json").read_text())
+    assert m["runs"] == 8 * 3 and m["curve_runs"]["simulated"] < m["curve_runs"]["of"]
+    late = {(r["curve"], r["t"]): r for r in m["indices"]}[("free", 6.0)]
+    assert late["mu_star"]["c_H"] == 0.0 and late["mu_star"]["k"] > 0
 
 
 def test_a_curve_reuses_the_runs_of_rows_that_differ_only_in_other_inputs():

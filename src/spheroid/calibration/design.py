@@ -205,6 +205,27 @@ def _knowledge(config, s, problem, priors):
     return X, problem.names, f"prior of the fit configuration ({M} draws)"
 
 
+def simulated_conditions(cands) -> tuple[list[Experiment], dict[int, list[int]]]:
+    """One simulated condition per distinct (load, R0, observable) of the candidates, on
+    the union of their days: ``(experiments, cols)``, ``cols[i]`` the columns of the
+    simulated outputs that candidate ``i`` observes. Candidates that differ only in days
+    or replicates share a simulation; a candidate measuring another observable of the
+    same condition gets its own."""
+    groups: dict[tuple, list[int]] = {}
+    for i, c in enumerate(cands):
+        groups.setdefault(c.experiment.key() + (c.experiment.observable,), []).append(i)
+    exps, cols = [], {}
+    start = 0
+    for idx in groups.values():
+        days = sorted(set().union(*[cands[i].experiment.times for i in idx]))
+        e0 = cands[idx[0]].experiment
+        exps.append(Experiment(e0.load, e0.R0, tuple(days), e0.observable))
+        for i in idx:
+            cols[i] = [start + days.index(t) for t in cands[i].experiment.times]
+        start += len(days)
+    return exps, cols
+
+
 def run_design(config, out: str | Path, *, workers: int | None = None,
                scheduler=None, progress: bool = True, figures: bool = True,
                **overrides) -> dict[str, Any]:
@@ -236,19 +257,7 @@ def run_design(config, out: str | Path, *, workers: int | None = None,
             raise ConfigError(f"[design] candidate {c.name!r}: noise sigma = "
                               "\"posterior\" needs a posterior with a sampled 'sigma'; give "
                               "a number (relative error, e.g. sigma = 0.04)")
-    # one simulation per distinct condition per draw, on the union of its candidates' days
-    groups: dict[tuple, list[int]] = {}
-    for i, c in enumerate(cands):
-        groups.setdefault(c.experiment.key(), []).append(i)
-    exps, cols = [], {}
-    start = 0
-    for idx in groups.values():
-        days = sorted(set().union(*[cands[i].experiment.times for i in idx]))
-        e0 = cands[idx[0]].experiment
-        exps.append(Experiment(e0.load, e0.R0, tuple(days), e0.observable))
-        for i in idx:
-            cols[i] = [start + days.index(t) for t in cands[i].experiment.times]
-        start += len(days)
+    exps, cols = simulated_conditions(cands)
     task = ExperimentTask(problem, exps)
     mcols = [xnames.index(n) for n in problem.names]
     out = Path(out)
