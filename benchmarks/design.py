@@ -72,7 +72,8 @@ def bench_design(posterior: str, workers: int, draws: int, keep: str | None = No
 
 
 def bench_sobol(samples: int, workers: int, posterior: str | None,
-                output: str = "log", keep: str | None = None) -> dict:
+                output: str = "log", keep: str | None = None,
+                max_steps: int | None = None) -> dict:
     """Sobol indices of the gel fit's 7 parameters over the prior box (or a posterior's
     box). Half-width = SALib's ``*_conf``: the half-width of the 95 % bootstrap interval,
     absolute; the figure reported is the largest over S1 and ST, the 7 parameters and the
@@ -122,6 +123,8 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
         t = time.perf_counter()
         over = ({"over": "posterior", "posterior": str(Path(posterior).resolve())}
                 if posterior else {})
+        if max_steps:
+            over["solver"] = {"max_steps": max_steps}
         s = run_sensitivity(cfg, folder, workers=workers, samples=samples,
                             output=output, progress=False, figures=bool(keep), **over)
         wall = time.perf_counter() - t
@@ -150,7 +153,8 @@ def bench_sobol(samples: int, workers: int, posterior: str | None,
             "parameters": len(s["parameters"]), "samples": samples,
             "runs": s["runs"], "failed_runs": s["failed_runs"],
             "failed_curve_runs": s["failed_curve_runs"], "workers": workers,
-            "solver": {k: getattr(problem.options, k) for k in ("N", "dt_max")},
+            "solver": {**{k: getattr(problem.options, k) for k in ("N", "dt_max")},
+                       "max_steps": max_steps or s["settings"]["max_steps"]},
             "wall_s": wall,
             "curve_runs": s["curve_runs"],
             "serial_ms_per_point": 1e3 * per_point,
@@ -414,6 +418,9 @@ def main(argv=None) -> int:
     ap.add_argument("--sobol-out", default=None,
                     help="Sobol: keep the outputs (store, json, figure) in this folder; a "
                          "second run there reuses the simulations")
+    ap.add_argument("--sobol-max-steps", type=int, default=None, metavar="STEPS",
+                    help="Sobol: [sensitivity] solver = {max_steps = STEPS} (default: the "
+                         "[sensitivity] max_steps, 100,000)")
     ap.add_argument("--sobol-solvers", type=int, default=0, metavar="POINTS",
                     help="cost and ln R error of coarser solver settings over POINTS prior "
                          "draws")
@@ -435,7 +442,7 @@ def main(argv=None) -> int:
         results.append(bench_design(a.design, a.workers, a.draws, a.design_out))
     if a.sobol:
         results.append(bench_sobol(a.samples, a.workers, a.sobol_posterior, a.output,
-                                   a.sobol_out))
+                                   a.sobol_out, a.sobol_max_steps))
     if a.sobol_solvers:
         results.append(bench_sobol_solvers(a.sobol_solvers))
     if a.nested:

@@ -163,3 +163,6 @@ def test_bad_output_and_solver_settings_are_refused():
     with pytest.raises(ConfigError, match="solver must be a table"):
         _settings({"solver": 25})
     assert _settings({"solver": {"N": 15}})["solver"] == {"N": 15}
+    assert _settings({})["max_steps"] == 100_000
+    with pytest.raises(ConfigError, match="max_steps must be an integer >= 2"):
+        _settings({"max_steps": 0})

@@ -28,6 +28,12 @@ takes R itself [µm]; over the paper's prior box R spans five decades (10 µm to
 the box's corners), its variance is set by a few runs, and the bootstrap intervals of
 its indices are wider than the indices themselves.
 
+Each run has a step budget (``max_steps``, default 100,000; the runs that succeed over
+the gel fit's prior box take a few hundred to a few thousand steps): three of 110,592
+curve runs took 80–180 s each (millions of steps, or step halving down to dt ~ 1e-232
+before a breakdown), a third of the whole design's cost; with the budget they fail in
+about 2 s, and the indices are the same to the last digit (those runs failed anyway).
+
 A curve whose simulation fails at a point (``breakdown`` at a corner of the box) leaves
 the other curves of that point as they are; SALib's estimators need every row, so the
 failed curve's values are replaced by the mean of that data point over the successful
@@ -106,6 +112,10 @@ SENSITIVITY_KEYS: dict[str, tuple[str, Any, str]] = {
                                  "stage)"),
     "solver": ("table", None, "SolverOptions of the runs replacing entries of the "
                               "[inference] solver (default: the sampler's settings)"),
+    "max_steps": ("int", 100_000, "step budget of each run (SolverOptions.max_steps, "
+                                  "unless solver sets it): a run at a corner of the box "
+                                  "that would take millions of steps ends as max_steps, a "
+                                  "failed curve"),
 }
 
 
@@ -258,7 +268,7 @@ def _settings(table: dict[str, Any] | None) -> dict[str, Any]:
     if s["over"] not in ("prior", "posterior"):
         raise ConfigError(f"[sensitivity] over must be 'prior' or 'posterior', got "
                           f"{s['over']!r}")
-    for k in ("samples", "levels", "resamples", "seed"):
+    for k in ("samples", "levels", "resamples", "seed", "max_steps"):
         v = s[k]
         if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "seed" else 2):
             raise ConfigError(f"[sensitivity] {k} must be an integer >= "
@@ -317,8 +327,8 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
     s = _settings(dict(config.sensitivity, **{k: v for k, v in overrides.items()
                                               if v is not None}))
     inference = dict(config.inference)
-    if s["solver"]:
-        inference["solver"] = {**inference.get("solver", {}), **s["solver"]}
+    inference["solver"] = {**inference.get("solver", {}), "max_steps": s["max_steps"],
+                           **(s["solver"] or {})}
     problem, _, _ = build_posterior(config, inference_settings(inference))
     names = list(s["parameters"] or problem.names)
     for n in names:
