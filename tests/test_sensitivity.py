@@ -45,6 +45,24 @@ def test_sobol_indices_of_the_ishigami_function():
     assert res["ST"][0, 2] > 0.2 and abs(res["S1"][0, 2]) < 0.03
 
 
+def test_the_indices_and_half_widths_are_salibs():
+    """sobol_analyse evaluates SALib's estimators and bootstrap as matrix products: the
+    same numbers as SALib's own sobol.analyze, output by output."""
+    from SALib.analyze import sobol
+
+    from spheroid.calibration.sensitivity import _problem, sobol_analyse, sobol_design
+
+    names, bounds = ["x1", "x2", "x3"], [(-math.pi, math.pi)] * 3
+    U = sobol_design(names, bounds, 256, seed=5)
+    Y = np.column_stack([_ishigami(U), np.exp(U[:, 0]) + U[:, 1] * U[:, 2]])
+    got = sobol_analyse(names, bounds, U, Y, resamples=50, level=0.9, seed=7)
+    for j in range(Y.shape[1]):
+        want = sobol.analyze(_problem(names, bounds), Y[:, j], calc_second_order=False,
+                             num_resamples=50, conf_level=0.9, seed=8)
+        for k in ("S1", "S1_conf", "ST", "ST_conf"):
+            np.testing.assert_allclose(got[k][j], want[k], rtol=0, atol=1e-12)
+
+
 def test_morris_ranks_the_ishigami_inputs():
     res = morris_screening(_ishigami, ["x1", "x2", "x3"], [(-math.pi, math.pi)] * 3,
                            trajectories=200, seed=2)
@@ -67,6 +85,9 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
     assert code == 0, capsys.readouterr()
     s = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
     assert s["runs"] == 64 * 4 and s["parameters"] == ["k", "c_H"]
+    # the free curve depends on k only: of the rows A, AB_k, AB_c_H, B of each base row
+    # it is run at A (AB_c_H reuses it) and at B (AB_k reuses it)
+    assert s["curve_runs"] == {"simulated": 64 * 4 * 2 - 2 * 64, "of": 64 * 4 * 2}
     rows = {(r["curve"], r["t"]): r for r in s["indices"]}
     # the free curve does not depend on the gel stiffness; R(0) = R0 depends on nothing
     late_free = rows[("free", 6.0)]
@@ -80,6 +101,37 @@ def test_sensitivity_command_on_a_fit_config(tmp_path, capsys):
                  "--workers", "1", "--quiet", "--no-figures"]) == 0
     s2 = json.loads((tmp_path / "o" / "sensitivity.json").read_text())
     assert s2["indices"] == s["indices"]
+    # Morris: a trajectory's step in c_H leaves the free curve's run to be reused
+    cfg["sensitivity"] = {"method": "morris", "samples": 8, "resamples": 20}
+    (tmp_path / "m.toml").write_text(to_toml(cfg))
+    assert main(["sensitivity", str(tmp_path / "m.toml"), "--out", str(tmp_path / "m"),
+                 "--workers", "1", "--quiet", "--no-figures"]) == 0
+    m = json.loads((tmp_path / "m" / "sensitivity.json").read_text())
+    assert m["runs"] == 8 * 3 and m["curve_runs"]["simulated"] < m["curve_runs"]["of"]
+    late = {(r["curve"], r["t"]): r for r in m["indices"]}[("free", 6.0)]
+    assert late["mu_star"]["c_H"] == 0.0 and late["mu_star"]["k"] > 0
+
+
+def test_a_curve_reuses_the_runs_of_rows_that_differ_only_in_other_inputs():
+    from spheroid.calibration.sensitivity import reused_rows, sobol_design
+
+    N, names = 8, ["a", "b", "c"]
+    U = sobol_design(names, [(0.0, 1.0)] * 3, N, seed=4)      # rows A, AB_a, AB_b, AB_c, B
+    src = reused_rows(U, names, [{"a", "b", "c"}, {"a", "b"}, {"c", "x"}, set()])
+    rows = np.arange(len(U))
+    assert src[:, 0].tolist() == rows.tolist()                 # depends on everything
+    block = rows // 5 * 5                                      # the block's row A
+    # without c: AB_c is A (the only row that does not change a or b)
+    want = np.where(rows % 5 == 3, block, rows)
+    assert src[:, 1].tolist() == want.tolist()
+    # only c: AB_a and AB_b are A; B and AB_c share B's c ... and AB_c's c is B's
+    want = np.where(np.isin(rows % 5, [1, 2]), block, np.where(rows % 5 == 4, block + 3, rows))
+    assert src[:, 2].tolist() == want.tolist()
+    assert set(src[:, 3].tolist()) == {0}                      # depends on none: one run
+    # every reused row has exactly the inputs of the row it reuses
+    for c, used in enumerate([{"a", "b"}, {"c"}]):
+        cols = [j for j, n in enumerate(names) if n in used]
+        assert np.array_equal(U[src[:, c + 1]][:, cols], U[:, cols])
 
 
 def test_a_failed_curve_is_replaced_in_its_own_values_only():
@@ -111,3 +163,6 @@ def test_bad_output_and_solver_settings_are_refused():
     with pytest.raises(ConfigError, match="solver must be a table"):
         _settings({"solver": 25})
     assert _settings({"solver": {"N": 15}})["solver"] == {"N": 15}
+    assert _settings({})["max_steps"] == 100_000
+    with pytest.raises(ConfigError, match="max_steps must be an integer >= 2"):
+        _settings({"max_steps": 0})

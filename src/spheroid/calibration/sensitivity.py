@@ -12,10 +12,13 @@ S_Ti ≈ 0 means Y does not depend on X_i over the box). They are estimated with
 its Saltelli/Sobol design (scrambled Sobol' sequence, N (d + 2) model runs,
 :func:`SALib.sample.sobol.sample` with ``calc_second_order = False``) by the estimators
 of Saltelli et al. (2010) — first order — and Jansen (1999) — total order
-(:func:`SALib.analyze.sobol.analyze`); the ``level`` intervals are from ``resamples``
-bootstrap resamples of the N base rows. Morris screening (``method = "morris"``,
-r (d + 1) runs, Morris 1991 with the μ* of Campolongo et al. 2007) is the cheap option:
-μ* ranks the parameters, σ flags nonlinearity or interactions.
+(those of :func:`SALib.analyze.sobol.analyze`, on its normalised output, evaluated for
+every parameter and bootstrap resample at once as matrix products: the same numbers,
+tested); the ``level`` intervals are from ``resamples`` bootstrap resamples of the N base
+rows (SALib's resamples, drawn with its generator and seed). Morris screening
+(``method = "morris"``, r (d + 1) runs, Morris 1991 with the μ* of Campolongo et al.
+2007) is the cheap option: μ* ranks the parameters, σ flags nonlinearity or
+interactions.
 
 The output Y is, by default (``output = "log"``), the natural log of the radius, ln R
 (R floored at the solver's vanishing radius ``vanish_fraction`` × R0, where a run ends
@@ -24,6 +27,12 @@ relative residuals, and over a wide prior box they are estimable. ``output = "li
 takes R itself [µm]; over the paper's prior box R spans five decades (10 µm to 6e7 µm at
 the box's corners), its variance is set by a few runs, and the bootstrap intervals of
 its indices are wider than the indices themselves.
+
+Each run has a step budget (``max_steps``, default 100,000; the runs that succeed over
+the gel fit's prior box take a few hundred to a few thousand steps): three of 110,592
+curve runs took 80–180 s each (millions of steps, or step halving down to dt ~ 1e-232
+before a breakdown), a third of the whole design's cost; with the budget they fail in
+about 2 s, and the indices are the same to the last digit (those runs failed anyway).
 
 A curve whose simulation fails at a point (``breakdown`` at a corner of the box) leaves
 the other curves of that point as they are; SALib's estimators need every row, so the
@@ -103,6 +112,10 @@ SENSITIVITY_KEYS: dict[str, tuple[str, Any, str]] = {
                                  "stage)"),
     "solver": ("table", None, "SolverOptions of the runs replacing entries of the "
                               "[inference] solver (default: the sampler's settings)"),
+    "max_steps": ("int", 100_000, "step budget of each run (SolverOptions.max_steps, "
+                                  "unless solver sets it): a run at a corner of the box "
+                                  "that would take millions of steps ends as max_steps, a "
+                                  "failed curve"),
 }
 
 
@@ -137,22 +150,56 @@ def sobol_analyse(names, bounds, X, Y, *, resamples: int = 200, level: float = 0
     ``S1``, ``S1_conf``, ``ST``, ``ST_conf`` (outputs, d); ``conf`` is the half-width of
     the ``level`` bootstrap interval. A column with zero variance gives NaN."""
     _salib()
-    from SALib.analyze import sobol
+    from scipy.stats import norm
 
     Y = np.atleast_2d(np.asarray(Y, dtype=float).T).T
     d = len(names)
+    if len(Y) % (d + 2):
+        raise ConfigError(f"a Sobol design of {d} parameters has N ({d} + 2) rows; got "
+                          f"{len(Y)} outputs")
+    n = len(Y) // (d + 2)
     out = {k: np.full((Y.shape[1], d), np.nan) for k in ("S1", "S1_conf", "ST", "ST_conf")}
-    prob = _problem(names, bounds)
+    # the bootstrap resamples of SALib's sobol.analyze (its generator, seeded with
+    # seed + 1: SALib seeds only a truthy seed, and 0 is a valid seed), as counts:
+    # W[k, i] = how often base row i is drawn in resample k
+    r = np.random.default_rng(int(seed) + 1).integers(n, size=(n, int(resamples)))
+    W = np.bincount((r.T + n * np.arange(r.shape[1])[:, None]).ravel(),
+                    minlength=r.shape[1] * n).reshape(r.shape[1], n) / n
+    drawn = W.sum(axis=0) > 0
+    z = norm.ppf(0.5 + level / 2)
     for j in range(Y.shape[1]):
         y = Y[:, j]
         if not np.all(np.isfinite(y)) or np.var(y) <= 1e-24 * max(1.0, np.mean(y) ** 2):
             continue
-        # SALib seeds its bootstrap only for a truthy seed: seed + 1 (0 is a valid seed)
-        r = sobol.analyze(prob, y, calc_second_order=False, num_resamples=resamples,
-                          conf_level=level, seed=int(seed) + 1)
-        for k in out:
-            out[k][j] = np.asarray(r[k], dtype=float)
+        y = (y - y.mean()) / y.std()         # SALib's normalisation of the output
+        A, AB, B = y[0::d + 2], np.column_stack([y[i + 1::d + 2] for i in range(d)]), \
+            y[d + 1::d + 2]
+        out["S1"][j], out["ST"][j] = _saltelli_jansen(np.ones((1, n)) / n, A, AB, B)
+        s1, st = _saltelli_jansen(W, A, AB, B)
+        if np.ptp(np.concatenate([A[drawn], B[drawn]])) != 0.0:
+            out["S1_conf"][j] = z * s1.std(axis=0, ddof=1)
+            out["ST_conf"][j] = z * st.std(axis=0, ddof=1)
+        else:
+            out["S1_conf"][j] = out["ST_conf"][j] = 0.0
     return out
+
+
+def _saltelli_jansen(W, A, AB, B):
+    """The first-order (Saltelli et al. 2010) and total (Jansen 1999) estimators of
+    SALib's ``sobol.analyze`` (``first_order``, ``total_order``: means over the base rows
+    of B (AB_i − A) and ½ (A − AB_i)², over the variance of the A and B rows), for every
+    parameter i (columns of ``AB``) and every row of weights ``W`` (one row per bootstrap
+    resample, its base-row counts / N; 1/N for the estimate itself) at once, as matrix
+    products. The same numbers as SALib's loop, which gathers A[r], B[r], AB[r] and
+    recomputes their variance for each parameter and index (equal to 1e-12, tested)."""
+    mA, mB = W @ A, W @ B
+    var = 0.5 * (W @ A ** 2 + W @ B ** 2) - (0.5 * (mA + mB)) ** 2
+    ok = (var > np.finfo(float).eps)[:, None]
+    s1 = np.divide(W @ (B[:, None] * (AB - A[:, None])), var[:, None],
+                   out=np.zeros((len(W), AB.shape[1])), where=ok)
+    st = np.divide(0.5 * (W @ (A[:, None] - AB) ** 2), var[:, None], out=np.zeros_like(s1),
+                   where=ok)
+    return (s1[0], st[0]) if len(W) == 1 else (s1, st)
 
 
 def sobol_indices(fn: Callable[[np.ndarray], np.ndarray], names, bounds, *,
@@ -221,7 +268,7 @@ def _settings(table: dict[str, Any] | None) -> dict[str, Any]:
     if s["over"] not in ("prior", "posterior"):
         raise ConfigError(f"[sensitivity] over must be 'prior' or 'posterior', got "
                           f"{s['over']!r}")
-    for k in ("samples", "levels", "resamples", "seed"):
+    for k in ("samples", "levels", "resamples", "seed", "max_steps"):
         v = s[k]
         if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "seed" else 2):
             raise ConfigError(f"[sensitivity] {k} must be an integer >= "
@@ -280,8 +327,8 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
     s = _settings(dict(config.sensitivity, **{k: v for k, v in overrides.items()
                                               if v is not None}))
     inference = dict(config.inference)
-    if s["solver"]:
-        inference["solver"] = {**inference.get("solver", {}), **s["solver"]}
+    inference["solver"] = {**inference.get("solver", {}), "max_steps": s["max_steps"],
+                           **(s["solver"] or {})}
     problem, _, _ = build_posterior(config, inference_settings(inference))
     names = list(s["parameters"] or problem.names)
     for n in names:
@@ -309,15 +356,30 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
         U = morris_design(names, bounds, s["samples"], s["levels"], s["seed"])
     X = np.column_stack([10.0 ** U[:, j] if lg else U[:, j]
                          for j, lg in enumerate(logs)])
+    # a curve is simulated once per distinct value of the inputs it depends on: the rows
+    # of the design that differ only in another curve's load parameter (AB_i of a gel's
+    # c_H for the free curve) reuse that curve's run
+    src = reused_rows(U, names, [curve_inputs(prob, t) for t in problem.targets])
+    rows = np.arange(len(U))
+    mask = ((src == rows[:, None]) << np.arange(src.shape[1])).sum(axis=1)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if progress:
         print(f"[sensitivity] {config.name}: {s['method']} over {len(names)} parameters "
               f"({', '.join(names)}), {len(X)} points x {len(exps)} curves, {box}",
               file=sys.stderr, flush=True)
-    Y, ok = run_points(task, names, X, out / "samples.zarr", workers=workers,
-                       scheduler=scheduler, progress=progress)
-    n_failed = int((~ok).sum())
+    if progress:
+        print(f"[sensitivity] {int((src == rows[:, None]).sum())} curve runs of "
+              f"{src.size} (the others reuse a run with the same inputs)",
+              file=sys.stderr, flush=True)
+    Y, _ = run_points(task, [*names, CURVES_KEY], np.column_stack([X, mask]),
+                      out / "samples.zarr", workers=workers, scheduler=scheduler,
+                      progress=progress)
+    start = 0
+    for c, n in enumerate(task.sizes):
+        Y[:, start:start + n] = Y[src[:, c], start:start + n]
+        start += n
+    n_failed = int((~np.all(np.isfinite(Y), axis=1)).sum())
     Y, n_failed_curves = _response(Y, exps, task.sizes, s["output"],
                                    prob.options.vanish_fraction)
     kw = dict(resamples=s["resamples"], level=s["level"], seed=s["seed"])
@@ -328,6 +390,8 @@ def run_sensitivity(config, out: str | Path, *, workers: int | None = None,
     summary = _summary(config, s, names, logs, bounds, box, labels, res, len(X), n_failed,
                        time.perf_counter() - t0)
     summary["failed_curve_runs"] = n_failed_curves
+    summary["curve_runs"] = {"simulated": int((src == rows[:, None]).sum()),
+                             "of": int(src.size)}
     _write(out, summary, res, names, labels, figures, s)
     return summary
 
@@ -356,9 +420,45 @@ def _response(Y, experiments, sizes, output: str, vanish_fraction: float):
     return Y, n_failed
 
 
+#: design column of the sensitivity runs: bit c set = simulate curve c at this point
+CURVES_KEY = "curves_run"
+
+
+def curve_inputs(problem, target) -> set[str]:
+    """The parameter names a curve's simulation depends on: the tumour and growth-law
+    parameters (shared by every curve) and the curve's own load, R0 and observation
+    parameters (e.g. its gel's c_H)."""
+    from .problem import TUMOUR_PARAMETERS
+
+    return set(TUMOUR_PARAMETERS) | set(problem.law_parameter_names) | set(
+        target.parameter_names)
+
+
+def reused_rows(U: np.ndarray, names: Sequence[str], inputs: Sequence[set[str]]
+                ) -> np.ndarray:
+    """``src`` (rows, curves): for each row of the design ``U`` (columns ``names``) and
+    each curve (depending on the names ``inputs[c]``), the first row with the same values
+    of those inputs — the row whose run of that curve this row reuses (itself when it is
+    the first)."""
+    U = np.asarray(U, dtype=float)
+    out = np.empty((len(U), len(inputs)), dtype=np.int64)
+    for c, used in enumerate(inputs):
+        cols = [j for j, n in enumerate(names) if n in used]
+        if len(cols) == len(names):
+            out[:, c] = np.arange(len(U))
+            continue
+        key = U[:, cols] if cols else np.zeros((len(U), 1))
+        _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        out[:, c] = first[np.ravel(inv)]
+    return out
+
+
 class _TargetTask:
     """The fit's curves at a parameter point: Target.make_load gives each curve's load
-    (gels stress-free at R0, release times on the curve's axis)."""
+    (gels stress-free at R0, release times on the curve's axis). The point's
+    :data:`CURVES_KEY` (a bit mask, default all) says which curves to simulate; the
+    others stay NaN (run_sensitivity fills them from the run they reuse). Only R at the
+    data times is kept (:func:`~.design_observables.simulate_radius`)."""
 
     sweep_name = "spheroid.sensitivity.TargetTask"
 
@@ -375,10 +475,11 @@ class _TargetTask:
         return {"fingerprint": self.inner.problem.fingerprint()}
 
     def __call__(self, point):
-        from ..radial.solvers.batch import simulate_on_context
-        from .design_observables import observe
+        from .design_observables import simulate_radius
 
         p = self.inner.problem
+        point = dict(point)
+        mask = int(point.pop(CURVES_KEY, (1 << len(self.targets)) - 1))
         values = dict(p.fixed)
         values.update({k: float(v) for k, v in point.items()})
         Y = np.full(sum(self.sizes), np.nan)
@@ -386,21 +487,22 @@ class _TargetTask:
         failed = None
         # a failed curve leaves NaN in its own values only: the other curves of the
         # point stay usable (run_sensitivity replaces just the failed values)
-        for t, e, n in zip(self.targets, self.inner.experiments, self.sizes, strict=True):
+        for c, (t, e, n) in enumerate(zip(self.targets, self.inner.experiments,
+                                          self.sizes, strict=True)):
+            if not mask >> c & 1:
+                start += n
+                continue
             try:
-                sol = simulate_on_context(
-                    p.tumour_parameters(values), t.make_load(values), e.R0,
-                    float(e.times[-1]), model=p.model, options=p.options,
-                    t_eval=list(e.times), growth=p.growth,
-                    growth_parameters=p.growth_parameters(values))
+                status, message, y = simulate_radius(p, values, t.make_load(values), e.R0,
+                                                     e.times)
             except Exception as exc:  # noqa: BLE001 - a failed point is an outcome
                 failed = failed or ("error", f"{t.curve.condition}: "
                                              f"{type(exc).__name__}: {exc}")
             else:
-                if sol.status in OK_STATUSES:
-                    Y[start:start + n] = observe(sol, e.observable, e.times, values)
+                if status in OK_STATUSES:
+                    Y[start:start + n] = y
                 else:
-                    failed = failed or (sol.status, f"{t.curve.condition}: {sol.message}")
+                    failed = failed or (status, f"{t.curve.condition}: {message}")
             start += n
         if failed:
             return {"status": failed[0], "message": failed[1], "Y": Y}
