@@ -386,6 +386,9 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     log_prob = backend.get_log_prob()
     it = chain.shape[0]
     tau = np.array(history[-1][1]) if history else _tau(emcee, chain)
+    # (a run resumed already converged takes no step: tau_pc is computed here, not in
+    # the loop)
+    tau_pc = _tau_principal(emcee, chain) if it else np.full(ndim, np.nan)
     if np.all(np.isfinite(tau)) and it:
         longest = np.nanmax(np.concatenate([tau, tau_pc]))
         discard = min(int(math.ceil(2 * longest)), it // 2)
@@ -393,7 +396,6 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     else:
         discard, thin = it // 2, 1
     thin = max(thin, int(math.ceil((it - discard) / max_draws)))
-    tau_pc = _tau_principal(emcee, chain) if it else np.full(ndim, np.nan)
     return SamplerRun(chain=chain, log_prob=log_prob, tau_principal=tau_pc,
                       acceptance=np.asarray(backend.accepted, dtype=float) / max(it, 1),
                       converged=converged, reason=reason or "not converged", tau=tau,
