@@ -386,7 +386,8 @@ def run_emcee(logpost: LogPosterior, init, *, walkers: int, seed: int, checkpoin
     log_prob = backend.get_log_prob()
     it = chain.shape[0]
     tau = np.array(history[-1][1]) if history else _tau(emcee, chain)
-    # of the whole chain (a resumed run whose budget had run out sampled nothing here)
+    # of the whole chain, here rather than in the loop: a resumed run whose budget had
+    # run out, or that had already converged, takes no step
     tau_pc = _tau_principal(emcee, chain) if it else np.full(ndim, np.nan)
     if np.all(np.isfinite(tau)) and it:
         longest = np.nanmax(np.concatenate([tau, tau_pc]))
