@@ -78,9 +78,8 @@ from typing import Any
 
 import numpy as np
 
-from .config import PROFILE_KEYS, profile_settings
-
 from ..core.errors import ConfigError, SpheroidError
+from .config import PROFILE_KEYS, profile_settings
 from .problem import FitProblem
 
 __all__ = ["profile_likelihood", "ProfileResult", "ParameterProfile", "statistic",
