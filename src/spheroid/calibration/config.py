@@ -107,9 +107,9 @@ _SEARCH_BOUNDS = {"points": (int, 1, 10_000), "levels": (int, 0, 100),
 
 #: keys of a fit configuration's ``[profile]`` table (options of
 #: :func:`profile_likelihood` read by ``spheroid fit --profile`` and
-#: ``spheroid infer --profile``; the profile module's options): name -> (type, meaning)
+#: ``spheroid infer --profile``): name -> (type, meaning)
 PROFILE_KEYS = {
-    "points": (int, "grid values per parameter (>= 2; default 11)"),
+    "points": (int, "grid values per parameter (default 11)"),
     "max_nfev": (int, "least-squares iterations per start of each reduced fit (default "
                       "max(20, 10 m), m free parameters)"),
     "best_max_nfev": (int, "iterations of the re-fit of the best point before the walk "
@@ -120,6 +120,29 @@ PROFILE_KEYS = {
     "stop_factor": (float, "a side stops beyond min + stop_factor x threshold (default 2)"),
     "parameters": (list, "profile only these free parameters (default: all)"),
 }
+#: the smallest float above 0 (a bound "> 0")
+_POSITIVE = math.ulp(0.0)
+#: profile option -> (kind, smallest allowed, largest allowed), as ``_SEARCH_BOUNDS``
+_PROFILE_BOUNDS = {"points": (int, 2, math.inf), "max_nfev": (int, 1, math.inf),
+                   "best_max_nfev": (int, 1, math.inf), "refine": (int, 0, math.inf),
+                   "starts": (int, 0, math.inf), "level": (float, _POSITIVE, math.inf),
+                   "stop_factor": (float, _POSITIVE, math.inf),
+                   "parameters": (list, None, None)}
+
+
+def _within(value: Any, kind: type, low: float | None, high: float | None) -> bool:
+    """Whether ``value`` is a TOML value of ``kind`` in [low, high]: ``bool``, ``int``,
+    ``float`` (a boolean is not a number; a float must be finite) or ``list`` (of
+    strings; no bounds). The one check of the bounded option tables."""
+    if kind is bool:
+        return isinstance(value, bool)
+    if kind is list:
+        return isinstance(value, list) and all(isinstance(v, str) for v in value)
+    if isinstance(value, bool):
+        return False
+    ok = isinstance(value, int) if kind is int else (
+        isinstance(value, (int, float)) and math.isfinite(value))
+    return ok and low <= value <= high
 
 
 def profile_settings(table: dict[str, Any] | None, where: str = "[profile]"
@@ -132,19 +155,27 @@ def profile_settings(table: dict[str, Any] | None, where: str = "[profile]"
         if key not in PROFILE_KEYS:
             raise ConfigError(f"{where}: unknown key {key!r}; allowed: "
                               f"{', '.join(PROFILE_KEYS)}")
-        kind, meaning = PROFILE_KEYS[key]
-        if kind is int:
-            ok = isinstance(value, int) and not isinstance(value, bool) and value >= (
-                2 if key == "points" else 1 if key.endswith("nfev") else 0)
-        elif kind is float:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and math.isfinite(value) and value > 0
-        else:
-            ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
-        if not ok:
-            raise ConfigError(f"{where}: {key} = {value!r} is not allowed; {key}: {meaning}")
+        meaning = PROFILE_KEYS[key][1]
+        kind, low, high = _PROFILE_BOUNDS[key]
+        if not _within(value, kind, low, high):
+            raise ConfigError(f"{where}: {key} = {value!r} is not allowed; {key}: "
+                              f"{_allowed(kind, low, high)}; {meaning}")
         out[key] = value
     return out
+
+
+def _allowed(kind: type, low: float | None, high: float | None) -> str:
+    """What :func:`_within` allows, as a user reads it."""
+    if kind is bool:
+        return "true or false"
+    if kind is list:
+        return "a list of strings"
+    what = "an integer" if kind is int else "a number"
+    if low == _POSITIVE and high == math.inf:
+        return f"{what} > 0"
+    if high == math.inf:
+        return f"{what} >= {low:g}"
+    return f"{what} in [{low:g}, {high:g}]"
 
 
 def _check_search_options(opts: dict[str, Any], where: str) -> None:
@@ -155,16 +186,11 @@ def _check_search_options(opts: dict[str, Any], where: str) -> None:
         if key not in _SEARCH_BOUNDS:
             continue
         kind, low, high = _SEARCH_BOUNDS[key]
-        if kind is bool:
-            if not isinstance(value, bool):
-                raise ConfigError(f"{where} {key} must be true or false, got {value!r}")
-            continue
-        ok_type = not isinstance(value, bool) and (
-            isinstance(value, int) if kind is int else isinstance(value, (int, float)))
-        if not ok_type or not (low <= value <= high):
-            what = "an integer" if kind is int else "a number"
-            raise ConfigError(f"{where} {key} must be {what} in [{low:g}, {high:g}], got "
+        if not _within(value, kind, low, high):
+            raise ConfigError(f"{where} {key} must be {_allowed(kind, low, high)}, got "
                               f"{value!r}")
+
+
 DEFAULT_SOLVER = {"N": 40, "dt_max": 0.05}
 
 # What each key means (the docs' configuration reference is generated from the
@@ -323,7 +349,8 @@ _KEY_DOCS: dict[str, dict[str, Key]] = {
 }
 # the [profile] table's keys, documented from their one declaration
 _KEY_DOCS["profile"] = {
-    key: Key({int: "integer", float: "number", list: "list of strings"}[kind], meaning)
+    key: Key({int: "integer", float: "number", list: "list of strings"}[kind], meaning,
+             allowed=_allowed(*_PROFILE_BOUNDS[key]))
     for key, (kind, meaning) in PROFILE_KEYS.items()}
 
 
