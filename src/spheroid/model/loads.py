@@ -35,6 +35,7 @@ loop; a new load is one :class:`LoadPlugin` declaration.
 from __future__ import annotations
 
 import math
+import types
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -85,10 +86,7 @@ class Load:
     def traction_derivative(self, R: float, t: float = 0.0) -> float:
         """dF_ext/dR [μ/µm] (the plug-in's declared derivative, else a central
         difference)."""
-        if self.plugin.traction_derivative is not None:
-            return self.plugin.traction_derivative(R, t, self.theta)
-        d = 1e-6 * max(abs(float(R)), 1.0)
-        return (self.traction(R + d, t) - self.traction(R - d, t)) / (2.0 * d)
+        return self.plugin.slope(R, t, self.theta)
 
 
 @dataclass(frozen=True)
@@ -193,6 +191,25 @@ class LoadParameter(LawParameter):
         return float(value)
 
 
+
+#: relative step of the central difference of a traction that declares no derivative
+SLOPE_STEP = 1e-6
+
+
+def _traction(R, t, theta):
+    """The traction :func:`central_slope` differentiates (bound per plug-in)."""
+    return 0.0
+
+
+def central_slope(R, t, theta):
+    """dF_ext/dR of ``_traction`` by the central difference (F(R + d) − F(R − d)) / (2d),
+    d = :data:`SLOPE_STEP` · max(|R|, 1 µm): the slope of a plug-in that declares none,
+    in Python (:meth:`LoadPlugin.slope`, ``_traction`` rebound to the plug-in's traction)
+    and in the compiled kernels (the same function, compiled with that binding)."""
+    d = SLOPE_STEP * max(abs(R), 1.0)
+    return (_traction(R + d, t, theta) - _traction(R - d, t, theta)) / (2.0 * d)
+
+
 @dataclass(frozen=True, eq=False)
 class LoadPlugin:
     r"""The declaration of a load: written once, used by every solver and by the configs.
@@ -223,6 +240,14 @@ class LoadPlugin:
     description: str = ""
     traction_derivative: Callable | None = None
     energy: Callable | None = None
+
+    def slope(self, R: float, t: float, theta) -> float:
+        """dF_ext/dR [μ/µm]: the declared ``traction_derivative``, else
+        :func:`central_slope` of ``traction`` (the function the kernels compile)."""
+        if self.traction_derivative is not None:
+            return self.traction_derivative(R, t, theta)
+        return types.FunctionType(central_slope.__code__, {
+            **central_slope.__globals__, "_traction": self.traction})(R, t, theta)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name or ":" in self.name:

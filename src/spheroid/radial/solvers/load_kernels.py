@@ -12,8 +12,8 @@ slots in every loop, so runs of any protocol of shipped loads share one compiled
 the other plug-ins of a run (a user's loads) take the next slots
 (:func:`load_bindings`), and that loop is compiled once per set of their sources.
 
-A plug-in without a declared derivative gets the central difference
-:math:`(F(R + d) - F(R - d))/(2d)`, :math:`d = 10^{-6}R` (:func:`_central_slope`).
+A plug-in without a declared derivative gets the central difference of its traction,
+:func:`spheroid.model.loads.central_slope` compiled with the plug-in's traction bound.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import weakref
 import numpy as np
 
 from ...core.errors import ParameterError
-from ...model.loads import SHIPPED_LOADS
+from ...model.loads import SHIPPED_LOADS, central_slope
 from ._jit import content_key, jit_formula, specialise
 
 __all__ = ["load_traction", "load_slope", "load_bindings", "load_slots", "kernel_functions",
@@ -72,18 +72,6 @@ def _no_traction(R, t, theta):
     return 0.0
 
 
-def _traction(R, t, theta):
-    """The traction a :func:`_central_slope` differentiates (rebound per plug-in)."""
-    return 0.0
-
-
-def _central_slope(R, t, theta):
-    """dF_ext/dR by a central difference of ``_traction`` (a plug-in that declares no
-    derivative)."""
-    d = 1e-6 * R
-    return (_traction(R + d, t, theta) - _traction(R - d, t, theta)) / (2.0 * d)
-
-
 _SLOPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -93,7 +81,7 @@ def kernel_functions(plugin) -> tuple:
     if plugin.traction_derivative is not None:
         return plugin.traction, plugin.traction_derivative
     if plugin not in _SLOPES:
-        _SLOPES[plugin] = specialise(_central_slope, {"_traction": plugin.traction})
+        _SLOPES[plugin] = specialise(central_slope, {"_traction": plugin.traction})
     return plugin.traction, _SLOPES[plugin]
 
 
